@@ -1,0 +1,199 @@
+//! The resolved environment: every section present, every plugin's params
+//! with defaults filled in. It prints back as RON that loads to the same value.
+
+use super::check;
+use super::span::{RawParams, Spanned};
+use super::world::{Friction, Grasped, Shape, World};
+use serde::{Deserialize, Serialize, Serializer};
+use std::path::PathBuf;
+
+/// A whole run, as declared by an environment file and its includes.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(rename = "Environment")]
+pub struct Environment {
+    /// Shared-object plugins loaded for this run (absolute paths).
+    pub plugins: Vec<PathBuf>,
+    /// The remote world.
+    pub world: World,
+    /// The MMT system: submodels, estimator, gating, detectors, policy.
+    pub system: System,
+    /// The drivers; `None` until the rig section is given.
+    pub rig: Option<Rig>,
+    /// The link between the sites; `None` until given.
+    pub link: Option<PluginEntry>,
+    /// Run settings.
+    pub run: RunSettings,
+}
+
+/// The MMT system section (§5): the reactive and proactive systems differ here only.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct System {
+    /// Submodels, each with a unique id.
+    pub submodels: Vec<SubmodelEntry>,
+    /// The estimator used for every submodel channel.
+    pub estimator: PluginEntry,
+    /// Which estimators run (DESIGN §3).
+    pub gating: Gating,
+    /// Transition detectors.
+    pub detectors: Vec<PluginEntry>,
+    /// The switching policy.
+    pub policy: Option<PluginEntry>,
+}
+
+/// A submodel of the system.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SubmodelEntry {
+    /// Unique id, referenced by world objects.
+    pub id: String,
+    /// Registered kind.
+    pub kind: String,
+    /// Resolved params as RON.
+    #[serde(serialize_with = "raw_ron")]
+    pub params: String,
+}
+
+/// Any other plugin entry.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PluginEntry {
+    /// Registered kind.
+    pub kind: String,
+    /// Resolved params as RON.
+    #[serde(serialize_with = "raw_ron")]
+    pub params: String,
+}
+
+/// The two drivers.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Rig {
+    /// Haptic master driver.
+    pub haptic: PluginEntry,
+    /// Robot driver.
+    pub robot: PluginEntry,
+}
+
+/// Estimator gating, a remote-site setting (DESIGN §3).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Gating {
+    /// Every estimator always runs (the reactive system, §5.2.3).
+    #[default]
+    All,
+    /// Only the estimator of the remotely detected submodel runs, and shared
+    /// parameters are handed over (the proactive system, §5.3.6).
+    Detected,
+}
+
+/// Run settings.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RunSettings {
+    /// Tick rate of both sites, Hz.
+    #[serde(deserialize_with = "check::positive")]
+    pub rate_hz: f64,
+    /// Seed of every random process (noise, jitter, loss).
+    pub seed: u64,
+}
+
+impl Default for RunSettings {
+    fn default() -> Self {
+        RunSettings {
+            rate_hz: 1000.0,
+            seed: 1,
+        }
+    }
+}
+
+fn raw_ron<S: Serializer>(text: &str, s: S) -> Result<S::Ok, S::Error> {
+    use serde::ser::Error as _;
+    ron::value::RawValue::from_ron(text)
+        .map_err(|e| S::Error::custom(e.to_string()))?
+        .serialize(s)
+}
+
+impl Environment {
+    /// The environment as RON that loads back to the same value.
+    pub fn to_ron(&self) -> String {
+        // Struct names are left out: the document types that read it back are
+        // named differently, and RON checks names that are present.
+        let pretty =
+            ron::ser::PrettyConfig::new().extensions(ron::extensions::Extensions::IMPLICIT_SOME);
+        ron::ser::to_string_pretty(self, pretty).expect("an environment always serializes")
+    }
+
+    /// Index of a submodel id in `system.submodels`.
+    pub fn submodel_index(&self, id: &str) -> Option<u16> {
+        self.system
+            .submodels
+            .iter()
+            .position(|s| s.id == id)
+            .map(|i| i as u16)
+    }
+}
+
+// ---- The document types: one file as written, with locations. ----
+
+#[derive(Deserialize)]
+#[serde(rename = "Environment", deny_unknown_fields)]
+pub(crate) struct EnvironmentDoc {
+    #[serde(default)]
+    pub include: Vec<Spanned<String>>,
+    #[serde(default)]
+    pub plugins: Vec<Spanned<String>>,
+    pub world: Option<WorldDoc>,
+    pub system: Option<SystemDoc>,
+    pub rig: Option<RigDoc>,
+    pub link: Option<EntryDoc>,
+    pub run: Option<RunSettings>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct WorldDoc {
+    #[serde(default)]
+    pub objects: Vec<ObjectDoc>,
+    #[serde(default)]
+    pub grasped: Grasped,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct ObjectDoc {
+    pub id: Spanned<String>,
+    pub submodel: Spanned<String>,
+    pub shape: Shape,
+    #[serde(default)]
+    pub friction: Friction,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct SystemDoc {
+    pub submodels: Vec<SubmodelDoc>,
+    pub estimator: EntryDoc,
+    #[serde(default)]
+    pub gating: Gating,
+    #[serde(default)]
+    pub detectors: Vec<EntryDoc>,
+    pub policy: Option<EntryDoc>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct SubmodelDoc {
+    pub id: Spanned<String>,
+    pub kind: Spanned<String>,
+    pub params: Option<RawParams>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct EntryDoc {
+    pub kind: Spanned<String>,
+    pub params: Option<RawParams>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RigDoc {
+    pub haptic: EntryDoc,
+    pub robot: EntryDoc,
+}

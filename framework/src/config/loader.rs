@@ -1,0 +1,419 @@
+//! Loading an environment file: includes (relative paths, cycle detection),
+//! shared-object plugins, kind lookup in the registry, params resolution, and
+//! the cross-checks (unique ids, references), each failure a located
+//! [`ConfigError`].
+
+use super::diagnostic::ConfigError;
+use super::environment::*;
+use super::span::{
+    clean_path, take_inner_error, FileId, Location, RawParams, SourceGuard, Spanned,
+};
+use super::world::{World, WorldObject};
+use crate::registry::{
+    DetectorFamily, EstimatorFamily, Family, HapticFamily, LinkFamily, PolicyFamily, Registry,
+    RobotFamily, SubmodelFamily,
+};
+use std::path::{Path, PathBuf};
+
+/// Loads an environment file and everything it includes, loads the plugins it
+/// lists into `registry`, and resolves it.
+pub fn load(path: &Path, registry: &mut Registry) -> Result<Environment, ConfigError> {
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        ConfigError::new(format!("cannot read environment file: {e}")).in_file(path)
+    })?;
+    load_str(path, &text, registry)
+}
+
+/// Like [`load`], with the top file's text given; includes and plugin paths
+/// are relative to `path`'s folder.
+pub fn load_str(
+    path: &Path,
+    text: &str,
+    registry: &mut Registry,
+) -> Result<Environment, ConfigError> {
+    let mut loader = Loader {
+        files: Vec::new(),
+        stack: Vec::new(),
+    };
+    let canonical = path.canonicalize().unwrap_or_else(|_| path.to_path_buf());
+    loader.stack.push(canonical);
+    let merged = loader.parse_tree(path, text.to_string())?;
+    loader.resolve(merged, registry)
+}
+
+struct SourceFile {
+    path: PathBuf,
+    text: String,
+}
+
+struct Loader {
+    files: Vec<SourceFile>,
+    stack: Vec<PathBuf>,
+}
+
+/// Sections merged over includes: a later file's section replaces an earlier one.
+#[derive(Default)]
+struct Merged {
+    plugins: Vec<Spanned<String>>,
+    world: Option<WorldDoc>,
+    system: Option<SystemDoc>,
+    rig: Option<RigDoc>,
+    link: Option<EntryDoc>,
+    run: Option<RunSettings>,
+}
+
+impl Merged {
+    fn apply(&mut self, other: Merged) {
+        self.plugins.extend(other.plugins);
+        self.world = other.world.or(self.world.take());
+        self.system = other.system.or(self.system.take());
+        self.rig = other.rig.or(self.rig.take());
+        self.link = other.link.or(self.link.take());
+        self.run = other.run.or(self.run.take());
+    }
+}
+
+fn join_path(prefix: &str, rest: &str) -> String {
+    match (prefix.is_empty(), rest.is_empty()) {
+        (true, _) => rest.to_string(),
+        (_, true) => prefix.to_string(),
+        _ if rest.starts_with('[') => format!("{prefix}{rest}"),
+        _ => format!("{prefix}.{rest}"),
+    }
+}
+
+impl Loader {
+    fn error_at(&self, location: &Option<Location>, message: impl Into<String>) -> ConfigError {
+        let e = ConfigError::new(message);
+        match location {
+            Some(loc) if loc.file < self.files.len() => {
+                let f = &self.files[loc.file];
+                e.at(&f.path, &f.text, loc.range.clone())
+            }
+            _ => e,
+        }
+    }
+
+    fn dir_of(&self, file: FileId) -> PathBuf {
+        self.files[file]
+            .path
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_default()
+    }
+
+    fn parse_tree(&mut self, path: &Path, text: String) -> Result<Merged, ConfigError> {
+        let id = self.files.len();
+        self.files.push(SourceFile {
+            path: path.to_path_buf(),
+            text,
+        });
+        let doc = self.parse_file(id)?;
+        let mut merged = Merged::default();
+        for include in &doc.include {
+            let target = self.dir_of(id).join(&include.value);
+            let canonical = target.canonicalize().map_err(|e| {
+                self.error_at(
+                    &include.location,
+                    format!("cannot include `{}`: {e}", include.value),
+                )
+                .field("include")
+                .label("this include")
+                .help("include paths are relative to the file that lists them")
+            })?;
+            if let Some(pos) = self.stack.iter().position(|p| *p == canonical) {
+                let chain: Vec<String> = self.stack[pos..]
+                    .iter()
+                    .chain(std::iter::once(&canonical))
+                    .map(|p| {
+                        p.file_name().map_or_else(
+                            || p.display().to_string(),
+                            |n| n.to_string_lossy().into_owned(),
+                        )
+                    })
+                    .collect();
+                return Err(self
+                    .error_at(
+                        &include.location,
+                        format!("include cycle: {}", chain.join(" -> ")),
+                    )
+                    .field("include")
+                    .label("this include closes the cycle"));
+            }
+            let text = std::fs::read_to_string(&target).map_err(|e| {
+                self.error_at(
+                    &include.location,
+                    format!("cannot read included file `{}`: {e}", include.value),
+                )
+                .field("include")
+            })?;
+            self.stack.push(canonical);
+            let sub = self.parse_tree(&target, text)?;
+            self.stack.pop();
+            merged.apply(sub);
+        }
+        merged.apply(Merged {
+            plugins: doc.plugins,
+            world: doc.world,
+            system: doc.system,
+            rig: doc.rig,
+            link: doc.link,
+            run: doc.run,
+        });
+        Ok(merged)
+    }
+
+    fn parse_file(&self, id: FileId) -> Result<EnvironmentDoc, ConfigError> {
+        let file = &self.files[id];
+        let _guard = SourceGuard::enter(&file.text, id);
+        let options = super::ron_options();
+        let mut de = ron::Deserializer::from_str_with_options(&file.text, &options)
+            .map_err(|e| self.ron_error(id, "", e))?;
+        let result: Result<EnvironmentDoc, _> = serde_path_to_error::deserialize(&mut de);
+        match result {
+            Ok(doc) => {
+                de.end()
+                    .map_err(|code| self.ron_error(id, "", de.span_error(code)))?;
+                Ok(doc)
+            }
+            Err(err) => {
+                let outer = clean_path(&err.path().to_string());
+                if let Some(inner) = take_inner_error() {
+                    let field = join_path(&outer, &inner.path);
+                    return Err(self.error_at(&inner.location, inner.message).field(field));
+                }
+                let spanned = de.span_error(err.into_inner());
+                Err(self.ron_error(id, &outer, spanned))
+            }
+        }
+    }
+
+    fn ron_error(&self, id: FileId, path: &str, e: ron::error::SpannedError) -> ConfigError {
+        let text = &self.files[id].text;
+        self.error_at(
+            &Some(Location {
+                file: id,
+                range: super::span::error_range(text, &e.span),
+            }),
+            e.code.to_string(),
+        )
+        .field(path)
+    }
+
+    fn resolve(&self, merged: Merged, registry: &mut Registry) -> Result<Environment, ConfigError> {
+        let mut plugins = Vec::new();
+        for (i, p) in merged.plugins.iter().enumerate() {
+            let dir = p
+                .location
+                .as_ref()
+                .map(|l| self.dir_of(l.file))
+                .unwrap_or_default();
+            let path = dir.join(&p.value);
+            registry.load_library(&path).map_err(|e| {
+                self.error_at(&p.location, e.to_string())
+                    .field(format!("plugins[{i}]"))
+                    .label("this plugin")
+                    .help("plugin paths are relative to the file that lists them")
+            })?;
+            plugins.push(path.canonicalize().unwrap_or(path));
+        }
+        let top = Some(Location {
+            file: 0,
+            range: 0..0,
+        });
+        let system = merged.system.ok_or_else(|| {
+            self.error_at(&top, "the environment has no `system` section")
+                .help("add `system: (submodels: [...], estimator: (kind: \"rls\"))` or include a file that has one")
+        })?;
+        let world_doc = merged.world.ok_or_else(|| {
+            self.error_at(&top, "the environment has no `world` section")
+                .help("add `world: (objects: [...])` or include a file that has one")
+        })?;
+
+        let mut submodels: Vec<SubmodelEntry> = Vec::new();
+        let mut seen: Vec<&Spanned<String>> = Vec::new();
+        for (i, s) in system.submodels.iter().enumerate() {
+            let field = format!("system.submodels[{i}]");
+            if let Some(first) = seen.iter().find(|f| f.value == s.id.value) {
+                let (l, c) = first.location.as_ref().map_or((0, 0), |l| {
+                    super::span::line_col(&self.files[l.file].text, l.range.start)
+                });
+                return Err(self
+                    .error_at(
+                        &s.id.location,
+                        format!("duplicate submodel id `{}`", s.id.value),
+                    )
+                    .field(format!("{field}.id"))
+                    .label("second use of this id")
+                    .help(format!(
+                        "the id is first used at line {l}, column {c}; submodel ids must be unique"
+                    )));
+            }
+            seen.push(&s.id);
+            let (kind, params) =
+                self.resolve_entry::<SubmodelFamily>(registry, &s.kind, &s.params, &field)?;
+            submodels.push(SubmodelEntry {
+                id: s.id.value.clone(),
+                kind,
+                params,
+            });
+        }
+        if submodels.is_empty() {
+            return Err(self
+                .error_at(&top, "the system has no submodels")
+                .field("system.submodels")
+                .help("declare at least one submodel, e.g. `(id: \"free\", kind: \"inertial\")`"));
+        }
+        let (kind, params) = self.resolve_entry::<EstimatorFamily>(
+            registry,
+            &system.estimator.kind,
+            &system.estimator.params,
+            "system.estimator",
+        )?;
+        let estimator = PluginEntry { kind, params };
+        let mut detectors = Vec::new();
+        for (i, d) in system.detectors.iter().enumerate() {
+            detectors.push(self.entry::<DetectorFamily>(
+                registry,
+                d,
+                &format!("system.detectors[{i}]"),
+            )?);
+        }
+        let policy = match &system.policy {
+            Some(p) => Some(self.entry::<PolicyFamily>(registry, p, "system.policy")?),
+            None => None,
+        };
+        let rig = match &merged.rig {
+            Some(r) => Some(Rig {
+                haptic: self.entry::<HapticFamily>(registry, &r.haptic, "rig.haptic")?,
+                robot: self.entry::<RobotFamily>(registry, &r.robot, "rig.robot")?,
+            }),
+            None => None,
+        };
+        let link = match &merged.link {
+            Some(l) => Some(self.entry::<LinkFamily>(registry, l, "link")?),
+            None => None,
+        };
+
+        let mut objects: Vec<WorldObject> = Vec::new();
+        for (i, o) in world_doc.objects.iter().enumerate() {
+            let field = format!("world.objects[{i}]");
+            if objects.iter().any(|x| x.id == o.id.value) {
+                return Err(self
+                    .error_at(
+                        &o.id.location,
+                        format!("duplicate object id `{}`", o.id.value),
+                    )
+                    .field(format!("{field}.id"))
+                    .help("object ids must be unique"));
+            }
+            if !submodels.iter().any(|s| s.id == o.submodel.value) {
+                let ids: Vec<&str> = submodels.iter().map(|s| s.id.as_str()).collect();
+                return Err(self
+                    .error_at(&o.submodel.location, format!("object `{}` is assigned submodel `{}`, which the system does not declare", o.id.value, o.submodel.value))
+                    .field(format!("{field}.submodel"))
+                    .help(format!("declared submodel ids: {}{}", ids.join(", "), suggestion(&o.submodel.value, &ids))));
+            }
+            objects.push(WorldObject {
+                id: o.id.value.clone(),
+                submodel: o.submodel.value.clone(),
+                shape: o.shape,
+                friction: o.friction,
+            });
+        }
+
+        Ok(Environment {
+            plugins,
+            world: World {
+                objects,
+                grasped: world_doc.grasped,
+            },
+            system: System {
+                submodels,
+                estimator,
+                gating: system.gating,
+                detectors,
+                policy,
+            },
+            rig,
+            link,
+            run: merged.run.unwrap_or_default(),
+        })
+    }
+
+    fn entry<F: Family>(
+        &self,
+        registry: &Registry,
+        e: &EntryDoc,
+        field: &str,
+    ) -> Result<PluginEntry, ConfigError> {
+        let (kind, params) = self.resolve_entry::<F>(registry, &e.kind, &e.params, field)?;
+        Ok(PluginEntry { kind, params })
+    }
+
+    fn resolve_entry<F: Family>(
+        &self,
+        registry: &Registry,
+        kind: &Spanned<String>,
+        params: &Option<RawParams>,
+        field: &str,
+    ) -> Result<(String, String), ConfigError> {
+        let Some(entry) = registry.get::<F>(&kind.value) else {
+            let kinds = registry.table::<F>().kinds();
+            let help = if kinds.is_empty() {
+                format!("no {} kinds are registered", F::NAME)
+            } else {
+                format!(
+                    "registered {} kinds: {}{}",
+                    F::NAME,
+                    kinds.join(", "),
+                    suggestion(&kind.value, &kinds)
+                )
+            };
+            return Err(self
+                .error_at(
+                    &kind.location,
+                    format!("unknown {} kind `{}`", F::NAME, kind.value),
+                )
+                .field(format!("{field}.kind"))
+                .label("unknown kind")
+                .help(help));
+        };
+        let resolved =
+            (entry.factory.resolve)(params.as_ref().map(|p| p.text.as_str())).map_err(|e| {
+                let location = params
+                    .as_ref()
+                    .and_then(|p| p.location.clone())
+                    .map(|l| Location {
+                        file: l.file,
+                        range: l.range.start + e.range.start
+                            ..l.range.start + e.range.end.max(e.range.start + 1),
+                    });
+                self.error_at(&location, e.message)
+                    .field(join_path(&format!("{field}.params"), &e.path))
+                    .help(param_help(entry.factory.params, &e.path))
+            })?;
+        Ok((kind.value.clone(), resolved))
+    }
+}
+
+fn suggestion(word: &str, candidates: &[&str]) -> String {
+    candidates
+        .iter()
+        .map(|c| (strsim::jaro_winkler(word, c), *c))
+        .filter(|(score, _)| *score > 0.7)
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+        .map(|(_, c)| format!("; did you mean `{c}`?"))
+        .unwrap_or_default()
+}
+
+fn param_help(params: &[super::params::ParamDoc], path: &str) -> String {
+    let head = path.split(['.', '[']).next().unwrap_or("");
+    match params.iter().find(|p| p.name == head) {
+        Some(p) => format!("`{}` [{}] allowed {}: {}", p.name, p.unit, p.range, p.doc),
+        None => {
+            let names: Vec<&str> = params.iter().map(|p| p.name).collect();
+            format!("parameters of this kind: {}", names.join(", "))
+        }
+    }
+}

@@ -1,0 +1,5 @@
+//! Signal conditioning shared by both sites.
+
+pub mod acceleration;
+
+pub use acceleration::AccelerationEstimator;

@@ -1,0 +1,35 @@
+//! # mmt-framework
+//!
+//! The framework of `mmt`, a model-mediated teleoperation (MMT) runtime for
+//! environments whose dynamics change. It knows no plugin: it defines the signal
+//! types and their sign convention ([`signals`]), the geometry submodels are
+//! placed on ([`geometry`]), the plugin traits of every family ([`plugin`]), the
+//! registry that compiled-in and shared-object plugins register with
+//! ([`registry`]), environment files and their diagnostics ([`config`]), signal
+//! conditioning ([`estimation`]) and the evaluation metrics of §6.4
+//! ([`metrics`]).
+//!
+//! Section numbers (§) refer to the thesis *Design of a MMT system for an
+//! environment with changeable dynamics* (Univ. of Twente, 2023).
+
+pub mod config;
+pub mod estimation;
+pub mod geometry;
+pub mod metrics;
+pub mod plugin;
+pub mod registry;
+pub mod signals;
+
+/// The framework's version; a shared-object plugin must have been built against
+/// exactly this version.
+pub const FRAMEWORK_VERSION: &str = env!("CARGO_PKG_VERSION");
+
+/// The compiler that built this framework; a shared-object plugin must have been
+/// built by the same one.
+pub const RUSTC_VERSION: &str = env!("MMT_RUSTC_VERSION");
+
+#[doc(hidden)]
+pub mod __private {
+    //! Re-exports used by the registration macros; not part of the public API.
+    pub use inventory;
+}

@@ -1,0 +1,80 @@
+//! The detector family: transition detection from one site's signals and the
+//! map (§4.6, §5.3.3, §5.3.4).
+
+use super::{ObjectId, SubmodelId};
+use crate::geometry::Geometry;
+use crate::signals::{Vec3, Wrench};
+
+/// Which site a detector watches.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Site {
+    /// The operator's site (virtual position against the map, §5.3.3).
+    Local,
+    /// The robot's site (kinematic and force evidence, §5.3.4).
+    Remote,
+}
+
+/// The four transitions of §4.6 (Table 4.2), plus "no transition".
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Transition {
+    /// Lifted off or left a surface (3DOF → 6DOF, §4.6.1).
+    SurfaceToFree,
+    /// Removed from a cavity (1DOF → 6DOF, §4.6.2).
+    CavityToFree,
+    /// Placed on a surface (6DOF → 3DOF, §4.6.3).
+    FreeToSurface,
+    /// Inserted into a cavity (6DOF → 1DOF, §4.6.4).
+    FreeToCavity,
+}
+
+/// An object of the map: its assigned submodel and its geometry (§5.3.5).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MapObject {
+    /// Index in `world.objects`.
+    pub object: ObjectId,
+    /// Assigned submodel.
+    pub submodel: SubmodelId,
+    /// Reconstructed geometry.
+    pub geometry: Geometry,
+}
+
+/// One tick of a site's signals as a detector sees them.
+#[derive(Clone, Copy, Debug)]
+pub struct DetectorInput<'a> {
+    /// Time, s.
+    pub t: f64,
+    /// Object position (virtual on the local site), world frame, m.
+    pub position: Vec3,
+    /// Object velocity, m/s.
+    pub velocity: Vec3,
+    /// Interaction wrench (measured on the remote site, rendered locally).
+    pub wrench: Wrench,
+    /// The submodel currently selected, if any.
+    pub current: Option<SubmodelId>,
+    /// The map of the environment.
+    pub map: &'a [MapObject],
+}
+
+/// A detection: which submodel, on which object, where, by which transition.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Detection {
+    /// Time of the detection, s.
+    pub t: f64,
+    /// Site that detected it.
+    pub site: Site,
+    /// Detected submodel.
+    pub submodel: SubmodelId,
+    /// Object involved, if one of the map's.
+    pub object: Option<ObjectId>,
+    /// Object position at detection, m (updates p0, §5.3.4).
+    pub position: Vec3,
+    /// The transition observed.
+    pub transition: Transition,
+}
+
+/// A transition detector.
+pub trait Detector: Send {
+    /// Observes one tick; returns a detection when a transition is seen.
+    /// Must not allocate.
+    fn observe(&mut self, input: &DetectorInput<'_>) -> Option<Detection>;
+}

@@ -1,0 +1,46 @@
+//! The link family: transport between the local and the remote site (§3 of
+//! DESIGN). Messages are fixed-size values so that sending does not allocate.
+
+use super::{Detection, EstimateReport, Fault, RobotState};
+use crate::signals::Vec3;
+
+/// Most estimate reports one remote message carries.
+pub const MAX_REPORTS: usize = 8;
+
+/// Local → remote: the commanded pose.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CommandMsg {
+    /// Sequence number.
+    pub seq: u64,
+    /// Send time on the local clock, s.
+    pub sent: f64,
+    /// Target object position, world frame, m.
+    pub target: Vec3,
+}
+
+/// Remote → local: kinematics, wrench, estimates and detections of one tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReportMsg {
+    /// Sequence number.
+    pub seq: u64,
+    /// Send time on the remote clock, s.
+    pub sent: f64,
+    /// Robot state of the tick.
+    pub state: RobotState,
+    /// Estimate reports of the tick.
+    pub estimates: [Option<EstimateReport>; MAX_REPORTS],
+    /// A remote detection made this tick.
+    pub detection: Option<Detection>,
+}
+
+/// A bidirectional link; `now` is the sender's or receiver's clock, s.
+pub trait Link: Send {
+    /// Sends a command towards the remote site.
+    fn send_command(&mut self, now: f64, msg: &CommandMsg) -> Result<(), Fault>;
+    /// Sends a report towards the local site.
+    fn send_report(&mut self, now: f64, msg: &ReportMsg) -> Result<(), Fault>;
+    /// The next command due at the remote site by `now`, if any.
+    fn receive_command(&mut self, now: f64) -> Option<CommandMsg>;
+    /// The next report due at the local site by `now`, if any.
+    fn receive_report(&mut self, now: f64) -> Option<ReportMsg>;
+}

@@ -1,0 +1,45 @@
+//! The plugin traits of every family (DESIGN §4).
+//!
+//! Every plugin is built once at configure time from its typed config (see
+//! [`crate::config::params`]) and then called once per tick. Per-tick methods
+//! take and return fixed-size values: they must not allocate, lock or do I/O.
+//! A plugin gets all the memory it needs in its constructor.
+
+pub mod detector;
+pub mod estimator;
+pub mod haptic;
+pub mod link;
+pub mod policy;
+pub mod robot;
+pub mod submodel;
+
+pub use detector::{Detection, Detector, DetectorInput, MapObject, Site, Transition};
+pub use estimator::{Estimator, EstimatorArgs};
+pub use haptic::{DeviceLimits, HapticDriver, MasterState};
+pub use link::{CommandMsg, Link, ReportMsg};
+pub use policy::{EstimateReport, PolicyInput, Selection, SwitchMode, SwitchingPolicy};
+pub use robot::{GroundTruth, RobotCommand, RobotDriver, RobotState, TrueZone};
+pub use submodel::{
+    ParameterSpec, Regression, Submodel, SubmodelArgs, MAX_CHANNELS, MAX_PARAMETERS,
+};
+
+/// Identifies a submodel by its index in the environment's `system.submodels`.
+pub type SubmodelId = u16;
+/// Identifies an object by its index in the environment's `world.objects`.
+pub type ObjectId = u16;
+
+/// A fault a driver or link reports instead of a sample; the runtime turns it
+/// into a safe state (zero force on the master, robot holding position).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Fault {
+    /// A static description, so that reporting it does not allocate.
+    pub what: &'static str,
+}
+
+impl std::fmt::Display for Fault {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.what)
+    }
+}
+
+impl std::error::Error for Fault {}

@@ -1,0 +1,65 @@
+//! The switching-policy family: what the local model renders (§5.2.4, §5.3.5).
+
+use super::{Detection, SubmodelId, MAX_PARAMETERS};
+use crate::geometry::Placement;
+
+/// How a selection came about (§5.3.5 modes, and the REE selection of §5.2.4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SwitchMode {
+    /// Detections agree with the map; initial parameters are sent.
+    Detection,
+    /// An estimate satisfied REE; estimated parameters are sent and stored.
+    Update,
+    /// The virtual position touched an object with stored parameters.
+    Recall,
+    /// The reactive system's REE selector chose the submodel (§5.2.4).
+    Estimation,
+}
+
+/// An estimator's latest report for one submodel channel.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EstimateReport {
+    /// Submodel estimated.
+    pub submodel: SubmodelId,
+    /// Channel index within the submodel.
+    pub channel: u8,
+    /// θ_k (first `parameters` entries meaningful).
+    pub theta: [f64; MAX_PARAMETERS],
+    /// Number of parameters.
+    pub parameters: u8,
+    /// A-priori estimation error e, N.
+    pub error: f64,
+}
+
+/// What a policy sees in one tick.
+#[derive(Clone, Copy, Debug)]
+pub struct PolicyInput<'a> {
+    /// Local time, s.
+    pub t: f64,
+    /// Detections made this tick on the local site.
+    pub local: &'a [Detection],
+    /// Detections that arrived from the remote site this tick.
+    pub remote: &'a [Detection],
+    /// Estimate reports that arrived from the remote site this tick.
+    pub estimates: &'a [EstimateReport],
+}
+
+/// The local model's submodel, parameters and placement.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Selection {
+    /// Selected submodel.
+    pub submodel: SubmodelId,
+    /// Parameters to render with.
+    pub theta: [f64; MAX_PARAMETERS],
+    /// Where it is placed.
+    pub placement: Placement,
+    /// Why it was selected.
+    pub mode: SwitchMode,
+}
+
+/// A switching policy.
+pub trait SwitchingPolicy: Send {
+    /// Decides this tick; returns a new selection when the local model must
+    /// switch or update. Must not allocate.
+    fn decide(&mut self, input: &PolicyInput<'_>) -> Option<Selection>;
+}

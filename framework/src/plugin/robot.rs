@@ -1,0 +1,65 @@
+//! The robot-driver family: the slave (Franka under Cartesian impedance
+//! control, or its simulation) with its F/T sensor.
+
+use super::{Fault, ObjectId};
+use crate::signals::{Vec3, Wrench};
+
+/// The command the remote site sends the robot each tick.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RobotCommand {
+    /// Impedance target position of the object centre, world frame, m.
+    pub target: Vec3,
+    /// Hold the current position instead of tracking `target` (safe state).
+    pub hold: bool,
+}
+
+/// The robot's state after one exchange.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RobotState {
+    /// Robot time, s.
+    pub t: f64,
+    /// End-effector (object centre) position, world frame, m.
+    pub position: Vec3,
+    /// End-effector velocity, m/s.
+    pub velocity: Vec3,
+    /// F/T sensor interaction wrench, bias removed, world frame.
+    pub wrench: Wrench,
+}
+
+/// Which regime is physically active, as only a simulator can know.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TrueZone {
+    /// No contact but the grasp.
+    Free,
+    /// Resting or sliding on a surface.
+    Surface,
+    /// Inside a cavity.
+    Cavity,
+    /// Between two regimes.
+    Transition,
+}
+
+/// Ground truth for one tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GroundTruth {
+    /// Active regime.
+    pub zone: TrueZone,
+    /// Object in contact, if any.
+    pub object: Option<ObjectId>,
+    /// True mass of the grasped object, kg.
+    pub mass: f64,
+    /// True kinetic friction coefficient of the contact, if any.
+    pub kinetic_friction: f64,
+    /// True static friction coefficient of the contact, if any.
+    pub static_friction: f64,
+}
+
+/// A robot driver. Its `exchange` is the tick's only I/O on the remote site.
+pub trait RobotDriver: Send {
+    /// Sends the command and reads the state.
+    fn exchange(&mut self, command: &RobotCommand) -> Result<RobotState, Fault>;
+    /// Ground truth of the last exchange; `None` on real hardware.
+    fn ground_truth(&self) -> Option<GroundTruth> {
+        None
+    }
+}

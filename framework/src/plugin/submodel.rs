@@ -1,0 +1,59 @@
+//! The submodel family: one dynamic regime of the remote environment (§4).
+
+use crate::geometry::Placement;
+use crate::signals::{MasterMotion, RemoteSample, Wrench};
+
+/// Largest number of parameters a submodel may have (θ's length).
+pub const MAX_PARAMETERS: usize = 4;
+/// Largest number of regression channels a submodel may have.
+pub const MAX_CHANNELS: usize = 3;
+
+/// Name, unit and meaning of one submodel parameter.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ParameterSpec {
+    /// Short name, e.g. `"m"` or `"mu"`.
+    pub name: &'static str,
+    /// SI unit, `"-"` for dimensionless.
+    pub unit: &'static str,
+    /// What the parameter is.
+    pub doc: &'static str,
+}
+
+/// One row of a linear-in-parameters regression `y = φᵀ θ` (§5.2.3); only
+/// the first `parameters().len()` entries of `phi` are meaningful.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Regression {
+    /// Regressor φ.
+    pub phi: [f64; MAX_PARAMETERS],
+    /// Output y (a force, N).
+    pub y: f64,
+}
+
+/// What a submodel is built with besides its own config.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SubmodelArgs {
+    /// Tick rate, Hz.
+    pub rate_hz: f64,
+}
+
+/// A submodel: the dynamics of one regime (free space, a surface, a cavity…),
+/// identified online per channel and rendered on the master.
+///
+/// Every channel shares the submodel's parameter vector θ; each channel gets
+/// its own estimator (Appendix B). Forces follow the interaction-force
+/// convention of [`crate::signals`].
+pub trait Submodel: Send {
+    /// The parameters θ, in order.
+    fn parameters(&self) -> &[ParameterSpec];
+    /// The regression channels (e.g. `["x", "y"]` for planar friction).
+    fn channels(&self) -> &[&'static str];
+    /// θ₀, the parameters rendered before any estimate (e.g. μ = 0.4, §5.3.5).
+    fn initial_parameters(&self) -> &[f64];
+    /// Fills one regression row per channel from a conditioned remote sample;
+    /// `rows.len() == channels().len()`. Must not allocate.
+    fn regress(&self, sample: &RemoteSample, placement: &Placement, rows: &mut [Regression]);
+    /// The interaction wrench the operator needs for `motion` under parameters
+    /// `theta`, including the constraint forces of the placement's geometry.
+    /// Must not allocate.
+    fn render(&self, motion: &MasterMotion, placement: &Placement, theta: &[f64]) -> Wrench;
+}

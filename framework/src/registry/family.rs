@@ -1,0 +1,227 @@
+//! Plugin families and their factories.
+//!
+//! A factory is a `'static` table of function pointers and texts: the kind
+//! name, where it comes from, its parameter docs, and how to resolve its params
+//! and build it. Built-ins submit one with [`crate::register_plugin!`]; a
+//! shared object hands its own to the host (see [`super::library`]).
+
+use super::Registry;
+use crate::config::params::ParamDoc;
+use crate::config::span::FragmentError;
+use crate::plugin::{
+    Detector, Estimator, EstimatorArgs, HapticDriver, Link, RobotDriver, Submodel, SubmodelArgs,
+    SwitchingPolicy,
+};
+
+/// What every plugin of a family is built with besides its config, when the
+/// family needs nothing more than the tick rate.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BuildArgs {
+    /// Tick rate, Hz.
+    pub rate_hz: f64,
+}
+
+/// A plugin family: the trait its plugins implement and what they are built with.
+pub trait Family: Sized + 'static {
+    /// The family's trait object, e.g. `dyn Submodel`.
+    type Object: ?Sized;
+    /// What a plugin is built with besides its config.
+    type Args;
+    /// Family name as shown to users, e.g. `"submodel"`.
+    const NAME: &'static str;
+    /// The registry's table of this family.
+    fn table(registry: &Registry) -> &Table<Self>;
+    /// The registry's table of this family, mutably.
+    fn table_mut(registry: &mut Registry) -> &mut Table<Self>;
+    /// Wraps a factory of this family for a shared object's registrar.
+    fn any(factory: &'static Factory<Self>) -> AnyFactory;
+}
+
+/// How to make one kind of plugin.
+pub struct Factory<F: Family> {
+    /// Kind name, as written in `kind: "..."`.
+    pub kind: &'static str,
+    /// The crate that registers it (its `CARGO_PKG_NAME`).
+    pub origin: &'static str,
+    /// One line on what it is, with the thesis section.
+    pub summary: &'static str,
+    /// Parameter docs.
+    pub params: &'static [ParamDoc],
+    /// Default value of each parameter as RON.
+    pub defaults: fn() -> Vec<(&'static str, String)>,
+    /// Parses `params` (None: defaults) into resolved RON, or says what is wrong.
+    pub resolve: fn(Option<&str>) -> Result<String, FragmentError>,
+    /// Builds the plugin from resolved params.
+    pub build: fn(&str, &F::Args) -> Result<Box<F::Object>, String>,
+}
+
+/// Where a registered kind comes from.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Source {
+    /// Compiled in, by the named crate.
+    Builtin(&'static str),
+    /// Loaded from a shared object, by the named crate.
+    Library {
+        /// The shared object.
+        path: std::path::PathBuf,
+        /// The crate inside it that registered the kind.
+        origin: &'static str,
+    },
+}
+
+impl std::fmt::Display for Source {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Source::Builtin(origin) => write!(f, "built-in crate `{origin}`"),
+            Source::Library { path, origin } => {
+                write!(f, "crate `{origin}` in shared object {}", path.display())
+            }
+        }
+    }
+}
+
+/// A registered kind.
+pub struct Registered<F: Family> {
+    /// Its factory.
+    pub factory: &'static Factory<F>,
+    /// Where it comes from.
+    pub source: Source,
+}
+
+/// The registered kinds of one family, sorted by name.
+pub struct Table<F: Family> {
+    pub(crate) entries: std::collections::BTreeMap<&'static str, Registered<F>>,
+}
+
+impl<F: Family> Default for Table<F> {
+    fn default() -> Self {
+        Table {
+            entries: Default::default(),
+        }
+    }
+}
+
+impl<F: Family> Table<F> {
+    /// Looks a kind up.
+    pub fn get(&self, kind: &str) -> Option<&Registered<F>> {
+        self.entries.get(kind)
+    }
+
+    /// Every kind, sorted by name.
+    pub fn iter(&self) -> impl Iterator<Item = &Registered<F>> {
+        self.entries.values()
+    }
+
+    /// Every kind name, sorted.
+    pub fn kinds(&self) -> Vec<&'static str> {
+        self.entries.keys().copied().collect()
+    }
+}
+
+/// A factory of any family, as a shared object hands it to the host.
+#[derive(Clone, Copy)]
+pub enum AnyFactory {
+    /// A submodel.
+    Submodel(&'static Factory<SubmodelFamily>),
+    /// An estimator.
+    Estimator(&'static Factory<EstimatorFamily>),
+    /// A detector.
+    Detector(&'static Factory<DetectorFamily>),
+    /// A switching policy.
+    Policy(&'static Factory<PolicyFamily>),
+    /// A haptic driver.
+    Haptic(&'static Factory<HapticFamily>),
+    /// A robot driver.
+    Robot(&'static Factory<RobotFamily>),
+    /// A link.
+    Link(&'static Factory<LinkFamily>),
+}
+
+macro_rules! families {
+    ($($(#[$doc:meta])* $fam:ident, $obj:ty, $args:ty, $name:literal, $field:ident, $variant:ident;)*) => {
+        $(
+            $(#[$doc])*
+            pub struct $fam;
+            impl Family for $fam {
+                type Object = $obj;
+                type Args = $args;
+                const NAME: &'static str = $name;
+                fn table(registry: &Registry) -> &Table<Self> { &registry.$field }
+                fn table_mut(registry: &mut Registry) -> &mut Table<Self> { &mut registry.$field }
+                fn any(factory: &'static Factory<Self>) -> AnyFactory { AnyFactory::$variant(factory) }
+            }
+            inventory::collect!(Factory<$fam>);
+        )*
+
+        /// Hands every factory this binary's inventory holds to `sink`, in a
+        /// stable order (family, then kind).
+        pub fn for_each_inventory_factory(mut sink: impl FnMut(AnyFactory)) {
+            $(
+                let mut v: Vec<&'static Factory<$fam>> = inventory::iter::<Factory<$fam>>.into_iter().collect();
+                v.sort_by_key(|f| f.kind);
+                for f in v { sink(AnyFactory::$variant(f)); }
+            )*
+        }
+    };
+}
+
+families! {
+    /// Submodels (§4).
+    SubmodelFamily, dyn Submodel, SubmodelArgs, "submodel", submodels, Submodel;
+    /// Estimators (§5.2.3).
+    EstimatorFamily, dyn Estimator, EstimatorArgs, "estimator", estimators, Estimator;
+    /// Transition detectors (§4.6, §5.3.3-§5.3.4).
+    DetectorFamily, dyn Detector, BuildArgs, "detector", detectors, Detector;
+    /// Switching policies (§5.2.4, §5.3.5).
+    PolicyFamily, dyn SwitchingPolicy, BuildArgs, "policy", policies, Policy;
+    /// Haptic master drivers.
+    HapticFamily, dyn HapticDriver, BuildArgs, "haptic driver", haptics, Haptic;
+    /// Robot drivers.
+    RobotFamily, dyn RobotDriver, BuildArgs, "robot driver", robots, Robot;
+    /// Links between the sites.
+    LinkFamily, dyn Link, BuildArgs, "link", links, Link;
+}
+
+/// Registers a compiled-in plugin.
+///
+/// `$ty` implements the family's trait and [`Configure`]; the macro submits a
+/// [`Factory`] to the family's inventory:
+///
+/// ```ignore
+/// mmt_framework::register_plugin!(SubmodelFamily, "inertial", Inertial,
+///     "free-space inertia F = m (a - g), §4.4");
+/// ```
+#[macro_export]
+macro_rules! register_plugin {
+    ($family:ident, $kind:literal, $ty:ty, $summary:literal) => {
+        $crate::__private::inventory::submit! {
+            $crate::registry::Factory::<$crate::registry::$family> {
+                kind: $kind,
+                origin: env!("CARGO_PKG_NAME"),
+                summary: $summary,
+                params: <<$ty as $crate::registry::Configure<$crate::registry::$family>>::Config
+                    as $crate::config::params::PluginConfig>::PARAMS,
+                defaults: $crate::config::params::default_values::<
+                    <$ty as $crate::registry::Configure<$crate::registry::$family>>::Config>,
+                resolve: $crate::config::params::resolve::<
+                    <$ty as $crate::registry::Configure<$crate::registry::$family>>::Config>,
+                build: |raw, args| {
+                    let config = $crate::config::params::parse::<
+                        <$ty as $crate::registry::Configure<$crate::registry::$family>>::Config,
+                    >(Some(raw))
+                    .map_err(|e| e.message)?;
+                    let plugin = <$ty as $crate::registry::Configure<$crate::registry::$family>>::configure(config, args)?;
+                    Ok(Box::new(plugin) as Box<<$crate::registry::$family as $crate::registry::Family>::Object>)
+                },
+            }
+        }
+    };
+}
+
+/// Configure-time construction of a plugin of family `F` from its typed config.
+pub trait Configure<F: Family>: Sized {
+    /// The plugin's typed config.
+    type Config: crate::config::params::PluginConfig;
+    /// Builds the plugin; every allocation it needs happens here.
+    fn configure(config: Self::Config, args: &F::Args) -> Result<Self, String>;
+}

@@ -1,0 +1,313 @@
+//! Shared-object plugins.
+//!
+//! A plugin crate built as a `cdylib` calls [`crate::declare_plugin!`] once.
+//! That exports two symbols:
+//! - `MMT_PLUGIN_DECLARATION`, a `#[repr(C)]` [`PluginDeclaration`] of plain
+//!   bytes (magic, plugin ABI version, rustc version, framework version), which
+//!   the host reads and checks *before* calling anything in the library;
+//! - `mmt_plugin_register`, which hands every factory in the plugin's own
+//!   inventory to the host's [`PluginRegistrar`].
+//!
+//! Factories are Rust values (trait objects, `String`s), so host and plugin
+//! must be built by the same rustc against the same framework version; both
+//! must use the system allocator (Rust's default). A panic inside the plugin
+//! is caught by the plugin's own copy of std (a panic that crossed into the
+//! host's copy could not be caught: it would be a foreign exception). The
+//! host never unloads a library, since the factories' code lives in it.
+
+use super::{any_origin, AnyFactory, Registry, Source};
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// Bumped whenever the plugin traits, factories or messages change shape.
+pub const PLUGIN_ABI_VERSION: u32 = 1;
+
+/// First bytes of every declaration.
+pub const PLUGIN_MAGIC: [u8; 8] = *b"MMTPLUG\0";
+
+const DECLARATION_SYMBOL: &[u8] = b"MMT_PLUGIN_DECLARATION\0";
+const REGISTER_SYMBOL: &[u8] = b"mmt_plugin_register\0";
+
+/// The versioned declaration a shared-object plugin exports. Plain bytes, so
+/// that a host can read it whatever compiler built the plugin.
+#[repr(C)]
+pub struct PluginDeclaration {
+    /// [`PLUGIN_MAGIC`].
+    pub magic: [u8; 8],
+    /// [`PLUGIN_ABI_VERSION`] the plugin was built with.
+    pub abi_version: u32,
+    /// `rustc --version` of the plugin's compiler, NUL padded.
+    pub rustc_version: [u8; 96],
+    /// Framework version the plugin was built against, NUL padded.
+    pub framework_version: [u8; 32],
+}
+
+const fn padded<const N: usize>(s: &str) -> [u8; N] {
+    let bytes = s.as_bytes();
+    let mut out = [0u8; N];
+    let mut i = 0;
+    while i < bytes.len() && i < N - 1 {
+        out[i] = bytes[i];
+        i += 1;
+    }
+    out
+}
+
+fn unpadded(bytes: &[u8]) -> String {
+    let end = bytes.iter().position(|&b| b == 0).unwrap_or(bytes.len());
+    String::from_utf8_lossy(&bytes[..end]).into_owned()
+}
+
+impl PluginDeclaration {
+    /// A declaration with the given versions ([`crate::declare_plugin!`] uses
+    /// this host's constants).
+    pub const fn new(abi_version: u32, rustc_version: &str, framework_version: &str) -> Self {
+        PluginDeclaration {
+            magic: PLUGIN_MAGIC,
+            abi_version,
+            rustc_version: padded(rustc_version),
+            framework_version: padded(framework_version),
+        }
+    }
+
+    /// The versions, as text.
+    pub fn versions(&self) -> Versions {
+        Versions {
+            abi: self.abi_version,
+            rustc: unpadded(&self.rustc_version),
+            framework: unpadded(&self.framework_version),
+        }
+    }
+}
+
+/// Plugin ABI, rustc and framework versions.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Versions {
+    /// Plugin ABI version.
+    pub abi: u32,
+    /// `rustc --version`.
+    pub rustc: String,
+    /// Framework version.
+    pub framework: String,
+}
+
+impl Versions {
+    /// This host's versions.
+    pub fn host() -> Self {
+        PluginDeclaration::new(
+            PLUGIN_ABI_VERSION,
+            crate::RUSTC_VERSION,
+            crate::FRAMEWORK_VERSION,
+        )
+        .versions()
+    }
+}
+
+impl fmt::Display for Versions {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "plugin ABI {}, mmt-framework {}, {}",
+            self.abi, self.framework, self.rustc
+        )
+    }
+}
+
+/// Why a shared object could not be loaded.
+#[derive(Debug)]
+pub enum LibraryError {
+    /// No file at the path.
+    Missing(PathBuf),
+    /// The dynamic loader refused the file.
+    Load(PathBuf, String),
+    /// The file is a library but not an mmt plugin.
+    NotAPlugin(PathBuf, &'static str),
+    /// The plugin was built for another host.
+    VersionMismatch {
+        /// The file.
+        path: PathBuf,
+        /// What this host needs.
+        expected: Versions,
+        /// What the plugin declares.
+        found: Versions,
+    },
+    /// The plugin's register function failed or panicked.
+    Register(PathBuf, String),
+    /// The plugin registered a kind that is already registered.
+    Duplicate(super::DuplicateKind),
+}
+
+impl fmt::Display for LibraryError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            LibraryError::Missing(p) => write!(f, "plugin library {} does not exist", p.display()),
+            LibraryError::Load(p, why) => write!(f, "cannot load plugin library {}: {why}", p.display()),
+            LibraryError::NotAPlugin(p, why) => write!(f, "{} is not an mmt plugin: {why}", p.display()),
+            LibraryError::VersionMismatch { path, expected, found } => write!(
+                f,
+                "plugin library {} was built for {found}, but this host needs {expected}; rebuild the plugin with this host's toolchain and mmt-framework version",
+                path.display()
+            ),
+            LibraryError::Register(p, why) => write!(f, "plugin library {} failed to register: {why}", p.display()),
+            LibraryError::Duplicate(d) => d.fmt(f),
+        }
+    }
+}
+
+impl std::error::Error for LibraryError {}
+
+/// The host side of registration: a plugin hands each of its factories here.
+pub trait PluginRegistrar {
+    /// Offers one factory.
+    fn register(&mut self, factory: AnyFactory);
+}
+
+impl PluginRegistrar for Vec<AnyFactory> {
+    fn register(&mut self, factory: AnyFactory) {
+        self.push(factory);
+    }
+}
+
+/// The body of a plugin's `mmt_plugin_register`: hands every factory of the
+/// plugin's inventory to `registrar`, catching any panic on the plugin's side.
+pub fn register_inventory_catching_panics(
+    registrar: &mut dyn PluginRegistrar,
+) -> Result<(), String> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        super::for_each_inventory_factory(|f| registrar.register(f));
+    }))
+    .map_err(|payload| {
+        payload
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| payload.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "panic with a non-text payload".into())
+    })
+}
+
+type RegisterFn = fn(&mut dyn PluginRegistrar) -> Result<(), String>;
+
+/// Reads and checks a declaration against this host's versions.
+pub fn check_declaration(path: &Path, declaration: &PluginDeclaration) -> Result<(), LibraryError> {
+    if declaration.magic != PLUGIN_MAGIC {
+        return Err(LibraryError::NotAPlugin(
+            path.to_path_buf(),
+            "its MMT_PLUGIN_DECLARATION does not start with the mmt magic bytes",
+        ));
+    }
+    let found = declaration.versions();
+    let expected = Versions::host();
+    if found != expected {
+        return Err(LibraryError::VersionMismatch {
+            path: path.to_path_buf(),
+            expected,
+            found,
+        });
+    }
+    Ok(())
+}
+
+impl Registry {
+    /// Loads a shared-object plugin and registers its kinds. Returns how many
+    /// kinds it registered. The library is never unloaded.
+    pub fn load_library(&mut self, path: &Path) -> Result<usize, LibraryError> {
+        if !path.is_file() {
+            return Err(LibraryError::Missing(path.to_path_buf()));
+        }
+        let canonical = path.canonicalize().unwrap_or_else(|_| path.to_path_buf());
+        if self.libraries.contains(&canonical) {
+            return Ok(0);
+        }
+        // SAFETY: loading runs the library's initialisers; an mmt plugin's are
+        // inventory's registrations, which only link static nodes.
+        let library = unsafe { libloading::Library::new(&canonical) }
+            .map_err(|e| LibraryError::Load(canonical.clone(), e.to_string()))?;
+        // SAFETY: the symbol, if present, is a `#[repr(C)]` struct of plain
+        // bytes, readable whatever built it.
+        let declaration: &PluginDeclaration = unsafe {
+            let symbol = library
+                .get::<*const PluginDeclaration>(DECLARATION_SYMBOL)
+                .map_err(|_| {
+                    LibraryError::NotAPlugin(
+                        canonical.clone(),
+                        "it exports no MMT_PLUGIN_DECLARATION",
+                    )
+                })?;
+            &**symbol
+        };
+        check_declaration(&canonical, declaration)?;
+        // SAFETY: the declaration matched this host's compiler and framework,
+        // so the function has the signature `declare_plugin!` gave it.
+        let register: RegisterFn = unsafe {
+            *library.get::<RegisterFn>(REGISTER_SYMBOL).map_err(|_| {
+                LibraryError::NotAPlugin(canonical.clone(), "it exports no mmt_plugin_register")
+            })?
+        };
+        let mut offered: Vec<AnyFactory> = Vec::new();
+        register(&mut offered).map_err(|why| LibraryError::Register(canonical.clone(), why))?;
+        // Factories point into the library: it must stay loaded for good.
+        std::mem::forget(library);
+        self.libraries.push(canonical.clone());
+        let count = offered.len();
+        for any in offered {
+            let source = Source::Library {
+                path: canonical.clone(),
+                origin: any_origin(&any),
+            };
+            self.add(any, source).map_err(LibraryError::Duplicate)?;
+        }
+        Ok(count)
+    }
+}
+
+/// Exports this crate's plugins from a `cdylib`: call once at the crate root.
+///
+/// ```ignore
+/// mmt_framework::declare_plugin!();
+/// ```
+#[macro_export]
+macro_rules! declare_plugin {
+    () => {
+        $crate::declare_plugin!(@versions
+            $crate::registry::PLUGIN_ABI_VERSION,
+            $crate::RUSTC_VERSION,
+            $crate::FRAMEWORK_VERSION);
+    };
+    (@versions $abi:expr, $rustc:expr, $framework:expr) => {
+        /// The plugin's versioned declaration, checked by the host before anything is called.
+        #[no_mangle]
+        pub static MMT_PLUGIN_DECLARATION: $crate::registry::PluginDeclaration =
+            $crate::registry::PluginDeclaration::new($abi, $rustc, $framework);
+
+        /// Hands this plugin's factories to the host.
+        #[no_mangle]
+        pub fn mmt_plugin_register(
+            registrar: &mut dyn $crate::registry::PluginRegistrar,
+        ) -> ::std::result::Result<(), ::std::string::String> {
+            $crate::registry::register_inventory_catching_panics(registrar)
+        }
+    };
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn declaration_round_trips_and_mismatch_is_refused() {
+        let ok = PluginDeclaration::new(
+            PLUGIN_ABI_VERSION,
+            crate::RUSTC_VERSION,
+            crate::FRAMEWORK_VERSION,
+        );
+        assert!(check_declaration(Path::new("x.so"), &ok).is_ok());
+        let bad = PluginDeclaration::new(PLUGIN_ABI_VERSION + 1, crate::RUSTC_VERSION, "0.0.0");
+        let err = check_declaration(Path::new("x.so"), &bad)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("x.so") && err.contains("0.0.0") && err.contains(crate::FRAMEWORK_VERSION),
+            "{err}"
+        );
+    }
+}

@@ -1,0 +1,151 @@
+//! The plugin registry: every kind of every family, compiled in or loaded
+//! from a shared object, with where it came from.
+
+mod describe;
+mod family;
+pub mod library;
+
+pub use describe::describe;
+pub use family::{
+    for_each_inventory_factory, AnyFactory, BuildArgs, Configure, DetectorFamily, EstimatorFamily,
+    Factory, Family, HapticFamily, LinkFamily, PolicyFamily, Registered, RobotFamily, Source,
+    SubmodelFamily, Table,
+};
+pub use library::{
+    register_inventory_catching_panics, LibraryError, PluginDeclaration, PluginRegistrar,
+    PLUGIN_ABI_VERSION,
+};
+
+use std::fmt;
+
+/// Every registered kind, by family.
+#[derive(Default)]
+pub struct Registry {
+    submodels: Table<SubmodelFamily>,
+    estimators: Table<EstimatorFamily>,
+    detectors: Table<DetectorFamily>,
+    policies: Table<PolicyFamily>,
+    haptics: Table<HapticFamily>,
+    robots: Table<RobotFamily>,
+    links: Table<LinkFamily>,
+    libraries: Vec<std::path::PathBuf>,
+}
+
+/// A kind registered twice.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct DuplicateKind {
+    /// Family name.
+    pub family: &'static str,
+    /// Kind name.
+    pub kind: &'static str,
+    /// Where the first registration came from.
+    pub first: Source,
+    /// Where the second came from.
+    pub second: Source,
+}
+
+impl fmt::Display for DuplicateKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} kind `{}` is registered twice: by {} and by {}",
+            self.family, self.kind, self.first, self.second
+        )
+    }
+}
+
+impl std::error::Error for DuplicateKind {}
+
+impl Registry {
+    /// An empty registry.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// A registry with every plugin compiled into this binary. Link the
+    /// `mmt-all` crate (and call its `link()`) so that none is dropped.
+    pub fn builtin() -> Result<Self, DuplicateKind> {
+        let mut registry = Registry::new();
+        let mut result = Ok(());
+        for_each_inventory_factory(|any| {
+            if result.is_ok() {
+                let origin = any_origin(&any);
+                result = registry.add(any, Source::Builtin(origin));
+            }
+        });
+        result.map(|()| registry)
+    }
+
+    /// The table of family `F`.
+    pub fn table<F: Family>(&self) -> &Table<F> {
+        F::table(self)
+    }
+
+    /// Looks up a kind of family `F`.
+    pub fn get<F: Family>(&self, kind: &str) -> Option<&Registered<F>> {
+        F::table(self).get(kind)
+    }
+
+    /// Builds a plugin of family `F` from resolved params.
+    pub fn build<F: Family>(
+        &self,
+        kind: &str,
+        params: &str,
+        args: &F::Args,
+    ) -> Result<Box<F::Object>, String> {
+        let entry = self
+            .get::<F>(kind)
+            .ok_or_else(|| format!("no {} kind `{kind}` is registered", F::NAME))?;
+        (entry.factory.build)(params, args)
+    }
+
+    /// Shared objects loaded so far.
+    pub fn libraries(&self) -> &[std::path::PathBuf] {
+        &self.libraries
+    }
+
+    /// Registers one factory; a kind already present is an error naming both sources.
+    pub fn add(&mut self, any: AnyFactory, source: Source) -> Result<(), DuplicateKind> {
+        match any {
+            AnyFactory::Submodel(f) => self.insert(f, source),
+            AnyFactory::Estimator(f) => self.insert(f, source),
+            AnyFactory::Detector(f) => self.insert(f, source),
+            AnyFactory::Policy(f) => self.insert(f, source),
+            AnyFactory::Haptic(f) => self.insert(f, source),
+            AnyFactory::Robot(f) => self.insert(f, source),
+            AnyFactory::Link(f) => self.insert(f, source),
+        }
+    }
+
+    fn insert<F: Family>(
+        &mut self,
+        factory: &'static Factory<F>,
+        source: Source,
+    ) -> Result<(), DuplicateKind> {
+        let table = F::table_mut(self);
+        if let Some(existing) = table.entries.get(factory.kind) {
+            return Err(DuplicateKind {
+                family: F::NAME,
+                kind: factory.kind,
+                first: existing.source.clone(),
+                second: source,
+            });
+        }
+        table
+            .entries
+            .insert(factory.kind, Registered { factory, source });
+        Ok(())
+    }
+}
+
+pub(crate) fn any_origin(any: &AnyFactory) -> &'static str {
+    match any {
+        AnyFactory::Submodel(f) => f.origin,
+        AnyFactory::Estimator(f) => f.origin,
+        AnyFactory::Detector(f) => f.origin,
+        AnyFactory::Policy(f) => f.origin,
+        AnyFactory::Haptic(f) => f.origin,
+        AnyFactory::Robot(f) => f.origin,
+        AnyFactory::Link(f) => f.origin,
+    }
+}

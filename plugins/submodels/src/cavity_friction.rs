@@ -1,0 +1,149 @@
+//! The cavity friction submodel (1DOF, §4.5): along the world z axis,
+//! `F_z = m (a_z − g_z) + μ sign(v_z) √(F_x² + F_y²)` (eq. 4.5, B.3), θ = [m, μ].
+//! Rendering adds the constraint forces of the cavity's walls and floor, as
+//! spring-dampers like eq. 5.5.
+
+use crate::common::*;
+use mmt_framework::config::{check, ParamDoc, PluginConfig};
+use mmt_framework::geometry::{Geometry, Placement};
+use mmt_framework::plugin::{ParameterSpec, Regression, Submodel, SubmodelArgs};
+use mmt_framework::registry::{Configure, SubmodelFamily};
+use mmt_framework::signals::{
+    sign_with_deadband, MasterMotion, RemoteSample, Vec3, Wrench, GRAVITY,
+};
+use serde::{Deserialize, Serialize};
+
+/// Config of [`CavityFriction`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CavityFrictionConfig {
+    /// μ rendered before any estimate (§5.3.5).
+    #[serde(deserialize_with = "check::non_negative")]
+    pub mu0: f64,
+    /// Mass rendered before any estimate, kg.
+    #[serde(deserialize_with = "check::non_negative")]
+    pub initial_mass: f64,
+    /// Gripper mass below the F/T sensor, kg.
+    #[serde(deserialize_with = "check::non_negative")]
+    pub gripper_mass: f64,
+    /// Dead band of sign(v_z), m/s.
+    #[serde(deserialize_with = "check::non_negative")]
+    pub velocity_deadband: f64,
+    /// Wall and floor stiffness K, N/m.
+    #[serde(deserialize_with = "check::positive")]
+    pub stiffness: f64,
+    /// Wall and floor damping B, N·s/m.
+    #[serde(deserialize_with = "check::non_negative")]
+    pub damping: f64,
+}
+
+impl Default for CavityFrictionConfig {
+    fn default() -> Self {
+        CavityFrictionConfig {
+            mu0: 0.4,
+            initial_mass: 0.5,
+            gripper_mass: 0.7,
+            velocity_deadband: 0.002,
+            stiffness: DEFAULT_STIFFNESS,
+            damping: DEFAULT_DAMPING,
+        }
+    }
+}
+
+impl PluginConfig for CavityFrictionConfig {
+    const PARAMS: &'static [ParamDoc] = &[
+        DOC_MU0,
+        DOC_INITIAL_MASS,
+        DOC_GRIPPER_MASS,
+        DOC_DEADBAND,
+        DOC_STIFFNESS,
+        DOC_DAMPING,
+    ];
+}
+
+/// Friction in a vertical cavity (§4.5).
+#[derive(Clone, Debug)]
+pub struct CavityFriction {
+    c: CavityFrictionConfig,
+    theta0: [f64; 2],
+}
+
+impl Configure<SubmodelFamily> for CavityFriction {
+    type Config = CavityFrictionConfig;
+    fn configure(c: CavityFrictionConfig, _: &SubmodelArgs) -> Result<Self, String> {
+        Ok(CavityFriction {
+            theta0: [c.initial_mass, c.mu0],
+            c,
+        })
+    }
+}
+
+/// Spring-damper of a one-sided wall: `penetration > 0` means the operator
+/// pushes through it along +axis. Returns the interaction force along the axis.
+fn wall(penetration: f64, velocity: f64, k: f64, b: f64) -> f64 {
+    if penetration > 0.0 {
+        k * penetration + b * velocity
+    } else {
+        0.0
+    }
+}
+
+impl Submodel for CavityFriction {
+    fn parameters(&self) -> &[ParameterSpec] {
+        &[MASS, FRICTION]
+    }
+    fn channels(&self) -> &[&'static str] {
+        &["z"]
+    }
+    fn initial_parameters(&self) -> &[f64] {
+        &self.theta0
+    }
+
+    /// B.3: φ = [a_z − g_z, sign(v_z) √(F_x² + F_y²)], y = F_z − m_g a_z.
+    fn regress(&self, s: &RemoteSample, _: &Placement, rows: &mut [Regression]) {
+        let f = &s.wrench.force;
+        let lateral = (f.x * f.x + f.y * f.y).sqrt();
+        if let Some(row) = rows.first_mut() {
+            row.phi[0] = s.acceleration.z - GRAVITY.z;
+            row.phi[1] = sign_with_deadband(s.velocity.z, self.c.velocity_deadband) * lateral;
+            row.y = without_gripper_inertia(f.z, s.acceleration.z, self.c.gripper_mass);
+        }
+    }
+
+    fn render(&self, motion: &MasterMotion, placement: &Placement, theta: &[f64]) -> Wrench {
+        let (m, mu) = (theta[0], theta[1]);
+        let (k, b) = (self.c.stiffness, self.c.damping);
+        let p = motion.position;
+        let v = motion.velocity;
+        let mut force = (motion.acceleration - GRAVITY) * m;
+        if let Geometry::Cavity(c) = placement.geometry {
+            if p.z < c.top {
+                let dx = p.x - c.centre.x;
+                let dy = p.y - c.centre.y;
+                // Walls at ±clearance: penetration measured outward on each side.
+                let wx =
+                    wall(dx - c.clearance.x, v.x, k, b) - wall(-dx - c.clearance.x, -v.x, k, b);
+                let wy =
+                    wall(dy - c.clearance.y, v.y, k, b) - wall(-dy - c.clearance.y, -v.y, k, b);
+                let floor = -wall(c.floor - p.z, -v.z, k, b);
+                let lateral = (wx * wx + wy * wy).sqrt();
+                force += Vec3::new(
+                    wx,
+                    wy,
+                    floor + mu * sign_with_deadband(v.z, self.c.velocity_deadband) * lateral,
+                );
+            }
+        }
+        Wrench {
+            force,
+            torque: Vec3::zeros(),
+        }
+    }
+}
+
+mmt_framework::register_plugin!(
+    SubmodelFamily,
+    "cavity_friction",
+    CavityFriction,
+    "friction in a vertical cavity F_z = m (a_z - g) + mu sign(v_z) |F_xy|, eq. 4.5/B.3, with walls and floor"
+);

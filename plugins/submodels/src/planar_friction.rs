@@ -1,0 +1,216 @@
+//! The planar friction submodel (3DOF, §4.3): in the surface's x and y,
+//! `F = m a + μ F_n sign(v)` (eq. 4.1 with the measured normal force, B.2),
+//! θ = [m, μ]. Rendering: eq. 5.2-5.4 inside the plane's bounds, and the
+//! constraint forces of eq. 5.5-5.7 against the plane.
+
+use crate::common::*;
+use mmt_framework::config::{check, ParamDoc, PluginConfig};
+use mmt_framework::geometry::{Geometry, Placement, Plane};
+use mmt_framework::plugin::{ParameterSpec, Regression, Submodel, SubmodelArgs};
+use mmt_framework::registry::{Configure, SubmodelFamily};
+use mmt_framework::signals::{
+    sign_with_deadband, MasterMotion, RemoteSample, Vec2, Vec3, Wrench, G,
+};
+use serde::{Deserialize, Serialize};
+
+/// Config of [`PlanarFriction`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PlanarFrictionConfig {
+    /// μ rendered before any estimate (§5.3.5).
+    #[serde(deserialize_with = "check::non_negative")]
+    pub mu0: f64,
+    /// Mass rendered before any estimate, kg.
+    #[serde(deserialize_with = "check::non_negative")]
+    pub initial_mass: f64,
+    /// Gripper mass below the F/T sensor, kg.
+    #[serde(deserialize_with = "check::non_negative")]
+    pub gripper_mass: f64,
+    /// Dead band of sign(v), m/s.
+    #[serde(deserialize_with = "check::non_negative")]
+    pub velocity_deadband: f64,
+    /// Constraint stiffness K, N/m (eq. 5.5).
+    #[serde(deserialize_with = "check::positive")]
+    pub stiffness: f64,
+    /// Constraint damping B, N·s/m (eq. 5.5).
+    #[serde(deserialize_with = "check::non_negative")]
+    pub damping: f64,
+    /// Rotational stiffness, N·m/rad (eq. 5.6-5.7).
+    #[serde(deserialize_with = "check::non_negative")]
+    pub rotational_stiffness: f64,
+    /// Rotational damping, N·m·s/rad (eq. 5.6-5.7).
+    #[serde(deserialize_with = "check::non_negative")]
+    pub rotational_damping: f64,
+    /// Rotational inertia I about the normal, kg·m² (eq. 5.4).
+    #[serde(deserialize_with = "check::non_negative")]
+    pub rotational_inertia: f64,
+    /// Rotational Coulomb friction e about the normal, N·m (eq. 5.4).
+    #[serde(deserialize_with = "check::non_negative")]
+    pub rotational_friction: f64,
+}
+
+impl Default for PlanarFrictionConfig {
+    fn default() -> Self {
+        PlanarFrictionConfig {
+            mu0: 0.4,
+            initial_mass: 0.5,
+            gripper_mass: 0.7,
+            velocity_deadband: 0.002,
+            stiffness: DEFAULT_STIFFNESS,
+            damping: DEFAULT_DAMPING,
+            rotational_stiffness: 0.0,
+            rotational_damping: 0.0,
+            rotational_inertia: 0.0,
+            rotational_friction: 0.0,
+        }
+    }
+}
+
+impl PluginConfig for PlanarFrictionConfig {
+    const PARAMS: &'static [ParamDoc] = &[
+        DOC_MU0,
+        DOC_INITIAL_MASS,
+        DOC_GRIPPER_MASS,
+        DOC_DEADBAND,
+        DOC_STIFFNESS,
+        DOC_DAMPING,
+        ParamDoc {
+            name: "rotational_stiffness",
+            unit: "N m/rad",
+            range: "[0, inf)",
+            doc: "constraint torque spring about the in-plane axes (eq. 5.6-5.7)",
+        },
+        ParamDoc {
+            name: "rotational_damping",
+            unit: "N m s/rad",
+            range: "[0, inf)",
+            doc: "constraint torque damper about the in-plane axes (eq. 5.6-5.7)",
+        },
+        ParamDoc {
+            name: "rotational_inertia",
+            unit: "kg m^2",
+            range: "[0, inf)",
+            doc: "inertia I about the normal (eq. 5.4); not estimated",
+        },
+        ParamDoc {
+            name: "rotational_friction",
+            unit: "N m",
+            range: "[0, inf)",
+            doc: "Coulomb torque e about the normal (eq. 5.4); not estimated",
+        },
+    ];
+}
+
+/// Friction on a bounded plane (§4.3).
+#[derive(Clone, Debug)]
+pub struct PlanarFriction {
+    c: PlanarFrictionConfig,
+    theta0: [f64; 2],
+}
+
+impl Configure<SubmodelFamily> for PlanarFriction {
+    type Config = PlanarFrictionConfig;
+    fn configure(c: PlanarFrictionConfig, _: &SubmodelArgs) -> Result<Self, String> {
+        Ok(PlanarFriction {
+            theta0: [c.initial_mass, c.mu0],
+            c,
+        })
+    }
+}
+
+/// The plane of a placement; an unplaced planar submodel uses the world's
+/// horizontal plane through the anchor, unbounded.
+fn plane_of(placement: &Placement) -> Plane {
+    match placement.geometry {
+        Geometry::Plane(p) => p,
+        _ => Plane::horizontal(placement.anchor, Vec2::new(f64::INFINITY, f64::INFINITY)),
+    }
+}
+
+impl Submodel for PlanarFriction {
+    fn parameters(&self) -> &[ParameterSpec] {
+        &[MASS, FRICTION]
+    }
+    fn channels(&self) -> &[&'static str] {
+        &["x", "y"]
+    }
+    fn initial_parameters(&self) -> &[f64] {
+        &self.theta0
+    }
+
+    /// B.2 in the surface frame: φ = [a_t, sign(v_t) F_n], y = F_t − m_g a_t,
+    /// with F_n = max(0, −F·n) the measured force pressing into the surface.
+    fn regress(&self, s: &RemoteSample, placement: &Placement, rows: &mut [Regression]) {
+        let plane = plane_of(placement);
+        let a = plane.to_surface(&s.acceleration);
+        let v = plane.to_surface(&s.velocity);
+        let f = plane.to_surface(&s.wrench.force);
+        let normal_load = (-f.z).max(0.0);
+        for (axis, row) in rows.iter_mut().enumerate().take(2) {
+            row.phi[0] = a[axis];
+            row.phi[1] = sign_with_deadband(v[axis], self.c.velocity_deadband) * normal_load;
+            row.y = without_gripper_inertia(f[axis], a[axis], self.c.gripper_mass);
+        }
+    }
+
+    /// Eq. 5.2-5.7 as interaction forces (the thesis writes eq. 5.5 as the
+    /// device force; its negation is used here, see `mmt_framework::signals`).
+    fn render(&self, motion: &MasterMotion, placement: &Placement, theta: &[f64]) -> Wrench {
+        let (m, mu) = (theta[0], theta[1]);
+        let plane = plane_of(placement);
+        let p = plane.local_position(&motion.position);
+        let v = plane.to_surface(&motion.velocity);
+        let a = plane.to_surface(&motion.acceleration);
+        let db = self.c.velocity_deadband;
+        let friction = mu * m * G;
+        // Eq. 5.2-5.3: friction only within the plane's bounds.
+        let fx = m * a.x
+            + if p.x.abs() < plane.half_extents.x {
+                friction * sign_with_deadband(v.x, db)
+            } else {
+                0.0
+            };
+        let fy = m * a.y
+            + if p.y.abs() < plane.half_extents.y {
+                friction * sign_with_deadband(v.y, db)
+            } else {
+                0.0
+            };
+        // Eq. 5.5: below the plane a spring-damper pushes back; above it the
+        // operator carries the weight.
+        let fz = if p.z <= 0.0 {
+            -(self.c.stiffness * (-p.z) - self.c.damping * v.z)
+        } else {
+            m * G
+        };
+        let force = plane.to_world(&Vec3::new(fx, fy, fz));
+        // Eq. 5.4, 5.6-5.7 in the surface frame.
+        let th = plane.to_surface(&motion.orientation);
+        let w = plane.to_surface(&motion.angular_velocity);
+        let wd = plane.to_surface(&motion.angular_acceleration);
+        let constraint = |angle: f64, rate: f64| {
+            if rate == 0.0 {
+                0.0
+            } else {
+                -(self.c.rotational_stiffness * (-angle) - self.c.rotational_damping * rate)
+            }
+        };
+        let tau = Vec3::new(
+            constraint(th.x, w.x),
+            constraint(th.y, w.y),
+            self.c.rotational_inertia * wd.z
+                + self.c.rotational_friction * sign_with_deadband(w.z, 0.0),
+        );
+        Wrench {
+            force,
+            torque: plane.to_world(&tau),
+        }
+    }
+}
+
+mmt_framework::register_plugin!(
+    SubmodelFamily,
+    "planar_friction",
+    PlanarFriction,
+    "friction on a bounded plane F = m a + mu F_n sign(v), eq. 4.1/B.2, rendering eq. 5.2-5.7"
+);

@@ -1,0 +1,33 @@
+//! The subcommands. Each reaches plugins only through the registry.
+
+pub mod check;
+pub mod plugins;
+
+use mmt_framework::config::diagnostic::{ConfigError, ErrorKind};
+use mmt_framework::registry::Registry;
+
+/// A failed command: what to print and the exit code.
+pub struct Failure {
+    pub message: String,
+    pub code: u8,
+}
+
+impl From<ConfigError> for Failure {
+    fn from(e: ConfigError) -> Self {
+        Failure {
+            message: e.render(),
+            code: match e.kind {
+                ErrorKind::Invalid => 2,
+                ErrorKind::Internal => 1,
+            },
+        }
+    }
+}
+
+/// The registry of every built-in kind.
+pub fn builtin_registry() -> Result<Registry, Failure> {
+    mmt_all::registry().map_err(|e| Failure {
+        message: format!("internal error: {e}"),
+        code: 1,
+    })
+}

@@ -1,0 +1,49 @@
+//! `mmt`: the command-line front end of the model-mediated teleoperation runtime.
+//!
+//! Exit codes: 0 success, 2 invalid input (a malformed environment file, an
+//! unknown kind, a plugin that cannot load), 1 internal error.
+
+mod commands;
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Model-mediated teleoperation for environments with changeable dynamics.
+#[derive(Parser)]
+#[command(name = "mmt", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Validate an environment file and print it resolved (includes merged,
+    /// every default filled in) as RON.
+    Check {
+        /// The environment file.
+        env: PathBuf,
+    },
+    /// List every registered plugin kind with its parameters, units and defaults.
+    Plugins {
+        /// Shared-object plugins to load first.
+        #[arg(long = "load", value_name = "LIB")]
+        load: Vec<PathBuf>,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Check { env } => commands::check::run(&env),
+        Command::Plugins { load } => commands::plugins::run(&load),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(failure) => {
+            eprintln!("{}", failure.message);
+            ExitCode::from(failure.code)
+        }
+    }
+}
