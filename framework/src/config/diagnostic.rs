@@ -18,9 +18,14 @@ pub enum ErrorKind {
     Internal,
 }
 
-/// A configuration error with everything needed to find and fix it.
+/// A configuration error with everything needed to find and fix it; its
+/// details are boxed so that `Result`s carrying it stay small.
 #[derive(Debug, Clone)]
-pub struct ConfigError {
+pub struct ConfigError(Box<ErrorDetails>);
+
+/// The contents of a [`ConfigError`].
+#[derive(Debug, Clone)]
+pub struct ErrorDetails {
     /// What is wrong.
     pub message: String,
     /// Field path, e.g. `system.estimator.params.lambda`.
@@ -40,7 +45,7 @@ pub struct ConfigError {
 impl ConfigError {
     /// An invalid-input error with no location yet.
     pub fn new(message: impl Into<String>) -> Self {
-        ConfigError {
+        ConfigError(Box::new(ErrorDetails {
             message: message.into(),
             field: None,
             file: None,
@@ -49,50 +54,49 @@ impl ConfigError {
             kind: ErrorKind::Invalid,
             label: "here".into(),
             snippet: None,
-        }
+        }))
     }
 
     /// An internal error.
     pub fn internal(message: impl Into<String>) -> Self {
-        ConfigError {
-            kind: ErrorKind::Internal,
-            ..ConfigError::new(message)
-        }
+        let mut e = ConfigError::new(message);
+        e.0.kind = ErrorKind::Internal;
+        e
     }
 
     /// Locates the error at `range` of `text`, the contents of `file`.
     pub fn at(mut self, file: &Path, text: &str, range: Range<usize>) -> Self {
         let start = range.start.min(text.len());
         let end = range.end.clamp(start, text.len());
-        self.position = Some(super::span::line_col(text, start));
-        self.file = Some(file.to_path_buf());
+        self.0.position = Some(super::span::line_col(text, start));
+        self.0.file = Some(file.to_path_buf());
         let name = file.display().to_string();
-        self.snippet = Some((NamedSource::new(name, text.to_string()), start..end));
+        self.0.snippet = Some((NamedSource::new(name, text.to_string()), start..end));
         self
     }
 
     /// Names the file without a position (e.g. a file that cannot be read).
     pub fn in_file(mut self, file: &Path) -> Self {
-        self.file = Some(file.to_path_buf());
+        self.0.file = Some(file.to_path_buf());
         self
     }
 
     /// Sets the field path.
     pub fn field(mut self, path: impl Into<String>) -> Self {
         let p = path.into();
-        self.field = (!p.is_empty()).then_some(p);
+        self.0.field = (!p.is_empty()).then_some(p);
         self
     }
 
     /// Sets the help text.
     pub fn help(mut self, help: impl Into<String>) -> Self {
-        self.help = Some(help.into());
+        self.0.help = Some(help.into());
         self
     }
 
     /// Sets the text of the label under the snippet.
     pub fn label(mut self, label: impl Into<String>) -> Self {
-        self.label = label.into();
+        self.0.label = label.into();
         self
     }
 
@@ -129,6 +133,13 @@ impl ConfigError {
             return self.summary();
         }
         out
+    }
+}
+
+impl std::ops::Deref for ConfigError {
+    type Target = ErrorDetails;
+    fn deref(&self) -> &ErrorDetails {
+        &self.0
     }
 }
 

@@ -52,8 +52,11 @@ pub struct Factory<F: Family> {
     /// Parses `params` (None: defaults) into resolved RON, or says what is wrong.
     pub resolve: fn(Option<&str>) -> Result<String, FragmentError>,
     /// Builds the plugin from resolved params.
-    pub build: fn(&str, &F::Args) -> Result<Box<F::Object>, String>,
+    pub build: BuildFn<F>,
 }
+
+/// A factory's constructor: resolved params and the family's args to a boxed plugin.
+pub type BuildFn<F> = fn(&str, &<F as Family>::Args) -> Result<Box<<F as Family>::Object>, String>;
 
 /// Where a registered kind comes from.
 #[derive(Clone, Debug, PartialEq, Eq)]

@@ -127,9 +127,9 @@ pub enum LibraryError {
         /// The file.
         path: PathBuf,
         /// What this host needs.
-        expected: Versions,
+        expected: Box<Versions>,
         /// What the plugin declares.
-        found: Versions,
+        found: Box<Versions>,
     },
     /// The plugin's register function failed or panicked.
     Register(PathBuf, String),
@@ -200,8 +200,8 @@ pub fn check_declaration(path: &Path, declaration: &PluginDeclaration) -> Result
     if found != expected {
         return Err(LibraryError::VersionMismatch {
             path: path.to_path_buf(),
-            expected,
-            found,
+            expected: Box::new(expected),
+            found: Box::new(found),
         });
     }
     Ok(())

@@ -1,6 +1,9 @@
 //! The RLS recursion shared by the estimators, on fixed-size storage so that
 //! an update never allocates.
 
+// Index loops mirror the matrix algebra of the recursion one to one.
+#![allow(clippy::needless_range_loop)]
+
 use mmt_framework::plugin::MAX_PARAMETERS;
 
 const N: usize = MAX_PARAMETERS;

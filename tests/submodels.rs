@@ -1,0 +1,336 @@
+//! Each built-in submodel's regression recovers its own parameters, and its
+//! rendering reproduces eq. 5.2-5.7 on hand-computed cases.
+
+use mmt_framework::geometry::{Cavity, Geometry, Placement, Plane};
+use mmt_framework::plugin::{
+    Estimator, EstimatorArgs, Regression, Submodel, SubmodelArgs, MAX_CHANNELS,
+};
+use mmt_framework::registry::{EstimatorFamily, Registry, SubmodelFamily};
+use mmt_framework::signals::{MasterMotion, RemoteSample, Vec2, Vec3, Wrench, G};
+use rand::{rngs::StdRng, Rng, SeedableRng};
+
+const GRIPPER: f64 = 0.7;
+
+fn registry() -> Registry {
+    mmt_all::registry().unwrap()
+}
+
+fn submodel(kind: &str, params: &str) -> Box<dyn Submodel> {
+    registry()
+        .build::<SubmodelFamily>(kind, params, &SubmodelArgs { rate_hz: 1000.0 })
+        .unwrap()
+}
+
+/// Feeds `samples` through one estimator per channel and returns each channel's θ.
+fn identify(
+    model: &dyn Submodel,
+    placement: &Placement,
+    samples: &[RemoteSample],
+) -> Vec<Vec<f64>> {
+    let reg = registry();
+    let n = model.parameters().len();
+    let channels = model.channels().len();
+    let args = EstimatorArgs {
+        parameters: n,
+        rate_hz: 1000.0,
+    };
+    let mut estimators: Vec<Box<dyn Estimator>> = (0..channels)
+        .map(|_| {
+            let mut e = reg
+                .build::<EstimatorFamily>(
+                    "rls",
+                    "(lambda: 0.999, initial_covariance: 1000.0)",
+                    &args,
+                )
+                .unwrap();
+            e.reset(model.initial_parameters());
+            e
+        })
+        .collect();
+    let mut rows = [Regression::default(); MAX_CHANNELS];
+    for s in samples {
+        model.regress(s, placement, &mut rows[..channels]);
+        for (e, r) in estimators.iter_mut().zip(&rows) {
+            e.update(&r.phi[..n], r.y);
+        }
+    }
+    estimators.iter().map(|e| e.theta().to_vec()).collect()
+}
+
+fn assert_close(theta: &[f64], truth: &[f64], tol: f64) {
+    for (t, want) in theta.iter().zip(truth) {
+        assert!(
+            (t - want).abs() < tol,
+            "estimate {theta:?}, truth {truth:?}"
+        );
+    }
+}
+
+/// A random sign with a speed well outside the dead band.
+fn speed(rng: &mut StdRng) -> f64 {
+    let s = rng.random_range(0.01..0.1);
+    if rng.random_bool(0.5) {
+        s
+    } else {
+        -s
+    }
+}
+
+#[test]
+fn inertial_regression_recovers_the_object_mass() {
+    let (m, mut rng) = (0.35, StdRng::seed_from_u64(1));
+    let samples: Vec<RemoteSample> = (0..3000)
+        .map(|k| {
+            let a = Vec3::new(
+                rng.random_range(-2.0..2.0),
+                rng.random_range(-2.0..2.0),
+                rng.random_range(-2.0..2.0),
+            );
+            // Biased sensor: object weight and inertia, gripper inertia only (B.1).
+            let f = (a - Vec3::new(0.0, 0.0, -G)) * m + a * GRIPPER;
+            RemoteSample {
+                t: k as f64 * 1e-3,
+                acceleration: a,
+                wrench: Wrench {
+                    force: f,
+                    torque: Vec3::zeros(),
+                },
+                ..Default::default()
+            }
+        })
+        .collect();
+    let model = submodel("inertial", "(gripper_mass: 0.7)");
+    for theta in identify(model.as_ref(), &Placement::FREE, &samples) {
+        assert_close(&theta, &[m], 1e-6);
+    }
+}
+
+#[test]
+fn planar_regression_recovers_mass_and_friction_on_a_tilted_plane() {
+    let (m, mu, mut rng) = (0.35, 0.23, StdRng::seed_from_u64(2));
+    let normal = Vec3::new(0.0, -0.3, 1.0).normalize();
+    let tangent = Vec3::x();
+    let plane = Plane {
+        origin: Vec3::new(0.5, 0.0, 0.04),
+        normal,
+        tangent,
+        half_extents: Vec2::new(0.4, 0.3),
+    };
+    let samples: Vec<RemoteSample> = (0..3000)
+        .map(|k| {
+            let a_s = Vec3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                0.0,
+            );
+            let v_s = Vec3::new(speed(&mut rng), speed(&mut rng), 0.0);
+            let press = rng.random_range(2.0..8.0);
+            let f_s = Vec3::new(
+                m * a_s.x + mu * press * v_s.x.signum() + GRIPPER * a_s.x,
+                m * a_s.y + mu * press * v_s.y.signum() + GRIPPER * a_s.y,
+                -press,
+            );
+            RemoteSample {
+                t: k as f64 * 1e-3,
+                velocity: plane.to_world(&v_s),
+                acceleration: plane.to_world(&a_s),
+                wrench: Wrench {
+                    force: plane.to_world(&f_s),
+                    torque: Vec3::zeros(),
+                },
+                ..Default::default()
+            }
+        })
+        .collect();
+    let model = submodel("planar_friction", "()");
+    let placement = Placement {
+        geometry: Geometry::Plane(plane),
+        anchor: plane.origin,
+    };
+    let thetas = identify(model.as_ref(), &placement, &samples);
+    assert_eq!(thetas.len(), 2);
+    for theta in thetas {
+        assert_close(&theta, &[m, mu], 1e-6);
+    }
+}
+
+#[test]
+fn cavity_regression_recovers_mass_and_friction() {
+    let (m, mu, mut rng) = (0.35, 0.28, StdRng::seed_from_u64(3));
+    let samples: Vec<RemoteSample> = (0..3000)
+        .map(|k| {
+            let az = rng.random_range(-1.0..1.0);
+            let vz = speed(&mut rng);
+            let (fx, fy) = (rng.random_range(-4.0..4.0), rng.random_range(-4.0..4.0));
+            let fz =
+                m * (az + G) + mu * vz.signum() * (fx * fx + fy * fy as f64).sqrt() + GRIPPER * az;
+            RemoteSample {
+                t: k as f64 * 1e-3,
+                velocity: Vec3::new(0.0, 0.0, vz),
+                acceleration: Vec3::new(0.0, 0.0, az),
+                wrench: Wrench {
+                    force: Vec3::new(fx, fy, fz),
+                    torque: Vec3::zeros(),
+                },
+                ..Default::default()
+            }
+        })
+        .collect();
+    let model = submodel("cavity_friction", "()");
+    let thetas = identify(model.as_ref(), &Placement::FREE, &samples);
+    assert_eq!(thetas.len(), 1);
+    assert_close(&thetas[0], &[m, mu], 1e-6);
+}
+
+fn close(a: Vec3, b: Vec3) -> bool {
+    (a - b).norm() < 1e-12
+}
+
+#[test]
+fn inertial_rendering_is_eq_4_3() {
+    let model = submodel("inertial", "()");
+    let motion = MasterMotion {
+        acceleration: Vec3::new(1.0, 0.0, 0.0),
+        ..Default::default()
+    };
+    let w = model.render(&motion, &Placement::FREE, &[0.35]);
+    assert!(
+        close(w.force, Vec3::new(0.35, 0.0, 0.35 * 9.81)),
+        "{:?}",
+        w.force
+    );
+}
+
+fn table() -> Placement {
+    let plane = Plane::horizontal(Vec3::new(0.5, 0.0, 0.04), Vec2::new(0.4, 0.3));
+    Placement {
+        geometry: Geometry::Plane(plane),
+        anchor: plane.origin,
+    }
+}
+
+#[test]
+fn planar_rendering_reproduces_eq_5_2_to_5_5() {
+    let model = submodel("planar_friction", "(stiffness: 1000.0, damping: 63.2)");
+    let (m, mu) = (0.35, 0.23);
+    let friction = mu * m * 9.81;
+    // Above the plane, inside its bounds, sliding +x and -y (eq. 5.2, 5.3, 5.5 upper case).
+    let motion = MasterMotion {
+        position: Vec3::new(0.6, 0.1, 0.05),
+        velocity: Vec3::new(0.1, -0.05, 0.0),
+        acceleration: Vec3::new(0.5, 0.0, 0.0),
+        ..Default::default()
+    };
+    let w = model.render(&motion, &table(), &[m, mu]);
+    assert!(
+        close(w.force, Vec3::new(m * 0.5 + friction, -friction, m * 9.81)),
+        "{:?}",
+        w.force
+    );
+    // Pushed 2 mm into the plane, moving down at 10 mm/s: device force
+    // K·0.002 − B·(−0.01) = 2.632 N upward (eq. 5.5), interaction −2.632 N.
+    let motion = MasterMotion {
+        position: Vec3::new(0.6, 0.1, 0.038),
+        velocity: Vec3::new(0.0, 0.0, -0.01),
+        ..Default::default()
+    };
+    let w = model.render(&motion, &table(), &[m, mu]);
+    assert!(close(w.force, Vec3::new(0.0, 0.0, -2.632)), "{:?}", w.force);
+    // Outside the bounds along x the friction along x vanishes (eq. 5.2 else-case).
+    let motion = MasterMotion {
+        position: Vec3::new(0.95, 0.1, 0.05),
+        velocity: Vec3::new(0.1, 0.1, 0.0),
+        ..Default::default()
+    };
+    let w = model.render(&motion, &table(), &[m, mu]);
+    assert!(
+        close(w.force, Vec3::new(0.0, friction, m * 9.81)),
+        "{:?}",
+        w.force
+    );
+}
+
+#[test]
+fn planar_rendering_reproduces_eq_5_4_5_6_5_7() {
+    let model = submodel(
+        "planar_friction",
+        "(rotational_stiffness: 2.0, rotational_damping: 0.1, rotational_inertia: 0.01, rotational_friction: 0.05)",
+    );
+    let motion = MasterMotion {
+        position: Vec3::new(0.6, 0.1, 0.05),
+        orientation: Vec3::new(0.1, -0.2, 0.0),
+        angular_velocity: Vec3::new(0.5, 0.0, 1.0),
+        angular_acceleration: Vec3::new(0.0, 0.0, 2.0),
+        ..Default::default()
+    };
+    let w = model.render(&motion, &table(), &[0.35, 0.23]);
+    // τx: ω ≠ 0, device K Δθ − B ω with Δθ = −0.1, interaction 2·0.1 + 0.1·0.5.
+    // τy: ω = 0, so 0 (eq. 5.6). τz = I ω̇ + e sign(ω) (eq. 5.4).
+    assert!(
+        close(w.torque, Vec3::new(0.25, 0.0, 0.01 * 2.0 + 0.05)),
+        "{:?}",
+        w.torque
+    );
+}
+
+#[test]
+fn cavity_rendering_has_walls_floor_and_wall_friction() {
+    let model = submodel("cavity_friction", "(stiffness: 1000.0, damping: 63.2)");
+    let (m, mu) = (0.35, 0.28);
+    let cavity = Cavity {
+        centre: Vec2::new(0.55, 0.2),
+        clearance: Vec2::new(0.001, 0.001),
+        top: 0.14,
+        floor: 0.11,
+    };
+    let placement = Placement {
+        geometry: Geometry::Cavity(cavity),
+        anchor: Vec3::new(0.55, 0.2, 0.14),
+    };
+    // 2 mm into the +x wall, sliding down at 5 cm/s: wall 2 N, friction μ·2 N upward.
+    let motion = MasterMotion {
+        position: Vec3::new(0.553, 0.2, 0.12),
+        velocity: Vec3::new(0.0, 0.0, -0.05),
+        ..Default::default()
+    };
+    let w = model.render(&motion, &placement, &[m, mu]);
+    assert!(
+        close(w.force, Vec3::new(2.0, 0.0, m * 9.81 - mu * 2.0)),
+        "{:?}",
+        w.force
+    );
+    // The −y wall pushes back the other way.
+    let motion = MasterMotion {
+        position: Vec3::new(0.55, 0.197, 0.12),
+        ..Default::default()
+    };
+    let w = model.render(&motion, &placement, &[m, mu]);
+    assert!(
+        close(w.force, Vec3::new(0.0, -2.0, m * 9.81)),
+        "{:?}",
+        w.force
+    );
+    // 2 mm below the floor, moving down at 1 cm/s: −(K·0.002 + B·0.01).
+    let motion = MasterMotion {
+        position: Vec3::new(0.55, 0.2, 0.108),
+        velocity: Vec3::new(0.0, 0.0, -0.01),
+        ..Default::default()
+    };
+    let w = model.render(&motion, &placement, &[m, mu]);
+    assert!(
+        close(w.force, Vec3::new(0.0, 0.0, m * 9.81 - 2.632)),
+        "{:?}",
+        w.force
+    );
+    // Above the cavity's upper limit nothing constrains: pure inertia.
+    let motion = MasterMotion {
+        position: Vec3::new(0.6, 0.2, 0.2),
+        ..Default::default()
+    };
+    let w = model.render(&motion, &placement, &[m, mu]);
+    assert!(
+        close(w.force, Vec3::new(0.0, 0.0, m * 9.81)),
+        "{:?}",
+        w.force
+    );
+}
