@@ -25,6 +25,11 @@ pub fn forgetting_factor<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Erro
     in_range(d, |v| v > 0.0 && v <= 1.0, "(0, 1]")
 }
 
+/// A fraction strictly between 0 and 1 (thresholds), (0, 1).
+pub fn fraction_open<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    in_range(d, |v| v > 0.0 && v < 1.0, "(0, 1)")
+}
+
 /// A strictly positive finite real, (0, ∞).
 pub fn positive<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
     in_range(d, |v| v > 0.0, "(0, inf)")

@@ -91,6 +91,13 @@ pub struct RunSettings {
     pub rate_hz: f64,
     /// Seed of every random process (noise, jitter, loss).
     pub seed: u64,
+    /// Window N of the REE criterion used to score convergence, samples
+    /// (§6.4.1: N = 100 at 1 kHz).
+    #[serde(deserialize_with = "check::at_least_one")]
+    pub ree_window: usize,
+    /// REE threshold of the convergence score, as a fraction (§6.4.1: 1 %).
+    #[serde(deserialize_with = "check::fraction_open")]
+    pub ree_threshold: f64,
 }
 
 impl Default for RunSettings {
@@ -98,6 +105,8 @@ impl Default for RunSettings {
         RunSettings {
             rate_hz: 1000.0,
             seed: 1,
+            ree_window: 100,
+            ree_threshold: 0.01,
         }
     }
 }
@@ -146,7 +155,7 @@ pub(crate) struct EnvironmentDoc {
 }
 
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(rename = "World", deny_unknown_fields)]
 pub(crate) struct WorldDoc {
     #[serde(default)]
     pub objects: Vec<ObjectDoc>,
@@ -155,7 +164,7 @@ pub(crate) struct WorldDoc {
 }
 
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(rename = "Object", deny_unknown_fields)]
 pub(crate) struct ObjectDoc {
     pub id: Spanned<String>,
     pub submodel: Spanned<String>,
@@ -165,7 +174,7 @@ pub(crate) struct ObjectDoc {
 }
 
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(rename = "System", deny_unknown_fields)]
 pub(crate) struct SystemDoc {
     pub submodels: Vec<SubmodelDoc>,
     pub estimator: EntryDoc,
@@ -177,7 +186,7 @@ pub(crate) struct SystemDoc {
 }
 
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(rename = "Submodel", deny_unknown_fields)]
 pub(crate) struct SubmodelDoc {
     pub id: Spanned<String>,
     pub kind: Spanned<String>,
@@ -185,14 +194,14 @@ pub(crate) struct SubmodelDoc {
 }
 
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(rename = "Plugin", deny_unknown_fields)]
 pub(crate) struct EntryDoc {
     pub kind: Spanned<String>,
     pub params: Option<RawParams>,
 }
 
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(rename = "Rig", deny_unknown_fields)]
 pub(crate) struct RigDoc {
     pub haptic: EntryDoc,
     pub robot: EntryDoc,
