@@ -123,11 +123,16 @@ impl ConfigError {
         s
     }
 
-    /// The full diagnostic with a source snippet, without colour.
+    /// The full diagnostic with a source snippet, without colour, wrapped at 100 columns.
     pub fn render(&self) -> String {
+        self.render_with_width(100)
+    }
+
+    /// Like [`ConfigError::render`], wrapped at `width` columns.
+    pub fn render_with_width(&self, width: usize) -> String {
         let mut out = String::new();
         let handler = GraphicalReportHandler::new_themed(GraphicalTheme::unicode_nocolor())
-            .with_width(100)
+            .with_width(width)
             .with_links(false);
         if handler.render_report(&mut out, self).is_err() {
             return self.summary();

@@ -1,1 +1,136 @@
+//! An example out-of-tree plugin: a viscous-friction submodel, built as a
+//! shared object and loaded from an environment file's `plugins` list.
+//!
+//! Per axis, `F = m a + b v` (linear viscous damping instead of the thesis's
+//! Coulomb friction, §4.3), θ = [m, b]. It depends only on `mmt-framework`:
+//! it registers its kind with [`mmt_framework::register_plugin!`] and exports
+//! itself with [`mmt_framework::declare_plugin!`].
 
+use mmt_framework::config::{check, ParamDoc, PluginConfig};
+use mmt_framework::geometry::Placement;
+use mmt_framework::plugin::{ParameterSpec, Regression, Submodel, SubmodelArgs};
+use mmt_framework::registry::{Configure, SubmodelFamily};
+use mmt_framework::signals::{MasterMotion, RemoteSample, Vec3, Wrench};
+use serde::{Deserialize, Serialize};
+
+/// Config of [`ViscousFriction`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ViscousFrictionConfig {
+    /// Mass rendered before any estimate, kg.
+    #[serde(deserialize_with = "check::non_negative")]
+    pub initial_mass: f64,
+    /// Damping rendered before any estimate, N·s/m.
+    #[serde(deserialize_with = "check::non_negative")]
+    pub initial_damping: f64,
+    /// Gripper mass below the F/T sensor, kg (B.1).
+    #[serde(deserialize_with = "check::non_negative")]
+    pub gripper_mass: f64,
+}
+
+impl Default for ViscousFrictionConfig {
+    fn default() -> Self {
+        ViscousFrictionConfig {
+            initial_mass: 0.5,
+            initial_damping: 1.0,
+            gripper_mass: 0.7,
+        }
+    }
+}
+
+impl PluginConfig for ViscousFrictionConfig {
+    const PARAMS: &'static [ParamDoc] = &[
+        ParamDoc {
+            name: "initial_mass",
+            unit: "kg",
+            range: "[0, inf)",
+            doc: "mass rendered before any estimate",
+        },
+        ParamDoc {
+            name: "initial_damping",
+            unit: "N s/m",
+            range: "[0, inf)",
+            doc: "damping rendered before any estimate",
+        },
+        ParamDoc {
+            name: "gripper_mass",
+            unit: "kg",
+            range: "[0, inf)",
+            doc: "gripper mass below the F/T sensor (B.1)",
+        },
+    ];
+}
+
+/// Viscous friction in the horizontal plane: `F = m a + b v` along x and y.
+#[derive(Clone, Debug)]
+pub struct ViscousFriction {
+    gripper_mass: f64,
+    theta0: [f64; 2],
+}
+
+impl Configure<SubmodelFamily> for ViscousFriction {
+    type Config = ViscousFrictionConfig;
+    fn configure(c: ViscousFrictionConfig, _: &SubmodelArgs) -> Result<Self, String> {
+        Ok(ViscousFriction {
+            gripper_mass: c.gripper_mass,
+            theta0: [c.initial_mass, c.initial_damping],
+        })
+    }
+}
+
+const PARAMETERS: [ParameterSpec; 2] = [
+    ParameterSpec {
+        name: "m",
+        unit: "kg",
+        doc: "object mass",
+    },
+    ParameterSpec {
+        name: "b",
+        unit: "N s/m",
+        doc: "viscous damping",
+    },
+];
+
+impl Submodel for ViscousFriction {
+    fn parameters(&self) -> &[ParameterSpec] {
+        &PARAMETERS
+    }
+    fn channels(&self) -> &[&'static str] {
+        &["x", "y"]
+    }
+    fn initial_parameters(&self) -> &[f64] {
+        &self.theta0
+    }
+    fn regress(&self, s: &RemoteSample, _: &Placement, rows: &mut [Regression]) {
+        for (axis, row) in rows.iter_mut().enumerate().take(2) {
+            row.phi[0] = s.acceleration[axis];
+            row.phi[1] = s.velocity[axis];
+            row.y = s.wrench.force[axis] - self.gripper_mass * s.acceleration[axis];
+        }
+    }
+    fn render(&self, motion: &MasterMotion, _: &Placement, theta: &[f64]) -> Wrench {
+        let (m, b) = (theta[0], theta[1]);
+        let f = motion.acceleration * m + motion.velocity * b;
+        Wrench {
+            force: Vec3::new(f.x, f.y, 0.0),
+            torque: Vec3::zeros(),
+        }
+    }
+}
+
+mmt_framework::register_plugin!(
+    SubmodelFamily,
+    "viscous_friction",
+    ViscousFriction,
+    "example shared-object plugin: viscous friction F = m a + b v in x and y"
+);
+
+#[cfg(not(feature = "abi-mismatch"))]
+mmt_framework::declare_plugin!();
+
+// A deliberately wrong declaration, for the host's refusal test.
+#[cfg(feature = "abi-mismatch")]
+mmt_framework::declare_plugin!(@versions
+    mmt_framework::registry::PLUGIN_ABI_VERSION + 100,
+    mmt_framework::RUSTC_VERSION,
+    "0.0.0-mismatch");
