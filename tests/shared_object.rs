@@ -5,7 +5,7 @@
 
 use mmt_framework::config;
 use mmt_framework::geometry::Placement;
-use mmt_framework::plugin::{Estimator, EstimatorArgs, Regression, SubmodelArgs};
+use mmt_framework::plugin::{EstimatorArgs, Regression, SubmodelArgs};
 use mmt_framework::registry::{EstimatorFamily, SubmodelFamily};
 use mmt_framework::signals::{MasterMotion, RemoteSample, Vec3, Wrench};
 use std::path::{Path, PathBuf};
