@@ -162,8 +162,7 @@ fn cavity_regression_recovers_mass_and_friction() {
             let az = rng.random_range(-1.0..1.0);
             let vz = speed(&mut rng);
             let (fx, fy) = (rng.random_range(-4.0..4.0), rng.random_range(-4.0..4.0));
-            let fz =
-                m * (az + G) + mu * vz.signum() * (fx * fx + fy * fy as f64).sqrt() + GRIPPER * az;
+            let fz = m * (az + G) + mu * vz.signum() * (fx * fx + fy * fy).sqrt() + GRIPPER * az;
             RemoteSample {
                 t: k as f64 * 1e-3,
                 velocity: Vec3::new(0.0, 0.0, vz),
