@@ -161,7 +161,7 @@ fn cavity_regression_recovers_mass_and_friction() {
         .map(|k| {
             let az = rng.random_range(-1.0..1.0);
             let vz = speed(&mut rng);
-            let (fx, fy) = (rng.random_range(-4.0..4.0), rng.random_range(-4.0..4.0));
+            let (fx, fy): (f64, f64) = (rng.random_range(-4.0..4.0), rng.random_range(-4.0..4.0));
             let fz = m * (az + G) + mu * vz.signum() * (fx * fx + fy * fy).sqrt() + GRIPPER * az;
             RemoteSample {
                 t: k as f64 * 1e-3,
