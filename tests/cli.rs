@@ -1,0 +1,69 @@
+//! The `mmt` binary: `plugins` and `check`, their output and exit codes.
+
+use std::process::{Command, Output};
+
+fn mmt(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_mmt"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(args)
+        .output()
+        .expect("mmt runs")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8(o.stdout.clone()).unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8(o.stderr.clone()).unwrap()
+}
+
+/// Catches a built-in kind silently dropped by the linker, or a changed
+/// parameter, unit or default.
+#[test]
+fn plugins_lists_every_builtin_kind_with_parameters_and_defaults() {
+    let out = mmt(&["plugins"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    insta::assert_snapshot!(stdout(&out));
+}
+
+#[test]
+fn check_prints_the_resolved_thesis_environment() {
+    let out = mmt(&["check", "environments/thesis/reactive.ron"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = stdout(&out);
+    for kind in ["inertial", "planar_friction", "cavity_friction", "rls"] {
+        assert!(
+            text.contains(&format!("kind: \"{kind}\"")),
+            "{kind} missing"
+        );
+    }
+    insta::assert_snapshot!(text);
+}
+
+#[test]
+fn invalid_input_exits_2_with_a_located_diagnostic() {
+    let out = mmt(&["check", "tests/malformed/lambda_above_one.ron"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = stderr(&out);
+    assert!(
+        err.contains("tests/malformed/lambda_above_one.ron:5:51"),
+        "{err}"
+    );
+    assert!(err.contains("system.estimator.params.lambda"), "{err}");
+
+    let out = mmt(&["check", "environments/no_such_file.ron"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        stderr(&out).contains("cannot read environment file"),
+        "{}",
+        stderr(&out)
+    );
+}
+
+#[test]
+fn usage_errors_are_reported_by_clap() {
+    let out = mmt(&["frobnicate"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("unrecognized subcommand"));
+}
