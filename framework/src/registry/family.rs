@@ -190,7 +190,7 @@ families! {
 /// `$ty` implements the family's trait and [`Configure`]; the macro submits a
 /// [`Factory`] to the family's inventory:
 ///
-/// ```ignore
+/// ```text
 /// mmt_framework::register_plugin!(SubmodelFamily, "inertial", Inertial,
 ///     "free-space inertia F = m (a - g), §4.4");
 /// ```

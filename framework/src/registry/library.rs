@@ -262,7 +262,7 @@ impl Registry {
 
 /// Exports this crate's plugins from a `cdylib`: call once at the crate root.
 ///
-/// ```ignore
+/// ```text
 /// mmt_framework::declare_plugin!();
 /// ```
 #[macro_export]

@@ -1,0 +1,137 @@
+//! The per-tick pieces built so far (submodel regression and rendering,
+//! estimator update, REE window, acceleration estimate) allocate nothing
+//! once configured. A counting global allocator proves it.
+
+use mmt_framework::estimation::AccelerationEstimator;
+use mmt_framework::geometry::{Geometry, Placement, Plane};
+use mmt_framework::metrics::ReeWindow;
+use mmt_framework::plugin::{
+    Estimator, EstimatorArgs, Regression, Submodel, SubmodelArgs, MAX_CHANNELS,
+};
+use mmt_framework::registry::{EstimatorFamily, SubmodelFamily};
+use mmt_framework::signals::{MasterMotion, RemoteSample, Vec2, Vec3, Wrench};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+thread_local! {
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+}
+
+fn counting() -> bool {
+    COUNTING.try_with(|c| c.get()).unwrap_or(false)
+}
+
+// SAFETY: delegates to the system allocator; only counts.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        if counting() {
+            ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        }
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        if counting() {
+            ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        }
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Counts the allocations `f` makes on this thread.
+fn allocations_in(f: impl FnOnce()) -> usize {
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    COUNTING.with(|c| c.set(true));
+    f();
+    COUNTING.with(|c| c.set(false));
+    ALLOCATIONS.load(Ordering::SeqCst) - before
+}
+
+#[test]
+fn the_counter_sees_an_allocation() {
+    let n = allocations_in(|| {
+        std::hint::black_box(vec![1u8; 64]);
+    });
+    assert!(n >= 1);
+}
+
+#[test]
+fn configured_tick_pieces_do_not_allocate() {
+    let registry = mmt_all::registry().unwrap();
+    let sub_args = SubmodelArgs { rate_hz: 1000.0 };
+    let plane = Plane::horizontal(Vec3::new(0.5, 0.0, 0.04), Vec2::new(0.4, 0.3));
+    let placement = Placement {
+        geometry: Geometry::Plane(plane),
+        anchor: plane.origin,
+    };
+    let mut pieces: Vec<(Box<dyn Submodel>, Vec<Box<dyn Estimator>>)> = Vec::new();
+    for kind in ["inertial", "planar_friction", "cavity_friction"] {
+        let model = registry
+            .build::<SubmodelFamily>(kind, "()", &sub_args)
+            .unwrap();
+        let args = EstimatorArgs {
+            parameters: model.parameters().len(),
+            rate_hz: 1000.0,
+        };
+        let estimators = (0..model.channels().len())
+            .flat_map(|_| {
+                ["rls", "rls_bounded"]
+                    .map(|e| registry.build::<EstimatorFamily>(e, "()", &args).unwrap())
+            })
+            .collect();
+        pieces.push((model, estimators));
+    }
+    let mut ree = ReeWindow::new(100);
+    let mut accel = AccelerationEstimator::new(1.0, 1e-3);
+    let mut rows = [Regression::default(); MAX_CHANNELS];
+    let mut sink = 0.0;
+
+    let n = allocations_in(|| {
+        for k in 0..2000 {
+            let t = k as f64 * 1e-3;
+            let v = Vec3::new(0.1 * (3.0 * t).sin(), 0.05, -0.02);
+            let a = accel.update(&v);
+            let sample = RemoteSample {
+                t,
+                position: Vec3::new(0.5, 0.0, 0.04),
+                velocity: v,
+                acceleration: a,
+                wrench: Wrench {
+                    force: Vec3::new(1.0, 0.5, -3.0),
+                    torque: Vec3::zeros(),
+                },
+            };
+            let motion = MasterMotion {
+                position: sample.position,
+                velocity: v,
+                acceleration: a,
+                ..Default::default()
+            };
+            for (model, estimators) in pieces.iter_mut() {
+                let channels = model.channels().len();
+                let n = model.parameters().len();
+                model.regress(&sample, &placement, &mut rows[..channels]);
+                for (i, e) in estimators.iter_mut().enumerate() {
+                    let r = &rows[i / 2];
+                    if let Some(ree_value) = ree.push(e.update(&r.phi[..n], r.y)) {
+                        sink += ree_value;
+                    }
+                }
+                let theta = estimators[0].theta();
+                sink += model.render(&motion, &placement, theta).force.norm();
+            }
+        }
+    });
+    std::hint::black_box(sink);
+    assert_eq!(n, 0, "the tick path allocated {n} times");
+}
