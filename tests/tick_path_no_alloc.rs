@@ -65,6 +65,9 @@ fn the_counter_sees_an_allocation() {
     assert!(n >= 1);
 }
 
+/// A submodel and one estimator per channel and estimator kind.
+type SubmodelWithEstimators = (Box<dyn Submodel>, Vec<Box<dyn Estimator>>);
+
 #[test]
 fn configured_tick_pieces_do_not_allocate() {
     let registry = mmt_all::registry().unwrap();
@@ -74,7 +77,7 @@ fn configured_tick_pieces_do_not_allocate() {
         geometry: Geometry::Plane(plane),
         anchor: plane.origin,
     };
-    let mut pieces: Vec<(Box<dyn Submodel>, Vec<Box<dyn Estimator>>)> = Vec::new();
+    let mut pieces: Vec<SubmodelWithEstimators> = Vec::new();
     for kind in ["inertial", "planar_friction", "cavity_friction"] {
         let model = registry
             .build::<SubmodelFamily>(kind, "()", &sub_args)
