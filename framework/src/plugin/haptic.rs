@@ -8,8 +8,44 @@ use crate::signals::{Vec3, Wrench};
 pub struct DeviceLimits {
     /// Largest force magnitude, N (12 N for the omega.6).
     pub max_force: f64,
+    /// Largest torque magnitude, N·m (0 for the omega.6: no torque feedback).
+    pub max_torque: f64,
     /// Radius of the translational workspace, m (0.075 m for the omega.6).
     pub workspace_radius: f64,
+}
+
+impl DeviceLimits {
+    /// The Force Dimension omega.6: 12 N, no torque feedback, 75 mm workspace radius.
+    pub const OMEGA6: DeviceLimits = DeviceLimits {
+        max_force: 12.0,
+        max_torque: 0.0,
+        workspace_radius: 0.075,
+    };
+
+    /// The wrench that may be sent to the device for a requested one: a
+    /// non-finite request becomes zero (it never reaches the hand), and a
+    /// force or torque above its limit is scaled down along its direction.
+    pub fn clamp(&self, requested: &Wrench) -> Wrench {
+        if !requested.is_finite() {
+            return Wrench::ZERO;
+        }
+        let limit = |v: Vec3, max: f64| {
+            let n = v.norm();
+            if n > max {
+                if max > 0.0 {
+                    v * (max / n)
+                } else {
+                    Vec3::zeros()
+                }
+            } else {
+                v
+            }
+        };
+        Wrench {
+            force: limit(requested.force, self.max_force),
+            torque: limit(requested.torque, self.max_torque),
+        }
+    }
 }
 
 /// The master's state after one exchange, device frame aligned with world.
@@ -33,4 +69,37 @@ pub trait HapticDriver: Send {
     fn limits(&self) -> DeviceLimits;
     /// Applies `device_force` (already clamped and finite) and reads the state.
     fn exchange(&mut self, device_force: &Wrench) -> Result<MasterState, Fault>;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn forces_are_clamped_along_their_direction_and_nan_becomes_zero() {
+        let l = DeviceLimits::OMEGA6;
+        let w = Wrench {
+            force: Vec3::new(0.0, 16.0, -12.0),
+            torque: Vec3::new(0.1, 0.0, 0.0),
+        };
+        let c = l.clamp(&w);
+        assert!((c.force.norm() - 12.0).abs() < 1e-12);
+        assert!((c.force - Vec3::new(0.0, 9.6, -7.2)).norm() < 1e-12);
+        assert_eq!(c.torque, Vec3::zeros());
+        let small = Wrench {
+            force: Vec3::new(1.0, 2.0, 3.0),
+            torque: Vec3::zeros(),
+        };
+        assert_eq!(l.clamp(&small), small);
+        let bad = Wrench {
+            force: Vec3::new(f64::NAN, 0.0, 0.0),
+            torque: Vec3::zeros(),
+        };
+        assert_eq!(l.clamp(&bad), Wrench::ZERO);
+        let inf = Wrench {
+            force: Vec3::new(0.0, f64::INFINITY, 0.0),
+            torque: Vec3::zeros(),
+        };
+        assert_eq!(l.clamp(&inf), Wrench::ZERO);
+    }
 }
