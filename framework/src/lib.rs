@@ -19,6 +19,7 @@ pub mod metrics;
 pub mod plugin;
 pub mod registry;
 pub mod signals;
+pub mod teleop;
 
 /// The framework's version; a shared-object plugin must have been built against
 /// exactly this version.

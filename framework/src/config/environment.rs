@@ -2,6 +2,7 @@
 //! with defaults filled in. It prints back as RON that loads to the same value.
 
 use super::check;
+use super::scenario::Scenario;
 use super::span::{RawParams, Spanned};
 use super::world::{Friction, Grasped, Shape, World};
 use serde::{Deserialize, Serialize, Serializer};
@@ -21,6 +22,8 @@ pub struct Environment {
     pub rig: Option<Rig>,
     /// The link between the sites; `None` until given.
     pub link: Option<PluginEntry>,
+    /// What a scripted operator does; `None` for a human at the master.
+    pub scenario: Option<Scenario>,
     /// Run settings.
     pub run: RunSettings,
 }
@@ -151,6 +154,7 @@ pub(crate) struct EnvironmentDoc {
     pub system: Option<SystemDoc>,
     pub rig: Option<RigDoc>,
     pub link: Option<EntryDoc>,
+    pub scenario: Option<Scenario>,
     pub run: Option<RunSettings>,
 }
 
@@ -161,6 +165,12 @@ pub(crate) struct WorldDoc {
     pub objects: Vec<ObjectDoc>,
     #[serde(default)]
     pub grasped: Grasped,
+    #[serde(default = "default_reach", deserialize_with = "check::positive")]
+    pub robot_reach: f64,
+}
+
+fn default_reach() -> f64 {
+    super::world::FRANKA_REACH
 }
 
 #[derive(Deserialize)]

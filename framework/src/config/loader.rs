@@ -8,7 +8,7 @@ use super::environment::*;
 use super::span::{
     clean_path, take_inner_error, FileId, Location, RawParams, SourceGuard, Spanned,
 };
-use super::world::{World, WorldObject};
+use super::world::{Shape, World, WorldObject};
 use crate::registry::{
     DetectorFamily, EstimatorFamily, Family, HapticFamily, LinkFamily, PolicyFamily, Registry,
     RobotFamily, SubmodelFamily,
@@ -59,6 +59,7 @@ struct Merged {
     system: Option<SystemDoc>,
     rig: Option<RigDoc>,
     link: Option<EntryDoc>,
+    scenario: Option<super::scenario::Scenario>,
     run: Option<RunSettings>,
 }
 
@@ -69,6 +70,7 @@ impl Merged {
         self.system = other.system.or(self.system.take());
         self.rig = other.rig.or(self.rig.take());
         self.link = other.link.or(self.link.take());
+        self.scenario = other.scenario.or(self.scenario.take());
         self.run = other.run.or(self.run.take());
     }
 }
@@ -158,6 +160,7 @@ impl Loader {
             system: doc.system,
             rig: doc.rig,
             link: doc.link,
+            scenario: doc.scenario,
             run: doc.run,
         });
         Ok(merged)
@@ -314,6 +317,35 @@ impl Loader {
                     .field(format!("{field}.submodel"))
                     .help(format!("declared submodel ids: {}{}", ids.join(", "), suggestion(&o.submodel.value, &ids))));
             }
+            if let Shape::CavityBlock { size, pocket, .. } = o.shape {
+                if pocket[0] >= size[0] || pocket[1] >= size[1] || pocket[2] >= size[2] {
+                    return Err(self
+                        .error_at(&o.id.location, format!(
+                            "the pocket of `{}` ({} x {} x {} m) does not fit in its block ({} x {} x {} m)",
+                            o.id.value, pocket[0], pocket[1], pocket[2], size[0], size[1], size[2]
+                        ))
+                        .field(format!("{field}.shape.CavityBlock.pocket"))
+                        .help("a pocket must be smaller than its block along x and y, and shallower than its height"));
+                }
+            }
+            if let Some((j, other)) = world_doc.objects[..i]
+                .iter()
+                .enumerate()
+                .find(|(_, p)| p.shape.overlaps(&o.shape))
+            {
+                return Err(self
+                    .error_at(
+                        &o.id.location,
+                        format!(
+                            "object `{}` overlaps object `{}`",
+                            o.id.value, other.id.value
+                        ),
+                    )
+                    .field(format!("{field}.shape"))
+                    .help(format!(
+                        "fixed objects may touch but not share volume; see world.objects[{j}]"
+                    )));
+            }
             objects.push(WorldObject {
                 id: o.id.value.clone(),
                 submodel: o.submodel.value.clone(),
@@ -322,11 +354,15 @@ impl Loader {
             });
         }
 
+        if let Some(scenario) = &merged.scenario {
+            self.check_reach(scenario, world_doc.robot_reach)?;
+        }
         Ok(Environment {
             plugins,
             world: World {
                 objects,
                 grasped: world_doc.grasped,
+                robot_reach: world_doc.robot_reach,
             },
             system: System {
                 submodels,
@@ -337,8 +373,37 @@ impl Loader {
             },
             rig,
             link,
+            scenario: merged.scenario,
             run: merged.run.unwrap_or_default(),
         })
+    }
+
+    fn check_reach(
+        &self,
+        scenario: &super::scenario::Scenario,
+        reach: f64,
+    ) -> Result<(), ConfigError> {
+        use super::scenario::Action;
+        let out = |p: &Spanned<[f64; 3]>, field: String| {
+            let d = p.value.iter().map(|c| c * c).sum::<f64>().sqrt();
+            (d > reach).then(|| {
+                self.error_at(&p.location, format!("({}, {}, {}) is {d:.3} m from the robot base, beyond its reach of {reach} m", p.value[0], p.value[1], p.value[2]))
+                    .field(field)
+                    .label("out of reach")
+                    .help("targets are the object centre in the world frame, whose origin is the robot base; see world.robot_reach")
+            })
+        };
+        if let Some(e) = out(&scenario.start, "scenario.start".into()) {
+            return Err(e);
+        }
+        for (i, step) in scenario.steps.iter().enumerate() {
+            if let Action::MoveTo { target, .. } = step {
+                if let Some(e) = out(target, format!("scenario.steps[{i}].MoveTo.target")) {
+                    return Err(e);
+                }
+            }
+        }
+        Ok(())
     }
 
     fn entry<F: Family>(

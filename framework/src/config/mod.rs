@@ -10,6 +10,7 @@ pub mod diagnostic;
 pub mod environment;
 pub mod loader;
 pub mod params;
+pub mod scenario;
 pub mod span;
 pub mod world;
 
@@ -17,6 +18,8 @@ pub use diagnostic::ConfigError;
 pub use environment::{Environment, Gating, PluginEntry, Rig, RunSettings, SubmodelEntry, System};
 pub use loader::{load, load_str};
 pub use params::{ParamDoc, PluginConfig};
+pub use scenario::Scenario;
+pub use world::World;
 
 /// The RON options every environment file is read with: `Some` may be left
 /// out (`policy: (kind: "x")` instead of `policy: Some((kind: "x"))`).

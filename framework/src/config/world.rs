@@ -16,7 +16,13 @@ pub struct World {
     pub objects: Vec<WorldObject>,
     /// The object held by the gripper.
     pub grasped: Grasped,
+    /// Radius around the world origin (the robot base) that the slave can
+    /// reach with the object's centre, m (about 0.855 m for a Franka).
+    pub robot_reach: f64,
 }
+
+/// The Franka Emika Panda's maximum reach, m.
+pub const FRANKA_REACH: f64 = 0.855;
 
 /// A fixed object of the world.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -108,6 +114,34 @@ impl Default for Grasped {
 }
 
 impl Shape {
+    /// Axis-aligned bounds `(min, max)`, world frame, m.
+    pub fn bounds(&self) -> ([f64; 3], [f64; 3]) {
+        match *self {
+            Shape::Surface {
+                top_centre: [x, y, z],
+                size,
+                thickness,
+            } => (
+                [x - size[0] / 2.0, y - size[1] / 2.0, z - thickness],
+                [x + size[0] / 2.0, y + size[1] / 2.0, z],
+            ),
+            Shape::CavityBlock {
+                base_centre: [x, y, z],
+                size,
+                ..
+            } => (
+                [x - size[0] / 2.0, y - size[1] / 2.0, z],
+                [x + size[0] / 2.0, y + size[1] / 2.0, z + size[2]],
+            ),
+        }
+    }
+
+    /// True when two shapes share volume (touching faces do not count).
+    pub fn overlaps(&self, other: &Shape) -> bool {
+        let ((a0, a1), (b0, b1)) = (self.bounds(), other.bounds());
+        (0..3).all(|i| a0[i].max(b0[i]) < a1[i].min(b1[i]) - 1e-9)
+    }
+
     /// The constraint geometry for the grasped object's centre.
     pub fn geometry(&self, grasped: &Grasped) -> Geometry {
         let half = grasped.size / 2.0;

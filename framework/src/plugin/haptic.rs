@@ -3,6 +3,19 @@
 use super::Fault;
 use crate::signals::{Vec3, Wrench};
 
+/// What a haptic driver is built with besides its config.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HapticArgs {
+    /// Tick rate, Hz.
+    pub rate_hz: f64,
+    /// Seed of the driver's random processes.
+    pub seed: u64,
+    /// The world section (a scripted operator sees the scene).
+    pub world: crate::config::World,
+    /// The scripted operator's task, if any.
+    pub scenario: Option<crate::config::Scenario>,
+}
+
 /// What the device can do; forces beyond `max_force` are never sent.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DeviceLimits {

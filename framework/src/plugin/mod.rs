@@ -15,10 +15,10 @@ pub mod submodel;
 
 pub use detector::{Detection, Detector, DetectorInput, MapObject, Site, Transition};
 pub use estimator::{Estimator, EstimatorArgs};
-pub use haptic::{DeviceLimits, HapticDriver, MasterState};
+pub use haptic::{DeviceLimits, HapticArgs, HapticDriver, MasterState};
 pub use link::{CommandMsg, Link, ReportMsg};
 pub use policy::{EstimateReport, PolicyInput, Selection, SwitchMode, SwitchingPolicy};
-pub use robot::{GroundTruth, RobotCommand, RobotDriver, RobotState, TrueZone};
+pub use robot::{GroundTruth, RobotArgs, RobotCommand, RobotDriver, RobotState, TrueZone};
 pub use submodel::{
     ParameterSpec, Regression, Submodel, SubmodelArgs, MAX_CHANNELS, MAX_PARAMETERS,
 };

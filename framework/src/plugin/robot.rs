@@ -4,6 +4,17 @@
 use super::{Fault, ObjectId};
 use crate::signals::{Vec3, Wrench};
 
+/// What a robot driver is built with besides its config.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RobotArgs {
+    /// Tick rate, Hz.
+    pub rate_hz: f64,
+    /// Seed of the driver's random processes (sensor noise).
+    pub seed: u64,
+    /// The world section (a simulator builds its scene from it).
+    pub world: crate::config::World,
+}
+
 /// The command the remote site sends the robot each tick.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct RobotCommand {

@@ -9,8 +9,8 @@ use super::Registry;
 use crate::config::params::ParamDoc;
 use crate::config::span::FragmentError;
 use crate::plugin::{
-    Detector, Estimator, EstimatorArgs, HapticDriver, Link, RobotDriver, Submodel, SubmodelArgs,
-    SwitchingPolicy,
+    Detector, Estimator, EstimatorArgs, HapticArgs, HapticDriver, Link, RobotArgs, RobotDriver,
+    Submodel, SubmodelArgs, SwitchingPolicy,
 };
 
 /// What every plugin of a family is built with besides its config, when the
@@ -178,9 +178,9 @@ families! {
     /// Switching policies (§5.2.4, §5.3.5).
     PolicyFamily, dyn SwitchingPolicy, BuildArgs, "policy", policies, Policy;
     /// Haptic master drivers.
-    HapticFamily, dyn HapticDriver, BuildArgs, "haptic driver", haptics, Haptic;
+    HapticFamily, dyn HapticDriver, HapticArgs, "haptic driver", haptics, Haptic;
     /// Robot drivers.
-    RobotFamily, dyn RobotDriver, BuildArgs, "robot driver", robots, Robot;
+    RobotFamily, dyn RobotDriver, RobotArgs, "robot driver", robots, Robot;
     /// Links between the sites.
     LinkFamily, dyn Link, BuildArgs, "link", links, Link;
 }
