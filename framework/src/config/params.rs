@@ -59,19 +59,77 @@ pub fn to_ron<T: Serialize>(value: &T) -> String {
 
 /// The default value of each parameter, as RON text, for documentation.
 pub fn default_values<C: PluginConfig>() -> Vec<(&'static str, String)> {
-    let value: Option<ron::Value> =
-        ron::from_str(&ron::to_string(&C::default()).unwrap_or_default()).ok();
+    let text = ron::to_string(&C::default()).unwrap_or_default();
+    let fields = top_level_fields(&text);
     C::PARAMS
         .iter()
         .map(|p| {
-            let v = match &value {
-                Some(ron::Value::Map(map)) => map
-                    .get(&ron::Value::String(p.name.to_string()))
-                    .map(|v| ron::to_string(v).unwrap_or_default())
-                    .unwrap_or_else(|| "-".into()),
-                _ => "-".into(),
-            };
+            let v = fields
+                .iter()
+                .find(|(name, _)| name == p.name)
+                .map_or_else(|| "-".to_string(), |(_, v)| v.clone());
             (p.name, v)
         })
         .collect()
+}
+
+/// Splits compact RON `(a:1,b:(2,3))` into its top-level `(name, value)` pairs.
+fn top_level_fields(text: &str) -> Vec<(String, String)> {
+    let inner = text
+        .trim()
+        .strip_prefix('(')
+        .and_then(|t| t.strip_suffix(')'))
+        .unwrap_or("");
+    let (mut depth, mut in_string, mut escaped) = (0i32, false, false);
+    let mut parts = Vec::new();
+    let mut start = 0;
+    for (i, c) in inner.char_indices() {
+        if in_string {
+            match c {
+                _ if escaped => escaped = false,
+                '\\' => escaped = true,
+                '"' => in_string = false,
+                _ => {}
+            }
+            continue;
+        }
+        match c {
+            '"' => in_string = true,
+            '(' | '[' | '{' => depth += 1,
+            ')' | ']' | '}' => depth -= 1,
+            ',' if depth == 0 => {
+                parts.push(&inner[start..i]);
+                start = i + 1;
+            }
+            _ => {}
+        }
+    }
+    parts.push(&inner[start..]);
+    parts
+        .into_iter()
+        .filter_map(|p| {
+            let (name, value) = p.split_once(':')?;
+            Some((name.trim().to_string(), value.trim().to_string()))
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::top_level_fields;
+
+    #[test]
+    fn fields_split_at_the_top_level_only() {
+        let f = top_level_fields(r#"(a:1.0,b:(2,3),c:"x,(y",d:[1,2])"#);
+        let want = [
+            ("a", "1.0"),
+            ("b", "(2,3)"),
+            ("c", "\"x,(y\""),
+            ("d", "[1,2]"),
+        ];
+        assert_eq!(f.len(), 4);
+        for ((n, v), (wn, wv)) in f.iter().zip(want) {
+            assert_eq!((n.as_str(), v.as_str()), (wn, wv));
+        }
+    }
 }

@@ -13,6 +13,8 @@ pub struct RobotArgs {
     pub seed: u64,
     /// The world section (a simulator builds its scene from it).
     pub world: crate::config::World,
+    /// Object centre at start (from the scenario), if the run sets one, m.
+    pub start: Option<crate::signals::Vec3>,
 }
 
 /// The command the remote site sends the robot each tick.

@@ -11,6 +11,7 @@ use mmt_framework::registry::{DuplicateKind, Registry};
 pub fn link() {
     mmt_submodels::link();
     mmt_estimators::link();
+    mmt_sim::link();
 }
 
 /// A registry with every built-in kind.

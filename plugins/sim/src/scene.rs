@@ -1,0 +1,209 @@
+//! The remote world in rapier3d-f64: fixed objects built from the `world`
+//! section, and the grasped body (object plus gripper, rotations locked as the
+//! thesis holds the orientation fixed, §6.1) pushed by the robot's flange.
+
+use crate::convert::{from_rapier, to_rapier};
+use crate::friction::StribeckHooks;
+use mmt_framework::config::world::{Shape, World};
+use mmt_framework::geometry::Geometry;
+use mmt_framework::plugin::{ObjectId, TrueZone};
+use mmt_framework::signals::{Vec3, GRAVITY};
+use rapier3d_f64::prelude::*;
+
+/// Lateral slack when deciding that the object is inside a cavity's column, m.
+const CAVITY_SLACK: f64 = 0.002;
+
+/// The simulated remote world.
+pub struct Scene {
+    world: PhysicsWorld,
+    hooks: StribeckHooks,
+    tool: RigidBodyHandle,
+    tool_collider: ColliderHandle,
+    /// The world object each fixed collider belongs to.
+    owners: Vec<(ColliderHandle, ObjectId)>,
+    /// Constraint geometry of each world object for the object's centre.
+    geometry: Vec<Geometry>,
+    dt: f64,
+}
+
+/// Builds a cuboid collider from its centre and full size.
+fn cuboid(centre: [f64; 3], size: [f64; 3]) -> ColliderBuilder {
+    ColliderBuilder::cuboid(size[0] / 2.0, size[1] / 2.0, size[2] / 2.0)
+        .translation(Vector::new(centre[0], centre[1], centre[2]))
+}
+
+impl Scene {
+    /// The scene of `world` with the grasped object's centre at `start`,
+    /// stepped at `rate_hz`.
+    pub fn new(world: &World, start: Vec3, rate_hz: f64, stribeck_velocity: f64) -> Self {
+        let mut pw = PhysicsWorld::new();
+        pw.gravity = to_rapier(&GRAVITY);
+        pw.integration_parameters.dt = 1.0 / rate_hz;
+        let g = &world.grasped;
+        let h = g.size / 2.0;
+        let (tool, tool_collider) = pw.insert(
+            RigidBodyBuilder::dynamic()
+                .translation(to_rapier(&start))
+                .lock_rotations()
+                .additional_mass(g.gripper_mass)
+                .can_sleep(false),
+            ColliderBuilder::cuboid(h, h, h).mass(g.mass).friction(0.0),
+        );
+        let mut owners = Vec::new();
+        let mut laws = Vec::new();
+        let mut geometry = Vec::new();
+        for (i, object) in world.objects.iter().enumerate() {
+            let parts: Vec<ColliderBuilder> = match object.shape {
+                Shape::Surface {
+                    top_centre: [x, y, z],
+                    size,
+                    thickness,
+                } => {
+                    vec![cuboid(
+                        [x, y, z - thickness / 2.0],
+                        [size[0], size[1], thickness],
+                    )]
+                }
+                Shape::CavityBlock {
+                    base_centre: [x, y, z],
+                    size,
+                    pocket,
+                } => {
+                    let floor = size[2] - pocket[2];
+                    let wx = (size[0] - pocket[0]) / 2.0;
+                    let wy = (size[1] - pocket[1]) / 2.0;
+                    let zw = z + floor + pocket[2] / 2.0;
+                    vec![
+                        cuboid([x, y, z + floor / 2.0], [size[0], size[1], floor]),
+                        cuboid(
+                            [x + (pocket[0] + wx) / 2.0, y, zw],
+                            [wx, size[1], pocket[2]],
+                        ),
+                        cuboid(
+                            [x - (pocket[0] + wx) / 2.0, y, zw],
+                            [wx, size[1], pocket[2]],
+                        ),
+                        cuboid(
+                            [x, y + (pocket[1] + wy) / 2.0, zw],
+                            [pocket[0], wy, pocket[2]],
+                        ),
+                        cuboid(
+                            [x, y - (pocket[1] + wy) / 2.0, zw],
+                            [pocket[0], wy, pocket[2]],
+                        ),
+                    ]
+                }
+            };
+            for part in parts {
+                let handle = pw.insert_collider(
+                    part.friction(object.friction.mu_k)
+                        .active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS),
+                    None,
+                );
+                owners.push((handle, i as ObjectId));
+                laws.push((handle, object.friction));
+            }
+            geometry.push(object.shape.geometry(g));
+        }
+        Scene {
+            world: pw,
+            hooks: StribeckHooks {
+                laws,
+                tool,
+                stribeck_velocity,
+            },
+            tool,
+            tool_collider,
+            owners,
+            geometry,
+            dt: 1.0 / rate_hz,
+        }
+    }
+
+    /// One physics step with `force` (world frame, N) applied by the flange
+    /// to the grasped body; gravity acts on its own.
+    pub fn step(&mut self, force: &Vec3) {
+        if let Some(body) = self.world.bodies.get_mut(self.tool) {
+            body.reset_forces(true);
+            body.add_force(to_rapier(force), true);
+        }
+        self.world.step_with_events(&self.hooks, &());
+    }
+
+    /// Position of the grasped object's centre, m.
+    pub fn position(&self) -> Vec3 {
+        from_rapier(self.world.bodies[self.tool].translation())
+    }
+
+    /// Velocity of the grasped object, m/s.
+    pub fn velocity(&self) -> Vec3 {
+        from_rapier(self.world.bodies[self.tool].linvel())
+    }
+
+    /// Step length, s.
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    fn owner(&self, c: ColliderHandle) -> Option<ObjectId> {
+        self.owners.iter().find(|(h, _)| *h == c).map(|(_, o)| *o)
+    }
+
+    /// Contact force each touching object exerts on the grasped body in the
+    /// last step (world frame, N), by object.
+    pub fn contacts(&self, out: &mut [(ObjectId, Vec3)]) -> usize {
+        let mut n = 0;
+        for pair in self
+            .world
+            .narrow_phase
+            .contact_pairs_with(self.tool_collider)
+        {
+            if !pair.has_any_active_contact() || n == out.len() {
+                continue;
+            }
+            let (other, sign) = if pair.collider1 == self.tool_collider {
+                (pair.collider2, -1.0)
+            } else {
+                (pair.collider1, 1.0)
+            };
+            if let Some(object) = self.owner(other) {
+                // total_impulse pushes collider 1 away from collider 2... it acts on
+                // collider 2 along the normal; on the tool the sign follows its side.
+                let f = from_rapier(pair.total_impulse()) * (sign / self.dt);
+                match out[..n].iter_mut().find(|(o, _)| *o == object) {
+                    Some((_, acc)) => *acc += f,
+                    None => {
+                        out[n] = (object, f);
+                        n += 1;
+                    }
+                }
+            }
+        }
+        n
+    }
+
+    /// The regime the grasped object is physically in.
+    pub fn zone(&self) -> (TrueZone, Option<ObjectId>) {
+        let p = self.position();
+        for (i, g) in self.geometry.iter().enumerate() {
+            if let Geometry::Cavity(c) = g {
+                let inside = (p.x - c.centre.x).abs() <= c.clearance.x + CAVITY_SLACK
+                    && (p.y - c.centre.y).abs() <= c.clearance.y + CAVITY_SLACK
+                    && p.z < c.top;
+                if inside {
+                    return (TrueZone::Cavity, Some(i as ObjectId));
+                }
+            }
+        }
+        let mut touching = [(0 as ObjectId, Vec3::zeros()); 4];
+        let n = self.contacts(&mut touching);
+        if n == 0 {
+            return (TrueZone::Free, None);
+        }
+        let (object, _) = touching[0];
+        match self.geometry.get(object as usize) {
+            Some(Geometry::Plane(_)) if n == 1 => (TrueZone::Surface, Some(object)),
+            _ => (TrueZone::Transition, Some(object)),
+        }
+    }
+}
