@@ -55,9 +55,15 @@ impl TeleopMap {
         self.target
     }
 
-    /// Master position that maps to slave position `slave` with the current anchors.
-    pub fn master_for(&self, slave: &Vec3) -> Vec3 {
-        self.anchor_master + (slave - self.anchor_slave) / self.scaling
+    /// Master position that will map to slave position `slave` once the
+    /// handle, now at `handle`, is engaged: with the current anchors, or while
+    /// the clutch is held with the anchors its release at `handle` will set.
+    pub fn master_for(&self, slave: &Vec3, handle: &Vec3) -> Vec3 {
+        if self.clutched {
+            handle + (slave - self.target) / self.scaling
+        } else {
+            self.anchor_master + (slave - self.anchor_slave) / self.scaling
+        }
     }
 
     /// True while the clutch is held.
@@ -91,8 +97,12 @@ mod tests {
             Some(Vec3::new(0.6, 0.0, 0.1))
         );
         assert_eq!(map.update(&at(0.0, false)), Some(Vec3::new(0.7, 0.0, 0.1)));
-        assert!(
-            (map.master_for(&Vec3::new(0.8, 0.0, 0.1)) - Vec3::new(0.05, 0.0, 0.0)).norm() < 1e-12
-        );
+        let engaged = map.master_for(&Vec3::new(0.8, 0.0, 0.1), &Vec3::zeros());
+        assert!((engaged - Vec3::new(0.05, 0.0, 0.0)).norm() < 1e-12);
+        // While clutched, the anchors are those the release will set.
+        map.update(&at(0.0, true));
+        let h = Vec3::new(-0.02, 0.0, 0.0);
+        let clutched = map.master_for(&Vec3::new(0.75, 0.0, 0.1), &h);
+        assert!((clutched - Vec3::new(-0.045, 0.0, 0.0)).norm() < 1e-12);
     }
 }

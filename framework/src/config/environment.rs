@@ -94,6 +94,10 @@ pub struct RunSettings {
     pub rate_hz: f64,
     /// Seed of every random process (noise, jitter, loss).
     pub seed: u64,
+    /// Teleoperation scaling from master to slave position, slave metres
+    /// per master metre (the clutch covers larger travel, §6.1).
+    #[serde(deserialize_with = "check::positive")]
+    pub scaling: f64,
     /// Window N of the REE criterion used to score convergence, samples
     /// (§6.4.1: N = 100 at 1 kHz).
     #[serde(deserialize_with = "check::at_least_one")]
@@ -108,6 +112,7 @@ impl Default for RunSettings {
         RunSettings {
             rate_hz: 1000.0,
             seed: 1,
+            scaling: 1.0,
             ree_window: 100,
             ree_threshold: 0.01,
         }
@@ -129,6 +134,34 @@ impl Environment {
         let pretty =
             ron::ser::PrettyConfig::new().extensions(ron::extensions::Extensions::IMPLICIT_SOME);
         ron::ser::to_string_pretty(self, pretty).expect("an environment always serializes")
+    }
+
+    /// What the haptic driver is built with.
+    pub fn haptic_args(&self) -> crate::plugin::HapticArgs {
+        crate::plugin::HapticArgs {
+            rate_hz: self.run.rate_hz,
+            seed: self.run.seed,
+            world: self.world.clone(),
+            scenario: self.scenario.clone(),
+            scaling: self.run.scaling,
+        }
+    }
+
+    /// What the robot driver is built with (the sensor noise gets its own stream).
+    pub fn robot_args(&self) -> crate::plugin::RobotArgs {
+        crate::plugin::RobotArgs {
+            rate_hz: self.run.rate_hz,
+            seed: self
+                .run
+                .seed
+                .wrapping_mul(0x9E37_79B9_7F4A_7C15)
+                .wrapping_add(1),
+            world: self.world.clone(),
+            start: self
+                .scenario
+                .as_ref()
+                .map(|s| crate::signals::Vec3::from(s.start.value)),
+        }
     }
 
     /// Index of a submodel id in `system.submodels`.

@@ -14,6 +14,8 @@ pub struct HapticArgs {
     pub world: crate::config::World,
     /// The scripted operator's task, if any.
     pub scenario: Option<crate::config::Scenario>,
+    /// Teleoperation scaling, slave metres per master metre.
+    pub scaling: f64,
 }
 
 /// What the device can do; forces beyond `max_force` are never sent.

@@ -19,6 +19,8 @@ pub mod scene;
 pub mod sensor;
 
 pub use franka::{SimFranka, SimFrankaConfig};
+pub use omega6::{SimOmega6, SimOmega6Config};
+pub use operator::Plan;
 
 /// Referenced by `mmt-all` so that this crate's registrations are linked.
 pub fn link() {}
