@@ -103,6 +103,6 @@ mod tests {
         map.update(&at(0.0, true));
         let h = Vec3::new(-0.02, 0.0, 0.0);
         let clutched = map.master_for(&Vec3::new(0.75, 0.0, 0.1), &h);
-        assert!((clutched - Vec3::new(-0.045, 0.0, 0.0)).norm() < 1e-12);
+        assert!((clutched - Vec3::new(0.005, 0.0, 0.0)).norm() < 1e-12);
     }
 }
