@@ -96,3 +96,47 @@ fn the_open_loop_protocol_visits_the_zones_in_order_and_clutches_on_the_slide() 
     assert!(clutch_in_slide >= 1, "no clutch during the slide");
     assert!(master.clutch_presses() >= clutch_in_slide);
 }
+
+/// Runs the first `ticks` of the protocol and returns every robot state.
+fn signals(seed: u64, ticks: usize) -> Vec<mmt_framework::plugin::RobotState> {
+    let mut registry = mmt_all::registry().unwrap();
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("environments/thesis/reactive.ron");
+    let mut env = config::load(&path, &mut registry).unwrap();
+    env.run.seed = seed;
+    let rig = env.rig.clone().unwrap();
+    let mut master = registry
+        .build::<HapticFamily>(&rig.haptic.kind, &rig.haptic.params, &env.haptic_args())
+        .unwrap();
+    let mut robot = registry
+        .build::<RobotFamily>(&rig.robot.kind, &rig.robot.params, &env.robot_args())
+        .unwrap();
+    let start = Vec3::from(env.scenario.as_ref().unwrap().start.value);
+    let mut map = TeleopMap::new(env.run.scaling, Vec3::zeros(), start);
+    (0..ticks)
+        .map(|_| {
+            let m = master.exchange(&Wrench::ZERO).unwrap();
+            let target = map.update(&m).unwrap_or(map.target());
+            robot
+                .exchange(&RobotCommand {
+                    target,
+                    hold: false,
+                })
+                .unwrap()
+        })
+        .collect()
+}
+
+#[test]
+fn one_environment_and_seed_give_bit_identical_signals() {
+    let (a, b) = (signals(1, 20_000), signals(1, 20_000));
+    assert!(a == b, "same seed, different signals");
+    let c = signals(2, 20_000);
+    assert!(a != c, "another seed must change the sensor noise");
+    // Only the noise differs: the motion is the same to within the noise's effect.
+    let drift = a
+        .iter()
+        .zip(&c)
+        .map(|(x, y)| (x.position - y.position).norm())
+        .fold(0.0, f64::max);
+    assert!(drift < 1e-3, "{drift}");
+}
