@@ -25,7 +25,11 @@ fn built() -> &'static Built {
     BUILT.get_or_init(|| {
         let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("shared-object-plugins");
         let target = dir.join("target");
-        for (variant, features) in [("good", None), ("mismatch", Some("abi-mismatch"))] {
+        for (variant, features) in [
+            ("good", None),
+            ("mismatch", Some("abi-mismatch")),
+            ("panics", Some("panic-on-load")),
+        ] {
             let mut cmd = Command::new(env!("CARGO"));
             cmd.current_dir(env!("CARGO_MANIFEST_DIR"))
                 .args([
@@ -214,6 +218,23 @@ fn a_kind_registered_twice_names_both_sources() {
         message.contains("[PLUGINS]/copy/libmmt_example_viscous.so"),
         "{message}"
     );
+}
+
+#[test]
+fn a_plugin_that_panics_while_loading_is_refused_and_the_host_goes_on() {
+    let mut registry = mmt_all::registry().unwrap();
+    let err = registry
+        .load_library(&built().dir.join("panics").join(LIB))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains(
+            "failed to register: it panicked: the example plugin was built to panic while loading"
+        ),
+        "{err}"
+    );
+    assert!(registry.get::<SubmodelFamily>("viscous_friction").is_none());
+    assert!(registry.get::<SubmodelFamily>("inertial").is_some());
 }
 
 #[test]

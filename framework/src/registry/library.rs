@@ -168,21 +168,32 @@ impl PluginRegistrar for Vec<AnyFactory> {
     }
 }
 
-/// The body of a plugin's `mmt_plugin_register`: hands every factory of the
-/// plugin's inventory to `registrar`, catching any panic on the plugin's side.
+/// The body of a plugin's `mmt_plugin_register`: runs the plugin's `init`,
+/// then hands every factory of the plugin's inventory to `registrar`,
+/// catching any panic on the plugin's side.
 pub fn register_inventory_catching_panics(
     registrar: &mut dyn PluginRegistrar,
+    init: fn() -> Result<(), String>,
 ) -> Result<(), String> {
     std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        init()?;
         super::for_each_inventory_factory(|f| registrar.register(f));
+        Ok(())
     }))
-    .map_err(|payload| {
-        payload
-            .downcast_ref::<&str>()
-            .map(|s| s.to_string())
-            .or_else(|| payload.downcast_ref::<String>().cloned())
-            .unwrap_or_else(|| "panic with a non-text payload".into())
-    })
+    .unwrap_or_else(|payload| Err(format!("it panicked: {}", panic_text(payload.as_ref()))))
+}
+
+fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "a panic with a non-text payload".into())
+}
+
+/// An `init` that does nothing, for plugins that need none.
+pub fn no_init() -> Result<(), String> {
+    Ok(())
 }
 
 type RegisterFn = fn(&mut dyn PluginRegistrar) -> Result<(), String>;
@@ -261,19 +272,30 @@ impl Registry {
 }
 
 /// Exports this crate's plugins from a `cdylib`: call once at the crate root.
+/// An optional `init` function runs first when the host loads the library;
+/// its error, or a panic in it or in registration, refuses the load with
+/// that message.
 ///
 /// ```text
 /// mmt_framework::declare_plugin!();
+/// mmt_framework::declare_plugin!(init = my_init);   // fn my_init() -> Result<(), String>
 /// ```
 #[macro_export]
 macro_rules! declare_plugin {
     () => {
+        $crate::declare_plugin!(init = $crate::registry::no_init);
+    };
+    (init = $init:path) => {
         $crate::declare_plugin!(@versions
             $crate::registry::PLUGIN_ABI_VERSION,
             $crate::RUSTC_VERSION,
-            $crate::FRAMEWORK_VERSION);
+            $crate::FRAMEWORK_VERSION,
+            $init);
     };
     (@versions $abi:expr, $rustc:expr, $framework:expr) => {
+        $crate::declare_plugin!(@versions $abi, $rustc, $framework, $crate::registry::no_init);
+    };
+    (@versions $abi:expr, $rustc:expr, $framework:expr, $init:path) => {
         /// The plugin's versioned declaration, checked by the host before anything is called.
         #[no_mangle]
         pub static MMT_PLUGIN_DECLARATION: $crate::registry::PluginDeclaration =
@@ -284,7 +306,7 @@ macro_rules! declare_plugin {
         pub fn mmt_plugin_register(
             registrar: &mut dyn $crate::registry::PluginRegistrar,
         ) -> ::std::result::Result<(), ::std::string::String> {
-            $crate::registry::register_inventory_catching_panics(registrar)
+            $crate::registry::register_inventory_catching_panics(registrar, $init)
         }
     };
 }

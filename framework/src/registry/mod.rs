@@ -12,7 +12,7 @@ pub use family::{
     SubmodelFamily, Table,
 };
 pub use library::{
-    register_inventory_catching_panics, LibraryError, PluginDeclaration, PluginRegistrar,
+    no_init, register_inventory_catching_panics, LibraryError, PluginDeclaration, PluginRegistrar,
     PLUGIN_ABI_VERSION,
 };
 

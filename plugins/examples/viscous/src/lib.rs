@@ -125,8 +125,17 @@ mmt_framework::register_plugin!(
     "example shared-object plugin: viscous friction F = m a + b v in x and y"
 );
 
-#[cfg(not(feature = "abi-mismatch"))]
+#[cfg(not(any(feature = "abi-mismatch", feature = "panic-on-load")))]
 mmt_framework::declare_plugin!();
+
+// An init that panics, for the host's containment test.
+#[cfg(feature = "panic-on-load")]
+fn panicking_init() -> Result<(), String> {
+    panic!("the example plugin was built to panic while loading")
+}
+
+#[cfg(feature = "panic-on-load")]
+mmt_framework::declare_plugin!(init = panicking_init);
 
 // A deliberately wrong declaration, for the host's refusal test.
 #[cfg(feature = "abi-mismatch")]
