@@ -30,6 +30,11 @@ pub fn fraction_open<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
     in_range(d, |v| v > 0.0 && v < 1.0, "(0, 1)")
 }
 
+/// A probability that is not certainty, [0, 1).
+pub fn probability<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    in_range(d, |v| (0.0..1.0).contains(&v), "[0, 1)")
+}
+
 /// A strictly positive finite real, (0, ∞).
 pub fn positive<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
     in_range(d, |v| v > 0.0, "(0, inf)")

@@ -4,6 +4,28 @@
 use super::{Detection, EstimateReport, Fault, RobotState};
 use crate::signals::Vec3;
 
+/// What a link is built with besides its config.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LinkArgs {
+    /// Tick rate, Hz.
+    pub rate_hz: f64,
+    /// Seed of the link's random processes (jitter, loss).
+    pub seed: u64,
+}
+
+/// Counts of what a link did with the messages it was given.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct LinkStats {
+    /// Messages sent.
+    pub sent: u64,
+    /// Messages delivered.
+    pub delivered: u64,
+    /// Messages lost on purpose (loss emulation).
+    pub lost: u64,
+    /// Messages dropped because the link's buffer was full.
+    pub overflowed: u64,
+}
+
 /// Most estimate reports one remote message carries.
 pub const MAX_REPORTS: usize = 8;
 
@@ -43,4 +65,6 @@ pub trait Link: Send {
     fn receive_command(&mut self, now: f64) -> Option<CommandMsg>;
     /// The next report due at the local site by `now`, if any.
     fn receive_report(&mut self, now: f64) -> Option<ReportMsg>;
+    /// Counts towards the remote site (commands) and towards the local site (reports).
+    fn stats(&self) -> (LinkStats, LinkStats);
 }

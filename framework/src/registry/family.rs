@@ -9,8 +9,8 @@ use super::Registry;
 use crate::config::params::ParamDoc;
 use crate::config::span::FragmentError;
 use crate::plugin::{
-    Detector, Estimator, EstimatorArgs, HapticArgs, HapticDriver, Link, RobotArgs, RobotDriver,
-    Submodel, SubmodelArgs, SwitchingPolicy,
+    Detector, Estimator, EstimatorArgs, HapticArgs, HapticDriver, Link, LinkArgs, RobotArgs,
+    RobotDriver, Submodel, SubmodelArgs, SwitchingPolicy,
 };
 
 /// What every plugin of a family is built with besides its config, when the
@@ -182,7 +182,7 @@ families! {
     /// Robot drivers.
     RobotFamily, dyn RobotDriver, RobotArgs, "robot driver", robots, Robot;
     /// Links between the sites.
-    LinkFamily, dyn Link, BuildArgs, "link", links, Link;
+    LinkFamily, dyn Link, LinkArgs, "link", links, Link;
 }
 
 /// Registers a compiled-in plugin.

@@ -12,6 +12,7 @@ pub fn link() {
     mmt_submodels::link();
     mmt_estimators::link();
     mmt_sim::link();
+    mmt_links::link();
 }
 
 /// A registry with every built-in kind.

@@ -1,0 +1,8 @@
+//! Built-in links between the local and the remote site (DESIGN §3).
+
+mod delay;
+
+pub use delay::{DelayLine, DelayLink, DelayLinkConfig};
+
+/// Referenced by `mmt-all` so that this crate's registrations are linked.
+pub fn link() {}
