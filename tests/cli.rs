@@ -67,3 +67,13 @@ fn usage_errors_are_reported_by_clap() {
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr(&out).contains("unrecognized subcommand"));
 }
+
+#[test]
+fn check_prints_the_resolved_proactive_environment() {
+    let out = mmt(&["check", "environments/thesis/proactive.ron"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = stdout(&out);
+    assert!(text.contains("gating: Detected"));
+    assert!(text.contains("kind: \"model_manager\""));
+    insta::assert_snapshot!(text);
+}

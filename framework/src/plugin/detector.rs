@@ -72,8 +72,20 @@ pub struct Detection {
     pub transition: Transition,
 }
 
+/// What a detector is built with besides its config.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DetectorArgs {
+    /// Tick rate, Hz.
+    pub rate_hz: f64,
+    /// The submodel of free space (the one no map object is assigned), which
+    /// a detector reports when the object leaves every object's zone.
+    pub free_submodel: SubmodelId,
+}
+
 /// A transition detector.
 pub trait Detector: Send {
+    /// The site whose signals it watches.
+    fn site(&self) -> Site;
     /// Observes one tick; returns a detection when a transition is seen.
     /// Must not allocate.
     fn observe(&mut self, input: &DetectorInput<'_>) -> Option<Detection>;

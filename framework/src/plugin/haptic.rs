@@ -84,6 +84,10 @@ pub trait HapticDriver: Send {
     fn limits(&self) -> DeviceLimits;
     /// Applies `device_force` (already clamped and finite) and reads the state.
     fn exchange(&mut self, device_force: &Wrench) -> Result<MasterState, Fault>;
+    /// True when a scripted operator has finished its scenario; a human never does.
+    fn finished(&self) -> bool {
+        false
+    }
 }
 
 #[cfg(test)]

@@ -13,11 +13,11 @@ pub mod policy;
 pub mod robot;
 pub mod submodel;
 
-pub use detector::{Detection, Detector, DetectorInput, MapObject, Site, Transition};
+pub use detector::{Detection, Detector, DetectorArgs, DetectorInput, MapObject, Site, Transition};
 pub use estimator::{Estimator, EstimatorArgs};
 pub use haptic::{DeviceLimits, HapticArgs, HapticDriver, MasterState};
 pub use link::{CommandMsg, Link, LinkArgs, LinkStats, ReportMsg, MAX_REPORTS};
-pub use policy::{EstimateReport, PolicyInput, Selection, SwitchMode, SwitchingPolicy};
+pub use policy::{EstimateReport, PolicyArgs, PolicyInput, Selection, SwitchMode, SwitchingPolicy};
 pub use robot::{GroundTruth, RobotArgs, RobotCommand, RobotDriver, RobotState, TrueZone};
 pub use submodel::{
     ParameterSpec, Regression, Submodel, SubmodelArgs, MAX_CHANNELS, MAX_PARAMETERS,

@@ -31,6 +31,28 @@ pub struct EstimateReport {
     pub error: f64,
 }
 
+/// What a policy is built with besides its config.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PolicyArgs {
+    /// Tick rate, Hz.
+    pub rate_hz: f64,
+    /// The map of the environment.
+    pub map: Vec<super::MapObject>,
+    /// Initial parameters θ₀ of each submodel (§5.3.5: μ = 0.4).
+    pub initial: Vec<Vec<f64>>,
+    /// Channels of each submodel.
+    pub channels: Vec<usize>,
+    /// Parameter names of each submodel (shared names, like `m`, are handed
+    /// over on a switch, §5.3.6).
+    pub parameters: Vec<Vec<&'static str>>,
+    /// The free-space submodel.
+    pub free_submodel: SubmodelId,
+    /// REE window N, samples, and threshold (§5.2.4).
+    pub ree_window: usize,
+    /// REE threshold as a fraction.
+    pub ree_threshold: f64,
+}
+
 /// What a policy sees in one tick.
 #[derive(Clone, Copy, Debug)]
 pub struct PolicyInput<'a> {
@@ -42,6 +64,8 @@ pub struct PolicyInput<'a> {
     pub remote: &'a [Detection],
     /// Estimate reports that arrived from the remote site this tick.
     pub estimates: &'a [EstimateReport],
+    /// Virtual position of the object, m.
+    pub position: crate::signals::Vec3,
 }
 
 /// The local model's submodel, parameters and placement.

@@ -9,8 +9,8 @@ use super::Registry;
 use crate::config::params::ParamDoc;
 use crate::config::span::FragmentError;
 use crate::plugin::{
-    Detector, Estimator, EstimatorArgs, HapticArgs, HapticDriver, Link, LinkArgs, RobotArgs,
-    RobotDriver, Submodel, SubmodelArgs, SwitchingPolicy,
+    Detector, DetectorArgs, Estimator, EstimatorArgs, HapticArgs, HapticDriver, Link, LinkArgs,
+    PolicyArgs, RobotArgs, RobotDriver, Submodel, SubmodelArgs, SwitchingPolicy,
 };
 
 /// What every plugin of a family is built with besides its config, when the
@@ -174,9 +174,9 @@ families! {
     /// Estimators (§5.2.3).
     EstimatorFamily, dyn Estimator, EstimatorArgs, "estimator", estimators, Estimator;
     /// Transition detectors (§4.6, §5.3.3-§5.3.4).
-    DetectorFamily, dyn Detector, BuildArgs, "detector", detectors, Detector;
+    DetectorFamily, dyn Detector, DetectorArgs, "detector", detectors, Detector;
     /// Switching policies (§5.2.4, §5.3.5).
-    PolicyFamily, dyn SwitchingPolicy, BuildArgs, "policy", policies, Policy;
+    PolicyFamily, dyn SwitchingPolicy, PolicyArgs, "policy", policies, Policy;
     /// Haptic master drivers.
     HapticFamily, dyn HapticDriver, HapticArgs, "haptic driver", haptics, Haptic;
     /// Robot drivers.

@@ -13,6 +13,8 @@ pub fn link() {
     mmt_estimators::link();
     mmt_sim::link();
     mmt_links::link();
+    mmt_detectors::link();
+    mmt_policies::link();
 }
 
 /// A registry with every built-in kind.

@@ -135,11 +135,6 @@ impl SimOmega6 {
         self.plan.as_ref().map_or(0.0, Plan::duration)
     }
 
-    /// True once the operator has done every step.
-    pub fn finished(&self) -> bool {
-        self.plan_time >= self.plan_duration() && self.recentre.is_none()
-    }
-
     /// How many times the operator has pressed the clutch.
     pub fn clutch_presses(&self) -> usize {
         self.clutch_presses
@@ -185,6 +180,10 @@ impl SimOmega6 {
 impl HapticDriver for SimOmega6 {
     fn limits(&self) -> DeviceLimits {
         self.limits
+    }
+
+    fn finished(&self) -> bool {
+        self.plan.is_some() && self.plan_time >= self.plan_duration() && self.recentre.is_none()
     }
 
     fn exchange(&mut self, device_force: &Wrench) -> Result<MasterState, Fault> {

@@ -1,0 +1,171 @@
+//! Building both sites from a resolved environment through the registry.
+
+use super::{LocalSite, Lockstep, RemoteSite};
+use crate::config::{Environment, Gating};
+use crate::plugin::{
+    DetectorArgs, EstimatorArgs, LinkArgs, MapObject, PolicyArgs, Site, SubmodelArgs, SubmodelId,
+};
+use crate::registry::{
+    DetectorFamily, EstimatorFamily, HapticFamily, LinkFamily, PolicyFamily, Registry, RobotFamily,
+    SubmodelFamily,
+};
+use crate::signals::Vec3;
+
+/// Why a run could not be built.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BuildError(pub String);
+
+impl std::fmt::Display for BuildError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for BuildError {}
+
+fn err<E: std::fmt::Display>(what: &str) -> impl FnOnce(E) -> BuildError + '_ {
+    move |e| BuildError(format!("{what}: {e}"))
+}
+
+/// Builds a lockstep run of `env`.
+pub fn build(env: &Environment, registry: &Registry) -> Result<Lockstep, BuildError> {
+    let rate = env.run.rate_hz;
+    let rig = env
+        .rig
+        .as_ref()
+        .ok_or_else(|| BuildError("the environment has no rig section".into()))?;
+    let link = env
+        .link
+        .as_ref()
+        .ok_or_else(|| BuildError("the environment has no link section".into()))?;
+    let index = |id: &str| env.submodel_index(id);
+    let map: Vec<MapObject> = env.world.map(index);
+    let assigned: Vec<SubmodelId> = map.iter().map(|m| m.submodel).collect();
+    let free_submodel = (0..env.system.submodels.len() as SubmodelId)
+        .find(|s| !assigned.contains(s))
+        .ok_or_else(|| {
+            BuildError(
+                "every submodel is assigned to a map object: none is left for free space".into(),
+            )
+        })?;
+
+    let sub_args = SubmodelArgs { rate_hz: rate };
+    let build_submodels = || -> Result<Vec<_>, BuildError> {
+        env.system
+            .submodels
+            .iter()
+            .map(|s| {
+                registry
+                    .build::<SubmodelFamily>(&s.kind, &s.params, &sub_args)
+                    .map_err(err(&s.id))
+            })
+            .collect()
+    };
+    let remote_models = build_submodels()?;
+    let local_models = build_submodels()?;
+    let mut estimators = Vec::new();
+    for (s, model) in env.system.submodels.iter().zip(&remote_models) {
+        let args = EstimatorArgs {
+            parameters: model.parameters().len(),
+            rate_hz: rate,
+        };
+        let mut per_channel = Vec::new();
+        for _ in model.channels() {
+            let mut e = registry
+                .build::<EstimatorFamily>(
+                    &env.system.estimator.kind,
+                    &env.system.estimator.params,
+                    &args,
+                )
+                .map_err(err(&format!("estimator of {}", s.id)))?;
+            e.reset(model.initial_parameters());
+            per_channel.push(e);
+        }
+        estimators.push(per_channel);
+    }
+    let det_args = DetectorArgs {
+        rate_hz: rate,
+        free_submodel,
+    };
+    let (mut local_detectors, mut remote_detectors) = (Vec::new(), Vec::new());
+    for d in &env.system.detectors {
+        let det = registry
+            .build::<DetectorFamily>(&d.kind, &d.params, &det_args)
+            .map_err(err(&d.kind))?;
+        match det.site() {
+            Site::Local => local_detectors.push(det),
+            Site::Remote => remote_detectors.push(det),
+        }
+    }
+    if env.system.gating == Gating::Detected && remote_detectors.is_empty() {
+        return Err(BuildError(
+            "gating Detected needs a remote detector to know which estimator to run".into(),
+        ));
+    }
+    let policy_entry = env
+        .system
+        .policy
+        .as_ref()
+        .ok_or_else(|| BuildError("the system has no policy".into()))?;
+    let policy_args = PolicyArgs {
+        rate_hz: rate,
+        map: map.clone(),
+        initial: remote_models
+            .iter()
+            .map(|m| m.initial_parameters().to_vec())
+            .collect(),
+        channels: remote_models.iter().map(|m| m.channels().len()).collect(),
+        parameters: remote_models
+            .iter()
+            .map(|m| m.parameters().iter().map(|p| p.name).collect())
+            .collect(),
+        free_submodel,
+        ree_window: env.run.ree_window,
+        ree_threshold: env.run.ree_threshold,
+    };
+    let policy = registry
+        .build::<PolicyFamily>(&policy_entry.kind, &policy_entry.params, &policy_args)
+        .map_err(err(&policy_entry.kind))?;
+    let haptic = registry
+        .build::<HapticFamily>(&rig.haptic.kind, &rig.haptic.params, &env.haptic_args())
+        .map_err(err(&rig.haptic.kind))?;
+    let robot = registry
+        .build::<RobotFamily>(&rig.robot.kind, &rig.robot.params, &env.robot_args())
+        .map_err(err(&rig.robot.kind))?;
+    let link = registry
+        .build::<LinkFamily>(
+            &link.kind,
+            &link.params,
+            &LinkArgs {
+                rate_hz: rate,
+                seed: env.run.seed,
+            },
+        )
+        .map_err(err(&link.kind))?;
+    let start = env
+        .scenario
+        .as_ref()
+        .map_or(Vec3::new(0.35, -0.15, 0.44), |s| Vec3::from(s.start.value));
+    let local = LocalSite::new(
+        haptic,
+        local_models,
+        local_detectors,
+        policy,
+        map.clone(),
+        env.run.scaling,
+        rate,
+        start,
+    );
+    let remote = RemoteSite::new(
+        robot,
+        remote_models,
+        estimators,
+        remote_detectors,
+        map,
+        env.system.gating,
+        free_submodel,
+        rate,
+        start,
+    );
+    Ok(Lockstep::new(local, remote, link, rate))
+}

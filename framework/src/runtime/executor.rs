@@ -1,0 +1,190 @@
+//! The lockstep executor for simulated rigs: both sites and the link advance
+//! together in virtual time, as fast as the CPU allows, deterministically.
+
+use super::local::LocalSite;
+use super::record::{TickRecord, MAX_ESTIMATES};
+use super::remote::RemoteSite;
+use crate::plugin::{
+    CommandMsg, Detection, EstimateReport, Fault, Link, LinkStats, ReportMsg, RobotState,
+    MAX_REPORTS,
+};
+
+/// Most remote messages delivered to the local site in one tick.
+const MAX_DELIVERED: usize = 8;
+
+/// A lockstep run.
+pub struct Lockstep {
+    local: LocalSite,
+    remote: RemoteSite,
+    link: Box<dyn Link>,
+    dt: f64,
+    tick: u64,
+    command_seq: u64,
+    report_seq: u64,
+    last_command: u64,
+    last_report: u64,
+    stale: u64,
+}
+
+impl Lockstep {
+    /// Joins two sites by a link.
+    pub fn new(local: LocalSite, remote: RemoteSite, link: Box<dyn Link>, rate_hz: f64) -> Self {
+        Lockstep {
+            local,
+            remote,
+            link,
+            dt: 1.0 / rate_hz,
+            tick: 0,
+            command_seq: 0,
+            report_seq: 0,
+            last_command: 0,
+            last_report: 0,
+            stale: 0,
+        }
+    }
+
+    /// Virtual time of the next tick, s.
+    pub fn time(&self) -> f64 {
+        self.tick as f64 * self.dt
+    }
+
+    /// Messages dropped as stale or out of order.
+    pub fn stale(&self) -> u64 {
+        self.stale
+    }
+
+    /// The link's counts (towards remote, towards local).
+    pub fn link_stats(&self) -> (LinkStats, LinkStats) {
+        self.link.stats()
+    }
+
+    /// True when the local site's scripted operator has finished.
+    pub fn finished(&self) -> bool {
+        self.local.finished()
+    }
+
+    /// Advances both sites by one tick.
+    pub fn step(&mut self) -> Result<TickRecord, Fault> {
+        let now = self.time();
+        // Reports that reached the local site by now, in sequence order.
+        let mut estimates = [EstimateReport {
+            submodel: 0,
+            channel: 0,
+            theta: [0.0; 4],
+            parameters: 0,
+            error: 0.0,
+        }; MAX_REPORTS * MAX_DELIVERED];
+        let mut detections = [None::<Detection>; MAX_DELIVERED];
+        let (mut ne, mut nd) = (0, 0);
+        for _ in 0..MAX_DELIVERED {
+            let Some(report) = self.link.receive_report(now) else {
+                break;
+            };
+            if report.seq <= self.last_report {
+                self.stale += 1;
+                continue;
+            }
+            self.last_report = report.seq;
+            for e in report.estimates.iter().flatten() {
+                estimates[ne] = *e;
+                ne += 1;
+            }
+            if let Some(d) = report.detection {
+                detections[nd] = Some(d);
+                nd += 1;
+            }
+        }
+        let mut remote_detections = [Detection {
+            t: 0.0,
+            site: crate::plugin::Site::Remote,
+            submodel: 0,
+            object: None,
+            position: crate::signals::Vec3::zeros(),
+            transition: crate::plugin::Transition::FreeToSurface,
+        }; MAX_DELIVERED];
+        for (slot, d) in remote_detections
+            .iter_mut()
+            .zip(detections.iter().flatten())
+        {
+            *slot = *d;
+        }
+        let local = self
+            .local
+            .tick(now, &estimates[..ne], &remote_detections[..nd])?;
+        if let Some(target) = local.command {
+            self.command_seq += 1;
+            self.link.send_command(
+                now,
+                &CommandMsg {
+                    seq: self.command_seq,
+                    sent: now,
+                    target,
+                },
+            )?;
+        }
+        // The remote site acts on the newest command that has arrived.
+        let mut target = None;
+        while let Some(cmd) = self.link.receive_command(now) {
+            if cmd.seq <= self.last_command {
+                self.stale += 1;
+                continue;
+            }
+            self.last_command = cmd.seq;
+            target = Some(cmd.target);
+        }
+        let remote = self.remote.tick(target)?;
+        self.report_seq += 1;
+        let mut sent = [None; MAX_REPORTS];
+        for (slot, e) in sent.iter_mut().zip(remote.estimates.iter()) {
+            *slot = *e;
+        }
+        self.link.send_report(
+            now,
+            &ReportMsg {
+                seq: self.report_seq,
+                sent: now,
+                state: remote.state,
+                estimates: sent,
+                detection: remote.detection,
+            },
+        )?;
+        self.tick += 1;
+        let mut kept = [None; MAX_ESTIMATES];
+        kept.copy_from_slice(&remote.estimates[..MAX_ESTIMATES]);
+        Ok(record(
+            now,
+            &local,
+            &remote.state,
+            kept,
+            remote.detection,
+            remote.truth,
+        ))
+    }
+}
+
+fn record(
+    t: f64,
+    local: &super::local::LocalTick,
+    state: &RobotState,
+    estimates: [Option<EstimateReport>; MAX_ESTIMATES],
+    remote_detection: Option<Detection>,
+    truth: Option<crate::plugin::GroundTruth>,
+) -> TickRecord {
+    TickRecord {
+        t,
+        master: local.master.position,
+        clutch: local.master.clutch,
+        virtual_position: local.virtual_position,
+        slave_position: state.position,
+        slave_velocity: state.velocity,
+        measured: state.wrench,
+        rendered: local.rendered,
+        device: local.device,
+        selection: local.selection,
+        switched: local.switched,
+        local_detection: local.detection,
+        remote_detection,
+        estimates,
+        truth,
+    }
+}

@@ -1,0 +1,163 @@
+//! The local site: master exchange, clutch and teleoperation map, local
+//! detectors, the policy, and the local model's rendering, clamped to the
+//! device (DESIGN §3, §5.3.2).
+
+use crate::estimation::AccelerationEstimator;
+use crate::plugin::{
+    Detection, Detector, DetectorInput, DeviceLimits, EstimateReport, Fault, HapticDriver,
+    MapObject, MasterState, PolicyInput, Selection, Submodel, SwitchingPolicy,
+};
+use crate::signals::{device_force_from_interaction, MasterMotion, Vec3, Wrench};
+use crate::teleop::TeleopMap;
+
+/// Most estimate reports one local tick hands the policy.
+const MAX_INCOMING: usize = 64;
+
+/// What one local tick produced.
+#[derive(Clone, Copy, Debug)]
+pub struct LocalTick {
+    /// Master state.
+    pub master: MasterState,
+    /// Target sent to the slave, if any (none while clutched).
+    pub command: Option<Vec3>,
+    /// Virtual position.
+    pub virtual_position: Vec3,
+    /// Rendered interaction wrench.
+    pub rendered: Wrench,
+    /// Device wrench for the next exchange.
+    pub device: Wrench,
+    /// Local detection, if any.
+    pub detection: Option<Detection>,
+    /// True when the policy switched or updated this tick.
+    pub switched: bool,
+    /// The selection in force.
+    pub selection: Option<Selection>,
+}
+
+/// The local site.
+pub struct LocalSite {
+    haptic: Box<dyn HapticDriver>,
+    limits: DeviceLimits,
+    models: Vec<Box<dyn Submodel>>,
+    detectors: Vec<Box<dyn Detector>>,
+    policy: Box<dyn SwitchingPolicy>,
+    map: Vec<MapObject>,
+    teleop: TeleopMap,
+    acceleration: AccelerationEstimator,
+    selection: Option<Selection>,
+    device: Wrench,
+    scaling: f64,
+}
+
+impl LocalSite {
+    /// A local site whose slave starts at `start`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        haptic: Box<dyn HapticDriver>,
+        models: Vec<Box<dyn Submodel>>,
+        detectors: Vec<Box<dyn Detector>>,
+        policy: Box<dyn SwitchingPolicy>,
+        map: Vec<MapObject>,
+        scaling: f64,
+        rate_hz: f64,
+        start: Vec3,
+    ) -> Self {
+        LocalSite {
+            limits: haptic.limits(),
+            haptic,
+            models,
+            detectors,
+            policy,
+            map,
+            teleop: TeleopMap::new(scaling, Vec3::zeros(), start),
+            acceleration: AccelerationEstimator::new(
+                super::remote::ACCELERATION_CUTOFF_HZ,
+                1.0 / rate_hz,
+            ),
+            selection: None,
+            device: Wrench::ZERO,
+            scaling,
+        }
+    }
+
+    /// True when a scripted operator has finished.
+    pub fn finished(&self) -> bool {
+        self.haptic.finished()
+    }
+
+    /// One tick with the remote reports (estimates, detections) that arrived.
+    pub fn tick(
+        &mut self,
+        t: f64,
+        estimates: &[EstimateReport],
+        remote: &[Detection],
+    ) -> Result<LocalTick, Fault> {
+        let master = self.haptic.exchange(&self.device)?;
+        let command = self.teleop.update(&master);
+        let position = self.teleop.target();
+        let velocity = if master.clutch {
+            Vec3::zeros()
+        } else {
+            master.velocity * self.scaling
+        };
+        let acceleration = self.acceleration.update(&velocity);
+        let mut detection = None;
+        for d in self.detectors.iter_mut() {
+            let input = DetectorInput {
+                t,
+                position,
+                velocity,
+                wrench: Wrench::ZERO,
+                current: self.selection.map(|s| s.submodel),
+                map: &self.map,
+            };
+            if let Some(found) = d.observe(&input) {
+                detection.get_or_insert(found);
+            }
+        }
+        let n = estimates.len().min(MAX_INCOMING);
+        let local = detection.as_slice();
+        let decided = self.policy.decide(&PolicyInput {
+            t,
+            local,
+            remote,
+            estimates: &estimates[..n],
+            position,
+        });
+        if let Some(s) = decided {
+            self.selection = Some(s);
+        }
+        // No force is rendered while the clutch is held (§6.1).
+        let rendered = match (&self.selection, master.clutch) {
+            (Some(sel), false) => {
+                let motion = MasterMotion {
+                    position,
+                    velocity,
+                    acceleration,
+                    ..Default::default()
+                };
+                match self.models.get(sel.submodel as usize) {
+                    Some(model) => model.render(
+                        &motion,
+                        &sel.placement,
+                        &sel.theta[..model.parameters().len()],
+                    ),
+                    None => Wrench::ZERO,
+                }
+            }
+            _ => Wrench::ZERO,
+        };
+        // A non-finite rendering never reaches the hand; the clamp also bounds it.
+        self.device = self.limits.clamp(&device_force_from_interaction(rendered));
+        Ok(LocalTick {
+            master,
+            command,
+            virtual_position: position,
+            rendered,
+            device: self.device,
+            detection,
+            switched: decided.is_some(),
+            selection: self.selection,
+        })
+    }
+}

@@ -1,0 +1,28 @@
+//! The runtime (DESIGN §3): a local and a remote site built from an
+//! environment, joined by a link, advanced in lockstep in virtual time for
+//! simulated rigs.
+//!
+//! One tick, local then remote:
+//!
+//! ```text
+//! LOCAL  haptic.exchange(force) -> teleop map (clutch) -> virtual position
+//!        -> local detectors -> policy(local detections, remote reports)
+//!        -> render the selected submodel -> clamp to the device -> next force
+//!        -> link.send_command
+//! REMOTE link.receive_command -> robot.exchange -> acceleration (A.1)
+//!        -> remote detectors -> gated estimators -> link.send_report
+//! ```
+//!
+//! Everything a tick touches is allocated when the run is built.
+
+mod build;
+mod executor;
+mod local;
+mod record;
+mod remote;
+
+pub use build::{build, BuildError};
+pub use executor::Lockstep;
+pub use local::LocalSite;
+pub use record::{TickRecord, MAX_ESTIMATES};
+pub use remote::RemoteSite;

@@ -1,0 +1,189 @@
+//! The remote site: robot exchange, acceleration estimate (A.1), remote
+//! detectors, and the estimation stage with its gating (DESIGN §3, §5.3.6).
+
+use super::record::MAX_ESTIMATES;
+use crate::config::Gating;
+use crate::estimation::AccelerationEstimator;
+use crate::geometry::Placement;
+use crate::plugin::{
+    Detection, Detector, DetectorInput, EstimateReport, Estimator, Fault, GroundTruth, MapObject,
+    Regression, RobotCommand, RobotDriver, RobotState, Submodel, SubmodelId, MAX_CHANNELS,
+    MAX_PARAMETERS,
+};
+use crate::signals::{RemoteSample, Vec3};
+
+/// Cut-off of the velocity filter before differentiation, Hz. The thesis
+/// used 1 Hz (A.1); that lags the acceleration by about 0.16 s, which the
+/// estimators see as model error, so the runtime uses 20 Hz.
+pub const ACCELERATION_CUTOFF_HZ: f64 = 20.0;
+
+/// What one remote tick produced.
+#[derive(Clone, Copy, Debug)]
+pub struct RemoteTick {
+    /// Robot state.
+    pub state: RobotState,
+    /// Remote detection, if any.
+    pub detection: Option<Detection>,
+    /// Estimates of this tick.
+    pub estimates: [Option<EstimateReport>; MAX_ESTIMATES],
+    /// Ground truth, if the rig knows it.
+    pub truth: Option<GroundTruth>,
+}
+
+/// The remote site.
+pub struct RemoteSite {
+    robot: Box<dyn RobotDriver>,
+    models: Vec<Box<dyn Submodel>>,
+    estimators: Vec<Vec<Box<dyn Estimator>>>,
+    placements: Vec<Placement>,
+    detectors: Vec<Box<dyn Detector>>,
+    map: Vec<MapObject>,
+    gating: Gating,
+    active: SubmodelId,
+    acceleration: AccelerationEstimator,
+    target: Vec3,
+}
+
+impl RemoteSite {
+    /// A remote site; `estimators[s]` has one estimator per channel of submodel `s`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        robot: Box<dyn RobotDriver>,
+        models: Vec<Box<dyn Submodel>>,
+        estimators: Vec<Vec<Box<dyn Estimator>>>,
+        detectors: Vec<Box<dyn Detector>>,
+        map: Vec<MapObject>,
+        gating: Gating,
+        free_submodel: SubmodelId,
+        rate_hz: f64,
+        start: Vec3,
+    ) -> Self {
+        // Each submodel regresses in the frame of the map object it is assigned to.
+        let placements = (0..models.len() as SubmodelId)
+            .map(|s| {
+                map.iter()
+                    .find(|m| m.submodel == s)
+                    .map_or(Placement::FREE, |m| Placement {
+                        geometry: m.geometry,
+                        anchor: start,
+                    })
+            })
+            .collect();
+        RemoteSite {
+            robot,
+            models,
+            estimators,
+            placements,
+            detectors,
+            map,
+            gating,
+            active: free_submodel,
+            acceleration: AccelerationEstimator::new(ACCELERATION_CUTOFF_HZ, 1.0 / rate_hz),
+            target: start,
+        }
+    }
+
+    /// The submodel whose estimator runs under `Detected` gating.
+    pub fn active(&self) -> SubmodelId {
+        self.active
+    }
+
+    /// Hands shared parameters (same name) from the active estimator to `to`'s (§5.3.6).
+    fn hand_over(&mut self, to: SubmodelId) {
+        let from = self.active as usize;
+        let to_i = to as usize;
+        if from == to_i || to_i >= self.models.len() {
+            return;
+        }
+        let mut theta = [0.0; MAX_PARAMETERS];
+        let n = self.models[to_i].parameters().len();
+        theta[..n].copy_from_slice(self.models[to_i].initial_parameters());
+        if let Some(current) = self.estimators[from].first() {
+            let current = current.theta();
+            for (i, p) in self.models[to_i].parameters().iter().enumerate() {
+                if let Some(j) = self.models[from]
+                    .parameters()
+                    .iter()
+                    .position(|q| q.name == p.name)
+                {
+                    theta[i] = current[j];
+                }
+            }
+        }
+        for e in self.estimators[to_i].iter_mut() {
+            e.reset(&theta[..n]);
+        }
+        self.active = to;
+    }
+
+    /// One tick: the latest target (if one arrived) in, the tick's products out.
+    pub fn tick(&mut self, command: Option<Vec3>) -> Result<RemoteTick, Fault> {
+        if let Some(target) = command {
+            self.target = target;
+        }
+        let state = self.robot.exchange(&RobotCommand {
+            target: self.target,
+            hold: false,
+        })?;
+        let acceleration = self.acceleration.update(&state.velocity);
+        let sample = RemoteSample {
+            t: state.t,
+            position: state.position,
+            velocity: state.velocity,
+            acceleration,
+            wrench: state.wrench,
+        };
+        let mut detection = None;
+        for d in self.detectors.iter_mut() {
+            let input = DetectorInput {
+                t: state.t,
+                position: state.position,
+                velocity: state.velocity,
+                wrench: state.wrench,
+                current: Some(self.active),
+                map: &self.map,
+            };
+            if let Some(found) = d.observe(&input) {
+                detection.get_or_insert(found);
+            }
+        }
+        if let (Some(d), Gating::Detected) = (detection, self.gating) {
+            self.hand_over(d.submodel);
+        }
+        let mut estimates = [None; MAX_ESTIMATES];
+        let mut k = 0;
+        // A non-finite sample carries no information and must not reach an estimator.
+        if sample.is_finite() {
+            let mut rows = [Regression::default(); MAX_CHANNELS];
+            for (s, model) in self.models.iter().enumerate() {
+                if self.gating == Gating::Detected && s != self.active as usize {
+                    continue;
+                }
+                let channels = model.channels().len();
+                let n = model.parameters().len();
+                model.regress(&sample, &self.placements[s], &mut rows[..channels]);
+                for (c, est) in self.estimators[s].iter_mut().enumerate() {
+                    let error = est.update(&rows[c].phi[..n], rows[c].y);
+                    let mut theta = [0.0; MAX_PARAMETERS];
+                    theta[..n].copy_from_slice(est.theta());
+                    if k < MAX_ESTIMATES {
+                        estimates[k] = Some(EstimateReport {
+                            submodel: s as SubmodelId,
+                            channel: c as u8,
+                            theta,
+                            parameters: n as u8,
+                            error,
+                        });
+                        k += 1;
+                    }
+                }
+            }
+        }
+        Ok(RemoteTick {
+            state,
+            detection,
+            estimates,
+            truth: self.robot.ground_truth(),
+        })
+    }
+}

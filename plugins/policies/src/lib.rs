@@ -1,0 +1,13 @@
+//! Built-in switching policies: the reactive system's REE selector (§5.2.4)
+//! and the proactive system's model manager (§5.3.5).
+
+mod model_manager;
+mod ree_selector;
+mod tracker;
+
+pub use model_manager::{ModelManager, ModelManagerConfig};
+pub use ree_selector::{ReeSelector, ReeSelectorConfig};
+pub use tracker::EstimateTracker;
+
+/// Referenced by `mmt-all` so that this crate's registrations are linked.
+pub fn link() {}

@@ -1,0 +1,104 @@
+//! Both thesis systems on the simulated rig and the protocol.
+
+use mmt_framework::config;
+use mmt_framework::runtime::{build, TickRecord};
+use std::path::Path;
+
+fn run(name: &str) -> Vec<TickRecord> {
+    let mut registry = mmt_all::registry().unwrap();
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("environments/thesis")
+        .join(name);
+    let env = config::load(&path, &mut registry).unwrap_or_else(|e| panic!("{}", e.render()));
+    let mut run = build(&env, &registry).unwrap();
+    let mut records = Vec::with_capacity(120_000);
+    while !run.finished() && records.len() < 120_000 {
+        records.push(run.step().unwrap());
+    }
+    records
+}
+
+use mmt_framework::plugin::{SwitchMode, TrueZone};
+
+fn switches(records: &[TickRecord]) -> Vec<(SwitchMode, u16, f64)> {
+    records
+        .iter()
+        .filter(|r| r.switched)
+        .map(|r| {
+            let s = r.selection.unwrap();
+            (s.mode, s.submodel, r.t)
+        })
+        .collect()
+}
+
+#[test]
+fn proactive_identifies_every_zone_with_detection_update_and_recall() {
+    let records = run("proactive.ron");
+    let modes: Vec<(SwitchMode, u16)> = switches(&records)
+        .iter()
+        .map(|(m, s, _)| (*m, *s))
+        .collect();
+    use SwitchMode::*;
+    // free (first time): detection, update; table: detection, update; free
+    // again: one recall; cavity: detection, update; free again: one recall.
+    assert_eq!(
+        modes,
+        [
+            (Detection, 0),
+            (Update, 0),
+            (Detection, 1),
+            (Update, 1),
+            (Recall, 0),
+            (Detection, 2),
+            (Update, 2),
+            (Recall, 0)
+        ]
+    );
+    // Every ground-truth zone is met by its submodel while the object is in
+    // it, two seconds after entering and a second before leaving it (the
+    // detectors need to agree; the virtual position leads the object).
+    let mut segments: Vec<(TrueZone, f64, f64)> = Vec::new();
+    for r in &records {
+        let z = r.truth.unwrap().zone;
+        match segments.last_mut() {
+            Some((zone, _, end)) if *zone == z => *end = r.t,
+            _ => segments.push((z, r.t, r.t)),
+        }
+    }
+    let identified = |zone: TrueZone, start: f64, end: f64| {
+        let expected = match zone {
+            TrueZone::Free => 0,
+            TrueZone::Surface => 1,
+            TrueZone::Cavity => 2,
+            TrueZone::Transition => return true,
+        };
+        records
+            .iter()
+            .filter(|r| r.t > start + 2.0 && r.t < end - 1.0)
+            .all(|r| r.selection.map(|s| s.submodel) == Some(expected))
+    };
+    let long: Vec<_> = segments
+        .iter()
+        .filter(|(z, s, e)| *z != TrueZone::Transition && e - s > 4.0)
+        .collect();
+    assert_eq!(long.len(), 5, "{segments:?}");
+    for (zone, start, end) in long {
+        assert!(
+            identified(*zone, *start, *end),
+            "{zone:?} from {start:.3} to {end:.3} s"
+        );
+    }
+}
+
+#[test]
+fn reactive_runs_the_protocol_to_the_end() {
+    let records = run("reactive.ron");
+    assert!(records.len() > 60_000);
+    assert!(switches(&records)
+        .iter()
+        .all(|(m, _, _)| *m == SwitchMode::Estimation));
+    // Forces on the master never exceed the omega.6's limit and are finite.
+    assert!(records
+        .iter()
+        .all(|r| r.device.is_finite() && r.device.force.norm() <= 12.0 + 1e-9));
+}
