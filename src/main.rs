@@ -25,6 +25,21 @@ enum Command {
         /// The environment file.
         env: PathBuf,
     },
+    /// Run an environment (by default the simulated rig and its scripted
+    /// operator) and write a run folder with report.md and report.json.
+    Run {
+        /// The environment file.
+        env: PathBuf,
+        /// The run folder (default: runs/<environment>-seed<seed>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override the environment's seed.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Stop after this much simulated time, s.
+        #[arg(long, default_value_t = 600.0)]
+        max_seconds: f64,
+    },
     /// List every registered plugin kind with its parameters, units and defaults.
     Plugins {
         /// Shared-object plugins to load first.
@@ -38,6 +53,17 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Check { env } => commands::check::run(&env),
         Command::Plugins { load } => commands::plugins::run(&load),
+        Command::Run {
+            env,
+            out,
+            seed,
+            max_seconds,
+        } => commands::run::run(&commands::run::RunOptions {
+            env,
+            out,
+            seed,
+            max_seconds,
+        }),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -77,3 +77,34 @@ fn check_prints_the_resolved_proactive_environment() {
     assert!(text.contains("kind: \"model_manager\""));
     insta::assert_snapshot!(text);
 }
+
+#[test]
+fn run_writes_both_reports_for_the_proactive_system() {
+    let out = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("run-proactive");
+    let _ = std::fs::remove_dir_all(&out);
+    let o = mmt(&[
+        "run",
+        "environments/thesis/proactive.ron",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(md.contains("## Convergence time C_t"), "{md}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let zones = json["zones"].as_array().unwrap();
+    let names: Vec<&str> = zones.iter().map(|z| z["zone"].as_str().unwrap()).collect();
+    assert_eq!(names, ["Free", "Surface", "Free", "Cavity", "Free"]);
+    // Re-entered zones are recalled: no estimation wait.
+    for z in zones.iter().filter(|z| z["revisit"].as_bool().unwrap()) {
+        assert_eq!(z["convergence_from_entry"].as_f64(), Some(0.0));
+    }
+}
+
+#[test]
+fn run_reports_an_invalid_environment_with_exit_2() {
+    let o = mmt(&["run", "environments/thesis/lab.ron"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("no `system` section"), "{}", stderr(&o));
+}

@@ -137,3 +137,53 @@ fn configured_tick_pieces_do_not_allocate() {
     std::hint::black_box(sink);
     assert_eq!(n, 0, "the tick path allocated {n} times");
 }
+
+/// The robot driver with counting paused during its exchange: the simulated
+/// rig's physics step belongs to the driver, outside the tick (DESIGN §9).
+struct DriverBoundary(Box<dyn mmt_framework::plugin::RobotDriver>);
+
+impl mmt_framework::plugin::RobotDriver for DriverBoundary {
+    fn exchange(
+        &mut self,
+        command: &mmt_framework::plugin::RobotCommand,
+    ) -> Result<mmt_framework::plugin::RobotState, mmt_framework::plugin::Fault> {
+        let was = COUNTING.with(|c| c.replace(false));
+        let out = self.0.exchange(command);
+        COUNTING.with(|c| c.set(was));
+        out
+    }
+    fn ground_truth(&self) -> Option<mmt_framework::plugin::GroundTruth> {
+        self.0.ground_truth()
+    }
+}
+
+#[test]
+fn whole_ticks_of_both_thesis_systems_do_not_allocate_after_warm_up() {
+    let mut registry = mmt_all::registry().unwrap();
+    for name in ["proactive.ron", "reactive.ron"] {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("environments/thesis")
+            .join(name);
+        let env = mmt_framework::config::load(&path, &mut registry).unwrap();
+        let mut run = mmt_framework::runtime::build_with(&env, &registry, &mut |r| {
+            Box::new(DriverBoundary(r))
+        })
+        .unwrap();
+        for _ in 0..1000 {
+            run.step().unwrap();
+        }
+        // The rest of the protocol: every zone, every switch, clutch and recall.
+        let mut records = Vec::with_capacity(100_000);
+        let n = allocations_in(|| {
+            while !run.finished() && records.len() < records.capacity() {
+                records.push(run.step().unwrap());
+            }
+        });
+        assert!(records.len() > 60_000, "{name}: {} ticks", records.len());
+        assert!(
+            records.iter().filter(|r| r.switched).count() >= 4,
+            "{name} must switch"
+        );
+        assert_eq!(n, 0, "{name}: {n} allocations in {} ticks", records.len());
+    }
+}

@@ -18,6 +18,7 @@ pub mod geometry;
 pub mod metrics;
 pub mod plugin;
 pub mod registry;
+pub mod report;
 pub mod runtime;
 pub mod signals;
 pub mod teleop;

@@ -2,6 +2,7 @@
 
 pub mod check;
 pub mod plugins;
+pub mod run;
 
 use mmt_framework::config::diagnostic::{ConfigError, ErrorKind};
 use mmt_framework::registry::Registry;

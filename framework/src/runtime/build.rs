@@ -27,8 +27,48 @@ fn err<E: std::fmt::Display>(what: &str) -> impl FnOnce(E) -> BuildError + '_ {
     move |e| BuildError(format!("{what}: {e}"))
 }
 
+/// The free-space submodel: the first one no map object is assigned.
+pub fn free_submodel(env: &Environment) -> Option<SubmodelId> {
+    let assigned: Vec<SubmodelId> = env
+        .world
+        .map(|id| env.submodel_index(id))
+        .iter()
+        .map(|m| m.submodel)
+        .collect();
+    (0..env.system.submodels.len() as SubmodelId).find(|s| !assigned.contains(s))
+}
+
+/// The submodel that is right for a ground-truth zone on an object.
+pub fn true_submodel(
+    env: &Environment,
+    zone: crate::plugin::TrueZone,
+    object: Option<u16>,
+) -> Option<SubmodelId> {
+    use crate::plugin::TrueZone;
+    match zone {
+        TrueZone::Free => free_submodel(env),
+        TrueZone::Surface | TrueZone::Cavity => {
+            let o = env.world.objects.get(object? as usize)?;
+            env.submodel_index(&o.submodel)
+        }
+        TrueZone::Transition => None,
+    }
+}
+
 /// Builds a lockstep run of `env`.
 pub fn build(env: &Environment, registry: &Registry) -> Result<Lockstep, BuildError> {
+    build_with(env, registry, &mut |robot| robot)
+}
+
+/// Like [`build`], with the robot driver passed through `wrap` (to
+/// instrument or fault-inject the driver boundary).
+pub fn build_with(
+    env: &Environment,
+    registry: &Registry,
+    wrap: &mut dyn FnMut(
+        Box<dyn crate::plugin::RobotDriver>,
+    ) -> Box<dyn crate::plugin::RobotDriver>,
+) -> Result<Lockstep, BuildError> {
     let rate = env.run.rate_hz;
     let rig = env
         .rig
@@ -40,14 +80,9 @@ pub fn build(env: &Environment, registry: &Registry) -> Result<Lockstep, BuildEr
         .ok_or_else(|| BuildError("the environment has no link section".into()))?;
     let index = |id: &str| env.submodel_index(id);
     let map: Vec<MapObject> = env.world.map(index);
-    let assigned: Vec<SubmodelId> = map.iter().map(|m| m.submodel).collect();
-    let free_submodel = (0..env.system.submodels.len() as SubmodelId)
-        .find(|s| !assigned.contains(s))
-        .ok_or_else(|| {
-            BuildError(
-                "every submodel is assigned to a map object: none is left for free space".into(),
-            )
-        })?;
+    let free_submodel = free_submodel(env).ok_or_else(|| {
+        BuildError("every submodel is assigned to a map object: none is left for free space".into())
+    })?;
 
     let sub_args = SubmodelArgs { rate_hz: rate };
     let build_submodels = || -> Result<Vec<_>, BuildError> {
@@ -129,9 +164,11 @@ pub fn build(env: &Environment, registry: &Registry) -> Result<Lockstep, BuildEr
     let haptic = registry
         .build::<HapticFamily>(&rig.haptic.kind, &rig.haptic.params, &env.haptic_args())
         .map_err(err(&rig.haptic.kind))?;
-    let robot = registry
-        .build::<RobotFamily>(&rig.robot.kind, &rig.robot.params, &env.robot_args())
-        .map_err(err(&rig.robot.kind))?;
+    let robot = wrap(
+        registry
+            .build::<RobotFamily>(&rig.robot.kind, &rig.robot.params, &env.robot_args())
+            .map_err(err(&rig.robot.kind))?,
+    );
     let link = registry
         .build::<LinkFamily>(
             &link.kind,

@@ -21,7 +21,7 @@ mod local;
 mod record;
 mod remote;
 
-pub use build::{build, BuildError};
+pub use build::{build, build_with, free_submodel, true_submodel, BuildError};
 pub use executor::Lockstep;
 pub use local::LocalSite;
 pub use record::{TickRecord, MAX_ESTIMATES};

@@ -1,0 +1,92 @@
+//! The report as Markdown tables.
+
+use super::RunReport;
+use std::fmt::Write;
+
+fn opt(v: Option<f64>, scale: f64, digits: usize) -> String {
+    v.map_or_else(|| "-".into(), |v| format!("{:.*}", digits, v * scale))
+}
+
+/// `report.md`: the switch timeline, C_t, NRMSE and truth scores per zone.
+pub fn to_markdown(r: &RunReport) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "# mmt run: {}\n", r.environment);
+    let _ = writeln!(
+        s,
+        "{:.1} s simulated, {} ticks; right submodel selected {:.1} % of the time in zones; largest device force {:.2} N.\n",
+        r.duration,
+        r.ticks,
+        r.correct_fraction * 100.0,
+        r.max_device_force
+    );
+    let _ = writeln!(
+        s,
+        "## Switch timeline per ground-truth zone (cf. Fig. 7.1)\n"
+    );
+    let _ = writeln!(
+        s,
+        "| zone | submodel | from (s) | to (s) | switches (t s: mode -> submodel) |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|");
+    for z in &r.zones {
+        let sw: Vec<String> = z
+            .switches
+            .iter()
+            .map(|w| format!("{:.3}: {} -> {}", w.t, w.mode, w.submodel))
+            .collect();
+        let _ = writeln!(
+            s,
+            "| {}{} | {} | {:.3} | {:.3} | {} |",
+            z.zone,
+            if z.revisit { " (again)" } else { "" },
+            z.submodel,
+            z.start,
+            z.end,
+            if sw.is_empty() {
+                "none".into()
+            } else {
+                sw.join("; ")
+            }
+        );
+    }
+    let _ = writeln!(s, "\n## Convergence time C_t (cf. Table 7.1, eq. 6.1)\n");
+    let _ = writeln!(
+        s,
+        "| zone | C_t from entry (s) | C_t from detection (s) | right submodel (%) |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|");
+    for z in &r.zones {
+        let _ = writeln!(
+            s,
+            "| {}{} | {} | {} | {:.1} |",
+            z.zone,
+            if z.revisit { " (again)" } else { "" },
+            opt(z.convergence_from_entry, 1.0, 3),
+            opt(z.convergence_from_detection, 1.0, 3),
+            z.correct_fraction * 100.0
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\n## Modelling accuracy NRMSE_F (cf. Table 7.3, eq. 6.2; JND 10 %)\n"
+    );
+    let _ = writeln!(
+        s,
+        "| zone | x (%) | y (%) | z (%) | mass error (kg) | mu error |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|");
+    for z in &r.zones {
+        let _ = writeln!(
+            s,
+            "| {}{} | {} | {} | {} | {} | {} |",
+            z.zone,
+            if z.revisit { " (again)" } else { "" },
+            opt(z.nrmse[0], 100.0, 1),
+            opt(z.nrmse[1], 100.0, 1),
+            opt(z.nrmse[2], 100.0, 1),
+            opt(z.mass_error, 1.0, 3),
+            opt(z.friction_error, 1.0, 3)
+        );
+    }
+    s
+}

@@ -1,0 +1,241 @@
+//! The run report (DESIGN §8): the thesis's tables computed from a run's
+//! tick records, scored against the ground truth a simulated rig provides.
+//!
+//! - the switch timeline per ground-truth zone (the analogue of Fig. 7.1);
+//! - C_t per zone (Table 7.1, eq. 6.1), from the zone's entry and from the
+//!   system's own detection where it has one;
+//! - NRMSE per axis in each zone (Table 7.3, eq. 6.2), rendered against
+//!   measured force while the clutch is released;
+//! - the fraction of time the selected submodel is the true one, and the
+//!   rendered parameters' errors against the truth.
+
+mod markdown;
+
+use crate::metrics::nrmse;
+use crate::plugin::{SubmodelId, SwitchMode, TrueZone};
+use crate::runtime::TickRecord;
+use serde::Serialize;
+
+/// Zones shorter than this are passing contacts, not zones, s.
+const MIN_ZONE_S: f64 = 0.05;
+
+/// A switch of the local model.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Switch {
+    /// Time, s.
+    pub t: f64,
+    /// Why it happened.
+    pub mode: String,
+    /// Selected submodel id.
+    pub submodel: String,
+    /// Parameters sent.
+    pub theta: Vec<f64>,
+}
+
+/// One ground-truth zone of the run.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Zone {
+    /// Free, Surface or Cavity.
+    pub zone: String,
+    /// The submodel that is right here.
+    pub submodel: String,
+    /// Entry and exit, s.
+    pub start: f64,
+    /// Exit, s.
+    pub end: f64,
+    /// Whether this zone was met before in the run.
+    pub revisit: bool,
+    /// Switches made while in the zone (from 1 s before entry, when the
+    /// virtual position leads the object, to its exit).
+    pub switches: Vec<Switch>,
+    /// C_t from the zone's entry: the first time the right submodel is
+    /// rendered with estimated (or recalled) parameters, s.
+    pub convergence_from_entry: Option<f64>,
+    /// C_t from the system's own detection of the zone, where it has one, s.
+    pub convergence_from_detection: Option<f64>,
+    /// Fraction of the zone's ticks with the right submodel selected.
+    pub correct_fraction: f64,
+    /// NRMSE of rendered against measured force per axis (x, y, z), fractions.
+    pub nrmse: [Option<f64>; 3],
+    /// Mass last rendered for the zone's submodel in the zone minus the true mass, kg.
+    pub mass_error: Option<f64>,
+    /// μ last rendered for the zone's submodel in the zone minus the true kinetic μ.
+    pub friction_error: Option<f64>,
+}
+
+/// The report of one run.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RunReport {
+    /// The environment's name.
+    pub environment: String,
+    /// Simulated duration, s.
+    pub duration: f64,
+    /// Ticks run.
+    pub ticks: usize,
+    /// Every zone, in order.
+    pub zones: Vec<Zone>,
+    /// Fraction of the run's zone ticks with the right submodel selected.
+    pub correct_fraction: f64,
+    /// Largest device force sent, N.
+    pub max_device_force: f64,
+}
+
+fn zone_name(z: TrueZone) -> &'static str {
+    match z {
+        TrueZone::Free => "Free",
+        TrueZone::Surface => "Surface",
+        TrueZone::Cavity => "Cavity",
+        TrueZone::Transition => "Transition",
+    }
+}
+
+fn mode_name(m: SwitchMode) -> &'static str {
+    match m {
+        SwitchMode::Detection => "detection",
+        SwitchMode::Update => "update",
+        SwitchMode::Recall => "recall",
+        SwitchMode::Estimation => "estimation",
+    }
+}
+
+/// Builds the report of a run of an environment whose submodels are `ids`,
+/// where `truth_submodel` names the right submodel of a zone and object.
+pub fn report(
+    environment: &str,
+    ids: &[String],
+    truth_submodel: impl Fn(TrueZone, Option<u16>) -> Option<SubmodelId>,
+    records: &[TickRecord],
+) -> RunReport {
+    let mut segments: Vec<(TrueZone, Option<u16>, usize, usize)> = Vec::new();
+    for (i, r) in records.iter().enumerate() {
+        let Some(truth) = r.truth else { continue };
+        match segments.last_mut() {
+            Some((z, o, _, end)) if *z == truth.zone && *o == truth.object => *end = i,
+            _ => segments.push((truth.zone, truth.object, i, i)),
+        }
+    }
+    let name = |s: SubmodelId| {
+        ids.get(s as usize)
+            .cloned()
+            .unwrap_or_else(|| format!("#{s}"))
+    };
+    let dt = if records.len() > 1 {
+        records[1].t - records[0].t
+    } else {
+        1e-3
+    };
+    let mut seen: Vec<(TrueZone, Option<u16>)> = Vec::new();
+    let (mut right, mut counted) = (0usize, 0usize);
+    let mut zones = Vec::new();
+    for &(zone, object, a, b) in &segments {
+        if zone == TrueZone::Transition || (b - a) as f64 * dt < MIN_ZONE_S {
+            continue;
+        }
+        let Some(expected) = truth_submodel(zone, object) else {
+            continue;
+        };
+        let revisit = seen.contains(&(zone, object));
+        seen.push((zone, object));
+        let (start, end) = (records[a].t, records[b].t);
+        let ticks = &records[a..=b];
+        let lead = records.iter().filter(|r| r.t >= start - 1.0 && r.t <= end);
+        let switches: Vec<Switch> = lead
+            .filter(|r| r.switched)
+            .filter_map(|r| {
+                let s = r.selection?;
+                Some(Switch {
+                    t: r.t,
+                    mode: mode_name(s.mode).into(),
+                    submodel: name(s.submodel),
+                    theta: s.theta[..2].to_vec(),
+                })
+            })
+            .collect();
+        let converged = |r: &&TickRecord| {
+            r.switched
+                && r.selection.is_some_and(|s| {
+                    s.submodel == expected
+                        && matches!(
+                            s.mode,
+                            SwitchMode::Update | SwitchMode::Recall | SwitchMode::Estimation
+                        )
+                })
+        };
+        let converged_at = records
+            .iter()
+            .filter(|r| r.t >= start - 1.0 && r.t <= end)
+            .find(converged)
+            .map(|r| r.t);
+        let detected_at = records
+            .iter()
+            .filter(|r| r.t >= start - 1.0 && r.t <= end)
+            .find(|r| {
+                r.switched
+                    && r.selection
+                        .is_some_and(|s| s.submodel == expected && s.mode == SwitchMode::Detection)
+            })
+            .map(|r| r.t);
+        let recalled = switches.first().is_some_and(|s| s.mode == "recall");
+        let convergence_from_entry = if recalled {
+            Some(0.0)
+        } else {
+            converged_at.map(|t| (t - start).max(0.0))
+        };
+        let convergence_from_detection = match (recalled, detected_at, converged_at) {
+            (true, _, _) => Some(0.0),
+            (_, Some(d), Some(c)) => Some(crate::metrics::convergence_time(c, d)),
+            _ => None,
+        };
+        let good = ticks
+            .iter()
+            .filter(|r| r.selection.is_some_and(|s| s.submodel == expected))
+            .count();
+        right += good;
+        counted += ticks.len();
+        let engaged: Vec<&TickRecord> = ticks.iter().filter(|r| !r.clutch).collect();
+        let axis = |i: usize| {
+            let m: Vec<f64> = engaged.iter().map(|r| r.measured.force[i]).collect();
+            let f: Vec<f64> = engaged.iter().map(|r| r.rendered.force[i]).collect();
+            nrmse(&m, &f)
+        };
+        let truth = records[b].truth.expect("zone ticks have truth");
+        // The parameters last rendered for this zone's submodel while in it.
+        let rendered = ticks
+            .iter()
+            .rev()
+            .find_map(|r| r.selection.filter(|s| s.submodel == expected));
+        zones.push(Zone {
+            zone: zone_name(zone).into(),
+            submodel: name(expected),
+            start,
+            end,
+            revisit,
+            switches,
+            convergence_from_entry,
+            convergence_from_detection,
+            correct_fraction: good as f64 / ticks.len() as f64,
+            nrmse: [axis(0), axis(1), axis(2)],
+            mass_error: rendered.map(|s| s.theta[0] - truth.mass),
+            friction_error: rendered
+                .filter(|_| zone != TrueZone::Free)
+                .map(|s| s.theta[1] - truth.kinetic_friction),
+        });
+    }
+    RunReport {
+        environment: environment.into(),
+        duration: records.last().map_or(0.0, |r| r.t + dt),
+        ticks: records.len(),
+        zones,
+        correct_fraction: if counted > 0 {
+            right as f64 / counted as f64
+        } else {
+            0.0
+        },
+        max_device_force: records
+            .iter()
+            .map(|r| r.device.force.norm())
+            .fold(0.0, f64::max),
+    }
+}
+
+pub use markdown::to_markdown;
