@@ -108,3 +108,35 @@ fn run_reports_an_invalid_environment_with_exit_2() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("no `system` section"), "{}", stderr(&o));
 }
+
+#[test]
+fn run_refuses_a_policy_whose_detectors_the_system_lacks() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("no-detectors");
+    std::fs::create_dir_all(&dir).unwrap();
+    let thesis = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("environments/thesis");
+    let env = dir.join("manager.ron");
+    std::fs::write(
+        &env,
+        format!(
+            r#"Environment(
+    include: ["{0}/lab.ron", "{0}/protocol.ron", "{0}/../rigs/sim.ron"],
+    system: (
+        submodels: [(id: "free", kind: "inertial"), (id: "table", kind: "planar_friction"), (id: "cavity", kind: "cavity_friction")],
+        estimator: (kind: "rls"),
+        policy: (kind: "model_manager"),
+    ),
+)"#,
+            thesis.display()
+        ),
+    )
+    .unwrap();
+    let o = mmt(&[
+        "run",
+        env.to_str().unwrap(),
+        "--out",
+        dir.join("out").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = stderr(&o);
+    assert!(err.contains("policy model_manager: the model manager needs a local and a remote transition detector"), "{err}");
+}

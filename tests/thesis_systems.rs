@@ -102,3 +102,63 @@ fn reactive_runs_the_protocol_to_the_end() {
         .iter()
         .all(|r| r.device.is_finite() && r.device.force.norm() <= 12.0 + 1e-9));
 }
+
+fn run_delayed(name: &str, one_way_s: f64) -> Vec<TickRecord> {
+    let mut registry = mmt_all::registry().unwrap();
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("environments/thesis")
+        .join(name);
+    let mut env = config::load(&path, &mut registry).unwrap();
+    let link = env.link.as_mut().unwrap();
+    link.params = format!("(one_way_s: {one_way_s}, jitter_s: 0.0, loss: 0.0)");
+    let mut run = build(&env, &registry).unwrap();
+    let mut records = Vec::with_capacity(150_000);
+    while !run.finished() && records.len() < 150_000 {
+        records.push(run.step().unwrap());
+    }
+    assert!(
+        run.finished(),
+        "{name} at {one_way_s} s delay did not finish"
+    );
+    records
+}
+
+#[test]
+fn at_250_ms_delay_both_systems_finish_and_recall_stays_immediate() {
+    let reactive = run_delayed("reactive.ron", 0.25);
+    assert!(reactive.len() > 60_000);
+    let proactive = run_delayed("proactive.ron", 0.25);
+    let recalls: Vec<&TickRecord> = proactive
+        .iter()
+        .filter(|r| r.switched && r.selection.unwrap().mode == SwitchMode::Recall)
+        .collect();
+    assert!(!recalls.is_empty(), "no recall at 250 ms");
+    // A recall happens on the tick of the local detection that triggers it:
+    // no remote round trip.
+    for r in recalls {
+        assert!(
+            r.local_detection.is_some(),
+            "recall at {:.3} s without a local detection that tick",
+            r.t
+        );
+    }
+    // Remote information does arrive late: detections lag by the delay.
+    let first_remote_switch = proactive
+        .iter()
+        .find(|r| {
+            r.switched
+                && r.selection.unwrap().mode == SwitchMode::Detection
+                && r.selection.unwrap().submodel == 1
+        })
+        .unwrap();
+    let remote = proactive
+        .iter()
+        .find(|r| r.remote_detection.is_some_and(|d| d.submodel == 1))
+        .unwrap();
+    assert!(
+        first_remote_switch.t - remote.t >= 0.25 - 1e-9,
+        "{} vs {}",
+        first_remote_switch.t,
+        remote.t
+    );
+}

@@ -51,6 +51,8 @@ pub struct PolicyArgs {
     pub ree_window: usize,
     /// REE threshold as a fraction.
     pub ree_threshold: f64,
+    /// How many detectors watch the local and the remote site.
+    pub detectors: (usize, usize),
 }
 
 /// What a policy sees in one tick.

@@ -157,10 +157,11 @@ pub fn build_with(
         free_submodel,
         ree_window: env.run.ree_window,
         ree_threshold: env.run.ree_threshold,
+        detectors: (local_detectors.len(), remote_detectors.len()),
     };
     let policy = registry
         .build::<PolicyFamily>(&policy_entry.kind, &policy_entry.params, &policy_args)
-        .map_err(err(&policy_entry.kind))?;
+        .map_err(err(&format!("policy {}", policy_entry.kind)))?;
     let haptic = registry
         .build::<HapticFamily>(&rig.haptic.kind, &rig.haptic.params, &env.haptic_args())
         .map_err(err(&rig.haptic.kind))?;

@@ -71,6 +71,12 @@ pub struct ModelManager {
 impl Configure<PolicyFamily> for ModelManager {
     type Config = ModelManagerConfig;
     fn configure(c: ModelManagerConfig, args: &PolicyArgs) -> Result<Self, String> {
+        if args.detectors.0 == 0 || args.detectors.1 == 0 {
+            return Err(format!(
+                "the model manager needs a local and a remote transition detector (§5.3.5), the system has {} local and {} remote; add detectors: [(kind: \"local_transition\"), (kind: \"remote_transition\")]",
+                args.detectors.0, args.detectors.1
+            ));
+        }
         let initial = args
             .initial
             .iter()
