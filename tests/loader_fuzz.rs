@@ -122,7 +122,7 @@ fn bases() -> Vec<Base> {
     let reactive = root.join("environments/thesis/reactive.ron");
     let lab = root.join("environments/thesis/lab.ron");
     // A self-contained file: the lab with the reactive system inlined.
-    let system = std::fs::read_to_string(&reactive).unwrap();
+    let system = std::fs::read_to_string(root.join("environments/systems/reactive.ron")).unwrap();
     let system = &system[system.find("    system:").unwrap()..system.rfind(')').unwrap()];
     let lab_text = std::fs::read_to_string(&lab).unwrap();
     let inlined = lab_text.replace("    run:", &format!("{system}    run:"));
