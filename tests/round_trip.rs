@@ -9,11 +9,17 @@ fn shipped_environments_print_back_to_the_same_value() {
     let mut registry = mmt_all::registry().unwrap();
     let mut complete = 0;
     insta::glob!("../environments", "**/*.ron", |path| {
-        let text = std::fs::read_to_string(path).unwrap();
-        if !text.contains("system:") {
-            return; // a fragment meant to be included
-        }
-        let env = config::load(path, &mut registry).unwrap_or_else(|e| panic!("{}", e.render()));
+        let env = match config::load(path, &mut registry) {
+            Ok(env) => env,
+            // A fragment meant to be included (a world, a system, a rig).
+            Err(e)
+                if e.message.contains("has no `system` section")
+                    || e.message.contains("has no `world` section") =>
+            {
+                return
+            }
+            Err(e) => panic!("{}", e.render()),
+        };
         let printed = env.to_ron();
         // Loaded from the same folder, so relative plugin paths still resolve.
         let again = config::load_str(path, &printed, &mut registry)
@@ -21,7 +27,7 @@ fn shipped_environments_print_back_to_the_same_value() {
         assert_eq!(again, env, "{}", path.display());
         complete += 1;
     });
-    assert!(complete >= 1);
+    assert!(complete >= 2, "reactive and proactive");
     assert!(Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("environments/thesis/reactive.ron")
         .exists());
@@ -32,9 +38,10 @@ fn included_sections_are_replaced_by_the_including_file() {
     let mut registry = mmt_all::registry().unwrap();
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("environments/thesis/reactive.ron");
     let text = std::fs::read_to_string(&path).unwrap().replace(
-        "    system: (",
-        "    run: (rate_hz: 500, seed: 9),\n    system: (",
+        "Environment(include:",
+        "Environment(run: (rate_hz: 500, seed: 9), include:",
     );
+    assert!(text.contains("rate_hz: 500"));
     let env = config::load_str(&path, &text, &mut registry).unwrap();
     assert_eq!(env.run.rate_hz, 500.0);
     assert_eq!(env.run.seed, 9);
