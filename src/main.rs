@@ -40,6 +40,21 @@ enum Command {
         #[arg(long, default_value_t = 600.0)]
         max_seconds: f64,
     },
+    /// Run several environments (systems) and write a side-by-side report.
+    Compare {
+        /// The environment files, two or more.
+        #[arg(required = true, num_args = 2..)]
+        envs: Vec<PathBuf>,
+        /// The output folder (default: runs/compare-<names>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override every environment's seed.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Stop each run after this much simulated time, s.
+        #[arg(long, default_value_t = 600.0)]
+        max_seconds: f64,
+    },
     /// List every registered plugin kind with its parameters, units and defaults.
     Plugins {
         /// Shared-object plugins to load first.
@@ -53,6 +68,17 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Check { env } => commands::check::run(&env),
         Command::Plugins { load } => commands::plugins::run(&load),
+        Command::Compare {
+            envs,
+            out,
+            seed,
+            max_seconds,
+        } => commands::compare::run(&commands::compare::CompareOptions {
+            envs,
+            out,
+            seed,
+            max_seconds,
+        }),
         Command::Run {
             env,
             out,

@@ -140,3 +140,28 @@ fn run_refuses_a_policy_whose_detectors_the_system_lacks() {
     let err = stderr(&o);
     assert!(err.contains("policy model_manager: the model manager needs a local and a remote transition detector"), "{err}");
 }
+
+#[test]
+fn compare_writes_a_side_by_side_report_of_the_two_systems() {
+    let out = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("compare");
+    let _ = std::fs::remove_dir_all(&out);
+    let o = mmt(&[
+        "compare",
+        "tests/environments/short_reactive.ron",
+        "tests/environments/short_proactive.ron",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let md = std::fs::read_to_string(out.join("compare.md")).unwrap();
+    assert!(
+        md.contains("| short_reactive |") && md.contains("| short_proactive |"),
+        "{md}"
+    );
+    assert!(md.contains("| Surface |"), "{md}");
+    for name in ["short_reactive", "short_proactive"] {
+        assert!(out.join(name).join("report.json").is_file());
+    }
+    let one = mmt(&["compare", "tests/environments/short_reactive.ron"]);
+    assert_eq!(one.status.code(), Some(2));
+}

@@ -1,6 +1,7 @@
 //! The subcommands. Each reaches plugins only through the registry.
 
 pub mod check;
+pub mod compare;
 pub mod plugins;
 pub mod run;
 

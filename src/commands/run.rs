@@ -3,7 +3,7 @@
 
 use super::{builtin_registry, Failure};
 use indicatif::{ProgressBar, ProgressStyle};
-use mmt_framework::report::{report, to_markdown};
+use mmt_framework::report::{report, to_markdown, RunReport};
 use mmt_framework::runtime::{build, true_submodel};
 use std::path::{Path, PathBuf};
 
@@ -15,7 +15,7 @@ pub struct RunOptions {
     pub max_seconds: f64,
 }
 
-fn io(what: &str, path: &Path) -> impl FnOnce(std::io::Error) -> Failure {
+pub(crate) fn io(what: &str, path: &Path) -> impl FnOnce(std::io::Error) -> Failure {
     let (what, path) = (what.to_string(), path.display().to_string());
     move |e| Failure {
         message: format!("error: cannot {what} {path}: {e}"),
@@ -23,59 +23,83 @@ fn io(what: &str, path: &Path) -> impl FnOnce(std::io::Error) -> Failure {
     }
 }
 
-pub fn run(o: &RunOptions) -> Result<(), Failure> {
+/// The environment's name: its file stem.
+pub(crate) fn name_of(env: &Path) -> String {
+    env.file_stem()
+        .map_or_else(|| "run".into(), |s| s.to_string_lossy().into_owned())
+}
+
+/// Runs one environment to the end of its scenario (or `max_seconds`) and
+/// returns its report, the seed used and the wall time, s.
+pub(crate) fn execute(
+    env_path: &Path,
+    seed: Option<u64>,
+    max_seconds: f64,
+    bar: &ProgressBar,
+) -> Result<(RunReport, u64, f64), Failure> {
     let mut registry = builtin_registry()?;
-    let mut env = mmt_framework::config::load(&o.env, &mut registry)?;
-    if let Some(seed) = o.seed {
+    let mut env = mmt_framework::config::load(env_path, &mut registry)?;
+    if let Some(seed) = seed {
         env.run.seed = seed;
     }
     let mut lockstep = build(&env, &registry).map_err(|e| Failure {
         message: format!("error: {e}"),
         code: 2,
     })?;
-    let max_ticks = (o.max_seconds * env.run.rate_hz) as usize;
+    let max_ticks = (max_seconds * env.run.rate_hz) as usize;
     // Every record the run will keep is allocated before it starts.
     let mut records = Vec::with_capacity(max_ticks);
+    let name = name_of(env_path);
+    let started = std::time::Instant::now();
+    while !lockstep.finished() && records.len() < max_ticks {
+        let record = lockstep.step().map_err(|f| Failure {
+            message: format!("error: {name} stopped at t = {:.3} s: {f}", lockstep.time()),
+            code: 1,
+        })?;
+        records.push(record);
+        if records.len() % 1000 == 0 {
+            bar.set_message(format!("{name}: t = {:.0} s simulated", lockstep.time()));
+            bar.tick();
+        }
+    }
+    let wall = started.elapsed().as_secs_f64();
+    let ids: Vec<String> = env.system.submodels.iter().map(|s| s.id.clone()).collect();
+    let rep = report(&name, &ids, |z, obj| true_submodel(&env, z, obj), &records);
+    Ok((rep, env.run.seed, wall))
+}
+
+/// Writes `report.json` and `report.md` into `dir`.
+pub(crate) fn write_folder(dir: &Path, rep: &RunReport) -> Result<String, Failure> {
+    std::fs::create_dir_all(dir).map_err(io("create", dir))?;
+    let json = serde_json::to_string_pretty(rep).map_err(|e| Failure {
+        message: format!("error: {e}"),
+        code: 1,
+    })?;
+    std::fs::write(dir.join("report.json"), json).map_err(io("write", &dir.join("report.json")))?;
+    let md = to_markdown(rep);
+    std::fs::write(dir.join("report.md"), &md).map_err(io("write", &dir.join("report.md")))?;
+    Ok(md)
+}
+
+/// A spinner on the terminal, hidden when stderr is not one.
+pub(crate) fn spinner() -> ProgressBar {
     let bar = ProgressBar::new_spinner();
     bar.set_style(
         ProgressStyle::with_template("{spinner} {msg} [{elapsed}]")
             .unwrap_or_else(|_| ProgressStyle::default_spinner()),
     );
-    let started = std::time::Instant::now();
-    while !lockstep.finished() && records.len() < max_ticks {
-        let record = lockstep.step().map_err(|f| Failure {
-            message: format!(
-                "error: the run stopped at t = {:.3} s: {f}",
-                lockstep.time()
-            ),
-            code: 1,
-        })?;
-        records.push(record);
-        if records.len() % 1000 == 0 {
-            bar.set_message(format!("t = {:.0} s simulated", lockstep.time()));
-            bar.tick();
-        }
-    }
+    bar
+}
+
+pub fn run(o: &RunOptions) -> Result<(), Failure> {
+    let bar = spinner();
+    let (rep, seed, wall) = execute(&o.env, o.seed, o.max_seconds, &bar)?;
     bar.finish_and_clear();
-    let wall = started.elapsed().as_secs_f64();
-    let name = o
-        .env
-        .file_stem()
-        .map_or_else(|| "run".into(), |s| s.to_string_lossy().into_owned());
-    let ids: Vec<String> = env.system.submodels.iter().map(|s| s.id.clone()).collect();
-    let rep = report(&name, &ids, |z, obj| true_submodel(&env, z, obj), &records);
     let out = o
         .out
         .clone()
-        .unwrap_or_else(|| PathBuf::from("runs").join(format!("{name}-seed{}", env.run.seed)));
-    std::fs::create_dir_all(&out).map_err(io("create", &out))?;
-    let json = serde_json::to_string_pretty(&rep).map_err(|e| Failure {
-        message: format!("error: {e}"),
-        code: 1,
-    })?;
-    std::fs::write(out.join("report.json"), json).map_err(io("write", &out.join("report.json")))?;
-    let md = to_markdown(&rep);
-    std::fs::write(out.join("report.md"), &md).map_err(io("write", &out.join("report.md")))?;
+        .unwrap_or_else(|| PathBuf::from("runs").join(format!("{}-seed{seed}", rep.environment)));
+    let md = write_folder(&out, &rep)?;
     print!("{md}");
     println!(
         "\n{:.1} s simulated in {wall:.2} s ({:.0}x real time); run folder {}",

@@ -1,0 +1,133 @@
+//! `mmt compare A.ron B.ron ... [--out DIR] [--seed N]`: runs each system (in
+//! parallel, one thread each) and writes a side-by-side report, with each
+//! run's own folder inside.
+
+use super::run::{execute, io, spinner, write_folder};
+use super::Failure;
+use mmt_framework::report::RunReport;
+use std::fmt::Write;
+use std::path::PathBuf;
+
+/// Options of `mmt compare`.
+pub struct CompareOptions {
+    pub envs: Vec<PathBuf>,
+    pub out: Option<PathBuf>,
+    pub seed: Option<u64>,
+    pub max_seconds: f64,
+}
+
+fn cell(v: Option<f64>, scale: f64, digits: usize) -> String {
+    v.map_or_else(|| "-".into(), |v| format!("{:.*}", digits, v * scale))
+}
+
+/// The side-by-side Markdown: zones aligned by their order in the run.
+pub fn side_by_side(reports: &[RunReport]) -> String {
+    let mut s = String::new();
+    let names: Vec<&str> = reports.iter().map(|r| r.environment.as_str()).collect();
+    let _ = writeln!(s, "# mmt compare: {}\n", names.join(" vs "));
+    let _ = writeln!(
+        s,
+        "| system | duration (s) | right submodel (%) | largest device force (N) |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|");
+    for r in reports {
+        let _ = writeln!(
+            s,
+            "| {} | {:.1} | {:.1} | {:.2} |",
+            r.environment,
+            r.duration,
+            r.correct_fraction * 100.0,
+            r.max_device_force
+        );
+    }
+    let zones = reports.iter().map(|r| r.zones.len()).max().unwrap_or(0);
+    let header: Vec<String> = names
+        .iter()
+        .map(|n| format!("{n} C_t (s) | {n} NRMSE x/y/z (%) | {n} switches"))
+        .collect();
+    let _ = writeln!(
+        s,
+        "\n## Per zone (C_t from entry, cf. Tables 7.1 and 7.3)\n"
+    );
+    let _ = writeln!(s, "| zone | {} |", header.join(" | "));
+    let _ = writeln!(s, "|---|{}", "---|".repeat(3 * reports.len()));
+    for i in 0..zones {
+        let label = reports
+            .iter()
+            .find_map(|r| r.zones.get(i))
+            .map_or_else(String::new, |z| {
+                format!("{}{}", z.zone, if z.revisit { " (again)" } else { "" })
+            });
+        let cells: Vec<String> = reports
+            .iter()
+            .map(|r| match r.zones.get(i) {
+                Some(z) => format!(
+                    "{} | {}/{}/{} | {}",
+                    cell(z.convergence_from_entry, 1.0, 3),
+                    cell(z.nrmse[0], 100.0, 1),
+                    cell(z.nrmse[1], 100.0, 1),
+                    cell(z.nrmse[2], 100.0, 1),
+                    z.switches.len()
+                ),
+                None => "- | - | -".into(),
+            })
+            .collect();
+        let _ = writeln!(s, "| {label} | {} |", cells.join(" | "));
+    }
+    s
+}
+
+pub fn run(o: &CompareOptions) -> Result<(), Failure> {
+    if o.envs.len() < 2 {
+        return Err(Failure {
+            message: "error: mmt compare needs at least two environments".into(),
+            code: 2,
+        });
+    }
+    let bar = spinner();
+    let results: Vec<Result<(RunReport, u64, f64), Failure>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = o
+            .envs
+            .iter()
+            .map(|env| {
+                let bar = bar.clone();
+                scope.spawn(move || execute(env, o.seed, o.max_seconds, &bar))
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| {
+                h.join().unwrap_or_else(|_| {
+                    Err(Failure {
+                        message: "error: a run panicked".into(),
+                        code: 1,
+                    })
+                })
+            })
+            .collect()
+    });
+    bar.finish_and_clear();
+    let mut reports = Vec::new();
+    for r in results {
+        reports.push(r?.0);
+    }
+    let names: Vec<&str> = reports.iter().map(|r| r.environment.as_str()).collect();
+    let out = o
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("runs").join(format!("compare-{}", names.join("-"))));
+    for r in &reports {
+        write_folder(&out.join(&r.environment), r)?;
+    }
+    let md = side_by_side(&reports);
+    std::fs::write(out.join("compare.md"), &md).map_err(io("write", &out.join("compare.md")))?;
+    let json = serde_json::to_string_pretty(&reports).map_err(|e| Failure {
+        message: format!("error: {e}"),
+        code: 1,
+    })?;
+    std::fs::write(out.join("compare.json"), json)
+        .map_err(io("write", &out.join("compare.json")))?;
+    print!("{md}");
+    println!("\nside-by-side report {}", out.join("compare.md").display());
+    Ok(())
+}
