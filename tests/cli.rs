@@ -96,6 +96,36 @@ fn run_writes_both_reports_for_the_proactive_system() {
     let zones = json["zones"].as_array().unwrap();
     let names: Vec<&str> = zones.iter().map(|z| z["zone"].as_str().unwrap()).collect();
     assert_eq!(names, ["Free", "Surface", "Free", "Cavity", "Free"]);
+    // The log: every channel is present and every switch of the report is in it.
+    let bytes = std::fs::read(out.join("log.mcap")).unwrap();
+    let mut per_topic = std::collections::BTreeMap::<String, usize>::new();
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        let _: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+        *per_topic.entry(m.channel.topic.clone()).or_default() += 1;
+    }
+    for topic in [
+        "/master",
+        "/slave",
+        "/force/measured",
+        "/force/rendered",
+        "/force/device",
+        "/estimates",
+        "/detections",
+        "/switches",
+        "/truth",
+    ] {
+        assert!(
+            per_topic.get(topic).is_some_and(|n| *n > 0),
+            "{topic} missing: {per_topic:?}"
+        );
+    }
+    let ticks = json["ticks"].as_u64().unwrap() as usize;
+    assert_eq!(per_topic["/master"], ticks);
+    assert_eq!(
+        per_topic["/switches"], 8,
+        "detection, update x3 and two recalls"
+    );
     // Re-entered zones are recalled: no estimation wait.
     for z in zones.iter().filter(|z| z["revisit"].as_bool().unwrap()) {
         assert_eq!(z["convergence_from_entry"].as_f64(), Some(0.0));

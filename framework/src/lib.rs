@@ -15,6 +15,7 @@
 pub mod config;
 pub mod estimation;
 pub mod geometry;
+pub mod log;
 pub mod metrics;
 pub mod plugin;
 pub mod registry;

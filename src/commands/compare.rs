@@ -85,7 +85,7 @@ pub fn run(o: &CompareOptions) -> Result<(), Failure> {
         });
     }
     let bar = spinner();
-    let results: Vec<Result<(RunReport, u64, f64), Failure>> = std::thread::scope(|scope| {
+    let results: Vec<Result<super::run::Finished, Failure>> = std::thread::scope(|scope| {
         let handles: Vec<_> = o
             .envs
             .iter()
@@ -107,17 +107,18 @@ pub fn run(o: &CompareOptions) -> Result<(), Failure> {
             .collect()
     });
     bar.finish_and_clear();
-    let mut reports = Vec::new();
+    let mut runs = Vec::new();
     for r in results {
-        reports.push(r?.0);
+        runs.push(r?);
     }
+    let reports: Vec<RunReport> = runs.iter().map(|r| r.report.clone()).collect();
     let names: Vec<&str> = reports.iter().map(|r| r.environment.as_str()).collect();
     let out = o
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("runs").join(format!("compare-{}", names.join("-"))));
-    for r in &reports {
-        write_folder(&out.join(&r.environment), r)?;
+    for r in &runs {
+        write_folder(&out.join(&r.report.environment), r)?;
     }
     let md = side_by_side(&reports);
     std::fs::write(out.join("compare.md"), &md).map_err(io("write", &out.join("compare.md")))?;

@@ -1,10 +1,10 @@
 //! `mmt run ENV.ron [--out DIR] [--seed N]`: run an environment and write its
-//! run folder: `report.md` and `report.json`.
+//! run folder: `report.md`, `report.json` and the full log `log.mcap`.
 
 use super::{builtin_registry, Failure};
 use indicatif::{ProgressBar, ProgressStyle};
 use mmt_framework::report::{report, to_markdown, RunReport};
-use mmt_framework::runtime::{build, true_submodel};
+use mmt_framework::runtime::{build, true_submodel, TickRecord};
 use std::path::{Path, PathBuf};
 
 /// Options of `mmt run`.
@@ -29,14 +29,22 @@ pub(crate) fn name_of(env: &Path) -> String {
         .map_or_else(|| "run".into(), |s| s.to_string_lossy().into_owned())
 }
 
-/// Runs one environment to the end of its scenario (or `max_seconds`) and
-/// returns its report, the seed used and the wall time, s.
+/// A finished run.
+pub(crate) struct Finished {
+    pub report: RunReport,
+    pub records: Vec<TickRecord>,
+    pub submodels: Vec<String>,
+    pub seed: u64,
+    pub wall: f64,
+}
+
+/// Runs one environment to the end of its scenario (or `max_seconds`).
 pub(crate) fn execute(
     env_path: &Path,
     seed: Option<u64>,
     max_seconds: f64,
     bar: &ProgressBar,
-) -> Result<(RunReport, u64, f64), Failure> {
+) -> Result<Finished, Failure> {
     let mut registry = builtin_registry()?;
     let mut env = mmt_framework::config::load(env_path, &mut registry)?;
     if let Some(seed) = seed {
@@ -65,12 +73,25 @@ pub(crate) fn execute(
     let wall = started.elapsed().as_secs_f64();
     let ids: Vec<String> = env.system.submodels.iter().map(|s| s.id.clone()).collect();
     let rep = report(&name, &ids, |z, obj| true_submodel(&env, z, obj), &records);
-    Ok((rep, env.run.seed, wall))
+    Ok(Finished {
+        report: rep,
+        records,
+        submodels: ids,
+        seed: env.run.seed,
+        wall,
+    })
 }
 
-/// Writes `report.json` and `report.md` into `dir`.
-pub(crate) fn write_folder(dir: &Path, rep: &RunReport) -> Result<String, Failure> {
+/// Writes `report.json`, `report.md` and `log.mcap` into `dir`.
+pub(crate) fn write_folder(dir: &Path, run: &Finished) -> Result<String, Failure> {
+    let rep = &run.report;
     std::fs::create_dir_all(dir).map_err(io("create", dir))?;
+    mmt_framework::log::write_mcap(&dir.join("log.mcap"), &run.submodels, &run.records).map_err(
+        |e| Failure {
+            message: format!("error: writing the log: {e}"),
+            code: 1,
+        },
+    )?;
     let json = serde_json::to_string_pretty(rep).map_err(|e| Failure {
         message: format!("error: {e}"),
         code: 1,
@@ -93,13 +114,14 @@ pub(crate) fn spinner() -> ProgressBar {
 
 pub fn run(o: &RunOptions) -> Result<(), Failure> {
     let bar = spinner();
-    let (rep, seed, wall) = execute(&o.env, o.seed, o.max_seconds, &bar)?;
+    let finished = execute(&o.env, o.seed, o.max_seconds, &bar)?;
     bar.finish_and_clear();
+    let (rep, wall, seed) = (&finished.report, finished.wall, finished.seed);
     let out = o
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("runs").join(format!("{}-seed{seed}", rep.environment)));
-    let md = write_folder(&out, &rep)?;
+    let md = write_folder(&out, &finished)?;
     print!("{md}");
     println!(
         "\n{:.1} s simulated in {wall:.2} s ({:.0}x real time); run folder {}",
