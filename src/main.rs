@@ -4,6 +4,8 @@
 //! unknown kind, a plugin that cannot load), 1 internal error.
 
 mod commands;
+mod log;
+mod plots;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;

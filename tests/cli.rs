@@ -126,6 +126,19 @@ fn run_writes_both_reports_for_the_proactive_system() {
         per_topic["/switches"], 8,
         "detection, update x3 and two recalls"
     );
+    // The figures, as PNG and SVG.
+    for stem in ["timeline", "parameters", "forces"] {
+        let png = std::fs::read(out.join(format!("{stem}.png"))).unwrap();
+        assert!(
+            png.starts_with(b"\x89PNG") && png.len() > 10_000,
+            "{stem}.png"
+        );
+        let svg = std::fs::read_to_string(out.join(format!("{stem}.svg"))).unwrap();
+        assert!(
+            svg.contains("<svg") && svg.contains("time (s)"),
+            "{stem}.svg"
+        );
+    }
     // Re-entered zones are recalled: no estimation wait.
     for z in zones.iter().filter(|z| z["revisit"].as_bool().unwrap()) {
         assert_eq!(z["convergence_from_entry"].as_f64(), Some(0.0));

@@ -15,7 +15,6 @@
 pub mod config;
 pub mod estimation;
 pub mod geometry;
-pub mod log;
 pub mod metrics;
 pub mod plugin;
 pub mod registry;

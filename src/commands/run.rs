@@ -32,6 +32,8 @@ pub(crate) fn name_of(env: &Path) -> String {
 /// A finished run.
 pub(crate) struct Finished {
     pub report: RunReport,
+    /// The right submodel at each record, from the ground truth.
+    pub truth: Vec<Option<u16>>,
     pub records: Vec<TickRecord>,
     pub submodels: Vec<String>,
     pub seed: u64,
@@ -73,8 +75,13 @@ pub(crate) fn execute(
     let wall = started.elapsed().as_secs_f64();
     let ids: Vec<String> = env.system.submodels.iter().map(|s| s.id.clone()).collect();
     let rep = report(&name, &ids, |z, obj| true_submodel(&env, z, obj), &records);
+    let truth = records
+        .iter()
+        .map(|r| r.truth.and_then(|g| true_submodel(&env, g.zone, g.object)))
+        .collect();
     Ok(Finished {
         report: rep,
+        truth,
         records,
         submodels: ids,
         seed: env.run.seed,
@@ -82,16 +89,26 @@ pub(crate) fn execute(
     })
 }
 
-/// Writes `report.json`, `report.md` and `log.mcap` into `dir`.
+/// Writes `report.json`, `report.md`, `log.mcap` and the plots into `dir`.
 pub(crate) fn write_folder(dir: &Path, run: &Finished) -> Result<String, Failure> {
     let rep = &run.report;
     std::fs::create_dir_all(dir).map_err(io("create", dir))?;
-    mmt_framework::log::write_mcap(&dir.join("log.mcap"), &run.submodels, &run.records).map_err(
-        |e| Failure {
+    crate::log::write_mcap(&dir.join("log.mcap"), &run.submodels, &run.records).map_err(|e| {
+        Failure {
             message: format!("error: writing the log: {e}"),
             code: 1,
-        },
-    )?;
+        }
+    })?;
+    let data = crate::plots::PlotData {
+        records: &run.records,
+        truth: &run.truth,
+        submodels: &run.submodels,
+        name: &run.report.environment,
+    };
+    crate::plots::write_plots(dir, &data).map_err(|e| Failure {
+        message: format!("error: drawing the plots: {e}"),
+        code: 1,
+    })?;
     let json = serde_json::to_string_pretty(rep).map_err(|e| Failure {
         message: format!("error: {e}"),
         code: 1,

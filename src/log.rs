@@ -1,4 +1,5 @@
-//! The run log as MCAP, the container Foxglove and ROS 2 read: one channel
+//! The run log as MCAP (kept in the CLI so that plugin builds, which
+//! compile the framework, do not compile the log's compressor), the container Foxglove and ROS 2 read: one channel
 //! per signal group, JSON messages described by JSON Schemas stored in the
 //! file. Times are the run's virtual time in nanoseconds from its start.
 //!
@@ -17,13 +18,13 @@
 //! Submodel ids in messages are indices into the environment's
 //! `system.submodels`, whose ids the file's metadata `submodels` lists.
 
-use crate::runtime::TickRecord;
+use mmt_framework::runtime::TickRecord;
 use serde_json::json;
 use std::collections::BTreeMap;
 use std::io::BufWriter;
 use std::path::Path;
 
-fn vec3(v: &crate::signals::Vec3) -> [f64; 3] {
+fn vec3(v: &mmt_framework::signals::Vec3) -> [f64; 3] {
     [v.x, v.y, v.z]
 }
 
