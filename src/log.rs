@@ -67,60 +67,67 @@ const TOPICS: [(&str, &str); 9] = [
     ),
 ];
 
-/// Writes the records of a run to `path` as MCAP; `submodels` are the ids of
-/// the environment's submodels, in order.
-pub fn write_mcap(path: &Path, submodels: &[String], records: &[TickRecord]) -> Result<(), String> {
-    let file = std::fs::File::create(path)
-        .map_err(|e| format!("cannot create {}: {e}", path.display()))?;
-    let options = mcap::WriteOptions::new()
-        .compression(Some(mcap::Compression::Zstd))
-        .profile("mmt");
-    let mut w = options
-        .create(BufWriter::new(file))
-        .map_err(|e| e.to_string())?;
-    let mut metadata = BTreeMap::new();
-    metadata.insert("submodels".to_string(), submodels.join(","));
-    let mut channels = BTreeMap::new();
-    for (topic, schema) in TOPICS {
-        let schema_id = w
-            .add_schema(
-                &format!("mmt{}", topic.replace('/', ".")),
-                "jsonschema",
-                schema.as_bytes(),
-            )
+/// An MCAP log being written, one tick record at a time.
+pub struct McapLog {
+    writer: mcap::Writer<BufWriter<std::fs::File>>,
+    channels: BTreeMap<&'static str, u16>,
+    sequence: u32,
+}
+
+impl McapLog {
+    /// Creates `path`; `submodels` are the environment's submodel ids, in order.
+    pub fn create(path: &Path, submodels: &[String]) -> Result<Self, String> {
+        let file = std::fs::File::create(path)
+            .map_err(|e| format!("cannot create {}: {e}", path.display()))?;
+        let options = mcap::WriteOptions::new()
+            .compression(Some(mcap::Compression::Zstd))
+            .profile("mmt");
+        let mut writer = options
+            .create(BufWriter::new(file))
             .map_err(|e| e.to_string())?;
-        let id = w
-            .add_channel(schema_id, topic, "json", &metadata)
-            .map_err(|e| e.to_string())?;
-        channels.insert(topic, id);
+        let mut metadata = BTreeMap::new();
+        metadata.insert("submodels".to_string(), submodels.join(","));
+        let mut channels = BTreeMap::new();
+        for (topic, schema) in TOPICS {
+            let name = format!("mmt{}", topic.replace('/', "."));
+            let schema_id = writer
+                .add_schema(&name, "jsonschema", schema.as_bytes())
+                .map_err(|e| e.to_string())?;
+            let id = writer
+                .add_channel(schema_id, topic, "json", &metadata)
+                .map_err(|e| e.to_string())?;
+            channels.insert(topic, id);
+        }
+        Ok(McapLog {
+            writer,
+            channels,
+            sequence: 0,
+        })
     }
-    let mut sequence = 0u32;
-    let mut put = |w: &mut mcap::Writer<_>,
-                   topic: &str,
-                   t: f64,
-                   value: serde_json::Value|
-     -> Result<(), String> {
-        sequence = sequence.wrapping_add(1);
+
+    fn put(&mut self, topic: &str, t: f64, value: serde_json::Value) -> Result<(), String> {
+        self.sequence = self.sequence.wrapping_add(1);
         let time = (t * 1e9).round() as u64;
         let header = mcap::records::MessageHeader {
-            channel_id: channels[topic],
-            sequence,
+            channel_id: self.channels[topic],
+            sequence: self.sequence,
             log_time: time,
             publish_time: time,
         };
-        w.write_to_known_channel(&header, value.to_string().as_bytes())
+        self.writer
+            .write_to_known_channel(&header, value.to_string().as_bytes())
             .map_err(|e| e.to_string())
-    };
-    for r in records {
+    }
+
+    /// Writes one tick.
+    pub fn write(&mut self, r: &TickRecord) -> Result<(), String> {
         let t = r.t;
-        put(
-            &mut w,
+        self.put(
             "/master",
             t,
             json!({"t": t, "position": vec3(&r.master), "clutch": r.clutch}),
         )?;
-        put(
-            &mut w,
+        self.put(
             "/slave",
             t,
             json!({"t": t, "position": vec3(&r.slave_position), "velocity": vec3(&r.slave_velocity), "virtual_position": vec3(&r.virtual_position)}),
@@ -130,8 +137,7 @@ pub fn write_mcap(path: &Path, submodels: &[String], records: &[TickRecord]) -> 
             ("/force/rendered", &r.rendered),
             ("/force/device", &r.device),
         ] {
-            put(
-                &mut w,
+            self.put(
                 topic,
                 t,
                 json!({"t": t, "force": vec3(&wr.force), "torque": vec3(&wr.torque)}),
@@ -144,38 +150,30 @@ pub fn write_mcap(path: &Path, submodels: &[String], records: &[TickRecord]) -> 
             .map(|e| json!({"submodel": e.submodel, "channel": e.channel, "theta": &e.theta[..e.parameters as usize], "error": e.error}))
             .collect();
         if !estimates.is_empty() {
-            put(
-                &mut w,
-                "/estimates",
-                t,
-                json!({"t": t, "estimates": estimates}),
-            )?;
+            self.put("/estimates", t, json!({"t": t, "estimates": estimates}))?;
         }
         for d in [r.local_detection, r.remote_detection].iter().flatten() {
-            put(
-                &mut w,
+            self.put(
                 "/detections",
                 t,
                 json!({"t": t, "site": format!("{:?}", d.site), "submodel": d.submodel, "object": d.object, "transition": format!("{:?}", d.transition), "position": vec3(&d.position)}),
             )?;
         }
         if let (true, Some(s)) = (r.switched, r.selection) {
-            put(
-                &mut w,
-                "/switches",
-                t,
-                json!({"t": t, "mode": format!("{:?}", s.mode), "submodel": s.submodel, "theta": s.theta}),
-            )?;
+            self.put("/switches", t, json!({"t": t, "mode": format!("{:?}", s.mode), "submodel": s.submodel, "theta": s.theta}))?;
         }
         if let Some(g) = r.truth {
-            put(
-                &mut w,
+            self.put(
                 "/truth",
                 t,
                 json!({"t": t, "zone": format!("{:?}", g.zone), "object": g.object, "mass": g.mass, "mu_k": g.kinetic_friction, "mu_s": g.static_friction}),
             )?;
         }
+        Ok(())
     }
-    w.finish().map_err(|e| e.to_string())?;
-    Ok(())
+
+    /// Writes the summary and closes the file.
+    pub fn finish(mut self) -> Result<(), String> {
+        self.writer.finish().map(|_| ()).map_err(|e| e.to_string())
+    }
 }

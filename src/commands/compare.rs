@@ -2,7 +2,7 @@
 //! parallel, one thread each) and writes a side-by-side report, with each
 //! run's own folder inside.
 
-use super::run::{execute, io, spinner, write_folder};
+use super::run::{execute, io, name_of, spinner, write_folder};
 use super::Failure;
 use mmt_framework::report::RunReport;
 use std::fmt::Write;
@@ -84,14 +84,21 @@ pub fn run(o: &CompareOptions) -> Result<(), Failure> {
             code: 2,
         });
     }
+    let names: Vec<String> = o.envs.iter().map(|e| name_of(e)).collect();
+    let out = o
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("runs").join(format!("compare-{}", names.join("-"))));
     let bar = spinner();
     let results: Vec<Result<super::run::Finished, Failure>> = std::thread::scope(|scope| {
         let handles: Vec<_> = o
             .envs
             .iter()
-            .map(|env| {
+            .zip(&names)
+            .map(|(env, name)| {
                 let bar = bar.clone();
-                scope.spawn(move || execute(env, o.seed, o.max_seconds, &bar))
+                let dir = out.join(name);
+                scope.spawn(move || execute(env, o.seed, o.max_seconds, Some(dir), &bar))
             })
             .collect();
         handles
@@ -112,13 +119,8 @@ pub fn run(o: &CompareOptions) -> Result<(), Failure> {
         runs.push(r?);
     }
     let reports: Vec<RunReport> = runs.iter().map(|r| r.report.clone()).collect();
-    let names: Vec<&str> = reports.iter().map(|r| r.environment.as_str()).collect();
-    let out = o
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("runs").join(format!("compare-{}", names.join("-"))));
     for r in &runs {
-        write_folder(&out.join(&r.report.environment), r)?;
+        write_folder(r)?;
     }
     let md = side_by_side(&reports);
     std::fs::write(out.join("compare.md"), &md).map_err(io("write", &out.join("compare.md")))?;

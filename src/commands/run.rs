@@ -1,11 +1,16 @@
 //! `mmt run ENV.ron [--out DIR] [--seed N]`: run an environment and write its
-//! run folder: `report.md`, `report.json` and the full log `log.mcap`.
+//! run folder: `report.md`, `report.json`, the full log `log.mcap` and the
+//! plots.
 
 use super::{builtin_registry, Failure};
+use crate::log::McapLog;
 use indicatif::{ProgressBar, ProgressStyle};
 use mmt_framework::report::{report, to_markdown, RunReport};
 use mmt_framework::runtime::{build, true_submodel, TickRecord};
 use std::path::{Path, PathBuf};
+
+/// Records in flight between the run and the log writer.
+const LOG_QUEUE: usize = 4096;
 
 /// Options of `mmt run`.
 pub struct RunOptions {
@@ -23,6 +28,13 @@ pub(crate) fn io(what: &str, path: &Path) -> impl FnOnce(std::io::Error) -> Fail
     }
 }
 
+fn internal(what: &str) -> impl FnOnce(String) -> Failure + '_ {
+    move |e| Failure {
+        message: format!("error: {what}: {e}"),
+        code: 1,
+    }
+}
+
 /// The environment's name: its file stem.
 pub(crate) fn name_of(env: &Path) -> String {
     env.file_stem()
@@ -36,15 +48,19 @@ pub(crate) struct Finished {
     pub truth: Vec<Option<u16>>,
     pub records: Vec<TickRecord>,
     pub submodels: Vec<String>,
-    pub seed: u64,
     pub wall: f64,
+    /// The run folder.
+    pub dir: PathBuf,
 }
 
-/// Runs one environment to the end of its scenario (or `max_seconds`).
+/// Runs one environment to the end of its scenario (or `max_seconds`) into
+/// `out` (default `runs/<name>-seed<seed>`). The log leaves the run through a
+/// bounded queue to a writer thread that writes `log.mcap` as the run goes.
 pub(crate) fn execute(
     env_path: &Path,
     seed: Option<u64>,
     max_seconds: f64,
+    out: Option<PathBuf>,
     bar: &ProgressBar,
 ) -> Result<Finished, Failure> {
     let mut registry = builtin_registry()?;
@@ -56,24 +72,48 @@ pub(crate) fn execute(
         message: format!("error: {e}"),
         code: 2,
     })?;
-    let max_ticks = (max_seconds * env.run.rate_hz) as usize;
-    // Every record the run will keep is allocated before it starts.
-    let mut records = Vec::with_capacity(max_ticks);
     let name = name_of(env_path);
+    let dir =
+        out.unwrap_or_else(|| PathBuf::from("runs").join(format!("{name}-seed{}", env.run.seed)));
+    std::fs::create_dir_all(&dir).map_err(io("create", &dir))?;
+    let ids: Vec<String> = env.system.submodels.iter().map(|s| s.id.clone()).collect();
+    let log = McapLog::create(&dir.join("log.mcap"), &ids).map_err(internal("the log"))?;
+    let max_ticks = (max_seconds * env.run.rate_hz) as usize;
+    let (queue, incoming) = std::sync::mpsc::sync_channel::<TickRecord>(LOG_QUEUE);
+    let writer = std::thread::spawn(move || -> Result<Vec<TickRecord>, String> {
+        let mut log = log;
+        let mut kept = Vec::new();
+        for r in incoming {
+            log.write(&r)?;
+            kept.push(r);
+        }
+        log.finish()?;
+        Ok(kept)
+    });
     let started = std::time::Instant::now();
-    while !lockstep.finished() && records.len() < max_ticks {
+    let mut ticks = 0usize;
+    while !lockstep.finished() && ticks < max_ticks {
         let record = lockstep.step().map_err(|f| Failure {
             message: format!("error: {name} stopped at t = {:.3} s: {f}", lockstep.time()),
             code: 1,
         })?;
-        records.push(record);
-        if records.len() % 1000 == 0 {
+        // In virtual time a full queue just waits for the writer; a real-time
+        // executor would drop and count instead (DESIGN §9).
+        if queue.send(record).is_err() {
+            break; // the writer failed; its error is reported below
+        }
+        ticks += 1;
+        if ticks % 1000 == 0 {
             bar.set_message(format!("{name}: t = {:.0} s simulated", lockstep.time()));
             bar.tick();
         }
     }
+    drop(queue);
+    let records = writer
+        .join()
+        .map_err(|_| internal("the log writer")("panicked".into()))?
+        .map_err(internal("writing the log"))?;
     let wall = started.elapsed().as_secs_f64();
-    let ids: Vec<String> = env.system.submodels.iter().map(|s| s.id.clone()).collect();
     let rep = report(&name, &ids, |z, obj| true_submodel(&env, z, obj), &records);
     let truth = records
         .iter()
@@ -84,35 +124,23 @@ pub(crate) fn execute(
         truth,
         records,
         submodels: ids,
-        seed: env.run.seed,
         wall,
+        dir,
     })
 }
 
-/// Writes `report.json`, `report.md`, `log.mcap` and the plots into `dir`.
-pub(crate) fn write_folder(dir: &Path, run: &Finished) -> Result<String, Failure> {
-    let rep = &run.report;
-    std::fs::create_dir_all(dir).map_err(io("create", dir))?;
-    crate::log::write_mcap(&dir.join("log.mcap"), &run.submodels, &run.records).map_err(|e| {
-        Failure {
-            message: format!("error: writing the log: {e}"),
-            code: 1,
-        }
-    })?;
+/// Writes `report.json`, `report.md` and the plots into the run's folder.
+pub(crate) fn write_folder(run: &Finished) -> Result<String, Failure> {
+    let (dir, rep) = (&run.dir, &run.report);
     let data = crate::plots::PlotData {
         records: &run.records,
         truth: &run.truth,
         submodels: &run.submodels,
-        name: &run.report.environment,
+        name: &rep.environment,
     };
-    crate::plots::write_plots(dir, &data).map_err(|e| Failure {
-        message: format!("error: drawing the plots: {e}"),
-        code: 1,
-    })?;
-    let json = serde_json::to_string_pretty(rep).map_err(|e| Failure {
-        message: format!("error: {e}"),
-        code: 1,
-    })?;
+    crate::plots::write_plots(dir, &data).map_err(internal("drawing the plots"))?;
+    let json =
+        serde_json::to_string_pretty(rep).map_err(|e| internal("report.json")(e.to_string()))?;
     std::fs::write(dir.join("report.json"), json).map_err(io("write", &dir.join("report.json")))?;
     let md = to_markdown(rep);
     std::fs::write(dir.join("report.md"), &md).map_err(io("write", &dir.join("report.md")))?;
@@ -131,20 +159,16 @@ pub(crate) fn spinner() -> ProgressBar {
 
 pub fn run(o: &RunOptions) -> Result<(), Failure> {
     let bar = spinner();
-    let finished = execute(&o.env, o.seed, o.max_seconds, &bar)?;
+    let finished = execute(&o.env, o.seed, o.max_seconds, o.out.clone(), &bar)?;
     bar.finish_and_clear();
-    let (rep, wall, seed) = (&finished.report, finished.wall, finished.seed);
-    let out = o
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("runs").join(format!("{}-seed{seed}", rep.environment)));
-    let md = write_folder(&out, &finished)?;
+    let md = write_folder(&finished)?;
     print!("{md}");
     println!(
-        "\n{:.1} s simulated in {wall:.2} s ({:.0}x real time); run folder {}",
-        rep.duration,
-        rep.duration / wall.max(1e-9),
-        out.display()
+        "\n{:.1} s simulated and logged in {:.2} s ({:.0}x real time); run folder {}",
+        finished.report.duration,
+        finished.wall,
+        finished.report.duration / finished.wall.max(1e-9),
+        finished.dir.display()
     );
     Ok(())
 }
