@@ -98,6 +98,11 @@ pub struct RunSettings {
     /// per master metre (the clutch covers larger travel, §6.1).
     #[serde(deserialize_with = "check::positive")]
     pub scaling: f64,
+    /// Cut-off of the velocity low-pass filter before differentiation, Hz
+    /// (Appendix A.1 used 1 Hz, which lags the acceleration by about
+    /// 0.16 s; the default is 20 Hz).
+    #[serde(deserialize_with = "check::positive")]
+    pub acceleration_cutoff_hz: f64,
     /// Window N of the REE criterion used to score convergence, samples
     /// (§6.4.1: N = 100 at 1 kHz).
     #[serde(deserialize_with = "check::at_least_one")]
@@ -113,6 +118,7 @@ impl Default for RunSettings {
             rate_hz: 1000.0,
             seed: 1,
             scaling: 1.0,
+            acceleration_cutoff_hz: 20.0,
             ree_window: 100,
             ree_threshold: 0.01,
         }

@@ -192,6 +192,7 @@ pub fn build_with(
         map.clone(),
         env.run.scaling,
         rate,
+        env.run.acceleration_cutoff_hz,
         start,
     );
     let remote = RemoteSite::new(
@@ -203,6 +204,7 @@ pub fn build_with(
         env.system.gating,
         free_submodel,
         rate,
+        env.run.acceleration_cutoff_hz,
         start,
     );
     Ok(Lockstep::new(local, remote, link, rate))

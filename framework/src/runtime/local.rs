@@ -60,6 +60,7 @@ impl LocalSite {
         map: Vec<MapObject>,
         scaling: f64,
         rate_hz: f64,
+        acceleration_cutoff_hz: f64,
         start: Vec3,
     ) -> Self {
         LocalSite {
@@ -70,10 +71,7 @@ impl LocalSite {
             policy,
             map,
             teleop: TeleopMap::new(scaling, Vec3::zeros(), start),
-            acceleration: AccelerationEstimator::new(
-                super::remote::ACCELERATION_CUTOFF_HZ,
-                1.0 / rate_hz,
-            ),
+            acceleration: AccelerationEstimator::new(acceleration_cutoff_hz, 1.0 / rate_hz),
             selection: None,
             device: Wrench::ZERO,
             scaling,

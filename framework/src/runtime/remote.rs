@@ -12,11 +12,6 @@ use crate::plugin::{
 };
 use crate::signals::{RemoteSample, Vec3};
 
-/// Cut-off of the velocity filter before differentiation, Hz. The thesis
-/// used 1 Hz (A.1); that lags the acceleration by about 0.16 s, which the
-/// estimators see as model error, so the runtime uses 20 Hz.
-pub const ACCELERATION_CUTOFF_HZ: f64 = 20.0;
-
 /// What one remote tick produced.
 #[derive(Clone, Copy, Debug)]
 pub struct RemoteTick {
@@ -56,6 +51,7 @@ impl RemoteSite {
         gating: Gating,
         free_submodel: SubmodelId,
         rate_hz: f64,
+        acceleration_cutoff_hz: f64,
         start: Vec3,
     ) -> Self {
         // Each submodel regresses in the frame of the map object it is assigned to.
@@ -78,7 +74,7 @@ impl RemoteSite {
             map,
             gating,
             active: free_submodel,
-            acceleration: AccelerationEstimator::new(ACCELERATION_CUTOFF_HZ, 1.0 / rate_hz),
+            acceleration: AccelerationEstimator::new(acceleration_cutoff_hz, 1.0 / rate_hz),
             target: start,
         }
     }
