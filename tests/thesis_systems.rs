@@ -162,3 +162,31 @@ fn at_250_ms_delay_both_systems_finish_and_recall_stays_immediate() {
         remote.t
     );
 }
+
+#[test]
+fn with_jitter_and_loss_stale_messages_are_dropped_and_counted() {
+    let mut registry = mmt_all::registry().unwrap();
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/environments/short_proactive.ron");
+    let mut env = config::load(&path, &mut registry).unwrap();
+    env.link.as_mut().unwrap().params = "(one_way_s: 0.05, jitter_s: 0.02, loss: 0.05)".into();
+    let mut run = build(&env, &registry).unwrap();
+    let mut ticks = 0;
+    while !run.finished() && ticks < 20_000 {
+        let r = run.step().unwrap();
+        assert!(r.device.is_finite() && r.device.force.norm() <= 12.0 + 1e-9);
+        ticks += 1;
+    }
+    assert!(run.finished());
+    let (commands, reports) = run.link_stats();
+    assert!(
+        commands.lost > 0 && reports.lost > 0,
+        "{commands:?} {reports:?}"
+    );
+    // Jitter reorders messages; the older ones that arrive late are dropped.
+    assert!(run.stale() > 0);
+    // Nothing overflowed, and what is still in flight at the end is at most
+    // one delay-plus-jitter's worth of ticks (70 at 1 kHz).
+    assert_eq!(reports.overflowed, 0);
+    let in_flight = reports.sent - reports.delivered - reports.lost;
+    assert!(in_flight <= 71, "{in_flight} reports in flight");
+}
