@@ -13,14 +13,6 @@ use crate::plugin::{
     PolicyArgs, RobotArgs, RobotDriver, Submodel, SubmodelArgs, SwitchingPolicy,
 };
 
-/// What every plugin of a family is built with besides its config, when the
-/// family needs nothing more than the tick rate.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct BuildArgs {
-    /// Tick rate, Hz.
-    pub rate_hz: f64,
-}
-
 /// A plugin family: the trait its plugins implement and what they are built with.
 pub trait Family: Sized + 'static {
     /// The family's trait object, e.g. `dyn Submodel`.

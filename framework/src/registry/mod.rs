@@ -7,8 +7,8 @@ pub mod library;
 
 pub use describe::describe;
 pub use family::{
-    for_each_inventory_factory, AnyFactory, BuildArgs, Configure, DetectorFamily, EstimatorFamily,
-    Factory, Family, HapticFamily, LinkFamily, PolicyFamily, Registered, RobotFamily, Source,
+    for_each_inventory_factory, AnyFactory, Configure, DetectorFamily, EstimatorFamily, Factory,
+    Family, HapticFamily, LinkFamily, PolicyFamily, Registered, RobotFamily, Source,
     SubmodelFamily, Table,
 };
 pub use library::{
