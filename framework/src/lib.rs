@@ -12,6 +12,8 @@
 //! Section numbers (§) refer to the thesis *Design of a MMT system for an
 //! environment with changeable dynamics* (Univ. of Twente, 2023).
 
+#![warn(missing_docs)]
+
 pub mod config;
 pub mod estimation;
 pub mod geometry;

@@ -5,6 +5,8 @@
 //! linker, silently taking its kinds with it. [`link`] references each family
 //! crate, and the snapshot of `mmt plugins` catches any kind that goes missing.
 
+#![warn(missing_docs)]
+
 use mmt_framework::registry::{DuplicateKind, Registry};
 
 /// Forces every built-in family crate to be linked.

@@ -2,6 +2,8 @@
 //! against the map (§5.3.3); the remote one combines position, velocity and
 //! force evidence for each transition of Table 4.2 (§4.6, §5.3.4).
 
+#![warn(missing_docs)]
+
 mod local;
 mod remote;
 

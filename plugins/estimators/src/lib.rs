@@ -2,6 +2,8 @@
 //! (§5.2.3) and a covariance-bounded variant that does not wind up when
 //! excitation stops.
 
+#![warn(missing_docs)]
+
 mod bounded;
 mod core;
 mod rls;

@@ -1,5 +1,7 @@
 //! Built-in links between the local and the remote site (DESIGN §3).
 
+#![warn(missing_docs)]
+
 mod delay;
 
 pub use delay::{DelayLine, DelayLink, DelayLinkConfig};

@@ -1,6 +1,8 @@
 //! Built-in switching policies: the reactive system's REE selector (§5.2.4)
 //! and the proactive system's model manager (§5.3.5).
 
+#![warn(missing_docs)]
+
 mod model_manager;
 mod ree_selector;
 mod tracker;

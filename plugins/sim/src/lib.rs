@@ -11,6 +11,8 @@
 //! The estimators only ever see what the physics engine and the sensor model
 //! produce; no submodel equation is used to make the signals.
 
+#![warn(missing_docs)]
+
 pub mod franka;
 pub mod friction;
 pub mod omega6;

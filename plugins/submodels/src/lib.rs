@@ -5,6 +5,8 @@
 //! Every force here is an interaction force (see `mmt_framework::signals`):
 //! the force the manipulator exerts on the grasped object, world frame.
 
+#![warn(missing_docs)]
+
 mod cavity_friction;
 mod common;
 mod inertial;
