@@ -12,6 +12,24 @@ use crate::plugin::{
 /// Most remote messages delivered to the local site in one tick.
 const MAX_DELIVERED: usize = 8;
 
+/// Fillers for the fixed-size buffers of delivered messages; only the
+/// first `n` entries of a buffer are ever read.
+const NO_ESTIMATE: EstimateReport = EstimateReport {
+    submodel: 0,
+    channel: 0,
+    theta: [0.0; crate::plugin::MAX_PARAMETERS],
+    parameters: 0,
+    error: 0.0,
+};
+const NO_DETECTION: Detection = Detection {
+    t: 0.0,
+    site: crate::plugin::Site::Remote,
+    submodel: 0,
+    object: None,
+    position: crate::signals::Vec3::new(0.0, 0.0, 0.0),
+    transition: crate::plugin::Transition::FreeToSurface,
+};
+
 /// A lockstep run.
 pub struct Lockstep {
     local: LocalSite,
@@ -67,14 +85,8 @@ impl Lockstep {
     pub fn step(&mut self) -> Result<TickRecord, Fault> {
         let now = self.time();
         // Reports that reached the local site by now, in sequence order.
-        let mut estimates = [EstimateReport {
-            submodel: 0,
-            channel: 0,
-            theta: [0.0; 4],
-            parameters: 0,
-            error: 0.0,
-        }; MAX_REPORTS * MAX_DELIVERED];
-        let mut detections = [None::<Detection>; MAX_DELIVERED];
+        let mut estimates = [NO_ESTIMATE; MAX_REPORTS * MAX_DELIVERED];
+        let mut detections = [NO_DETECTION; MAX_DELIVERED];
         let (mut ne, mut nd) = (0, 0);
         for _ in 0..MAX_DELIVERED {
             let Some(report) = self.link.receive_report(now) else {
@@ -90,27 +102,11 @@ impl Lockstep {
                 ne += 1;
             }
             if let Some(d) = report.detection {
-                detections[nd] = Some(d);
+                detections[nd] = d;
                 nd += 1;
             }
         }
-        let mut remote_detections = [Detection {
-            t: 0.0,
-            site: crate::plugin::Site::Remote,
-            submodel: 0,
-            object: None,
-            position: crate::signals::Vec3::zeros(),
-            transition: crate::plugin::Transition::FreeToSurface,
-        }; MAX_DELIVERED];
-        for (slot, d) in remote_detections
-            .iter_mut()
-            .zip(detections.iter().flatten())
-        {
-            *slot = *d;
-        }
-        let local = self
-            .local
-            .tick(now, &estimates[..ne], &remote_detections[..nd])?;
+        let local = self.local.tick(now, &estimates[..ne], &detections[..nd])?;
         if let Some(target) = local.command {
             self.command_seq += 1;
             self.link.send_command(
@@ -134,28 +130,22 @@ impl Lockstep {
         }
         let remote = self.remote.tick(target)?;
         self.report_seq += 1;
-        let mut sent = [None; MAX_REPORTS];
-        for (slot, e) in sent.iter_mut().zip(remote.estimates.iter()) {
-            *slot = *e;
-        }
         self.link.send_report(
             now,
             &ReportMsg {
                 seq: self.report_seq,
                 sent: now,
                 state: remote.state,
-                estimates: sent,
+                estimates: remote.estimates,
                 detection: remote.detection,
             },
         )?;
         self.tick += 1;
-        let mut kept = [None; MAX_ESTIMATES];
-        kept.copy_from_slice(&remote.estimates[..MAX_ESTIMATES]);
         Ok(record(
             now,
             &local,
             &remote.state,
-            kept,
+            remote.estimates,
             remote.detection,
             remote.truth,
         ))

@@ -149,8 +149,9 @@ impl Scene {
         self.owners.iter().find(|(h, _)| *h == c).map(|(_, o)| *o)
     }
 
-    /// Contact force each touching object exerts on the grasped body in the
-    /// last step (world frame, N), by object.
+    /// The objects touching the grasped body in the last step, each with the
+    /// contact force of that step (world frame, N; its magnitude is rapier's
+    /// normal impulse over the step, its sign unchecked). Returns how many.
     pub fn contacts(&self, out: &mut [(ObjectId, Vec3)]) -> usize {
         let mut n = 0;
         for pair in self
@@ -167,8 +168,9 @@ impl Scene {
                 (pair.collider1, 1.0)
             };
             if let Some(object) = self.owner(other) {
-                // total_impulse pushes collider 1 away from collider 2... it acts on
-                // collider 2 along the normal; on the tool the sign follows its side.
+                // The sign is flipped when the tool is collider 1; the direction
+                // is not checked against rapier by a test, and the zone only
+                // uses which objects touch.
                 let f = from_rapier(pair.total_impulse()) * (sign / self.dt);
                 match out[..n].iter_mut().find(|(o, _)| *o == object) {
                     Some((_, acc)) => *acc += f,
