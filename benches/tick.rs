@@ -48,7 +48,7 @@ fn main() {
             env.run.seed = seed;
             let spent = Arc::new(AtomicU64::new(0));
             let s = spent.clone();
-            let mut run = build_with(&env, &registry, &mut |inner| {
+            let mut run = build_with(&env, &registry, &mut |h| h, &mut |inner| {
                 Box::new(Timed {
                     inner,
                     spent: s.clone(),

@@ -14,11 +14,12 @@
 //! | `/detections` | `t`, `site`, `submodel`, `object`, `transition`, `position` |
 //! | `/switches` | `t`, `mode`, `submodel`, `theta` |
 //! | `/truth` | `t`, `zone`, `object`, `mass` (kg), `mu_k`, `mu_s` |
+//! | `/stop` | `t`, `tick`, `plugin`, `cause`, `message`, `master_zeroed`, `robot_held` (m or null): why a run ended in its safe state |
 //!
 //! Submodel ids in messages are indices into the environment's
 //! `system.submodels`, whose ids the file's metadata `submodels` lists.
 
-use mmt_framework::runtime::TickRecord;
+use mmt_framework::runtime::{SafeStop, StopCause, TickRecord};
 use serde_json::json;
 use std::collections::BTreeMap;
 use std::io::BufWriter;
@@ -28,7 +29,7 @@ fn vec3(v: &mmt_framework::signals::Vec3) -> [f64; 3] {
     [v.x, v.y, v.z]
 }
 
-const TOPICS: [(&str, &str); 9] = [
+const TOPICS: [(&str, &str); 10] = [
     (
         "/master",
         r#"{"type":"object","properties":{"t":{"type":"number"},"position":{"type":"array"},"clutch":{"type":"boolean"}}}"#,
@@ -64,6 +65,10 @@ const TOPICS: [(&str, &str); 9] = [
     (
         "/truth",
         r#"{"type":"object","properties":{"t":{"type":"number"},"zone":{"type":"string"},"object":{"type":["integer","null"]},"mass":{"type":"number"},"mu_k":{"type":"number"},"mu_s":{"type":"number"}}}"#,
+    ),
+    (
+        "/stop",
+        r#"{"type":"object","properties":{"t":{"type":"number"},"tick":{"type":"integer"},"plugin":{"type":"string"},"cause":{"type":"string"},"message":{"type":"string"},"master_zeroed":{"type":"boolean"},"robot_held":{"type":["array","null"]}}}"#,
     ),
 ];
 
@@ -170,6 +175,19 @@ impl McapLog {
             )?;
         }
         Ok(())
+    }
+
+    /// Writes why the run ended in its safe state.
+    pub fn write_stop(&mut self, stop: &SafeStop) -> Result<(), String> {
+        let (cause, message) = match &stop.cause {
+            StopCause::Panicked(m) => ("panicked", m.as_str()),
+            StopCause::Fault(what) => ("fault", *what),
+        };
+        self.put(
+            "/stop",
+            stop.t,
+            json!({"t": stop.t, "tick": stop.tick, "plugin": stop.plugin, "cause": cause, "message": message, "master_zeroed": stop.master_zeroed, "robot_held": stop.robot_held.map(|p| vec3(&p))}),
+        )
     }
 
     /// Writes the summary and closes the file.

@@ -29,6 +29,7 @@ fn built() -> &'static Built {
             ("good", None),
             ("mismatch", Some("abi-mismatch")),
             ("panics", Some("panic-on-load")),
+            ("panics_on_tick", Some("panic-on-tick")),
         ] {
             let mut cmd = Command::new(env!("CARGO"));
             cmd.current_dir(env!("CARGO_MANIFEST_DIR"))
@@ -105,7 +106,7 @@ fn a_shared_object_plugin_loads_from_an_environment_file_and_works() {
 
     // Build the loaded kind through the registry and identify it.
     let table = &env.system.submodels[1];
-    let model = registry
+    let mut model = registry
         .build::<SubmodelFamily>(
             &table.kind,
             &table.params,
@@ -292,4 +293,101 @@ fn mmt_plugins_lists_a_loaded_kind() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("0.0.0-mismatch"));
+}
+
+/// Containment (issue 5): the plugin's submodel panics in its 100th
+/// regression, inside the shared object. The run must end in the safe state
+/// with an error naming the plugin, and the log must be complete and readable.
+#[test]
+fn a_plugin_that_panics_on_its_100th_tick_stops_the_run_in_the_safe_state() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let text = format!(
+        r#"Environment(
+    include: [
+        "{root}/environments/thesis/lab.ron",
+        "{root}/environments/scenarios/touch_table.ron",
+        "{root}/environments/rigs/sim.ron",
+    ],
+    plugins: ["panics_on_tick/{LIB}"],
+    system: (
+        submodels: [
+            (id: "free", kind: "inertial"),
+            (id: "table", kind: "viscous_friction"),
+            (id: "cavity", kind: "cavity_friction"),
+        ],
+        estimator: (kind: "rls"),
+        gating: All,
+        policy: (kind: "ree_selector"),
+    ),
+)
+"#
+    );
+    let env = built().dir.join("panics_on_tick.ron");
+    std::fs::write(&env, text).unwrap();
+    let out_dir = built().dir.join("panics_on_tick_run");
+    let _ = std::fs::remove_dir_all(&out_dir);
+    let out = Command::new(env!("CARGO_BIN_EXE_mmt"))
+        .arg("run")
+        .arg(&env)
+        .arg("--out")
+        .arg(&out_dir)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    let lib = built()
+        .dir
+        .join("panics_on_tick")
+        .join(LIB)
+        .canonicalize()
+        .unwrap();
+    let expected = format!(
+        "error: panics_on_tick stopped: submodel `table` (kind `viscous_friction`, crate `mmt-example-viscous` in shared object {}) on the remote site panicked in tick 100 (t = 0.099 s): the example plugin was built to panic on its 100th tick\nsafe state: zero force on the master; robot holding at (",
+        lib.display()
+    );
+    assert!(stderr.contains(&expected), "{stderr}");
+    assert!(stderr.contains("the log up to that tick is"), "{stderr}");
+
+    // The log is a finished MCAP file (summary and all) holding every tick
+    // up to and including the failing one, and the reason it ended.
+    let bytes = std::fs::read(out_dir.join("log.mcap")).unwrap();
+    let summary = mcap::Summary::read(&bytes)
+        .unwrap()
+        .expect("a summary section");
+    assert!(summary.stats.is_some());
+    let mut per_topic = std::collections::BTreeMap::<String, usize>::new();
+    let mut stop = None;
+    let mut last_device = None;
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        let value: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+        *per_topic.entry(m.channel.topic.clone()).or_default() += 1;
+        match m.channel.topic.as_str() {
+            "/stop" => stop = Some(value),
+            "/force/device" => last_device = Some(value),
+            _ => {}
+        }
+    }
+    assert_eq!(per_topic["/master"], 100, "{per_topic:?}");
+    let stop = stop.expect("a /stop message");
+    assert_eq!(stop["tick"], 100);
+    assert_eq!(stop["cause"], "panicked");
+    assert_eq!(stop["master_zeroed"], true);
+    assert!(stop["plugin"]
+        .as_str()
+        .unwrap()
+        .contains("viscous_friction"));
+    assert_eq!(stop["robot_held"].as_array().map(Vec::len), Some(3));
+    // The failing tick's rendering was the free-space model's: finite.
+    let force = last_device.unwrap()["force"].clone();
+    assert!(force
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|f| f.as_f64().unwrap().is_finite()));
+    // The report of the run so far was written too.
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("report.json")).unwrap())
+            .unwrap();
+    assert_eq!(report["ticks"], 100);
 }

@@ -23,7 +23,7 @@ fn submodel(kind: &str, params: &str) -> Box<dyn Submodel> {
 
 /// Feeds `samples` through one estimator per channel and returns each channel's θ.
 fn identify(
-    model: &dyn Submodel,
+    model: &mut dyn Submodel,
     placement: &Placement,
     samples: &[RemoteSample],
 ) -> Vec<Vec<f64>> {
@@ -99,8 +99,8 @@ fn inertial_regression_recovers_the_object_mass() {
             }
         })
         .collect();
-    let model = submodel("inertial", "(gripper_mass: 0.7)");
-    for theta in identify(model.as_ref(), &Placement::FREE, &samples) {
+    let mut model = submodel("inertial", "(gripper_mass: 0.7)");
+    for theta in identify(model.as_mut(), &Placement::FREE, &samples) {
         assert_close(&theta, &[m], 1e-6);
     }
 }
@@ -142,12 +142,12 @@ fn planar_regression_recovers_mass_and_friction_on_a_tilted_plane() {
             }
         })
         .collect();
-    let model = submodel("planar_friction", "()");
+    let mut model = submodel("planar_friction", "()");
     let placement = Placement {
         geometry: Geometry::Plane(plane),
         anchor: plane.origin,
     };
-    let thetas = identify(model.as_ref(), &placement, &samples);
+    let thetas = identify(model.as_mut(), &placement, &samples);
     assert_eq!(thetas.len(), 2);
     for theta in thetas {
         assert_close(&theta, &[m, mu], 1e-6);
@@ -175,8 +175,8 @@ fn cavity_regression_recovers_mass_and_friction() {
             }
         })
         .collect();
-    let model = submodel("cavity_friction", "()");
-    let thetas = identify(model.as_ref(), &Placement::FREE, &samples);
+    let mut model = submodel("cavity_friction", "()");
+    let thetas = identify(model.as_mut(), &Placement::FREE, &samples);
     assert_eq!(thetas.len(), 1);
     assert_close(&thetas[0], &[m, mu], 1e-6);
 }
@@ -187,7 +187,7 @@ fn close(a: Vec3, b: Vec3) -> bool {
 
 #[test]
 fn inertial_rendering_is_eq_4_3() {
-    let model = submodel("inertial", "()");
+    let mut model = submodel("inertial", "()");
     let motion = MasterMotion {
         acceleration: Vec3::new(1.0, 0.0, 0.0),
         ..Default::default()
@@ -210,7 +210,7 @@ fn table() -> Placement {
 
 #[test]
 fn planar_rendering_reproduces_eq_5_2_to_5_5() {
-    let model = submodel("planar_friction", "(stiffness: 1000.0, damping: 63.2)");
+    let mut model = submodel("planar_friction", "(stiffness: 1000.0, damping: 63.2)");
     let (m, mu) = (0.35, 0.23);
     let friction = mu * m * 9.81;
     // Above the plane, inside its bounds, sliding +x and -y (eq. 5.2, 5.3, 5.5 upper case).
@@ -251,7 +251,7 @@ fn planar_rendering_reproduces_eq_5_2_to_5_5() {
 
 #[test]
 fn planar_rendering_reproduces_eq_5_4_5_6_5_7() {
-    let model = submodel(
+    let mut model = submodel(
         "planar_friction",
         "(rotational_stiffness: 2.0, rotational_damping: 0.1, rotational_inertia: 0.01, rotational_friction: 0.05)",
     );
@@ -274,7 +274,7 @@ fn planar_rendering_reproduces_eq_5_4_5_6_5_7() {
 
 #[test]
 fn cavity_rendering_has_walls_floor_and_wall_friction() {
-    let model = submodel("cavity_friction", "(stiffness: 1000.0, damping: 63.2)");
+    let mut model = submodel("cavity_friction", "(stiffness: 1000.0, damping: 63.2)");
     let (m, mu) = (0.35, 0.28);
     let cavity = Cavity {
         centre: Vec2::new(0.55, 0.2),

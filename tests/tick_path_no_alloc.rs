@@ -165,7 +165,7 @@ fn whole_ticks_of_both_thesis_systems_do_not_allocate_after_warm_up() {
             .join("environments/thesis")
             .join(name);
         let env = mmt_framework::config::load(&path, &mut registry).unwrap();
-        let mut run = mmt_framework::runtime::build_with(&env, &registry, &mut |r| {
+        let mut run = mmt_framework::runtime::build_with(&env, &registry, &mut |h| h, &mut |r| {
             Box::new(DriverBoundary(r))
         })
         .unwrap();

@@ -122,6 +122,14 @@ pub fn run(o: &CompareOptions) -> Result<(), Failure> {
     for r in &runs {
         write_folder(r)?;
     }
+    // A run that ended in its safe state is not a result to compare.
+    if let Some(r) = runs.iter().find(|r| r.stop.is_some()) {
+        return Err(super::run::stopped(
+            &r.report.environment,
+            r.stop.as_ref().unwrap(),
+            &r.dir,
+        ));
+    }
     let md = side_by_side(&reports);
     std::fs::write(out.join("compare.md"), &md).map_err(io("write", &out.join("compare.md")))?;
     let json = serde_json::to_string_pretty(&reports).map_err(|e| Failure {

@@ -6,7 +6,7 @@ use super::{builtin_registry, Failure};
 use crate::log::McapLog;
 use indicatif::{ProgressBar, ProgressStyle};
 use mmt_framework::report::{report, to_markdown, RunReport};
-use mmt_framework::runtime::{build, true_submodel, TickRecord};
+use mmt_framework::runtime::{build, true_submodel, SafeStop, TickRecord};
 use std::path::{Path, PathBuf};
 
 /// Records in flight between the run and the log writer.
@@ -51,6 +51,14 @@ pub(crate) struct Finished {
     pub wall: f64,
     /// The run folder.
     pub dir: PathBuf,
+    /// The safe stop the run ended in, if a plugin panicked or faulted.
+    pub stop: Option<Box<SafeStop>>,
+}
+
+/// What the run hands the log writer.
+enum LogItem {
+    Tick(TickRecord),
+    Stop(SafeStop),
 }
 
 /// Runs one environment to the end of its scenario (or `max_seconds`) into
@@ -79,27 +87,41 @@ pub(crate) fn execute(
     let ids: Vec<String> = env.system.submodels.iter().map(|s| s.id.clone()).collect();
     let log = McapLog::create(&dir.join("log.mcap"), &ids).map_err(internal("the log"))?;
     let max_ticks = (max_seconds * env.run.rate_hz) as usize;
-    let (queue, incoming) = std::sync::mpsc::sync_channel::<TickRecord>(LOG_QUEUE);
+    let (queue, incoming) = std::sync::mpsc::sync_channel::<LogItem>(LOG_QUEUE);
     let writer = std::thread::spawn(move || -> Result<Vec<TickRecord>, String> {
         let mut log = log;
         let mut kept = Vec::new();
-        for r in incoming {
-            log.write(&r)?;
-            kept.push(r);
+        for item in incoming {
+            match item {
+                LogItem::Tick(r) => {
+                    log.write(&r)?;
+                    kept.push(r);
+                }
+                LogItem::Stop(stop) => log.write_stop(&stop)?,
+            }
         }
         log.finish()?;
         Ok(kept)
     });
     let started = std::time::Instant::now();
     let mut ticks = 0usize;
+    let mut stop = None;
     while !lockstep.finished() && ticks < max_ticks {
-        let record = lockstep.step().map_err(|f| Failure {
-            message: format!("error: {name} stopped at t = {:.3} s: {f}", lockstep.time()),
-            code: 1,
-        })?;
+        let item = match lockstep.step() {
+            Ok(record) => LogItem::Tick(record),
+            Err(safe) => {
+                // The failing tick's record, then why the run ended: the log
+                // is finished as usual, so it stays complete and readable.
+                if let Some(record) = safe.record {
+                    let _ = queue.send(LogItem::Tick(record));
+                }
+                stop = Some(safe.clone());
+                LogItem::Stop(*safe)
+            }
+        };
         // In virtual time a full queue just waits for the writer; a real-time
         // executor would drop and count instead (DESIGN §9).
-        if queue.send(record).is_err() {
+        if queue.send(item).is_err() {
             break; // the writer failed; its error is reported below
         }
         ticks += 1;
@@ -126,7 +148,20 @@ pub(crate) fn execute(
         submodels: ids,
         wall,
         dir,
+        stop,
     })
+}
+
+/// The error a run that ended in its safe state exits with.
+pub(crate) fn stopped(name: &str, stop: &SafeStop, dir: &Path) -> Failure {
+    Failure {
+        message: format!(
+            "error: {name} stopped: {stop}\nthe log up to that tick is {}; the report and plots of the run so far are in {}",
+            dir.join("log.mcap").display(),
+            dir.display()
+        ),
+        code: 1,
+    }
 }
 
 /// Writes `report.json`, `report.md` and the plots into the run's folder.
@@ -162,6 +197,9 @@ pub fn run(o: &RunOptions) -> Result<(), Failure> {
     let finished = execute(&o.env, o.seed, o.max_seconds, o.out.clone(), &bar)?;
     bar.finish_and_clear();
     let md = write_folder(&finished)?;
+    if let Some(stop) = &finished.stop {
+        return Err(stopped(&finished.report.environment, stop, &finished.dir));
+    }
     print!("{md}");
     println!(
         "\n{:.1} s simulated and logged in {:.2} s ({:.0}x real time); run folder {}",

@@ -22,4 +22,10 @@ pub trait Estimator: Send {
     /// Trace of the covariance P (a wind-up indicator), or NaN if the
     /// estimator has none.
     fn covariance_trace(&self) -> f64;
+    /// The message of a panic the framework caught in this plugin, once one
+    /// happened. Plugins do not implement this: the containment wrapper every
+    /// factory puts around a plugin does ([`crate::registry::containment`]).
+    fn contained_panic(&self) -> Option<&str> {
+        None
+    }
 }

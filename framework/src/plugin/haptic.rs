@@ -88,6 +88,12 @@ pub trait HapticDriver: Send {
     fn finished(&self) -> bool {
         false
     }
+    /// The message of a panic the framework caught in this plugin, once one
+    /// happened. Plugins do not implement this: the containment wrapper every
+    /// factory puts around a plugin does ([`crate::registry::containment`]).
+    fn contained_panic(&self) -> Option<&str> {
+        None
+    }
 }
 
 #[cfg(test)]

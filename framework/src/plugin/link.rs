@@ -67,4 +67,10 @@ pub trait Link: Send {
     fn receive_report(&mut self, now: f64) -> Option<ReportMsg>;
     /// Counts towards the remote site (commands) and towards the local site (reports).
     fn stats(&self) -> (LinkStats, LinkStats);
+    /// The message of a panic the framework caught in this plugin, once one
+    /// happened. Plugins do not implement this: the containment wrapper every
+    /// factory puts around a plugin does ([`crate::registry::containment`]).
+    fn contained_panic(&self) -> Option<&str> {
+        None
+    }
 }

@@ -75,4 +75,10 @@ pub trait RobotDriver: Send {
     fn ground_truth(&self) -> Option<GroundTruth> {
         None
     }
+    /// The message of a panic the framework caught in this plugin, once one
+    /// happened. Plugins do not implement this: the containment wrapper every
+    /// factory puts around a plugin does ([`crate::registry::containment`]).
+    fn contained_panic(&self) -> Option<&str> {
+        None
+    }
 }

@@ -50,10 +50,19 @@ pub trait Submodel: Send {
     /// θ₀, the parameters rendered before any estimate (e.g. μ = 0.4, §5.3.5).
     fn initial_parameters(&self) -> &[f64];
     /// Fills one regression row per channel from a conditioned remote sample;
-    /// `rows.len() == channels().len()`. Must not allocate.
-    fn regress(&self, sample: &RemoteSample, placement: &Placement, rows: &mut [Regression]);
+    /// `rows.len() == channels().len()`. Called once per tick on the remote
+    /// site while the submodel's estimators run. Must not allocate.
+    fn regress(&mut self, sample: &RemoteSample, placement: &Placement, rows: &mut [Regression]);
     /// The interaction wrench the operator needs for `motion` under parameters
     /// `theta`, including the constraint forces of the placement's geometry.
-    /// Must not allocate.
-    fn render(&self, motion: &MasterMotion, placement: &Placement, theta: &[f64]) -> Wrench;
+    /// Called once per tick on the local site while the submodel is selected;
+    /// it may keep state between calls (a stick anchor, a filter), since the
+    /// local and the remote site each have their own instance. Must not allocate.
+    fn render(&mut self, motion: &MasterMotion, placement: &Placement, theta: &[f64]) -> Wrench;
+    /// The message of a panic the framework caught in this plugin, once one
+    /// happened. Plugins do not implement this: the containment wrapper every
+    /// factory puts around a plugin does ([`crate::registry::containment`]).
+    fn contained_panic(&self) -> Option<&str> {
+        None
+    }
 }

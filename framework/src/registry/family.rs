@@ -5,6 +5,10 @@
 //! and build it. Built-ins submit one with [`crate::register_plugin!`]; a
 //! shared object hands its own to the host (see [`super::library`]).
 
+use super::containment::{
+    ContainedDetector, ContainedEstimator, ContainedHaptic, ContainedLink, ContainedPolicy,
+    ContainedRobot, ContainedSubmodel,
+};
 use super::Registry;
 use crate::config::params::ParamDoc;
 use crate::config::span::FragmentError;
@@ -27,6 +31,9 @@ pub trait Family: Sized + 'static {
     fn table_mut(registry: &mut Registry) -> &mut Table<Self>;
     /// Wraps a factory of this family for a shared object's registrar.
     fn any(factory: &'static Factory<Self>) -> AnyFactory;
+    /// Puts a freshly built plugin inside its containment wrapper
+    /// ([`super::containment`]); an error if the plugin misdescribes itself.
+    fn contain(plugin: Box<Self::Object>) -> Result<Box<Self::Object>, String>;
 }
 
 /// How to make one kind of plugin.
@@ -133,7 +140,7 @@ pub enum AnyFactory {
 }
 
 macro_rules! families {
-    ($($(#[$doc:meta])* $fam:ident, $obj:ty, $args:ty, $name:literal, $field:ident, $variant:ident;)*) => {
+    ($($(#[$doc:meta])* $fam:ident, $obj:ty, $args:ty, $name:literal, $field:ident, $variant:ident, $contain:expr;)*) => {
         $(
             $(#[$doc])*
             pub struct $fam;
@@ -144,6 +151,10 @@ macro_rules! families {
                 fn table(registry: &Registry) -> &Table<Self> { &registry.$field }
                 fn table_mut(registry: &mut Registry) -> &mut Table<Self> { &mut registry.$field }
                 fn any(factory: &'static Factory<Self>) -> AnyFactory { AnyFactory::$variant(factory) }
+                fn contain(plugin: Box<$obj>) -> Result<Box<$obj>, String> {
+                    let contain: fn(Box<$obj>) -> Result<Box<$obj>, String> = $contain;
+                    contain(plugin)
+                }
             }
             inventory::collect!(Factory<$fam>);
         )*
@@ -162,19 +173,26 @@ macro_rules! families {
 
 families! {
     /// Submodels (§4).
-    SubmodelFamily, dyn Submodel, SubmodelArgs, "submodel", submodels, Submodel;
+    SubmodelFamily, dyn Submodel, SubmodelArgs, "submodel", submodels, Submodel,
+        |p| Ok(Box::new(ContainedSubmodel::new(p)?));
     /// Estimators (§5.2.3).
-    EstimatorFamily, dyn Estimator, EstimatorArgs, "estimator", estimators, Estimator;
+    EstimatorFamily, dyn Estimator, EstimatorArgs, "estimator", estimators, Estimator,
+        |p| Ok(Box::new(ContainedEstimator::new(p)));
     /// Transition detectors (§4.6, §5.3.3-§5.3.4).
-    DetectorFamily, dyn Detector, DetectorArgs, "detector", detectors, Detector;
+    DetectorFamily, dyn Detector, DetectorArgs, "detector", detectors, Detector,
+        |p| Ok(Box::new(ContainedDetector::new(p)?));
     /// Switching policies (§5.2.4, §5.3.5).
-    PolicyFamily, dyn SwitchingPolicy, PolicyArgs, "policy", policies, Policy;
+    PolicyFamily, dyn SwitchingPolicy, PolicyArgs, "policy", policies, Policy,
+        |p| Ok(Box::new(ContainedPolicy::new(p)));
     /// Haptic master drivers.
-    HapticFamily, dyn HapticDriver, HapticArgs, "haptic driver", haptics, Haptic;
+    HapticFamily, dyn HapticDriver, HapticArgs, "haptic driver", haptics, Haptic,
+        |p| Ok(Box::new(ContainedHaptic::new(p)?));
     /// Robot drivers.
-    RobotFamily, dyn RobotDriver, RobotArgs, "robot driver", robots, Robot;
+    RobotFamily, dyn RobotDriver, RobotArgs, "robot driver", robots, Robot,
+        |p| Ok(Box::new(ContainedRobot::new(p)));
     /// Links between the sites.
-    LinkFamily, dyn Link, LinkArgs, "link", links, Link;
+    LinkFamily, dyn Link, LinkArgs, "link", links, Link,
+        |p| Ok(Box::new(ContainedLink::new(p)));
 }
 
 /// Registers a compiled-in plugin.
@@ -200,14 +218,17 @@ macro_rules! register_plugin {
                     <$ty as $crate::registry::Configure<$crate::registry::$family>>::Config>,
                 resolve: $crate::config::params::resolve::<
                     <$ty as $crate::registry::Configure<$crate::registry::$family>>::Config>,
-                build: |raw, args| {
+                // Built and contained by code instantiated here, in the
+                // plugin's crate: for a shared object its panics are caught by
+                // its own std (see `registry::containment`).
+                build: |raw, args| $crate::registry::containment::build_contained::<$crate::registry::$family>(|| {
                     let config = $crate::config::params::parse::<
                         <$ty as $crate::registry::Configure<$crate::registry::$family>>::Config,
                     >(Some(raw))
                     .map_err(|e| e.message)?;
                     let plugin = <$ty as $crate::registry::Configure<$crate::registry::$family>>::configure(config, args)?;
                     Ok(Box::new(plugin) as Box<<$crate::registry::$family as $crate::registry::Family>::Object>)
-                },
+                }),
             }
         }
     };

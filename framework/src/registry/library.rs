@@ -183,7 +183,7 @@ pub fn register_inventory_catching_panics(
     .unwrap_or_else(|payload| Err(format!("it panicked: {}", panic_text(payload.as_ref()))))
 }
 
-fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
+pub(crate) fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
     payload
         .downcast_ref::<&str>()
         .map(|s| s.to_string())

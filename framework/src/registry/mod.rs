@@ -1,6 +1,7 @@
 //! The plugin registry: every kind of every family, compiled in or loaded
 //! from a shared object, with where it came from.
 
+pub mod containment;
 mod describe;
 mod family;
 pub mod library;

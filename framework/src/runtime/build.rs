@@ -1,9 +1,10 @@
 //! Building both sites from a resolved environment through the registry.
 
-use super::{LocalSite, Lockstep, RemoteSite};
+use super::{Labels, LocalSite, Lockstep, RemoteSite};
 use crate::config::{Environment, Gating};
 use crate::plugin::{
-    DetectorArgs, EstimatorArgs, LinkArgs, MapObject, PolicyArgs, Site, SubmodelArgs, SubmodelId,
+    DetectorArgs, EstimatorArgs, HapticDriver, LinkArgs, MapObject, PolicyArgs, RobotDriver, Site,
+    SubmodelArgs, SubmodelId,
 };
 use crate::registry::{
     DetectorFamily, EstimatorFamily, HapticFamily, LinkFamily, PolicyFamily, Registry, RobotFamily,
@@ -55,19 +56,30 @@ pub fn true_submodel(
     }
 }
 
-/// Builds a lockstep run of `env`.
-pub fn build(env: &Environment, registry: &Registry) -> Result<Lockstep, BuildError> {
-    build_with(env, registry, &mut |robot| robot)
+/// "family `id` (kind `k`, <source>)": a plugin named in an error.
+fn label<F: crate::registry::Family>(registry: &Registry, id: Option<&str>, kind: &str) -> String {
+    let source = registry
+        .get::<F>(kind)
+        .map_or_else(|| "unregistered".to_string(), |r| r.source.to_string());
+    match id {
+        Some(id) => format!("{} `{id}` (kind `{kind}`, {source})", F::NAME),
+        None => format!("{} `{kind}` ({source})", F::NAME),
+    }
 }
 
-/// Like [`build`], with the robot driver passed through `wrap` (to
-/// instrument or fault-inject the driver boundary).
+/// Builds a lockstep run of `env`.
+pub fn build(env: &Environment, registry: &Registry) -> Result<Lockstep, BuildError> {
+    build_with(env, registry, &mut |haptic| haptic, &mut |robot| robot)
+}
+
+/// Like [`build`], with the haptic and robot drivers passed through
+/// `wrap_haptic` and `wrap_robot` (to instrument or fault-inject the driver
+/// boundary).
 pub fn build_with(
     env: &Environment,
     registry: &Registry,
-    wrap: &mut dyn FnMut(
-        Box<dyn crate::plugin::RobotDriver>,
-    ) -> Box<dyn crate::plugin::RobotDriver>,
+    wrap_haptic: &mut dyn FnMut(Box<dyn HapticDriver>) -> Box<dyn HapticDriver>,
+    wrap_robot: &mut dyn FnMut(Box<dyn RobotDriver>) -> Box<dyn RobotDriver>,
 ) -> Result<Lockstep, BuildError> {
     let rate = env.run.rate_hz;
     let rig = env
@@ -123,15 +135,28 @@ pub fn build_with(
         free_submodel,
     };
     let (mut local_detectors, mut remote_detectors) = (Vec::new(), Vec::new());
+    let mut detector_sites = Vec::new();
     for d in &env.system.detectors {
         let det = registry
             .build::<DetectorFamily>(&d.kind, &d.params, &det_args)
             .map_err(err(&d.kind))?;
+        detector_sites.push((det.site(), label::<DetectorFamily>(registry, None, &d.kind)));
         match det.site() {
             Site::Local => local_detectors.push(det),
             Site::Remote => remote_detectors.push(det),
         }
     }
+    let detector_labels = |site: Site| -> Vec<String> {
+        detector_sites
+            .iter()
+            .filter(|(s, _)| *s == site)
+            .map(|(_, l)| l.clone())
+            .collect()
+    };
+    let channel_names: Vec<Vec<&'static str>> = remote_models
+        .iter()
+        .map(|m| m.channels().to_vec())
+        .collect();
     if env.system.gating == Gating::Detected && remote_detectors.is_empty() {
         return Err(BuildError(
             "gating Detected needs a remote detector to know which estimator to run".into(),
@@ -162,14 +187,17 @@ pub fn build_with(
     let policy = registry
         .build::<PolicyFamily>(&policy_entry.kind, &policy_entry.params, &policy_args)
         .map_err(err(&format!("policy {}", policy_entry.kind)))?;
-    let haptic = registry
-        .build::<HapticFamily>(&rig.haptic.kind, &rig.haptic.params, &env.haptic_args())
-        .map_err(err(&rig.haptic.kind))?;
-    let robot = wrap(
+    let haptic = wrap_haptic(
+        registry
+            .build::<HapticFamily>(&rig.haptic.kind, &rig.haptic.params, &env.haptic_args())
+            .map_err(err(&rig.haptic.kind))?,
+    );
+    let robot = wrap_robot(
         registry
             .build::<RobotFamily>(&rig.robot.kind, &rig.robot.params, &env.robot_args())
             .map_err(err(&rig.robot.kind))?,
     );
+    let link_kind = link.kind.clone();
     let link = registry
         .build::<LinkFamily>(
             &link.kind,
@@ -207,5 +235,32 @@ pub fn build_with(
         env.run.acceleration_cutoff_hz,
         start,
     );
-    Ok(Lockstep::new(local, remote, link, rate))
+    let labels = Labels {
+        haptic: label::<HapticFamily>(registry, None, &rig.haptic.kind),
+        robot: label::<RobotFamily>(registry, None, &rig.robot.kind),
+        link: label::<LinkFamily>(registry, None, &link_kind),
+        policy: label::<PolicyFamily>(registry, None, &policy_entry.kind),
+        submodels: env
+            .system
+            .submodels
+            .iter()
+            .map(|s| label::<SubmodelFamily>(registry, Some(&s.id), &s.kind))
+            .collect(),
+        estimators: env
+            .system
+            .submodels
+            .iter()
+            .zip(&channel_names)
+            .map(|(s, channels)| {
+                let est = label::<EstimatorFamily>(registry, None, &env.system.estimator.kind);
+                channels
+                    .iter()
+                    .map(|c| format!("{est} of submodel `{}`, channel `{c}`", s.id))
+                    .collect()
+            })
+            .collect(),
+        local_detectors: detector_labels(Site::Local),
+        remote_detectors: detector_labels(Site::Remote),
+    };
+    Ok(Lockstep::new(local, remote, link, rate).with_labels(labels))
 }

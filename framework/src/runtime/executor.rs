@@ -4,6 +4,7 @@
 use super::local::LocalSite;
 use super::record::{TickRecord, MAX_ESTIMATES};
 use super::remote::RemoteSite;
+use super::safe_stop::{Culprit, Labels, SafeStop, StopCause};
 use crate::plugin::{
     CommandMsg, Detection, EstimateReport, Fault, Link, LinkStats, ReportMsg, RobotState,
     MAX_REPORTS,
@@ -42,6 +43,8 @@ pub struct Lockstep {
     last_command: u64,
     last_report: u64,
     stale: u64,
+    labels: Labels,
+    stopped: Option<Box<SafeStop>>,
 }
 
 impl Lockstep {
@@ -58,7 +61,20 @@ impl Lockstep {
             last_command: 0,
             last_report: 0,
             stale: 0,
+            labels: Labels::default(),
+            stopped: None,
         }
+    }
+
+    /// Names the run's plugins in its errors.
+    pub fn with_labels(mut self, labels: Labels) -> Self {
+        self.labels = labels;
+        self
+    }
+
+    /// The safe stop the run ended in, if it did.
+    pub fn stopped(&self) -> Option<&SafeStop> {
+        self.stopped.as_deref()
     }
 
     /// Virtual time of the next tick, s.
@@ -76,13 +92,52 @@ impl Lockstep {
         self.link.stats()
     }
 
-    /// True when the local site's scripted operator has finished.
+    /// True when the local site's scripted operator has finished, or the
+    /// run was put in its safe state.
     pub fn finished(&self) -> bool {
-        self.local.finished()
+        self.stopped.is_some() || self.local.finished()
     }
 
-    /// Advances both sites by one tick.
-    pub fn step(&mut self) -> Result<TickRecord, Fault> {
+    /// The first plugin of the run that panicked, with the message.
+    fn contained_panic(&self) -> Option<(Culprit, &str)> {
+        self.local
+            .contained_panic()
+            .or_else(|| self.remote.contained_panic())
+            .or_else(|| self.link.contained_panic().map(|m| (Culprit::Link, m)))
+    }
+
+    /// Advances both sites by one tick. A plugin panic or a driver or link
+    /// fault puts the rig in its safe state and ends the run: this call and
+    /// every later one return the [`SafeStop`].
+    pub fn step(&mut self) -> Result<TickRecord, Box<SafeStop>> {
+        if let Some(stop) = &self.stopped {
+            return Err(stop.clone());
+        }
+        let t = self.time();
+        let tick = self.tick + 1;
+        let outcome = self.advance();
+        // A panic is the root cause of whatever fault it left behind.
+        let (culprit, cause, record) = match (self.contained_panic(), outcome) {
+            (None, Ok(record)) => return Ok(record),
+            (Some((c, m)), outcome) => (c, StopCause::Panicked(m.to_string()), outcome.ok()),
+            (None, Err((c, fault))) => (c, StopCause::Fault(fault.what), None),
+        };
+        let master_zeroed = self.local.zero_master();
+        let robot_held = self.remote.hold();
+        let stop = Box::new(SafeStop {
+            tick,
+            t,
+            plugin: self.labels.name(culprit),
+            cause,
+            master_zeroed,
+            robot_held,
+            record,
+        });
+        self.stopped = Some(stop.clone());
+        Err(stop)
+    }
+
+    fn advance(&mut self) -> Result<TickRecord, (Culprit, Fault)> {
         let now = self.time();
         // Reports that reached the local site by now, in sequence order.
         let mut estimates = [NO_ESTIMATE; MAX_REPORTS * MAX_DELIVERED];
@@ -106,17 +161,22 @@ impl Lockstep {
                 nd += 1;
             }
         }
-        let local = self.local.tick(now, &estimates[..ne], &detections[..nd])?;
+        let local = self
+            .local
+            .tick(now, &estimates[..ne], &detections[..nd])
+            .map_err(|f| (Culprit::Haptic, f))?;
         if let Some(target) = local.command {
             self.command_seq += 1;
-            self.link.send_command(
-                now,
-                &CommandMsg {
-                    seq: self.command_seq,
-                    sent: now,
-                    target,
-                },
-            )?;
+            self.link
+                .send_command(
+                    now,
+                    &CommandMsg {
+                        seq: self.command_seq,
+                        sent: now,
+                        target,
+                    },
+                )
+                .map_err(|f| (Culprit::Link, f))?;
         }
         // The remote site acts on the newest command that has arrived.
         let mut target = None;
@@ -128,18 +188,20 @@ impl Lockstep {
             self.last_command = cmd.seq;
             target = Some(cmd.target);
         }
-        let remote = self.remote.tick(target)?;
+        let remote = self.remote.tick(target).map_err(|f| (Culprit::Robot, f))?;
         self.report_seq += 1;
-        self.link.send_report(
-            now,
-            &ReportMsg {
-                seq: self.report_seq,
-                sent: now,
-                state: remote.state,
-                estimates: remote.estimates,
-                detection: remote.detection,
-            },
-        )?;
+        self.link
+            .send_report(
+                now,
+                &ReportMsg {
+                    seq: self.report_seq,
+                    sent: now,
+                    state: remote.state,
+                    estimates: remote.estimates,
+                    detection: remote.detection,
+                },
+            )
+            .map_err(|f| (Culprit::Link, f))?;
         self.tick += 1;
         Ok(record(
             now,

@@ -2,6 +2,7 @@
 //! detectors, the policy, and the local model's rendering, clamped to the
 //! device (DESIGN §3, §5.3.2).
 
+use super::safe_stop::{first, Culprit};
 use crate::estimation::AccelerationEstimator;
 use crate::plugin::{
     Detection, Detector, DetectorInput, DeviceLimits, EstimateReport, Fault, HapticDriver,
@@ -83,6 +84,31 @@ impl LocalSite {
         self.haptic.finished()
     }
 
+    /// The first of this site's plugins that panicked, with the message.
+    pub fn contained_panic(&self) -> Option<(Culprit, &str)> {
+        first(Culprit::Haptic, self.haptic.contained_panic())
+            .or_else(|| {
+                self.models
+                    .iter()
+                    .enumerate()
+                    .find_map(|(i, m)| first(Culprit::LocalSubmodel(i), m.contained_panic()))
+            })
+            .or_else(|| {
+                self.detectors
+                    .iter()
+                    .enumerate()
+                    .find_map(|(i, d)| first(Culprit::LocalDetector(i), d.contained_panic()))
+            })
+            .or_else(|| first(Culprit::Policy, self.policy.contained_panic()))
+    }
+
+    /// Safe state, master side: one exchange with zero force, and zero from
+    /// then on. False if the driver could not take it (it is the one that failed).
+    pub fn zero_master(&mut self) -> bool {
+        self.device = Wrench::ZERO;
+        self.haptic.exchange(&Wrench::ZERO).is_ok()
+    }
+
     /// One tick with the remote reports (estimates, detections) that arrived.
     pub fn tick(
         &mut self,
@@ -134,7 +160,7 @@ impl LocalSite {
                     acceleration,
                     ..Default::default()
                 };
-                match self.models.get(sel.submodel as usize) {
+                match self.models.get_mut(sel.submodel as usize) {
                     Some(model) => model.render(
                         &motion,
                         &sel.placement,

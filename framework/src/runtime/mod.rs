@@ -20,9 +20,11 @@ mod executor;
 mod local;
 mod record;
 mod remote;
+mod safe_stop;
 
 pub use build::{build, build_with, free_submodel, true_submodel, BuildError};
 pub use executor::Lockstep;
 pub use local::LocalSite;
 pub use record::{TickRecord, MAX_ESTIMATES};
 pub use remote::RemoteSite;
+pub use safe_stop::{Culprit, Labels, SafeStop, StopCause};

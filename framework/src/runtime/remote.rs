@@ -2,6 +2,7 @@
 //! detectors, and the estimation stage with its gating (DESIGN §3, §5.3.6).
 
 use super::record::MAX_ESTIMATES;
+use super::safe_stop::{first, Culprit};
 use crate::config::Gating;
 use crate::estimation::AccelerationEstimator;
 use crate::geometry::Placement;
@@ -37,6 +38,8 @@ pub struct RemoteSite {
     active: SubmodelId,
     acceleration: AccelerationEstimator,
     target: Vec3,
+    /// Where the robot was at the last exchange: what it holds in the safe state.
+    last_position: Vec3,
 }
 
 impl RemoteSite {
@@ -76,7 +79,42 @@ impl RemoteSite {
             active: free_submodel,
             acceleration: AccelerationEstimator::new(acceleration_cutoff_hz, 1.0 / rate_hz),
             target: start,
+            last_position: start,
         }
+    }
+
+    /// The first of this site's plugins that panicked, with the message.
+    pub fn contained_panic(&self) -> Option<(Culprit, &str)> {
+        first(Culprit::Robot, self.robot.contained_panic())
+            .or_else(|| {
+                self.models
+                    .iter()
+                    .enumerate()
+                    .find_map(|(i, m)| first(Culprit::RemoteSubmodel(i), m.contained_panic()))
+            })
+            .or_else(|| {
+                self.estimators.iter().enumerate().find_map(|(s, per)| {
+                    per.iter()
+                        .enumerate()
+                        .find_map(|(c, e)| first(Culprit::Estimator(s, c), e.contained_panic()))
+                })
+            })
+            .or_else(|| {
+                self.detectors
+                    .iter()
+                    .enumerate()
+                    .find_map(|(i, d)| first(Culprit::RemoteDetector(i), d.contained_panic()))
+            })
+    }
+
+    /// Safe state, robot side: hold the last measured position. Returns the
+    /// position held, or None if the driver could not take the command.
+    pub fn hold(&mut self) -> Option<Vec3> {
+        let command = RobotCommand {
+            target: self.last_position,
+            hold: true,
+        };
+        self.robot.exchange(&command).ok().map(|s| s.position)
     }
 
     /// The submodel whose estimator runs under `Detected` gating.
@@ -121,6 +159,7 @@ impl RemoteSite {
             target: self.target,
             hold: false,
         })?;
+        self.last_position = state.position;
         let acceleration = self.acceleration.update(&state.velocity);
         let sample = RemoteSample {
             t: state.t,
@@ -151,7 +190,7 @@ impl RemoteSite {
         // A non-finite sample carries no information and must not reach an estimator.
         if sample.is_finite() {
             let mut rows = [Regression::default(); MAX_CHANNELS];
-            for (s, model) in self.models.iter().enumerate() {
+            for (s, model) in self.models.iter_mut().enumerate() {
                 if self.gating == Gating::Detected && s != self.active as usize {
                     continue;
                 }

@@ -100,7 +100,7 @@ impl Submodel for CavityFriction {
     }
 
     /// B.3: φ = [a_z − g_z, sign(v_z) √(F_x² + F_y²)], y = F_z − m_g a_z.
-    fn regress(&self, s: &RemoteSample, _: &Placement, rows: &mut [Regression]) {
+    fn regress(&mut self, s: &RemoteSample, _: &Placement, rows: &mut [Regression]) {
         let f = &s.wrench.force;
         let lateral = (f.x * f.x + f.y * f.y).sqrt();
         if let Some(row) = rows.first_mut() {
@@ -110,7 +110,7 @@ impl Submodel for CavityFriction {
         }
     }
 
-    fn render(&self, motion: &MasterMotion, placement: &Placement, theta: &[f64]) -> Wrench {
+    fn render(&mut self, motion: &MasterMotion, placement: &Placement, theta: &[f64]) -> Wrench {
         let (m, mu) = (theta[0], theta[1]);
         let (k, b) = (self.c.stiffness, self.c.damping);
         let p = motion.position;

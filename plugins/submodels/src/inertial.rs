@@ -61,7 +61,7 @@ impl Submodel for Inertial {
     fn initial_parameters(&self) -> &[f64] {
         &self.theta0
     }
-    fn regress(&self, s: &RemoteSample, _: &Placement, rows: &mut [Regression]) {
+    fn regress(&mut self, s: &RemoteSample, _: &Placement, rows: &mut [Regression]) {
         for (axis, row) in rows.iter_mut().enumerate().take(3) {
             row.phi[0] = s.acceleration[axis] - GRAVITY[axis];
             row.y = without_gripper_inertia(
@@ -71,7 +71,7 @@ impl Submodel for Inertial {
             );
         }
     }
-    fn render(&self, motion: &MasterMotion, _: &Placement, theta: &[f64]) -> Wrench {
+    fn render(&mut self, motion: &MasterMotion, _: &Placement, theta: &[f64]) -> Wrench {
         let m = theta[0];
         Wrench {
             force: (motion.acceleration - GRAVITY) * m,

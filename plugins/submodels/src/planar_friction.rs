@@ -140,7 +140,7 @@ impl Submodel for PlanarFriction {
 
     /// B.2 in the surface frame: φ = [a_t, sign(v_t) F_n], y = F_t − m_g a_t,
     /// with F_n = max(0, −F·n) the measured force pressing into the surface.
-    fn regress(&self, s: &RemoteSample, placement: &Placement, rows: &mut [Regression]) {
+    fn regress(&mut self, s: &RemoteSample, placement: &Placement, rows: &mut [Regression]) {
         let plane = plane_of(placement);
         let a = plane.to_surface(&s.acceleration);
         let v = plane.to_surface(&s.velocity);
@@ -155,7 +155,7 @@ impl Submodel for PlanarFriction {
 
     /// Eq. 5.2-5.7 as interaction forces (the thesis writes eq. 5.5 as the
     /// device force; its negation is used here, see `mmt_framework::signals`).
-    fn render(&self, motion: &MasterMotion, placement: &Placement, theta: &[f64]) -> Wrench {
+    fn render(&mut self, motion: &MasterMotion, placement: &Placement, theta: &[f64]) -> Wrench {
         let (m, mu) = (theta[0], theta[1]);
         let plane = plane_of(placement);
         let p = plane.local_position(&motion.position);

@@ -66,6 +66,8 @@ impl PluginConfig for ViscousFrictionConfig {
 pub struct ViscousFriction {
     gripper_mass: f64,
     theta0: [f64; 2],
+    /// Regressions so far (the `panic-on-tick` build panics on the 100th).
+    ticks: u64,
 }
 
 impl Configure<SubmodelFamily> for ViscousFriction {
@@ -74,6 +76,7 @@ impl Configure<SubmodelFamily> for ViscousFriction {
         Ok(ViscousFriction {
             gripper_mass: c.gripper_mass,
             theta0: [c.initial_mass, c.initial_damping],
+            ticks: 0,
         })
     }
 }
@@ -101,14 +104,18 @@ impl Submodel for ViscousFriction {
     fn initial_parameters(&self) -> &[f64] {
         &self.theta0
     }
-    fn regress(&self, s: &RemoteSample, _: &Placement, rows: &mut [Regression]) {
+    fn regress(&mut self, s: &RemoteSample, _: &Placement, rows: &mut [Regression]) {
+        self.ticks += 1;
+        if cfg!(feature = "panic-on-tick") && self.ticks == 100 {
+            panic!("the example plugin was built to panic on its 100th tick");
+        }
         for (axis, row) in rows.iter_mut().enumerate().take(2) {
             row.phi[0] = s.acceleration[axis];
             row.phi[1] = s.velocity[axis];
             row.y = s.wrench.force[axis] - self.gripper_mass * s.acceleration[axis];
         }
     }
-    fn render(&self, motion: &MasterMotion, _: &Placement, theta: &[f64]) -> Wrench {
+    fn render(&mut self, motion: &MasterMotion, _: &Placement, theta: &[f64]) -> Wrench {
         let (m, b) = (theta[0], theta[1]);
         let f = motion.acceleration * m + motion.velocity * b;
         Wrench {

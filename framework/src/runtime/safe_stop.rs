@@ -1,0 +1,162 @@
+//! The safe state a run ends in when a plugin panics or a driver or link
+//! faults: zero force on the master, the robot holding its last measured
+//! position (DESIGN §3), and an error that names the plugin.
+
+use crate::runtime::TickRecord;
+use crate::signals::Vec3;
+use std::fmt;
+
+/// Which plugin of a run, by its place in the two sites.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Culprit {
+    /// The haptic master's driver.
+    Haptic,
+    /// The robot's driver.
+    Robot,
+    /// The link between the sites.
+    Link,
+    /// The switching policy.
+    Policy,
+    /// The local model's copy of submodel `i`.
+    LocalSubmodel(usize),
+    /// The remote site's copy of submodel `i`.
+    RemoteSubmodel(usize),
+    /// The estimator of submodel `s`, channel `c`.
+    Estimator(usize, usize),
+    /// Local detector `i`.
+    LocalDetector(usize),
+    /// Remote detector `i`.
+    RemoteDetector(usize),
+}
+
+/// Tags a plugin's panic message with the plugin.
+pub(crate) fn first(culprit: Culprit, message: Option<&str>) -> Option<(Culprit, &str)> {
+    message.map(|m| (culprit, m))
+}
+
+/// Human names of a run's plugins: family, id, kind and where it comes from.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Labels {
+    /// The haptic driver.
+    pub haptic: String,
+    /// The robot driver.
+    pub robot: String,
+    /// The link.
+    pub link: String,
+    /// The policy.
+    pub policy: String,
+    /// Each submodel.
+    pub submodels: Vec<String>,
+    /// Each submodel's estimators, per channel.
+    pub estimators: Vec<Vec<String>>,
+    /// Local detectors.
+    pub local_detectors: Vec<String>,
+    /// Remote detectors.
+    pub remote_detectors: Vec<String>,
+}
+
+impl Labels {
+    /// The name of `culprit`.
+    pub fn name(&self, culprit: Culprit) -> String {
+        let pick = |v: &[String], i: usize, what: &str| {
+            v.get(i).cloned().unwrap_or_else(|| format!("{what} #{i}"))
+        };
+        let or = |s: &String, what: &str| {
+            if s.is_empty() {
+                what.to_string()
+            } else {
+                s.clone()
+            }
+        };
+        match culprit {
+            Culprit::Haptic => or(&self.haptic, "the haptic driver"),
+            Culprit::Robot => or(&self.robot, "the robot driver"),
+            Culprit::Link => or(&self.link, "the link"),
+            Culprit::Policy => or(&self.policy, "the policy"),
+            Culprit::LocalSubmodel(i) => {
+                format!("{} on the local site", pick(&self.submodels, i, "submodel"))
+            }
+            Culprit::RemoteSubmodel(i) => {
+                format!(
+                    "{} on the remote site",
+                    pick(&self.submodels, i, "submodel")
+                )
+            }
+            Culprit::Estimator(s, c) => self
+                .estimators
+                .get(s)
+                .and_then(|v| v.get(c))
+                .cloned()
+                .unwrap_or_else(|| format!("estimator #{c} of submodel #{s}")),
+            Culprit::LocalDetector(i) => pick(&self.local_detectors, i, "local detector"),
+            Culprit::RemoteDetector(i) => pick(&self.remote_detectors, i, "remote detector"),
+        }
+    }
+}
+
+/// Why a run stopped.
+#[derive(Clone, Debug, PartialEq)]
+pub enum StopCause {
+    /// The plugin panicked; the panic's message.
+    Panicked(String),
+    /// The driver or link reported a fault.
+    Fault(&'static str),
+}
+
+/// A run put in its safe state.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SafeStop {
+    /// The tick it happened on, counted from 1.
+    pub tick: u64,
+    /// Virtual time of that tick, s.
+    pub t: f64,
+    /// The plugin, named by [`Labels::name`].
+    pub plugin: String,
+    /// What happened.
+    pub cause: StopCause,
+    /// True if the master's driver took the zero force.
+    pub master_zeroed: bool,
+    /// The position the robot holds, world frame, m; None if its driver
+    /// could not take the command (it is the one that failed).
+    pub robot_held: Option<Vec3>,
+    /// The record of the tick the panic happened on (computed with the
+    /// failed plugin's neutral answers), so that a log loses nothing.
+    pub record: Option<TickRecord>,
+}
+
+impl fmt::Display for SafeStop {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match &self.cause {
+            StopCause::Panicked(_) => write!(f, "{} panicked in tick {}", self.plugin, self.tick)?,
+            StopCause::Fault(what) => {
+                write!(f, "{} failed in tick {}: {what}", self.plugin, self.tick)?
+            }
+        }
+        write!(f, " (t = {:.3} s)", self.t)?;
+        if let StopCause::Panicked(m) = &self.cause {
+            write!(f, ": {m}")?;
+        }
+        write!(f, "\nsafe state: ")?;
+        if self.master_zeroed {
+            write!(f, "zero force on the master")?;
+        } else {
+            write!(
+                f,
+                "the master's driver could not take zero force (it failed)"
+            )?;
+        }
+        match self.robot_held {
+            Some(p) => write!(
+                f,
+                "; robot holding at ({:.4}, {:.4}, {:.4}) m",
+                p.x, p.y, p.z
+            ),
+            None => write!(
+                f,
+                "; the robot's driver could not take the hold command (it failed)"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for SafeStop {}

@@ -1,0 +1,241 @@
+//! Containment of a compiled-in plugin's panic, checked at the driver
+//! boundary: after the panic the master's driver receives zero force, the
+//! robot's driver a hold command at its last measured position, the run's
+//! error names the plugin, and later steps stay stopped. (The shared-object
+//! case, where the panic must be caught inside the library, is in
+//! `shared_object.rs`.)
+
+use mmt_framework::config::{check, ParamDoc, PluginConfig};
+use mmt_framework::plugin::{
+    Detection, Detector, DetectorArgs, DetectorInput, Fault, GroundTruth, HapticDriver,
+    MasterState, RobotCommand, RobotDriver, RobotState, Site,
+};
+use mmt_framework::registry::{Configure, DetectorFamily};
+use mmt_framework::runtime::{build_with, StopCause};
+use mmt_framework::signals::Wrench;
+use serde::{Deserialize, Serialize};
+use std::sync::{Arc, Mutex};
+
+/// Config of [`PanicsOnTick`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+struct PanicsOnTickConfig {
+    #[serde(deserialize_with = "check::positive")]
+    tick: f64,
+}
+
+impl Default for PanicsOnTickConfig {
+    fn default() -> Self {
+        PanicsOnTickConfig { tick: 100.0 }
+    }
+}
+
+impl PluginConfig for PanicsOnTickConfig {
+    const PARAMS: &'static [ParamDoc] = &[ParamDoc {
+        name: "tick",
+        unit: "-",
+        range: "(0, inf)",
+        doc: "the observation that panics",
+    }];
+}
+
+/// A local detector that detects nothing and panics on its `tick`th call.
+struct PanicsOnTick {
+    at: u64,
+    calls: u64,
+}
+
+impl Configure<DetectorFamily> for PanicsOnTick {
+    type Config = PanicsOnTickConfig;
+    fn configure(c: PanicsOnTickConfig, _: &DetectorArgs) -> Result<Self, String> {
+        Ok(PanicsOnTick {
+            at: c.tick as u64,
+            calls: 0,
+        })
+    }
+}
+
+impl Detector for PanicsOnTick {
+    fn site(&self) -> Site {
+        Site::Local
+    }
+    fn observe(&mut self, _: &DetectorInput<'_>) -> Option<Detection> {
+        self.calls += 1;
+        if self.calls == self.at {
+            panic!("deliberate panic on observation {}", self.calls);
+        }
+        None
+    }
+}
+
+mmt_framework::register_plugin!(
+    DetectorFamily,
+    "panics_on_tick",
+    PanicsOnTick,
+    "test detector that panics on a given tick"
+);
+
+/// What reached the drivers, in order.
+#[derive(Default)]
+struct Seen {
+    forces: Vec<Wrench>,
+    commands: Vec<RobotCommand>,
+    positions: Vec<mmt_framework::signals::Vec3>,
+}
+
+struct Haptic(Box<dyn HapticDriver>, Arc<Mutex<Seen>>);
+
+impl HapticDriver for Haptic {
+    fn limits(&self) -> mmt_framework::plugin::DeviceLimits {
+        self.0.limits()
+    }
+    fn exchange(&mut self, f: &Wrench) -> Result<MasterState, Fault> {
+        self.1.lock().unwrap().forces.push(*f);
+        self.0.exchange(f)
+    }
+    fn finished(&self) -> bool {
+        self.0.finished()
+    }
+}
+
+struct Robot(Box<dyn RobotDriver>, Arc<Mutex<Seen>>);
+
+impl RobotDriver for Robot {
+    fn exchange(&mut self, c: &RobotCommand) -> Result<RobotState, Fault> {
+        let state = self.0.exchange(c)?;
+        let mut seen = self.1.lock().unwrap();
+        seen.commands.push(*c);
+        seen.positions.push(state.position);
+        Ok(state)
+    }
+    fn ground_truth(&self) -> Option<GroundTruth> {
+        self.0.ground_truth()
+    }
+}
+
+#[test]
+fn a_compiled_in_plugin_panicking_on_its_100th_tick_leaves_the_rig_safe() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("containment");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("panicking_detector.ron");
+    std::fs::write(
+        &path,
+        format!(
+            r#"Environment(
+    include: [
+        "{root}/environments/thesis/lab.ron",
+        "{root}/environments/scenarios/touch_table.ron",
+        "{root}/environments/rigs/sim.ron",
+        "{root}/environments/systems/proactive.ron",
+    ],
+    system: (
+        submodels: [
+            (id: "free", kind: "inertial"),
+            (id: "table", kind: "planar_friction"),
+            (id: "cavity", kind: "cavity_friction"),
+        ],
+        estimator: (kind: "rls"),
+        gating: Detected,
+        detectors: [(kind: "local_transition"), (kind: "panics_on_tick"), (kind: "remote_transition")],
+        policy: (kind: "model_manager"),
+    ),
+)
+"#
+        ),
+    )
+    .unwrap();
+    let mut registry = mmt_all::registry().unwrap();
+    let env = mmt_framework::config::load(&path, &mut registry)
+        .unwrap_or_else(|e| panic!("{}", e.render()));
+    let seen = Arc::new(Mutex::new(Seen::default()));
+    let (h, r) = (seen.clone(), seen.clone());
+    let mut run = build_with(
+        &env,
+        &registry,
+        &mut |inner| Box::new(Haptic(inner, h.clone())),
+        &mut |inner| Box::new(Robot(inner, r.clone())),
+    )
+    .unwrap();
+    let mut ok = 0;
+    let stop = loop {
+        match run.step() {
+            Ok(_) => ok += 1,
+            Err(stop) => break stop,
+        }
+        assert!(ok < 1000, "the detector never panicked");
+    };
+    assert_eq!(ok, 99);
+    assert_eq!(stop.tick, 100);
+    assert!((stop.t - 0.099).abs() < 1e-12);
+    assert_eq!(
+        stop.plugin,
+        "detector `panics_on_tick` (built-in crate `mmt`)"
+    );
+    assert_eq!(
+        stop.cause,
+        StopCause::Panicked("deliberate panic on observation 100".into())
+    );
+    assert!(
+        stop.record.is_some(),
+        "the failing tick is kept for the log"
+    );
+    let text = stop.to_string();
+    assert!(
+        text.starts_with(
+            "detector `panics_on_tick` (built-in crate `mmt`) panicked in tick 100 (t = 0.099 s): deliberate panic on observation 100\nsafe state: zero force on the master; robot holding at ("
+        ),
+        "{text}"
+    );
+
+    let seen = seen.lock().unwrap();
+    // 100 ticks, then the safe-state exchange on each side.
+    assert_eq!(seen.forces.len(), 101);
+    assert_eq!(seen.commands.len(), 101);
+    assert_eq!(*seen.forces.last().unwrap(), Wrench::ZERO);
+    let hold = seen.commands.last().unwrap();
+    assert!(hold.hold);
+    assert_eq!(hold.target, seen.positions[99], "holds where it last was");
+    assert_eq!(stop.robot_held, Some(*seen.positions.last().unwrap()));
+    assert!(seen.commands[..100].iter().all(|c| !c.hold));
+    drop(seen);
+
+    // Stopped for good: no more exchanges, the same error.
+    assert!(run.finished());
+    assert_eq!(run.step().unwrap_err(), stop);
+    assert_eq!(h.lock().unwrap().forces.len(), 101);
+}
+
+#[test]
+fn a_driver_fault_also_ends_in_the_safe_state_naming_the_driver() {
+    struct Failing(Box<dyn RobotDriver>, u32);
+    impl RobotDriver for Failing {
+        fn exchange(&mut self, c: &RobotCommand) -> Result<RobotState, Fault> {
+            self.1 += 1;
+            if self.1 == 10 {
+                return Err(Fault {
+                    what: "lost the robot",
+                });
+            }
+            self.0.exchange(c)
+        }
+    }
+    let mut registry = mmt_all::registry().unwrap();
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/environments/short_proactive.ron");
+    let env = mmt_framework::config::load(&path, &mut registry).unwrap();
+    let mut run = build_with(&env, &registry, &mut |h| h, &mut |r| {
+        Box::new(Failing(r, 0))
+    })
+    .unwrap();
+    let stop = (0..20).find_map(|_| run.step().err()).unwrap();
+    assert_eq!(stop.tick, 10);
+    assert_eq!(stop.cause, StopCause::Fault("lost the robot"));
+    assert_eq!(
+        stop.plugin,
+        "robot driver `sim_franka` (built-in crate `mmt-sim`)"
+    );
+    assert!(stop.master_zeroed);
+    // The hold command went to the (wrapped) driver, which took it.
+    assert!(stop.robot_held.is_some());
+}
