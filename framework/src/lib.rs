@@ -33,11 +33,6 @@ pub const FRAMEWORK_VERSION: &str = env!("CARGO_PKG_VERSION");
 /// built by the same one.
 pub const RUSTC_VERSION: &str = env!("MMT_RUSTC_VERSION");
 
-/// The plugin author's guide (`docs/writing-a-plugin.md`); its code blocks
-/// are compiled as doc tests.
-#[doc = include_str!("../../docs/writing-a-plugin.md")]
-pub mod guide {}
-
 #[doc(hidden)]
 pub mod __private {
     //! Re-exports used by the registration macros; not part of the public API.
