@@ -1,0 +1,85 @@
+//! The example shared-object plugin `stribeck_friction`
+//! (plugins/examples/stribeck) end to end: the test builds it with cargo
+//! where `environments/thesis/proactive-stiction.ron` expects it, loads it
+//! through that file, runs the thesis protocol through it with the test kit
+//! and compares with the built-in planar friction of `proactive.ron`.
+
+use mmt_testkit::{Summary, Trial};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Builds the plugin into `<root>/target/release`, the path the
+/// environment file names (whatever CARGO_TARGET_DIR says).
+fn build_plugin() -> PathBuf {
+    let status = Command::new(env!("CARGO"))
+        .current_dir(root())
+        .args([
+            "build",
+            "--quiet",
+            "--release",
+            "-p",
+            "mmt-example-stribeck",
+        ])
+        .arg("--target-dir")
+        .arg(root().join("target"))
+        .status()
+        .expect("cargo runs");
+    assert!(status.success(), "building mmt-example-stribeck failed");
+    let lib = root().join("target/release/libmmt_example_stribeck.so");
+    assert!(lib.is_file());
+    lib
+}
+
+fn surface(s: &Summary) -> [f64; 3] {
+    let z = s.zones_of("Surface").next().expect("a surface zone");
+    z.nrmse_percent.map(|n| n.expect("an NRMSE"))
+}
+
+#[test]
+fn the_stiction_plugin_loads_through_its_environment_and_lowers_the_planar_nrmse() {
+    let lib = build_plugin();
+    let mut registry = mmt_all::registry().unwrap();
+    let stiction = Trial::new(root().join("environments/thesis/proactive-stiction.ron"))
+        .run(&mut registry)
+        .unwrap();
+    let table = stiction.plugins.iter().find(|p| p.id == "table").unwrap();
+    assert_eq!(table.kind, "stribeck_friction");
+    assert_eq!(
+        table.source,
+        format!(
+            "crate `mmt-example-stribeck` in shared object {}",
+            lib.canonicalize().unwrap().display()
+        )
+    );
+    assert!(stiction.stop.is_none(), "{:?}", stiction.stop);
+
+    let mut registry = mmt_all::registry().unwrap();
+    let planar = Trial::new(root().join("environments/thesis/proactive.ron"))
+        .run(&mut registry)
+        .unwrap();
+    // Same detections, updates and recalls: only the table's model differs.
+    let timeline = |s: &Summary| -> Vec<(String, String)> {
+        s.switches
+            .iter()
+            .map(|w| (w.mode.clone(), w.submodel.clone()))
+            .collect()
+    };
+    assert_eq!(timeline(&stiction), timeline(&planar));
+    // The stick phase is what the built-in model misses along the slide (x);
+    // across it (y) and normal to the table (z) both render the same.
+    let (with, without) = (surface(&stiction), surface(&planar));
+    assert!(with[0] < without[0] - 5.0, "x: {with:?} vs {without:?}");
+    assert!(
+        (with[1] - without[1]).abs() < 0.5,
+        "y: {with:?} vs {without:?}"
+    );
+    assert!(
+        (with[2] - without[2]).abs() < 0.5,
+        "z: {with:?} vs {without:?}"
+    );
+    mmt_testkit::assert_summary!(stiction);
+}
