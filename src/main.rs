@@ -57,6 +57,21 @@ enum Command {
         #[arg(long, default_value_t = 600.0)]
         max_seconds: f64,
     },
+    /// Write a new plugin crate from a template: it builds as a shared object
+    /// as generated, with its tests and an environment file that loads it.
+    NewPlugin {
+        /// The crate and kind name, e.g. `damped_inertia`.
+        name: String,
+        /// The plugin family (templates: submodel).
+        #[arg(long, default_value = "submodel")]
+        family: String,
+        /// Where to write it (default: ./NAME).
+        #[arg(long)]
+        dir: Option<PathBuf>,
+        /// The mmt-framework crate to depend on (default: this mmt's checkout).
+        #[arg(long)]
+        framework: Option<PathBuf>,
+    },
     /// List every registered plugin kind with its parameters, units and defaults.
     Plugins {
         /// Shared-object plugins to load first.
@@ -70,6 +85,17 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Check { env } => commands::check::run(&env),
         Command::Plugins { load } => commands::plugins::run(&load),
+        Command::NewPlugin {
+            name,
+            family,
+            dir,
+            framework,
+        } => commands::new_plugin::run(&commands::new_plugin::NewPluginOptions {
+            name,
+            family,
+            dir,
+            framework,
+        }),
         Command::Compare {
             envs,
             out,

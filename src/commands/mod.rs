@@ -2,6 +2,7 @@
 
 pub mod check;
 pub mod compare;
+pub mod new_plugin;
 pub mod plugins;
 pub mod run;
 

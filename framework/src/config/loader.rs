@@ -213,10 +213,16 @@ impl Loader {
                 .unwrap_or_default();
             let path = dir.join(&p.value);
             registry.load_library(&path).map_err(|e| {
+                let help = match (&e, crate_of_library(&path)) {
+                    (crate::registry::LibraryError::Missing(_), Some(name)) => format!(
+                        "plugin paths are relative to the file that lists them; if it is built from a crate, build it first, e.g. `cargo build --release -p {name}`"
+                    ),
+                    _ => "plugin paths are relative to the file that lists them".to_string(),
+                };
                 self.error_at(&p.location, e.to_string())
                     .field(format!("plugins[{i}]"))
                     .label("this plugin")
-                    .help("plugin paths are relative to the file that lists them")
+                    .help(help)
             })?;
             plugins.push(path.canonicalize().unwrap_or(path));
         }
@@ -481,4 +487,12 @@ fn param_help(params: &[super::params::ParamDoc], path: &str) -> String {
             format!("parameters of this kind: {}", names.join(", "))
         }
     }
+}
+
+/// The cargo package a `lib<name>.so` is most likely built from
+/// (`libmmt_example_stribeck.so` -> `mmt-example-stribeck`).
+fn crate_of_library(path: &Path) -> Option<String> {
+    let file = path.file_name()?.to_str()?;
+    let stem = file.strip_prefix("lib")?.strip_suffix(".so")?;
+    (!stem.is_empty()).then(|| stem.replace('_', "-"))
 }

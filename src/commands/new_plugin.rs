@@ -1,0 +1,174 @@
+//! `mmt new-plugin NAME --family submodel [--dir DIR]`: writes a plugin
+//! crate that builds as generated (a shared object depending only on
+//! mmt-framework), with its own tests, an environment file that loads it on
+//! the simulated rig, and a README. The templates are `templates/<family>/`.
+
+use super::Failure;
+use std::path::{Path, PathBuf};
+
+/// Options of `mmt new-plugin`.
+pub struct NewPluginOptions {
+    pub name: String,
+    pub family: String,
+    pub dir: Option<PathBuf>,
+    pub framework: Option<PathBuf>,
+}
+
+/// The mmt checkout this binary was built from.
+const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+
+/// Families with a template, and the files each writes (path, template).
+const SUBMODEL: &[(&str, &str)] = &[
+    (
+        "Cargo.toml",
+        include_str!("../../templates/submodel/Cargo.toml.tmpl"),
+    ),
+    (
+        "src/lib.rs",
+        include_str!("../../templates/submodel/lib.rs.tmpl"),
+    ),
+    (
+        "environments/{{name}}.ron",
+        include_str!("../../templates/submodel/env.ron.tmpl"),
+    ),
+    (
+        "README.md",
+        include_str!("../../templates/submodel/README.md.tmpl"),
+    ),
+    (
+        ".gitignore",
+        include_str!("../../templates/submodel/gitignore.tmpl"),
+    ),
+];
+
+fn invalid(message: String) -> Failure {
+    Failure { message, code: 2 }
+}
+
+/// A crate name cargo accepts and a kind RON can name: lowercase letters,
+/// digits, `_` and `-`, starting with a letter.
+fn check_name(name: &str) -> Result<(), Failure> {
+    let ok = name.chars().next().is_some_and(|c| c.is_ascii_lowercase())
+        && name
+            .chars()
+            .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_' || c == '-');
+    if ok {
+        Ok(())
+    } else {
+        Err(invalid(format!(
+            "error: `{name}` is not a plugin name: use lowercase letters, digits, `_` or `-`, starting with a letter (e.g. `damped_inertia`)"
+        )))
+    }
+}
+
+/// `damped-inertia` -> `DampedInertia`.
+fn type_name(snake: &str) -> String {
+    snake
+        .split('_')
+        .filter(|p| !p.is_empty())
+        .map(|p| {
+            let mut c = p.chars();
+            c.next()
+                .map(|f| f.to_ascii_uppercase().to_string() + c.as_str())
+                .unwrap_or_default()
+        })
+        .collect()
+}
+
+fn absolute(p: &Path) -> Result<PathBuf, Failure> {
+    p.canonicalize().map_err(|e| {
+        invalid(format!(
+            "error: {} is not there ({e}); pass --framework PATH to the mmt checkout's framework/ folder",
+            p.display()
+        ))
+    })
+}
+
+/// The RON/TOML text of a path (forward slashes, quotes escaped by `{:?}`-free means).
+fn text_of(p: &Path) -> String {
+    p.display().to_string().replace('\\', "/")
+}
+
+pub fn run(o: &NewPluginOptions) -> Result<(), Failure> {
+    check_name(&o.name)?;
+    let files = match o.family.as_str() {
+        "submodel" => SUBMODEL,
+        other => {
+            return Err(invalid(format!(
+                "error: there is no template for the `{other}` family yet (templates: submodel); the built-in crates under plugins/ are worked examples of every family"
+            )))
+        }
+    };
+    let framework = absolute(
+        &o.framework
+            .clone()
+            .unwrap_or_else(|| Path::new(ROOT).join("framework")),
+    )?;
+    if !framework.join("Cargo.toml").is_file() {
+        return Err(invalid(format!(
+            "error: {} has no Cargo.toml; pass --framework PATH to the mmt checkout's framework/ folder",
+            framework.display()
+        )));
+    }
+    let checkout = framework.parent().unwrap_or(&framework).to_path_buf();
+    let environments = checkout.join("environments");
+    let dir = o.dir.clone().unwrap_or_else(|| PathBuf::from(&o.name));
+    if dir.exists() && dir.read_dir().map_or(true, |mut d| d.next().is_some()) {
+        return Err(invalid(format!(
+            "error: {} exists and is not empty; choose another --dir",
+            dir.display()
+        )));
+    }
+    let crate_name = o.name.replace('-', "_");
+    let fill = |t: &str| {
+        t.replace("{{name}}", &o.name)
+            .replace("{{crate}}", &crate_name)
+            .replace("{{kind}}", &crate_name)
+            .replace("{{Type}}", &type_name(&crate_name))
+            .replace("{{framework}}", &text_of(&framework))
+            .replace("{{environments}}", &text_of(&environments))
+    };
+    let io = |what: &str, p: &Path| {
+        let (what, p) = (what.to_string(), p.display().to_string());
+        move |e: std::io::Error| Failure {
+            message: format!("error: cannot {what} {p}: {e}"),
+            code: 1,
+        }
+    };
+    for (path, template) in files {
+        let path = dir.join(fill(path));
+        if let Some(parent) = path.parent() {
+            std::fs::create_dir_all(parent).map_err(io("create", parent))?;
+        }
+        std::fs::write(&path, fill(template)).map_err(io("write", &path))?;
+    }
+    // The dependency versions this mmt was built with, so that a first build
+    // resolves the same ones (cargo drops the entries it does not need).
+    let lock = checkout.join("Cargo.lock");
+    if lock.is_file() {
+        std::fs::copy(&lock, dir.join("Cargo.lock")).map_err(io("copy", &lock))?;
+    }
+    println!(
+        "wrote the {family} plugin `{crate_name}` in {dir}\n\n    cd {dir}\n    cargo test\n    cargo build\n    mmt run environments/{name}.ron\n\nthen edit src/lib.rs; the guide is {guide}",
+        family = o.family,
+        dir = dir.display(),
+        name = o.name,
+        guide = checkout.join("docs/writing-a-plugin.md").display()
+    );
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_become_rust_types_and_bad_names_are_refused() {
+        assert_eq!(type_name("damped_inertia"), "DampedInertia");
+        assert_eq!(type_name("spring2"), "Spring2");
+        assert!(check_name("damped-inertia").is_ok());
+        for bad in ["", "Spring", "2spring", "my plugin", "a/b"] {
+            assert_eq!(check_name(bad).err().map(|f| f.code), Some(2), "{bad}");
+        }
+    }
+}
