@@ -1,11 +1,16 @@
 //! Every shipped environment that loads prints back as RON that loads to
-//! the same resolved environment; include-only fragments are skipped.
+//! the same resolved environment; include-only fragments are skipped. The
+//! shared object an environment loads is built first.
 
 use mmt_framework::config;
 use std::path::Path;
 
+mod common;
+
 #[test]
 fn shipped_environments_print_back_to_the_same_value() {
+    // proactive-stiction.ron loads this example plugin by path.
+    common::build_stribeck_plugin();
     let mut registry = mmt_all::registry().unwrap();
     let mut complete = 0;
     insta::glob!("../environments", "**/*.ron", |path| {

@@ -5,33 +5,12 @@
 //! and compares with the built-in planar friction of `proactive.ron`.
 
 use mmt_testkit::{Summary, Trial};
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::Path;
+
+mod common;
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-/// Builds the plugin into `<root>/target/release`, the path the
-/// environment file names (whatever CARGO_TARGET_DIR says).
-fn build_plugin() -> PathBuf {
-    let status = Command::new(env!("CARGO"))
-        .current_dir(root())
-        .args([
-            "build",
-            "--quiet",
-            "--release",
-            "-p",
-            "mmt-example-stribeck",
-        ])
-        .arg("--target-dir")
-        .arg(root().join("target"))
-        .status()
-        .expect("cargo runs");
-    assert!(status.success(), "building mmt-example-stribeck failed");
-    let lib = root().join("target/release/libmmt_example_stribeck.so");
-    assert!(lib.is_file());
-    lib
 }
 
 fn surface(s: &Summary) -> [f64; 3] {
@@ -41,7 +20,7 @@ fn surface(s: &Summary) -> [f64; 3] {
 
 #[test]
 fn the_stiction_plugin_loads_through_its_environment_and_lowers_the_planar_nrmse() {
-    let lib = build_plugin();
+    let lib = common::build_stribeck_plugin();
     let mut registry = mmt_all::registry().unwrap();
     let stiction = Trial::new(root().join("environments/thesis/proactive-stiction.ron"))
         .run(&mut registry)
