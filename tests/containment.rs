@@ -239,3 +239,92 @@ fn a_driver_fault_also_ends_in_the_safe_state_naming_the_driver() {
     // The hold command went to the (wrapped) driver, which took it.
     assert!(stop.robot_held.is_some());
 }
+
+/// Set when a [`PanickingHaptic`] is dropped.
+static HAPTIC_RELEASED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// A haptic driver that panics in its 10th exchange and records its drop
+/// (a hardware driver zeroes and closes its device there).
+struct PanickingHaptic {
+    calls: u32,
+}
+
+impl Configure<mmt_framework::registry::HapticFamily> for PanickingHaptic {
+    type Config = PanicsOnTickConfig;
+    fn configure(
+        _: PanicsOnTickConfig,
+        _: &mmt_framework::plugin::HapticArgs,
+    ) -> Result<Self, String> {
+        Ok(PanickingHaptic { calls: 0 })
+    }
+}
+
+impl HapticDriver for PanickingHaptic {
+    fn limits(&self) -> mmt_framework::plugin::DeviceLimits {
+        mmt_framework::plugin::DeviceLimits::OMEGA6
+    }
+    fn exchange(&mut self, _: &Wrench) -> Result<MasterState, Fault> {
+        self.calls += 1;
+        assert!(self.calls < 10, "the device driver lost its mind");
+        Ok(MasterState::default())
+    }
+}
+
+impl Drop for PanickingHaptic {
+    fn drop(&mut self) {
+        HAPTIC_RELEASED.store(true, std::sync::atomic::Ordering::SeqCst);
+    }
+}
+
+mmt_framework::register_plugin!(
+    HapticFamily,
+    "panicking_haptic",
+    PanickingHaptic,
+    "test haptic driver that panics in its 10th exchange"
+);
+
+#[test]
+fn a_haptic_driver_that_panics_is_released_at_once() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("containment");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("panicking_haptic.ron");
+    std::fs::write(
+        &path,
+        format!(
+            r#"Environment(
+    include: [
+        "{root}/environments/thesis/lab.ron",
+        "{root}/environments/scenarios/touch_table.ron",
+        "{root}/environments/systems/proactive.ron",
+    ],
+    rig: (haptic: (kind: "panicking_haptic"), robot: (kind: "sim_franka")),
+    link: (kind: "delay"),
+)
+"#
+        ),
+    )
+    .unwrap();
+    let mut registry = mmt_all::registry().unwrap();
+    let env = mmt_framework::config::load(&path, &mut registry)
+        .unwrap_or_else(|e| panic!("{}", e.render()));
+    let mut run = mmt_framework::runtime::build(&env, &registry).unwrap();
+    let stop = (0..20).find_map(|_| run.step().err()).unwrap();
+    assert_eq!(stop.tick, 10);
+    assert!(
+        stop.plugin.starts_with("haptic driver `panicking_haptic`"),
+        "{}",
+        stop.plugin
+    );
+    assert!(
+        matches!(&stop.cause, StopCause::Panicked(m) if m == "the device driver lost its mind")
+    );
+    // Its device was released when it panicked, not when the run is dropped.
+    assert!(HAPTIC_RELEASED.load(std::sync::atomic::Ordering::SeqCst));
+    assert!(
+        !stop.master_zeroed,
+        "the driver is gone; its drop zeroed the device"
+    );
+    assert!(stop.robot_held.is_some());
+    drop(run);
+}

@@ -17,6 +17,7 @@
 pub mod config;
 pub mod estimation;
 pub mod geometry;
+pub mod handoff;
 pub mod metrics;
 pub mod plugin;
 pub mod registry;

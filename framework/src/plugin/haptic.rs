@@ -88,6 +88,11 @@ pub trait HapticDriver: Send {
     fn finished(&self) -> bool {
         false
     }
+    /// Details of the last fault `exchange` returned (e.g. the vendor
+    /// library's error text), for the run's error message.
+    fn fault_detail(&self) -> Option<&str> {
+        None
+    }
     /// The message of a panic the framework caught in this plugin, once one
     /// happened. Plugins do not implement this: the containment wrapper every
     /// factory puts around a plugin does ([`crate::registry::containment`]).

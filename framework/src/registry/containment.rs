@@ -269,9 +269,20 @@ impl SwitchingPolicy for ContainedPolicy {
     }
 }
 
-/// A contained haptic driver; after a panic every exchange is a fault.
+/// Drops a driver whose plugin panicked, so that it releases its device
+/// now (a hardware driver zeroes forces and closes in its `Drop`), not at
+/// the end of the run. A panic in that drop is swallowed: there is nothing
+/// left to do with the device.
+fn release<T: ?Sized>(slot: &mut Option<Box<T>>) {
+    if let Some(driver) = slot.take() {
+        let _ = catch_unwind(AssertUnwindSafe(move || drop(driver)));
+    }
+}
+
+/// A contained haptic driver; after a panic it is dropped (releasing the
+/// device) and every exchange is a fault.
 pub struct ContainedHaptic {
-    inner: Box<dyn HapticDriver>,
+    inner: Option<Box<dyn HapticDriver>>,
     limits: DeviceLimits,
     panic: OnceCell<String>,
 }
@@ -287,7 +298,7 @@ impl ContainedHaptic {
             )
         })?;
         Ok(ContainedHaptic {
-            inner,
+            inner: Some(inner),
             limits,
             panic: OnceCell::new(),
         })
@@ -299,21 +310,34 @@ impl HapticDriver for ContainedHaptic {
         self.limits
     }
     fn exchange(&mut self, device_force: &Wrench) -> Result<MasterState, Fault> {
-        let inner = &mut self.inner;
-        guarded(&self.panic, || inner.exchange(device_force)).unwrap_or(Err(PANICKED))
+        let Some(inner) = self.inner.as_mut() else {
+            return Err(PANICKED);
+        };
+        let out = guarded(&self.panic, || inner.exchange(device_force)).unwrap_or(Err(PANICKED));
+        if self.panic.get().is_some() {
+            release(&mut self.inner);
+        }
+        out
     }
     fn finished(&self) -> bool {
-        let inner = &self.inner;
+        let Some(inner) = self.inner.as_ref() else {
+            return true;
+        };
         guarded(&self.panic, || inner.finished()).unwrap_or(true)
+    }
+    fn fault_detail(&self) -> Option<&str> {
+        let inner = self.inner.as_ref()?;
+        guarded(&self.panic, || inner.fault_detail()).flatten()
     }
     fn contained_panic(&self) -> Option<&str> {
         self.panic.get().map(String::as_str)
     }
 }
 
-/// A contained robot driver; after a panic every exchange is a fault.
+/// A contained robot driver; after a panic it is dropped (releasing the
+/// robot) and every exchange is a fault.
 pub struct ContainedRobot {
-    inner: Box<dyn RobotDriver>,
+    inner: Option<Box<dyn RobotDriver>>,
     panic: OnceCell<String>,
 }
 
@@ -321,7 +345,7 @@ impl ContainedRobot {
     /// Wraps `inner`.
     pub fn new(inner: Box<dyn RobotDriver>) -> Self {
         ContainedRobot {
-            inner,
+            inner: Some(inner),
             panic: OnceCell::new(),
         }
     }
@@ -329,12 +353,22 @@ impl ContainedRobot {
 
 impl RobotDriver for ContainedRobot {
     fn exchange(&mut self, command: &RobotCommand) -> Result<RobotState, Fault> {
-        let inner = &mut self.inner;
-        guarded(&self.panic, || inner.exchange(command)).unwrap_or(Err(PANICKED))
+        let Some(inner) = self.inner.as_mut() else {
+            return Err(PANICKED);
+        };
+        let out = guarded(&self.panic, || inner.exchange(command)).unwrap_or(Err(PANICKED));
+        if self.panic.get().is_some() {
+            release(&mut self.inner);
+        }
+        out
     }
     fn ground_truth(&self) -> Option<GroundTruth> {
-        let inner = &self.inner;
+        let inner = self.inner.as_ref()?;
         guarded(&self.panic, || inner.ground_truth()).flatten()
+    }
+    fn fault_detail(&self) -> Option<&str> {
+        let inner = self.inner.as_ref()?;
+        guarded(&self.panic, || inner.fault_detail()).flatten()
     }
     fn contained_panic(&self) -> Option<&str> {
         self.panic.get().map(String::as_str)

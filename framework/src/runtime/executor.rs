@@ -122,6 +122,11 @@ impl Lockstep {
             (Some((c, m)), outcome) => (c, StopCause::Panicked(m.to_string()), outcome.ok()),
             (None, Err((c, fault))) => (c, StopCause::Fault(fault.what), None),
         };
+        let detail = match (&cause, culprit) {
+            (StopCause::Fault(_), Culprit::Haptic) => self.local.haptic_fault_detail(),
+            (StopCause::Fault(_), Culprit::Robot) => self.remote.robot_fault_detail(),
+            _ => None,
+        };
         let master_zeroed = self.local.zero_master();
         let robot_held = self.remote.hold();
         let stop = Box::new(SafeStop {
@@ -129,6 +134,7 @@ impl Lockstep {
             t,
             plugin: self.labels.name(culprit),
             cause,
+            detail,
             master_zeroed,
             robot_held,
             record,

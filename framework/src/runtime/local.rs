@@ -102,6 +102,11 @@ impl LocalSite {
             .or_else(|| first(Culprit::Policy, self.policy.contained_panic()))
     }
 
+    /// The haptic driver's details of its last fault.
+    pub fn haptic_fault_detail(&self) -> Option<String> {
+        self.haptic.fault_detail().map(str::to_string)
+    }
+
     /// Safe state, master side: one exchange with zero force, and zero from
     /// then on. False if the driver could not take it (it is the one that failed).
     pub fn zero_master(&mut self) -> bool {

@@ -114,6 +114,8 @@ pub struct SafeStop {
     pub plugin: String,
     /// What happened.
     pub cause: StopCause,
+    /// The driver's details of a fault (e.g. the vendor library's error text).
+    pub detail: Option<String>,
     /// True if the master's driver took the zero force.
     pub master_zeroed: bool,
     /// The position the robot holds, world frame, m; None if its driver
@@ -135,6 +137,9 @@ impl fmt::Display for SafeStop {
         write!(f, " (t = {:.3} s)", self.t)?;
         if let StopCause::Panicked(m) = &self.cause {
             write!(f, ": {m}")?;
+        }
+        if let Some(d) = &self.detail {
+            write!(f, " ({d})")?;
         }
         write!(f, "\nsafe state: ")?;
         if self.master_zeroed {

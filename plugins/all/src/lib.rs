@@ -17,6 +17,7 @@ pub fn link() {
     mmt_links::link();
     mmt_detectors::link();
     mmt_policies::link();
+    mmt_omega6::link();
 }
 
 /// A registry with every built-in kind.

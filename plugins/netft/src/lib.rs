@@ -1,0 +1,297 @@
+//! ATI Net F/T client (the thesis's Mini40 sits behind one, §6.1).
+//!
+//! [`NetFt::connect`] asks the sensor to stream over RDT ([`rdt`]) and
+//! starts a receiver thread that decodes each record into newtons and
+//! newton-metres (counts per unit from the config, or read from the
+//! sensor's `netftapi2.xml`) and publishes it through a lock-free slot
+//! ([`mmt_framework::handoff`]); the tick reads the newest with
+//! [`NetFt::latest`], which never blocks. Gaps in the RDT sequence are
+//! counted as lost packets; a record with a non-zero status word is kept
+//! and surfaced by [`NetFt::status_error`]. [`NetFt::tare`] sends the bias
+//! command. Dropping the client stops the stream and joins the thread.
+//!
+//! Frame: the sensor's own (tool) frame; the robot driver rotates it into
+//! the world frame with the end effector's pose.
+
+pub mod rdt;
+
+use mmt_framework::handoff::LatestWords;
+use mmt_framework::signals::{Vec3, Wrench};
+use serde::{Deserialize, Serialize};
+use std::io::{Read, Write};
+use std::net::{SocketAddr, TcpStream, ToSocketAddrs, UdpSocket};
+use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+/// Where the sensor is and how to read it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct NetFtConfig {
+    /// The Net F/T box's address (ATI's default is 192.168.1.1).
+    pub address: String,
+    /// RDT port.
+    pub port: u16,
+    /// Counts per newton; None: read from the sensor.
+    pub counts_per_force: Option<f64>,
+    /// Counts per newton-metre; None: read from the sensor.
+    pub counts_per_torque: Option<f64>,
+    /// The sensor's web server port, for `netftapi2.xml`.
+    pub http_port: u16,
+    /// Send the bias command once streaming.
+    pub bias_on_start: bool,
+    /// How long to wait for the first record (and for the calibration), s.
+    pub timeout_s: f64,
+}
+
+impl Default for NetFtConfig {
+    fn default() -> Self {
+        NetFtConfig {
+            address: "192.168.1.1".into(),
+            port: rdt::PORT,
+            counts_per_force: None,
+            counts_per_torque: None,
+            http_port: 80,
+            bias_on_start: true,
+            timeout_s: 1.0,
+        }
+    }
+}
+
+/// One decoded record.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sample {
+    /// RDT sequence number.
+    pub rdt_sequence: u32,
+    /// The sensor's sample number.
+    pub ft_sequence: u32,
+    /// Status word (0: healthy).
+    pub status: u32,
+    /// Force (N) and torque (N·m) in the sensor frame.
+    pub wrench: Wrench,
+}
+
+/// Counts of the stream so far.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct NetFtStats {
+    /// Records received.
+    pub received: u64,
+    /// Records lost (gaps in the RDT sequence).
+    pub lost: u64,
+    /// Records with a non-zero status word.
+    pub status_errors: u64,
+    /// Datagrams that were not 36-byte records.
+    pub malformed: u64,
+}
+
+#[derive(Default)]
+struct Shared {
+    latest: LatestWords<9>,
+    received: AtomicU64,
+    lost: AtomicU64,
+    status_errors: AtomicU64,
+    malformed: AtomicU64,
+    last_bad_status: AtomicU32,
+    stop: AtomicBool,
+}
+
+/// A streaming Net F/T.
+pub struct NetFt {
+    socket: UdpSocket,
+    shared: Arc<Shared>,
+    receiver: Option<JoinHandle<()>>,
+    sensor: SocketAddr,
+}
+
+fn resolve(address: &str, port: u16) -> Result<SocketAddr, String> {
+    (address, port)
+        .to_socket_addrs()
+        .map_err(|e| format!("cannot resolve the Net F/T address {address}: {e}"))?
+        .next()
+        .ok_or_else(|| format!("the Net F/T address {address} resolves to nothing"))
+}
+
+/// Reads `cfgcpf` and `cfgcpt` from the sensor's `netftapi2.xml`.
+pub fn read_calibration(
+    address: &str,
+    http_port: u16,
+    timeout: Duration,
+) -> Result<(f64, f64), String> {
+    let at = resolve(address, http_port)?;
+    let mut stream = TcpStream::connect_timeout(&at, timeout).map_err(|e| {
+        format!("cannot reach the Net F/T web server at {at} to read its calibration: {e}; set counts_per_force and counts_per_torque instead")
+    })?;
+    stream.set_read_timeout(Some(timeout)).ok();
+    stream.set_write_timeout(Some(timeout)).ok();
+    write!(
+        stream,
+        "GET /netftapi2.xml HTTP/1.0\r\nHost: {address}\r\nConnection: close\r\n\r\n"
+    )
+    .map_err(|e| format!("cannot ask {at} for netftapi2.xml: {e}"))?;
+    let mut body = String::new();
+    stream
+        .read_to_string(&mut body)
+        .map_err(|e| format!("cannot read netftapi2.xml from {at}: {e}"))?;
+    rdt::parse_calibration(&body)
+        .ok_or_else(|| format!("netftapi2.xml from {at} has no cfgcpf/cfgcpt calibration"))
+}
+
+impl NetFt {
+    /// Starts streaming and waits (up to `timeout_s`) for the first record.
+    pub fn connect(config: &NetFtConfig) -> Result<NetFt, String> {
+        let timeout = Duration::from_secs_f64(config.timeout_s.max(1e-3));
+        let (cpf, cpt) = match (config.counts_per_force, config.counts_per_torque) {
+            (Some(f), Some(t)) => (f, t),
+            _ => read_calibration(&config.address, config.http_port, timeout)?,
+        };
+        if !(cpf > 0.0 && cpt > 0.0) {
+            return Err(format!(
+                "counts per unit must be positive (force {cpf}, torque {cpt})"
+            ));
+        }
+        let sensor = resolve(&config.address, config.port)?;
+        let bind: SocketAddr = if sensor.is_ipv4() {
+            "0.0.0.0:0".parse().unwrap()
+        } else {
+            "[::]:0".parse().unwrap()
+        };
+        let socket = UdpSocket::bind(bind).map_err(|e| format!("cannot open a UDP socket: {e}"))?;
+        socket
+            .connect(sensor)
+            .map_err(|e| format!("cannot address the Net F/T at {sensor}: {e}"))?;
+        socket
+            .set_read_timeout(Some(Duration::from_millis(50)))
+            .map_err(|e| e.to_string())?;
+        let shared = Arc::new(Shared::default());
+        let receiver = {
+            let socket = socket
+                .try_clone()
+                .map_err(|e| format!("cannot share the UDP socket: {e}"))?;
+            let shared = shared.clone();
+            std::thread::Builder::new()
+                .name("netft-rdt".into())
+                .spawn(move || receive(socket, shared, cpf, cpt))
+                .map_err(|e| format!("cannot start the Net F/T receiver: {e}"))?
+        };
+        let client = NetFt {
+            socket,
+            shared,
+            receiver: Some(receiver),
+            sensor,
+        };
+        client.send(rdt::CMD_START_REALTIME)?;
+        let started = Instant::now();
+        while client.shared.received.load(Ordering::Acquire) == 0 {
+            if started.elapsed() > timeout {
+                return Err(format!(
+                    "no RDT data from the Net F/T at {sensor} within {:.1} s: check its address, that RDT output is enabled on its web page, and the network",
+                    config.timeout_s
+                ));
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        if config.bias_on_start {
+            client.tare()?;
+        }
+        Ok(client)
+    }
+
+    fn send(&self, command: u16) -> Result<(), String> {
+        self.socket
+            .send(&rdt::request(command, 0))
+            .map(|_| ())
+            .map_err(|e| format!("cannot send to the Net F/T at {}: {e}", self.sensor))
+    }
+
+    /// Biases (tares) the sensor at its current reading.
+    pub fn tare(&self) -> Result<(), String> {
+        self.send(rdt::CMD_SET_BIAS)
+    }
+
+    /// The newest sample; never blocks (None before the first record).
+    pub fn latest(&self) -> Option<Sample> {
+        let (n, w) = self.shared.latest.read()?;
+        if n == 0 {
+            return None;
+        }
+        let f = |i: usize| f64::from_bits(w[3 + i]);
+        Some(Sample {
+            rdt_sequence: w[0] as u32,
+            ft_sequence: w[1] as u32,
+            status: w[2] as u32,
+            wrench: Wrench {
+                force: Vec3::new(f(0), f(1), f(2)),
+                torque: Vec3::new(f(3), f(4), f(5)),
+            },
+        })
+    }
+
+    /// The last non-zero status word seen, if any.
+    pub fn status_error(&self) -> Option<u32> {
+        match self.shared.last_bad_status.load(Ordering::Acquire) {
+            0 => None,
+            s => Some(s),
+        }
+    }
+
+    /// Counts of the stream so far.
+    pub fn stats(&self) -> NetFtStats {
+        NetFtStats {
+            received: self.shared.received.load(Ordering::Acquire),
+            lost: self.shared.lost.load(Ordering::Acquire),
+            status_errors: self.shared.status_errors.load(Ordering::Acquire),
+            malformed: self.shared.malformed.load(Ordering::Acquire),
+        }
+    }
+}
+
+/// The receiver thread: decode, count, publish.
+fn receive(socket: UdpSocket, shared: Arc<Shared>, cpf: f64, cpt: f64) {
+    let mut buf = [0u8; 64];
+    let mut last: Option<u32> = None;
+    while !shared.stop.load(Ordering::Acquire) {
+        let Ok(n) = socket.recv(&mut buf) else {
+            continue; // timeout: look at the stop flag again
+        };
+        let Some(r) = rdt::Record::decode(&buf[..n]) else {
+            shared.malformed.fetch_add(1, Ordering::AcqRel);
+            continue;
+        };
+        if let Some(prev) = last {
+            let gap = r.rdt_sequence.wrapping_sub(prev);
+            if gap == 0 || gap > u32::MAX / 2 {
+                continue; // duplicate or reordered: older than what we have
+            }
+            shared.lost.fetch_add(u64::from(gap - 1), Ordering::AcqRel);
+        }
+        last = Some(r.rdt_sequence);
+        if r.status != 0 {
+            shared.status_errors.fetch_add(1, Ordering::AcqRel);
+            shared.last_bad_status.store(r.status, Ordering::Release);
+        }
+        let c = |i: usize, per: f64| (f64::from(r.counts[i]) / per).to_bits();
+        shared.latest.write(&[
+            u64::from(r.rdt_sequence),
+            u64::from(r.ft_sequence),
+            u64::from(r.status),
+            c(0, cpf),
+            c(1, cpf),
+            c(2, cpf),
+            c(3, cpt),
+            c(4, cpt),
+            c(5, cpt),
+        ]);
+        shared.received.fetch_add(1, Ordering::AcqRel);
+    }
+}
+
+impl Drop for NetFt {
+    fn drop(&mut self) {
+        let _ = self.send(rdt::CMD_STOP);
+        self.shared.stop.store(true, Ordering::Release);
+        if let Some(t) = self.receiver.take() {
+            let _ = t.join();
+        }
+    }
+}

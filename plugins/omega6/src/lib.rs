@@ -1,0 +1,297 @@
+//! `omega6`: the haptic driver for a Force Dimension omega.6 (§6.1), over
+//! the vendor's DHD C API, which it loads at run time (so that building mmt
+//! needs no SDK).
+//!
+//! Frames: the DHD reports the handle in its device frame (x towards the
+//! operator, y to the right, z up, origin at the workspace centre). `yaw`
+//! rotates it about z into the world-aligned frame the teleoperation map
+//! expects (DESIGN §3); forces go back through the inverse rotation.
+//!
+//! Safety: every force is checked finite and clamped to `max_force` (at
+//! most the omega.6's 12 N) right before `dhdSetForce`, whatever the
+//! runtime asked for; a non-finite request becomes zero. On drop (the end of
+//! a run, or the containment of a panic) the force is zeroed, forces are
+//! disabled and the device is closed.
+
+mod dhd;
+
+pub use dhd::{Dhd, DEFAULT_NAMES, DHD_DEVICE_OMEGA33, DHD_DEVICE_OMEGA33_LEFT};
+
+use mmt_framework::config::{check, ParamDoc, PluginConfig};
+use mmt_framework::plugin::{DeviceLimits, Fault, HapticArgs, HapticDriver, MasterState};
+use mmt_framework::registry::{Configure, HapticFamily};
+use mmt_framework::signals::{Vec3, Wrench};
+use serde::{Deserialize, Serialize};
+use std::ffi::{c_char, c_double, c_int};
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Config of [`Omega6`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Omega6Config {
+    /// The DHD library; none: `libdhd.so.3`, then `libdhd.so`, on the loader path.
+    pub library: Option<PathBuf>,
+    /// Device index for `dhdOpenID`; -1: the first device (`dhdOpen`).
+    pub device: i32,
+    /// The button that works as the clutch (§6.1).
+    pub clutch_button: i32,
+    /// Force limit, N; at most the omega.6's 12 N.
+    #[serde(deserialize_with = "max_force")]
+    pub max_force: f64,
+    /// Rotation of the device frame about z into the world-aligned frame, rad.
+    #[serde(deserialize_with = "check::finite")]
+    pub yaw: f64,
+}
+
+fn max_force<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    let v = f64::deserialize(d)?;
+    if v > 0.0 && v <= DeviceLimits::OMEGA6.max_force {
+        Ok(v)
+    } else {
+        Err(serde::de::Error::custom(format!(
+            "{v} is out of range (0, {}]: the omega.6 renders at most {} N",
+            DeviceLimits::OMEGA6.max_force,
+            DeviceLimits::OMEGA6.max_force
+        )))
+    }
+}
+
+impl Default for Omega6Config {
+    fn default() -> Self {
+        Omega6Config {
+            library: None,
+            device: -1,
+            clutch_button: 0,
+            max_force: DeviceLimits::OMEGA6.max_force,
+            yaw: 0.0,
+        }
+    }
+}
+
+impl PluginConfig for Omega6Config {
+    const PARAMS: &'static [ParamDoc] = &[
+        ParamDoc {
+            name: "library",
+            unit: "-",
+            range: "path or None",
+            doc: "libdhd.so to load; None: libdhd.so.3 then libdhd.so on the loader path",
+        },
+        ParamDoc {
+            name: "device",
+            unit: "-",
+            range: "-1 or a device index",
+            doc: "which device to open (dhdOpenID); -1: the first (dhdOpen)",
+        },
+        ParamDoc {
+            name: "clutch_button",
+            unit: "-",
+            range: "[0, 7]",
+            doc: "the button held to clutch (no motion is sent, §6.1)",
+        },
+        ParamDoc {
+            name: "max_force",
+            unit: "N",
+            range: "(0, 12]",
+            doc: "force limit applied right before dhdSetForce",
+        },
+        ParamDoc {
+            name: "yaw",
+            unit: "rad",
+            range: "finite",
+            doc: "rotation of the device frame about z into the world-aligned frame",
+        },
+    ];
+}
+
+/// An open omega.6.
+pub struct Omega6 {
+    dhd: Dhd,
+    id: c_char,
+    limits: DeviceLimits,
+    clutch_button: c_int,
+    /// cos, sin of `yaw`.
+    rotation: (f64, f64),
+    started: Instant,
+    /// Text of the last failed DHD call (capacity reserved at configure).
+    detail: String,
+    open: bool,
+}
+
+fn rotate((c, s): (f64, f64), v: Vec3) -> Vec3 {
+    Vec3::new(c * v.x - s * v.y, s * v.x + c * v.y, v.z)
+}
+
+impl Configure<HapticFamily> for Omega6 {
+    type Config = Omega6Config;
+    fn configure(c: Omega6Config, _: &HapticArgs) -> Result<Self, String> {
+        if !(0..=7).contains(&c.clutch_button) {
+            return Err(format!(
+                "clutch_button {} is out of range [0, 7]",
+                c.clutch_button
+            ));
+        }
+        let dhd = Dhd::load(c.library.as_deref())?;
+        let at = dhd.path.display().to_string();
+        // SAFETY (every call below): the functions have the dhdc.h signatures
+        // and take plain values or pointers to live locals.
+        let count = unsafe { (dhd.get_device_count)() };
+        if count < 0 {
+            return Err(format!(
+                "dhdGetDeviceCount failed ({at}): {}",
+                dhd.last_error()
+            ));
+        }
+        if count == 0 {
+            return Err(format!(
+                "no Force Dimension device is connected ({at} found none); check the USB cable, the power supply and the udev rule (README, hardware)"
+            ));
+        }
+        let id = if c.device < 0 {
+            unsafe { (dhd.open)() }
+        } else {
+            if c.device >= count || c.device > 127 {
+                return Err(format!(
+                    "device {} does not exist: {count} device(s) are connected",
+                    c.device
+                ));
+            }
+            unsafe { (dhd.open_id)(c.device as c_char) }
+        };
+        if id < 0 {
+            return Err(format!(
+                "cannot open the Force Dimension device: {}",
+                dhd.last_error()
+            ));
+        }
+        let driver = Omega6 {
+            id: id as c_char,
+            limits: DeviceLimits {
+                max_force: c.max_force,
+                ..DeviceLimits::OMEGA6
+            },
+            clutch_button: c.clutch_button,
+            rotation: (c.yaw.cos(), c.yaw.sin()),
+            started: Instant::now(),
+            detail: String::with_capacity(256),
+            open: true,
+            dhd,
+        };
+        // From here on, an error drops the driver, which closes the device.
+        let kind = unsafe { (driver.dhd.get_system_type)(driver.id) };
+        if kind < 0 {
+            return Err(format!(
+                "dhdGetSystemType failed: {}",
+                driver.dhd.last_error()
+            ));
+        }
+        if kind != DHD_DEVICE_OMEGA33 && kind != DHD_DEVICE_OMEGA33_LEFT {
+            return Err(format!(
+                "the connected device is DHD system type {kind}, not an omega.6 ({DHD_DEVICE_OMEGA33} or {DHD_DEVICE_OMEGA33_LEFT}); its force limit and workspace differ, so this driver refuses it"
+            ));
+        }
+        if unsafe { (driver.dhd.set_force)(0.0, 0.0, 0.0, driver.id) } < 0
+            || unsafe { (driver.dhd.enable_force)(dhd::DHD_ON, driver.id) } < 0
+        {
+            return Err(format!(
+                "cannot enable forces on the omega.6: {}",
+                driver.dhd.last_error()
+            ));
+        }
+        Ok(driver)
+    }
+}
+
+impl Omega6 {
+    /// Records the DHD's error text for `call` and returns the fault.
+    fn failed(&mut self, call: &'static str, what: &'static str) -> Fault {
+        self.detail.clear();
+        self.detail.push_str(call);
+        self.detail.push_str(": ");
+        self.dhd.last_error_into(&mut self.detail);
+        Fault { what }
+    }
+
+    fn read(&self, f: dhd::GetVector) -> Result<Vec3, ()> {
+        let (mut x, mut y, mut z): (c_double, c_double, c_double) = (0.0, 0.0, 0.0);
+        // SAFETY: pointers to live locals, dhdc.h signature.
+        let r = unsafe { f(&mut x, &mut y, &mut z, self.id) };
+        if r < 0 {
+            Err(())
+        } else {
+            Ok(Vec3::new(x, y, z))
+        }
+    }
+}
+
+impl HapticDriver for Omega6 {
+    fn limits(&self) -> DeviceLimits {
+        self.limits
+    }
+
+    fn exchange(&mut self, device_force: &Wrench) -> Result<MasterState, Fault> {
+        // Clamped (and non-finite made zero) here, not only upstream.
+        let safe = self.limits.clamp(device_force);
+        let f = rotate((self.rotation.0, -self.rotation.1), safe.force);
+        // SAFETY: dhdc.h signature, plain values.
+        if unsafe { (self.dhd.set_force)(f.x, f.y, f.z, self.id) } < 0 {
+            return Err(self.failed("dhdSetForce", "omega.6: dhdSetForce failed"));
+        }
+        let position = self
+            .read(self.dhd.get_position)
+            .map_err(|_| self.failed("dhdGetPosition", "omega.6: dhdGetPosition failed"))?;
+        let velocity = self.read(self.dhd.get_linear_velocity).map_err(|_| {
+            self.failed(
+                "dhdGetLinearVelocity",
+                "omega.6: dhdGetLinearVelocity failed",
+            )
+        })?;
+        let orientation = self.read(self.dhd.get_orientation_rad).map_err(|_| {
+            self.failed(
+                "dhdGetOrientationRad",
+                "omega.6: dhdGetOrientationRad failed",
+            )
+        })?;
+        // SAFETY: dhdc.h signature, plain values.
+        let button = unsafe { (self.dhd.get_button)(self.clutch_button, self.id) };
+        if button < 0 {
+            return Err(self.failed("dhdGetButton", "omega.6: dhdGetButton failed"));
+        }
+        Ok(MasterState {
+            t: self.started.elapsed().as_secs_f64(),
+            position: rotate(self.rotation, position),
+            velocity: rotate(self.rotation, velocity),
+            // Small-angle: the DHD's Euler angles taken as a rotation vector.
+            orientation: rotate(self.rotation, orientation),
+            clutch: button != 0,
+        })
+    }
+
+    fn fault_detail(&self) -> Option<&str> {
+        (!self.detail.is_empty()).then_some(self.detail.as_str())
+    }
+}
+
+impl Drop for Omega6 {
+    fn drop(&mut self) {
+        if self.open {
+            // SAFETY: dhdc.h signatures; the device is open.
+            unsafe {
+                (self.dhd.set_force)(0.0, 0.0, 0.0, self.id);
+                (self.dhd.enable_force)(dhd::DHD_OFF, self.id);
+                (self.dhd.close)(self.id);
+            }
+            self.open = false;
+        }
+    }
+}
+
+mmt_framework::register_plugin!(
+    HapticFamily,
+    "omega6",
+    Omega6,
+    "Force Dimension omega.6 over the DHD C API (libdhd.so loaded at run time), forces clamped to 12 N, §6.1"
+);
+
+/// Forces this crate to be linked (see `mmt-all`).
+pub fn link() {}
