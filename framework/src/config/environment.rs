@@ -110,6 +110,13 @@ pub struct RunSettings {
     /// REE threshold of the convergence score, as a fraction (§6.4.1: 1 %).
     #[serde(deserialize_with = "check::fraction_open")]
     pub ree_threshold: f64,
+    /// Watchdog: once reports flow, a gap longer than this with no report
+    /// from the remote site puts the rig in its safe state, s.
+    #[serde(deserialize_with = "check::positive")]
+    pub watchdog_s: f64,
+    /// Watchdog at start: the first report must arrive within this, s.
+    #[serde(deserialize_with = "check::positive")]
+    pub startup_timeout_s: f64,
 }
 
 impl Default for RunSettings {
@@ -121,6 +128,8 @@ impl Default for RunSettings {
             acceleration_cutoff_hz: 20.0,
             ree_window: 100,
             ree_threshold: 0.01,
+            watchdog_s: 0.5,
+            startup_timeout_s: 5.0,
         }
     }
 }

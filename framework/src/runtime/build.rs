@@ -262,5 +262,10 @@ pub fn build_with(
         local_detectors: detector_labels(Site::Local),
         remote_detectors: detector_labels(Site::Remote),
     };
-    Ok(Lockstep::new(local, remote, link, rate).with_labels(labels))
+    Ok(Lockstep::new(local, remote, link, rate)
+        .with_labels(labels)
+        .with_watchdog(super::Watchdog {
+            silence_s: env.run.watchdog_s,
+            startup_s: env.run.startup_timeout_s,
+        }))
 }

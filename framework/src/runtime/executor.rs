@@ -45,7 +45,33 @@ pub struct Lockstep {
     stale: u64,
     labels: Labels,
     stopped: Option<Box<SafeStop>>,
+    watchdog: Watchdog,
+    last_report_at: Option<f64>,
 }
+
+/// How long the local site waits for the remote site's reports before it
+/// declares the link silent (DESIGN §3).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Watchdog {
+    /// Longest gap between two reports once they flow, s.
+    pub silence_s: f64,
+    /// Longest wait for the first report, s.
+    pub startup_s: f64,
+}
+
+impl Default for Watchdog {
+    fn default() -> Self {
+        Watchdog {
+            silence_s: f64::INFINITY,
+            startup_s: f64::INFINITY,
+        }
+    }
+}
+
+/// The fault a silent link is reported as.
+pub const LINK_SILENT: Fault = Fault {
+    what: "watchdog: the link went silent (no report from the remote site)",
+};
 
 impl Lockstep {
     /// Joins two sites by a link.
@@ -63,7 +89,15 @@ impl Lockstep {
             stale: 0,
             labels: Labels::default(),
             stopped: None,
+            watchdog: Watchdog::default(),
+            last_report_at: None,
         }
+    }
+
+    /// Arms the watchdog.
+    pub fn with_watchdog(mut self, watchdog: Watchdog) -> Self {
+        self.watchdog = watchdog;
+        self
     }
 
     /// Names the run's plugins in its errors.
@@ -125,6 +159,19 @@ impl Lockstep {
         let detail = match (&cause, culprit) {
             (StopCause::Fault(_), Culprit::Haptic) => self.local.haptic_fault_detail(),
             (StopCause::Fault(_), Culprit::Robot) => self.remote.robot_fault_detail(),
+            (StopCause::Fault(w), Culprit::Link) if *w == LINK_SILENT.what => {
+                Some(match self.last_report_at {
+                    Some(at) => format!(
+                        "last report {:.3} s before, run.watchdog_s = {} s",
+                        t - at,
+                        self.watchdog.silence_s
+                    ),
+                    None => format!(
+                        "none arrived within run.startup_timeout_s = {} s",
+                        self.watchdog.startup_s
+                    ),
+                })
+            }
             _ => None,
         };
         let master_zeroed = self.local.zero_master();
@@ -158,6 +205,7 @@ impl Lockstep {
                 continue;
             }
             self.last_report = report.seq;
+            self.last_report_at = Some(now);
             for e in report.estimates.iter().flatten() {
                 estimates[ne] = *e;
                 ne += 1;
@@ -166,6 +214,13 @@ impl Lockstep {
                 detections[nd] = d;
                 nd += 1;
             }
+        }
+        let silent = match self.last_report_at {
+            Some(at) => now - at > self.watchdog.silence_s,
+            None => now > self.watchdog.startup_s,
+        };
+        if silent {
+            return Err((Culprit::Link, LINK_SILENT));
         }
         let local = self
             .local

@@ -23,7 +23,7 @@ mod remote;
 mod safe_stop;
 
 pub use build::{build, build_with, free_submodel, true_submodel, BuildError};
-pub use executor::Lockstep;
+pub use executor::{Lockstep, Watchdog, LINK_SILENT};
 pub use local::LocalSite;
 pub use record::{TickRecord, MAX_ESTIMATES};
 pub use remote::RemoteSite;

@@ -1,0 +1,181 @@
+//! The watchdog: when the link goes silent, the master is at zero force and
+//! the robot holds within `run.watchdog_s`; a link that never delivers trips
+//! `run.startup_timeout_s`.
+
+use mmt_framework::config::{check, ParamDoc, PluginConfig};
+use mmt_framework::plugin::{CommandMsg, Fault, Link, LinkArgs, LinkStats, ReportMsg};
+use mmt_framework::registry::{Configure, LinkFamily};
+use mmt_framework::runtime::{build, StopCause, LINK_SILENT};
+use serde::{Deserialize, Serialize};
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+struct SilentAfterConfig {
+    /// Delivers nothing from this time on, s.
+    #[serde(deserialize_with = "check::non_negative")]
+    after_s: f64,
+}
+
+impl Default for SilentAfterConfig {
+    fn default() -> Self {
+        SilentAfterConfig { after_s: 1.0 }
+    }
+}
+
+impl PluginConfig for SilentAfterConfig {
+    const PARAMS: &'static [ParamDoc] = &[ParamDoc {
+        name: "after_s",
+        unit: "s",
+        range: "[0, inf)",
+        doc: "time from which nothing is delivered",
+    }];
+}
+
+/// A zero-delay link that goes silent (cable pulled) at `after_s`.
+struct SilentAfter {
+    after: f64,
+    command: Option<CommandMsg>,
+    report: Option<ReportMsg>,
+}
+
+impl Configure<LinkFamily> for SilentAfter {
+    type Config = SilentAfterConfig;
+    fn configure(c: SilentAfterConfig, _: &LinkArgs) -> Result<Self, String> {
+        Ok(SilentAfter {
+            after: c.after_s,
+            command: None,
+            report: None,
+        })
+    }
+}
+
+impl Link for SilentAfter {
+    fn send_command(&mut self, now: f64, msg: &CommandMsg) -> Result<(), Fault> {
+        if now < self.after {
+            self.command = Some(*msg);
+        }
+        Ok(())
+    }
+    fn send_report(&mut self, now: f64, msg: &ReportMsg) -> Result<(), Fault> {
+        if now < self.after {
+            self.report = Some(*msg);
+        }
+        Ok(())
+    }
+    fn receive_command(&mut self, _: f64) -> Option<CommandMsg> {
+        self.command.take()
+    }
+    fn receive_report(&mut self, _: f64) -> Option<ReportMsg> {
+        self.report.take()
+    }
+    fn stats(&self) -> (LinkStats, LinkStats) {
+        Default::default()
+    }
+}
+
+mmt_framework::register_plugin!(
+    LinkFamily,
+    "silent_after",
+    SilentAfter,
+    "test link that delivers nothing after a given time"
+);
+
+fn environment(name: &str, link: &str, run: &str) -> std::path::PathBuf {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("watchdog");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(name);
+    std::fs::write(
+        &path,
+        format!(
+            r#"Environment(
+    include: [
+        "{root}/environments/thesis/lab.ron",
+        "{root}/environments/scenarios/touch_table.ron",
+        "{root}/environments/rigs/sim.ron",
+        "{root}/environments/systems/proactive.ron",
+    ],
+    link: {link},
+    run: {run},
+)
+"#
+        ),
+    )
+    .unwrap();
+    path
+}
+
+#[test]
+fn a_link_that_goes_silent_stops_the_run_within_the_watchdog_time() {
+    let path = environment(
+        "silent.ron",
+        r#"(kind: "silent_after", params: (after_s: 1.0))"#,
+        "(rate_hz: 1000, seed: 1, watchdog_s: 0.05)",
+    );
+    let mut registry = mmt_all::registry().unwrap();
+    let env = mmt_framework::config::load(&path, &mut registry)
+        .unwrap_or_else(|e| panic!("{}", e.render()));
+    let mut run = build(&env, &registry).unwrap();
+    let mut last_ok = None;
+    let stop = loop {
+        match run.step() {
+            Ok(r) => last_ok = Some(r),
+            Err(stop) => break stop,
+        }
+    };
+    // The last report left at t = 0.999 s; silence is declared on the first
+    // tick more than 50 ms later.
+    assert!((stop.t - 1.050).abs() < 0.0015, "{}", stop.t);
+    assert_eq!(stop.cause, StopCause::Fault(LINK_SILENT.what));
+    assert!(
+        stop.plugin.starts_with("link `silent_after`"),
+        "{}",
+        stop.plugin
+    );
+    assert!(
+        stop.detail
+            .as_deref()
+            .unwrap()
+            .contains("run.watchdog_s = 0.05 s"),
+        "{stop}"
+    );
+    assert!(stop.master_zeroed);
+    assert!(stop.robot_held.is_some());
+    assert!(last_ok.unwrap().t < stop.t);
+}
+
+#[test]
+fn a_link_that_never_delivers_trips_the_startup_timeout() {
+    let path = environment(
+        "never.ron",
+        r#"(kind: "silent_after", params: (after_s: 0.0))"#,
+        "(rate_hz: 1000, seed: 1, startup_timeout_s: 0.2)",
+    );
+    let mut registry = mmt_all::registry().unwrap();
+    let env = mmt_framework::config::load(&path, &mut registry).unwrap();
+    let mut run = build(&env, &registry).unwrap();
+    let stop = (0..1000).find_map(|_| run.step().err()).unwrap();
+    assert!((stop.t - 0.201).abs() < 1e-9, "{}", stop.t);
+    assert!(
+        stop.detail
+            .as_deref()
+            .unwrap()
+            .contains("run.startup_timeout_s = 0.2 s"),
+        "{stop}"
+    );
+}
+
+#[test]
+fn a_delay_below_the_watchdog_time_runs_to_the_end() {
+    let path = environment(
+        "delayed.ron",
+        r#"(kind: "delay", params: (one_way_s: 0.25, jitter_s: 0.02, loss: 0.05))"#,
+        "(rate_hz: 1000, seed: 1)",
+    );
+    let mut registry = mmt_all::registry().unwrap();
+    let env = mmt_framework::config::load(&path, &mut registry).unwrap();
+    let mut run = build(&env, &registry).unwrap();
+    while !run.finished() {
+        run.step().unwrap();
+    }
+}
