@@ -41,6 +41,16 @@ enum Command {
         /// Stop after this much simulated time, s.
         #[arg(long, default_value_t = 600.0)]
         max_seconds: f64,
+        /// Pace the run in real time (wall clock, or the robot driver's own
+        /// clock) and report deadline figures; otherwise as fast as possible.
+        #[arg(long)]
+        realtime: bool,
+        /// With --realtime: ask for SCHED_FIFO at this priority (1-99).
+        #[arg(long, value_name = "PRIORITY", value_parser = clap::value_parser!(i32).range(1..=99))]
+        sched_fifo: Option<i32>,
+        /// With --realtime: lock the process's memory (mlockall).
+        #[arg(long)]
+        lock_memory: bool,
     },
     /// Run several environments (systems) and write a side-by-side report.
     Compare {
@@ -112,11 +122,18 @@ fn main() -> ExitCode {
             out,
             seed,
             max_seconds,
+            realtime,
+            sched_fifo,
+            lock_memory,
         } => commands::run::run(&commands::run::RunOptions {
             env,
             out,
             seed,
             max_seconds,
+            realtime: realtime.then_some(commands::run::RealTime {
+                sched_fifo,
+                lock_memory,
+            }),
         }),
     };
     match result {

@@ -98,7 +98,7 @@ pub fn run(o: &CompareOptions) -> Result<(), Failure> {
             .map(|(env, name)| {
                 let bar = bar.clone();
                 let dir = out.join(name);
-                scope.spawn(move || execute(env, o.seed, o.max_seconds, Some(dir), &bar))
+                scope.spawn(move || execute(env, o.seed, o.max_seconds, Some(dir), None, &bar))
             })
             .collect();
         handles

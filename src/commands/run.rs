@@ -18,6 +18,15 @@ pub struct RunOptions {
     pub out: Option<PathBuf>,
     pub seed: Option<u64>,
     pub max_seconds: f64,
+    /// Pace in real time with these options (None: as fast as possible).
+    pub realtime: Option<RealTime>,
+}
+
+/// `--realtime` options.
+#[derive(Clone, Copy, Debug)]
+pub struct RealTime {
+    pub sched_fifo: Option<i32>,
+    pub lock_memory: bool,
 }
 
 pub(crate) fn io(what: &str, path: &Path) -> impl FnOnce(std::io::Error) -> Failure {
@@ -69,6 +78,7 @@ pub(crate) fn execute(
     seed: Option<u64>,
     max_seconds: f64,
     out: Option<PathBuf>,
+    realtime: Option<RealTime>,
     bar: &ProgressBar,
 ) -> Result<Finished, Failure> {
     let mut registry = builtin_registry()?;
@@ -104,30 +114,56 @@ pub(crate) fn execute(
         Ok(kept)
     });
     let started = std::time::Instant::now();
-    let mut ticks = 0usize;
     let mut stop = None;
-    while !lockstep.finished() && ticks < max_ticks {
-        let item = match lockstep.step() {
-            Ok(record) => LogItem::Tick(record),
-            Err(safe) => {
-                // The failing tick's record, then why the run ended: the log
-                // is finished as usual, so it stays complete and readable.
-                if let Some(record) = safe.record {
-                    let _ = queue.send(LogItem::Tick(record));
-                }
-                stop = Some(safe.clone());
-                LogItem::Stop(*safe)
-            }
+    let mut deadlines = None;
+    if let Some(rt) = realtime {
+        // The tick must not wait for the writer: a full queue drops the
+        // record and counts it (DESIGN §9).
+        let mut dropped = 0u64;
+        let options = mmt_framework::runtime::RealTimeOptions {
+            rate_hz: env.run.rate_hz,
+            max_seconds,
+            sched_fifo: rt.sched_fifo,
+            lock_memory: rt.lock_memory,
         };
-        // In virtual time a full queue just waits for the writer; a real-time
-        // executor would drop and count instead (DESIGN §9).
-        if queue.send(item).is_err() {
-            break; // the writer failed; its error is reported below
+        bar.set_message(format!("{name}: running in real time"));
+        let (mut d, safe) = mmt_framework::runtime::run_realtime(&mut lockstep, &options, |r| {
+            if queue.try_send(LogItem::Tick(r)).is_err() {
+                dropped += 1;
+            }
+        });
+        if let Some(safe) = safe {
+            let _ = queue.send(LogItem::Stop((*safe).clone()));
+            stop = Some(safe);
         }
-        ticks += 1;
-        if ticks % 1000 == 0 {
-            bar.set_message(format!("{name}: t = {:.0} s simulated", lockstep.time()));
-            bar.tick();
+        d.notes.push(format!(
+            "log: {dropped} tick records dropped because the writer fell behind"
+        ));
+        deadlines = Some(d);
+    } else {
+        let mut ticks = 0usize;
+        while !lockstep.finished() && ticks < max_ticks {
+            let item = match lockstep.step() {
+                Ok(record) => LogItem::Tick(record),
+                Err(safe) => {
+                    // The failing tick's record, then why the run ended: the
+                    // log is finished as usual, so it stays complete and readable.
+                    if let Some(record) = safe.record {
+                        let _ = queue.send(LogItem::Tick(record));
+                    }
+                    stop = Some(safe.clone());
+                    LogItem::Stop(*safe)
+                }
+            };
+            // In virtual time a full queue just waits for the writer.
+            if queue.send(item).is_err() {
+                break; // the writer failed; its error is reported below
+            }
+            ticks += 1;
+            if ticks % 1000 == 0 {
+                bar.set_message(format!("{name}: t = {:.0} s simulated", lockstep.time()));
+                bar.tick();
+            }
         }
     }
     drop(queue);
@@ -136,7 +172,8 @@ pub(crate) fn execute(
         .map_err(|_| internal("the log writer")("panicked".into()))?
         .map_err(internal("writing the log"))?;
     let wall = started.elapsed().as_secs_f64();
-    let rep = report(&name, &ids, |z, obj| true_submodel(&env, z, obj), &records);
+    let mut rep = report(&name, &ids, |z, obj| true_submodel(&env, z, obj), &records);
+    rep.deadlines = deadlines;
     let truth = records
         .iter()
         .map(|r| r.truth.and_then(|g| true_submodel(&env, g.zone, g.object)))
@@ -194,7 +231,14 @@ pub(crate) fn spinner() -> ProgressBar {
 
 pub fn run(o: &RunOptions) -> Result<(), Failure> {
     let bar = spinner();
-    let finished = execute(&o.env, o.seed, o.max_seconds, o.out.clone(), &bar)?;
+    let finished = execute(
+        &o.env,
+        o.seed,
+        o.max_seconds,
+        o.out.clone(),
+        o.realtime,
+        &bar,
+    )?;
     bar.finish_and_clear();
     let md = write_folder(&finished)?;
     if let Some(stop) = &finished.stop {

@@ -75,6 +75,12 @@ pub trait RobotDriver: Send {
     fn ground_truth(&self) -> Option<GroundTruth> {
         None
     }
+    /// True when `exchange` blocks until the robot's own next control cycle
+    /// (a real arm's 1 kHz clock), so that the real-time executor lets it
+    /// pace the run instead of the wall clock.
+    fn paces(&self) -> bool {
+        false
+    }
     /// Details of the last fault `exchange` returned (e.g. the vendor
     /// library's error text), for the run's error message.
     fn fault_detail(&self) -> Option<&str> {

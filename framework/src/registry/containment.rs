@@ -366,6 +366,12 @@ impl RobotDriver for ContainedRobot {
         let inner = self.inner.as_ref()?;
         guarded(&self.panic, || inner.ground_truth()).flatten()
     }
+    fn paces(&self) -> bool {
+        let Some(inner) = self.inner.as_ref() else {
+            return false;
+        };
+        guarded(&self.panic, || inner.paces()).unwrap_or(false)
+    }
     fn fault_detail(&self) -> Option<&str> {
         let inner = self.inner.as_ref()?;
         guarded(&self.panic, || inner.fault_detail()).flatten()

@@ -88,5 +88,35 @@ pub fn to_markdown(r: &RunReport) -> String {
             opt(z.friction_error, 1.0, 3)
         );
     }
+    if let Some(d) = &r.deadlines {
+        deadlines(&mut s, d);
+    }
     s
+}
+
+/// The real-time executor's figures.
+fn deadlines(s: &mut String, d: &crate::runtime::Deadlines) {
+    let _ = writeln!(s, "\n## Deadlines (real time at {} Hz)\n", d.rate_hz);
+    let _ = writeln!(
+        s,
+        "{} ticks, {} late ({:.2} %); worst lateness {:.3} ms; tick time median {:.1} µs, worst {:.1} µs.\n",
+        d.ticks,
+        d.late,
+        100.0 * d.late as f64 / (d.ticks.max(1)) as f64,
+        d.worst_lateness_s * 1e3,
+        d.median_tick_s * 1e6,
+        d.worst_tick_s * 1e6
+    );
+    let _ = writeln!(s, "| finished | ticks |");
+    let _ = writeln!(s, "|---|---|");
+    for (label, n) in crate::runtime::Deadlines::BUCKETS
+        .iter()
+        .zip(d.lateness_histogram)
+    {
+        let _ = writeln!(s, "| {label} | {n} |");
+    }
+    let _ = writeln!(s);
+    for note in &d.notes {
+        let _ = writeln!(s, "- {note}");
+    }
 }

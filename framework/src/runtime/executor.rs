@@ -132,6 +132,11 @@ impl Lockstep {
         self.stopped.is_some() || self.local.finished()
     }
 
+    /// True when the robot driver paces the run with its own clock.
+    pub fn robot_paces(&self) -> bool {
+        self.remote.robot_paces()
+    }
+
     /// The first plugin of the run that panicked, with the message.
     fn contained_panic(&self) -> Option<(Culprit, &str)> {
         self.local

@@ -18,6 +18,7 @@
 mod build;
 mod executor;
 mod local;
+mod realtime;
 mod record;
 mod remote;
 mod safe_stop;
@@ -25,6 +26,7 @@ mod safe_stop;
 pub use build::{build, build_with, free_submodel, true_submodel, BuildError};
 pub use executor::{Lockstep, Watchdog, LINK_SILENT};
 pub use local::LocalSite;
+pub use realtime::{run_realtime, Deadlines, RealTimeOptions, LATENESS_EDGES_S};
 pub use record::{TickRecord, MAX_ESTIMATES};
 pub use remote::RemoteSite;
 pub use safe_stop::{Culprit, Labels, SafeStop, StopCause};

@@ -107,6 +107,11 @@ impl RemoteSite {
             })
     }
 
+    /// True when the robot driver blocks on its own control clock.
+    pub fn robot_paces(&self) -> bool {
+        self.robot.paces()
+    }
+
     /// The robot driver's details of its last fault.
     pub fn robot_fault_detail(&self) -> Option<String> {
         self.robot.fault_detail().map(str::to_string)

@@ -1,0 +1,72 @@
+//! `mmt run --realtime`: the simulated rig paced by the wall clock at
+//! 1 kHz for 10 s; the report carries the deadline figures.
+
+use std::process::Command;
+use std::time::Instant;
+
+#[test]
+fn ten_seconds_in_real_time_report_their_deadlines() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let out = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("realtime-run");
+    let _ = std::fs::remove_dir_all(&out);
+    let started = Instant::now();
+    let o = Command::new(env!("CARGO_BIN_EXE_mmt"))
+        .current_dir(root)
+        .args([
+            "run",
+            "environments/thesis/proactive.ron",
+            "--realtime",
+            "--max-seconds",
+            "10",
+            "--sched-fifo",
+            "10",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let wall = started.elapsed().as_secs_f64();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // Paced, not as fast as possible (the lockstep run does 10 s in well under 2).
+    assert!(wall >= 9.9, "{wall}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let d = &json["deadlines"];
+    assert_eq!(d["rate_hz"], 1000.0);
+    assert_eq!(d["ticks"], 10_000);
+    let histogram: Vec<u64> = d["lateness_histogram"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|n| n.as_u64().unwrap())
+        .collect();
+    assert_eq!(histogram.len(), 6);
+    assert_eq!(histogram.iter().sum::<u64>(), 10_000);
+    assert_eq!(
+        d["late"].as_u64().unwrap(),
+        histogram[1..].iter().sum::<u64>()
+    );
+    assert!(d["median_tick_s"].as_f64().unwrap() > 0.0);
+    assert!(d["worst_tick_s"].as_f64().unwrap() >= d["median_tick_s"].as_f64().unwrap());
+    let notes: Vec<&str> = d["notes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|n| n.as_str().unwrap())
+        .collect();
+    assert!(
+        notes.contains(&"paced by the wall clock at 1000 Hz"),
+        "{notes:?}"
+    );
+    // Granted or refused, the scheduler request is reported, never silent.
+    assert!(
+        notes
+            .iter()
+            .any(|n| n.starts_with("SCHED_FIFO priority 10 granted")
+                || n.starts_with("warning: SCHED_FIFO priority 10 was refused")),
+        "{notes:?}"
+    );
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(md.contains("## Deadlines (real time at 1000 Hz)"), "{md}");
+    assert!(md.contains("10000 ticks, "), "{md}");
+}
