@@ -18,6 +18,7 @@ pub fn link() {
     mmt_detectors::link();
     mmt_policies::link();
     mmt_omega6::link();
+    mmt_franka::link();
 }
 
 /// A registry with every built-in kind.

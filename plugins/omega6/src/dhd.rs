@@ -52,6 +52,14 @@ pub struct Dhd {
     _library: Library,
 }
 
+/// An error with its cause (libloading keeps the loader's text there).
+fn with_source(e: &dyn std::error::Error) -> String {
+    match e.source() {
+        Some(s) => format!("{e}: {s}"),
+        None => e.to_string(),
+    }
+}
+
 impl Dhd {
     /// Loads `library`, or the first of [`DEFAULT_NAMES`] the loader finds.
     pub fn load(library: Option<&Path>) -> Result<Dhd, String> {
@@ -65,7 +73,7 @@ impl Dhd {
             // (or the stand-in's) have no preconditions.
             match unsafe { Library::new(&path) } {
                 Ok(lib) => return Self::resolve(lib, path),
-                Err(e) => tried.push(format!("{}: {e}", path.display())),
+                Err(e) => tried.push(format!("{}: {}", path.display(), with_source(&e))),
             }
         }
         Err(format!(
@@ -80,9 +88,10 @@ impl Dhd {
                 // SAFETY: the symbol has the `dhdc.h` signature `$ty`.
                 *unsafe { lib.get::<$ty>(concat!($name, "\0").as_bytes()) }.map_err(|e| {
                     format!(
-                        "{} is not a usable DHD library: it has no `{}` ({e})",
+                        "{} is not a usable DHD library: it has no `{}` ({})",
                         path.display(),
-                        $name
+                        $name,
+                        with_source(&e)
                     )
                 })?
             };
