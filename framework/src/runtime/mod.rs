@@ -16,6 +16,7 @@
 //! Everything a tick touches is allocated when the run is built.
 
 mod build;
+mod ends;
 mod executor;
 mod local;
 mod realtime;
@@ -24,7 +25,8 @@ mod remote;
 mod safe_stop;
 
 pub use build::{build, build_with, free_submodel, true_submodel, BuildError};
-pub use executor::{Lockstep, Watchdog, LINK_SILENT};
+pub use ends::{Watchdog, LINK_SILENT};
+pub use executor::Lockstep;
 pub use local::LocalSite;
 pub use realtime::{run_realtime, Deadlines, RealTimeOptions, LATENESS_EDGES_S};
 pub use record::{TickRecord, MAX_ESTIMATES};

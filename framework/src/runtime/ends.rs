@@ -1,0 +1,256 @@
+//! Each site with its end of the link: what one tick of a site does with
+//! the messages (sequence checks, stale drops, the watchdog). The lockstep
+//! executor runs both ends on one link object; the threaded real-time
+//! executor runs each on its own thread with its half of a split link.
+
+use super::local::{LocalSite, LocalTick};
+use super::record::TickRecord;
+use super::remote::{RemoteSite, RemoteTick};
+use super::safe_stop::{Culprit, Labels, SafeStop, StopCause};
+use crate::plugin::{CommandMsg, Detection, EstimateReport, Fault, Link, ReportMsg, MAX_REPORTS};
+
+/// Most remote messages delivered to the local site in one tick.
+const MAX_DELIVERED: usize = 8;
+
+/// Fillers for the fixed-size buffers of delivered messages; only the
+/// first `n` entries of a buffer are ever read.
+const NO_ESTIMATE: EstimateReport = EstimateReport {
+    submodel: 0,
+    channel: 0,
+    theta: [0.0; crate::plugin::MAX_PARAMETERS],
+    parameters: 0,
+    error: 0.0,
+};
+const NO_DETECTION: Detection = Detection {
+    t: 0.0,
+    site: crate::plugin::Site::Remote,
+    submodel: 0,
+    object: None,
+    position: crate::signals::Vec3::new(0.0, 0.0, 0.0),
+    transition: crate::plugin::Transition::FreeToSurface,
+};
+
+/// How long the local site waits for the remote site's reports before it
+/// declares the link silent (DESIGN §3).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Watchdog {
+    /// Longest gap between two reports once they flow, s.
+    pub silence_s: f64,
+    /// Longest wait for the first report, s.
+    pub startup_s: f64,
+}
+
+impl Default for Watchdog {
+    fn default() -> Self {
+        Watchdog {
+            silence_s: f64::INFINITY,
+            startup_s: f64::INFINITY,
+        }
+    }
+}
+
+/// The fault a silent link is reported as.
+pub const LINK_SILENT: Fault = Fault {
+    what: "watchdog: the link went silent (no report from the remote site)",
+};
+
+/// The local site and its bookkeeping of the link.
+pub(crate) struct LocalEnd {
+    pub site: LocalSite,
+    command_seq: u64,
+    last_report: u64,
+    last_report_at: Option<f64>,
+    pub stale: u64,
+    pub watchdog: Watchdog,
+}
+
+impl LocalEnd {
+    pub fn new(site: LocalSite) -> Self {
+        LocalEnd {
+            site,
+            command_seq: 0,
+            last_report: 0,
+            last_report_at: None,
+            stale: 0,
+            watchdog: Watchdog::default(),
+        }
+    }
+
+    /// One local tick at `now`: the reports that arrived (in sequence, stale
+    /// ones dropped), the watchdog, the site's tick, the command out.
+    pub fn step(&mut self, link: &mut dyn Link, now: f64) -> Result<LocalTick, (Culprit, Fault)> {
+        let mut estimates = [NO_ESTIMATE; MAX_REPORTS * MAX_DELIVERED];
+        let mut detections = [NO_DETECTION; MAX_DELIVERED];
+        let (mut ne, mut nd) = (0, 0);
+        for _ in 0..MAX_DELIVERED {
+            let Some(report) = link.receive_report(now) else {
+                break;
+            };
+            if report.seq <= self.last_report {
+                self.stale += 1;
+                continue;
+            }
+            self.last_report = report.seq;
+            self.last_report_at = Some(now);
+            for e in report.estimates.iter().flatten() {
+                estimates[ne] = *e;
+                ne += 1;
+            }
+            if let Some(d) = report.detection {
+                detections[nd] = d;
+                nd += 1;
+            }
+        }
+        let silent = match self.last_report_at {
+            Some(at) => now - at > self.watchdog.silence_s,
+            None => now > self.watchdog.startup_s,
+        };
+        if silent {
+            return Err((Culprit::Link, LINK_SILENT));
+        }
+        let local = self
+            .site
+            .tick(now, &estimates[..ne], &detections[..nd])
+            .map_err(|f| (Culprit::Haptic, f))?;
+        if let Some(target) = local.command {
+            self.command_seq += 1;
+            let msg = CommandMsg {
+                seq: self.command_seq,
+                sent: now,
+                target,
+            };
+            link.send_command(now, &msg)
+                .map_err(|f| (Culprit::Link, f))?;
+        }
+        Ok(local)
+    }
+
+    /// Why the watchdog tripped at `t`.
+    pub fn silence(&self, t: f64) -> String {
+        match self.last_report_at {
+            Some(at) => format!(
+                "last report {:.3} s before, run.watchdog_s = {} s",
+                t - at,
+                self.watchdog.silence_s
+            ),
+            None => format!(
+                "none arrived within run.startup_timeout_s = {} s",
+                self.watchdog.startup_s
+            ),
+        }
+    }
+
+    /// Details of a fault of this end.
+    pub fn detail(&self, culprit: Culprit, cause: &StopCause, t: f64) -> Option<String> {
+        match (cause, culprit) {
+            (StopCause::Fault(_), Culprit::Haptic) => self.site.haptic_fault_detail(),
+            (StopCause::Fault(w), Culprit::Link) if *w == LINK_SILENT.what => Some(self.silence(t)),
+            _ => None,
+        }
+    }
+}
+
+/// The remote site and its bookkeeping of the link.
+pub(crate) struct RemoteEnd {
+    pub site: RemoteSite,
+    last_command: u64,
+    report_seq: u64,
+    pub stale: u64,
+}
+
+impl RemoteEnd {
+    pub fn new(site: RemoteSite) -> Self {
+        RemoteEnd {
+            site,
+            last_command: 0,
+            report_seq: 0,
+            stale: 0,
+        }
+    }
+
+    /// One remote tick at `now`: the newest command that arrived, the
+    /// site's tick, the report out.
+    pub fn step(&mut self, link: &mut dyn Link, now: f64) -> Result<RemoteTick, (Culprit, Fault)> {
+        let mut target = None;
+        while let Some(cmd) = link.receive_command(now) {
+            if cmd.seq <= self.last_command {
+                self.stale += 1;
+                continue;
+            }
+            self.last_command = cmd.seq;
+            target = Some(cmd.target);
+        }
+        let remote = self.site.tick(target).map_err(|f| (Culprit::Robot, f))?;
+        self.report_seq += 1;
+        let msg = ReportMsg {
+            seq: self.report_seq,
+            sent: now,
+            state: remote.state,
+            estimates: remote.estimates,
+            detection: remote.detection,
+        };
+        link.send_report(now, &msg)
+            .map_err(|f| (Culprit::Link, f))?;
+        Ok(remote)
+    }
+
+    /// Details of a fault of this end.
+    pub fn detail(&self, culprit: Culprit, cause: &StopCause) -> Option<String> {
+        match (cause, culprit) {
+            (StopCause::Fault(_), Culprit::Robot) => self.site.robot_fault_detail(),
+            _ => None,
+        }
+    }
+}
+
+/// The record of one tick from both sites' products.
+pub(crate) fn record(t: f64, local: &LocalTick, remote: &RemoteTick) -> TickRecord {
+    TickRecord {
+        t,
+        master: local.master.position,
+        clutch: local.master.clutch,
+        virtual_position: local.virtual_position,
+        slave_position: remote.state.position,
+        slave_velocity: remote.state.velocity,
+        measured: remote.state.wrench,
+        rendered: local.rendered,
+        device: local.device,
+        selection: local.selection,
+        switched: local.switched,
+        local_detection: local.detection,
+        remote_detection: remote.detection,
+        estimates: remote.estimates,
+        truth: remote.truth,
+    }
+}
+
+/// What a safe stop records, before the safe actions fill in their outcome.
+pub(crate) struct Cause {
+    pub tick: u64,
+    pub t: f64,
+    pub culprit: Culprit,
+    pub cause: StopCause,
+    pub detail: Option<String>,
+    pub record: Option<TickRecord>,
+}
+
+impl Cause {
+    /// The stop, named with `labels`, after the safe actions' outcomes.
+    pub fn into_stop(
+        self,
+        labels: &Labels,
+        master_zeroed: bool,
+        robot_held: Option<crate::signals::Vec3>,
+    ) -> Box<SafeStop> {
+        Box::new(SafeStop {
+            tick: self.tick,
+            t: self.t,
+            plugin: labels.name(self.culprit),
+            cause: self.cause,
+            detail: self.detail,
+            master_zeroed,
+            robot_held,
+            record: self.record,
+        })
+    }
+}
