@@ -328,3 +328,76 @@ fn a_haptic_driver_that_panics_is_released_at_once() {
     assert!(stop.robot_held.is_some());
     drop(run);
 }
+
+#[test]
+fn with_each_site_on_its_own_thread_a_panic_still_ends_in_the_safe_state() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("containment");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("panicking_detector_threaded.ron");
+    std::fs::write(
+        &path,
+        format!(
+            r#"Environment(
+    include: [
+        "{root}/environments/thesis/lab.ron",
+        "{root}/environments/scenarios/touch_table.ron",
+        "{root}/environments/rigs/sim.ron",
+        "{root}/environments/systems/proactive.ron",
+    ],
+    system: (
+        submodels: [
+            (id: "free", kind: "inertial"),
+            (id: "table", kind: "planar_friction"),
+            (id: "cavity", kind: "cavity_friction"),
+        ],
+        estimator: (kind: "rls"),
+        gating: Detected,
+        detectors: [(kind: "local_transition"), (kind: "panics_on_tick", params: (tick: 300.0)), (kind: "remote_transition")],
+        policy: (kind: "model_manager"),
+    ),
+)
+"#
+        ),
+    )
+    .unwrap();
+    let mut registry = mmt_all::registry().unwrap();
+    let env = mmt_framework::config::load(&path, &mut registry)
+        .unwrap_or_else(|e| panic!("{}", e.render()));
+    let seen = Arc::new(Mutex::new(Seen::default()));
+    let (h, r) = (seen.clone(), seen.clone());
+    let run = build_with(
+        &env,
+        &registry,
+        &mut |inner| Box::new(Haptic(inner, h.clone())),
+        &mut |inner| Box::new(Robot(inner, r.clone())),
+    )
+    .unwrap();
+    let options = mmt_framework::runtime::RealTimeOptions {
+        rate_hz: 1000.0,
+        max_seconds: 5.0,
+        sched_fifo: None,
+        lock_memory: false,
+    };
+    let mut records = 0;
+    let done = mmt_framework::runtime::run_threaded(run, &options, |_| records += 1)
+        .unwrap_or_else(|back| panic!("{}", back.1));
+    let stop = done.stop.expect("the detector panicked");
+    assert_eq!(stop.tick, 300);
+    assert_eq!(
+        stop.plugin,
+        "detector `panics_on_tick` (built-in crate `mmt`)"
+    );
+    assert!(stop.master_zeroed);
+    assert!(
+        stop.robot_held.is_some(),
+        "the remote thread held the robot"
+    );
+    assert!(records >= 290, "{records}");
+    let seen = seen.lock().unwrap();
+    assert_eq!(*seen.forces.last().unwrap(), Wrench::ZERO);
+    assert!(seen.commands.last().unwrap().hold);
+    assert_eq!(done.deadlines.len(), 2);
+    assert_eq!(done.deadlines[0].site, "local");
+    assert_eq!(done.deadlines[0].ticks, 300);
+}

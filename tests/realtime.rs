@@ -1,5 +1,6 @@
 //! `mmt run --realtime`: the simulated rig paced by the wall clock at
-//! 1 kHz for 10 s; the report carries the deadline figures.
+//! 1 kHz for 10 s, each site on its own thread; the report carries the
+//! deadline figures of both threads.
 
 use std::process::Command;
 use std::time::Instant;
@@ -31,42 +32,61 @@ fn ten_seconds_in_real_time_report_their_deadlines() {
     assert!(wall >= 9.9, "{wall}");
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
-    let d = &json["deadlines"];
-    assert_eq!(d["rate_hz"], 1000.0);
-    assert_eq!(d["ticks"], 10_000);
-    let histogram: Vec<u64> = d["lateness_histogram"]
+    // One entry per site thread.
+    let sites: Vec<&str> = json["deadlines"]
         .as_array()
         .unwrap()
         .iter()
-        .map(|n| n.as_u64().unwrap())
+        .map(|d| d["site"].as_str().unwrap())
         .collect();
-    assert_eq!(histogram.len(), 6);
-    assert_eq!(histogram.iter().sum::<u64>(), 10_000);
-    assert_eq!(
-        d["late"].as_u64().unwrap(),
-        histogram[1..].iter().sum::<u64>()
-    );
-    assert!(d["median_tick_s"].as_f64().unwrap() > 0.0);
-    assert!(d["worst_tick_s"].as_f64().unwrap() >= d["median_tick_s"].as_f64().unwrap());
-    let notes: Vec<&str> = d["notes"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|n| n.as_str().unwrap())
-        .collect();
-    assert!(
-        notes.contains(&"paced by the wall clock at 1000 Hz"),
-        "{notes:?}"
-    );
-    // Granted or refused, the scheduler request is reported, never silent.
-    assert!(
-        notes
+    assert_eq!(sites, ["local", "remote"]);
+    for d in json["deadlines"].as_array().unwrap() {
+        assert_eq!(d["rate_hz"], 1000.0);
+        let ticks = d["ticks"].as_u64().unwrap();
+        // The remote thread ends when the local one does, give or take its lag.
+        assert!((9_900..=10_000).contains(&ticks), "{ticks}");
+        let histogram: Vec<u64> = d["lateness_histogram"]
+            .as_array()
+            .unwrap()
             .iter()
-            .any(|n| n.starts_with("SCHED_FIFO priority 10 granted")
-                || n.starts_with("warning: SCHED_FIFO priority 10 was refused")),
-        "{notes:?}"
-    );
+            .map(|n| n.as_u64().unwrap())
+            .collect();
+        assert_eq!(histogram.len(), 6);
+        assert_eq!(histogram.iter().sum::<u64>(), ticks);
+        assert_eq!(
+            d["late"].as_u64().unwrap(),
+            histogram[1..].iter().sum::<u64>()
+        );
+        assert!(d["median_tick_s"].as_f64().unwrap() > 0.0);
+        assert!(d["worst_tick_s"].as_f64().unwrap() >= d["median_tick_s"].as_f64().unwrap());
+        let notes: Vec<&str> = d["notes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|n| n.as_str().unwrap())
+            .collect();
+        assert!(
+            notes.contains(&"paced by the wall clock at 1000 Hz"),
+            "{notes:?}"
+        );
+        // Granted or refused, the scheduler request is reported, never silent.
+        assert!(
+            notes
+                .iter()
+                .any(|n| n.starts_with("SCHED_FIFO priority 10 granted")
+                    || n.starts_with("warning: SCHED_FIFO priority 10 was refused")),
+            "{notes:?}"
+        );
+    }
+    assert_eq!(json["deadlines"][0]["ticks"], 10_000);
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
-    assert!(md.contains("## Deadlines (real time at 1000 Hz)"), "{md}");
+    assert!(
+        md.contains("## Deadlines, local (real time at 1000 Hz)"),
+        "{md}"
+    );
+    assert!(
+        md.contains("## Deadlines, remote (real time at 1000 Hz)"),
+        "{md}"
+    );
     assert!(md.contains("10000 ticks, "), "{md}");
 }

@@ -187,3 +187,115 @@ fn whole_ticks_of_both_thesis_systems_do_not_allocate_after_warm_up() {
         assert_eq!(n, 0, "{name}: {n} allocations in {} ticks", records.len());
     }
 }
+
+/// Allocations counted on one site thread, published at each driver
+/// exchange (this thread's count is thread-local).
+type Published = std::sync::Arc<std::sync::atomic::AtomicUsize>;
+
+/// Turns counting on for its thread after `warm_up` exchanges, pauses it
+/// during the inner exchange, and publishes the thread's count.
+struct ThreadBoundary {
+    calls: u64,
+    warm_up: u64,
+    base: usize,
+    published: Published,
+}
+
+impl ThreadBoundary {
+    fn new(warm_up: u64, published: Published) -> Self {
+        ThreadBoundary {
+            calls: 0,
+            warm_up,
+            base: 0,
+            published,
+        }
+    }
+    fn around<R>(&mut self, inner: impl FnOnce() -> R) -> R {
+        self.calls += 1;
+        if self.calls == self.warm_up {
+            self.base = ALLOCATIONS.with(|n| n.get());
+            COUNTING.with(|c| c.set(true));
+        }
+        let was = COUNTING.with(|c| c.replace(false));
+        let out = inner();
+        COUNTING.with(|c| c.set(was));
+        if self.calls >= self.warm_up {
+            let n = ALLOCATIONS.with(|n| n.get()) - self.base;
+            self.published
+                .store(n, std::sync::atomic::Ordering::Relaxed);
+        }
+        out
+    }
+}
+
+struct CountedHaptic(Box<dyn mmt_framework::plugin::HapticDriver>, ThreadBoundary);
+
+impl mmt_framework::plugin::HapticDriver for CountedHaptic {
+    fn limits(&self) -> mmt_framework::plugin::DeviceLimits {
+        self.0.limits()
+    }
+    fn exchange(
+        &mut self,
+        f: &Wrench,
+    ) -> Result<mmt_framework::plugin::MasterState, mmt_framework::plugin::Fault> {
+        let inner = &mut self.0;
+        self.1.around(|| inner.exchange(f))
+    }
+    fn finished(&self) -> bool {
+        self.0.finished()
+    }
+}
+
+struct CountedRobot(Box<dyn mmt_framework::plugin::RobotDriver>, ThreadBoundary);
+
+impl mmt_framework::plugin::RobotDriver for CountedRobot {
+    fn exchange(
+        &mut self,
+        command: &mmt_framework::plugin::RobotCommand,
+    ) -> Result<mmt_framework::plugin::RobotState, mmt_framework::plugin::Fault> {
+        let inner = &mut self.0;
+        self.1.around(|| inner.exchange(command))
+    }
+    fn ground_truth(&self) -> Option<mmt_framework::plugin::GroundTruth> {
+        self.0.ground_truth()
+    }
+}
+
+#[test]
+fn with_each_site_on_its_own_thread_ticks_do_not_allocate_after_warm_up() {
+    let mut registry = mmt_all::registry().unwrap();
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("environments/thesis/proactive.ron");
+    let env = mmt_framework::config::load(&path, &mut registry).unwrap();
+    let local: Published = Default::default();
+    let remote: Published = Default::default();
+    let (l, r) = (local.clone(), remote.clone());
+    let run = mmt_framework::runtime::build_with(
+        &env,
+        &registry,
+        &mut |h| Box::new(CountedHaptic(h, ThreadBoundary::new(500, l.clone()))),
+        &mut |d| Box::new(CountedRobot(d, ThreadBoundary::new(500, r.clone()))),
+    )
+    .unwrap();
+    let options = mmt_framework::runtime::RealTimeOptions {
+        rate_hz: 1000.0,
+        max_seconds: 3.0,
+        sched_fifo: None,
+        lock_memory: false,
+    };
+    let mut records = 0u64;
+    let done = mmt_framework::runtime::run_threaded(run, &options, |_| records += 1)
+        .unwrap_or_else(|back| panic!("{}", back.1));
+    COUNTING.with(|c| c.set(false));
+    assert!(done.stop.is_none(), "{:?}", done.stop);
+    assert!(records > 2_900, "{records}");
+    let (l, r) = (
+        local.load(std::sync::atomic::Ordering::Relaxed),
+        remote.load(std::sync::atomic::Ordering::Relaxed),
+    );
+    assert_eq!(
+        (l, r),
+        (0, 0),
+        "allocations after warm-up: local {l}, remote {r}"
+    );
+}

@@ -115,7 +115,7 @@ pub(crate) fn execute(
     });
     let started = std::time::Instant::now();
     let mut stop = None;
-    let mut deadlines = None;
+    let mut deadlines = Vec::new();
     if let Some(rt) = realtime {
         // The tick must not wait for the writer: a full queue drops the
         // record and counts it (DESIGN §9).
@@ -127,19 +127,35 @@ pub(crate) fn execute(
             lock_memory: rt.lock_memory,
         };
         bar.set_message(format!("{name}: running in real time"));
-        let (mut d, safe) = mmt_framework::runtime::run_realtime(&mut lockstep, &options, |r| {
+        let mut sink = |r| {
             if queue.try_send(LogItem::Tick(r)).is_err() {
                 dropped += 1;
             }
-        });
+        };
+        let (mut ds, safe) =
+            match mmt_framework::runtime::run_threaded(lockstep, &options, &mut sink) {
+                Ok(run) => (run.deadlines, run.stop),
+                Err(back) => {
+                    let (mut lockstep, why) = *back;
+                    let (mut d, safe) =
+                        mmt_framework::runtime::run_realtime(&mut lockstep, &options, &mut sink);
+                    d.notes.push(why);
+                    (vec![d], safe)
+                }
+            };
         if let Some(safe) = safe {
+            if let Some(r) = safe.record {
+                let _ = queue.send(LogItem::Tick(r));
+            }
             let _ = queue.send(LogItem::Stop((*safe).clone()));
             stop = Some(safe);
         }
-        d.notes.push(format!(
-            "log: {dropped} tick records dropped because the writer fell behind"
-        ));
-        deadlines = Some(d);
+        if let Some(d) = ds.first_mut() {
+            d.notes.push(format!(
+                "log: {dropped} tick records dropped because the writer fell behind"
+            ));
+        }
+        deadlines = ds;
     } else {
         let mut ticks = 0usize;
         while !lockstep.finished() && ticks < max_ticks {

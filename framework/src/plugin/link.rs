@@ -26,6 +26,18 @@ pub struct LinkStats {
     pub overflowed: u64,
 }
 
+impl LinkStats {
+    /// Field-wise sum (the two ends of a split link each count their side).
+    pub fn merged(self, other: LinkStats) -> LinkStats {
+        LinkStats {
+            sent: self.sent + other.sent,
+            delivered: self.delivered + other.delivered,
+            lost: self.lost + other.lost,
+            overflowed: self.overflowed + other.overflowed,
+        }
+    }
+}
+
 /// Most estimate reports one remote message carries.
 pub const MAX_REPORTS: usize = 8;
 
@@ -67,6 +79,14 @@ pub trait Link: Send {
     fn receive_report(&mut self, now: f64) -> Option<ReportMsg>;
     /// Counts towards the remote site (commands) and towards the local site (reports).
     fn stats(&self) -> (LinkStats, LinkStats);
+    /// Splits the link, before a run, into its local end (`send_command`,
+    /// `receive_report`) and its remote end (`receive_command`,
+    /// `send_report`), so that the sites can run on two threads; each end's
+    /// `stats` counts what it sees. None: this link cannot (the run then
+    /// keeps both sites on one thread).
+    fn split(&mut self) -> Option<(Box<dyn Link>, Box<dyn Link>)> {
+        None
+    }
     /// The message of a panic the framework caught in this plugin, once one
     /// happened. Plugins do not implement this: the containment wrapper every
     /// factory puts around a plugin does ([`crate::registry::containment`]).

@@ -434,6 +434,14 @@ impl Link for ContainedLink {
         let inner = &self.inner;
         guarded(&self.panic, || inner.stats()).unwrap_or(self.stats)
     }
+    fn split(&mut self) -> Option<(Box<dyn Link>, Box<dyn Link>)> {
+        let inner = &mut self.inner;
+        let (local, remote) = guarded(&self.panic, || inner.split()).flatten()?;
+        Some((
+            Box::new(ContainedLink::new(local)),
+            Box::new(ContainedLink::new(remote)),
+        ))
+    }
     fn contained_panic(&self) -> Option<&str> {
         self.panic.get().map(String::as_str)
     }

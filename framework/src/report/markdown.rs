@@ -88,7 +88,7 @@ pub fn to_markdown(r: &RunReport) -> String {
             opt(z.friction_error, 1.0, 3)
         );
     }
-    if let Some(d) = &r.deadlines {
+    for d in &r.deadlines {
         deadlines(&mut s, d);
     }
     s
@@ -96,7 +96,11 @@ pub fn to_markdown(r: &RunReport) -> String {
 
 /// The real-time executor's figures.
 fn deadlines(s: &mut String, d: &crate::runtime::Deadlines) {
-    let _ = writeln!(s, "\n## Deadlines (real time at {} Hz)\n", d.rate_hz);
+    let _ = writeln!(
+        s,
+        "\n## Deadlines, {} (real time at {} Hz)\n",
+        d.site, d.rate_hz
+    );
     let _ = writeln!(
         s,
         "{} ticks, {} late ({:.2} %); worst lateness {:.3} ms; tick time median {:.1} µs, worst {:.1} µs.\n",

@@ -78,9 +78,9 @@ pub struct RunReport {
     pub correct_fraction: f64,
     /// Largest device force sent, N.
     pub max_device_force: f64,
-    /// Deadline figures, when the run was paced in real time.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub deadlines: Option<crate::runtime::Deadlines>,
+    /// Deadline figures per thread, when the run was paced in real time.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub deadlines: Vec<crate::runtime::Deadlines>,
 }
 
 fn zone_name(z: TrueZone) -> &'static str {
@@ -238,7 +238,7 @@ pub fn report(
             .iter()
             .map(|r| r.device.force.norm())
             .fold(0.0, f64::max),
-        deadlines: None,
+        deadlines: Vec::new(),
     }
 }
 

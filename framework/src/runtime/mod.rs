@@ -23,6 +23,7 @@ mod realtime;
 mod record;
 mod remote;
 mod safe_stop;
+mod threaded;
 
 pub use build::{build, build_with, free_submodel, true_submodel, BuildError};
 pub use ends::{Watchdog, LINK_SILENT};
@@ -32,3 +33,4 @@ pub use realtime::{run_realtime, Deadlines, RealTimeOptions, LATENESS_EDGES_S};
 pub use record::{TickRecord, MAX_ESTIMATES};
 pub use remote::RemoteSite;
 pub use safe_stop::{Culprit, Labels, SafeStop, StopCause};
+pub use threaded::{run_threaded, ThreadedRun};

@@ -32,9 +32,11 @@ pub struct RealTimeOptions {
     pub lock_memory: bool,
 }
 
-/// The deadline figures of a real-time run.
+/// The deadline figures of a real-time run, for one thread.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct Deadlines {
+    /// Which site's thread (`local`, `remote`, or `both sites`).
+    pub site: String,
     /// Tick rate, Hz.
     pub rate_hz: f64,
     /// Ticks run.
@@ -67,6 +69,64 @@ impl Deadlines {
     ];
 }
 
+/// Accumulates one thread's deadline figures; allocated before the first tick.
+pub(crate) struct DeadlineMeter {
+    d: Deadlines,
+    period: Duration,
+    took: Vec<f64>,
+}
+
+impl DeadlineMeter {
+    pub fn new(site: &str, rate_hz: f64, max_ticks: u64, notes: Vec<String>) -> Self {
+        DeadlineMeter {
+            d: Deadlines {
+                site: site.into(),
+                rate_hz,
+                notes,
+                ..Default::default()
+            },
+            period: Duration::from_secs_f64(1.0 / rate_hz),
+            took: Vec::with_capacity(max_ticks.min(10_000_000) as usize),
+        }
+    }
+
+    /// The start of tick `k`'s slot.
+    pub fn slot(&self, start: Instant, k: u64) -> Instant {
+        start + self.period.mul_f64(k as f64)
+    }
+
+    /// Records a tick that had `slot` and ran from `began` to `ended`.
+    pub fn record(&mut self, slot: Instant, began: Instant, ended: Instant) {
+        let d = &mut self.d;
+        let tick_s = (ended - began).as_secs_f64();
+        let end_of_slot = slot + self.period;
+        let late = ended > end_of_slot;
+        let lateness = ended.saturating_duration_since(end_of_slot).as_secs_f64();
+        d.ticks += 1;
+        if late {
+            d.late += 1;
+        }
+        d.worst_lateness_s = d.worst_lateness_s.max(lateness);
+        d.worst_tick_s = d.worst_tick_s.max(tick_s);
+        d.lateness_histogram[if late { bucket(lateness).max(1) } else { 0 }] += 1;
+        if self.took.len() < self.took.capacity() {
+            self.took.push(tick_s);
+        }
+    }
+
+    pub fn ticks(&self) -> u64 {
+        self.d.ticks
+    }
+
+    pub fn finish(mut self) -> Deadlines {
+        if !self.took.is_empty() {
+            self.took.sort_by(f64::total_cmp);
+            self.d.median_tick_s = self.took[self.took.len() / 2];
+        }
+        self.d
+    }
+}
+
 fn bucket(lateness: f64) -> usize {
     LATENESS_EDGES_S
         .iter()
@@ -75,7 +135,7 @@ fn bucket(lateness: f64) -> usize {
 }
 
 /// Asks for SCHED_FIFO; a note either way.
-fn request_fifo(priority: i32) -> String {
+pub(crate) fn request_fifo(priority: i32) -> String {
     #[cfg(target_os = "linux")]
     {
         let param = libc::sched_param {
@@ -97,7 +157,7 @@ fn request_fifo(priority: i32) -> String {
 }
 
 /// Locks memory; a note either way.
-fn lock_memory() -> String {
+pub(crate) fn lock_memory() -> String {
     #[cfg(target_os = "linux")]
     {
         // SAFETY: plain syscall.
@@ -117,7 +177,7 @@ fn lock_memory() -> String {
 
 /// Waits until `deadline`: sleeps while far from it, spins the last 200 µs
 /// (a sleep's wake-up is too coarse for a 1 ms period).
-fn wait_until(deadline: Instant) {
+pub(crate) fn wait_until(deadline: Instant) {
     const SPIN: Duration = Duration::from_micros(200);
     loop {
         let now = Instant::now();
@@ -142,51 +202,21 @@ pub fn run_realtime(
     options: &RealTimeOptions,
     mut sink: impl FnMut(TickRecord),
 ) -> (Deadlines, Option<Box<SafeStop>>) {
-    let mut notes = Vec::new();
-    if let Some(p) = options.sched_fifo {
-        notes.push(request_fifo(p));
-    }
-    if options.lock_memory {
-        notes.push(lock_memory());
-    }
+    let mut notes = privileges(options);
     let paced_by_robot = run.robot_paces();
-    notes.push(if paced_by_robot {
-        "paced by the robot driver's clock".into()
-    } else {
-        format!("paced by the wall clock at {} Hz", options.rate_hz)
-    });
-    let period = Duration::from_secs_f64(1.0 / options.rate_hz);
+    notes.push(pacing(paced_by_robot, options.rate_hz));
     let max_ticks = (options.max_seconds * options.rate_hz).round() as u64;
-    let mut d = Deadlines {
-        rate_hz: options.rate_hz,
-        notes,
-        ..Default::default()
-    };
-    // Tick times, for the median; allocated before the first tick.
-    let mut took = Vec::with_capacity(max_ticks.min(10_000_000) as usize);
+    let mut meter = DeadlineMeter::new("both sites", options.rate_hz, max_ticks, notes);
     let start = Instant::now();
     let mut stop = None;
-    while !run.finished() && d.ticks < max_ticks {
-        let slot = start + period.mul_f64(d.ticks as f64);
+    while !run.finished() && meter.ticks() < max_ticks {
+        let slot = meter.slot(start, meter.ticks());
         if !paced_by_robot {
             wait_until(slot);
         }
         let began = Instant::now();
         let result = run.step();
-        let ended = Instant::now();
-        let tick_s = (ended - began).as_secs_f64();
-        let lateness = ended.saturating_duration_since(slot + period).as_secs_f64();
-        let late = ended > slot + period;
-        d.ticks += 1;
-        if late {
-            d.late += 1;
-        }
-        d.worst_lateness_s = d.worst_lateness_s.max(lateness);
-        d.worst_tick_s = d.worst_tick_s.max(tick_s);
-        d.lateness_histogram[if late { bucket(lateness).max(1) } else { 0 }] += 1;
-        if took.len() < took.capacity() {
-            took.push(tick_s);
-        }
+        meter.record(slot, began, Instant::now());
         match result {
             Ok(record) => sink(record),
             Err(s) => {
@@ -198,11 +228,28 @@ pub fn run_realtime(
             }
         }
     }
-    if !took.is_empty() {
-        took.sort_by(f64::total_cmp);
-        d.median_tick_s = took[took.len() / 2];
+    (meter.finish(), stop)
+}
+
+/// Asks for what `options` wants; a note for each.
+pub(crate) fn privileges(options: &RealTimeOptions) -> Vec<String> {
+    let mut notes = Vec::new();
+    if let Some(p) = options.sched_fifo {
+        notes.push(request_fifo(p));
     }
-    (d, stop)
+    if options.lock_memory {
+        notes.push(lock_memory());
+    }
+    notes
+}
+
+/// How a thread is paced.
+pub(crate) fn pacing(by_robot: bool, rate_hz: f64) -> String {
+    if by_robot {
+        "paced by the robot driver's clock".into()
+    } else {
+        format!("paced by the wall clock at {rate_hz} Hz")
+    }
 }
 
 #[cfg(test)]

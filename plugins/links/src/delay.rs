@@ -128,6 +128,9 @@ impl<T: Copy> DelayLine<T> {
 pub struct DelayLink {
     commands: DelayLine<CommandMsg>,
     reports: DelayLine<ReportMsg>,
+    config: DelayLinkConfig,
+    capacity: usize,
+    seed: u64,
 }
 
 impl Configure<LinkFamily> for DelayLink {
@@ -138,6 +141,9 @@ impl Configure<LinkFamily> for DelayLink {
         Ok(DelayLink {
             commands: DelayLine::new(&c, capacity, args.seed ^ 0x5EED_C0DE),
             reports: DelayLine::new(&c, capacity, args.seed ^ 0x0EA0_7E57),
+            config: c,
+            capacity,
+            seed: args.seed,
         })
     }
 }
@@ -159,6 +165,22 @@ impl Link for DelayLink {
     }
     fn stats(&self) -> (LinkStats, LinkStats) {
         (self.commands.stats(), self.reports.stats())
+    }
+    fn split(&mut self) -> Option<(Box<dyn Link>, Box<dyn Link>)> {
+        let (ctx, crx) =
+            crate::split::direction(&self.config, self.capacity, self.seed ^ 0x5EED_C0DE);
+        let (rtx, rrx) =
+            crate::split::direction(&self.config, self.capacity, self.seed ^ 0x0EA0_7E57);
+        Some((
+            Box::new(crate::split::LocalEnd {
+                commands: ctx,
+                reports: rrx,
+            }),
+            Box::new(crate::split::RemoteEnd {
+                commands: crx,
+                reports: rtx,
+            }),
+        ))
     }
 }
 

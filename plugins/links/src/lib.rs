@@ -3,6 +3,7 @@
 #![warn(missing_docs)]
 
 mod delay;
+pub mod split;
 
 pub use delay::{DelayLine, DelayLink, DelayLinkConfig};
 
