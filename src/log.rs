@@ -5,8 +5,8 @@
 //!
 //! | topic | fields |
 //! |---|---|
-//! | `/master` | `t` (s), `position` (m, device frame), `clutch` |
-//! | `/slave` | `t`, `position` (m, world), `velocity` (m/s), `virtual_position` (m) |
+//! | `/master` | `t` (s), `position` (m, device frame), `velocity` (m/s), `clutch` |
+//! | `/slave` | `t`, `robot_t` (s, the robot's stamp), `position` (m, world), `velocity` (m/s), `virtual_position` (m) |
 //! | `/force/measured` | `t`, `force` (N), `torque` (N·m): the F/T interaction wrench |
 //! | `/force/rendered` | `t`, `force`, `torque`: the local model's interaction wrench |
 //! | `/force/device` | `t`, `force`, `torque`: what the master applied (clamped) |
@@ -32,11 +32,11 @@ fn vec3(v: &mmt_framework::signals::Vec3) -> [f64; 3] {
 const TOPICS: [(&str, &str); 10] = [
     (
         "/master",
-        r#"{"type":"object","properties":{"t":{"type":"number"},"position":{"type":"array"},"clutch":{"type":"boolean"}}}"#,
+        r#"{"type":"object","properties":{"t":{"type":"number"},"position":{"type":"array"},"velocity":{"type":"array"},"clutch":{"type":"boolean"}}}"#,
     ),
     (
         "/slave",
-        r#"{"type":"object","properties":{"t":{"type":"number"},"position":{"type":"array"},"velocity":{"type":"array"},"virtual_position":{"type":"array"}}}"#,
+        r#"{"type":"object","properties":{"t":{"type":"number"},"robot_t":{"type":"number"},"position":{"type":"array"},"velocity":{"type":"array"},"virtual_position":{"type":"array"}}}"#,
     ),
     (
         "/force/measured",
@@ -130,12 +130,12 @@ impl McapLog {
         self.put(
             "/master",
             t,
-            json!({"t": t, "position": vec3(&r.master), "clutch": r.clutch}),
+            json!({"t": t, "position": vec3(&r.master), "velocity": vec3(&r.master_velocity), "clutch": r.clutch}),
         )?;
         self.put(
             "/slave",
             t,
-            json!({"t": t, "position": vec3(&r.slave_position), "velocity": vec3(&r.slave_velocity), "virtual_position": vec3(&r.virtual_position)}),
+            json!({"t": t, "robot_t": r.slave_t, "position": vec3(&r.slave_position), "velocity": vec3(&r.slave_velocity), "virtual_position": vec3(&r.virtual_position)}),
         )?;
         for (topic, wr) in [
             ("/force/measured", &r.measured),

@@ -6,6 +6,7 @@
 mod commands;
 mod log;
 mod plots;
+mod recording;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -82,6 +83,26 @@ enum Command {
         #[arg(long)]
         framework: Option<PathBuf>,
     },
+    /// Feed a recorded run (log.mcap) through another system configuration,
+    /// open loop, and write the same run folder as `run`.
+    Replay {
+        /// The recorded run's log.mcap.
+        recording: PathBuf,
+        /// The environment whose system scores the recording.
+        #[arg(long)]
+        env: PathBuf,
+        /// The run folder (default: runs/replay-<recording>-through-<env>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Write a recorded run (log.mcap) as one CSV file per topic.
+    Export {
+        /// The recorded run's log.mcap.
+        recording: PathBuf,
+        /// The folder to write the CSV files into.
+        #[arg(long)]
+        csv: PathBuf,
+    },
     /// List every registered plugin kind with its parameters, units and defaults.
     Plugins {
         /// Shared-object plugins to load first.
@@ -95,6 +116,18 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Check { env } => commands::check::run(&env),
         Command::Plugins { load } => commands::plugins::run(&load),
+        Command::Replay {
+            recording,
+            env,
+            out,
+        } => commands::replay::run(&commands::replay::ReplayOptions {
+            recording,
+            env,
+            out,
+        }),
+        Command::Export { recording, csv } => {
+            commands::export::run(&commands::export::ExportOptions { recording, csv })
+        }
         Command::NewPlugin {
             name,
             family,

@@ -98,7 +98,8 @@ pub fn run(o: &CompareOptions) -> Result<(), Failure> {
             .map(|(env, name)| {
                 let bar = bar.clone();
                 let dir = out.join(name);
-                scope.spawn(move || execute(env, o.seed, o.max_seconds, Some(dir), None, &bar))
+                scope
+                    .spawn(move || execute(env, o.seed, o.max_seconds, Some(dir), None, None, &bar))
             })
             .collect();
         handles

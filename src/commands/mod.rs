@@ -2,8 +2,10 @@
 
 pub mod check;
 pub mod compare;
+pub mod export;
 pub mod new_plugin;
 pub mod plugins;
+pub mod replay;
 pub mod run;
 
 use mmt_framework::config::diagnostic::{ConfigError, ErrorKind};

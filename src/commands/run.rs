@@ -79,6 +79,7 @@ pub(crate) fn execute(
     max_seconds: f64,
     out: Option<PathBuf>,
     realtime: Option<RealTime>,
+    replay: Option<Vec<mmt_framework::runtime::RecordedTick>>,
     bar: &ProgressBar,
 ) -> Result<Finished, Failure> {
     let mut registry = builtin_registry()?;
@@ -86,7 +87,25 @@ pub(crate) fn execute(
     if let Some(seed) = seed {
         env.run.seed = seed;
     }
-    let mut lockstep = build(&env, &registry).map_err(|e| Failure {
+    let built = match replay {
+        None => build(&env, &registry),
+        Some(ticks) => {
+            // Open loop: the system sees the recorded signals; what it
+            // renders and commands goes nowhere.
+            let (haptic, robot) = mmt_framework::runtime::replay_drivers(ticks);
+            mmt_framework::runtime::build_given(
+                &env,
+                &registry,
+                Box::new(haptic),
+                Box::new(robot),
+                (
+                    "the recording's master".into(),
+                    "the recording's robot".into(),
+                ),
+            )
+        }
+    };
+    let mut lockstep = built.map_err(|e| Failure {
         message: format!("error: {e}"),
         code: 2,
     })?;
@@ -253,6 +272,7 @@ pub fn run(o: &RunOptions) -> Result<(), Failure> {
         o.max_seconds,
         o.out.clone(),
         o.realtime,
+        None,
         &bar,
     )?;
     bar.finish_and_clear();

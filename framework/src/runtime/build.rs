@@ -81,11 +81,38 @@ pub fn build_with(
     wrap_haptic: &mut dyn FnMut(Box<dyn HapticDriver>) -> Box<dyn HapticDriver>,
     wrap_robot: &mut dyn FnMut(Box<dyn RobotDriver>) -> Box<dyn RobotDriver>,
 ) -> Result<Lockstep, BuildError> {
-    let rate = env.run.rate_hz;
     let rig = env
         .rig
         .as_ref()
         .ok_or_else(|| BuildError("the environment has no rig section".into()))?;
+    let haptic = wrap_haptic(
+        registry
+            .build::<HapticFamily>(&rig.haptic.kind, &rig.haptic.params, &env.haptic_args())
+            .map_err(err(&rig.haptic.kind))?,
+    );
+    let robot = wrap_robot(
+        registry
+            .build::<RobotFamily>(&rig.robot.kind, &rig.robot.params, &env.robot_args())
+            .map_err(err(&rig.robot.kind))?,
+    );
+    let names = (
+        label::<HapticFamily>(registry, None, &rig.haptic.kind),
+        label::<RobotFamily>(registry, None, &rig.robot.kind),
+    );
+    build_given(env, registry, haptic, robot, names)
+}
+
+/// Builds a run of `env`'s system (and link) around drivers made elsewhere
+/// (a replay of a recording, for instance), named `names` (haptic, robot)
+/// in errors; the environment's rig section is not used.
+pub fn build_given(
+    env: &Environment,
+    registry: &Registry,
+    haptic: Box<dyn HapticDriver>,
+    robot: Box<dyn RobotDriver>,
+    names: (String, String),
+) -> Result<Lockstep, BuildError> {
+    let rate = env.run.rate_hz;
     let link = env
         .link
         .as_ref()
@@ -187,16 +214,6 @@ pub fn build_with(
     let policy = registry
         .build::<PolicyFamily>(&policy_entry.kind, &policy_entry.params, &policy_args)
         .map_err(err(&format!("policy {}", policy_entry.kind)))?;
-    let haptic = wrap_haptic(
-        registry
-            .build::<HapticFamily>(&rig.haptic.kind, &rig.haptic.params, &env.haptic_args())
-            .map_err(err(&rig.haptic.kind))?,
-    );
-    let robot = wrap_robot(
-        registry
-            .build::<RobotFamily>(&rig.robot.kind, &rig.robot.params, &env.robot_args())
-            .map_err(err(&rig.robot.kind))?,
-    );
     let link_kind = link.kind.clone();
     let link = registry
         .build::<LinkFamily>(
@@ -236,8 +253,8 @@ pub fn build_with(
         start,
     );
     let labels = Labels {
-        haptic: label::<HapticFamily>(registry, None, &rig.haptic.kind),
-        robot: label::<RobotFamily>(registry, None, &rig.robot.kind),
+        haptic: names.0,
+        robot: names.1,
         link: label::<LinkFamily>(registry, None, &link_kind),
         policy: label::<PolicyFamily>(registry, None, &policy_entry.kind),
         submodels: env

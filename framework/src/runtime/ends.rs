@@ -208,8 +208,10 @@ pub(crate) fn record(t: f64, local: &LocalTick, remote: &RemoteTick) -> TickReco
     TickRecord {
         t,
         master: local.master.position,
+        master_velocity: local.master.velocity,
         clutch: local.master.clutch,
         virtual_position: local.virtual_position,
+        slave_t: remote.state.t,
         slave_position: remote.state.position,
         slave_velocity: remote.state.velocity,
         measured: remote.state.wrench,

@@ -22,15 +22,17 @@ mod local;
 mod realtime;
 mod record;
 mod remote;
+mod replay;
 mod safe_stop;
 mod threaded;
 
-pub use build::{build, build_with, free_submodel, true_submodel, BuildError};
+pub use build::{build, build_given, build_with, free_submodel, true_submodel, BuildError};
 pub use ends::{Watchdog, LINK_SILENT};
 pub use executor::Lockstep;
 pub use local::LocalSite;
 pub use realtime::{run_realtime, Deadlines, RealTimeOptions, LATENESS_EDGES_S};
 pub use record::{TickRecord, MAX_ESTIMATES};
 pub use remote::RemoteSite;
+pub use replay::{replay_drivers, RecordedTick, ReplayHaptic, ReplayRobot};
 pub use safe_stop::{Culprit, Labels, SafeStop, StopCause};
 pub use threaded::{run_threaded, ThreadedRun};

@@ -13,10 +13,14 @@ pub struct TickRecord {
     pub t: f64,
     /// Master handle position, m.
     pub master: Vec3,
+    /// Master handle velocity, m/s.
+    pub master_velocity: Vec3,
     /// Clutch held.
     pub clutch: bool,
     /// Virtual position (slave-space target), m.
     pub virtual_position: Vec3,
+    /// The robot's own time stamp of its state, s.
+    pub slave_t: f64,
     /// Slave object position, m.
     pub slave_position: Vec3,
     /// Slave velocity, m/s.

@@ -1,0 +1,59 @@
+//! `mmt replay RUN.mcap --env OTHER.ron [--out DIR]`: feeds a recorded run's
+//! master and robot signals through another system configuration, open loop
+//! (its estimators, detectors and policy see what the recorded system saw),
+//! and writes the same run folder as `mmt run`, so that one recorded session
+//! scores many policies.
+
+use super::run::{execute, name_of, spinner, stopped, write_folder};
+use super::Failure;
+use crate::recording::Recording;
+use std::path::PathBuf;
+
+/// Options of `mmt replay`.
+pub struct ReplayOptions {
+    pub recording: PathBuf,
+    pub env: PathBuf,
+    pub out: Option<PathBuf>,
+}
+
+pub fn run(o: &ReplayOptions) -> Result<(), Failure> {
+    let invalid = |message: String| Failure {
+        message: format!("error: {message}"),
+        code: 2,
+    };
+    let recording = Recording::read(&o.recording).map_err(invalid)?;
+    let ticks = recording.ticks().map_err(invalid)?;
+    let n = ticks.len();
+    let out = o.out.clone().unwrap_or_else(|| {
+        PathBuf::from("runs").join(format!(
+            "replay-{}-through-{}",
+            name_of(&o.recording.with_extension("")),
+            name_of(&o.env)
+        ))
+    });
+    let bar = spinner();
+    let finished = execute(
+        &o.env,
+        None,
+        f64::INFINITY,
+        Some(out),
+        None,
+        Some(ticks),
+        &bar,
+    )?;
+    bar.finish_and_clear();
+    let md = write_folder(&finished)?;
+    if let Some(stop) = &finished.stop {
+        return Err(stopped(&finished.report.environment, stop, &finished.dir));
+    }
+    print!("{md}");
+    println!(
+        "\n{n} recorded ticks of {} replayed through {} in {:.2} s ({:.0}x real time); run folder {}",
+        o.recording.display(),
+        o.env.display(),
+        finished.wall,
+        finished.report.duration / finished.wall.max(1e-9),
+        finished.dir.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,148 @@
+//! Reading a run's `log.mcap` back: every message by topic (for `mmt
+//! export`), and the tick-by-tick master and robot signals with the ground
+//! truth (for `mmt replay`). The topics are those `log.rs` writes.
+
+use mmt_framework::plugin::{GroundTruth, MasterState, RobotState, TrueZone};
+use mmt_framework::runtime::RecordedTick;
+use mmt_framework::signals::{Vec3, Wrench};
+use serde_json::Value;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// A recorded run.
+pub struct Recording {
+    /// The environment's submodel ids, in order (the channels' metadata).
+    pub submodels: Vec<String>,
+    /// Every message, by topic, in log order: (log time ns, JSON).
+    pub topics: BTreeMap<String, Vec<(u64, Value)>>,
+}
+
+fn vec3(v: &Value, what: &str) -> Result<Vec3, String> {
+    let a = v
+        .as_array()
+        .filter(|a| a.len() == 3)
+        .ok_or_else(|| format!("`{what}` is not a 3-vector"))?;
+    let f = |i: usize| {
+        a[i].as_f64()
+            .ok_or_else(|| format!("`{what}` is not numeric"))
+    };
+    Ok(Vec3::new(f(0)?, f(1)?, f(2)?))
+}
+
+fn num(v: &Value, what: &str) -> Result<f64, String> {
+    v.as_f64()
+        .ok_or_else(|| format!("`{what}` is missing or not a number"))
+}
+
+fn zone(v: &Value) -> Result<TrueZone, String> {
+    Ok(match v.as_str() {
+        Some("Free") => TrueZone::Free,
+        Some("Surface") => TrueZone::Surface,
+        Some("Cavity") => TrueZone::Cavity,
+        Some("Transition") => TrueZone::Transition,
+        other => return Err(format!("unknown zone {other:?}")),
+    })
+}
+
+impl Recording {
+    /// Reads `path`.
+    pub fn read(path: &Path) -> Result<Recording, String> {
+        let bytes =
+            std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        let not_mcap =
+            |e: mcap::McapError| format!("{} is not a readable mcap log: {e}", path.display());
+        let mut topics: BTreeMap<String, Vec<(u64, Value)>> = BTreeMap::new();
+        let mut submodels = Vec::new();
+        for m in mcap::MessageStream::new(&bytes).map_err(not_mcap)? {
+            let m = m.map_err(not_mcap)?;
+            if submodels.is_empty() {
+                if let Some(ids) = m.channel.metadata.get("submodels") {
+                    submodels = ids.split(',').map(str::to_string).collect();
+                }
+            }
+            let value: Value = serde_json::from_slice(&m.data).map_err(|e| {
+                format!(
+                    "{}: a {} message is not JSON: {e}",
+                    path.display(),
+                    m.channel.topic
+                )
+            })?;
+            topics
+                .entry(m.channel.topic.clone())
+                .or_default()
+                .push((m.log_time, value));
+        }
+        if !topics.contains_key("/master") {
+            return Err(format!(
+                "{} has no /master messages: it is not an mmt run log",
+                path.display()
+            ));
+        }
+        Ok(Recording { submodels, topics })
+    }
+
+    fn topic(&self, name: &str) -> &[(u64, Value)] {
+        self.topics.get(name).map_or(&[], Vec::as_slice)
+    }
+
+    /// The tick-by-tick signals a replay feeds the sites.
+    pub fn ticks(&self) -> Result<Vec<RecordedTick>, String> {
+        let by_time = |name: &str| -> BTreeMap<u64, &Value> {
+            self.topic(name).iter().map(|(t, v)| (*t, v)).collect()
+        };
+        let (slave, measured, truth) = (
+            by_time("/slave"),
+            by_time("/force/measured"),
+            by_time("/truth"),
+        );
+        let mut ticks = Vec::with_capacity(self.topic("/master").len());
+        for (time, m) in self.topic("/master") {
+            let at = |what: &str, e: String| {
+                format!("tick at {:.3} s: {what}: {e}", *time as f64 * 1e-9)
+            };
+            let s = slave
+                .get(time)
+                .ok_or_else(|| at("/slave", "missing".into()))?;
+            let f = measured
+                .get(time)
+                .ok_or_else(|| at("/force/measured", "missing".into()))?;
+            let master = MasterState {
+                t: num(&m["t"], "t").map_err(|e| at("/master", e))?,
+                position: vec3(&m["position"], "position").map_err(|e| at("/master", e))?,
+                velocity: vec3(&m["velocity"], "velocity").map_err(|e| {
+                    at(
+                        "/master",
+                        format!("{e} (logs written before mmt recorded the master's velocity cannot be replayed; record the run again)"),
+                    )
+                })?,
+                orientation: Vec3::zeros(),
+                clutch: m["clutch"].as_bool().unwrap_or(false),
+            };
+            let robot = RobotState {
+                t: num(&s["robot_t"], "robot_t").map_err(|e| at("/slave", e))?,
+                position: vec3(&s["position"], "position").map_err(|e| at("/slave", e))?,
+                velocity: vec3(&s["velocity"], "velocity").map_err(|e| at("/slave", e))?,
+                wrench: Wrench {
+                    force: vec3(&f["force"], "force").map_err(|e| at("/force/measured", e))?,
+                    torque: vec3(&f["torque"], "torque").map_err(|e| at("/force/measured", e))?,
+                },
+            };
+            let truth = match truth.get(time) {
+                None => None,
+                Some(g) => Some(GroundTruth {
+                    zone: zone(&g["zone"]).map_err(|e| at("/truth", e))?,
+                    object: g["object"].as_u64().map(|o| o as u16),
+                    mass: num(&g["mass"], "mass").map_err(|e| at("/truth", e))?,
+                    kinetic_friction: num(&g["mu_k"], "mu_k").map_err(|e| at("/truth", e))?,
+                    static_friction: num(&g["mu_s"], "mu_s").map_err(|e| at("/truth", e))?,
+                }),
+            };
+            ticks.push(RecordedTick {
+                master,
+                robot,
+                truth,
+            });
+        }
+        Ok(ticks)
+    }
+}

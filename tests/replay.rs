@@ -1,0 +1,168 @@
+//! `mmt replay` and `mmt export` on a recorded short run: replaying through
+//! its own configuration reproduces the run exactly; through the other
+//! system it produces a report; the CSV export has every tick; bad input is
+//! a clear error.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::OnceLock;
+
+fn mmt(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_mmt"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn dir(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("replay")
+        .join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// The recorded run: the short proactive scenario, once per test binary.
+fn recorded() -> &'static Path {
+    static RUN: OnceLock<PathBuf> = OnceLock::new();
+    RUN.get_or_init(|| {
+        let out = dir("recorded");
+        let o = mmt(&[
+            "run",
+            "tests/environments/short_proactive.ron",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        out
+    })
+}
+
+fn report(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn replaying_through_its_own_configuration_reproduces_the_run_exactly() {
+    let log = recorded().join("log.mcap");
+    let out = dir("same");
+    let o = mmt(&[
+        "replay",
+        log.to_str().unwrap(),
+        "--env",
+        "tests/environments/short_proactive.ron",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (a, b) = (report(recorded()), report(&out));
+    assert_eq!(a["ticks"], b["ticks"]);
+    // Switch timeline, C_t, NRMSE, parameter errors: bit for bit.
+    assert_eq!(a["zones"], b["zones"]);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("recorded ticks of"));
+}
+
+#[test]
+fn replaying_through_the_reactive_system_scores_the_same_session() {
+    let log = recorded().join("log.mcap");
+    let out = dir("reactive");
+    let o = mmt(&[
+        "replay",
+        log.to_str().unwrap(),
+        "--env",
+        "tests/environments/short_reactive.ron",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (a, b) = (report(recorded()), report(&out));
+    assert_eq!(a["ticks"], b["ticks"]);
+    let zones = |r: &serde_json::Value| -> Vec<String> {
+        r["zones"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|z| z["zone"].as_str().unwrap().to_string())
+            .collect()
+    };
+    // The same session (ground truth) ...
+    assert_eq!(zones(&a), zones(&b));
+    // ... scored by a policy that switches by estimation error instead.
+    let modes: Vec<String> = b["zones"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|z| z["switches"].as_array().unwrap().iter())
+        .map(|s| s["mode"].as_str().unwrap().to_string())
+        .collect();
+    assert!(modes.iter().all(|m| m == "estimation"), "{modes:?}");
+    assert!(out.join("report.md").is_file() && out.join("timeline.png").is_file());
+}
+
+#[test]
+fn export_writes_one_csv_per_topic_with_every_tick() {
+    let log = recorded().join("log.mcap");
+    let out = dir("csv");
+    let o = mmt(&[
+        "export",
+        log.to_str().unwrap(),
+        "--csv",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let ticks = report(recorded())["ticks"].as_u64().unwrap() as usize;
+    let master = std::fs::read_to_string(out.join("master.csv")).unwrap();
+    let mut lines = master.lines();
+    assert_eq!(
+        lines.next(),
+        Some("t,clutch,position_x,position_y,position_z,velocity_x,velocity_y,velocity_z")
+    );
+    assert_eq!(lines.count(), ticks);
+    let measured = std::fs::read_to_string(out.join("force_measured.csv")).unwrap();
+    let row: Vec<f64> = measured
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .map(|c| c.parse().unwrap())
+        .collect();
+    assert_eq!(row.len(), 7);
+    let estimates = std::fs::read_to_string(out.join("estimates.csv")).unwrap();
+    assert!(
+        estimates.starts_with("t,channel,error,submodel,theta_0,theta_1"),
+        "{}",
+        &estimates[..80]
+    );
+    assert!(estimates.lines().count() > ticks, "one row per estimate");
+    let ids = std::fs::read_to_string(out.join("submodels.csv")).unwrap();
+    assert_eq!(ids, "submodel,id\n0,free\n1,table\n2,cavity\n");
+    for f in [
+        "slave.csv",
+        "switches.csv",
+        "detections.csv",
+        "truth.csv",
+        "force_device.csv",
+    ] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+}
+
+#[test]
+fn a_file_that_is_not_a_run_log_is_a_clear_error() {
+    let bad = dir("bad");
+    std::fs::create_dir_all(&bad).unwrap();
+    std::fs::write(bad.join("x.mcap"), "not mcap").unwrap();
+    let path = bad.join("x.mcap");
+    let o = mmt(&[
+        "replay",
+        path.to_str().unwrap(),
+        "--env",
+        "tests/environments/short_reactive.ron",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("is not a readable mcap log"));
+    let o = mmt(&["export", "no/such.mcap", "--csv", bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("cannot read no/such.mcap"));
+}
