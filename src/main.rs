@@ -83,6 +83,26 @@ enum Command {
         #[arg(long)]
         framework: Option<PathBuf>,
     },
+    /// Run each system over a grid of one-way delays and seeds, in parallel,
+    /// and write a table and plots of accuracy, C_t, NRMSE and force
+    /// stability against delay.
+    Sweep {
+        /// The environment files (systems), one or more.
+        #[arg(required = true)]
+        envs: Vec<PathBuf>,
+        /// One-way delays, ms, comma-separated.
+        #[arg(long, value_delimiter = ',', default_value = "0,50,100,250,500,1000")]
+        delay: Vec<f64>,
+        /// Seeds per system and delay (1..=N).
+        #[arg(long, default_value_t = 3)]
+        seeds: u64,
+        /// The output folder (default: runs/sweep-<names>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Stop each run after this much simulated time, s.
+        #[arg(long, default_value_t = 600.0)]
+        max_seconds: f64,
+    },
     /// Feed a recorded run (log.mcap) through another system configuration,
     /// open loop, and write the same run folder as `run`.
     Replay {
@@ -116,6 +136,19 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Check { env } => commands::check::run(&env),
         Command::Plugins { load } => commands::plugins::run(&load),
+        Command::Sweep {
+            envs,
+            delay,
+            seeds,
+            out,
+            max_seconds,
+        } => commands::sweep::run(&commands::sweep::SweepOptions {
+            envs,
+            delays_ms: delay,
+            seeds,
+            out,
+            max_seconds,
+        }),
         Command::Replay {
             recording,
             env,

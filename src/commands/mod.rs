@@ -7,6 +7,7 @@ pub mod new_plugin;
 pub mod plugins;
 pub mod replay;
 pub mod run;
+pub mod sweep;
 
 use mmt_framework::config::diagnostic::{ConfigError, ErrorKind};
 use mmt_framework::registry::Registry;

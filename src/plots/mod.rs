@@ -12,11 +12,11 @@ use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::Once;
 
-const FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
+const FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 /// Plot every `STRIDE`-th tick: 10 ms at 1 kHz is finer than any figure.
 const STRIDE: usize = 10;
 
-fn register_font() {
+pub(crate) fn register_font() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
@@ -35,7 +35,7 @@ pub struct PlotData<'a> {
     pub name: &'a str,
 }
 
-fn err<E: std::fmt::Debug>(e: E) -> String {
+pub(crate) fn err<E: std::fmt::Debug>(e: E) -> String {
     format!("{e:?}")
 }
 
@@ -321,6 +321,9 @@ macro_rules! both {
         $files.push(png_path);
     }};
 }
+
+mod sweep;
+pub use sweep::write_sweep;
 
 /// Writes `timeline`, `parameters` and `forces` as SVG and PNG into `dir`.
 pub fn write_plots(dir: &Path, d: &PlotData) -> Result<Vec<PathBuf>, String> {

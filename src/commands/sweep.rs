@@ -1,0 +1,279 @@
+//! `mmt sweep A.ron [B.ron ...] --delay 0,50,100,250,500,1000 --seeds N`:
+//! every system over a grid of one-way delays (the `delay` link, ms) and
+//! seeds, run in parallel over the machine's cores (rayon), without logs.
+//! Writes `sweep.md` (means over seeds), `sweep.json` (every run) and
+//! `sweep.png`/`.svg`: identification accuracy, C_t, NRMSE and the
+//! rendered force's stability against delay, one line per system.
+
+use super::run::{io, name_of};
+use super::{builtin_registry, Failure};
+use indicatif::{ProgressBar, ProgressStyle};
+use mmt_framework::registry::LinkFamily;
+use mmt_framework::report::report;
+use mmt_framework::runtime::{build, true_submodel};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Options of `mmt sweep`.
+pub struct SweepOptions {
+    pub envs: Vec<PathBuf>,
+    pub delays_ms: Vec<f64>,
+    pub seeds: u64,
+    pub out: Option<PathBuf>,
+    pub max_seconds: f64,
+}
+
+/// One run of the grid.
+#[derive(Clone, Debug, Serialize)]
+pub struct SweepRun {
+    pub system: String,
+    pub delay_ms: f64,
+    pub seed: u64,
+    /// Right submodel selected, % of zone time.
+    pub right_percent: f64,
+    /// C_t from entry of the first surface and the first cavity zone, s.
+    pub convergence_surface: Option<f64>,
+    pub convergence_cavity: Option<f64>,
+    /// NRMSE of the first surface zone, x/y/z, %.
+    pub nrmse_surface: [Option<f64>; 3],
+    /// RMS rate of change of the device force, N/s: chatter shows here.
+    pub force_rate_rms: f64,
+    /// Largest device force, N.
+    pub max_device_force: f64,
+    /// Why the run ended early, if it did.
+    pub stopped: Option<String>,
+}
+
+fn one(env: &Path, delay_ms: f64, seed: u64, max_seconds: f64) -> Result<SweepRun, Failure> {
+    let mut registry = builtin_registry()?;
+    let mut e = mmt_framework::config::load(env, &mut registry)?;
+    e.run.seed = seed;
+    let delay = registry.get::<LinkFamily>("delay").ok_or_else(|| Failure {
+        message: "internal error: the delay link is not registered".into(),
+        code: 1,
+    })?;
+    let params = (delay.factory.resolve)(Some(&format!("(one_way_s: {})", delay_ms / 1000.0)))
+        .map_err(|f| Failure {
+            message: format!("error: delay {delay_ms} ms: {}", f.message),
+            code: 2,
+        })?;
+    e.link = Some(mmt_framework::config::PluginEntry {
+        kind: "delay".into(),
+        params,
+    });
+    let mut run = build(&e, &registry).map_err(|b| Failure {
+        message: format!("error: {}: {b}", env.display()),
+        code: 2,
+    })?;
+    let max_ticks = (max_seconds * e.run.rate_hz) as usize;
+    let mut records = Vec::with_capacity(max_ticks.min(200_000));
+    let mut stopped = None;
+    while !run.finished() && records.len() < max_ticks {
+        match run.step() {
+            Ok(r) => records.push(r),
+            Err(s) => {
+                stopped = Some(s.to_string());
+                break;
+            }
+        }
+    }
+    let ids: Vec<String> = e.system.submodels.iter().map(|s| s.id.clone()).collect();
+    let system = name_of(env);
+    let rep = report(&system, &ids, |z, o| true_submodel(&e, z, o), &records);
+    let first = |zone: &str| rep.zones.iter().find(|z| z.zone == zone);
+    let rate = e.run.rate_hz;
+    let squares: f64 = records
+        .windows(2)
+        .map(|w| ((w[1].device.force - w[0].device.force) * rate).norm_squared())
+        .sum();
+    Ok(SweepRun {
+        system,
+        delay_ms,
+        seed,
+        right_percent: 100.0 * rep.correct_fraction,
+        convergence_surface: first("Surface").and_then(|z| z.convergence_from_entry),
+        convergence_cavity: first("Cavity").and_then(|z| z.convergence_from_entry),
+        nrmse_surface: first("Surface")
+            .map_or([None; 3], |z| z.nrmse.map(|n| n.map(|n| 100.0 * n))),
+        force_rate_rms: (squares / records.len().max(2) as f64).sqrt(),
+        max_device_force: rep.max_device_force,
+        stopped,
+    })
+}
+
+/// The mean of the values present, and how many there were.
+fn mean(values: impl Iterator<Item = Option<f64>>) -> (Option<f64>, usize, usize) {
+    let (mut sum, mut n, mut all) = (0.0, 0, 0);
+    for v in values {
+        all += 1;
+        if let Some(v) = v {
+            sum += v;
+            n += 1;
+        }
+    }
+    ((n > 0).then(|| sum / n as f64), n, all)
+}
+
+/// Means over seeds of one system at one delay.
+#[derive(Clone, Debug, Serialize)]
+pub struct SweepRow {
+    pub system: String,
+    pub delay_ms: f64,
+    pub right_percent: f64,
+    pub convergence_surface: Option<f64>,
+    pub convergence_cavity: Option<f64>,
+    /// Seeds whose surface / cavity zone converged, of all seeds.
+    pub converged: (usize, usize, usize),
+    pub nrmse_surface: [Option<f64>; 3],
+    pub force_rate_rms: f64,
+    pub max_device_force: f64,
+    pub stopped: usize,
+}
+
+fn rows(runs: &[SweepRun], systems: &[String], delays: &[f64]) -> Vec<SweepRow> {
+    let mut out = Vec::new();
+    for system in systems {
+        for &d in delays {
+            let g: Vec<&SweepRun> = runs
+                .iter()
+                .filter(|r| &r.system == system && r.delay_ms == d)
+                .collect();
+            let (cs, ns, all) = mean(g.iter().map(|r| r.convergence_surface));
+            let (cc, nc, _) = mean(g.iter().map(|r| r.convergence_cavity));
+            let axis = |i: usize| mean(g.iter().map(|r| r.nrmse_surface[i])).0;
+            out.push(SweepRow {
+                system: system.clone(),
+                delay_ms: d,
+                right_percent: mean(g.iter().map(|r| Some(r.right_percent)))
+                    .0
+                    .unwrap_or(0.0),
+                convergence_surface: cs,
+                convergence_cavity: cc,
+                converged: (ns, nc, all),
+                nrmse_surface: [axis(0), axis(1), axis(2)],
+                force_rate_rms: mean(g.iter().map(|r| Some(r.force_rate_rms)))
+                    .0
+                    .unwrap_or(0.0),
+                max_device_force: g.iter().map(|r| r.max_device_force).fold(0.0, f64::max),
+                stopped: g.iter().filter(|r| r.stopped.is_some()).count(),
+            });
+        }
+    }
+    out
+}
+
+fn opt(v: Option<f64>, digits: usize) -> String {
+    v.map_or_else(|| "-".into(), |v| format!("{v:.digits$}"))
+}
+
+/// The sweep's table, means over seeds.
+pub fn table(rows: &[SweepRow], seeds: u64) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "| system | delay (ms) | right submodel (%) | C_t surface (s) | C_t cavity (s) | NRMSE surface x/y/z (%) | force rate RMS (N/s) | max device force (N) |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "| {} | {:.0} | {:.1} | {} ({}/{}) | {} ({}/{}) | {}/{}/{} | {:.1} | {:.2} |",
+            r.system,
+            r.delay_ms,
+            r.right_percent,
+            opt(r.convergence_surface, 3),
+            r.converged.0,
+            r.converged.2,
+            opt(r.convergence_cavity, 3),
+            r.converged.1,
+            r.converged.2,
+            opt(r.nrmse_surface[0], 1),
+            opt(r.nrmse_surface[1], 1),
+            opt(r.nrmse_surface[2], 1),
+            r.force_rate_rms,
+            r.max_device_force
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\nMeans over {seeds} seed(s); C_t is the mean over the seeds that converged (converged/all). {}",
+        if rows.iter().any(|r| r.stopped > 0) {
+            "Some runs ended in their safe state (see sweep.json)."
+        } else {
+            ""
+        }
+    );
+    s
+}
+
+pub fn run(o: &SweepOptions) -> Result<(), Failure> {
+    if o.delays_ms.iter().any(|d| !d.is_finite() || *d < 0.0) {
+        return Err(Failure {
+            message: "error: --delay takes non-negative milliseconds, e.g. 0,50,100".into(),
+            code: 2,
+        });
+    }
+    if o.seeds == 0 {
+        return Err(Failure {
+            message: "error: --seeds must be at least 1".into(),
+            code: 2,
+        });
+    }
+    // Every file loads before the grid starts: a typo fails at once.
+    for env in &o.envs {
+        let mut registry = builtin_registry()?;
+        mmt_framework::config::load(env, &mut registry)?;
+    }
+    let grid: Vec<(&PathBuf, f64, u64)> = o
+        .envs
+        .iter()
+        .flat_map(|e| {
+            o.delays_ms
+                .iter()
+                .flat_map(move |d| (1..=o.seeds).map(move |s| (e, *d, s)))
+        })
+        .collect();
+    let bar = ProgressBar::new(grid.len() as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} runs [{elapsed} < {eta}]")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let runs: Vec<SweepRun> = grid
+        .par_iter()
+        .map(|(e, d, s)| {
+            let r = one(e, *d, *s, o.max_seconds);
+            bar.inc(1);
+            r
+        })
+        .collect::<Result<_, _>>()?;
+    bar.finish_and_clear();
+    let systems: Vec<String> = o.envs.iter().map(|e| name_of(e)).collect();
+    let rows = rows(&runs, &systems, &o.delays_ms);
+    let out = o
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("runs").join(format!("sweep-{}", systems.join("-"))));
+    std::fs::create_dir_all(&out).map_err(io("create", &out))?;
+    let md = format!(
+        "# mmt sweep: {} over one-way delays {:?} ms\n\n{}",
+        systems.join(", "),
+        o.delays_ms,
+        table(&rows, o.seeds)
+    );
+    std::fs::write(out.join("sweep.md"), &md).map_err(io("write", &out.join("sweep.md")))?;
+    let json = serde_json::to_string_pretty(&serde_json::json!({"rows": rows, "runs": runs}))
+        .map_err(|e| Failure {
+            message: format!("error: {e}"),
+            code: 1,
+        })?;
+    std::fs::write(out.join("sweep.json"), json).map_err(io("write", &out.join("sweep.json")))?;
+    crate::plots::write_sweep(&out, &rows, &systems).map_err(|e| Failure {
+        message: format!("error: drawing the sweep: {e}"),
+        code: 1,
+    })?;
+    print!("{md}");
+    println!("\n{} runs; folder {}", runs.len(), out.display());
+    Ok(())
+}
