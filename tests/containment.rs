@@ -113,12 +113,13 @@ impl RobotDriver for Robot {
     }
 }
 
-#[test]
-fn a_compiled_in_plugin_panicking_on_its_100th_tick_leaves_the_rig_safe() {
+/// The proactive system on the touch-table scenario with `detectors`,
+/// written to a file of its own.
+fn proactive_with_detectors(name: &str, detectors: &str) -> std::path::PathBuf {
     let root = env!("CARGO_MANIFEST_DIR");
     let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("containment");
     std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("panicking_detector.ron");
+    let path = dir.join(name);
     std::fs::write(
         &path,
         format!(
@@ -137,7 +138,7 @@ fn a_compiled_in_plugin_panicking_on_its_100th_tick_leaves_the_rig_safe() {
         ],
         estimator: (kind: "rls"),
         gating: Detected,
-        detectors: [(kind: "local_transition"), (kind: "panics_on_tick"), (kind: "remote_transition")],
+        detectors: [{detectors}],
         policy: (kind: "model_manager"),
     ),
 )
@@ -145,6 +146,15 @@ fn a_compiled_in_plugin_panicking_on_its_100th_tick_leaves_the_rig_safe() {
         ),
     )
     .unwrap();
+    path
+}
+
+#[test]
+fn a_compiled_in_plugin_panicking_on_its_100th_tick_leaves_the_rig_safe() {
+    let path = proactive_with_detectors(
+        "panicking_detector.ron",
+        r#"(kind: "local_transition"), (kind: "panics_on_tick"), (kind: "remote_transition")"#,
+    );
     let mut registry = mmt_all::registry().unwrap();
     let env = mmt_framework::config::load(&path, &mut registry)
         .unwrap_or_else(|e| panic!("{}", e.render()));
@@ -331,36 +341,10 @@ fn a_haptic_driver_that_panics_is_released_at_once() {
 
 #[test]
 fn with_each_site_on_its_own_thread_a_panic_still_ends_in_the_safe_state() {
-    let root = env!("CARGO_MANIFEST_DIR");
-    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("containment");
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("panicking_detector_threaded.ron");
-    std::fs::write(
-        &path,
-        format!(
-            r#"Environment(
-    include: [
-        "{root}/environments/thesis/lab.ron",
-        "{root}/environments/scenarios/touch_table.ron",
-        "{root}/environments/rigs/sim.ron",
-        "{root}/environments/systems/proactive.ron",
-    ],
-    system: (
-        submodels: [
-            (id: "free", kind: "inertial"),
-            (id: "table", kind: "planar_friction"),
-            (id: "cavity", kind: "cavity_friction"),
-        ],
-        estimator: (kind: "rls"),
-        gating: Detected,
-        detectors: [(kind: "local_transition"), (kind: "panics_on_tick", params: (tick: 300.0)), (kind: "remote_transition")],
-        policy: (kind: "model_manager"),
-    ),
-)
-"#
-        ),
-    )
-    .unwrap();
+    let path = proactive_with_detectors(
+        "panicking_detector_threaded.ron",
+        r#"(kind: "local_transition"), (kind: "panics_on_tick", params: (tick: 300.0)), (kind: "remote_transition")"#,
+    );
     let mut registry = mmt_all::registry().unwrap();
     let env = mmt_framework::config::load(&path, &mut registry)
         .unwrap_or_else(|e| panic!("{}", e.render()));

@@ -105,6 +105,16 @@ impl Placement {
         geometry: Geometry::Free,
         anchor: Vec3::new(0.0, 0.0, 0.0),
     };
+
+    /// The plane a planar submodel works in: the placement's own, or (when
+    /// it is not placed on a plane) the world's horizontal plane through the
+    /// anchor, unbounded.
+    pub fn plane(&self) -> Plane {
+        match self.geometry {
+            Geometry::Plane(p) => p,
+            _ => Plane::horizontal(self.anchor, Vec2::new(f64::INFINITY, f64::INFINITY)),
+        }
+    }
 }
 
 /// The geometry kinds a submodel can be placed on.

@@ -59,6 +59,19 @@ impl PluginConfig for DelayLinkConfig {
     ];
 }
 
+/// Takes the earliest message due by `now` out of `queue` (a small
+/// tolerance lets a zero delay deliver within the same instant).
+pub(crate) fn take_due<T>(queue: &mut VecDeque<(f64, T)>, now: f64) -> Option<T> {
+    let due = now + 1e-9;
+    let best = queue
+        .iter()
+        .enumerate()
+        .filter(|(_, (at, _))| *at <= due)
+        .min_by(|a, b| a.1 .0.total_cmp(&b.1 .0))
+        .map(|(i, _)| i)?;
+    queue.remove(best).map(|(_, msg)| msg)
+}
+
 /// One direction of the link.
 #[derive(Clone, Debug)]
 pub struct DelayLine<T> {
@@ -104,16 +117,7 @@ impl<T: Copy> DelayLine<T> {
 
     /// The earliest message due by `now`, if any.
     pub fn receive(&mut self, now: f64) -> Option<T> {
-        // Small tolerance so that a zero delay delivers within the same instant.
-        let due = now + 1e-9;
-        let best = self
-            .queue
-            .iter()
-            .enumerate()
-            .filter(|(_, (at, _))| *at <= due)
-            .min_by(|a, b| a.1 .0.total_cmp(&b.1 .0))
-            .map(|(i, _)| i)?;
-        let (_, msg) = self.queue.remove(best)?;
+        let msg = take_due(&mut self.queue, now)?;
         self.stats.delivered += 1;
         Some(msg)
     }

@@ -53,15 +53,7 @@ impl<T> Receiver<T> {
             let Some(m) = self.inbox.pop() else { break };
             self.pending.push_back(m);
         }
-        let due = now + 1e-9;
-        let best = self
-            .pending
-            .iter()
-            .enumerate()
-            .filter(|(_, (at, _))| *at <= due)
-            .min_by(|a, b| a.1 .0.total_cmp(&b.1 .0))
-            .map(|(i, _)| i)?;
-        let (_, msg) = self.pending.remove(best)?;
+        let msg = crate::delay::take_due(&mut self.pending, now)?;
         self.stats.delivered += 1;
         Some(msg)
     }

@@ -5,12 +5,10 @@
 
 use crate::common::*;
 use mmt_framework::config::{check, ParamDoc, PluginConfig};
-use mmt_framework::geometry::{Geometry, Placement, Plane};
+use mmt_framework::geometry::Placement;
 use mmt_framework::plugin::{ParameterSpec, Regression, Submodel, SubmodelArgs};
 use mmt_framework::registry::{Configure, SubmodelFamily};
-use mmt_framework::signals::{
-    sign_with_deadband, MasterMotion, RemoteSample, Vec2, Vec3, Wrench, G,
-};
+use mmt_framework::signals::{sign_with_deadband, MasterMotion, RemoteSample, Vec3, Wrench, G};
 use serde::{Deserialize, Serialize};
 
 /// Config of [`PlanarFriction`].
@@ -118,15 +116,6 @@ impl Configure<SubmodelFamily> for PlanarFriction {
     }
 }
 
-/// The plane of a placement; an unplaced planar submodel uses the world's
-/// horizontal plane through the anchor, unbounded.
-fn plane_of(placement: &Placement) -> Plane {
-    match placement.geometry {
-        Geometry::Plane(p) => p,
-        _ => Plane::horizontal(placement.anchor, Vec2::new(f64::INFINITY, f64::INFINITY)),
-    }
-}
-
 impl Submodel for PlanarFriction {
     fn parameters(&self) -> &[ParameterSpec] {
         &[MASS, FRICTION]
@@ -141,7 +130,7 @@ impl Submodel for PlanarFriction {
     /// B.2 in the surface frame: φ = [a_t, sign(v_t) F_n], y = F_t − m_g a_t,
     /// with F_n = max(0, −F·n) the measured force pressing into the surface.
     fn regress(&mut self, s: &RemoteSample, placement: &Placement, rows: &mut [Regression]) {
-        let plane = plane_of(placement);
+        let plane = placement.plane();
         let a = plane.to_surface(&s.acceleration);
         let v = plane.to_surface(&s.velocity);
         let f = plane.to_surface(&s.wrench.force);
@@ -157,7 +146,7 @@ impl Submodel for PlanarFriction {
     /// device force; its negation is used here, see `mmt_framework::signals`).
     fn render(&mut self, motion: &MasterMotion, placement: &Placement, theta: &[f64]) -> Wrench {
         let (m, mu) = (theta[0], theta[1]);
-        let plane = plane_of(placement);
+        let plane = placement.plane();
         let p = plane.local_position(&motion.position);
         let v = plane.to_surface(&motion.velocity);
         let a = plane.to_surface(&motion.acceleration);

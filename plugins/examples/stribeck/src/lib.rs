@@ -39,7 +39,7 @@
 //! are left at zero, as the thesis's own configuration does).
 
 use mmt_framework::config::{check, ParamDoc, PluginConfig};
-use mmt_framework::geometry::{Geometry, Placement, Plane};
+use mmt_framework::geometry::Placement;
 use mmt_framework::plugin::{ParameterSpec, Regression, Submodel, SubmodelArgs};
 use mmt_framework::registry::{Configure, SubmodelFamily};
 use mmt_framework::signals::{
@@ -220,15 +220,6 @@ pub fn stribeck_weight(v: f64, stribeck_velocity: f64) -> f64 {
     (-r * r).exp()
 }
 
-/// The plane of a placement; unplaced, the horizontal plane through the
-/// anchor, unbounded.
-fn plane_of(placement: &Placement) -> Plane {
-    match placement.geometry {
-        Geometry::Plane(p) => p,
-        _ => Plane::horizontal(placement.anchor, Vec2::new(f64::INFINITY, f64::INFINITY)),
-    }
-}
-
 impl Submodel for StribeckFriction {
     fn parameters(&self) -> &[ParameterSpec] {
         &PARAMETERS
@@ -243,7 +234,7 @@ impl Submodel for StribeckFriction {
     /// φ = [a_t, s F_n (1 − e), s F_n e], y = F_t − m_g a_t in the surface
     /// frame, F_n = max(0, −F·n) (B.2).
     fn regress(&mut self, s: &RemoteSample, placement: &Placement, rows: &mut [Regression]) {
-        let plane = plane_of(placement);
+        let plane = placement.plane();
         let a = plane.to_surface(&s.acceleration);
         let v = plane.to_surface(&s.velocity);
         let f = plane.to_surface(&s.wrench.force);
@@ -262,7 +253,7 @@ impl Submodel for StribeckFriction {
     /// while sticking, eq. 5.5 against the plane.
     fn render(&mut self, motion: &MasterMotion, placement: &Placement, theta: &[f64]) -> Wrench {
         let (m, mu_k, mu_s) = (theta[0], theta[1], theta[2]);
-        let plane = plane_of(placement);
+        let plane = placement.plane();
         let p = plane.local_position(&motion.position);
         let v = plane.to_surface(&motion.velocity);
         let a = plane.to_surface(&motion.acceleration);

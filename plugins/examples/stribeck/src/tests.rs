@@ -1,4 +1,5 @@
 use super::*;
+use mmt_framework::geometry::{Geometry, Plane};
 use mmt_framework::plugin::MAX_PARAMETERS;
 
 fn model(config: StribeckFrictionConfig) -> StribeckFriction {
