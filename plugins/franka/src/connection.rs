@@ -151,6 +151,7 @@ pub struct Connection {
     offset: Vec3,
     sign: f64,
     timeout: Duration,
+    ft_silence: Duration,
     seen: u64,
     hold: Option<Vec3>,
     last_position: Vec3,
@@ -194,6 +195,7 @@ impl Connection {
             offset: Vec3::from(config.grasp_offset),
             sign: config.sensor_sign,
             timeout: Duration::from_secs_f64(config.state_timeout_s),
+            ft_silence: Duration::from_secs_f64(config.ft_silence_s),
             seen: 0,
             hold: None,
             last_position: Vec3::zeros(),
@@ -262,6 +264,12 @@ impl Connection {
         let wrench = match &self.netft {
             None => law::interaction_from_external(&ext),
             Some(ft) => {
+                if ft.age() > self.ft_silence {
+                    return Err(self.fault(
+                        "franka: the F/T sensor went silent",
+                        "no Net F/T record within ft_silence_s",
+                    ));
+                }
                 if let Some(status) = ft.status_error() {
                     let text = format!("Net F/T status word {status:#010x}");
                     return Err(self.fault("franka: the F/T sensor reports an error", &text));

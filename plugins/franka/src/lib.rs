@@ -63,6 +63,9 @@ pub struct FrankaConfig {
     pub grasp_offset: [f64; 3],
     /// The F/T sensor; None: the robot's external wrench estimate.
     pub ft_sensor: Option<NetFtConfig>,
+    /// A sensor whose newest sample is older than this is a fault, s.
+    #[serde(deserialize_with = "check::positive")]
+    pub ft_silence_s: f64,
     /// Sign that turns the sensor's reading into the interaction wrench.
     #[serde(deserialize_with = "check::finite")]
     pub sensor_sign: f64,
@@ -84,6 +87,7 @@ impl Default for FrankaConfig {
             damping_ratio: 1.0,
             grasp_offset: [0.0, 0.0, 0.1034],
             ft_sensor: None,
+            ft_silence_s: 0.05,
             sensor_sign: -1.0,
             connect_timeout_s: 2.0,
             state_timeout_s: 0.01,
@@ -134,6 +138,12 @@ impl PluginConfig for FrankaConfig {
             unit: "-",
             range: "Net F/T config or None",
             doc: "ATI Net F/T (address, counts per unit, bias); None: the robot's own estimate",
+        },
+        ParamDoc {
+            name: "ft_silence_s",
+            unit: "s",
+            range: "(0, inf)",
+            doc: "a F/T sample older than this is a fault (the watchdog of the sensor)",
         },
         ParamDoc {
             name: "sensor_sign",

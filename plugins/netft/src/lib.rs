@@ -93,6 +93,8 @@ struct Shared {
     status_errors: AtomicU64,
     malformed: AtomicU64,
     last_bad_status: AtomicU32,
+    /// When the newest record arrived, ns after `NetFt::epoch`.
+    last_received_ns: AtomicU64,
     stop: AtomicBool,
 }
 
@@ -102,6 +104,7 @@ pub struct NetFt {
     shared: Arc<Shared>,
     receiver: Option<JoinHandle<()>>,
     sensor: SocketAddr,
+    epoch: Instant,
 }
 
 fn resolve(address: &str, port: u16) -> Result<SocketAddr, String> {
@@ -164,6 +167,7 @@ impl NetFt {
             .set_read_timeout(Some(Duration::from_millis(50)))
             .map_err(|e| e.to_string())?;
         let shared = Arc::new(Shared::default());
+        let epoch = Instant::now();
         let receiver = {
             let socket = socket
                 .try_clone()
@@ -171,7 +175,7 @@ impl NetFt {
             let shared = shared.clone();
             std::thread::Builder::new()
                 .name("netft-rdt".into())
-                .spawn(move || receive(socket, shared, cpf, cpt))
+                .spawn(move || receive(socket, shared, cpf, cpt, epoch))
                 .map_err(|e| format!("cannot start the Net F/T receiver: {e}"))?
         };
         let client = NetFt {
@@ -179,6 +183,7 @@ impl NetFt {
             shared,
             receiver: Some(receiver),
             sensor,
+            epoch,
         };
         client.send(rdt::CMD_START_REALTIME)?;
         let started = Instant::now();
@@ -227,6 +232,12 @@ impl NetFt {
         })
     }
 
+    /// How long ago the newest record arrived (a silent sensor's grows).
+    pub fn age(&self) -> Duration {
+        let at = Duration::from_nanos(self.shared.last_received_ns.load(Ordering::Acquire));
+        self.epoch.elapsed().saturating_sub(at)
+    }
+
     /// The last non-zero status word seen, if any.
     pub fn status_error(&self) -> Option<u32> {
         match self.shared.last_bad_status.load(Ordering::Acquire) {
@@ -247,7 +258,7 @@ impl NetFt {
 }
 
 /// The receiver thread: decode, count, publish.
-fn receive(socket: UdpSocket, shared: Arc<Shared>, cpf: f64, cpt: f64) {
+fn receive(socket: UdpSocket, shared: Arc<Shared>, cpf: f64, cpt: f64, epoch: Instant) {
     let mut buf = [0u8; 64];
     let mut last: Option<u32> = None;
     while !shared.stop.load(Ordering::Acquire) {
@@ -282,6 +293,9 @@ fn receive(socket: UdpSocket, shared: Arc<Shared>, cpf: f64, cpt: f64) {
             c(4, cpt),
             c(5, cpt),
         ]);
+        shared
+            .last_received_ns
+            .store(epoch.elapsed().as_nanos() as u64, Ordering::Release);
         shared.received.fetch_add(1, Ordering::AcqRel);
     }
 }

@@ -128,6 +128,9 @@ fn sequence_gaps_are_counted_as_lost_and_a_status_error_is_reported() {
     assert_eq!(stats.status_errors, 1);
     assert_eq!(ft.status_error(), Some(0x8001_0000));
     assert_eq!(ft.latest().unwrap().rdt_sequence, 19);
+    // The stand-in has sent everything: the newest sample ages.
+    std::thread::sleep(Duration::from_millis(100));
+    assert!(ft.age() >= Duration::from_millis(90), "{:?}", ft.age());
 }
 
 #[test]
