@@ -19,6 +19,8 @@
 //! `assert_summary!` is `insta::assert_ron_snapshot!` under [`settings`];
 //! review new snapshots with `cargo insta review` and commit them.
 
+#![warn(missing_docs)]
+
 mod summary;
 mod trial;
 

@@ -16,6 +16,8 @@
 //! `connect_timeout_s`, so a missing or unreachable robot is a clear error
 //! in bounded time, not a hang.
 
+#![warn(missing_docs)]
+
 pub mod law;
 
 #[cfg(feature = "franka")]

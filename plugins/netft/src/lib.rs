@@ -13,6 +13,8 @@
 //! Frame: the sensor's own (tool) frame; the robot driver rotates it into
 //! the world frame with the end effector's pose.
 
+#![warn(missing_docs)]
+
 pub mod rdt;
 
 use mmt_framework::handoff::LatestWords;

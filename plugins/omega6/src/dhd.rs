@@ -35,17 +35,29 @@ type Close = unsafe extern "C" fn(c_char) -> c_int;
 
 /// The resolved functions. The library stays loaded while this lives.
 pub struct Dhd {
+    /// `int dhdGetDeviceCount(void)`.
     pub get_device_count: GetDeviceCount,
+    /// `int dhdOpen(void)`: opens the first device, returns its id.
     pub open: Open,
+    /// `int dhdOpenID(char ID)`.
     pub open_id: OpenId,
+    /// `int dhdGetSystemType(char ID)`: a `DHD_DEVICE_*` value.
     pub get_system_type: GetSystemType,
+    /// `int dhdEnableForce(uchar val, char ID)`.
     pub enable_force: EnableForce,
+    /// `int dhdGetPosition(double *px, double *py, double *pz, char ID)`, m.
     pub get_position: GetVector,
+    /// `int dhdGetLinearVelocity(double *vx, double *vy, double *vz, char ID)`, m/s.
     pub get_linear_velocity: GetVector,
+    /// `int dhdGetOrientationRad(double *oa, double *ob, double *og, char ID)`, rad.
     pub get_orientation_rad: GetVector,
+    /// `int dhdGetButton(int index, char ID)`: `DHD_ON` or `DHD_OFF`.
     pub get_button: GetButton,
+    /// `int dhdSetForce(double fx, double fy, double fz, char ID)`, N.
     pub set_force: SetForce,
+    /// `const char* dhdErrorGetLastStr(void)`.
     pub error_get_last_str: ErrorGetLastStr,
+    /// `int dhdClose(char ID)`.
     pub close: Close,
     /// Where it was loaded from.
     pub path: PathBuf,

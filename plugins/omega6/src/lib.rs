@@ -13,6 +13,8 @@
 //! a run, or the containment of a panic) the force is zeroed, forces are
 //! disabled and the device is closed.
 
+#![warn(missing_docs)]
+
 mod dhd;
 
 pub use dhd::{Dhd, DEFAULT_NAMES, DHD_DEVICE_OMEGA33, DHD_DEVICE_OMEGA33_LEFT};

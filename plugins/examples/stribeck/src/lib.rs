@@ -38,6 +38,8 @@
 //! plane, the object's weight above it. No rotational terms (eq. 5.4, 5.6-5.7
 //! are left at zero, as the thesis's own configuration does).
 
+#![warn(missing_docs)]
+
 use mmt_framework::config::{check, ParamDoc, PluginConfig};
 use mmt_framework::geometry::Placement;
 use mmt_framework::plugin::{ParameterSpec, Regression, Submodel, SubmodelArgs};
