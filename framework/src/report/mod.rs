@@ -178,7 +178,13 @@ pub fn report(
                         .is_some_and(|s| s.submodel == expected && s.mode == SwitchMode::Detection)
             })
             .map(|r| r.t);
-        let recalled = switches.first().is_some_and(|s| s.mode == "recall");
+        // Converged on entry only if the zone began with a recall of the
+        // right submodel (a recall of another one is a wrong switch).
+        let recalled = records
+            .iter()
+            .filter(|r| r.t >= start - 1.0 && r.t <= end && r.switched)
+            .find_map(|r| r.selection)
+            .is_some_and(|s| s.mode == SwitchMode::Recall && s.submodel == expected);
         let convergence_from_entry = if recalled {
             Some(0.0)
         } else {
@@ -243,3 +249,6 @@ pub fn report(
 }
 
 pub use markdown::to_markdown;
+
+#[cfg(test)]
+mod tests;
