@@ -89,7 +89,25 @@ impl Detector for LocalTransition {
     }
 
     fn observe(&mut self, input: &DetectorInput<'_>) -> Option<Detection> {
-        let zone = zone_of(&input.position, input.map, self.band);
+        let mut zone = zone_of(&input.position, input.map, self.band);
+        // An object leaves a pocket only upwards: pushed into a wall below
+        // the cavity's upper limit (as an operator's hand is, further with
+        // delay), it is still in the cavity.
+        if zone.is_none() {
+            let cavity = self.zone.and_then(|(_, o)| {
+                input
+                    .map
+                    .iter()
+                    .find(|m| m.object == o)
+                    .and_then(|m| match m.geometry {
+                        Geometry::Cavity(c) => Some(c),
+                        _ => None,
+                    })
+            });
+            if cavity.is_some_and(|c| input.position.z < c.top) {
+                zone = self.zone;
+            }
+        }
         if self.started && zone == self.zone {
             return None;
         }
@@ -123,3 +141,62 @@ mmt_framework::register_plugin!(
     LocalTransition,
     "local transition detector: the virtual position against the map's geometry (§5.3.3)"
 );
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use mmt_framework::geometry::Cavity;
+    use mmt_framework::signals::{Vec2, Vec3, Wrench};
+
+    fn observe(d: &mut LocalTransition, map: &[MapObject], p: Vec3) -> Option<Transition> {
+        d.observe(&DetectorInput {
+            t: 0.0,
+            position: p,
+            velocity: Vec3::zeros(),
+            wrench: Wrench::ZERO,
+            current: None,
+            map,
+        })
+        .map(|d| d.transition)
+    }
+
+    #[test]
+    fn a_cavity_is_left_upwards_not_through_its_wall() {
+        let map = [MapObject {
+            object: 1,
+            submodel: 2,
+            geometry: Geometry::Cavity(Cavity {
+                centre: Vec2::new(0.55, 0.2),
+                clearance: Vec2::new(0.001, 0.001),
+                top: 0.14,
+                floor: 0.11,
+            }),
+        }];
+        let mut d = LocalTransition::configure(
+            LocalTransitionConfig::default(),
+            &DetectorArgs {
+                rate_hz: 1000.0,
+                free_submodel: 0,
+            },
+        )
+        .unwrap();
+        assert_eq!(
+            observe(&mut d, &map, Vec3::new(0.3, 0.0, 0.3)),
+            Some(Transition::SurfaceToFree)
+        );
+        assert_eq!(
+            observe(&mut d, &map, Vec3::new(0.55, 0.2, 0.13)),
+            Some(Transition::FreeToCavity)
+        );
+        // Pushed 8 mm into a wall below the upper limit: still in the cavity.
+        assert_eq!(observe(&mut d, &map, Vec3::new(0.558, 0.2, 0.13)), None);
+        assert_eq!(observe(&mut d, &map, Vec3::new(0.55, 0.192, 0.12)), None);
+        // Lifted above the upper limit: out.
+        assert_eq!(
+            observe(&mut d, &map, Vec3::new(0.55, 0.2, 0.145)),
+            Some(Transition::CavityToFree)
+        );
+        // From free space, the same lateral offset below the limit is not an entry.
+        assert_eq!(observe(&mut d, &map, Vec3::new(0.558, 0.2, 0.13)), None);
+    }
+}
