@@ -4,7 +4,7 @@
 //! and writes the same run folder as `mmt run`, so that one recorded session
 //! scores many policies.
 
-use super::run::{execute, name_of, spinner, stopped, write_folder};
+use super::run::{conclude, execute, name_of, spinner};
 use super::Failure;
 use crate::recording::Recording;
 use std::path::PathBuf;
@@ -42,18 +42,13 @@ pub fn run(o: &ReplayOptions) -> Result<(), Failure> {
         &bar,
     )?;
     bar.finish_and_clear();
-    let md = write_folder(&finished)?;
-    if let Some(stop) = &finished.stop {
-        return Err(stopped(&finished.report.environment, stop, &finished.dir));
-    }
-    print!("{md}");
-    println!(
-        "\n{n} recorded ticks of {} replayed through {} in {:.2} s ({:.0}x real time); run folder {}",
+    let summary = format!(
+        "{n} recorded ticks of {} replayed through {} in {:.2} s ({:.0}x real time); run folder {}",
         o.recording.display(),
         o.env.display(),
         finished.wall,
         finished.report.duration / finished.wall.max(1e-9),
         finished.dir.display()
     );
-    Ok(())
+    conclude(&finished, &summary)
 }

@@ -276,17 +276,24 @@ pub fn run(o: &RunOptions) -> Result<(), Failure> {
         &bar,
     )?;
     bar.finish_and_clear();
-    let md = write_folder(&finished)?;
-    if let Some(stop) = &finished.stop {
-        return Err(stopped(&finished.report.environment, stop, &finished.dir));
-    }
-    print!("{md}");
-    println!(
-        "\n{:.1} s simulated and logged in {:.2} s ({:.0}x real time); run folder {}",
+    let summary = format!(
+        "{:.1} s simulated and logged in {:.2} s ({:.0}x real time); run folder {}",
         finished.report.duration,
         finished.wall,
         finished.report.duration / finished.wall.max(1e-9),
         finished.dir.display()
     );
+    conclude(&finished, &summary)
+}
+
+/// Writes the run folder, turns a safe stop into the run's error, else
+/// prints the report and `summary`.
+pub(crate) fn conclude(finished: &Finished, summary: &str) -> Result<(), Failure> {
+    let md = write_folder(finished)?;
+    if let Some(stop) = &finished.stop {
+        return Err(stopped(&finished.report.environment, stop, &finished.dir));
+    }
+    print!("{md}");
+    println!("\n{summary}");
     Ok(())
 }

@@ -39,6 +39,18 @@ pub(crate) fn err<E: std::fmt::Debug>(e: E) -> String {
     format!("{e:?}")
 }
 
+/// Draws a chart's series legend in the figures' one style.
+pub(crate) fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+) -> Result<(), String> {
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(err)
+}
+
 fn timeline<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, d: &PlotData) -> Result<(), String> {
     root.fill(&WHITE).map_err(err)?;
     let end = d.records.last().map_or(1.0, |r| r.t);
@@ -123,12 +135,7 @@ fn timeline<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, d: &PlotData) -> 
             .label(format!("{mode:?}"))
             .legend(move |(x, y)| TriangleMarker::new((x + 10, y), 6, color.filled()));
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
-        .map_err(err)?;
+    legend(&mut chart)?;
     Ok(())
 }
 
@@ -203,12 +210,7 @@ fn parameters<DB: DrawingBackend>(
             .map_err(err)?
             .label("rendered")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE));
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(err)?;
+        legend(&mut chart)?;
     }
     Ok(())
 }
@@ -291,12 +293,7 @@ fn forces<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, d: &PlotData) -> Re
             .label("rendered")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED));
         if axis == 0 {
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .draw()
-                .map_err(err)?;
+            legend(&mut chart)?;
         }
     }
     Ok(())

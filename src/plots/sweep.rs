@@ -1,7 +1,7 @@
 //! The delay sweep's figure: four panels against one-way delay, one line
 //! per system (means over seeds).
 
-use super::{err, register_font};
+use super::{err, legend, register_font};
 use crate::commands::sweep::SweepRow;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -64,12 +64,7 @@ fn draw<DB: DrawingBackend>(
                 .draw_series(points.iter().map(|p| Circle::new(*p, 4, color.filled())))
                 .map_err(err)?;
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(err)?;
+        legend(&mut chart)?;
     }
     Ok(())
 }

@@ -43,6 +43,16 @@ impl Shared {
     }
 }
 
+/// A site's panic, else its link end's, with the message copied (only on
+/// the fault path: no panic, no allocation).
+fn owned_panic(
+    site: Option<(Culprit, &str)>,
+    link: &dyn crate::plugin::Link,
+) -> Option<(Culprit, String)> {
+    site.or_else(|| link.contained_panic().map(|m| (Culprit::Link, m)))
+        .map(|(c, m)| (c, m.to_string()))
+}
+
 /// What a threaded run produced.
 pub struct ThreadedRun {
     /// Each thread's deadline figures (local, remote).
@@ -105,11 +115,7 @@ pub fn run_threaded(
                 let now = (began - start).as_secs_f64();
                 let outcome = remote.step(remote_link.as_mut(), now);
                 meter.record(slot, began, Instant::now());
-                let panic = remote
-                    .site
-                    .contained_panic()
-                    .or_else(|| remote_link.contained_panic().map(|m| (Culprit::Link, m)))
-                    .map(|(c, m)| (c, m.to_string()));
+                let panic = owned_panic(remote.site.contained_panic(), remote_link.as_ref());
                 let (culprit, cause) = match (panic, outcome) {
                     (None, Ok(tick)) => {
                         // Keep the newest: when the queue is full, the oldest goes.
@@ -159,11 +165,7 @@ pub fn run_threaded(
                 latest = Some(r);
             }
             meter.record(slot, began, Instant::now());
-            let panic = local
-                .site
-                .contained_panic()
-                .or_else(|| local_link.contained_panic().map(|m| (Culprit::Link, m)))
-                .map(|(c, m)| (c, m.to_string()));
+            let panic = owned_panic(local.site.contained_panic(), local_link.as_ref());
             let (culprit, cause, tick) = match (panic, outcome) {
                 (None, Ok(tick)) => {
                     if let Some(r) = &latest {
