@@ -18,6 +18,7 @@ pub mod config;
 pub mod estimation;
 pub mod geometry;
 pub mod handoff;
+pub mod link_key;
 pub mod metrics;
 pub mod plugin;
 pub mod registry;

@@ -1,8 +1,22 @@
 //! The link family: transport between the local and the remote site (§3 of
 //! DESIGN). Messages are fixed-size values so that sending does not allocate.
 
-use super::{Detection, EstimateReport, Fault, RobotState};
+use super::{Detection, EstimateReport, Fault, GroundTruth, RobotState};
 use crate::signals::Vec3;
+
+/// Which ends of the link this process runs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum LinkEnds {
+    /// Both sites in this process (`mmt run` without `--site`).
+    #[default]
+    Both,
+    /// The operator's site only (`--site local`): the link sends commands
+    /// and receives reports; the remote end is another process.
+    Local,
+    /// The robot's site only (`--site remote`): the link receives commands
+    /// and sends reports.
+    Remote,
+}
 
 /// What a link is built with besides its config.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -11,10 +25,24 @@ pub struct LinkArgs {
     pub rate_hz: f64,
     /// Seed of the link's random processes (jitter, loss).
     pub seed: u64,
+    /// Which ends this process runs. A link that joins two processes opens
+    /// only these; an in-process link may refuse anything but `Both`.
+    pub ends: LinkEnds,
+}
+
+/// What one end of a link has heard from the other, for the watchdog of a
+/// site that runs in its own process (DESIGN §3).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PeerStatus {
+    /// Time on this end's clock of the last authentic message from the
+    /// peer (a command, report or heartbeat), s; None before the first.
+    pub heard: Option<f64>,
+    /// The peer said it finished its run normally.
+    pub finished: bool,
 }
 
 /// Counts of what a link did with the messages it was given.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
 pub struct LinkStats {
     /// Messages sent.
     pub sent: u64,
@@ -24,6 +52,12 @@ pub struct LinkStats {
     pub lost: u64,
     /// Messages dropped because the link's buffer was full.
     pub overflowed: u64,
+    /// Messages refused on arrival: not authentic (wrong key, tampered) or
+    /// of another schema version.
+    pub rejected: u64,
+    /// Messages dropped on arrival as too late (older than the link's
+    /// staleness bound).
+    pub late: u64,
 }
 
 impl LinkStats {
@@ -34,6 +68,8 @@ impl LinkStats {
             delivered: self.delivered + other.delivered,
             lost: self.lost + other.lost,
             overflowed: self.overflowed + other.overflowed,
+            rejected: self.rejected + other.rejected,
+            late: self.late + other.late,
         }
     }
 }
@@ -65,6 +101,10 @@ pub struct ReportMsg {
     pub estimates: [Option<EstimateReport>; MAX_REPORTS],
     /// A remote detection made this tick.
     pub detection: Option<Detection>,
+    /// The simulator's ground truth of the tick, so that a local site in
+    /// another process can score zones; the local site uses it for the
+    /// record only, never to render or select.
+    pub truth: Option<GroundTruth>,
 }
 
 /// A bidirectional link; `now` is the sender's or receiver's clock, s.
@@ -86,6 +126,25 @@ pub trait Link: Send {
     /// keeps both sites on one thread).
     fn split(&mut self) -> Option<(Box<dyn Link>, Box<dyn Link>)> {
         None
+    }
+    /// The local site finished its run normally at `now`: a link to another
+    /// process tells the remote end, so that it ends too rather than wait
+    /// for its watchdog.
+    fn finish(&mut self, _now: f64) {}
+    /// What this end has heard from the other. An in-process link answers
+    /// the default, and the one-process executors never ask.
+    fn peer(&self) -> PeerStatus {
+        PeerStatus::default()
+    }
+    /// True if the link runs on the wall clock (a real network): the run
+    /// must then run in real time too, since virtual time would outrun it.
+    fn wall_clock(&self) -> bool {
+        false
+    }
+    /// What the link measured, a line each, for the run's report (called
+    /// after the run, off the tick path).
+    fn notes(&self) -> Vec<String> {
+        Vec::new()
     }
     /// The message of a panic the framework caught in this plugin, once one
     /// happened. Plugins do not implement this: the containment wrapper every

@@ -16,7 +16,9 @@ pub mod submodel;
 pub use detector::{Detection, Detector, DetectorArgs, DetectorInput, MapObject, Site, Transition};
 pub use estimator::{Estimator, EstimatorArgs};
 pub use haptic::{DeviceLimits, HapticArgs, HapticDriver, MasterState};
-pub use link::{CommandMsg, Link, LinkArgs, LinkStats, ReportMsg, MAX_REPORTS};
+pub use link::{
+    CommandMsg, Link, LinkArgs, LinkEnds, LinkStats, PeerStatus, ReportMsg, MAX_REPORTS,
+};
 pub use policy::{EstimateReport, PolicyArgs, PolicyInput, Selection, SwitchMode, SwitchingPolicy};
 pub use robot::{GroundTruth, RobotArgs, RobotCommand, RobotDriver, RobotState, TrueZone};
 pub use submodel::{

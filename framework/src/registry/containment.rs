@@ -24,8 +24,8 @@ use crate::geometry::Placement;
 use crate::plugin::Detector;
 use crate::plugin::{
     CommandMsg, Detection, DetectorInput, DeviceLimits, Estimator, Fault, GroundTruth,
-    HapticDriver, Link, LinkStats, MasterState, ParameterSpec, PolicyInput, Regression, ReportMsg,
-    RobotCommand, RobotDriver, RobotState, Selection, Site, Submodel, SwitchingPolicy,
+    HapticDriver, Link, LinkStats, MasterState, ParameterSpec, PeerStatus, PolicyInput, Regression,
+    ReportMsg, RobotCommand, RobotDriver, RobotState, Selection, Site, Submodel, SwitchingPolicy,
     MAX_PARAMETERS,
 };
 use crate::signals::{MasterMotion, RemoteSample, Wrench};
@@ -385,16 +385,20 @@ impl RobotDriver for ContainedRobot {
 pub struct ContainedLink {
     inner: Box<dyn Link>,
     stats: (LinkStats, LinkStats),
+    wall_clock: bool,
     panic: OnceCell<String>,
 }
 
 impl ContainedLink {
     /// Wraps `inner`.
     pub fn new(inner: Box<dyn Link>) -> Self {
+        let panic = OnceCell::new();
+        let wall_clock = guarded(&panic, || inner.wall_clock()).unwrap_or(false);
         ContainedLink {
             inner,
             stats: Default::default(),
-            panic: OnceCell::new(),
+            wall_clock,
+            panic,
         }
     }
 }
@@ -441,6 +445,21 @@ impl Link for ContainedLink {
             Box::new(ContainedLink::new(local)),
             Box::new(ContainedLink::new(remote)),
         ))
+    }
+    fn finish(&mut self, now: f64) {
+        let inner = &mut self.inner;
+        guarded(&self.panic, || inner.finish(now));
+    }
+    fn peer(&self) -> PeerStatus {
+        let inner = &self.inner;
+        guarded(&self.panic, || inner.peer()).unwrap_or_default()
+    }
+    fn notes(&self) -> Vec<String> {
+        let inner = &self.inner;
+        guarded(&self.panic, || inner.notes()).unwrap_or_default()
+    }
+    fn wall_clock(&self) -> bool {
+        self.wall_clock
     }
     fn contained_panic(&self) -> Option<&str> {
         self.panic.get().map(String::as_str)

@@ -91,7 +91,35 @@ pub fn to_markdown(r: &RunReport) -> String {
     for d in &r.deadlines {
         deadlines(&mut s, d);
     }
+    if let Some(l) = &r.link {
+        link(&mut s, l);
+    }
     s
+}
+
+/// The link's counts and figures.
+pub(crate) fn link(s: &mut String, l: &super::LinkSummary) {
+    let _ = writeln!(s, "\n## Link ({} ends in this process)\n", l.ends);
+    let _ = writeln!(
+        s,
+        "| direction | sent | delivered | lost | overflowed | rejected | late |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+    for (name, c) in [("commands", &l.commands), ("reports", &l.reports)] {
+        let _ = writeln!(
+            s,
+            "| {name} | {} | {} | {} | {} | {} | {} |",
+            c.sent, c.delivered, c.lost, c.overflowed, c.rejected, c.late
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\n{} dropped by the sites as out of order.\n",
+        l.out_of_order
+    );
+    for note in &l.notes {
+        let _ = writeln!(s, "- {note}");
+    }
 }
 
 /// The real-time executor's figures.

@@ -81,6 +81,26 @@ pub struct RunReport {
     /// Deadline figures per thread, when the run was paced in real time.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub deadlines: Vec<crate::runtime::Deadlines>,
+    /// What the link counted and measured, for runs over a network link or
+    /// split across processes.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub link: Option<LinkSummary>,
+}
+
+/// What a link counted and measured over a run (this process's ends).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct LinkSummary {
+    /// Which ends this process ran (`both`, `local`, `remote`).
+    pub ends: String,
+    /// Towards the remote site.
+    pub commands: crate::plugin::LinkStats,
+    /// Towards the local site.
+    pub reports: crate::plugin::LinkStats,
+    /// Messages the sites dropped as out of order (sequence number not
+    /// above the last one taken).
+    pub out_of_order: u64,
+    /// The link's own figures, a line each ([`crate::plugin::Link::notes`]).
+    pub notes: Vec<String>,
 }
 
 fn zone_name(z: TrueZone) -> &'static str {
@@ -245,6 +265,7 @@ pub fn report(
             .map(|r| r.device.force.norm())
             .fold(0.0, f64::max),
         deadlines: Vec::new(),
+        link: None,
     }
 }
 

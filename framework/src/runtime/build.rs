@@ -1,10 +1,11 @@
 //! Building both sites from a resolved environment through the registry.
 
+use super::one_site::Elsewhere;
 use super::{Labels, LocalSite, Lockstep, RemoteSite};
 use crate::config::{Environment, Gating};
 use crate::plugin::{
-    DetectorArgs, EstimatorArgs, HapticDriver, LinkArgs, MapObject, PolicyArgs, RobotDriver, Site,
-    SubmodelArgs, SubmodelId,
+    DetectorArgs, EstimatorArgs, HapticDriver, LinkArgs, LinkEnds, MapObject, PolicyArgs,
+    RobotDriver, Site, SubmodelArgs, SubmodelId,
 };
 use crate::registry::{
     DetectorFamily, EstimatorFamily, HapticFamily, LinkFamily, PolicyFamily, Registry, RobotFamily,
@@ -111,6 +112,69 @@ pub fn build_given(
     haptic: Box<dyn HapticDriver>,
     robot: Box<dyn RobotDriver>,
     names: (String, String),
+) -> Result<Lockstep, BuildError> {
+    build_parts(env, registry, haptic, robot, names, LinkEnds::Both)
+}
+
+/// Builds the one site of `env` this process runs (`mmt run --site`):
+/// only that site's driver is built, the other site's is [`Elsewhere`], and
+/// the link opens only this site's end. Run it with
+/// [`super::run_local_site`] or [`super::run_remote_site`].
+pub fn build_site(
+    env: &Environment,
+    registry: &Registry,
+    site: Site,
+) -> Result<Lockstep, BuildError> {
+    let rig = env
+        .rig
+        .as_ref()
+        .ok_or_else(|| BuildError("the environment has no rig section".into()))?;
+    let elsewhere = "runs in the other process".to_string();
+    match site {
+        Site::Local => {
+            let haptic = registry
+                .build::<HapticFamily>(&rig.haptic.kind, &rig.haptic.params, &env.haptic_args())
+                .map_err(err(&rig.haptic.kind))?;
+            let names = (
+                label::<HapticFamily>(registry, None, &rig.haptic.kind),
+                elsewhere,
+            );
+            build_parts(
+                env,
+                registry,
+                haptic,
+                Box::new(Elsewhere),
+                names,
+                LinkEnds::Local,
+            )
+        }
+        Site::Remote => {
+            let robot = registry
+                .build::<RobotFamily>(&rig.robot.kind, &rig.robot.params, &env.robot_args())
+                .map_err(err(&rig.robot.kind))?;
+            let names = (
+                elsewhere,
+                label::<RobotFamily>(registry, None, &rig.robot.kind),
+            );
+            build_parts(
+                env,
+                registry,
+                Box::new(Elsewhere),
+                robot,
+                names,
+                LinkEnds::Remote,
+            )
+        }
+    }
+}
+
+fn build_parts(
+    env: &Environment,
+    registry: &Registry,
+    haptic: Box<dyn HapticDriver>,
+    robot: Box<dyn RobotDriver>,
+    names: (String, String),
+    ends: LinkEnds,
 ) -> Result<Lockstep, BuildError> {
     let rate = env.run.rate_hz;
     let link = env
@@ -222,6 +286,7 @@ pub fn build_given(
             &LinkArgs {
                 rate_hz: rate,
                 seed: env.run.seed,
+                ends,
             },
         )
         .map_err(err(&link.kind))?;

@@ -4,7 +4,7 @@
 //! executor runs each on its own thread with its half of a split link.
 
 use super::local::{LocalSite, LocalTick};
-use super::record::TickRecord;
+use super::record::{TickRecord, MAX_ESTIMATES};
 use super::remote::{RemoteSite, RemoteTick};
 use super::safe_stop::{Culprit, Labels, SafeStop, StopCause};
 use crate::plugin::{CommandMsg, Detection, EstimateReport, Fault, Link, ReportMsg, MAX_REPORTS};
@@ -62,6 +62,10 @@ pub(crate) struct LocalEnd {
     last_report_at: Option<f64>,
     pub stale: u64,
     pub watchdog: Watchdog,
+    /// The remote site's newest state and truth, with this tick's estimates
+    /// and detection, as the reports delivered them (what a local site in
+    /// its own process records for the remote half of a tick).
+    latest: Option<RemoteTick>,
 }
 
 impl LocalEnd {
@@ -73,6 +77,7 @@ impl LocalEnd {
             last_report_at: None,
             stale: 0,
             watchdog: Watchdog::default(),
+            latest: None,
         }
     }
 
@@ -82,6 +87,10 @@ impl LocalEnd {
         let mut estimates = [NO_ESTIMATE; MAX_REPORTS * MAX_DELIVERED];
         let mut detections = [NO_DETECTION; MAX_DELIVERED];
         let (mut ne, mut nd) = (0, 0);
+        if let Some(latest) = &mut self.latest {
+            latest.estimates = [None; MAX_ESTIMATES];
+            latest.detection = None;
+        }
         for _ in 0..MAX_DELIVERED {
             let Some(report) = link.receive_report(now) else {
                 break;
@@ -92,6 +101,7 @@ impl LocalEnd {
             }
             self.last_report = report.seq;
             self.last_report_at = Some(now);
+            self.keep_latest(&report);
             for e in report.estimates.iter().flatten() {
                 estimates[ne] = *e;
                 ne += 1;
@@ -123,6 +133,31 @@ impl LocalEnd {
                 .map_err(|f| (Culprit::Link, f))?;
         }
         Ok(local)
+    }
+
+    /// The remote half of this tick as the reports delivered it; None
+    /// before the first report.
+    pub fn latest_remote(&self) -> Option<&RemoteTick> {
+        self.latest.as_ref()
+    }
+
+    fn keep_latest(&mut self, report: &ReportMsg) {
+        let latest = self.latest.get_or_insert(RemoteTick {
+            state: report.state,
+            detection: None,
+            estimates: [None; MAX_ESTIMATES],
+            truth: None,
+        });
+        latest.state = report.state;
+        latest.truth = report.truth;
+        latest.detection = latest.detection.or(report.detection);
+        let mut free = latest.estimates.iter_mut().filter(|e| e.is_none());
+        for e in report.estimates.iter().flatten() {
+            match free.next() {
+                Some(slot) => *slot = Some(*e),
+                None => break,
+            }
+        }
     }
 
     /// Why the watchdog tripped at `t`.
@@ -188,6 +223,7 @@ impl RemoteEnd {
             state: remote.state,
             estimates: remote.estimates,
             detection: remote.detection,
+            truth: remote.truth,
         };
         link.send_report(now, &msg)
             .map_err(|f| (Culprit::Link, f))?;
@@ -252,6 +288,7 @@ impl Cause {
             detail: self.detail,
             master_zeroed,
             robot_held,
+            elsewhere: None,
             record: self.record,
         })
     }

@@ -65,6 +65,23 @@ impl Lockstep {
         self.link.stats()
     }
 
+    /// The link's summary for the report, naming the ends run here.
+    pub fn link_summary(&self, ends: &str) -> crate::report::LinkSummary {
+        let (commands, reports) = self.link.stats();
+        crate::report::LinkSummary {
+            ends: ends.into(),
+            commands,
+            reports,
+            out_of_order: self.stale(),
+            notes: self.link.notes(),
+        }
+    }
+
+    /// True if the link runs on the wall clock, so the run must too.
+    pub fn link_needs_wall_clock(&self) -> bool {
+        self.link.wall_clock()
+    }
+
     /// True when the local site's scripted operator has finished, or the
     /// run was put in its safe state.
     pub fn finished(&self) -> bool {

@@ -19,6 +19,7 @@ mod build;
 mod ends;
 mod executor;
 mod local;
+mod one_site;
 mod realtime;
 mod record;
 mod remote;
@@ -26,10 +27,13 @@ mod replay;
 mod safe_stop;
 mod threaded;
 
-pub use build::{build, build_given, build_with, free_submodel, true_submodel, BuildError};
+pub use build::{
+    build, build_given, build_site, build_with, free_submodel, true_submodel, BuildError,
+};
 pub use ends::{Watchdog, LINK_SILENT};
 pub use executor::Lockstep;
 pub use local::LocalSite;
+pub use one_site::{run_local_site, run_remote_site, Elsewhere, SiteRun, LOCAL_SILENT};
 pub use realtime::{run_realtime, Deadlines, RealTimeOptions, LATENESS_EDGES_S};
 pub use record::{TickRecord, MAX_ESTIMATES};
 pub use remote::RemoteSite;

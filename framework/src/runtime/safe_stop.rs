@@ -121,6 +121,9 @@ pub struct SafeStop {
     /// The position the robot holds, world frame, m; None if its driver
     /// could not take the command (it is the one that failed).
     pub robot_held: Option<Vec3>,
+    /// In a one-site run, the site the other process runs: its safe action
+    /// is that process's to take, and is not reported here.
+    pub elsewhere: Option<crate::plugin::Site>,
     /// The record of the tick the panic happened on (computed with the
     /// failed plugin's neutral answers), so that a log loses nothing.
     pub record: Option<TickRecord>,
@@ -142,7 +145,9 @@ impl fmt::Display for SafeStop {
             write!(f, " ({d})")?;
         }
         write!(f, "\nsafe state: ")?;
-        if self.master_zeroed {
+        if self.elsewhere == Some(crate::plugin::Site::Local) {
+            write!(f, "the master is the other process's to zero")?;
+        } else if self.master_zeroed {
             write!(f, "zero force on the master")?;
         } else {
             write!(
@@ -151,6 +156,9 @@ impl fmt::Display for SafeStop {
             )?;
         }
         match self.robot_held {
+            _ if self.elsewhere == Some(crate::plugin::Site::Remote) => {
+                write!(f, "; the robot is the other process's to hold")
+            }
             Some(p) => write!(
                 f,
                 "; robot holding at ({:.4}, {:.4}, {:.4}) m",

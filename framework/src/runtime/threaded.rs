@@ -59,6 +59,8 @@ pub struct ThreadedRun {
     pub deadlines: Vec<Deadlines>,
     /// The safe stop, if the run ended in one.
     pub stop: Option<Box<SafeStop>>,
+    /// What both ends of the link counted and measured.
+    pub link: crate::report::LinkSummary,
 }
 
 /// Runs `run` with each site on its own thread until its scenario ends,
@@ -95,6 +97,7 @@ pub fn run_threaded(
     let mut master_zeroed = true;
     let (local_deadlines, (remote_deadlines, robot_held)) = std::thread::scope(|scope| {
         let shared = &shared;
+        let (remote, remote_link) = (&mut remote, &mut remote_link);
         let remote_thread = scope.spawn(move || -> (Deadlines, Option<Vec3>) {
             let mut notes = privileges(options);
             notes.push(pacing(robot_paces, options.rate_hz));
@@ -194,6 +197,16 @@ pub fn run_threaded(
             .unwrap_or_else(|_| (Deadlines::default(), None));
         (local_deadlines, remote)
     });
+    let (local_counts, remote_counts) = (local_link.stats(), remote_link.stats());
+    let mut notes = local_link.notes();
+    notes.extend(remote_link.notes());
+    let link = crate::report::LinkSummary {
+        ends: "both".into(),
+        commands: local_counts.0.merged(remote_counts.0),
+        reports: local_counts.1.merged(remote_counts.1),
+        out_of_order: local.stale + remote.stale,
+        notes,
+    };
     let stop = shared
         .cause
         .into_inner()
@@ -202,5 +215,6 @@ pub fn run_threaded(
     Ok(ThreadedRun {
         deadlines: vec![local_deadlines, remote_deadlines],
         stop,
+        link,
     })
 }

@@ -4,7 +4,7 @@
 //! counts the message rather than grow.
 
 use mmt_framework::config::{check, ParamDoc, PluginConfig};
-use mmt_framework::plugin::{CommandMsg, Fault, Link, LinkArgs, LinkStats, ReportMsg};
+use mmt_framework::plugin::{CommandMsg, Fault, Link, LinkArgs, LinkEnds, LinkStats, ReportMsg};
 use mmt_framework::registry::{Configure, LinkFamily};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
@@ -140,6 +140,9 @@ pub struct DelayLink {
 impl Configure<LinkFamily> for DelayLink {
     type Config = DelayLinkConfig;
     fn configure(c: DelayLinkConfig, args: &LinkArgs) -> Result<Self, String> {
+        if args.ends != LinkEnds::Both {
+            return Err("the delay link joins two sites in one process; `--site` needs a link between processes, such as `zenoh`".into());
+        }
         let in_flight = ((c.one_way_s + c.jitter_s) * args.rate_hz).ceil() as usize;
         let capacity = 2 * in_flight + 64;
         Ok(DelayLink {

@@ -1,0 +1,237 @@
+//! One site per process (`mmt run ENV --site local|remote`): the operator's
+//! machine runs the local site, the robot's machine the remote one, and the
+//! link joins them over the network (DESIGN §3, issue 7). Each process runs
+//! its site at the run's rate, paced like a thread of the threaded executor.
+//!
+//! Ending: the local site ends when its scenario (or operator) does and
+//! tells the remote end through [`Link::finish`]; the remote site ends when
+//! it hears that. Each end has a watchdog: the local one on reports
+//! ([`super::Watchdog`]), the remote one on anything authentic from the
+//! local site, commands or heartbeats ([`Link::peer`]), since a held clutch
+//! sends no command. Either watchdog puts its own site in its safe state.
+
+use super::ends::{record, Cause};
+use super::realtime::{pacing, privileges, wait_until, DeadlineMeter};
+use super::safe_stop::{Culprit, StopCause};
+use super::{Deadlines, Lockstep, RealTimeOptions, SafeStop, TickRecord};
+use crate::plugin::{
+    DeviceLimits, Fault, GroundTruth, HapticDriver, Link, MasterState, RobotCommand, RobotDriver,
+    RobotState, Site,
+};
+use crate::signals::Wrench;
+use std::time::Instant;
+
+/// The driver of the site another process runs: never exchanged with (the
+/// one-site loops run only their own site), and a fault if it were.
+pub struct Elsewhere;
+
+/// The fault of a driver that belongs to the other process.
+const ELSEWHERE: Fault = Fault {
+    what: "this driver belongs to the site the other process runs",
+};
+
+impl HapticDriver for Elsewhere {
+    fn limits(&self) -> DeviceLimits {
+        DeviceLimits {
+            max_force: 0.0,
+            max_torque: 0.0,
+            workspace_radius: 0.0,
+        }
+    }
+    fn exchange(&mut self, _device_force: &Wrench) -> Result<MasterState, Fault> {
+        Err(ELSEWHERE)
+    }
+}
+
+impl RobotDriver for Elsewhere {
+    fn exchange(&mut self, _command: &RobotCommand) -> Result<RobotState, Fault> {
+        Err(ELSEWHERE)
+    }
+    fn ground_truth(&self) -> Option<GroundTruth> {
+        None
+    }
+}
+
+/// The fault the remote site's watchdog reports.
+pub const LOCAL_SILENT: Fault = Fault {
+    what: "watchdog: the link went silent (nothing authentic from the local site)",
+};
+
+/// What a one-site run produced.
+pub struct SiteRun {
+    /// The site's deadline figures.
+    pub deadlines: Deadlines,
+    /// The safe stop, if the run ended in one.
+    pub stop: Option<Box<SafeStop>>,
+    /// The remote site heard the local site finish (remote runs only).
+    pub peer_finished: bool,
+}
+
+/// A panic of the site, else of the link, with the message copied (fault
+/// path only).
+fn owned_panic(site: Option<(Culprit, &str)>, link: &dyn Link) -> Option<(Culprit, String)> {
+    site.or_else(|| link.contained_panic().map(|m| (Culprit::Link, m)))
+        .map(|(c, m)| (c, m.to_string()))
+}
+
+/// A link's stop explained with what the link counted (refused frames say
+/// why a site heard nothing authentic). Fault path only.
+fn with_link_notes(detail: Option<String>, culprit: Culprit, link: &dyn Link) -> Option<String> {
+    if culprit != Culprit::Link {
+        return detail;
+    }
+    let notes = link.notes();
+    if notes.is_empty() {
+        return detail;
+    }
+    Some(match detail {
+        Some(d) => format!("{d}; {}", notes.join("; ")),
+        None => notes.join("; "),
+    })
+}
+
+/// Runs the local site of a run built with [`super::build_site`] in real
+/// time until its scenario ends, `max_seconds` pass, or it stops in its
+/// safe state (zero force on the master). Each tick's record, paired with
+/// the newest report from the remote site, goes to `sink`.
+pub fn run_local_site(
+    run: &mut Lockstep,
+    options: &RealTimeOptions,
+    mut sink: impl FnMut(TickRecord),
+) -> SiteRun {
+    let mut notes = privileges(options);
+    notes.push(pacing(false, options.rate_hz));
+    let max_ticks = (options.max_seconds * options.rate_hz).round() as u64;
+    let mut meter = DeadlineMeter::new("local", options.rate_hz, max_ticks, notes);
+    let start = Instant::now();
+    let mut stop = None;
+    loop {
+        if run.local.site.finished() || meter.ticks() >= max_ticks {
+            let now = start.elapsed().as_secs_f64();
+            run.link.finish(now);
+            break;
+        }
+        let k = meter.ticks();
+        let slot = meter.slot(start, k);
+        wait_until(slot);
+        let began = Instant::now();
+        let now = (began - start).as_secs_f64();
+        let outcome = run.local.step(run.link.as_mut(), now);
+        meter.record(slot, began, Instant::now());
+        let panic = owned_panic(run.local.site.contained_panic(), run.link.as_ref());
+        let (culprit, cause, tick) = match (panic, outcome) {
+            (None, Ok(tick)) => {
+                if let Some(remote) = run.local.latest_remote() {
+                    sink(record(now, &tick, remote));
+                }
+                continue;
+            }
+            (Some((c, m)), o) => (c, StopCause::Panicked(m), o.ok()),
+            (None, Err((c, f))) => (c, StopCause::Fault(f.what), None),
+        };
+        let detail = with_link_notes(run.local.detail(culprit, &cause, now), culprit, &*run.link);
+        let master_zeroed = run.local.site.zero_master();
+        let cause = Cause {
+            tick: k + 1,
+            t: now,
+            culprit,
+            cause,
+            detail,
+            record: tick
+                .zip(run.local.latest_remote())
+                .map(|(l, r)| record(now, &l, r)),
+        };
+        let mut s = cause.into_stop(&run.labels, master_zeroed, None);
+        s.elsewhere = Some(Site::Remote);
+        stop = Some(s);
+        break;
+    }
+    SiteRun {
+        deadlines: meter.finish(),
+        stop,
+        peer_finished: false,
+    }
+}
+
+/// Runs the remote site of a run built with [`super::build_site`] in real
+/// time until the local site says it finished, `max_seconds` pass, or it
+/// stops in its safe state (the robot holding). Paced by the robot driver
+/// when it has a clock, else by the wall clock.
+pub fn run_remote_site(run: &mut Lockstep, options: &RealTimeOptions) -> SiteRun {
+    let robot_paces = run.remote.site.robot_paces();
+    let mut notes = privileges(options);
+    notes.push(pacing(robot_paces, options.rate_hz));
+    let max_ticks = (options.max_seconds * options.rate_hz).round() as u64;
+    let mut meter = DeadlineMeter::new("remote", options.rate_hz, max_ticks, notes);
+    let watchdog = run.local.watchdog;
+    let start = Instant::now();
+    let mut stop = None;
+    let mut peer_finished = false;
+    loop {
+        let peer = run.link.peer();
+        if peer.finished {
+            peer_finished = true;
+            break;
+        }
+        if meter.ticks() >= max_ticks {
+            break;
+        }
+        let k = meter.ticks();
+        let slot = meter.slot(start, k);
+        if !robot_paces {
+            wait_until(slot);
+        }
+        let began = Instant::now();
+        let now = (began - start).as_secs_f64();
+        let silent = match peer.heard {
+            Some(at) => now - at > watchdog.silence_s,
+            None => now > watchdog.startup_s,
+        };
+        let outcome = if silent {
+            Err((Culprit::Link, LOCAL_SILENT))
+        } else {
+            run.remote.step(run.link.as_mut(), now)
+        };
+        meter.record(slot, began, Instant::now());
+        let panic = owned_panic(run.remote.site.contained_panic(), run.link.as_ref());
+        let (culprit, cause) = match (panic, outcome) {
+            (None, Ok(_)) => continue,
+            (Some((c, m)), _) => (c, StopCause::Panicked(m)),
+            (None, Err((c, f))) => (c, StopCause::Fault(f.what)),
+        };
+        let detail = if silent {
+            Some(match peer.heard {
+                Some(at) => format!(
+                    "last heard {:.3} s before, run.watchdog_s = {} s",
+                    now - at,
+                    watchdog.silence_s
+                ),
+                None => format!(
+                    "nothing arrived within run.startup_timeout_s = {} s",
+                    watchdog.startup_s
+                ),
+            })
+        } else {
+            run.remote.detail(culprit, &cause)
+        };
+        let detail = with_link_notes(detail, culprit, &*run.link);
+        let held = run.remote.site.hold();
+        let cause = Cause {
+            tick: k + 1,
+            t: now,
+            culprit,
+            cause,
+            detail,
+            record: None,
+        };
+        let mut s = cause.into_stop(&run.labels, false, held);
+        s.elsewhere = Some(Site::Local);
+        stop = Some(s);
+        break;
+    }
+    SiteRun {
+        deadlines: meter.finish(),
+        stop,
+        peer_finished,
+    }
+}
