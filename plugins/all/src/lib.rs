@@ -19,6 +19,7 @@ pub fn link() {
     mmt_policies::link();
     mmt_omega6::link();
     mmt_franka::link();
+    mmt_zenoh::link();
 }
 
 /// A registry with every built-in kind.

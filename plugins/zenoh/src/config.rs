@@ -1,0 +1,180 @@
+//! The zenoh link's configuration, as written in an environment file.
+
+use mmt_framework::config::{check, ParamDoc, PluginConfig};
+use serde::{Deserialize, Serialize};
+
+/// How a site's Zenoh session joins the network.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Mode {
+    /// Peer to peer: the two sites connect directly (one listens, the other
+    /// connects).
+    Peer,
+    /// Through a Zenoh router at the `connect` endpoints.
+    Client,
+}
+
+/// One site's Zenoh endpoints.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Endpoints {
+    /// Peer or client.
+    #[serde(default = "peer")]
+    pub mode: Mode,
+    /// Endpoints to listen on, e.g. `tcp/0.0.0.0:7447`.
+    #[serde(default)]
+    pub listen: Vec<String>,
+    /// Endpoints to connect to, e.g. `tcp/192.168.1.20:7447`.
+    #[serde(default)]
+    pub connect: Vec<String>,
+}
+
+fn peer() -> Mode {
+    Mode::Peer
+}
+
+/// Config of the `zenoh` link.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ZenohLinkConfig {
+    /// Session name: the key prefix `mmt/<session>/…`, so that two rigs on
+    /// one network do not mix. Letters, digits, `-` and `_`.
+    pub session: String,
+    /// File holding the shared key (hexadecimal, ≥ 32 bytes; `mmt keygen`),
+    /// relative to the working directory. Never the environment file.
+    pub key_file: String,
+    /// The operator's machine (`--site local`).
+    pub local: Endpoints,
+    /// The robot's machine (`--site remote`).
+    pub remote: Endpoints,
+    /// Longest wait to reach or bind the endpoints, s.
+    #[serde(deserialize_with = "check::positive")]
+    pub connect_timeout_s: f64,
+    /// Added one-way delay in each direction, s.
+    #[serde(deserialize_with = "check::non_negative")]
+    pub one_way_s: f64,
+    /// Added uniform jitter in [0, jitter_s], s.
+    #[serde(deserialize_with = "check::non_negative")]
+    pub jitter_s: f64,
+    /// Probability that a message is dropped on purpose, [0, 1).
+    #[serde(deserialize_with = "check::probability")]
+    pub loss: f64,
+    /// A message whose one-way time exceeds the fastest seen by more than
+    /// this is dropped as late, s.
+    #[serde(deserialize_with = "check::positive")]
+    pub stale_after_s: f64,
+    /// The local site sends a heartbeat when it has sent nothing for this
+    /// long (the clutch held), s.
+    #[serde(deserialize_with = "check::positive")]
+    pub heartbeat_s: f64,
+}
+
+impl Default for ZenohLinkConfig {
+    fn default() -> Self {
+        ZenohLinkConfig {
+            session: "mmt".into(),
+            key_file: String::new(),
+            local: Endpoints {
+                mode: Mode::Peer,
+                listen: Vec::new(),
+                connect: vec!["tcp/127.0.0.1:7447".into()],
+            },
+            remote: Endpoints {
+                mode: Mode::Peer,
+                listen: vec!["tcp/127.0.0.1:7447".into()],
+                connect: Vec::new(),
+            },
+            connect_timeout_s: 5.0,
+            one_way_s: 0.0,
+            jitter_s: 0.0,
+            loss: 0.0,
+            stale_after_s: 0.25,
+            heartbeat_s: 0.01,
+        }
+    }
+}
+
+impl ZenohLinkConfig {
+    /// Checks what serde cannot: the session name and the key file.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.session.is_empty()
+            || !self
+                .session
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+        {
+            return Err(format!(
+                "session `{}`: use letters, digits, `-` and `_` only (it becomes the key prefix mmt/<session>/)",
+                self.session
+            ));
+        }
+        if self.key_file.is_empty() {
+            return Err("key_file is not set: the remote site accepts commands only from a local site holding the same key (write one with `mmt keygen FILE` and copy it to both machines)".into());
+        }
+        Ok(())
+    }
+}
+
+impl PluginConfig for ZenohLinkConfig {
+    const PARAMS: &'static [ParamDoc] = &[
+        ParamDoc {
+            name: "session",
+            unit: "-",
+            range: "[A-Za-z0-9_-]+",
+            doc: "key prefix mmt/<session>/ so that two rigs on one network do not mix",
+        },
+        ParamDoc {
+            name: "key_file",
+            unit: "-",
+            range: "path",
+            doc: "shared key file (hex, >= 32 bytes, `mmt keygen`); every frame carries its HMAC-SHA256",
+        },
+        ParamDoc {
+            name: "local",
+            unit: "-",
+            range: "(mode, listen, connect)",
+            doc: "the operator's Zenoh endpoints (mode Peer or Client)",
+        },
+        ParamDoc {
+            name: "remote",
+            unit: "-",
+            range: "(mode, listen, connect)",
+            doc: "the robot's Zenoh endpoints",
+        },
+        ParamDoc {
+            name: "connect_timeout_s",
+            unit: "s",
+            range: "(0, inf)",
+            doc: "longest wait to reach or bind the endpoints",
+        },
+        ParamDoc {
+            name: "one_way_s",
+            unit: "s",
+            range: "[0, inf)",
+            doc: "added one-way delay in each direction",
+        },
+        ParamDoc {
+            name: "jitter_s",
+            unit: "s",
+            range: "[0, inf)",
+            doc: "added uniform jitter in [0, jitter_s]",
+        },
+        ParamDoc {
+            name: "loss",
+            unit: "-",
+            range: "[0, 1)",
+            doc: "probability that a message is dropped on purpose",
+        },
+        ParamDoc {
+            name: "stale_after_s",
+            unit: "s",
+            range: "(0, inf)",
+            doc: "drop a message later than the fastest one-way time seen by more than this",
+        },
+        ParamDoc {
+            name: "heartbeat_s",
+            unit: "s",
+            range: "(0, inf)",
+            doc: "the local site's heartbeat period while it sends no command",
+        },
+    ];
+}

@@ -1,0 +1,141 @@
+//! The remote end: commands, heartbeats and the goodbye in, authenticated;
+//! reports out, each echoing the newest command for the round trip.
+
+use crate::config::ZenohLinkConfig;
+use crate::emulation::{Emulation, Lateness};
+use crate::local::refusal_notes;
+use crate::transport::{open_session, Inbox, Outbox};
+use crate::wire::{Codec, Echo, Payload};
+use mmt_framework::plugin::{CommandMsg, LinkStats, PeerStatus, ReportMsg};
+use std::sync::atomic::Ordering;
+
+/// The robot's end of the link.
+pub struct RemoteHalf {
+    outbox: Outbox,
+    inbox: Inbox,
+    codec: Codec,
+    report_key: String,
+    emulation: Emulation,
+    lateness: Lateness,
+    commands: LinkStats,
+    reports: LinkStats,
+    heard: Option<f64>,
+    finished: bool,
+    last_signal: u64,
+    /// Send time of the newest command (local clock) and when it arrived
+    /// here (remote clock).
+    echo: Option<(f64, f64)>,
+    // Dropped last: the outbox flushes, the subscriber undeclares, then the
+    // session closes.
+    _session: zenoh::Session,
+}
+
+impl RemoteHalf {
+    /// Opens the remote end of `config` with `key`.
+    pub fn open(config: &ZenohLinkConfig, key: &[u8], seed: u64) -> Result<Self, String> {
+        let session = open_session(&config.remote, config.connect_timeout_s)?;
+        let codec = Codec::new(key);
+        let prefix = format!("mmt/{}", config.session);
+        let report_key = format!("{prefix}/report");
+        Ok(RemoteHalf {
+            outbox: Outbox::new(&session, report_key.clone())?,
+            inbox: Inbox::new(&session, format!("{prefix}/command"), codec.clone())?,
+            _session: session,
+            codec,
+            report_key,
+            emulation: Emulation::new(config, seed ^ 0x0EA0_7E57),
+            lateness: Lateness::new(config.stale_after_s),
+            commands: LinkStats::default(),
+            reports: LinkStats::default(),
+            heard: None,
+            finished: false,
+            last_signal: 0,
+            echo: None,
+        })
+    }
+
+    /// The next authentic, timely command, if any; heartbeats and the
+    /// goodbye are taken on the way.
+    pub fn receive_command(&mut self, now: f64) -> Option<CommandMsg> {
+        while let Some(arrival) = self.inbox.pop() {
+            match arrival.payload {
+                Payload::Command(cmd) => {
+                    if self.lateness.late(cmd.sent, now) {
+                        self.commands.late += 1;
+                        continue;
+                    }
+                    self.heard = Some(now);
+                    self.echo = Some((cmd.sent, now));
+                    self.commands.delivered += 1;
+                    return Some(cmd);
+                }
+                Payload::Heartbeat(seq, sent) | Payload::Goodbye(seq, sent) => {
+                    // A replayed signal is old: its sequence number gives it away.
+                    if seq <= self.last_signal || self.lateness.late(sent, now) {
+                        continue;
+                    }
+                    self.last_signal = seq;
+                    self.heard = Some(now);
+                    if matches!(arrival.payload, Payload::Goodbye(..)) {
+                        self.finished = true;
+                    }
+                }
+                Payload::Report(..) => {}
+            }
+        }
+        None
+    }
+
+    /// Sends a report (subject to the emulated loss and delay).
+    pub fn send_report(&mut self, now: f64, msg: &ReportMsg) {
+        self.reports.sent += 1;
+        let echo = match self.echo {
+            Some((sent, at)) => Echo {
+                sent,
+                held: now - at,
+            },
+            None => Echo {
+                sent: f64::NAN,
+                held: 0.0,
+            },
+        };
+        match self.emulation.due() {
+            None => self.reports.lost += 1,
+            Some(due) => self
+                .outbox
+                .push(due, self.codec.report(&self.report_key, msg, echo)),
+        }
+    }
+
+    /// (commands, reports) counts.
+    pub fn stats(&self) -> (LinkStats, LinkStats) {
+        let mut commands = self.commands;
+        commands.rejected = self.inbox.refusals.rejected();
+        commands.overflowed += self.inbox.refusals.overflowed.load(Ordering::Relaxed);
+        let mut reports = self.reports;
+        reports.overflowed += self.outbox.overflowed;
+        (commands, reports)
+    }
+
+    /// What the remote end has heard from the local one.
+    pub fn peer(&self) -> PeerStatus {
+        PeerStatus {
+            heard: self.heard,
+            finished: self.finished,
+        }
+    }
+
+    /// Refusals and lateness.
+    pub fn notes(&self) -> Vec<String> {
+        let mut notes = Vec::new();
+        if self.lateness.fastest().is_finite() {
+            notes.push(format!(
+                "commands: fastest receive − send {:.3} ms (the clock offset plus the smallest delay); {} dropped as late",
+                self.lateness.fastest() * 1e3,
+                self.commands.late
+            ));
+        }
+        notes.extend(refusal_notes("commands", &self.inbox));
+        notes
+    }
+}
