@@ -52,6 +52,18 @@ enum Command {
         /// With --realtime: lock the process's memory (mlockall).
         #[arg(long)]
         lock_memory: bool,
+        /// Run one site only, in real time, the other site being another
+        /// process joined by the environment's link (e.g. `zenoh`): `local`
+        /// on the operator's machine, `remote` on the robot's.
+        #[arg(long, value_enum)]
+        site: Option<SiteArg>,
+    },
+    /// Write a new random key for the link between two machines (hex, mode
+    /// 0600) into FILE; copy it to both machines and name it in the link's
+    /// `key_file`.
+    Keygen {
+        /// The key file to create (it must not exist).
+        file: PathBuf,
     },
     /// Run several environments (systems) and write a side-by-side report.
     Compare {
@@ -131,6 +143,15 @@ enum Command {
     },
 }
 
+/// `--site`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum SiteArg {
+    /// The operator's site: haptic device, local model, switching policy.
+    Local,
+    /// The robot's site: robot, F/T sensor, estimators.
+    Remote,
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -191,16 +212,32 @@ fn main() -> ExitCode {
             realtime,
             sched_fifo,
             lock_memory,
+            site,
         } => commands::run::run(&commands::run::RunOptions {
             env,
             out,
             seed,
             max_seconds,
-            realtime: realtime.then_some(commands::run::RealTime {
+            realtime: (realtime || site.is_some()).then_some(commands::run::RealTime {
                 sched_fifo,
                 lock_memory,
             }),
+            site: site.map(|s| match s {
+                SiteArg::Local => commands::run::Site::Local,
+                SiteArg::Remote => commands::run::Site::Remote,
+            }),
         }),
+        Command::Keygen { file } => mmt_framework::link_key::write_new_key(&file)
+            .map(|()| {
+                println!(
+                    "wrote a new link key to {}; copy it to the other machine",
+                    file.display()
+                )
+            })
+            .map_err(|e| commands::Failure {
+                message: format!("error: {e}"),
+                code: 2,
+            }),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

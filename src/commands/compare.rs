@@ -2,7 +2,7 @@
 //! parallel, one thread each) and writes a side-by-side report, with each
 //! run's own folder inside.
 
-use super::run::{execute, io, name_of, spinner, write_folder};
+use super::run::{execute, io, name_of, spinner, write_folder, Drivers};
 use super::Failure;
 use mmt_framework::report::RunReport;
 use std::fmt::Write;
@@ -98,8 +98,17 @@ pub fn run(o: &CompareOptions) -> Result<(), Failure> {
             .map(|(env, name)| {
                 let bar = bar.clone();
                 let dir = out.join(name);
-                scope
-                    .spawn(move || execute(env, o.seed, o.max_seconds, Some(dir), None, None, &bar))
+                scope.spawn(move || {
+                    execute(
+                        env,
+                        o.seed,
+                        o.max_seconds,
+                        Some(dir),
+                        None,
+                        Drivers::Rig,
+                        &bar,
+                    )
+                })
             })
             .collect();
         handles

@@ -5,6 +5,7 @@ pub mod compare;
 pub mod export;
 pub mod new_plugin;
 pub mod plugins;
+pub mod remote_site;
 pub mod replay;
 pub mod run;
 pub mod sweep;

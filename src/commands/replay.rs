@@ -38,7 +38,7 @@ pub fn run(o: &ReplayOptions) -> Result<(), Failure> {
         f64::INFINITY,
         Some(out),
         None,
-        Some(ticks),
+        super::run::Drivers::Replay(ticks),
         &bar,
     )?;
     bar.finish_and_clear();

@@ -6,7 +6,7 @@ use super::{builtin_registry, Failure};
 use crate::log::McapLog;
 use indicatif::{ProgressBar, ProgressStyle};
 use mmt_framework::report::{report, to_markdown, RunReport};
-use mmt_framework::runtime::{build, true_submodel, SafeStop, TickRecord};
+use mmt_framework::runtime::{build, build_site, true_submodel, SafeStop, TickRecord};
 use std::path::{Path, PathBuf};
 
 /// Records in flight between the run and the log writer.
@@ -20,10 +20,14 @@ pub struct RunOptions {
     pub max_seconds: f64,
     /// Pace in real time with these options (None: as fast as possible).
     pub realtime: Option<RealTime>,
+    /// Run one site only, the other being another process (`--site`).
+    pub site: Option<Site>,
 }
 
+pub use mmt_framework::plugin::Site;
+
 /// `--realtime` options.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub struct RealTime {
     pub sched_fifo: Option<i32>,
     pub lock_memory: bool,
@@ -64,6 +68,16 @@ pub(crate) struct Finished {
     pub stop: Option<Box<SafeStop>>,
 }
 
+/// Where a run's driver signals come from.
+pub(crate) enum Drivers {
+    /// The environment's rig, both sites in this process.
+    Rig,
+    /// The rig's haptic device only: the remote site is another process.
+    LocalSite,
+    /// A recording, open loop.
+    Replay(Vec<mmt_framework::runtime::RecordedTick>),
+}
+
 /// What the run hands the log writer.
 enum LogItem {
     Tick(TickRecord),
@@ -79,7 +93,7 @@ pub(crate) fn execute(
     max_seconds: f64,
     out: Option<PathBuf>,
     realtime: Option<RealTime>,
-    replay: Option<Vec<mmt_framework::runtime::RecordedTick>>,
+    drivers: Drivers,
     bar: &ProgressBar,
 ) -> Result<Finished, Failure> {
     let mut registry = builtin_registry()?;
@@ -87,9 +101,12 @@ pub(crate) fn execute(
     if let Some(seed) = seed {
         env.run.seed = seed;
     }
-    let built = match replay {
-        None => build(&env, &registry),
-        Some(ticks) => {
+    let replaying = matches!(drivers, Drivers::Replay(_));
+    let local_only = matches!(drivers, Drivers::LocalSite);
+    let built = match drivers {
+        Drivers::LocalSite => build_site(&env, &registry, Site::Local),
+        Drivers::Rig => build(&env, &registry),
+        Drivers::Replay(ticks) => {
             // Open loop: the system sees the recorded signals; what it
             // renders and commands goes nowhere.
             let (haptic, robot) = mmt_framework::runtime::replay_drivers(ticks);
@@ -109,6 +126,13 @@ pub(crate) fn execute(
         message: format!("error: {e}"),
         code: 2,
     })?;
+    // A network runs on the wall clock: virtual time would outrun it.
+    let realtime = match realtime {
+        None if local_only || (!replaying && lockstep.link_needs_wall_clock()) => {
+            Some(RealTime::default())
+        }
+        r => r,
+    };
     let name = name_of(env_path);
     let dir =
         out.unwrap_or_else(|| PathBuf::from("runs").join(format!("{name}-seed{}", env.run.seed)));
@@ -135,6 +159,7 @@ pub(crate) fn execute(
     let started = std::time::Instant::now();
     let mut stop = None;
     let mut deadlines = Vec::new();
+    let mut link = None;
     if let Some(rt) = realtime {
         // The tick must not wait for the writer: a full queue drops the
         // record and counts it (DESIGN §9).
@@ -151,17 +176,26 @@ pub(crate) fn execute(
                 dropped += 1;
             }
         };
-        let (mut ds, safe) =
+        let (mut ds, safe) = if local_only {
+            let run = mmt_framework::runtime::run_local_site(&mut lockstep, &options, &mut sink);
+            link = Some(lockstep.link_summary("local"));
+            (vec![run.deadlines], run.stop)
+        } else {
             match mmt_framework::runtime::run_threaded(lockstep, &options, &mut sink) {
-                Ok(run) => (run.deadlines, run.stop),
+                Ok(run) => {
+                    link = Some(run.link);
+                    (run.deadlines, run.stop)
+                }
                 Err(back) => {
                     let (mut lockstep, why) = *back;
                     let (mut d, safe) =
                         mmt_framework::runtime::run_realtime(&mut lockstep, &options, &mut sink);
                     d.notes.push(why);
+                    link = Some(lockstep.link_summary("both"));
                     (vec![d], safe)
                 }
-            };
+            }
+        };
         if let Some(safe) = safe {
             if let Some(r) = safe.record {
                 let _ = queue.send(LogItem::Tick(r));
@@ -209,6 +243,7 @@ pub(crate) fn execute(
     let wall = started.elapsed().as_secs_f64();
     let mut rep = report(&name, &ids, |z, obj| true_submodel(&env, z, obj), &records);
     rep.deadlines = deadlines;
+    rep.link = link;
     let truth = records
         .iter()
         .map(|r| r.truth.and_then(|g| true_submodel(&env, g.zone, g.object)))
@@ -265,6 +300,9 @@ pub(crate) fn spinner() -> ProgressBar {
 }
 
 pub fn run(o: &RunOptions) -> Result<(), Failure> {
+    if o.site == Some(Site::Remote) {
+        return super::remote_site::run(o);
+    }
     let bar = spinner();
     let finished = execute(
         &o.env,
@@ -272,7 +310,11 @@ pub fn run(o: &RunOptions) -> Result<(), Failure> {
         o.max_seconds,
         o.out.clone(),
         o.realtime,
-        None,
+        if o.site == Some(Site::Local) {
+            Drivers::LocalSite
+        } else {
+            Drivers::Rig
+        },
         &bar,
     )?;
     bar.finish_and_clear();
