@@ -13,6 +13,7 @@
 use super::ends::{record, Cause};
 use super::realtime::{pacing, privileges, wait_until, DeadlineMeter};
 use super::safe_stop::{Culprit, StopCause};
+use super::threaded::owned_panic;
 use super::{Deadlines, Lockstep, RealTimeOptions, SafeStop, TickRecord};
 use crate::plugin::{
     DeviceLimits, Fault, GroundTruth, HapticDriver, Link, MasterState, RobotCommand, RobotDriver,
@@ -65,13 +66,6 @@ pub struct SiteRun {
     pub stop: Option<Box<SafeStop>>,
     /// The remote site heard the local site finish (remote runs only).
     pub peer_finished: bool,
-}
-
-/// A panic of the site, else of the link, with the message copied (fault
-/// path only).
-fn owned_panic(site: Option<(Culprit, &str)>, link: &dyn Link) -> Option<(Culprit, String)> {
-    site.or_else(|| link.contained_panic().map(|m| (Culprit::Link, m)))
-        .map(|(c, m)| (c, m.to_string()))
 }
 
 /// A link's stop explained with what the link counted (refused frames say

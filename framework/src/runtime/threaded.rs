@@ -45,7 +45,7 @@ impl Shared {
 
 /// A site's panic, else its link end's, with the message copied (only on
 /// the fault path: no panic, no allocation).
-fn owned_panic(
+pub(crate) fn owned_panic(
     site: Option<(Culprit, &str)>,
     link: &dyn crate::plugin::Link,
 ) -> Option<(Culprit, String)> {

@@ -9,7 +9,7 @@
 use hdrhistogram::Histogram;
 use mmt_framework::plugin::{CommandMsg, Link, LinkEnds, ReportMsg, RobotState, MAX_REPORTS};
 use mmt_framework::signals::Vec3;
-use mmt_zenoh::{Endpoints, Mode, ZenohLink, ZenohLinkConfig};
+use mmt_zenoh::{ZenohLink, ZenohLinkConfig};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
@@ -26,21 +26,7 @@ fn main() {
         .local_addr()
         .unwrap()
         .port();
-    let config = ZenohLinkConfig {
-        session: "bench".into(),
-        key_file: key.display().to_string(),
-        local: Endpoints {
-            mode: Mode::Peer,
-            listen: Vec::new(),
-            connect: vec![format!("tcp/127.0.0.1:{port}")],
-        },
-        remote: Endpoints {
-            mode: Mode::Peer,
-            listen: vec![format!("tcp/127.0.0.1:{port}")],
-            connect: Vec::new(),
-        },
-        ..Default::default()
-    };
+    let config = ZenohLinkConfig::loopback("bench", &key.display().to_string(), port);
     let mut link = ZenohLink::open(&config, LinkEnds::Both, 1).unwrap();
     let (mut local, mut remote) = link.split().unwrap();
     let start = Instant::now();

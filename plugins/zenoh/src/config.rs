@@ -94,6 +94,28 @@ impl Default for ZenohLinkConfig {
 }
 
 impl ZenohLinkConfig {
+    /// Both sites on this machine: the remote end listens on `port` of the
+    /// loopback interface and the local end connects to it; session
+    /// `session`, key in `key_file`, everything else the default.
+    pub fn loopback(session: &str, key_file: &str, port: u16) -> Self {
+        let endpoint = vec![format!("tcp/127.0.0.1:{port}")];
+        ZenohLinkConfig {
+            session: session.into(),
+            key_file: key_file.into(),
+            local: Endpoints {
+                mode: Mode::Peer,
+                listen: Vec::new(),
+                connect: endpoint.clone(),
+            },
+            remote: Endpoints {
+                mode: Mode::Peer,
+                listen: endpoint,
+                connect: Vec::new(),
+            },
+            ..Default::default()
+        }
+    }
+
     /// Checks what serde cannot: the session name and the key file.
     pub fn validate(&self) -> Result<(), String> {
         if self.session.is_empty()

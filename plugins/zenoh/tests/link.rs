@@ -5,7 +5,7 @@
 
 use mmt_framework::plugin::{CommandMsg, Link, LinkEnds, ReportMsg, RobotState, MAX_REPORTS};
 use mmt_framework::signals::Vec3;
-use mmt_zenoh::{Endpoints, Mode, ZenohLink, ZenohLinkConfig};
+use mmt_zenoh::{ZenohLink, ZenohLinkConfig};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
@@ -19,21 +19,11 @@ fn key_file(name: &str) -> PathBuf {
 }
 
 fn config(name: &str, port: u16) -> ZenohLinkConfig {
-    ZenohLinkConfig {
-        session: format!("link-test-{port}"),
-        key_file: key_file(name).display().to_string(),
-        local: Endpoints {
-            mode: Mode::Peer,
-            listen: Vec::new(),
-            connect: vec![format!("tcp/127.0.0.1:{port}")],
-        },
-        remote: Endpoints {
-            mode: Mode::Peer,
-            listen: vec![format!("tcp/127.0.0.1:{port}")],
-            connect: Vec::new(),
-        },
-        ..Default::default()
-    }
+    ZenohLinkConfig::loopback(
+        &format!("link-test-{port}"),
+        &key_file(name).display().to_string(),
+        port,
+    )
 }
 
 fn free_port() -> u16 {

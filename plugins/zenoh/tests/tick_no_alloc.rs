@@ -5,7 +5,7 @@
 
 use mmt_framework::plugin::{CommandMsg, Link, LinkEnds, ReportMsg, RobotState, MAX_REPORTS};
 use mmt_framework::signals::Vec3;
-use mmt_zenoh::{Endpoints, Mode, ZenohLink, ZenohLinkConfig};
+use mmt_zenoh::{ZenohLink, ZenohLinkConfig};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::time::{Duration, Instant};
@@ -69,21 +69,9 @@ fn a_tick_of_either_end_does_not_allocate() {
         .unwrap()
         .port();
     let config = ZenohLinkConfig {
-        session: format!("alloc-{port}"),
-        key_file: key.display().to_string(),
-        local: Endpoints {
-            mode: Mode::Peer,
-            listen: Vec::new(),
-            connect: vec![format!("tcp/127.0.0.1:{port}")],
-        },
-        remote: Endpoints {
-            mode: Mode::Peer,
-            listen: vec![format!("tcp/127.0.0.1:{port}")],
-            connect: Vec::new(),
-        },
         jitter_s: 0.002,
         loss: 0.01,
-        ..Default::default()
+        ..ZenohLinkConfig::loopback(&format!("alloc-{port}"), &key.display().to_string(), port)
     };
     let mut link = ZenohLink::open(&config, LinkEnds::Both, 1).unwrap();
     let (mut local, mut remote) = link.split().unwrap();
