@@ -467,3 +467,38 @@ fn sites_with_different_keys_stop_in_their_safe_states_within_their_timeouts() {
     );
     assert!(rerr.contains("robot holding at"), "{rerr}");
 }
+
+#[test]
+fn the_robot_holds_when_the_operators_process_dies() {
+    let dir = tmp("two-sites-killed");
+    let key = dir.join("link.key");
+    keygen(&key);
+    let run = "run: (watchdog_s: 0.2),";
+    let env = environment(&dir, "killed", "proactive", true, free_port(), &key, run);
+    let remote = site(&env, "remote", &dir.join("remote"));
+    std::thread::sleep(Duration::from_millis(300));
+    let mut local = site(&env, "local", &dir.join("local"));
+    std::thread::sleep(Duration::from_secs(3));
+    // No goodbye: the operator's machine is gone at once.
+    local.kill().unwrap();
+    let killed = Instant::now();
+    let _ = local.wait();
+    let remote = finish(remote, Duration::from_secs(20));
+    let waited = killed.elapsed();
+    let err = String::from_utf8_lossy(&remote.stderr);
+    assert_eq!(remote.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("watchdog") && err.contains("run.watchdog_s = 0.2 s"),
+        "{err}"
+    );
+    assert!(err.contains("robot holding at"), "{err}");
+    // The watchdog's 0.2 s, plus writing the summary.
+    println!("remote process exited {waited:?} after the local one was killed: {err}");
+    assert!(waited < Duration::from_secs(3), "{waited:?}");
+    let rem = json(&dir.join("remote/remote.json"));
+    assert_eq!(rem["local_finished"], false);
+    assert!(rem["stop"]
+        .as_str()
+        .unwrap()
+        .contains("nothing authentic from the local site"));
+}
