@@ -61,7 +61,7 @@ fn environment(
         key_file: {:?},
         local: (connect: ["tcp/127.0.0.1:{port}"]),
         remote: (listen: ["tcp/127.0.0.1:{port}"]),
-        connect_timeout_s: 1.0,
+        connect_timeout_s: 5.0,
     )),
 )"#,
         includes.join(", "),
@@ -152,8 +152,9 @@ fn the_protocol_over_two_processes_identifies_the_same_zones_as_in_one() {
     let key = dir.join("link.key");
     keygen(&key);
     let env = environment(&dir, "proactive", "proactive", false, free_port(), &key, "");
-    let remote = site(&env, "remote", &dir.join("remote"));
+    // Either may start first: the local end retries within connect_timeout_s.
     let local = site(&env, "local", &dir.join("local"));
+    let remote = site(&env, "remote", &dir.join("remote"));
     // The in-process reference, lockstep in virtual time, meanwhile.
     let reference = Command::new(env!("CARGO_BIN_EXE_mmt"))
         .current_dir(ROOT)
@@ -383,6 +384,12 @@ fn no_peer_is_a_clear_error_within_the_connect_timeout() {
     let key = dir.join("link.key");
     keygen(&key);
     let env = environment(&dir, "alone", "proactive", true, free_port(), &key, "");
+    let text = std::fs::read_to_string(&env).unwrap();
+    std::fs::write(
+        &env,
+        text.replace("connect_timeout_s: 5.0", "connect_timeout_s: 1.0"),
+    )
+    .unwrap();
     let started = Instant::now();
     let o = finish(
         site(&env, "local", &dir.join("local")),

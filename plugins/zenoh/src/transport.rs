@@ -22,8 +22,9 @@ fn json_list(items: &[String]) -> String {
     format!("[{}]", quoted.join(","))
 }
 
-/// Opens a Zenoh session on `endpoints`; an endpoint it cannot reach or
-/// bind within `timeout_s` is an error that names it.
+/// Opens a Zenoh session on `endpoints`, retrying a connection every 50 to
+/// 250 ms; an endpoint it cannot reach or bind within `timeout_s` is an
+/// error that names it.
 pub fn open_session(endpoints: &Endpoints, timeout_s: f64) -> Result<zenoh::Session, String> {
     let mut config = zenoh::Config::default();
     let ms = ((timeout_s * 1000.0).round() as i64).max(1).to_string();
@@ -39,6 +40,12 @@ pub fn open_session(endpoints: &Endpoints, timeout_s: f64) -> Result<zenoh::Sess
         ("connect/endpoints", json_list(&endpoints.connect)),
         ("connect/timeout_ms", ms),
         ("connect/exit_on_failure", "true".into()),
+        // Retry often within the timeout, so that whichever site starts
+        // first waits for the other (Zenoh's default first retry is 1 s).
+        (
+            "connect/retry",
+            "{period_init_ms: 50, period_max_ms: 250, period_increase_factor: 1.5}".into(),
+        ),
     ];
     for (key, value) in settings {
         config

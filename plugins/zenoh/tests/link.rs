@@ -172,3 +172,27 @@ fn settings_that_cannot_work_are_refused_with_the_reason() {
     let e = ZenohLink::open(&c, LinkEnds::Local, 1).err().unwrap();
     assert!(e.contains("zenoh"), "{e}");
 }
+
+#[test]
+fn the_local_end_waits_for_a_remote_end_that_starts_later() {
+    let mut c = config("late", free_port());
+    c.connect_timeout_s = 10.0;
+    let started = Instant::now();
+    let remote_config = c.clone();
+    // The remote end stays open until the local one has connected.
+    let (release, released) = std::sync::mpsc::channel::<()>();
+    let remote = std::thread::spawn(move || {
+        std::thread::sleep(Duration::from_millis(1500));
+        let link = ZenohLink::open(&remote_config, LinkEnds::Remote, 1)?;
+        let _ = released.recv_timeout(Duration::from_secs(20));
+        drop(link);
+        Ok::<(), String>(())
+    });
+    let local = ZenohLink::open(&c, LinkEnds::Local, 1);
+    let waited = started.elapsed();
+    assert!(local.is_ok(), "{:?}", local.err());
+    assert!(waited >= Duration::from_millis(1400), "{waited:?}");
+    assert!(waited < Duration::from_secs(5), "{waited:?}");
+    drop(release);
+    remote.join().unwrap().unwrap();
+}
