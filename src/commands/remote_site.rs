@@ -35,21 +35,8 @@ fn to_markdown(s: &RemoteSummary) -> String {
         (None, false) => "the time limit passed",
     };
     let _ = writeln!(md, "{} ticks; ended because {end}.", s.ticks);
-    let report = mmt_framework::report::RunReport {
-        environment: s.environment.clone(),
-        duration: s.ticks as f64 / s.deadlines.rate_hz,
-        ticks: s.ticks as usize,
-        zones: Vec::new(),
-        correct_fraction: 0.0,
-        max_device_force: 0.0,
-        deadlines: vec![s.deadlines.clone()],
-        link: Some(s.link.clone()),
-    };
-    let full = mmt_framework::report::to_markdown(&report);
-    // The sections after the zone table: deadlines and link.
-    if let Some(i) = full.find("\n## Deadlines") {
-        md.push_str(&full[i..]);
-    }
+    mmt_framework::report::deadlines_markdown(&mut md, &s.deadlines);
+    mmt_framework::report::link_markdown(&mut md, &s.link);
     if let Some(stop) = &s.stop {
         let _ = writeln!(md, "\n## Safe stop\n\n{stop}");
     }

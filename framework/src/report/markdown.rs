@@ -97,8 +97,8 @@ pub fn to_markdown(r: &RunReport) -> String {
     s
 }
 
-/// The link's counts and figures.
-pub(crate) fn link(s: &mut String, l: &super::LinkSummary) {
+/// The link's counts and figures, as a report section.
+pub fn link(s: &mut String, l: &super::LinkSummary) {
     let _ = writeln!(s, "\n## Link ({} ends in this process)\n", l.ends);
     let _ = writeln!(
         s,
@@ -122,8 +122,8 @@ pub(crate) fn link(s: &mut String, l: &super::LinkSummary) {
     }
 }
 
-/// The real-time executor's figures.
-fn deadlines(s: &mut String, d: &crate::runtime::Deadlines) {
+/// The real-time executor's figures for one thread, as a report section.
+pub fn deadlines(s: &mut String, d: &crate::runtime::Deadlines) {
     let _ = writeln!(
         s,
         "\n## Deadlines, {} (real time at {} Hz)\n",

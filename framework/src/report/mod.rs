@@ -269,7 +269,7 @@ pub fn report(
     }
 }
 
-pub use markdown::to_markdown;
+pub use markdown::{deadlines as deadlines_markdown, link as link_markdown, to_markdown};
 
 #[cfg(test)]
 mod tests;

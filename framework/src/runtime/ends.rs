@@ -49,9 +49,41 @@ impl Default for Watchdog {
     }
 }
 
+impl Watchdog {
+    /// True if, with the last message at `last` (None before the first),
+    /// the link is silent at `now`.
+    fn silent(&self, last: Option<f64>, now: f64) -> bool {
+        match last {
+            Some(at) => now - at > self.silence_s,
+            None => now > self.startup_s,
+        }
+    }
+
+    /// Why it tripped at `t`, the last `what` having come at `last`.
+    fn explain(&self, last: Option<f64>, t: f64, what: &str) -> String {
+        match last {
+            Some(at) => format!(
+                "last {what} {:.3} s before, run.watchdog_s = {} s",
+                t - at,
+                self.silence_s
+            ),
+            None => format!(
+                "none arrived within run.startup_timeout_s = {} s",
+                self.startup_s
+            ),
+        }
+    }
+}
+
 /// The fault a silent link is reported as.
 pub const LINK_SILENT: Fault = Fault {
     what: "watchdog: the link went silent (no report from the remote site)",
+};
+
+/// The fault the remote site's watchdog reports, when it runs in its own
+/// process.
+pub const LOCAL_SILENT: Fault = Fault {
+    what: "watchdog: the link went silent (nothing authentic from the local site)",
 };
 
 /// The local site and its bookkeeping of the link.
@@ -111,11 +143,7 @@ impl LocalEnd {
                 nd += 1;
             }
         }
-        let silent = match self.last_report_at {
-            Some(at) => now - at > self.watchdog.silence_s,
-            None => now > self.watchdog.startup_s,
-        };
-        if silent {
+        if self.watchdog.silent(self.last_report_at, now) {
             return Err((Culprit::Link, LINK_SILENT));
         }
         let local = self
@@ -162,17 +190,7 @@ impl LocalEnd {
 
     /// Why the watchdog tripped at `t`.
     pub fn silence(&self, t: f64) -> String {
-        match self.last_report_at {
-            Some(at) => format!(
-                "last report {:.3} s before, run.watchdog_s = {} s",
-                t - at,
-                self.watchdog.silence_s
-            ),
-            None => format!(
-                "none arrived within run.startup_timeout_s = {} s",
-                self.watchdog.startup_s
-            ),
-        }
+        self.watchdog.explain(self.last_report_at, t, "report")
     }
 
     /// Details of a fault of this end.
@@ -191,6 +209,10 @@ pub(crate) struct RemoteEnd {
     last_command: u64,
     report_seq: u64,
     pub stale: u64,
+    /// The watchdog on what the remote end hears from the local site
+    /// ([`Link::peer`]); only a remote site in its own process has one.
+    pub watchdog: Option<Watchdog>,
+    heard: Option<f64>,
 }
 
 impl RemoteEnd {
@@ -200,12 +222,20 @@ impl RemoteEnd {
             last_command: 0,
             report_seq: 0,
             stale: 0,
+            watchdog: None,
+            heard: None,
         }
     }
 
     /// One remote tick at `now`: the newest command that arrived, the
     /// site's tick, the report out.
     pub fn step(&mut self, link: &mut dyn Link, now: f64) -> Result<RemoteTick, (Culprit, Fault)> {
+        if let Some(w) = &self.watchdog {
+            self.heard = link.peer().heard;
+            if w.silent(self.heard, now) {
+                return Err((Culprit::Link, LOCAL_SILENT));
+            }
+        }
         let mut target = None;
         while let Some(cmd) = link.receive_command(now) {
             if cmd.seq <= self.last_command {
@@ -230,10 +260,13 @@ impl RemoteEnd {
         Ok(remote)
     }
 
-    /// Details of a fault of this end.
-    pub fn detail(&self, culprit: Culprit, cause: &StopCause) -> Option<String> {
-        match (cause, culprit) {
-            (StopCause::Fault(_), Culprit::Robot) => self.site.robot_fault_detail(),
+    /// Details of a fault of this end at `t`.
+    pub fn detail(&self, culprit: Culprit, cause: &StopCause, t: f64) -> Option<String> {
+        match (cause, culprit, &self.watchdog) {
+            (StopCause::Fault(_), Culprit::Robot, _) => self.site.robot_fault_detail(),
+            (StopCause::Fault(w), Culprit::Link, Some(watchdog)) if *w == LOCAL_SILENT.what => {
+                Some(watchdog.explain(self.heard, t, "message heard"))
+            }
             _ => None,
         }
     }
@@ -291,5 +324,19 @@ impl Cause {
             elsewhere: None,
             record: self.record,
         })
+    }
+
+    /// The stop of a one-site run, whose `elsewhere` site's safe action is
+    /// the other process's.
+    pub fn into_site_stop(
+        self,
+        labels: &Labels,
+        master_zeroed: bool,
+        robot_held: Option<crate::signals::Vec3>,
+        elsewhere: crate::plugin::Site,
+    ) -> Box<SafeStop> {
+        let mut stop = self.into_stop(labels, master_zeroed, robot_held);
+        stop.elsewhere = Some(elsewhere);
+        stop
     }
 }

@@ -121,7 +121,7 @@ impl Lockstep {
         let detail = self
             .local
             .detail(culprit, &cause, t)
-            .or_else(|| self.remote.detail(culprit, &cause));
+            .or_else(|| self.remote.detail(culprit, &cause, t));
         let master_zeroed = self.local.site.zero_master();
         let robot_held = self.remote.site.hold();
         let stop = Cause {

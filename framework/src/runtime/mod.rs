@@ -30,10 +30,10 @@ mod threaded;
 pub use build::{
     build, build_given, build_site, build_with, free_submodel, true_submodel, BuildError,
 };
-pub use ends::{Watchdog, LINK_SILENT};
+pub use ends::{Watchdog, LINK_SILENT, LOCAL_SILENT};
 pub use executor::Lockstep;
 pub use local::LocalSite;
-pub use one_site::{run_local_site, run_remote_site, Elsewhere, SiteRun, LOCAL_SILENT};
+pub use one_site::{run_local_site, run_remote_site, Elsewhere, SiteRun};
 pub use realtime::{run_realtime, Deadlines, RealTimeOptions, LATENESS_EDGES_S};
 pub use record::{TickRecord, MAX_ESTIMATES};
 pub use remote::RemoteSite;

@@ -16,8 +16,8 @@ use super::safe_stop::{Culprit, StopCause};
 use super::threaded::owned_panic;
 use super::{Deadlines, Lockstep, RealTimeOptions, SafeStop, TickRecord};
 use crate::plugin::{
-    DeviceLimits, Fault, GroundTruth, HapticDriver, Link, MasterState, RobotCommand, RobotDriver,
-    RobotState, Site,
+    DeviceLimits, Fault, HapticDriver, Link, MasterState, RobotCommand, RobotDriver, RobotState,
+    Site,
 };
 use crate::signals::Wrench;
 use std::time::Instant;
@@ -48,15 +48,7 @@ impl RobotDriver for Elsewhere {
     fn exchange(&mut self, _command: &RobotCommand) -> Result<RobotState, Fault> {
         Err(ELSEWHERE)
     }
-    fn ground_truth(&self) -> Option<GroundTruth> {
-        None
-    }
 }
-
-/// The fault the remote site's watchdog reports.
-pub const LOCAL_SILENT: Fault = Fault {
-    what: "watchdog: the link went silent (nothing authentic from the local site)",
-};
 
 /// What a one-site run produced.
 pub struct SiteRun {
@@ -135,9 +127,7 @@ pub fn run_local_site(
                 .zip(run.local.latest_remote())
                 .map(|(l, r)| record(now, &l, r)),
         };
-        let mut s = cause.into_stop(&run.labels, master_zeroed, None);
-        s.elsewhere = Some(Site::Remote);
-        stop = Some(s);
+        stop = Some(cause.into_site_stop(&run.labels, master_zeroed, None, Site::Remote));
         break;
     }
     SiteRun {
@@ -157,7 +147,7 @@ pub fn run_remote_site(run: &mut Lockstep, options: &RealTimeOptions) -> SiteRun
     notes.push(pacing(robot_paces, options.rate_hz));
     let max_ticks = (options.max_seconds * options.rate_hz).round() as u64;
     let mut meter = DeadlineMeter::new("remote", options.rate_hz, max_ticks, notes);
-    let watchdog = run.local.watchdog;
+    run.remote.watchdog = Some(run.local.watchdog);
     let start = Instant::now();
     let mut stop = None;
     let mut peer_finished = false;
@@ -177,15 +167,7 @@ pub fn run_remote_site(run: &mut Lockstep, options: &RealTimeOptions) -> SiteRun
         }
         let began = Instant::now();
         let now = (began - start).as_secs_f64();
-        let silent = match peer.heard {
-            Some(at) => now - at > watchdog.silence_s,
-            None => now > watchdog.startup_s,
-        };
-        let outcome = if silent {
-            Err((Culprit::Link, LOCAL_SILENT))
-        } else {
-            run.remote.step(run.link.as_mut(), now)
-        };
+        let outcome = run.remote.step(run.link.as_mut(), now);
         meter.record(slot, began, Instant::now());
         let panic = owned_panic(run.remote.site.contained_panic(), run.link.as_ref());
         let (culprit, cause) = match (panic, outcome) {
@@ -193,21 +175,7 @@ pub fn run_remote_site(run: &mut Lockstep, options: &RealTimeOptions) -> SiteRun
             (Some((c, m)), _) => (c, StopCause::Panicked(m)),
             (None, Err((c, f))) => (c, StopCause::Fault(f.what)),
         };
-        let detail = if silent {
-            Some(match peer.heard {
-                Some(at) => format!(
-                    "last heard {:.3} s before, run.watchdog_s = {} s",
-                    now - at,
-                    watchdog.silence_s
-                ),
-                None => format!(
-                    "nothing arrived within run.startup_timeout_s = {} s",
-                    watchdog.startup_s
-                ),
-            })
-        } else {
-            run.remote.detail(culprit, &cause)
-        };
+        let detail = run.remote.detail(culprit, &cause, now);
         let detail = with_link_notes(detail, culprit, &*run.link);
         let held = run.remote.site.hold();
         let cause = Cause {
@@ -218,9 +186,7 @@ pub fn run_remote_site(run: &mut Lockstep, options: &RealTimeOptions) -> SiteRun
             detail,
             record: None,
         };
-        let mut s = cause.into_stop(&run.labels, false, held);
-        s.elsewhere = Some(Site::Local);
-        stop = Some(s);
+        stop = Some(cause.into_site_stop(&run.labels, false, held, Site::Local));
         break;
     }
     SiteRun {

@@ -131,7 +131,7 @@ pub fn run_threaded(
                     (Some((c, m)), _) => (c, StopCause::Panicked(m)),
                     (None, Err((c, f))) => (c, StopCause::Fault(f.what)),
                 };
-                let detail = remote.detail(culprit, &cause);
+                let detail = remote.detail(culprit, &cause, now);
                 let held = remote.site.hold();
                 shared.stop(Cause {
                     tick: k + 1,

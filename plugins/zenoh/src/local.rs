@@ -96,8 +96,8 @@ impl LocalHalf {
             self.last_sent = Some(now);
             self.signal(now, Kind::Heartbeat, false);
         }
-        while let Some(arrival) = self.inbox.pop() {
-            let Payload::Report(msg, echo) = arrival.payload else {
+        while let Some(payload) = self.inbox.pop() {
+            let Payload::Report(msg, echo) = payload else {
                 continue;
             };
             if self.lateness.late(msg.sent, now) {

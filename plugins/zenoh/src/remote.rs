@@ -57,8 +57,8 @@ impl RemoteHalf {
     /// The next authentic, timely command, if any; heartbeats and the
     /// goodbye are taken on the way.
     pub fn receive_command(&mut self, now: f64) -> Option<CommandMsg> {
-        while let Some(arrival) = self.inbox.pop() {
-            match arrival.payload {
+        while let Some(payload) = self.inbox.pop() {
+            match payload {
                 Payload::Command(cmd) => {
                     if self.lateness.late(cmd.sent, now) {
                         self.commands.late += 1;
@@ -76,7 +76,7 @@ impl RemoteHalf {
                     }
                     self.last_signal = seq;
                     self.heard = Some(now);
-                    if matches!(arrival.payload, Payload::Goodbye(..)) {
+                    if matches!(payload, Payload::Goodbye(..)) {
                         self.finished = true;
                     }
                 }

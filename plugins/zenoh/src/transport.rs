@@ -205,15 +205,9 @@ impl Refusals {
     }
 }
 
-/// A decoded frame and the instant it arrived.
-pub struct Arrival {
-    /// What it carried.
-    pub payload: Payload,
-}
-
 /// The tick's side of the inbox; the subscriber lives as long as it does.
 pub struct Inbox {
-    queue: Arc<ArrayQueue<Arrival>>,
+    queue: Arc<ArrayQueue<Payload>>,
     /// What the callback refused.
     pub refusals: Arc<Refusals>,
     _subscriber: zenoh::pubsub::Subscriber<()>,
@@ -223,7 +217,7 @@ impl Inbox {
     /// An inbox for what arrives on `key_expr` in `session`, checked with
     /// `codec`.
     pub fn new(session: &zenoh::Session, key_expr: String, codec: Codec) -> Result<Self, String> {
-        let queue = Arc::new(ArrayQueue::<Arrival>::new(QUEUE));
+        let queue = Arc::new(ArrayQueue::<Payload>::new(QUEUE));
         let refusals = Arc::new(Refusals::default());
         let (q, r, k) = (queue.clone(), refusals.clone(), key_expr.clone());
         let subscriber = session
@@ -232,7 +226,7 @@ impl Inbox {
                 let bytes = sample.payload().to_bytes();
                 match codec.open(&k, &bytes) {
                     Ok(payload) => {
-                        if q.push(Arrival { payload }).is_err() {
+                        if q.push(payload).is_err() {
                             r.overflowed.fetch_add(1, Ordering::Relaxed);
                         }
                     }
@@ -249,7 +243,7 @@ impl Inbox {
     }
 
     /// The next frame that arrived, if any (no allocation, no lock).
-    pub fn pop(&self) -> Option<Arrival> {
+    pub fn pop(&self) -> Option<Payload> {
         self.queue.pop()
     }
 }
