@@ -468,8 +468,10 @@ fn sites_with_different_keys_stop_in_their_safe_states_within_their_timeouts() {
     );
     assert!(lerr.contains("zero force on the master"), "{lerr}");
     assert_eq!(remote.status.code(), Some(1), "{rerr}");
+    // The local site never starts without an authentic report, so the
+    // remote site hears nothing at all.
     assert!(
-        rerr.contains("commands refused") && rerr.contains("not authentic"),
+        rerr.contains("none arrived within run.startup_timeout_s = 2 s"),
         "{rerr}"
     );
     assert!(rerr.contains("robot holding at"), "{rerr}");

@@ -39,6 +39,10 @@ pub struct PeerStatus {
     pub heard: Option<f64>,
     /// The peer said it finished its run normally.
     pub finished: bool,
+    /// Something authentic from the peer has arrived, perhaps not yet
+    /// taken by the site: the link is up. A local site in its own process
+    /// starts ticking only then (a link between processes must report it).
+    pub reachable: bool,
 }
 
 /// Counts of what a link did with the messages it was given.

@@ -10,7 +10,7 @@
 //! local site, commands or heartbeats ([`Link::peer`]), since a held clutch
 //! sends no command. Either watchdog puts its own site in its safe state.
 
-use super::ends::{record, Cause};
+use super::ends::{record, Cause, LINK_SILENT};
 use super::realtime::{pacing, privileges, wait_until, DeadlineMeter};
 use super::safe_stop::{Culprit, StopCause};
 use super::threaded::owned_panic;
@@ -20,7 +20,7 @@ use crate::plugin::{
     Site,
 };
 use crate::signals::Wrench;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// The driver of the site another process runs: never exchanged with (the
 /// one-site loops run only their own site), and a fault if it were.
@@ -77,7 +77,8 @@ fn with_link_notes(detail: Option<String>, culprit: Culprit, link: &dyn Link) ->
 }
 
 /// Runs the local site of a run built with [`super::build_site`] in real
-/// time until its scenario ends, `max_seconds` pass, or it stops in its
+/// time, from when the link reports the remote site reachable (a stop in
+/// the safe state if that takes longer than `run.startup_timeout_s`) until its scenario ends, `max_seconds` pass, or it stops in its
 /// safe state (zero force on the master). Each tick's record, paired with
 /// the newest report from the remote site, goes to `sink`.
 pub fn run_local_site(
@@ -89,6 +90,30 @@ pub fn run_local_site(
     notes.push(pacing(false, options.rate_hz));
     let max_ticks = (options.max_seconds * options.rate_hz).round() as u64;
     let mut meter = DeadlineMeter::new("local", options.rate_hz, max_ticks, notes);
+    // Start when the remote site is heard, as an operator would: no tick
+    // and no force before the robot reports.
+    let waiting = Instant::now();
+    while !run.link.peer().reachable {
+        let t = waiting.elapsed().as_secs_f64();
+        if t > run.local.watchdog.startup_s {
+            let detail = with_link_notes(Some(run.local.silence(t)), Culprit::Link, &*run.link);
+            let master_zeroed = run.local.site.zero_master();
+            let cause = Cause {
+                tick: 0,
+                t,
+                culprit: Culprit::Link,
+                cause: StopCause::Fault(LINK_SILENT.what),
+                detail,
+                record: None,
+            };
+            return SiteRun {
+                deadlines: meter.finish(),
+                stop: Some(cause.into_site_stop(&run.labels, master_zeroed, None, Site::Remote)),
+                peer_finished: false,
+            };
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
     let start = Instant::now();
     let mut stop = None;
     loop {

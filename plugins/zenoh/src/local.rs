@@ -137,6 +137,7 @@ impl LocalHalf {
         PeerStatus {
             heard: self.heard,
             finished: false,
+            reachable: self.inbox.arrived(),
         }
     }
 

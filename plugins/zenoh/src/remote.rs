@@ -122,6 +122,7 @@ impl RemoteHalf {
         PeerStatus {
             heard: self.heard,
             finished: self.finished,
+            reachable: self.inbox.arrived(),
         }
     }
 

@@ -208,6 +208,8 @@ impl Refusals {
 /// The tick's side of the inbox; the subscriber lives as long as it does.
 pub struct Inbox {
     queue: Arc<ArrayQueue<Payload>>,
+    /// An authentic frame has arrived.
+    arrived: Arc<AtomicBool>,
     /// What the callback refused.
     pub refusals: Arc<Refusals>,
     _subscriber: zenoh::pubsub::Subscriber<()>,
@@ -219,13 +221,20 @@ impl Inbox {
     pub fn new(session: &zenoh::Session, key_expr: String, codec: Codec) -> Result<Self, String> {
         let queue = Arc::new(ArrayQueue::<Payload>::new(QUEUE));
         let refusals = Arc::new(Refusals::default());
-        let (q, r, k) = (queue.clone(), refusals.clone(), key_expr.clone());
+        let arrived = Arc::new(AtomicBool::new(false));
+        let (q, r, k, a) = (
+            queue.clone(),
+            refusals.clone(),
+            key_expr.clone(),
+            arrived.clone(),
+        );
         let subscriber = session
             .declare_subscriber(key_expr.clone())
             .callback(move |sample| {
                 let bytes = sample.payload().to_bytes();
                 match codec.open(&k, &bytes) {
                     Ok(payload) => {
+                        a.store(true, Ordering::Release);
                         if q.push(payload).is_err() {
                             r.overflowed.fetch_add(1, Ordering::Relaxed);
                         }
@@ -237,9 +246,15 @@ impl Inbox {
             .map_err(|e| format!("zenoh could not declare the subscriber on `{key_expr}`: {e}"))?;
         Ok(Inbox {
             queue,
+            arrived,
             refusals,
             _subscriber: subscriber,
         })
+    }
+
+    /// True once an authentic frame has arrived.
+    pub fn arrived(&self) -> bool {
+        self.arrived.load(Ordering::Acquire)
     }
 
     /// The next frame that arrived, if any (no allocation, no lock).
