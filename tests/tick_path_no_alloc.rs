@@ -160,9 +160,14 @@ impl mmt_framework::plugin::RobotDriver for DriverBoundary {
 #[test]
 fn whole_ticks_of_both_thesis_systems_do_not_allocate_after_warm_up() {
     let mut registry = mmt_all::registry().unwrap();
-    for name in ["proactive.ron", "reactive.ron"] {
+    // The thesis systems render directly; the improved one through the proxy.
+    for name in [
+        "thesis/proactive.ron",
+        "thesis/reactive.ron",
+        "improved/proactive.ron",
+    ] {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("environments/thesis")
+            .join("environments")
             .join(name);
         let env = mmt_framework::config::load(&path, &mut registry).unwrap();
         let mut run = mmt_framework::runtime::build_with(&env, &registry, &mut |h| h, &mut |r| {

@@ -6,7 +6,7 @@
 //! placed on ([`geometry`]), the plugin traits of every family ([`plugin`]), the
 //! registry that compiled-in and shared-object plugins register with
 //! ([`registry`]), environment files and their diagnostics ([`config`]), signal
-//! conditioning ([`estimation`]) and the evaluation metrics of §6.4
+//! conditioning ([`estimation`]), the local model's rendering ([`rendering`]) and the evaluation metrics of §6.4
 //! ([`metrics`]).
 //!
 //! Section numbers (§) refer to the thesis *Design of a MMT system for an
@@ -22,6 +22,7 @@ pub mod link_key;
 pub mod metrics;
 pub mod plugin;
 pub mod registry;
+pub mod rendering;
 pub mod report;
 pub mod runtime;
 pub mod signals;

@@ -103,12 +103,84 @@ pub fn nrmse(measured: &[f64], rendered: &[f64]) -> Option<f64> {
     (range > 0.0).then(|| sq.sqrt() / (measured.len() as f64).sqrt() / range)
 }
 
+/// The NRMSE a perfect model would score against `measured`: the sensor's
+/// noise (with quantisation) over the signal's range. The noise is estimated
+/// from the signal itself, `σ ≈ RMS(Δx) / √2` over consecutive samples, which
+/// white noise dominates at 1 kHz; so the floor needs no sensor model and
+/// holds on hardware. `None` where [`nrmse`] is `None`.
+pub fn noise_floor(measured: &[f64]) -> Option<f64> {
+    if measured.len() < 2 {
+        return None;
+    }
+    let (lo, hi) = measured
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+            (l.min(*v), h.max(*v))
+        });
+    let range = hi - lo;
+    let sq: f64 = measured.windows(2).map(|w| (w[1] - w[0]).powi(2)).sum();
+    let sigma = (sq / (measured.len() - 1) as f64 / 2.0).sqrt();
+    (range > 0.0).then(|| sigma / range)
+}
+
+/// Rate of a vector signal sampled every `dt` s: the largest one-sample
+/// change (N for a force) and the RMS of the rate (N/s), or `None` for
+/// fewer than two samples.
+pub fn rate(samples: &[crate::signals::Vec3], dt: f64) -> Option<(f64, f64)> {
+    if samples.len() < 2 {
+        return None;
+    }
+    let (mut max, mut sq) = (0.0f64, 0.0);
+    for w in samples.windows(2) {
+        let d = (w[1] - w[0]).norm();
+        max = max.max(d);
+        sq += (d / dt).powi(2);
+    }
+    Some((max, (sq / (samples.len() - 1) as f64).sqrt()))
+}
+
 /// The JND threshold for force in the arm: 10 % (§6.4.2).
 pub const JND_THRESHOLD: f64 = 0.10;
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn noise_floor_of_white_noise_over_a_ramp_is_sigma_over_range() {
+        // A slow 10 N ramp plus uniform white noise in ±0.1 N (σ = 0.1/√3),
+        // from a fixed linear congruential generator.
+        let mut state: u64 = 12345;
+        let x: Vec<f64> = (0..20_000)
+            .map(|i| {
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                let u = (state >> 11) as f64 / (1u64 << 53) as f64;
+                i as f64 * 5e-4 + 0.2 * (u - 0.5)
+            })
+            .collect();
+        let floor = noise_floor(&x).unwrap();
+        let expected = 0.1 / 3f64.sqrt() / 10.0;
+        assert!(
+            (floor - expected).abs() < 0.03 * expected,
+            "{floor} vs {expected}"
+        );
+        assert_eq!(noise_floor(&[1.0, 1.0, 1.0]), None);
+    }
+
+    #[test]
+    fn rate_finds_the_largest_step_and_the_rms() {
+        use crate::signals::Vec3;
+        let s = [
+            Vec3::zeros(),
+            Vec3::new(0.0, 0.3, 0.4),
+            Vec3::new(0.0, 0.3, 0.4),
+        ];
+        let (max, rms) = rate(&s, 1e-3).unwrap();
+        assert!((max - 0.5).abs() < 1e-12);
+        assert!((rms - (500.0f64 * 500.0 / 2.0).sqrt()).abs() < 1e-9);
+    }
 
     #[test]
     fn ree_of_a_constant_error_is_one() {

@@ -2,7 +2,7 @@
 //! parallel, one thread each) and writes a side-by-side report, with each
 //! run's own folder inside.
 
-use super::run::{execute, io, name_of, spinner, write_folder, Drivers};
+use super::run::{execute, io, spinner, write_folder, Drivers};
 use super::Failure;
 use mmt_framework::report::RunReport;
 use std::fmt::Write;
@@ -84,7 +84,7 @@ pub fn run(o: &CompareOptions) -> Result<(), Failure> {
             code: 2,
         });
     }
-    let names: Vec<String> = o.envs.iter().map(|e| name_of(e)).collect();
+    let names: Vec<String> = super::run::distinct_names(&o.envs);
     let out = o
         .out
         .clone()
@@ -128,7 +128,15 @@ pub fn run(o: &CompareOptions) -> Result<(), Failure> {
     for r in results {
         runs.push(r?);
     }
-    let reports: Vec<RunReport> = runs.iter().map(|r| r.report.clone()).collect();
+    // Named apart where two files share a stem (thesis/ and improved/).
+    let reports: Vec<RunReport> = runs
+        .iter()
+        .zip(&names)
+        .map(|(r, name)| RunReport {
+            environment: name.clone(),
+            ..r.report.clone()
+        })
+        .collect();
     for r in &runs {
         write_folder(r)?;
     }

@@ -54,6 +54,28 @@ pub(crate) fn name_of(env: &Path) -> String {
         .map_or_else(|| "run".into(), |s| s.to_string_lossy().into_owned())
 }
 
+/// Names of environments shown side by side: their file stems, each
+/// prefixed with its folder's name where two stems are the same
+/// (`thesis-proactive` and `improved-proactive`).
+pub(crate) fn distinct_names(envs: &[PathBuf]) -> Vec<String> {
+    let stems: Vec<String> = envs.iter().map(|e| name_of(e)).collect();
+    stems
+        .iter()
+        .zip(envs)
+        .map(|(stem, env)| {
+            let twice = stems.iter().filter(|s| *s == stem).count() > 1;
+            let folder = env
+                .parent()
+                .and_then(|p| p.file_name())
+                .map(|f| f.to_string_lossy().into_owned());
+            match (twice, folder) {
+                (true, Some(folder)) => format!("{folder}-{stem}"),
+                _ => stem.clone(),
+            }
+        })
+        .collect()
+}
+
 /// A finished run.
 pub(crate) struct Finished {
     pub report: RunReport,

@@ -249,7 +249,7 @@ pub fn run(o: &SweepOptions) -> Result<(), Failure> {
         })
         .collect::<Result<_, _>>()?;
     bar.finish_and_clear();
-    let systems: Vec<String> = o.envs.iter().map(|e| name_of(e)).collect();
+    let systems: Vec<String> = super::run::distinct_names(&o.envs);
     let rows = rows(&runs, &systems, &o.delays_ms);
     let out = o
         .out

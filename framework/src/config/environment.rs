@@ -41,6 +41,8 @@ pub struct System {
     pub detectors: Vec<PluginEntry>,
     /// The switching policy.
     pub policy: Option<PluginEntry>,
+    /// How the local model renders the selection (DESIGN §10).
+    pub rendering: crate::rendering::Rendering,
 }
 
 /// A submodel of the system.
@@ -241,6 +243,8 @@ pub(crate) struct SystemDoc {
     #[serde(default)]
     pub detectors: Vec<EntryDoc>,
     pub policy: Option<EntryDoc>,
+    #[serde(default)]
+    pub rendering: crate::rendering::Rendering,
 }
 
 #[derive(Deserialize)]

@@ -376,6 +376,7 @@ impl Loader {
                 gating: system.gating,
                 detectors,
                 policy,
+                rendering: system.rendering,
             },
             rig,
             link,

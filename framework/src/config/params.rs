@@ -27,6 +27,19 @@ pub struct ParamDoc {
 pub trait PluginConfig: Serialize + DeserializeOwned + Default + 'static {
     /// One entry per field, in declaration order.
     const PARAMS: &'static [ParamDoc];
+    /// For a robot driver under Cartesian impedance control: the
+    /// translational impedance this config sets, which the local proxy
+    /// copies (`rendering: (model: Proxy(coupling: FromRobot))`, DESIGN §10).
+    /// Every other plugin keeps the default, `None`.
+    fn impedance(&self) -> Option<crate::rendering::Coupling> {
+        None
+    }
+}
+
+/// The impedance a plugin's resolved `params` declare
+/// ([`PluginConfig::impedance`]); `None` also when they do not parse.
+pub fn impedance<C: PluginConfig>(raw: &str) -> Option<crate::rendering::Coupling> {
+    parse::<C>(Some(raw)).ok()?.impedance()
 }
 
 /// Parses a plugin's `params` (None: all defaults).

@@ -1,6 +1,7 @@
 //! The submodel family: one dynamic regime of the remote environment (§4).
 
 use crate::geometry::Placement;
+use crate::rendering::{ProxyLoad, ProxyStep};
 use crate::signals::{MasterMotion, RemoteSample, Wrench};
 
 /// Largest number of parameters a submodel may have (θ's length).
@@ -59,6 +60,25 @@ pub trait Submodel: Send {
     /// it may keep state between calls (a stick anchor, a filter), since the
     /// local and the remote site each have their own instance. Must not allocate.
     fn render(&mut self, motion: &MasterMotion, placement: &Placement, theta: &[f64]) -> Wrench;
+    /// What the environment does to the grasped object under parameters
+    /// `theta`, for the local proxy (`rendering: (model: Proxy)`, DESIGN §10;
+    /// [`crate::rendering`]): the object's mass and the force of the
+    /// placement's geometry on it (contact, friction, drag), built from
+    /// [`crate::rendering::contact`]. The runtime couples the proxy to the
+    /// virtual position through the remote impedance, applies the weight,
+    /// renders what the remote F/T would measure and bounds its rate, so a
+    /// submodel writes none of that. Called once per tick on the local site
+    /// while the submodel is selected; must not allocate. `None`, the
+    /// default, renders this submodel with [`Self::render`] instead.
+    fn environment(
+        &mut self,
+        step: &ProxyStep,
+        placement: &Placement,
+        theta: &[f64],
+    ) -> Option<ProxyLoad> {
+        let _ = (step, placement, theta);
+        None
+    }
     /// The message of a panic the framework caught in this plugin, once one
     /// happened. Plugins do not implement this: the containment wrapper every
     /// factory puts around a plugin does ([`crate::registry::containment`]).

@@ -28,6 +28,7 @@ use crate::plugin::{
     ReportMsg, RobotCommand, RobotDriver, RobotState, Selection, Site, Submodel, SwitchingPolicy,
     MAX_PARAMETERS,
 };
+use crate::rendering::{ProxyLoad, ProxyStep};
 use crate::signals::{MasterMotion, RemoteSample, Wrench};
 use std::cell::OnceCell;
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -136,6 +137,18 @@ impl Submodel for ContainedSubmodel {
     fn render(&mut self, motion: &MasterMotion, placement: &Placement, theta: &[f64]) -> Wrench {
         let inner = &mut self.inner;
         guarded(&self.panic, || inner.render(motion, placement, theta)).unwrap_or(Wrench::ZERO)
+    }
+    fn environment(
+        &mut self,
+        step: &ProxyStep,
+        placement: &Placement,
+        theta: &[f64],
+    ) -> Option<ProxyLoad> {
+        let inner = &mut self.inner;
+        // After a panic: free space with the last mass unknown, so the proxy
+        // renders only the gripper's inertia until the safe stop.
+        guarded(&self.panic, || inner.environment(step, placement, theta))
+            .unwrap_or(Some(ProxyLoad::free(0.0)))
     }
     fn contained_panic(&self) -> Option<&str> {
         self.panic.get().map(String::as_str)

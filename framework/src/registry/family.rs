@@ -52,6 +52,9 @@ pub struct Factory<F: Family> {
     pub resolve: fn(Option<&str>) -> Result<String, FragmentError>,
     /// Builds the plugin from resolved params.
     pub build: BuildFn<F>,
+    /// The translational impedance resolved params declare, for a robot
+    /// driver ([`crate::config::PluginConfig::impedance`]).
+    pub impedance: fn(&str) -> Option<crate::rendering::Coupling>,
 }
 
 /// A factory's constructor: resolved params and the family's args to a boxed plugin.
@@ -217,6 +220,8 @@ macro_rules! register_plugin {
                 defaults: $crate::config::params::default_values::<
                     <$ty as $crate::registry::Configure<$crate::registry::$family>>::Config>,
                 resolve: $crate::config::params::resolve::<
+                    <$ty as $crate::registry::Configure<$crate::registry::$family>>::Config>,
+                impedance: $crate::config::params::impedance::<
                     <$ty as $crate::registry::Configure<$crate::registry::$family>>::Config>,
                 // Built and contained by code instantiated here, in the
                 // plugin's crate: for a shared object its panics are caught by

@@ -100,6 +100,18 @@ impl Registry {
         (entry.factory.build)(params, args)
     }
 
+    /// The translational impedance a `kind` with resolved `params` declares
+    /// ([`crate::config::PluginConfig::impedance`]), read from the config
+    /// alone: the driver is not built, so a process that runs only the
+    /// local site can still copy the remote robot's impedance.
+    pub fn impedance<F: Family>(
+        &self,
+        kind: &str,
+        params: &str,
+    ) -> Option<crate::rendering::Coupling> {
+        (self.get::<F>(kind)?.factory.impedance)(params)
+    }
+
     /// Shared objects loaded so far.
     pub fn libraries(&self) -> &[std::path::PathBuf] {
         &self.libraries

@@ -88,6 +88,29 @@ pub fn to_markdown(r: &RunReport) -> String {
             opt(z.friction_error, 1.0, 3)
         );
     }
+    let _ = writeln!(
+        s,
+        "\n## Rendering smoothness and noise floor\n\nThe NRMSE a perfect model would score given the sensor's noise over each zone's measured range, the largest one-tick change of the device force, and the RMS rate of the device force next to the measured one.\n"
+    );
+    let _ = writeln!(
+        s,
+        "| zone | noise floor x/y/z (%) | largest device step (N) | device rate RMS (N/s) | measured rate RMS (N/s) |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|");
+    for z in &r.zones {
+        let _ = writeln!(
+            s,
+            "| {}{} | {}/{}/{} | {:.3} | {:.1} | {:.1} |",
+            z.zone,
+            if z.revisit { " (again)" } else { "" },
+            opt(z.noise_floor[0], 100.0, 1),
+            opt(z.noise_floor[1], 100.0, 1),
+            opt(z.noise_floor[2], 100.0, 1),
+            z.max_device_step,
+            z.device_rate_rms,
+            z.measured_rate_rms
+        );
+    }
     for d in &r.deadlines {
         deadlines(&mut s, d);
     }

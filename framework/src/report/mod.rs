@@ -57,6 +57,15 @@ pub struct Zone {
     pub correct_fraction: f64,
     /// NRMSE of rendered against measured force per axis (x, y, z), fractions.
     pub nrmse: [Option<f64>; 3],
+    /// The NRMSE a perfect model would score per axis given the sensor's
+    /// noise over the zone's measured range ([`crate::metrics::noise_floor`]).
+    pub noise_floor: [Option<f64>; 3],
+    /// Largest one-tick change of the device force in the zone, N.
+    pub max_device_step: f64,
+    /// RMS of the device force's rate in the zone, N/s.
+    pub device_rate_rms: f64,
+    /// RMS of the measured (F/T) force's rate in the zone, N/s.
+    pub measured_rate_rms: f64,
     /// Mass last rendered for the zone's submodel in the zone minus the true mass, kg.
     pub mass_error: Option<f64>,
     /// μ last rendered for the zone's submodel in the zone minus the true kinetic μ.
@@ -227,6 +236,18 @@ pub fn report(
             let f: Vec<f64> = engaged.iter().map(|r| r.rendered.force[i]).collect();
             nrmse(&m, &f)
         };
+        let floor = |i: usize| {
+            let m: Vec<f64> = engaged.iter().map(|r| r.measured.force[i]).collect();
+            crate::metrics::noise_floor(&m)
+        };
+        let device: Vec<_> = ticks.iter().map(|r| r.device.force).collect();
+        let measured: Vec<_> = ticks.iter().map(|r| r.measured.force).collect();
+        // From the tick before the zone, so that a step at entry counts.
+        let device_from = &records[a.saturating_sub(1)..=b];
+        let device_steps: Vec<_> = device_from.iter().map(|r| r.device.force).collect();
+        let (max_device_step, _) = crate::metrics::rate(&device_steps, dt).unwrap_or((0.0, 0.0));
+        let (_, device_rate_rms) = crate::metrics::rate(&device, dt).unwrap_or((0.0, 0.0));
+        let (_, measured_rate_rms) = crate::metrics::rate(&measured, dt).unwrap_or((0.0, 0.0));
         let truth = records[b].truth.expect("zone ticks have truth");
         // The parameters last rendered for this zone's submodel while in it.
         let rendered = ticks
@@ -244,6 +265,10 @@ pub fn report(
             convergence_from_detection,
             correct_fraction: good as f64 / ticks.len() as f64,
             nrmse: [axis(0), axis(1), axis(2)],
+            noise_floor: [floor(0), floor(1), floor(2)],
+            max_device_step,
+            device_rate_rms,
+            measured_rate_rms,
             mass_error: rendered.map(|s| s.theta[0] - truth.mass),
             friction_error: rendered
                 .filter(|_| zone != TrueZone::Free)

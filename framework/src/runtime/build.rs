@@ -1,7 +1,7 @@
 //! Building both sites from a resolved environment through the registry.
 
 use super::one_site::Elsewhere;
-use super::{Labels, LocalSite, Lockstep, RemoteSite};
+use super::{Labels, LocalRendering, LocalSite, Lockstep, RemoteSite};
 use crate::config::{Environment, Gating};
 use crate::plugin::{
     DetectorArgs, EstimatorArgs, HapticDriver, LinkArgs, LinkEnds, MapObject, PolicyArgs,
@@ -168,6 +168,48 @@ pub fn build_site(
     }
 }
 
+/// The local site's rendering for `env`: the proxy's coupling resolved from
+/// the robot driver's config (never built here, so a local-only process can
+/// resolve it too) or as given.
+pub fn local_rendering(
+    env: &Environment,
+    registry: &Registry,
+) -> Result<LocalRendering, BuildError> {
+    use crate::rendering::{CouplingSource, RenderModel};
+    let r = &env.system.rendering;
+    let proxy = match r.model {
+        RenderModel::Direct => None,
+        RenderModel::Proxy {
+            coupling: CouplingSource::Given(c),
+        } => Some(c),
+        RenderModel::Proxy {
+            coupling: CouplingSource::FromRobot,
+        } => {
+            let robot = env.rig.as_ref().map(|rig| &rig.robot);
+            let found = robot.and_then(|r| registry.impedance::<RobotFamily>(&r.kind, &r.params));
+            Some(found.ok_or_else(|| {
+                let which = robot.map_or_else(
+                    || "the environment has no rig section".to_string(),
+                    |r| {
+                        format!(
+                            "{} declares no impedance",
+                            label::<RobotFamily>(registry, None, &r.kind)
+                        )
+                    },
+                );
+                BuildError(format!(
+                    "system.rendering: the proxy copies the robot driver's impedance (coupling: FromRobot), but {which}; give it as `model: Proxy(coupling: Given((stiffness: 400.0, damping: 40.0)))`, or render directly with `model: Direct`"
+                ))
+            })?)
+        }
+    };
+    Ok(LocalRendering {
+        proxy,
+        gripper_mass: env.world.grasped.gripper_mass,
+        max_force_rate: r.max_force_rate,
+    })
+}
+
 fn build_parts(
     env: &Environment,
     registry: &Registry,
@@ -304,6 +346,7 @@ fn build_parts(
         rate,
         env.run.acceleration_cutoff_hz,
         start,
+        local_rendering(env, registry)?,
     );
     let remote = RemoteSite::new(
         robot,

@@ -8,8 +8,31 @@ use crate::plugin::{
     Detection, Detector, DetectorInput, DeviceLimits, EstimateReport, Fault, HapticDriver,
     MapObject, MasterState, PolicyInput, Selection, Submodel, SwitchingPolicy,
 };
+use crate::rendering::{Coupling, ForceRateLimiter, Proxy, ProxyLoad};
 use crate::signals::{device_force_from_interaction, MasterMotion, Vec3, Wrench};
 use crate::teleop::TeleopMap;
+
+/// How the local site renders, resolved at build time from
+/// `system.rendering` (DESIGN §10, [`crate::rendering`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LocalRendering {
+    /// The proxy's coupling (the remote impedance), or `None` to render
+    /// directly (the thesis).
+    pub proxy: Option<Coupling>,
+    /// Gripper mass the proxy moves with the object, kg.
+    pub gripper_mass: f64,
+    /// Bound of the device force's rate, N/s (`None`: unbounded).
+    pub max_force_rate: Option<f64>,
+}
+
+impl LocalRendering {
+    /// The thesis's rendering: direct, unbounded.
+    pub const DIRECT: LocalRendering = LocalRendering {
+        proxy: None,
+        gripper_mass: 0.0,
+        max_force_rate: None,
+    };
+}
 
 /// Most estimate reports one local tick hands the policy.
 const MAX_INCOMING: usize = 64;
@@ -48,6 +71,8 @@ pub struct LocalSite {
     selection: Option<Selection>,
     device: Wrench,
     scaling: f64,
+    proxy: Option<Proxy>,
+    limiter: ForceRateLimiter,
 }
 
 impl LocalSite {
@@ -63,7 +88,9 @@ impl LocalSite {
         rate_hz: f64,
         acceleration_cutoff_hz: f64,
         start: Vec3,
+        rendering: LocalRendering,
     ) -> Self {
+        let dt = 1.0 / rate_hz;
         LocalSite {
             limits: haptic.limits(),
             haptic,
@@ -72,10 +99,14 @@ impl LocalSite {
             policy,
             map,
             teleop: TeleopMap::new(scaling, Vec3::zeros(), start),
-            acceleration: AccelerationEstimator::new(acceleration_cutoff_hz, 1.0 / rate_hz),
+            acceleration: AccelerationEstimator::new(acceleration_cutoff_hz, dt),
             selection: None,
             device: Wrench::ZERO,
             scaling,
+            proxy: rendering
+                .proxy
+                .map(|c| Proxy::new(start, c, rendering.gripper_mass, dt)),
+            limiter: ForceRateLimiter::new(rendering.max_force_rate, dt),
         }
     }
 
@@ -111,7 +142,59 @@ impl LocalSite {
     /// then on. False if the driver could not take it (it is the one that failed).
     pub fn zero_master(&mut self) -> bool {
         self.device = Wrench::ZERO;
+        self.limiter.reset();
         self.haptic.exchange(&Wrench::ZERO).is_ok()
+    }
+
+    /// The interaction wrench the local model renders this tick for the
+    /// virtual `motion`: zero while the clutch is held (§6.1) or before any
+    /// selection. With a proxy, the proxy is integrated every tick (clutched
+    /// too, as the remote object keeps hanging from its held target), so
+    /// that the force on release is the one the remote F/T then measures.
+    fn render(&mut self, motion: &MasterMotion, clutch: bool) -> Wrench {
+        let selected = self.selection.and_then(|sel| {
+            let model = self.models.get_mut(sel.submodel as usize)?;
+            Some((sel, model))
+        });
+        let rendered = match (self.proxy.as_mut(), selected) {
+            (Some(proxy), selected) => {
+                let step = proxy.step(motion.position);
+                let load = match selected {
+                    Some((sel, model)) => {
+                        let n = model.parameters().len();
+                        let theta = &sel.theta[..n];
+                        match model.environment(&step, &sel.placement, theta) {
+                            Some(load) => load,
+                            // A submodel without a proxy model renders
+                            // directly; the proxy follows the hand meanwhile.
+                            None => {
+                                proxy.advance(&step, ProxyLoad::free(0.0));
+                                if clutch {
+                                    return Wrench::ZERO;
+                                }
+                                return model.render(motion, &sel.placement, theta);
+                            }
+                        }
+                    }
+                    None => ProxyLoad::free(0.0),
+                };
+                let force = proxy.advance(&step, load);
+                Wrench {
+                    force,
+                    torque: Vec3::zeros(),
+                }
+            }
+            (None, Some((sel, model))) if !clutch => {
+                let n = model.parameters().len();
+                model.render(motion, &sel.placement, &sel.theta[..n])
+            }
+            (None, _) => Wrench::ZERO,
+        };
+        if clutch || self.selection.is_none() {
+            Wrench::ZERO
+        } else {
+            rendered
+        }
     }
 
     /// One tick with the remote reports (estimates, detections) that arrived.
@@ -156,28 +239,18 @@ impl LocalSite {
         if let Some(s) = decided {
             self.selection = Some(s);
         }
-        // No force is rendered while the clutch is held (§6.1).
-        let rendered = match (&self.selection, master.clutch) {
-            (Some(sel), false) => {
-                let motion = MasterMotion {
-                    position,
-                    velocity,
-                    acceleration,
-                    ..Default::default()
-                };
-                match self.models.get_mut(sel.submodel as usize) {
-                    Some(model) => model.render(
-                        &motion,
-                        &sel.placement,
-                        &sel.theta[..model.parameters().len()],
-                    ),
-                    None => Wrench::ZERO,
-                }
-            }
-            _ => Wrench::ZERO,
+        let motion = MasterMotion {
+            position,
+            velocity,
+            acceleration,
+            ..Default::default()
         };
-        // A non-finite rendering never reaches the hand; the clamp also bounds it.
-        self.device = self.limits.clamp(&device_force_from_interaction(rendered));
+        let rendered = self.render(&motion, master.clutch);
+        // A non-finite rendering never reaches the hand; the clamp bounds it,
+        // and the limiter moves toward it at the declared rate (inside the
+        // device's force ball, since both ends are).
+        let requested = self.limits.clamp(&device_force_from_interaction(rendered));
+        self.device = self.limiter.limit(&requested);
         Ok(LocalTick {
             master,
             command,

@@ -166,6 +166,14 @@ impl PluginConfig for FrankaConfig {
             doc: "longest wait for the next robot state in a tick (a fault past it)",
         },
     ];
+    /// The translational impedance the control thread applies, D = 2 ζ √K
+    /// (as `law.rs` builds it): the local proxy's coupling.
+    fn impedance(&self) -> Option<mmt_framework::rendering::Coupling> {
+        Some(mmt_framework::rendering::Coupling {
+            stiffness: self.stiffness,
+            damping: 2.0 * self.damping_ratio * self.stiffness.sqrt(),
+        })
+    }
 }
 
 /// Checks that something listens on the control box's port, within `timeout`.

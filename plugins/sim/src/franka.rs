@@ -90,6 +90,13 @@ impl PluginConfig for SimFrankaConfig {
             doc: "F/T model: noise_std (N), resolution (N), bias, drift_rate (rad/s)",
         },
     ];
+    /// The impedance law's K and D: the local proxy's coupling.
+    fn impedance(&self) -> Option<mmt_framework::rendering::Coupling> {
+        Some(mmt_framework::rendering::Coupling {
+            stiffness: self.stiffness,
+            damping: self.damping,
+        })
+    }
 }
 
 /// The simulated slave with its sensor.

@@ -8,6 +8,8 @@ use mmt_framework::config::{check, ParamDoc, PluginConfig};
 use mmt_framework::geometry::{Geometry, Placement};
 use mmt_framework::plugin::{ParameterSpec, Regression, Submodel, SubmodelArgs};
 use mmt_framework::registry::{Configure, SubmodelFamily};
+use mmt_framework::rendering::contact::{self, Friction};
+use mmt_framework::rendering::{ProxyLoad, ProxyStep};
 use mmt_framework::signals::{
     sign_with_deadband, MasterMotion, RemoteSample, Vec3, Wrench, GRAVITY,
 };
@@ -138,6 +140,22 @@ impl Submodel for CavityFriction {
             force,
             torque: Vec3::zeros(),
         }
+    }
+
+    /// The pocket's walls and floor hold the object, with friction μ times
+    /// the load of every wall and the floor in contact.
+    fn environment(
+        &mut self,
+        step: &ProxyStep,
+        placement: &Placement,
+        theta: &[f64],
+    ) -> Option<ProxyLoad> {
+        let (m, mu) = (theta[0], theta[1]);
+        let force = match placement.geometry {
+            Geometry::Cavity(c) => contact::cavity(step, m, &c, Friction::coulomb(mu)),
+            _ => Vec3::zeros(),
+        };
+        Some(ProxyLoad { mass: m, force })
     }
 }
 

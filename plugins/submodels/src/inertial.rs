@@ -6,6 +6,7 @@ use mmt_framework::config::{check, ParamDoc, PluginConfig};
 use mmt_framework::geometry::Placement;
 use mmt_framework::plugin::{ParameterSpec, Regression, Submodel, SubmodelArgs};
 use mmt_framework::registry::{Configure, SubmodelFamily};
+use mmt_framework::rendering::{ProxyLoad, ProxyStep};
 use mmt_framework::signals::{MasterMotion, RemoteSample, Vec3, Wrench, GRAVITY};
 use serde::{Deserialize, Serialize};
 
@@ -77,6 +78,10 @@ impl Submodel for Inertial {
             force: (motion.acceleration - GRAVITY) * m,
             torque: Vec3::zeros(),
         }
+    }
+    /// Free space: the object's mass, nothing else acts on it.
+    fn environment(&mut self, _: &ProxyStep, _: &Placement, theta: &[f64]) -> Option<ProxyLoad> {
+        Some(ProxyLoad::free(theta[0]))
     }
 }
 

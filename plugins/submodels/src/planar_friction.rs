@@ -8,6 +8,8 @@ use mmt_framework::config::{check, ParamDoc, PluginConfig};
 use mmt_framework::geometry::Placement;
 use mmt_framework::plugin::{ParameterSpec, Regression, Submodel, SubmodelArgs};
 use mmt_framework::registry::{Configure, SubmodelFamily};
+use mmt_framework::rendering::contact::{self, Friction};
+use mmt_framework::rendering::{ProxyLoad, ProxyStep};
 use mmt_framework::signals::{sign_with_deadband, MasterMotion, RemoteSample, Vec3, Wrench, G};
 use serde::{Deserialize, Serialize};
 
@@ -194,6 +196,21 @@ impl Submodel for PlanarFriction {
             force,
             torque: plane.to_world(&tau),
         }
+    }
+
+    /// The bounded plane carries the object (its weight and the push) and
+    /// resists sliding with Coulomb friction μ N as a vector.
+    fn environment(
+        &mut self,
+        step: &ProxyStep,
+        placement: &Placement,
+        theta: &[f64],
+    ) -> Option<ProxyLoad> {
+        let (m, mu) = (theta[0], theta[1]);
+        Some(ProxyLoad {
+            mass: m,
+            force: contact::plane(step, m, &placement.plane(), Friction::coulomb(mu)),
+        })
     }
 }
 

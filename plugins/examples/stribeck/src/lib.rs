@@ -44,6 +44,8 @@ use mmt_framework::config::{check, ParamDoc, PluginConfig};
 use mmt_framework::geometry::Placement;
 use mmt_framework::plugin::{ParameterSpec, Regression, Submodel, SubmodelArgs};
 use mmt_framework::registry::{Configure, SubmodelFamily};
+use mmt_framework::rendering::contact::{self, Friction};
+use mmt_framework::rendering::{ProxyLoad, ProxyStep};
 use mmt_framework::signals::{
     sign_with_deadband, MasterMotion, RemoteSample, Vec2, Vec3, Wrench, G,
 };
@@ -298,6 +300,26 @@ impl Submodel for StribeckFriction {
             force: plane.to_world(&Vec3::new(tangential[0], tangential[1], fz)),
             torque: Vec3::zeros(),
         }
+    }
+
+    /// For the runtime's proxy: the plane with stick up to μs N and slip at
+    /// μk N, solved implicitly, so no elastic anchor is needed: the proxy
+    /// itself sticks, and the coupling spring is what the F/T then reads.
+    fn environment(
+        &mut self,
+        step: &ProxyStep,
+        placement: &Placement,
+        theta: &[f64],
+    ) -> Option<ProxyLoad> {
+        let (m, mu_k, mu_s) = (theta[0], theta[1], theta[2]);
+        let friction = Friction {
+            stick: mu_s.max(mu_k),
+            slip: mu_k,
+        };
+        Some(ProxyLoad {
+            mass: m,
+            force: contact::plane(step, m, &placement.plane(), friction),
+        })
     }
 }
 

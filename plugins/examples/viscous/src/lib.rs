@@ -10,6 +10,8 @@ use mmt_framework::config::{check, ParamDoc, PluginConfig};
 use mmt_framework::geometry::Placement;
 use mmt_framework::plugin::{ParameterSpec, Regression, Submodel, SubmodelArgs};
 use mmt_framework::registry::{Configure, SubmodelFamily};
+use mmt_framework::rendering::contact::{self, Friction};
+use mmt_framework::rendering::{ProxyLoad, ProxyStep};
 use mmt_framework::signals::{MasterMotion, RemoteSample, Vec3, Wrench};
 use serde::{Deserialize, Serialize};
 
@@ -122,6 +124,29 @@ impl Submodel for ViscousFriction {
             force: Vec3::new(f.x, f.y, 0.0),
             torque: Vec3::zeros(),
         }
+    }
+    /// For the runtime's proxy: the plane carries the object without Coulomb
+    /// friction, and the drag `−b v` opposes the in-plane velocity. `b` is
+    /// floored at zero: negative drag would push energy into the hand.
+    /// The drag uses the proxy's free next-tick velocity, so a large `b`
+    /// stays stable.
+    fn environment(
+        &mut self,
+        step: &ProxyStep,
+        placement: &Placement,
+        theta: &[f64],
+    ) -> Option<ProxyLoad> {
+        let (m, b) = (theta[0], theta[1].max(0.0));
+        let plane = placement.plane();
+        let v = step.free_velocity(m);
+        let tangential = v - plane.normal * v.dot(&plane.normal);
+        // Implicit drag: the force that leaves v/(1 + b dt / M_eff).
+        let k = b * step.dt / step.effective_mass(m);
+        let drag = step.force_for(m, -tangential * (k / (1.0 + k)));
+        Some(ProxyLoad {
+            mass: m,
+            force: contact::plane(step, m, &plane, Friction::coulomb(0.0)) + drag,
+        })
     }
 }
 

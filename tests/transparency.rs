@@ -1,0 +1,118 @@
+//! Transparent rendering (DESIGN §10): the improved system's proxy renders
+//! what the remote F/T measures, and no switch, update or clutch release
+//! steps the device force, on the thesis protocol and on worlds and
+//! scenarios of this project's own; the thesis's direct rendering does not.
+
+use mmt_framework::report::{report, RunReport};
+use mmt_framework::runtime::{true_submodel, TickRecord};
+use mmt_testkit::Trial;
+use std::path::{Path, PathBuf};
+
+fn env(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("environments")
+        .join(name)
+}
+
+/// Runs `name` with `seed`: its records and report.
+fn run(name: &str, seed: u64) -> (Vec<TickRecord>, RunReport) {
+    let mut registry = mmt_all::registry().unwrap();
+    let (summary, records) = Trial::new(env(name))
+        .seed(seed)
+        .run_records(&mut registry)
+        .unwrap();
+    assert!(summary.stop.is_none(), "{name}: {:?}", summary.stop);
+    let e = mmt_framework::config::load(&env(name), &mut registry).unwrap();
+    let ids: Vec<String> = e.system.submodels.iter().map(|s| s.id.clone()).collect();
+    let r = report(name, &ids, |z, o| true_submodel(&e, z, o), &records);
+    (records, r)
+}
+
+/// The largest one-tick change of the device force over the whole run, N.
+fn largest_step(records: &[TickRecord]) -> f64 {
+    records
+        .windows(2)
+        .map(|w| (w[1].device.force - w[0].device.force).norm())
+        .fold(0.0, f64::max)
+}
+
+/// The bounds every improved run must hold, whatever the world and delay.
+fn assert_smooth(name: &str, records: &[TickRecord], r: &RunReport) {
+    assert!(records.len() > 10_000, "{name}: {} ticks", records.len());
+    for rec in records {
+        assert!(rec.device.is_finite(), "{name}: t = {}", rec.t);
+        assert!(
+            rec.device.force.norm() <= 12.0 + 1e-9,
+            "{name}: t = {}",
+            rec.t
+        );
+    }
+    let step = largest_step(records);
+    assert!(step <= 0.2 + 1e-9, "{name}: a {step:.3} N step");
+    assert!(r.zones.len() >= 4, "{name}: {} zones", r.zones.len());
+    for z in &r.zones {
+        assert!(
+            z.device_rate_rms <= 2.0 * z.measured_rate_rms,
+            "{name}, {} at {:.2} s: rendered rate {:.1} N/s against measured {:.1} N/s",
+            z.zone,
+            z.start,
+            z.device_rate_rms,
+            z.measured_rate_rms
+        );
+    }
+}
+
+#[test]
+fn the_proxy_renders_contact_as_the_robot_measures_it_on_the_thesis_protocol() {
+    for seed in 1..=3 {
+        let (records, r) = run("improved/proactive.ron", seed);
+        assert_smooth("improved/proactive.ron", &records, &r);
+        let zone = |name: &str| r.zones.iter().find(|z| z.zone == name).unwrap();
+        // In the cavity every axis is within the JND; on the table the normal
+        // axis (the tangential ones wait on friction identification: the
+        // stored μ is still μ0 = 0.4 against 0.23).
+        let cavity = zone("Cavity");
+        for (axis, n) in cavity.nrmse.iter().enumerate() {
+            assert!(n.unwrap() < 0.10, "seed {seed}, cavity axis {axis}: {n:?}");
+        }
+        let surface = zone("Surface");
+        assert!(
+            surface.nrmse[2].unwrap() < 0.10,
+            "seed {seed}: {:?}",
+            surface.nrmse
+        );
+        // In the first free zone the lateral axes are at the sensor's noise.
+        let free = zone("Free");
+        for axis in 0..2 {
+            let (n, floor) = (free.nrmse[axis].unwrap(), free.noise_floor[axis].unwrap());
+            assert!(
+                n < 0.10 || n <= 1.5 * floor,
+                "seed {seed}, free axis {axis}: {n} vs {floor}"
+            );
+        }
+    }
+}
+
+#[test]
+fn the_thesis_rendering_steps_the_force_where_the_proxy_does_not() {
+    let (thesis, _) = run("thesis/proactive.ron", 1);
+    let (improved, _) = run("improved/proactive.ron", 1);
+    assert!(largest_step(&thesis) > 1.0, "{}", largest_step(&thesis));
+    assert!(largest_step(&improved) <= 0.2 + 1e-9);
+}
+
+#[test]
+fn the_bounds_hold_on_other_worlds_scenarios_and_with_delay() {
+    for name in [
+        // A raised slippery bench, a deeper pocket, a 0.8 kg object, faster
+        // strokes, the bench revisited after the cavity.
+        "improved/raised-lab.ron",
+        // Starting at rest on the table, the cavity before the table again.
+        "improved/start-on-table.ron",
+        // The thesis protocol with 250 ms one-way delay.
+        "improved/proactive-250ms.ron",
+    ] {
+        let (records, r) = run(name, 1);
+        assert_smooth(name, &records, &r);
+    }
+}
