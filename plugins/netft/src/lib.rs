@@ -129,11 +129,13 @@ pub fn read_calibration(
     })?;
     stream.set_read_timeout(Some(timeout)).ok();
     stream.set_write_timeout(Some(timeout)).ok();
-    write!(
-        stream,
-        "GET /netftapi2.xml HTTP/1.0\r\nHost: {address}\r\nConnection: close\r\n\r\n"
-    )
-    .map_err(|e| format!("cannot ask {at} for netftapi2.xml: {e}"))?;
+    // One write: `write!` would send the request in pieces, and a server that
+    // answers the first piece and closes resets the connection under us.
+    let request =
+        format!("GET /netftapi2.xml HTTP/1.0\r\nHost: {address}\r\nConnection: close\r\n\r\n");
+    stream
+        .write_all(request.as_bytes())
+        .map_err(|e| format!("cannot ask {at} for netftapi2.xml: {e}"))?;
     let mut body = String::new();
     stream
         .read_to_string(&mut body)

@@ -162,9 +162,16 @@ fn the_calibration_is_read_from_the_sensor_when_not_configured() {
     let http_port = http.local_addr().unwrap().port();
     std::thread::spawn(move || {
         let (mut c, _) = http.accept().unwrap();
-        let mut req = [0u8; 512];
-        let n = c.read(&mut req).unwrap();
-        assert!(String::from_utf8_lossy(&req[..n]).starts_with("GET /netftapi2.xml"));
+        // Read the whole request before answering: closing with unread
+        // bytes would reset the connection.
+        let mut req = Vec::new();
+        let mut buf = [0u8; 512];
+        while !req.windows(4).any(|w| w == b"\r\n\r\n") {
+            let n = c.read(&mut buf).unwrap();
+            assert!(n > 0, "the client closed before ending its request");
+            req.extend_from_slice(&buf[..n]);
+        }
+        assert!(String::from_utf8_lossy(&req).starts_with("GET /netftapi2.xml"));
         c.write_all(b"HTTP/1.0 200 OK\r\nContent-Type: text/xml\r\n\r\n<netft><cfgcpf>1000</cfgcpf><cfgcpt>2000</cfgcpt></netft>")
             .unwrap();
     });
