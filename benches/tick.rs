@@ -1,4 +1,5 @@
-//! Per-tick cost of each thesis system without the physics (`cargo bench
+//! Per-tick cost of each thesis system, and of the improved proactive
+//! system that renders through the proxy, without the physics (`cargo bench
 //! --bench tick`): everything between two driver exchanges, measured as the
 //! whole tick minus the robot driver's exchange (the simulated physics step).
 //! Median, p99 and max over at least 100 000 ticks; target p99 < 5 us. Also
@@ -37,9 +38,13 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
 
 fn main() {
     let mut registry = mmt_all::registry().expect("built-in registry");
-    for name in ["reactive.ron", "proactive.ron"] {
+    for name in [
+        "thesis/reactive.ron",
+        "thesis/proactive.ron",
+        "improved/proactive.ron",
+    ] {
         let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("environments/thesis")
+            .join("environments")
             .join(name);
         let mut env = mmt_framework::config::load(&path, &mut registry).unwrap();
         let mut costs = Vec::with_capacity(200_000);

@@ -21,8 +21,7 @@
 //! cannot chatter.
 
 use crate::signals::{Vec3, GRAVITY};
-use serde::de::Error as _;
-use serde::{Deserialize, Deserializer, Serialize};
+use serde::{Deserialize, Serialize};
 
 /// Smallest mass the proxy is integrated with, kg: a rig with no gripper
 /// and an object estimated at zero mass still has a well-posed proxy.
@@ -34,33 +33,11 @@ pub const MIN_PROXY_MASS: f64 = 0.01;
 #[serde(deny_unknown_fields)]
 pub struct Coupling {
     /// Stiffness K, N/m.
-    #[serde(deserialize_with = "positive")]
+    #[serde(deserialize_with = "crate::config::check::positive")]
     pub stiffness: f64,
     /// Damping D, N·s/m.
-    #[serde(deserialize_with = "non_negative")]
+    #[serde(deserialize_with = "crate::config::check::non_negative")]
     pub damping: f64,
-}
-
-fn positive<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-    let v = f64::deserialize(d)?;
-    if v.is_finite() && v > 0.0 {
-        Ok(v)
-    } else {
-        Err(D::Error::custom(format!(
-            "{v} is out of range: allowed (0, inf)"
-        )))
-    }
-}
-
-fn non_negative<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-    let v = f64::deserialize(d)?;
-    if v.is_finite() && v >= 0.0 {
-        Ok(v)
-    } else {
-        Err(D::Error::custom(format!(
-            "{v} is out of range: allowed [0, inf)"
-        )))
-    }
 }
 
 /// What a submodel sees of the proxy for one tick: its state, the target it
