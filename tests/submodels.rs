@@ -142,7 +142,11 @@ fn planar_regression_recovers_mass_and_friction_on_a_tilted_plane() {
             }
         })
         .collect();
-    let mut model = submodel("planar_friction", "()");
+    // B.2 as the thesis writes it: the measured normal force, the mass estimated.
+    let mut model = submodel(
+        "planar_friction",
+        "(normal_load: Measured, mass: Estimated)",
+    );
     let placement = Placement {
         geometry: Geometry::Plane(plane),
         anchor: plane.origin,
@@ -175,7 +179,8 @@ fn cavity_regression_recovers_mass_and_friction() {
             }
         })
         .collect();
-    let mut model = submodel("cavity_friction", "()");
+    // B.3 as the thesis writes it.
+    let mut model = submodel("cavity_friction", "(wall_load: Combined, mass: Estimated)");
     let thetas = identify(model.as_mut(), &Placement::FREE, &samples);
     assert_eq!(thetas.len(), 1);
     assert_close(&thetas[0], &[m, mu], 1e-6);

@@ -2,6 +2,9 @@
 //! what the remote F/T measures, and no switch, update or clutch release
 //! steps the device force, on the thesis protocol and on worlds and
 //! scenarios of this project's own; the thesis's direct rendering does not.
+//! With the improved identification (weight in the normal load, the mass
+//! known in contact, updates on excitation, refinement) μ and the mass are
+//! learned, and no rendered parameter leaves its physical range.
 
 use mmt_framework::report::{report, RunReport};
 use mmt_framework::runtime::{true_submodel, TickRecord};
@@ -67,10 +70,9 @@ fn the_proxy_renders_contact_as_the_robot_measures_it_on_the_thesis_protocol() {
     for seed in 1..=3 {
         let (records, r) = run("improved/proactive.ron", seed);
         assert_smooth("improved/proactive.ron", &records, &r);
+        assert_physical("improved/proactive.ron", &records);
         let zone = |name: &str| r.zones.iter().find(|z| z.zone == name).unwrap();
-        // In the cavity every axis is within the JND; on the table the normal
-        // axis (the tangential ones wait on friction identification: the
-        // stored μ is still μ0 = 0.4 against 0.23).
+        // In the cavity and on the table every axis is within the JND.
         let cavity = zone("Cavity");
         for (axis, n) in cavity.nrmse.iter().enumerate() {
             assert!(n.unwrap() < 0.10, "seed {seed}, cavity axis {axis}: {n:?}");
@@ -114,5 +116,31 @@ fn the_bounds_hold_on_other_worlds_scenarios_and_with_delay() {
     ] {
         let (records, r) = run(name, 1);
         assert_smooth(name, &records, &r);
+        assert_physical(name, &records);
+    }
+    // On the raised lab's bench (μk 0.15, a 0.8 kg object) μ and the mass
+    // are identified too.
+    let (_, r) = run("improved/raised-lab.ron", 1);
+    let bench = r.zones.iter().find(|z| z.zone == "Surface").unwrap();
+    assert!(bench.friction_error.unwrap().abs() <= 0.03, "{bench:?}");
+    assert!(bench.mass_error.unwrap().abs() <= 0.03 * 0.8, "{bench:?}");
+}
+
+/// No rendered parameter is ever out of its declared range or non-finite
+/// (masses and friction coefficients of the built-ins are non-negative, μ at
+/// most 2).
+fn assert_physical(name: &str, records: &[TickRecord]) {
+    for rec in records {
+        if let Some(sel) = rec.selection {
+            assert!(sel.theta.iter().all(|v| v.is_finite()), "{name}: {sel:?}");
+            assert!(sel.theta[0] >= 0.0, "{name}, t = {}: {sel:?}", rec.t);
+            if sel.submodel != 0 {
+                assert!(
+                    (0.0..=2.0).contains(&sel.theta[1]),
+                    "{name}, t = {}: {sel:?}",
+                    rec.t
+                );
+            }
+        }
     }
 }

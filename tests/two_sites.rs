@@ -254,7 +254,7 @@ fn intrude(
         .unwrap();
     let forger = Codec::new(b"a key that is not the one in the key file");
     let (right_key, _) = mmt_framework::link_key::read_key(key).unwrap();
-    let newer = Codec::with_schema(&right_key, 2);
+    let newer = Codec::with_schema(&right_key, mmt_zenoh::wire::SCHEMA_VERSION + 1);
     let mut sent = Intrusion {
         wrong_key: 0,
         other_schema: 0,
@@ -353,7 +353,7 @@ fn a_third_process_without_the_key_cannot_move_the_robot_and_is_counted() {
     let rejected = rem["link"]["commands"]["rejected"].as_u64().unwrap();
     let attempts = sent.wrong_key + sent.other_schema + sent.garbage;
     println!(
-        "intruder sent {attempts} frames ({} with another key, {} of schema 2, {} not frames); the remote site refused {rejected}",
+        "intruder sent {attempts} frames ({} with another key, {} of another schema, {} not frames); the remote site refused {rejected}",
         sent.wrong_key, sent.other_schema, sent.garbage
     );
     assert!(sent.wrong_key > 1000, "{}", sent.wrong_key);
@@ -363,8 +363,12 @@ fn a_third_process_without_the_key_cannot_move_the_robot_and_is_counted() {
     );
     let notes = rem["link"]["notes"].to_string();
     assert!(notes.contains("not authentic"), "{notes}");
+    let schema = mmt_zenoh::wire::SCHEMA_VERSION;
     assert!(
-        notes.contains("schema version 2, this build speaks 1"),
+        notes.contains(&format!(
+            "schema version {}, this build speaks {schema}",
+            schema + 1
+        )),
         "{notes}"
     );
     // Logged once per sort, not once per frame.

@@ -1,5 +1,7 @@
 //! Signal conditioning shared by both sites.
 
 pub mod acceleration;
+pub mod fusion;
 
 pub use acceleration::AccelerationEstimator;
+pub use fusion::Fusion;

@@ -22,6 +22,13 @@ pub trait Estimator: Send {
     /// Trace of the covariance P (a wind-up indicator), or NaN if the
     /// estimator has none.
     fn covariance_trace(&self) -> f64;
+    /// The variance `P_ii` of parameter `i` (its uncertainty, up to the noise
+    /// scale), or NaN if the estimator keeps none. Policies weigh channels by
+    /// it and tell an excited parameter from one the data has not touched.
+    fn variance(&self, i: usize) -> f64 {
+        let _ = i;
+        f64::NAN
+    }
     /// The message of a panic the framework caught in this plugin, once one
     /// happened. Plugins do not implement this: the containment wrapper every
     /// factory puts around a plugin does ([`crate::registry::containment`]).

@@ -29,6 +29,9 @@ pub struct EstimateReport {
     pub parameters: u8,
     /// A-priori estimation error e, N.
     pub error: f64,
+    /// Variance `P_ii` of each parameter ([`super::Estimator::variance`];
+    /// NaN where the estimator keeps none).
+    pub variance: [f64; MAX_PARAMETERS],
 }
 
 /// What a policy is built with besides its config.
@@ -45,6 +48,9 @@ pub struct PolicyArgs {
     /// Parameter names of each submodel (shared names, like `m`, are handed
     /// over on a switch, §5.3.6).
     pub parameters: Vec<Vec<&'static str>>,
+    /// Physical range `[min, max]` of each submodel's parameters
+    /// ([`super::ParameterSpec`]): a policy renders and stores nothing outside.
+    pub ranges: Vec<Vec<(f64, f64)>>,
     /// The free-space submodel.
     pub free_submodel: SubmodelId,
     /// REE window N, samples, and threshold (§5.2.4).

@@ -10,7 +10,7 @@ pub const MAX_PARAMETERS: usize = 4;
 pub const MAX_CHANNELS: usize = 3;
 
 /// Name, unit and meaning of one submodel parameter.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ParameterSpec {
     /// Short name, e.g. `"m"` or `"mu"`.
     pub name: &'static str,
@@ -18,6 +18,11 @@ pub struct ParameterSpec {
     pub unit: &'static str,
     /// What the parameter is.
     pub doc: &'static str,
+    /// Smallest physical value (e.g. 0 for a mass or a friction coefficient).
+    /// Policies never render or store a value outside `[min, max]`.
+    pub min: f64,
+    /// Largest physical value (`f64::INFINITY` where there is none).
+    pub max: f64,
 }
 
 /// One row of a linear-in-parameters regression `y = φᵀ θ` (§5.2.3); only
@@ -54,6 +59,14 @@ pub trait Submodel: Send {
     /// `rows.len() == channels().len()`. Called once per tick on the remote
     /// site while the submodel's estimators run. Must not allocate.
     fn regress(&mut self, sample: &RemoteSample, placement: &Placement, rows: &mut [Regression]);
+    /// The remote site's estimators of this submodel restart from `theta0`
+    /// (its detection, with the parameters it shares handed over, §5.3.6).
+    /// A regression that needs one parameter as a known value (the mass in a
+    /// surface's normal load, `m g − F·n`) takes it from here. The default
+    /// does nothing.
+    fn restart(&mut self, theta0: &[f64]) {
+        let _ = theta0;
+    }
     /// The interaction wrench the operator needs for `motion` under parameters
     /// `theta`, including the constraint forces of the placement's geometry.
     /// Called once per tick on the local site while the submodel is selected;

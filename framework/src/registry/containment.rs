@@ -101,6 +101,15 @@ impl ContainedSubmodel {
                 initial.len()
             ));
         }
+        if let Some(p) = parameters
+            .iter()
+            .find(|p| p.min.is_nan() || p.max.is_nan() || p.min > p.max)
+        {
+            return Err(format!(
+                "its parameter `{}` declares the range [{}, {}], which holds no value",
+                p.name, p.min, p.max
+            ));
+        }
         if channels.len() > crate::plugin::MAX_CHANNELS {
             return Err(format!(
                 "it declares {} channels, at most {} are allowed",
@@ -133,6 +142,10 @@ impl Submodel for ContainedSubmodel {
         if guarded(&self.panic, || inner.regress(sample, placement, rows)).is_none() {
             rows.fill(Regression::default());
         }
+    }
+    fn restart(&mut self, theta0: &[f64]) {
+        let inner = &mut self.inner;
+        let _ = guarded(&self.panic, || inner.restart(theta0));
     }
     fn render(&mut self, motion: &MasterMotion, placement: &Placement, theta: &[f64]) -> Wrench {
         let inner = &mut self.inner;
@@ -212,6 +225,10 @@ impl Estimator for ContainedEstimator {
     fn covariance_trace(&self) -> f64 {
         let inner = &self.inner;
         guarded(&self.panic, || inner.covariance_trace()).unwrap_or(f64::NAN)
+    }
+    fn variance(&self, i: usize) -> f64 {
+        let inner = &self.inner;
+        guarded(&self.panic, || inner.variance(i)).unwrap_or(f64::NAN)
     }
     fn contained_panic(&self) -> Option<&str> {
         self.panic.get().map(String::as_str)

@@ -312,6 +312,10 @@ fn build_parts(
             .iter()
             .map(|m| m.parameters().iter().map(|p| p.name).collect())
             .collect(),
+        ranges: remote_models
+            .iter()
+            .map(|m| m.parameters().iter().map(|p| (p.min, p.max)).collect())
+            .collect(),
         free_submodel,
         ree_window: env.run.ree_window,
         ree_threshold: env.run.ree_threshold,

@@ -20,6 +20,7 @@ const NO_ESTIMATE: EstimateReport = EstimateReport {
     theta: [0.0; crate::plugin::MAX_PARAMETERS],
     parameters: 0,
     error: 0.0,
+    variance: [0.0; crate::plugin::MAX_PARAMETERS],
 };
 const NO_DETECTION: Detection = Detection {
     t: 0.0,

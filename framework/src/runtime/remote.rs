@@ -142,8 +142,19 @@ impl RemoteSite {
         let mut theta = [0.0; MAX_PARAMETERS];
         let n = self.models[to_i].parameters().len();
         theta[..n].copy_from_slice(self.models[to_i].initial_parameters());
-        if let Some(current) = self.estimators[from].first() {
-            let current = current.theta();
+        // One value per shared parameter from every channel, each weighted
+        // by its certainty (one channel's value alone can be far off: the
+        // free-space x channel's mass, on a table-to-cavity hand-over).
+        let mut fusion = crate::estimation::Fusion::new();
+        for e in &self.estimators[from] {
+            let mut variance = [f64::NAN; MAX_PARAMETERS];
+            for (i, v) in variance.iter_mut().enumerate().take(e.theta().len()) {
+                *v = e.variance(i);
+            }
+            fusion.add(e.theta(), &variance);
+        }
+        if !self.estimators[from].is_empty() {
+            let current = fusion.theta();
             for (i, p) in self.models[to_i].parameters().iter().enumerate() {
                 if let Some(j) = self.models[from]
                     .parameters()
@@ -157,6 +168,7 @@ impl RemoteSite {
         for e in self.estimators[to_i].iter_mut() {
             e.reset(&theta[..n]);
         }
+        self.models[to_i].restart(&theta[..n]);
         self.active = to;
     }
 
@@ -211,6 +223,11 @@ impl RemoteSite {
                     let error = est.update(&rows[c].phi[..n], rows[c].y);
                     let mut theta = [0.0; MAX_PARAMETERS];
                     theta[..n].copy_from_slice(est.theta());
+                    // Past θ's length 0, so that reports compare equal.
+                    let mut variance = [0.0; MAX_PARAMETERS];
+                    for (i, v) in variance.iter_mut().enumerate().take(n) {
+                        *v = est.variance(i);
+                    }
                     if k < MAX_ESTIMATES {
                         estimates[k] = Some(EstimateReport {
                             submodel: s as SubmodelId,
@@ -218,6 +235,7 @@ impl RemoteSite {
                             theta,
                             parameters: n as u8,
                             error,
+                            variance,
                         });
                         k += 1;
                     }

@@ -96,6 +96,9 @@ impl Estimator for BoundedRls {
     fn covariance_trace(&self) -> f64 {
         self.core.trace()
     }
+    fn variance(&self, i: usize) -> f64 {
+        self.core.variance(i)
+    }
 }
 
 mmt_framework::register_plugin!(

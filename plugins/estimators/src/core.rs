@@ -110,6 +110,15 @@ impl RlsCore {
         &self.theta[..self.n]
     }
 
+    /// The variance P_ii of parameter `i` (NaN past θ's length).
+    pub fn variance(&self, i: usize) -> f64 {
+        if i < self.n {
+            self.p[i][i]
+        } else {
+            f64::NAN
+        }
+    }
+
     /// Trace of P.
     pub fn trace(&self) -> f64 {
         (0..self.n).map(|i| self.p[i][i]).sum()

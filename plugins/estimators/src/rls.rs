@@ -72,6 +72,9 @@ impl Estimator for Rls {
     fn covariance_trace(&self) -> f64 {
         self.core.trace()
     }
+    fn variance(&self, i: usize) -> f64 {
+        self.core.variance(i)
+    }
 }
 
 mmt_framework::register_plugin!(

@@ -3,10 +3,12 @@
 
 #![warn(missing_docs)]
 
+mod bounds;
 mod model_manager;
 mod ree_selector;
 mod tracker;
 
+pub use bounds::Bounds;
 pub use model_manager::{ModelManager, ModelManagerConfig};
 pub use ree_selector::{ReeSelector, ReeSelectorConfig};
 pub use tracker::EstimateTracker;

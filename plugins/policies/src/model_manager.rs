@@ -28,21 +28,61 @@ use serde::{Deserialize, Serialize};
 pub struct ModelManagerConfig {
     /// Recall stored parameters on re-entry (§5.3.5); off, every entry is a detection.
     pub recall: bool,
+    /// Send an update only once the data has informed every parameter: its
+    /// variance shrunk to this fraction of its peak since the detection.
+    /// `None`: REE alone decides (the thesis), so μ is "identified" while
+    /// the object still sticks.
+    #[serde(deserialize_with = "fraction_option")]
+    pub excitation: Option<f64>,
+    /// Keep estimating after the first update, and send (and store) a refined
+    /// one whenever the windowed estimate of a parameter moves from the
+    /// stored one by more than this fraction of it; on a revisit the stored
+    /// values are refined too. `None`: one update per detection (the thesis).
+    #[serde(deserialize_with = "fraction_option")]
+    pub refine: Option<f64>,
 }
 
 impl Default for ModelManagerConfig {
     fn default() -> Self {
-        ModelManagerConfig { recall: true }
+        ModelManagerConfig {
+            recall: true,
+            excitation: None,
+            refine: None,
+        }
+    }
+}
+
+fn fraction_option<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+    use serde::de::Error as _;
+    match Option::<f64>::deserialize(d)? {
+        Some(v) if !(v.is_finite() && v > 0.0 && v < 1.0) => Err(D::Error::custom(format!(
+            "{v} is out of range: allowed (0, 1), or None"
+        ))),
+        other => Ok(other),
     }
 }
 
 impl PluginConfig for ModelManagerConfig {
-    const PARAMS: &'static [ParamDoc] = &[ParamDoc {
-        name: "recall",
-        unit: "-",
-        range: "true or false",
-        doc: "switch at once from the map on re-entering an identified object (§5.3.5 recall mode)",
-    }];
+    const PARAMS: &'static [ParamDoc] = &[
+        ParamDoc {
+            name: "recall",
+            unit: "-",
+            range: "true or false",
+            doc: "switch at once from the map on re-entering an identified object (§5.3.5 recall mode)",
+        },
+        ParamDoc {
+            name: "excitation",
+            unit: "-",
+            range: "None or (0, 1)",
+            doc: "update only once every parameter's variance shrank to this fraction of its peak (None: REE alone, the thesis)",
+        },
+        ParamDoc {
+            name: "refine",
+            unit: "-",
+            range: "None or (0, 1)",
+            doc: "after an update, send a refined one when an estimate moves by more than this fraction (None: one update, the thesis)",
+        },
+    ];
 }
 
 /// A map entry: an object, or free space (`object: None`).
@@ -55,6 +95,8 @@ struct Zone {
 /// The model manager.
 pub struct ModelManager {
     recall: bool,
+    excitation: Option<f64>,
+    refine: Option<f64>,
     map: Vec<MapObject>,
     initial: Vec<[f64; MAX_PARAMETERS]>,
     parameters: Vec<Vec<&'static str>>,
@@ -64,6 +106,15 @@ pub struct ModelManager {
     stored: Vec<Option<[f64; MAX_PARAMETERS]>>,
     current: Option<(Zone, [f64; MAX_PARAMETERS])>,
     awaiting_update: bool,
+    /// Parameters of the current selection handed over from the submodel
+    /// rendered before it (by name): known, with `excitation` set.
+    known: [bool; MAX_PARAMETERS],
+    /// Which entries of the rendered θ were identified (sent by an update
+    /// with their parameter excited), not initial values: only those are
+    /// handed over as known. A mass that was never identified (a run that
+    /// starts on a surface) is learned in the next free zone, not kept.
+    identified: [bool; MAX_PARAMETERS],
+    bounds: crate::Bounds,
     local: Option<Zone>,
     remote: Option<Zone>,
 }
@@ -88,6 +139,8 @@ impl Configure<PolicyFamily> for ModelManager {
             .collect();
         Ok(ModelManager {
             recall: c.recall,
+            excitation: c.excitation,
+            refine: c.refine,
             map: args.map.clone(),
             initial,
             parameters: args.parameters.clone(),
@@ -96,6 +149,9 @@ impl Configure<PolicyFamily> for ModelManager {
             stored: vec![None; args.map.len() + 1],
             current: None,
             awaiting_update: false,
+            known: [false; MAX_PARAMETERS],
+            identified: [false; MAX_PARAMETERS],
+            bounds: crate::Bounds::new(&args.ranges),
             local: None,
             remote: None,
         })
@@ -127,6 +183,21 @@ impl ModelManager {
         }
     }
 
+    /// Which parameters of `to` it shares by name with what is rendered now,
+    /// where those were identified.
+    fn shared(&self, to: SubmodelId) -> [bool; MAX_PARAMETERS] {
+        let mut known = [false; MAX_PARAMETERS];
+        if let (Some((from, _)), Some(names)) = (self.current, self.parameters.get(to as usize)) {
+            if let Some(from_names) = self.parameters.get(from.submodel as usize) {
+                for (k, name) in known.iter_mut().zip(names) {
+                    let j = from_names.iter().position(|n| n == name);
+                    *k = from.submodel != to && j.is_some_and(|j| self.identified[j]);
+                }
+            }
+        }
+        known
+    }
+
     /// θ₀ of `to` with the parameters it shares by name with what is rendered now.
     fn handed_over(&self, to: SubmodelId) -> [f64; MAX_PARAMETERS] {
         let mut theta = self
@@ -155,6 +226,8 @@ impl ModelManager {
         mode: SwitchMode,
         position: mmt_framework::signals::Vec3,
     ) -> Selection {
+        // Nothing outside the declared physical ranges is rendered.
+        let theta = self.bounds.clamp(zone.submodel, theta);
         self.current = Some((zone, theta));
         Selection {
             submodel: zone.submodel,
@@ -170,29 +243,44 @@ impl SwitchingPolicy for ModelManager {
         for r in input.estimates {
             self.tracker.push(r);
         }
-        if self.current.is_none() {
-            // Start in free space, unidentified.
+        // Start in free space, unidentified; the same tick's detections are
+        // still read (a run that starts resting on a surface is detected on
+        // its first tick, not lost).
+        let start = if self.current.is_none() {
             let zone = Zone {
                 submodel: self.free,
                 object: None,
             };
             self.awaiting_update = true;
             self.tracker.reset(self.free);
+            self.identified = [false; MAX_PARAMETERS];
             let theta = self.handed_over(self.free);
-            return Some(self.select(zone, theta, SwitchMode::Detection, input.position));
-        }
+            Some(self.select(zone, theta, SwitchMode::Detection, input.position))
+        } else {
+            None
+        };
         if let Some(d) = input.local.last() {
             let zone = Self::zone_of(d);
             if let (true, Some(theta)) = (self.recall, self.stored[self.slot(&zone)]) {
                 self.local = None;
                 self.remote = None;
                 self.awaiting_update = false;
+                self.known = self.shared(zone.submodel);
+                // What the map stores came from updates: identified.
+                self.identified = [true; MAX_PARAMETERS];
                 return Some(self.select(zone, theta, SwitchMode::Recall, input.position));
             }
             self.local = Some(zone);
         }
         if let Some(d) = input.remote.last() {
-            self.remote = Some(Self::zone_of(d));
+            let zone = Self::zone_of(d);
+            // After a recall the remote estimator restarts on its own
+            // detection: what it reports from then on is this visit's.
+            if self.refine.is_some() && self.current.map(|(z, _)| z.submodel) == Some(zone.submodel)
+            {
+                self.tracker.reset(zone.submodel);
+            }
+            self.remote = Some(zone);
         }
         if let (Some(l), Some(r)) = (self.local, self.remote) {
             let agree = l.submodel == r.submodel
@@ -202,19 +290,59 @@ impl SwitchingPolicy for ModelManager {
                 self.remote = None;
                 self.awaiting_update = true;
                 self.tracker.reset(l.submodel);
+                self.known = self.shared(l.submodel);
+                self.identified = self.known;
                 let theta = self.handed_over(l.submodel);
                 return Some(self.select(l, theta, SwitchMode::Detection, input.position));
             }
         }
-        if self.awaiting_update {
-            let (zone, _) = self.current?;
-            if self.tracker.satisfied(zone.submodel) {
-                self.awaiting_update = false;
-                let theta = self.tracker.mean_theta(zone.submodel);
-                let slot = self.slot(&zone);
-                self.stored[slot] = Some(theta);
-                return Some(self.select(zone, theta, SwitchMode::Update, input.position));
+        let (zone, _) = self.current?;
+        if start.is_some() || (!self.awaiting_update && self.refine.is_none()) {
+            return start;
+        }
+        // With `excitation` set, handed-over parameters are known: neither
+        // waited for nor taken from this zone's estimate.
+        let known = if self.excitation.is_some() {
+            self.known
+        } else {
+            [false; MAX_PARAMETERS]
+        };
+        let ready = self.tracker.satisfied(zone.submodel)
+            && self
+                .excitation
+                .is_none_or(|f| self.tracker.excited(zone.submodel, f, &known));
+        if !ready {
+            return None;
+        }
+        let slot = self.slot(&zone);
+        let mut theta = self.tracker.mean_theta(zone.submodel);
+        if let Some((_, rendered)) = self.current {
+            for (i, k) in known.iter().enumerate() {
+                if *k {
+                    theta[i] = rendered[i];
+                }
             }
+        }
+        let refined = match (self.awaiting_update, self.refine, self.stored[slot]) {
+            (true, _, _) => true,
+            (false, Some(f), Some(stored)) => {
+                let n = self
+                    .parameters
+                    .get(zone.submodel as usize)
+                    .map_or(0, Vec::len);
+                (0..n.min(MAX_PARAMETERS)).any(|i| {
+                    !known[i] && (theta[i] - stored[i]).abs() > f * stored[i].abs().max(1e-3)
+                })
+            }
+            _ => false,
+        };
+        if refined {
+            self.awaiting_update = false;
+            // Nor stored.
+            let theta = self.bounds.clamp(zone.submodel, theta);
+            self.stored[slot] = Some(theta);
+            self.identified = [true; MAX_PARAMETERS];
+            return Some(self.select(zone, theta, SwitchMode::Update, input.position));
         }
         None
     }

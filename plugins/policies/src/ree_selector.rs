@@ -29,6 +29,7 @@ pub struct ReeSelector {
     tracker: EstimateTracker,
     submodels: usize,
     current: Option<SubmodelId>,
+    bounds: crate::Bounds,
 }
 
 impl Configure<PolicyFamily> for ReeSelector {
@@ -38,6 +39,7 @@ impl Configure<PolicyFamily> for ReeSelector {
             tracker: EstimateTracker::new(&args.channels, args.ree_window, args.ree_threshold),
             submodels: args.channels.len(),
             current: None,
+            bounds: crate::Bounds::new(&args.ranges),
         })
     }
 }
@@ -52,6 +54,9 @@ impl SwitchingPolicy for ReeSelector {
         }
         let best = (0..self.submodels as SubmodelId)
             .filter(|s| self.tracker.satisfied(*s))
+            // An estimate outside its physical range (m < 0, μ = −155) is
+            // not a candidate, however small its error.
+            .filter(|s| self.bounds.contains(*s, &self.tracker.mean_theta(*s)))
             .min_by(|a, b| {
                 self.tracker
                     .ree(*a)

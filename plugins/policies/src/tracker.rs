@@ -1,12 +1,19 @@
 //! Per submodel channel: the REE window of its a-priori errors (eq. 5.1) and
 //! the mean of θ over the same window, the parameters a policy sends.
 
+use mmt_framework::estimation::Fusion;
 use mmt_framework::metrics::ReeWindow;
 use mmt_framework::plugin::{EstimateReport, SubmodelId, MAX_PARAMETERS};
 
 struct Channel {
     ree: ReeWindow,
     thetas: Vec<[f64; MAX_PARAMETERS]>,
+    /// The newest report's variances.
+    variance: [f64; MAX_PARAMETERS],
+    /// The largest variance seen since the last reset (the estimator's
+    /// prior, or what forgetting wound it up to while unexcited).
+    peak: [f64; MAX_PARAMETERS],
+    parameters: usize,
     next: usize,
     filled: usize,
 }
@@ -29,6 +36,9 @@ impl EstimateTracker {
                         .map(|_| Channel {
                             ree: ReeWindow::new(window),
                             thetas: vec![[0.0; MAX_PARAMETERS]; window],
+                            variance: [f64::NAN; MAX_PARAMETERS],
+                            peak: [0.0; MAX_PARAMETERS],
+                            parameters: 0,
                             next: 0,
                             filled: 0,
                         })
@@ -51,6 +61,13 @@ impl EstimateTracker {
         };
         ch.ree.push(r.error);
         ch.thetas[ch.next] = r.theta;
+        ch.variance = r.variance;
+        ch.parameters = (r.parameters as usize).min(MAX_PARAMETERS);
+        for (p, v) in ch.peak.iter_mut().zip(r.variance) {
+            if v.is_finite() {
+                *p = p.max(v);
+            }
+        }
         ch.next = (ch.next + 1) % self.window;
         ch.filled = (ch.filled + 1).min(self.window);
     }
@@ -62,6 +79,7 @@ impl EstimateTracker {
                 ch.ree.reset();
                 ch.next = 0;
                 ch.filled = 0;
+                ch.peak = [0.0; MAX_PARAMETERS];
             }
         }
     }
@@ -80,23 +98,43 @@ impl EstimateTracker {
             && self.ree(s).is_some_and(|r| r < self.threshold)
     }
 
-    /// θ averaged over the window and over the submodel's channels.
+    /// True when the data has informed every parameter of `s`: in some
+    /// channel its variance has shrunk to `fraction` of the largest it had
+    /// since the reset. A parameter whose regressor stayed zero (μ while the
+    /// object sticks) keeps or grows its variance and is not excited. An
+    /// estimator that keeps no variance (NaN) counts as excited; one whose
+    /// variance overflowed does not.
+    /// Parameters marked `known` are not asked for.
+    pub fn excited(&self, s: SubmodelId, fraction: f64, known: &[bool; MAX_PARAMETERS]) -> bool {
+        let Some(chs) = self.channels.get(s as usize).filter(|c| !c.is_empty()) else {
+            return false;
+        };
+        let n = chs.iter().map(|c| c.parameters).max().unwrap_or(0);
+        (0..n).all(|i| {
+            known[i]
+                || chs.iter().any(|c| {
+                    let v = c.variance[i];
+                    c.filled > 0 && (v.is_nan() || (v.is_finite() && v <= fraction * c.peak[i]))
+                })
+        })
+    }
+
+    /// θ averaged over each channel's window, the channels then combined
+    /// by inverse variance ([`Fusion`]): the best-informed channel's value
+    /// of a shared parameter, not the mean of an informed and an idle one.
     pub fn mean_theta(&self, s: SubmodelId) -> [f64; MAX_PARAMETERS] {
-        let mut sum = [0.0; MAX_PARAMETERS];
-        let mut n = 0usize;
+        let mut fusion = Fusion::new();
         if let Some(chs) = self.channels.get(s as usize) {
-            for ch in chs {
+            for ch in chs.iter().filter(|c| c.filled > 0) {
+                let mut mean = [0.0; MAX_PARAMETERS];
                 for th in &ch.thetas[..ch.filled] {
-                    for (acc, v) in sum.iter_mut().zip(th) {
-                        *acc += v;
+                    for (acc, v) in mean.iter_mut().zip(th) {
+                        *acc += v / ch.filled as f64;
                     }
-                    n += 1;
                 }
+                fusion.add(&mean, &ch.variance);
             }
         }
-        if n > 0 {
-            sum.iter_mut().for_each(|v| *v /= n as f64);
-        }
-        sum
+        fusion.theta()
     }
 }

@@ -37,6 +37,10 @@ pub struct CavityFrictionConfig {
     /// Wall and floor damping B, N·s/m.
     #[serde(deserialize_with = "check::non_negative")]
     pub damping: f64,
+    /// The walls' load in the friction regressor.
+    pub wall_load: WallLoad,
+    /// The mass in the regression: estimated, or the handed-over one known.
+    pub mass: ContactMass,
 }
 
 impl Default for CavityFrictionConfig {
@@ -48,6 +52,8 @@ impl Default for CavityFrictionConfig {
             velocity_deadband: 0.002,
             stiffness: DEFAULT_STIFFNESS,
             damping: DEFAULT_DAMPING,
+            wall_load: WallLoad::PerWall,
+            mass: ContactMass::Known,
         }
     }
 }
@@ -60,6 +66,13 @@ impl PluginConfig for CavityFrictionConfig {
         DOC_DEADBAND,
         DOC_STIFFNESS,
         DOC_DAMPING,
+        ParamDoc {
+            name: "wall_load",
+            unit: "-",
+            range: "Combined or PerWall",
+            doc: "friction regressor's wall load: sqrt(Fx^2 + Fy^2) (B.3, the thesis) or |Fx| + |Fy|, one wall each",
+        },
+        DOC_CONTACT_MASS,
     ];
 }
 
@@ -68,6 +81,8 @@ impl PluginConfig for CavityFrictionConfig {
 pub struct CavityFriction {
     c: CavityFrictionConfig,
     theta0: [f64; 2],
+    /// The mass taken as known (the hand-over's).
+    known_mass: f64,
 }
 
 impl Configure<SubmodelFamily> for CavityFriction {
@@ -75,6 +90,7 @@ impl Configure<SubmodelFamily> for CavityFriction {
     fn configure(c: CavityFrictionConfig, _: &SubmodelArgs) -> Result<Self, String> {
         Ok(CavityFriction {
             theta0: [c.initial_mass, c.mu0],
+            known_mass: c.initial_mass,
             c,
         })
     }
@@ -100,15 +116,25 @@ impl Submodel for CavityFriction {
     fn initial_parameters(&self) -> &[f64] {
         &self.theta0
     }
+    fn restart(&mut self, theta0: &[f64]) {
+        if let Some(m) = theta0.first().filter(|m| m.is_finite()) {
+            self.known_mass = *m;
+        }
+    }
 
-    /// B.3: φ = [a_z − g_z, sign(v_z) √(F_x² + F_y²)], y = F_z − m_g a_z.
+    /// B.3: φ = [a_z − g_z, sign(v_z) L], y = F_z − m_g a_z, with the walls'
+    /// load L = √(F_x² + F_y²) (`Combined`) or |F_x| + |F_y| (`PerWall`).
     fn regress(&mut self, s: &RemoteSample, _: &Placement, rows: &mut [Regression]) {
         let f = &s.wrench.force;
-        let lateral = (f.x * f.x + f.y * f.y).sqrt();
+        let lateral = match self.c.wall_load {
+            WallLoad::Combined => (f.x * f.x + f.y * f.y).sqrt(),
+            WallLoad::PerWall => f.x.abs() + f.y.abs(),
+        };
         if let Some(row) = rows.first_mut() {
-            row.phi[0] = s.acceleration.z - GRAVITY.z;
+            let y = without_gripper_inertia(f.z, s.acceleration.z, self.c.gripper_mass);
+            let phi_m = s.acceleration.z - GRAVITY.z;
+            (row.y, row.phi[0]) = contact_mass_term(self.c.mass, y, phi_m, self.known_mass);
             row.phi[1] = sign_with_deadband(s.velocity.z, self.c.velocity_deadband) * lateral;
-            row.y = without_gripper_inertia(f.z, s.acceleration.z, self.c.gripper_mass);
         }
     }
 

@@ -2,12 +2,15 @@
 
 use mmt_framework::config::ParamDoc;
 use mmt_framework::plugin::ParameterSpec;
+use serde::{Deserialize, Serialize};
 
 /// θ entry: the object's mass.
 pub const MASS: ParameterSpec = ParameterSpec {
     name: "m",
     unit: "kg",
     doc: "mass of the grasped object (gripper excluded, B.1)",
+    min: 0.0,
+    max: f64::INFINITY,
 };
 
 /// θ entry: the kinetic friction coefficient.
@@ -15,6 +18,8 @@ pub const FRICTION: ParameterSpec = ParameterSpec {
     name: "mu",
     unit: "-",
     doc: "Coulomb (kinetic) friction coefficient",
+    min: 0.0,
+    max: 2.0,
 };
 
 /// Output of a regression row with the gripper's inertia removed (B.1).
@@ -64,6 +69,60 @@ pub const DOC_DAMPING: ParamDoc = ParamDoc {
     range: "[0, inf)",
     doc: "constraint damper, the impedance controller's B (eq. 5.5)",
 };
+
+/// What the friction regressor takes as the surface's normal load.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum NormalLoad {
+    /// `−F·n`, the measured force pressing into the surface (B.2, the
+    /// thesis): it leaves out the object's own weight.
+    Measured,
+    /// `−(F + m g)·n`: the push and the object's weight, with `m` the mass
+    /// handed over at the detection (identified in free space).
+    #[default]
+    WithWeight,
+}
+
+/// How a contact submodel's regression treats the object's mass.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ContactMass {
+    /// Estimated jointly with μ (B.2, B.3, the thesis). In a cavity pressed
+    /// against its walls, `a − g` and `sign(v) L` are nearly collinear and
+    /// the pair can drift to m < 0, μ < 0 while fitting the force.
+    Estimated,
+    /// The mass handed over at the detection (identified in free space) is
+    /// known: its term is moved to the output and its regressor zeroed, so
+    /// the estimator keeps it and identifies friction alone.
+    #[default]
+    Known,
+}
+
+/// The output and mass regressor of a contact row under `ContactMass`:
+/// with the mass known, `(y − m φ_m, 0)`, else `(y, φ_m)`.
+pub fn contact_mass_term(mode: ContactMass, y: f64, phi_m: f64, known_mass: f64) -> (f64, f64) {
+    match mode {
+        ContactMass::Estimated => (y, phi_m),
+        ContactMass::Known => (y - known_mass * phi_m, 0.0),
+    }
+}
+
+/// Docs of the contact submodels' `mass` field.
+pub const DOC_CONTACT_MASS: ParamDoc = ParamDoc {
+    name: "mass",
+    unit: "-",
+    range: "Estimated or Known",
+    doc: "the mass in contact: estimated jointly with mu (B.2/B.3, the thesis) or the handed-over mass taken as known",
+};
+
+/// What the cavity's friction regressor takes as the walls' load.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum WallLoad {
+    /// `√(F_x² + F_y²)` (B.3, the thesis).
+    Combined,
+    /// `|F_x| + |F_y|`: each wall in contact adds its own friction (pressed
+    /// into a corner, one wall along x and one along y).
+    #[default]
+    PerWall,
+}
 
 /// Default constraint stiffness, N/m: stiff enough to feel a wall on the
 /// omega.6 and far below its stable limit.

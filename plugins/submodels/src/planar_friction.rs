@@ -10,7 +10,9 @@ use mmt_framework::plugin::{ParameterSpec, Regression, Submodel, SubmodelArgs};
 use mmt_framework::registry::{Configure, SubmodelFamily};
 use mmt_framework::rendering::contact::{self, Friction};
 use mmt_framework::rendering::{ProxyLoad, ProxyStep};
-use mmt_framework::signals::{sign_with_deadband, MasterMotion, RemoteSample, Vec3, Wrench, G};
+use mmt_framework::signals::{
+    sign_with_deadband, MasterMotion, RemoteSample, Vec3, Wrench, G, GRAVITY,
+};
 use serde::{Deserialize, Serialize};
 
 /// Config of [`PlanarFriction`].
@@ -47,6 +49,10 @@ pub struct PlanarFrictionConfig {
     /// Rotational Coulomb friction e about the normal, N·m (eq. 5.4).
     #[serde(deserialize_with = "check::non_negative")]
     pub rotational_friction: f64,
+    /// The normal load in the friction regressor.
+    pub normal_load: NormalLoad,
+    /// The mass in the regression: estimated, or the handed-over one known.
+    pub mass: ContactMass,
 }
 
 impl Default for PlanarFrictionConfig {
@@ -62,6 +68,8 @@ impl Default for PlanarFrictionConfig {
             rotational_damping: 0.0,
             rotational_inertia: 0.0,
             rotational_friction: 0.0,
+            normal_load: NormalLoad::WithWeight,
+            mass: ContactMass::Known,
         }
     }
 }
@@ -98,6 +106,13 @@ impl PluginConfig for PlanarFrictionConfig {
             range: "[0, inf)",
             doc: "Coulomb torque e about the normal (eq. 5.4); not estimated",
         },
+        ParamDoc {
+            name: "normal_load",
+            unit: "-",
+            range: "Measured or WithWeight",
+            doc: "friction regressor's normal load: -F.n (B.2, the thesis) or -(F + m g).n with the handed-over mass",
+        },
+        DOC_CONTACT_MASS,
     ];
 }
 
@@ -106,6 +121,8 @@ impl PluginConfig for PlanarFrictionConfig {
 pub struct PlanarFriction {
     c: PlanarFrictionConfig,
     theta0: [f64; 2],
+    /// The mass taken as known in the normal load (the hand-over's).
+    known_mass: f64,
 }
 
 impl Configure<SubmodelFamily> for PlanarFriction {
@@ -113,6 +130,7 @@ impl Configure<SubmodelFamily> for PlanarFriction {
     fn configure(c: PlanarFrictionConfig, _: &SubmodelArgs) -> Result<Self, String> {
         Ok(PlanarFriction {
             theta0: [c.initial_mass, c.mu0],
+            known_mass: c.initial_mass,
             c,
         })
     }
@@ -128,19 +146,32 @@ impl Submodel for PlanarFriction {
     fn initial_parameters(&self) -> &[f64] {
         &self.theta0
     }
+    fn restart(&mut self, theta0: &[f64]) {
+        if let Some(m) = theta0.first().filter(|m| m.is_finite()) {
+            self.known_mass = *m;
+        }
+    }
 
     /// B.2 in the surface frame: φ = [a_t, sign(v_t) F_n], y = F_t − m_g a_t,
-    /// with F_n = max(0, −F·n) the measured force pressing into the surface.
+    /// with F_n = max(0, −F·n) the measured force pressing into the surface
+    /// (`Measured`) or max(0, −(F + m g)·n), the push and the weight
+    /// (`WithWeight`, m the mass handed over at the detection).
     fn regress(&mut self, s: &RemoteSample, placement: &Placement, rows: &mut [Regression]) {
         let plane = placement.plane();
         let a = plane.to_surface(&s.acceleration);
         let v = plane.to_surface(&s.velocity);
         let f = plane.to_surface(&s.wrench.force);
-        let normal_load = (-f.z).max(0.0);
+        let normal_load = match self.c.normal_load {
+            NormalLoad::Measured => (-f.z).max(0.0),
+            NormalLoad::WithWeight => {
+                let weight = plane.to_surface(&(GRAVITY * self.known_mass.max(0.0)));
+                (-(f.z + weight.z)).max(0.0)
+            }
+        };
         for (axis, row) in rows.iter_mut().enumerate().take(2) {
-            row.phi[0] = a[axis];
+            let y = without_gripper_inertia(f[axis], a[axis], self.c.gripper_mass);
+            (row.y, row.phi[0]) = contact_mass_term(self.c.mass, y, a[axis], self.known_mass);
             row.phi[1] = sign_with_deadband(v[axis], self.c.velocity_deadband) * normal_load;
-            row.y = without_gripper_inertia(f[axis], a[axis], self.c.gripper_mass);
         }
     }
 

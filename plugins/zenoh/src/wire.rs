@@ -10,7 +10,7 @@
 //! 5       3     zero
 //! 8       8     sequence number (u64), per sender and kind stream
 //! 16      8     send time on the sender's clock (f64, s)
-//! 24      ...   body (command 24 B, report 549 B, heartbeat and goodbye 0 B)
+//! 24      ...   body (command 24 B, report 805 B, heartbeat and goodbye 0 B)
 //! end-32  32    HMAC-SHA256(key, key expression ‖ bytes 0..end-32)
 //! ```
 //!
@@ -28,12 +28,12 @@ use mmt_framework::signals::{Vec3, Wrench};
 use sha2::Sha256;
 
 /// The layout version this build speaks; a frame of another is refused.
-pub const SCHEMA_VERSION: u16 = 1;
+pub const SCHEMA_VERSION: u16 = 2;
 /// Length of the authentication tag, bytes.
 pub const TAG: usize = 32;
 const HEADER: usize = 24;
 const COMMAND_BODY: usize = 24;
-const ESTIMATE: usize = 1 + 2 + 1 + 1 + 8 * MAX_PARAMETERS + 8;
+const ESTIMATE: usize = 1 + 2 + 1 + 1 + 8 * MAX_PARAMETERS + 8 + 8 * MAX_PARAMETERS;
 const DETECTION: usize = 1 + 8 + 1 + 2 + 3 + 24 + 1;
 const TRUTH: usize = 1 + 1 + 3 + 24;
 const REPORT_BODY: usize = 16 + 13 * 8 + MAX_REPORTS * ESTIMATE + DETECTION + TRUTH;
@@ -210,6 +210,9 @@ fn write_estimate(w: &mut Writer, e: &Option<EstimateReport>) {
         w.f64(t);
     }
     w.f64(e.error);
+    for v in e.variance {
+        w.f64(v);
+    }
 }
 
 fn read_estimate(r: &mut Reader) -> Result<Option<EstimateReport>, Rejection> {
@@ -229,12 +232,18 @@ fn read_estimate(r: &mut Reader) -> Result<Option<EstimateReport>, Rejection> {
     for t in &mut theta {
         *t = r.f64();
     }
+    let error = r.f64();
+    let mut variance = [0.0; MAX_PARAMETERS];
+    for v in &mut variance {
+        *v = r.f64();
+    }
     Ok(Some(EstimateReport {
         submodel,
         channel,
         theta,
         parameters,
-        error: r.f64(),
+        error,
+        variance,
     }))
 }
 
@@ -525,6 +534,7 @@ mod tests {
             theta: [0.8, 0.3, seed, 0.0],
             parameters: 3,
             error: -0.01 * seed,
+            variance: [1e-3, 2e-2, seed, 0.0],
         });
         estimates[5] = Some(EstimateReport {
             submodel: 0,
@@ -532,6 +542,7 @@ mod tests {
             theta: [seed; MAX_PARAMETERS],
             parameters: 1,
             error: 1e-9,
+            variance: [0.5; MAX_PARAMETERS],
         });
         ReportMsg {
             seq: 77,
@@ -641,7 +652,11 @@ mod tests {
         let c = Codec::new(KEY);
         let e = c.open(CMD, f.as_bytes()).unwrap_err();
         assert_eq!(e, Rejection::Schema(SCHEMA_VERSION + 1));
-        assert!(e.to_string().contains("this build speaks 1"), "{e}");
+        assert!(
+            e.to_string()
+                .contains(&format!("this build speaks {SCHEMA_VERSION}")),
+            "{e}"
+        );
     }
 
     #[test]

@@ -165,16 +165,22 @@ pub const PARAMETERS: [ParameterSpec; 3] = [
         name: "m",
         unit: "kg",
         doc: "mass of the grasped object (gripper excluded, B.1)",
+        min: 0.0,
+        max: f64::INFINITY,
     },
     ParameterSpec {
         name: "mu",
         unit: "-",
         doc: "kinetic friction coefficient",
+        min: 0.0,
+        max: 2.0,
     },
     ParameterSpec {
         name: "mu_s",
         unit: "-",
         doc: "static friction coefficient (breakaway level)",
+        min: 0.0,
+        max: 2.0,
     },
 ];
 

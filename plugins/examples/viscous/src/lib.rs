@@ -88,11 +88,15 @@ const PARAMETERS: [ParameterSpec; 2] = [
         name: "m",
         unit: "kg",
         doc: "object mass",
+        min: 0.0,
+        max: f64::INFINITY,
     },
     ParameterSpec {
         name: "b",
         unit: "N s/m",
         doc: "viscous damping",
+        min: 0.0,
+        max: f64::INFINITY,
     },
 ];
 
