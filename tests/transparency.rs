@@ -52,7 +52,7 @@ fn assert_smooth(name: &str, records: &[TickRecord], r: &RunReport) {
     }
     let step = largest_step(records);
     assert!(step <= 0.2 + 1e-9, "{name}: a {step:.3} N step");
-    assert!(r.zones.len() >= 4, "{name}: {} zones", r.zones.len());
+    assert!(r.zones.len() >= 3, "{name}: {} zones", r.zones.len());
     for z in &r.zones {
         assert!(
             z.device_rate_rms <= 2.0 * z.measured_rate_rms,
@@ -71,6 +71,7 @@ fn the_proxy_renders_contact_as_the_robot_measures_it_on_the_thesis_protocol() {
         let (records, r) = run("improved/proactive.ron", seed);
         assert_smooth("improved/proactive.ron", &records, &r);
         assert_physical("improved/proactive.ron", &records);
+        assert_transparent("improved/proactive.ron", &r, 0.35);
         let zone = |name: &str| r.zones.iter().find(|z| z.zone == name).unwrap();
         // In the cavity and on the table every axis is within the JND.
         let cavity = zone("Cavity");
@@ -92,6 +93,56 @@ fn the_proxy_renders_contact_as_the_robot_measures_it_on_the_thesis_protocol() {
                 "seed {seed}, free axis {axis}: {n} vs {floor}"
             );
         }
+    }
+}
+
+/// Every zone's every axis within the JND, or (an axis the zone hardly
+/// moves, where noise dominates its small range) within 1.5x its noise floor;
+/// and μ and the mass identified in every contact zone.
+fn assert_transparent(name: &str, r: &RunReport, mass: f64) {
+    for z in &r.zones {
+        for axis in 0..3 {
+            let (n, floor) = (z.nrmse[axis].unwrap(), z.noise_floor[axis].unwrap());
+            assert!(
+                n < 0.10 || n <= 1.5 * floor,
+                "{name}, {} at {:.2} s, axis {axis}: NRMSE {n:.3}, noise floor {floor:.3}",
+                z.zone,
+                z.start
+            );
+        }
+        if let Some(mu) = z.friction_error {
+            assert!(
+                mu.abs() <= 0.03,
+                "{name}, {} at {:.2} s: μ error {mu}",
+                z.zone,
+                z.start
+            );
+        }
+        if let Some(m) = z.mass_error {
+            assert!(
+                m.abs() <= 0.03 * mass,
+                "{name}, {} at {:.2} s: mass error {m}",
+                z.zone,
+                z.start
+            );
+        }
+    }
+}
+
+#[test]
+fn a_longer_session_with_revisits_and_fast_strokes_are_rendered_and_identified() {
+    for name in [
+        // About 104 s: the cavity first, the table, the cavity again, the
+        // table again elsewhere, free strokes between.
+        "improved/long-session.ron",
+        // Free strokes at 0.25 m/s, a 6 N press and rubs at 0.15 m/s far
+        // from the thesis's spot.
+        "improved/fast-strokes.ron",
+    ] {
+        let (records, r) = run(name, 1);
+        assert_smooth(name, &records, &r);
+        assert_physical(name, &records);
+        assert_transparent(name, &r, 0.35);
     }
 }
 

@@ -213,12 +213,19 @@ impl LocalSite {
             master.velocity * self.scaling
         };
         let acceleration = self.acceleration.update(&velocity);
+        // With a proxy the local detectors watch the modelled object, not
+        // the hand: the object stays in a pocket (or on a table) until the
+        // proxy leaves it, however far the virtual position leads.
+        let (watched, watched_velocity) = match &self.proxy {
+            Some(p) => (p.position(), p.velocity()),
+            None => (position, velocity),
+        };
         let mut detection = None;
         for d in self.detectors.iter_mut() {
             let input = DetectorInput {
                 t,
-                position,
-                velocity,
+                position: watched,
+                velocity: watched_velocity,
                 wrench: Wrench::ZERO,
                 current: self.selection.map(|s| s.submodel),
                 map: &self.map,
