@@ -1,0 +1,175 @@
+//! Whatever the estimates and detections (wild values, NaN, infinities, any
+//! order of zones), neither policy renders or stores a parameter outside the
+//! range its submodel declares, and nothing it selects is non-finite.
+
+use mmt_framework::geometry::{Geometry, Plane};
+use mmt_framework::plugin::{
+    Detection, EstimateReport, MapObject, PolicyArgs, PolicyInput, Site, SwitchingPolicy,
+    Transition, MAX_PARAMETERS,
+};
+use mmt_framework::registry::Configure;
+use mmt_framework::signals::{Vec2, Vec3};
+use mmt_policies::{ModelManager, ModelManagerConfig, ReeSelector, ReeSelectorConfig};
+use proptest::prelude::*;
+
+/// Free space (θ = [m]) and a table (θ = [m, μ]), as the built-ins declare.
+fn args() -> PolicyArgs {
+    PolicyArgs {
+        rate_hz: 1000.0,
+        map: vec![MapObject {
+            object: 0,
+            submodel: 1,
+            geometry: Geometry::Plane(Plane::horizontal(
+                Vec3::new(0.5, 0.0, 0.04),
+                Vec2::new(0.4, 0.3),
+            )),
+        }],
+        initial: vec![vec![0.5], vec![0.5, 0.4]],
+        channels: vec![3, 2],
+        parameters: vec![vec!["m"], vec!["m", "mu"]],
+        ranges: vec![
+            vec![(0.0, f64::INFINITY)],
+            vec![(0.0, f64::INFINITY), (0.0, 2.0)],
+        ],
+        free_submodel: 0,
+        ree_window: 10,
+        ree_threshold: 0.5,
+        detectors: (1, 1),
+    }
+}
+
+/// A parameter estimate: mostly wild finite values, sometimes not finite.
+fn value() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        8 => -1e3..1e3f64,
+        8 => -3.0..3.0f64,
+        1 => Just(f64::NAN),
+        1 => Just(f64::INFINITY),
+        1 => Just(f64::NEG_INFINITY),
+        1 => Just(-1e308),
+    ]
+}
+
+/// An a-priori error: mostly small (so that REE is met and the policies
+/// do select), sometimes NaN.
+fn error() -> impl Strategy<Value = f64> {
+    prop_oneof![30 => -1.0..1.0f64, 30 => 0.4..0.6f64, 1 => Just(f64::NAN)]
+}
+
+/// One tick: the estimate's submodel, channel, θ, error and variance, and the
+/// local and remote detections (of a submodel) if any.
+type Tick = (u16, u8, [f64; 2], f64, f64, Option<u16>, Option<u16>);
+
+/// Ticks of either submodel's estimates, with a detection now and then.
+fn tick() -> impl Strategy<Value = Tick> {
+    (
+        0u16..2,
+        0u8..3,
+        [value(), value()],
+        error(),
+        prop_oneof![1 => Just(f64::NAN), 10 => 1e-9..1e3f64],
+        proptest::option::weighted(0.05, 0u16..2),
+        proptest::option::weighted(0.05, 0u16..2),
+    )
+}
+
+fn detection(submodel: u16, site: Site) -> Detection {
+    Detection {
+        t: 0.0,
+        site,
+        submodel,
+        object: (submodel == 1).then_some(0),
+        position: Vec3::new(0.5, 0.0, 0.04),
+        transition: if submodel == 1 {
+            Transition::FreeToSurface
+        } else {
+            Transition::SurfaceToFree
+        },
+    }
+}
+
+/// Feeds `ticks` to `policy`, checking every selection; returns how many
+/// selections it made.
+fn drive(policy: &mut dyn SwitchingPolicy, ticks: &[Tick]) -> usize {
+    let ranges = args().ranges;
+    let mut selections = 0;
+    for (k, &(s, c, th, e, var, local, remote)) in ticks.iter().enumerate() {
+        let n = if s == 0 { 1 } else { 2 };
+        let mut theta = [0.0; MAX_PARAMETERS];
+        theta[..n].copy_from_slice(&th[..n]);
+        let mut variance = [0.0; MAX_PARAMETERS];
+        variance[..n].fill(var);
+        let estimate = EstimateReport {
+            submodel: s,
+            channel: c.min(if s == 0 { 2 } else { 1 }),
+            theta,
+            parameters: n as u8,
+            error: e,
+            variance,
+        };
+        let local: Vec<Detection> = local
+            .map(|s| detection(s, Site::Local))
+            .into_iter()
+            .collect();
+        let remote: Vec<Detection> = remote
+            .map(|s| detection(s, Site::Remote))
+            .into_iter()
+            .collect();
+        let out = policy.decide(&PolicyInput {
+            t: k as f64 * 1e-3,
+            local: &local,
+            remote: &remote,
+            estimates: &[estimate],
+            position: Vec3::new(0.5, 0.0, 0.04),
+        });
+        if let Some(sel) = out {
+            selections += 1;
+            let r = &ranges[sel.submodel as usize];
+            for (i, (lo, hi)) in r.iter().enumerate() {
+                let v = sel.theta[i];
+                assert!(v.is_finite(), "tick {k}: {sel:?}");
+                assert!(
+                    v >= *lo && v <= *hi,
+                    "tick {k}: θ[{i}] = {v} outside [{lo}, {hi}]"
+                );
+            }
+        }
+    }
+    selections
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    #[test]
+    fn the_model_manager_never_selects_an_unphysical_value(
+        ticks in proptest::collection::vec(tick(), 50..400),
+        excitation in proptest::option::of(0.01..0.5f64),
+        refine in proptest::option::of(0.01..0.5f64),
+    ) {
+        let config = ModelManagerConfig { recall: true, excitation, refine };
+        let mut policy = ModelManager::configure(config, &args()).unwrap();
+        drive(&mut policy, &ticks);
+    }
+
+    #[test]
+    fn the_policies_do_select_estimated_values_under_this_input(
+        ticks in proptest::collection::vec(tick(), 400..401),
+    ) {
+        // Guards the two tests above against passing vacuously: beyond the
+        // start, both policies select (estimated values) under this input.
+        let config = ModelManagerConfig { recall: true, excitation: None, refine: Some(0.05) };
+        let mut manager = ModelManager::configure(config, &args()).unwrap();
+        prop_assert!(drive(&mut manager, &ticks) > 1);
+        let mut selector = ReeSelector::configure(ReeSelectorConfig {}, &args()).unwrap();
+        prop_assert!(drive(&mut selector, &ticks) > 0);
+    }
+
+    #[test]
+    fn the_ree_selector_never_selects_an_unphysical_value(
+        ticks in proptest::collection::vec(tick(), 50..400),
+    ) {
+        let mut policy = ReeSelector::configure(ReeSelectorConfig {}, &args()).unwrap();
+        drive(&mut policy, &ticks);
+    }
+}
