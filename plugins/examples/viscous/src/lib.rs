@@ -164,13 +164,15 @@ mmt_framework::register_plugin!(
 #[cfg(not(any(feature = "abi-mismatch", feature = "panic-on-load")))]
 mmt_framework::declare_plugin!();
 
-// An init that panics, for the host's containment test.
-#[cfg(feature = "panic-on-load")]
+// An init that panics, for the host's containment test. With
+// `abi-mismatch` also on (`--all-features`), the wrong declaration wins: the
+// host refuses it before any init could run, so the features stay additive.
+#[cfg(all(feature = "panic-on-load", not(feature = "abi-mismatch")))]
 fn panicking_init() -> Result<(), String> {
     panic!("the example plugin was built to panic while loading")
 }
 
-#[cfg(feature = "panic-on-load")]
+#[cfg(all(feature = "panic-on-load", not(feature = "abi-mismatch")))]
 mmt_framework::declare_plugin!(init = panicking_init);
 
 // A deliberately wrong declaration, for the host's refusal test.
