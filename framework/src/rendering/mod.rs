@@ -83,14 +83,6 @@ impl Default for Rendering {
     }
 }
 
-impl Rendering {
-    /// The thesis's rendering: direct, with no rate bound.
-    pub const THESIS: Rendering = Rendering {
-        model: RenderModel::Direct,
-        max_force_rate: None,
-    };
-}
-
 fn positive_rate<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
     match Option::<f64>::deserialize(d)? {
         Some(v) if !(v.is_finite() && v > 0.0) => Err(D::Error::custom(format!(

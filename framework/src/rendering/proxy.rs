@@ -146,11 +146,6 @@ impl Proxy {
         self.velocity
     }
 
-    /// The coupling.
-    pub fn coupling(&self) -> Coupling {
-        self.coupling
-    }
-
     /// This tick's view of the proxy for a submodel, pulled toward `target`.
     pub fn step(&self, target: Vec3) -> ProxyStep {
         ProxyStep {

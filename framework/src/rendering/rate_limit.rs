@@ -23,11 +23,6 @@ impl ForceRateLimiter {
         }
     }
 
-    /// The largest change per tick, N (`None`: unbounded).
-    pub fn max_step(&self) -> Option<f64> {
-        self.max_step
-    }
-
     /// The wrench to send this tick for the `requested` one (finite, within
     /// the device's limits).
     pub fn limit(&mut self, requested: &Wrench) -> Wrench {

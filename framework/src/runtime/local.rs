@@ -25,15 +25,6 @@ pub struct LocalRendering {
     pub max_force_rate: Option<f64>,
 }
 
-impl LocalRendering {
-    /// The thesis's rendering: direct, unbounded.
-    pub const DIRECT: LocalRendering = LocalRendering {
-        proxy: None,
-        gripper_mass: 0.0,
-        max_force_rate: None,
-    };
-}
-
 /// Most estimate reports one local tick hands the policy.
 const MAX_INCOMING: usize = 64;
 

@@ -117,9 +117,7 @@ impl Submodel for CavityFriction {
         &self.theta0
     }
     fn restart(&mut self, theta0: &[f64]) {
-        if let Some(m) = theta0.first().filter(|m| m.is_finite()) {
-            self.known_mass = *m;
-        }
+        self.known_mass = restarted_mass(theta0, self.known_mass);
     }
 
     /// B.3: φ = [a_z − g_z, sign(v_z) L], y = F_z − m_g a_z, with the walls'

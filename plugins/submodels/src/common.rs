@@ -105,6 +105,17 @@ pub fn contact_mass_term(mode: ContactMass, y: f64, phi_m: f64, known_mass: f64)
     }
 }
 
+/// The mass a contact submodel takes as known after a restart from
+/// `theta0` (θ's first entry, the handed-over mass), or `known` unchanged
+/// when that is not finite.
+pub fn restarted_mass(theta0: &[f64], known: f64) -> f64 {
+    theta0
+        .first()
+        .copied()
+        .filter(|m| m.is_finite())
+        .unwrap_or(known)
+}
+
 /// Docs of the contact submodels' `mass` field.
 pub const DOC_CONTACT_MASS: ParamDoc = ParamDoc {
     name: "mass",

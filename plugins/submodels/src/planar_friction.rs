@@ -147,9 +147,7 @@ impl Submodel for PlanarFriction {
         &self.theta0
     }
     fn restart(&mut self, theta0: &[f64]) {
-        if let Some(m) = theta0.first().filter(|m| m.is_finite()) {
-            self.known_mass = *m;
-        }
+        self.known_mass = restarted_mass(theta0, self.known_mass);
     }
 
     /// B.2 in the surface frame: φ = [a_t, sign(v_t) F_n], y = F_t − m_g a_t,
