@@ -100,6 +100,12 @@ fn the_proxy_renders_contact_as_the_robot_measures_it_on_the_thesis_protocol() {
 /// moves, where noise dominates its small range) within 1.5x its noise floor;
 /// and μ and the mass identified in every contact zone.
 fn assert_transparent(name: &str, r: &RunReport, mass: f64) {
+    assert_rendered(name, r);
+    assert_identified(name, r, mass, 0);
+}
+
+/// Every zone's every axis within the JND or 1.5x its noise floor.
+fn assert_rendered(name: &str, r: &RunReport) {
     for z in &r.zones {
         for axis in 0..3 {
             let (n, floor) = (z.nrmse[axis].unwrap(), z.noise_floor[axis].unwrap());
@@ -110,6 +116,13 @@ fn assert_transparent(name: &str, r: &RunReport, mass: f64) {
                 z.start
             );
         }
+    }
+}
+
+/// μ within 0.03 and the mass within 3 % in every zone from the
+/// `from`-th (0-based) on.
+fn assert_identified(name: &str, r: &RunReport, mass: f64, from: usize) {
+    for z in r.zones.iter().skip(from) {
         if let Some(mu) = z.friction_error {
             assert!(
                 mu.abs() <= 0.03,
@@ -144,6 +157,11 @@ fn a_longer_session_with_revisits_and_fast_strokes_are_rendered_and_identified()
         assert_physical(name, &records);
         assert_transparent(name, &r, 0.35);
     }
+    // The thesis protocol on other materials with a 0.60 kg object.
+    let (records, r) = run("improved/heavy-lab.ron", 1);
+    assert_smooth("improved/heavy-lab.ron", &records, &r);
+    assert_physical("improved/heavy-lab.ron", &records);
+    assert_transparent("improved/heavy-lab.ron", &r, 0.60);
 }
 
 #[test]
@@ -164,17 +182,37 @@ fn the_bounds_hold_on_other_worlds_scenarios_and_with_delay() {
         "improved/start-on-table.ron",
         // The thesis protocol with 250 ms one-way delay.
         "improved/proactive-250ms.ron",
+        // The thesis protocol on a grippy table with a 0.20 kg object (its
+        // quiet first free zone scores the 0.19 s before the mass is
+        // identified: z NRMSE 12.9 % against a 1.7 % floor).
+        "improved/rubber-lab.ron",
     ] {
         let (records, r) = run(name, 1);
         assert_smooth(name, &records, &r);
         assert_physical(name, &records);
     }
-    // On the raised lab's bench (μk 0.15, a 0.8 kg object) μ and the mass
-    // are identified too.
+    // The raised lab (μk 0.15 and 0.35, a 0.8 kg object) is rendered within
+    // the JND everywhere, and μ and the mass are identified on the first
+    // visits of the bench and of the pocket, whose floor the object is
+    // pressed onto (the cavity's regression skips those samples: fitted,
+    // the floor's reaction read as μ = 2).
     let (_, r) = run("improved/raised-lab.ron", 1);
-    let bench = r.zones.iter().find(|z| z.zone == "Surface").unwrap();
-    assert!(bench.friction_error.unwrap().abs() <= 0.03, "{bench:?}");
-    assert!(bench.mass_error.unwrap().abs() <= 0.03 * 0.8, "{bench:?}");
+    assert_rendered("improved/raised-lab.ron", &r);
+    for zone in ["Surface", "Cavity"] {
+        let z = r.zones.iter().find(|z| z.zone == zone).unwrap();
+        assert!(z.friction_error.unwrap().abs() <= 0.03, "{z:?}");
+        assert!(z.mass_error.unwrap().abs() <= 0.03 * 0.8, "{z:?}");
+    }
+    // A run that starts resting on the table: the surface carries the
+    // weight, so the mass is unobservable there and μ is identified under
+    // the assumed 0.5 kg (its product with the load, what is rendered, is
+    // right); once lifted, the mass is learned and every later zone, the
+    // table's revisit included, is identified.
+    let (_, r) = run("improved/start-on-table.ron", 1);
+    let first = &r.zones[0];
+    assert_eq!(first.zone, "Surface");
+    assert!(first.friction_error.unwrap().abs() <= 0.08, "{first:?}");
+    assert_identified("improved/start-on-table.ron", &r, 0.35, 1);
 }
 
 /// No rendered parameter is ever out of its declared range or non-finite

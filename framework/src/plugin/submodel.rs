@@ -27,12 +27,26 @@ pub struct ParameterSpec {
 
 /// One row of a linear-in-parameters regression `y = φᵀ θ` (§5.2.3); only
 /// the first `parameters().len()` entries of `phi` are meaningful.
+///
+/// A row whose `y` is not finite (see [`Regression::UNINFORMATIVE`]) says
+/// that this tick's sample tells the channel nothing (a contact the
+/// submodel's equation does not cover): the runtime does not pass it to
+/// the estimator, whose θ and P stay as they are, and reports the error
+/// as NaN, which no REE window counts.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Regression {
     /// Regressor φ.
     pub phi: [f64; MAX_PARAMETERS],
     /// Output y (a force, N).
     pub y: f64,
+}
+
+impl Regression {
+    /// A row that carries no information this tick.
+    pub const UNINFORMATIVE: Regression = Regression {
+        phi: [0.0; MAX_PARAMETERS],
+        y: f64::NAN,
+    };
 }
 
 /// What a submodel is built with besides its own config.

@@ -363,6 +363,7 @@ fn build_parts(
         rate,
         env.run.acceleration_cutoff_hz,
         start,
+        env.run.ree_window,
     );
     let labels = Labels {
         haptic: names.0,

@@ -138,11 +138,14 @@ impl LocalSite {
     }
 
     /// The interaction wrench the local model renders this tick for the
-    /// virtual `motion`: zero while the clutch is held (§6.1) or before any
-    /// selection. With a proxy, the proxy is integrated every tick (clutched
-    /// too, as the remote object keeps hanging from its held target), so
-    /// that the force on release is the one the remote F/T then measures.
-    fn render(&mut self, motion: &MasterMotion, clutch: bool) -> Wrench {
+    /// virtual `motion`: zero before any selection. While the clutch is held
+    /// (§6.1) the model keeps rendering at the frozen virtual position, as
+    /// the remote robot keeps holding its target and its F/T keeps
+    /// measuring; only the device gets zero (see [`Self::tick`]), so the
+    /// report scores the model, not the operator's clutch. With a proxy, the
+    /// proxy is integrated every tick, so that the force on release is the
+    /// one the remote F/T then measures.
+    fn render(&mut self, motion: &MasterMotion) -> Wrench {
         let selected = self.selection.and_then(|sel| {
             let model = self.models.get_mut(sel.submodel as usize)?;
             Some((sel, model))
@@ -160,9 +163,6 @@ impl LocalSite {
                             // directly; the proxy follows the hand meanwhile.
                             None => {
                                 proxy.advance(&step, ProxyLoad::free(0.0));
-                                if clutch {
-                                    return Wrench::ZERO;
-                                }
                                 return model.render(motion, &sel.placement, theta);
                             }
                         }
@@ -175,13 +175,13 @@ impl LocalSite {
                     torque: Vec3::zeros(),
                 }
             }
-            (None, Some((sel, model))) if !clutch => {
+            (None, Some((sel, model))) => {
                 let n = model.parameters().len();
                 model.render(motion, &sel.placement, &sel.theta[..n])
             }
             (None, _) => Wrench::ZERO,
         };
-        if clutch || self.selection.is_none() {
+        if self.selection.is_none() {
             Wrench::ZERO
         } else {
             rendered
@@ -243,11 +243,16 @@ impl LocalSite {
             acceleration,
             ..Default::default()
         };
-        let rendered = self.render(&motion, master.clutch);
+        let rendered = self.render(&motion);
         // A non-finite rendering never reaches the hand; the clamp bounds it,
         // and the limiter moves toward it at the declared rate (inside the
-        // device's force ball, since both ends are).
-        let requested = self.limits.clamp(&device_force_from_interaction(rendered));
+        // device's force ball, since both ends are). A held clutch decouples
+        // the hand: the device is asked for zero.
+        let requested = if master.clutch {
+            Wrench::ZERO
+        } else {
+            self.limits.clamp(&device_force_from_interaction(rendered))
+        };
         self.device = self.limiter.limit(&requested);
         Ok(LocalTick {
             master,

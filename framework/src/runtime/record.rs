@@ -27,7 +27,8 @@ pub struct TickRecord {
     pub slave_velocity: Vec3,
     /// Measured interaction force (F/T), N.
     pub measured: Wrench,
-    /// Rendered interaction force (the local model's), N; zero while clutched.
+    /// Rendered interaction force (the local model's), N; rendered while
+    /// clutched too (at the frozen virtual position), when the device gets zero.
     pub rendered: Wrench,
     /// Device force sent to the master, N (clamped).
     pub device: Wrench,

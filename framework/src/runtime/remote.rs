@@ -40,6 +40,13 @@ pub struct RemoteSite {
     target: Vec3,
     /// Where the robot was at the last exchange: what it holds in the safe state.
     last_position: Vec3,
+    /// Samples each submodel's estimators regressed since their restart.
+    samples: Vec<usize>,
+    /// Samples an estimate needs since its restart before its parameters are
+    /// handed over: one REE window (§5.3.6). A run that starts resting on a
+    /// surface is detected there within a few ticks, when the free-space
+    /// estimator has fitted the supported object's weight as about 0 kg.
+    settle: usize,
 }
 
 impl RemoteSite {
@@ -56,6 +63,7 @@ impl RemoteSite {
         rate_hz: f64,
         acceleration_cutoff_hz: f64,
         start: Vec3,
+        settle: usize,
     ) -> Self {
         // Each submodel regresses in the frame of the map object it is assigned to.
         let placements = (0..models.len() as SubmodelId)
@@ -70,7 +78,6 @@ impl RemoteSite {
             .collect();
         RemoteSite {
             robot,
-            models,
             estimators,
             placements,
             detectors,
@@ -80,6 +87,9 @@ impl RemoteSite {
             acceleration: AccelerationEstimator::new(acceleration_cutoff_hz, 1.0 / rate_hz),
             target: start,
             last_position: start,
+            samples: vec![0; models.len()],
+            settle,
+            models,
         }
     }
 
@@ -153,7 +163,8 @@ impl RemoteSite {
             }
             fusion.add(e.theta(), &variance);
         }
-        if !self.estimators[from].is_empty() {
+        let settled = self.samples.get(from).is_some_and(|&n| n >= self.settle);
+        if settled && !self.estimators[from].is_empty() {
             let current = fusion.theta();
             for (i, p) in self.models[to_i].parameters().iter().enumerate() {
                 if let Some(j) = self.models[from]
@@ -169,6 +180,7 @@ impl RemoteSite {
             e.reset(&theta[..n]);
         }
         self.models[to_i].restart(&theta[..n]);
+        self.samples[to_i] = 0;
         self.active = to;
     }
 
@@ -219,8 +231,14 @@ impl RemoteSite {
                 let channels = model.channels().len();
                 let n = model.parameters().len();
                 model.regress(&sample, &self.placements[s], &mut rows[..channels]);
+                self.samples[s] = self.samples[s].saturating_add(1);
                 for (c, est) in self.estimators[s].iter_mut().enumerate() {
-                    let error = est.update(&rows[c].phi[..n], rows[c].y);
+                    // An uninformative row (non-finite y) leaves the estimator as it is.
+                    let error = if rows[c].y.is_finite() {
+                        est.update(&rows[c].phi[..n], rows[c].y)
+                    } else {
+                        f64::NAN
+                    };
                     let mut theta = [0.0; MAX_PARAMETERS];
                     theta[..n].copy_from_slice(est.theta());
                     // Past θ's length 0, so that reports compare equal.

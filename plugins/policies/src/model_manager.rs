@@ -40,6 +40,13 @@ pub struct ModelManagerConfig {
     /// values are refined too. `None`: one update per detection (the thesis).
     #[serde(deserialize_with = "fraction_option")]
     pub refine: Option<f64>,
+    /// An estimate is also ready when every channel's RMS a-priori error
+    /// over the REE window is at most this, N (about the F/T sensor's noise
+    /// and quantisation): it predicts the force as well as the sensor
+    /// measures it. `None`: REE alone (the thesis), which noise meets or
+    /// misses by chance.
+    #[serde(deserialize_with = "residual_option")]
+    pub residual: Option<f64>,
 }
 
 impl Default for ModelManagerConfig {
@@ -48,6 +55,7 @@ impl Default for ModelManagerConfig {
             recall: true,
             excitation: None,
             refine: None,
+            residual: None,
         }
     }
 }
@@ -57,6 +65,16 @@ fn fraction_option<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<f64>
     match Option::<f64>::deserialize(d)? {
         Some(v) if !(v.is_finite() && v > 0.0 && v < 1.0) => Err(D::Error::custom(format!(
             "{v} is out of range: allowed (0, 1), or None"
+        ))),
+        other => Ok(other),
+    }
+}
+
+fn residual_option<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+    use serde::de::Error as _;
+    match Option::<f64>::deserialize(d)? {
+        Some(v) if !(v.is_finite() && v > 0.0) => Err(D::Error::custom(format!(
+            "{v} is out of range: allowed (0, inf) N, or None"
         ))),
         other => Ok(other),
     }
@@ -82,6 +100,12 @@ impl PluginConfig for ModelManagerConfig {
             range: "None or (0, 1)",
             doc: "after an update, send a refined one when an estimate moves by more than this fraction (None: one update, the thesis)",
         },
+        ParamDoc {
+            name: "residual",
+            unit: "N",
+            range: "None or (0, inf)",
+            doc: "an estimate is also ready when every channel's RMS a-priori error over the REE window is at most this (None: REE alone, the thesis)",
+        },
     ];
 }
 
@@ -97,6 +121,7 @@ pub struct ModelManager {
     recall: bool,
     excitation: Option<f64>,
     refine: Option<f64>,
+    residual: Option<f64>,
     map: Vec<MapObject>,
     initial: Vec<[f64; MAX_PARAMETERS]>,
     parameters: Vec<Vec<&'static str>>,
@@ -106,14 +131,23 @@ pub struct ModelManager {
     stored: Vec<Option<[f64; MAX_PARAMETERS]>>,
     current: Option<(Zone, [f64; MAX_PARAMETERS])>,
     awaiting_update: bool,
-    /// Parameters of the current selection handed over from the submodel
-    /// rendered before it (by name): known, with `excitation` set.
+    /// Parameters of the current selection handed over, identified, from
+    /// the submodel rendered before it (by name): known, with `excitation`
+    /// set (kept as handed over, not taken from this zone's estimate).
     known: [bool; MAX_PARAMETERS],
+    /// Parameters of the current selection handed over by name, identified
+    /// or not: with `excitation` set, an update does not wait for them. A
+    /// run that starts on a surface has an assumed mass there that the
+    /// surface cannot identify (the surface carries the weight); μ is
+    /// identified under it, and both are refined once the mass is known.
+    handed: [bool; MAX_PARAMETERS],
     /// Which entries of the rendered θ were identified (sent by an update
     /// with their parameter excited), not initial values: only those are
     /// handed over as known. A mass that was never identified (a run that
     /// starts on a surface) is learned in the next free zone, not kept.
     identified: [bool; MAX_PARAMETERS],
+    /// Which entries of each stored θ were identified.
+    stored_identified: Vec<[bool; MAX_PARAMETERS]>,
     bounds: crate::Bounds,
     local: Option<Zone>,
     remote: Option<Zone>,
@@ -141,6 +175,7 @@ impl Configure<PolicyFamily> for ModelManager {
             recall: c.recall,
             excitation: c.excitation,
             refine: c.refine,
+            residual: c.residual,
             map: args.map.clone(),
             initial,
             parameters: args.parameters.clone(),
@@ -150,7 +185,9 @@ impl Configure<PolicyFamily> for ModelManager {
             current: None,
             awaiting_update: false,
             known: [false; MAX_PARAMETERS],
+            handed: [false; MAX_PARAMETERS],
             identified: [false; MAX_PARAMETERS],
+            stored_identified: vec![[false; MAX_PARAMETERS]; args.map.len() + 1],
             bounds: crate::Bounds::new(&args.ranges),
             local: None,
             remote: None,
@@ -183,19 +220,21 @@ impl ModelManager {
         }
     }
 
-    /// Which parameters of `to` it shares by name with what is rendered now,
-    /// where those were identified.
-    fn shared(&self, to: SubmodelId) -> [bool; MAX_PARAMETERS] {
-        let mut known = [false; MAX_PARAMETERS];
+    /// Which parameters of `to` it shares by name with what is rendered now
+    /// (another submodel), and of those which were identified.
+    fn shared(&self, to: SubmodelId) -> ([bool; MAX_PARAMETERS], [bool; MAX_PARAMETERS]) {
+        let mut shared = [false; MAX_PARAMETERS];
+        let mut identified = [false; MAX_PARAMETERS];
         if let (Some((from, _)), Some(names)) = (self.current, self.parameters.get(to as usize)) {
             if let Some(from_names) = self.parameters.get(from.submodel as usize) {
-                for (k, name) in known.iter_mut().zip(names) {
+                for (i, name) in names.iter().enumerate().take(MAX_PARAMETERS) {
                     let j = from_names.iter().position(|n| n == name);
-                    *k = from.submodel != to && j.is_some_and(|j| self.identified[j]);
+                    shared[i] = from.submodel != to && j.is_some();
+                    identified[i] = shared[i] && j.is_some_and(|j| self.identified[j]);
                 }
             }
         }
-        known
+        (shared, identified)
     }
 
     /// θ₀ of `to` with the parameters it shares by name with what is rendered now.
@@ -254,6 +293,8 @@ impl SwitchingPolicy for ModelManager {
             self.awaiting_update = true;
             self.tracker.reset(self.free);
             self.identified = [false; MAX_PARAMETERS];
+            self.known = [false; MAX_PARAMETERS];
+            self.handed = [false; MAX_PARAMETERS];
             let theta = self.handed_over(self.free);
             Some(self.select(zone, theta, SwitchMode::Detection, input.position))
         } else {
@@ -261,13 +302,24 @@ impl SwitchingPolicy for ModelManager {
         };
         if let Some(d) = input.local.last() {
             let zone = Self::zone_of(d);
-            if let (true, Some(theta)) = (self.recall, self.stored[self.slot(&zone)]) {
+            let slot = self.slot(&zone);
+            if let (true, Some(mut theta)) = (self.recall, self.stored[slot]) {
                 self.local = None;
                 self.remote = None;
                 self.awaiting_update = false;
-                self.known = self.shared(zone.submodel);
-                // What the map stores came from updates: identified.
-                self.identified = [true; MAX_PARAMETERS];
+                (self.handed, self.known) = self.shared(zone.submodel);
+                // A shared parameter the map holds only as assumed (a run
+                // that started on this surface) takes the value identified
+                // since (the mass, in free space).
+                let now = self.handed_over(zone.submodel);
+                let mut identified = self.stored_identified[slot];
+                for i in 0..MAX_PARAMETERS {
+                    if self.known[i] && !identified[i] {
+                        theta[i] = now[i];
+                        identified[i] = true;
+                    }
+                }
+                self.identified = identified;
                 return Some(self.select(zone, theta, SwitchMode::Recall, input.position));
             }
             self.local = Some(zone);
@@ -290,7 +342,7 @@ impl SwitchingPolicy for ModelManager {
                 self.remote = None;
                 self.awaiting_update = true;
                 self.tracker.reset(l.submodel);
-                self.known = self.shared(l.submodel);
+                (self.handed, self.known) = self.shared(l.submodel);
                 self.identified = self.known;
                 let theta = self.handed_over(l.submodel);
                 return Some(self.select(l, theta, SwitchMode::Detection, input.position));
@@ -300,17 +352,21 @@ impl SwitchingPolicy for ModelManager {
         if start.is_some() || (!self.awaiting_update && self.refine.is_none()) {
             return start;
         }
-        // With `excitation` set, handed-over parameters are known: neither
-        // waited for nor taken from this zone's estimate.
-        let known = if self.excitation.is_some() {
-            self.known
+        // With `excitation` set, handed-over parameters are not waited for,
+        // and identified ones are known: not taken from this zone's estimate.
+        let (known, handed) = if self.excitation.is_some() {
+            (self.known, self.handed)
         } else {
-            [false; MAX_PARAMETERS]
+            ([false; MAX_PARAMETERS], [false; MAX_PARAMETERS])
         };
-        let ready = self.tracker.satisfied(zone.submodel)
+        let converged = self.tracker.satisfied(zone.submodel)
+            || self
+                .residual
+                .is_some_and(|b| self.tracker.residual_within(zone.submodel, b));
+        let ready = converged
             && self
                 .excitation
-                .is_none_or(|f| self.tracker.excited(zone.submodel, f, &known));
+                .is_none_or(|f| self.tracker.excited(zone.submodel, f, &handed));
         if !ready {
             return None;
         }
@@ -323,6 +379,9 @@ impl SwitchingPolicy for ModelManager {
                 }
             }
         }
+        // Compared, stored and sent within the declared ranges: an estimate
+        // beyond a bound is the bound, not a refinement every tick.
+        let theta = self.bounds.clamp(zone.submodel, theta);
         let refined = match (self.awaiting_update, self.refine, self.stored[slot]) {
             (true, _, _) => true,
             (false, Some(f), Some(stored)) => {
@@ -338,10 +397,16 @@ impl SwitchingPolicy for ModelManager {
         };
         if refined {
             self.awaiting_update = false;
-            // Nor stored.
-            let theta = self.bounds.clamp(zone.submodel, theta);
+            // Identified: what was known, and what this zone's data informed
+            // (every parameter, without an excitation criterion: the thesis).
+            for (i, id) in self.identified.iter_mut().enumerate() {
+                *id = *id
+                    || self
+                        .excitation
+                        .is_none_or(|f| self.tracker.parameter_excited(zone.submodel, i, f));
+            }
             self.stored[slot] = Some(theta);
-            self.identified = [true; MAX_PARAMETERS];
+            self.stored_identified[slot] = self.identified;
             return Some(self.select(zone, theta, SwitchMode::Update, input.position));
         }
         None

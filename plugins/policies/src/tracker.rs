@@ -7,6 +7,11 @@ use mmt_framework::plugin::{EstimateReport, SubmodelId, MAX_PARAMETERS};
 
 struct Channel {
     ree: ReeWindow,
+    /// Squares of the window's finite a-priori errors, and their sum.
+    squares: Vec<f64>,
+    square_sum: f64,
+    square_next: usize,
+    square_filled: usize,
     thetas: Vec<[f64; MAX_PARAMETERS]>,
     /// The newest report's variances.
     variance: [f64; MAX_PARAMETERS],
@@ -35,6 +40,10 @@ impl EstimateTracker {
                     (0..n)
                         .map(|_| Channel {
                             ree: ReeWindow::new(window),
+                            squares: vec![0.0; window.max(1)],
+                            square_sum: 0.0,
+                            square_next: 0,
+                            square_filled: 0,
                             thetas: vec![[0.0; MAX_PARAMETERS]; window],
                             variance: [f64::NAN; MAX_PARAMETERS],
                             peak: [0.0; MAX_PARAMETERS],
@@ -60,6 +69,14 @@ impl EstimateTracker {
             return;
         };
         ch.ree.push(r.error);
+        if r.error.is_finite() {
+            let n = ch.squares.len();
+            let e2 = r.error * r.error;
+            ch.square_sum += e2 - ch.squares[ch.square_next];
+            ch.squares[ch.square_next] = e2;
+            ch.square_next = (ch.square_next + 1) % n;
+            ch.square_filled = (ch.square_filled + 1).min(n);
+        }
         ch.thetas[ch.next] = r.theta;
         ch.variance = r.variance;
         ch.parameters = (r.parameters as usize).min(MAX_PARAMETERS);
@@ -77,6 +94,10 @@ impl EstimateTracker {
         if let Some(chs) = self.channels.get_mut(s as usize) {
             for ch in chs {
                 ch.ree.reset();
+                ch.squares.iter_mut().for_each(|e2| *e2 = 0.0);
+                ch.square_sum = 0.0;
+                ch.square_next = 0;
+                ch.square_filled = 0;
                 ch.next = 0;
                 ch.filled = 0;
                 ch.peak = [0.0; MAX_PARAMETERS];
@@ -90,6 +111,24 @@ impl EstimateTracker {
         chs.iter()
             .map(|c| c.ree.ree())
             .try_fold(0.0f64, |m, r| r.map(|r| m.max(r)))
+    }
+
+    /// True when every channel of `s` has a full window whose RMS a-priori
+    /// error is at most `bound`, N: the estimate predicts the force to the
+    /// sensor's noise. Unlike REE (|mean| / max of the errors), noise
+    /// alone does not meet it by balancing inside the window, nor miss it.
+    pub fn residual_within(&self, s: SubmodelId, bound: f64) -> bool {
+        self.channels
+            .get(s as usize)
+            .filter(|c| !c.is_empty())
+            .is_some_and(|chs| {
+                chs.iter().all(|c| {
+                    let n = c.squares.len();
+                    // The running sum is refreshed from the window now and
+                    // then would cost a loop; clamp its rounding below 0.
+                    c.square_filled == n && (c.square_sum.max(0.0) / n as f64).sqrt() <= bound
+                })
+            })
     }
 
     /// True when every channel of `s` satisfies REE < threshold.
@@ -110,12 +149,16 @@ impl EstimateTracker {
             return false;
         };
         let n = chs.iter().map(|c| c.parameters).max().unwrap_or(0);
-        (0..n).all(|i| {
-            known[i]
-                || chs.iter().any(|c| {
-                    let v = c.variance[i];
-                    c.filled > 0 && (v.is_nan() || (v.is_finite() && v <= fraction * c.peak[i]))
-                })
+        (0..n).all(|i| known[i] || self.parameter_excited(s, i, fraction))
+    }
+
+    /// True when the data has informed parameter `i` of `s` (see [`Self::excited`]).
+    pub fn parameter_excited(&self, s: SubmodelId, i: usize, fraction: f64) -> bool {
+        self.channels.get(s as usize).is_some_and(|chs| {
+            chs.iter().any(|c| {
+                let v = c.variance.get(i).copied().unwrap_or(f64::INFINITY);
+                c.filled > 0 && (v.is_nan() || (v.is_finite() && v <= fraction * c.peak[i]))
+            })
         })
     }
 

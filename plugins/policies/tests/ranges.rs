@@ -146,8 +146,9 @@ proptest! {
         ticks in proptest::collection::vec(tick(), 50..400),
         excitation in proptest::option::of(0.01..0.5f64),
         refine in proptest::option::of(0.01..0.5f64),
+        residual in proptest::option::of(0.01..2.0f64),
     ) {
-        let config = ModelManagerConfig { recall: true, excitation, refine };
+        let config = ModelManagerConfig { recall: true, excitation, refine, residual };
         let mut policy = ModelManager::configure(config, &args()).unwrap();
         drive(&mut policy, &ticks);
     }
@@ -158,7 +159,12 @@ proptest! {
     ) {
         // Guards the two tests above against passing vacuously: beyond the
         // start, both policies select (estimated values) under this input.
-        let config = ModelManagerConfig { recall: true, excitation: None, refine: Some(0.05) };
+        let config = ModelManagerConfig {
+            recall: true,
+            excitation: None,
+            refine: Some(0.05),
+            residual: None,
+        };
         let mut manager = ModelManager::configure(config, &args()).unwrap();
         prop_assert!(drive(&mut manager, &ticks) > 1);
         let mut selector = ReeSelector::configure(ReeSelectorConfig {}, &args()).unwrap();

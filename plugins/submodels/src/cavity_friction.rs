@@ -96,6 +96,11 @@ impl Configure<SubmodelFamily> for CavityFriction {
     }
 }
 
+/// Height above the floor's contact height within which the object's centre
+/// counts as resting on the floor, m: the rig's contact compliance and the
+/// position's noise are below a millimetre.
+const FLOOR_CONTACT: f64 = 0.002;
+
 /// Spring-damper of a one-sided wall: `penetration > 0` means the operator
 /// pushes through it along +axis. Returns the interaction force along the axis.
 fn wall(penetration: f64, velocity: f64, k: f64, b: f64) -> f64 {
@@ -122,7 +127,16 @@ impl Submodel for CavityFriction {
 
     /// B.3: φ = [a_z − g_z, sign(v_z) L], y = F_z − m_g a_z, with the walls'
     /// load L = √(F_x² + F_y²) (`Combined`) or |F_x| + |F_y| (`PerWall`).
-    fn regress(&mut self, s: &RemoteSample, _: &Placement, rows: &mut [Regression]) {
+    /// Resting on the pocket's floor, F_z holds the floor's reaction, which
+    /// B.3 does not model (fitted, it reads as friction: μ far above any
+    /// material's): those samples are uninformative.
+    fn regress(&mut self, s: &RemoteSample, placement: &Placement, rows: &mut [Regression]) {
+        if let Geometry::Cavity(c) = placement.geometry {
+            if s.position.z <= c.floor + FLOOR_CONTACT {
+                rows.iter_mut().for_each(|r| *r = Regression::UNINFORMATIVE);
+                return;
+            }
+        }
         let f = &s.wrench.force;
         let lateral = match self.c.wall_load {
             WallLoad::Combined => (f.x * f.x + f.y * f.y).sqrt(),
@@ -189,3 +203,55 @@ mmt_framework::register_plugin!(
     CavityFriction,
     "friction in a vertical cavity F_z = m (a_z - g) + mu sign(v_z) |F_xy|, eq. 4.5/B.3, with walls and floor"
 );
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use mmt_framework::geometry::Cavity;
+    use mmt_framework::signals::Vec2;
+
+    fn pocket() -> Placement {
+        Placement {
+            geometry: Geometry::Cavity(Cavity {
+                centre: Vec2::new(0.5, 0.2),
+                clearance: Vec2::new(0.01, 0.01),
+                top: 0.16,
+                floor: 0.10,
+            }),
+            anchor: Vec3::new(0.5, 0.2, 0.16),
+        }
+    }
+
+    /// Pressed against a wall (1 N) and sliding down at 2 cm/s, at `z`.
+    fn sample(z: f64, f_z: f64) -> RemoteSample {
+        RemoteSample {
+            t: 1.0,
+            position: Vec3::new(0.51, 0.2, z),
+            velocity: Vec3::new(0.0, 0.0, -0.02),
+            acceleration: Vec3::zeros(),
+            wrench: Wrench {
+                force: Vec3::new(1.0, 0.0, f_z),
+                torque: Vec3::zeros(),
+            },
+        }
+    }
+
+    #[test]
+    fn samples_on_the_floor_are_uninformative_and_above_it_are_b3() {
+        let mut c = CavityFriction::configure(
+            CavityFrictionConfig::default(),
+            &SubmodelArgs { rate_hz: 1e3 },
+        )
+        .unwrap();
+        c.restart(&[0.35, 0.4]);
+        let mut rows = [Regression::default()];
+        // Between the walls above the floor: y = F_z − m (a − g), φ_μ = sign(v) L.
+        c.regress(&sample(0.13, 3.7), &pocket(), &mut rows);
+        assert!((rows[0].y - (3.7 - 0.35 * 9.81)).abs() < 1e-9, "{rows:?}");
+        assert_eq!(rows[0].phi[1], -1.0);
+        // Resting on the floor, F_z holds the floor's reaction.
+        c.regress(&sample(0.1005, 12.0), &pocket(), &mut rows);
+        assert!(!rows[0].y.is_finite(), "{rows:?}");
+        assert_eq!(rows[0].phi, [0.0; mmt_framework::plugin::MAX_PARAMETERS]);
+    }
+}

@@ -1,0 +1,139 @@
+//! The model manager's update and refinement on estimates that sit beyond
+//! a submodel's declared range: one update, then quiet, not one per tick.
+
+use mmt_framework::geometry::{Geometry, Plane};
+use mmt_framework::plugin::{
+    Detection, EstimateReport, MapObject, PolicyArgs, PolicyInput, Site, SwitchMode,
+    SwitchingPolicy, Transition, MAX_PARAMETERS,
+};
+use mmt_framework::registry::Configure;
+use mmt_framework::signals::{Vec2, Vec3};
+use mmt_policies::{ModelManager, ModelManagerConfig};
+
+/// Free space (θ = [m]) and a table (θ = [m, μ], μ in [0, 2]).
+fn args() -> PolicyArgs {
+    PolicyArgs {
+        rate_hz: 1000.0,
+        map: vec![MapObject {
+            object: 0,
+            submodel: 1,
+            geometry: Geometry::Plane(Plane::horizontal(
+                Vec3::new(0.5, 0.0, 0.04),
+                Vec2::new(0.4, 0.3),
+            )),
+        }],
+        initial: vec![vec![0.5], vec![0.5, 0.4]],
+        channels: vec![3, 2],
+        parameters: vec![vec!["m"], vec!["m", "mu"]],
+        ranges: vec![
+            vec![(0.0, f64::INFINITY)],
+            vec![(0.0, f64::INFINITY), (0.0, 2.0)],
+        ],
+        free_submodel: 0,
+        ree_window: 10,
+        ree_threshold: 0.5,
+        detectors: (1, 1),
+    }
+}
+
+fn detection(site: Site) -> Detection {
+    Detection {
+        t: 0.0,
+        site,
+        submodel: 1,
+        object: Some(0),
+        position: Vec3::new(0.5, 0.0, 0.04),
+        transition: Transition::FreeToSurface,
+    }
+}
+
+/// Modes of every selection over `ticks` ticks on the table, whose estimates
+/// say μ = `mu` with a small error and a shrinking variance.
+fn modes(config: ModelManagerConfig, mu: f64, ticks: usize) -> Vec<SwitchMode> {
+    modes_with(config, mu, ticks, |k| if k % 2 == 0 { 0.01 } else { -0.01 })
+}
+
+/// [`modes`] with the a-priori error of tick `k` given by `error`.
+fn modes_with(
+    config: ModelManagerConfig,
+    mu: f64,
+    ticks: usize,
+    error: fn(usize) -> f64,
+) -> Vec<SwitchMode> {
+    let mut policy = ModelManager::configure(config, &args()).unwrap();
+    let mut out = Vec::new();
+    for k in 0..ticks {
+        let local = [detection(Site::Local)];
+        let remote = [detection(Site::Remote)];
+        let first = k == 1;
+        let mut theta = [0.0; MAX_PARAMETERS];
+        theta[..2].copy_from_slice(&[0.35, mu]);
+        let mut variance = [0.0; MAX_PARAMETERS];
+        variance[..2].fill(1.0 / (1.0 + k as f64));
+        let estimates = [0u8, 1].map(|channel| EstimateReport {
+            submodel: 1,
+            channel,
+            theta,
+            parameters: 2,
+            error: error(k),
+            variance,
+        });
+        let input = PolicyInput {
+            t: k as f64 * 1e-3,
+            local: if first { &local } else { &[] },
+            remote: if first { &remote } else { &[] },
+            estimates: if k >= 1 { &estimates } else { &[] },
+            position: Vec3::new(0.5, 0.0, 0.05),
+        };
+        if let Some(sel) = policy.decide(&input) {
+            assert!(sel.theta.iter().all(|v| v.is_finite()));
+            out.push(sel.mode);
+        }
+    }
+    out
+}
+
+fn count(modes: &[SwitchMode], mode: SwitchMode) -> usize {
+    modes.iter().filter(|m| **m == mode).count()
+}
+
+#[test]
+fn an_estimate_beyond_its_bound_is_refined_once_not_every_tick() {
+    let refining = ModelManagerConfig {
+        excitation: Some(0.05),
+        refine: Some(0.05),
+        ..Default::default()
+    };
+    let m = modes(refining.clone(), 5.0, 2000);
+    assert_eq!(
+        count(&m, SwitchMode::Detection),
+        2,
+        "{} selections",
+        m.len()
+    );
+    assert_eq!(count(&m, SwitchMode::Update), 1, "{} selections", m.len());
+    // Within the range, the same estimate is one update too.
+    let m = modes(refining, 1.5, 2000);
+    assert_eq!(count(&m, SwitchMode::Update), 1, "{} selections", m.len());
+}
+
+#[test]
+fn a_residual_at_the_noise_level_is_ready_where_ree_never_is() {
+    // A small bias the whole time: |mean| / max = 1, REE is never met.
+    let biased = |_| 0.03;
+    let ree_only = ModelManagerConfig {
+        excitation: Some(0.05),
+        ..Default::default()
+    };
+    let m = modes_with(ree_only.clone(), 0.3, 1000, biased);
+    assert_eq!(count(&m, SwitchMode::Update), 0, "{m:?}");
+    let residual = ModelManagerConfig {
+        residual: Some(0.05),
+        ..ree_only.clone()
+    };
+    let m = modes_with(residual.clone(), 0.3, 1000, biased);
+    assert_eq!(count(&m, SwitchMode::Update), 1, "{m:?}");
+    // A residual above the bound is not ready either.
+    let m = modes_with(residual, 0.3, 1000, |_| 0.2);
+    assert_eq!(count(&m, SwitchMode::Update), 0, "{m:?}");
+}
