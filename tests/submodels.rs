@@ -142,10 +142,11 @@ fn planar_regression_recovers_mass_and_friction_on_a_tilted_plane() {
             }
         })
         .collect();
-    // B.2 as the thesis writes it: the measured normal force, the mass estimated.
+    // B.2 as the thesis writes it: the measured normal force, the mass
+    // estimated, friction per axis (what these samples were made with).
     let mut model = submodel(
         "planar_friction",
-        "(normal_load: Measured, mass: Estimated)",
+        "(normal_load: Measured, mass: Estimated, friction_direction: PerAxis)",
     );
     let placement = Placement {
         geometry: Geometry::Plane(plane),
@@ -156,6 +157,56 @@ fn planar_regression_recovers_mass_and_friction_on_a_tilted_plane() {
     for theta in thetas {
         assert_close(&theta, &[m, mu], 1e-6);
     }
+}
+
+/// Isotropic Coulomb friction, μ N along −v_t / |v_t|, as the rig and the
+/// proxy have it: sliding mostly along x with a small drift in y.
+#[test]
+fn friction_along_the_velocity_is_recovered_where_per_axis_signs_are_not() {
+    let (m, mu, mut rng) = (0.35, 0.23, StdRng::seed_from_u64(4));
+    let samples: Vec<RemoteSample> = (0..3000)
+        .map(|k| {
+            let a = Vec3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                0.0,
+            );
+            let v = Vec3::new(speed(&mut rng), 0.2 * speed(&mut rng), 0.0);
+            let press = rng.random_range(2.0..8.0);
+            let friction = v / v.norm() * mu * press;
+            RemoteSample {
+                t: k as f64 * 1e-3,
+                velocity: v,
+                acceleration: a,
+                wrench: Wrench {
+                    force: Vec3::new(
+                        m * a.x + friction.x + GRIPPER * a.x,
+                        m * a.y + friction.y + GRIPPER * a.y,
+                        -press,
+                    ),
+                    torque: Vec3::zeros(),
+                },
+                ..Default::default()
+            }
+        })
+        .collect();
+    let placement = Placement {
+        geometry: Geometry::Plane(Plane::horizontal(
+            Vec3::new(0.5, 0.0, 0.04),
+            Vec2::new(0.4, 0.3),
+        )),
+        anchor: Vec3::new(0.5, 0.0, 0.04),
+    };
+    let params = "(normal_load: Measured, mass: Estimated, velocity_deadband: 0.002)";
+    let mut model = submodel("planar_friction", params);
+    for theta in identify(model.as_mut(), &placement, &samples) {
+        assert_close(&theta, &[m, mu], 1e-6);
+    }
+    // Per-axis signs ask the drifting y axis for the whole μ N.
+    let params = "(normal_load: Measured, mass: Estimated, friction_direction: PerAxis)";
+    let mut model = submodel("planar_friction", params);
+    let y = &identify(model.as_mut(), &placement, &samples)[1];
+    assert!(y[1] < 0.8 * mu, "{y:?}");
 }
 
 #[test]

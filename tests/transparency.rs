@@ -54,6 +54,20 @@ fn assert_smooth(name: &str, records: &[TickRecord], r: &RunReport) {
     assert!(step <= 0.2 + 1e-9, "{name}: a {step:.3} N step");
     assert!(r.zones.len() >= 3, "{name}: {} zones", r.zones.len());
     for z in &r.zones {
+        // At most one recall into each zone entry: the local detector's
+        // hysteresis holds a position that hovers at an edge.
+        let recalls = z
+            .switches
+            .iter()
+            .filter(|s| s.mode == "recall" && s.submodel == z.submodel)
+            .count();
+        assert!(
+            recalls <= 1,
+            "{name}, {} at {:.2} s: {recalls} recalls, {:?}",
+            z.zone,
+            z.start,
+            z.switches
+        );
         assert!(
             z.device_rate_rms <= 2.0 * z.measured_rate_rms,
             "{name}, {} at {:.2} s: rendered rate {:.1} N/s against measured {:.1} N/s",
@@ -157,11 +171,21 @@ fn a_longer_session_with_revisits_and_fast_strokes_are_rendered_and_identified()
         assert_physical(name, &records);
         assert_transparent(name, &r, 0.35);
     }
-    // The thesis protocol on other materials with a 0.60 kg object.
-    let (records, r) = run("improved/heavy-lab.ron", 1);
-    assert_smooth("improved/heavy-lab.ron", &records, &r);
-    assert_physical("improved/heavy-lab.ron", &records);
-    assert_transparent("improved/heavy-lab.ron", &r, 0.60);
+    for (name, mass) in [
+        // The thesis protocol on other materials with a 0.60 kg object.
+        ("improved/heavy-lab.ron", 0.60),
+        // The same world, the cavity first, each zone revisited, the
+        // table at both ends.
+        ("improved/heavy-lab-tour.ron", 0.60),
+        // A raised slippery bench, a wider pocket pressed to its floor, a
+        // 0.8 kg object, faster strokes, the bench revisited.
+        ("improved/raised-lab.ron", 0.80),
+    ] {
+        let (records, r) = run(name, 1);
+        assert_smooth(name, &records, &r);
+        assert_physical(name, &records);
+        assert_transparent(name, &r, mass);
+    }
 }
 
 #[test]
@@ -174,45 +198,41 @@ fn the_thesis_rendering_steps_the_force_where_the_proxy_does_not() {
 
 #[test]
 fn the_bounds_hold_on_other_worlds_scenarios_and_with_delay() {
+    let mut reports = Vec::new();
     for name in [
-        // A raised slippery bench, a deeper pocket, a 0.8 kg object, faster
-        // strokes, the bench revisited after the cavity.
-        "improved/raised-lab.ron",
-        // Starting at rest on the table, the cavity before the table again.
-        "improved/start-on-table.ron",
         // The thesis protocol with 250 ms one-way delay.
         "improved/proactive-250ms.ron",
-        // The thesis protocol on a grippy table with a 0.20 kg object (its
-        // quiet first free zone scores the 0.19 s before the mass is
-        // identified: z NRMSE 12.9 % against a 1.7 % floor).
+        // The thesis protocol on a grippy table with a 0.20 kg object.
         "improved/rubber-lab.ron",
+        // Starting at rest on the table, the cavity before the table again.
+        "improved/start-on-table.ron",
     ] {
         let (records, r) = run(name, 1);
         assert_smooth(name, &records, &r);
         assert_physical(name, &records);
+        reports.push(r);
     }
-    // The raised lab (μk 0.15 and 0.35, a 0.8 kg object) is rendered within
-    // the JND everywhere, and μ and the mass are identified on the first
-    // visits of the bench and of the pocket, whose floor the object is
-    // pressed onto (the cavity's regression skips those samples: fitted,
-    // the floor's reaction read as μ = 2).
-    let (_, r) = run("improved/raised-lab.ron", 1);
-    assert_rendered("improved/raised-lab.ron", &r);
-    for zone in ["Surface", "Cavity"] {
-        let z = r.zones.iter().find(|z| z.zone == zone).unwrap();
-        assert!(z.friction_error.unwrap().abs() <= 0.03, "{z:?}");
-        assert!(z.mass_error.unwrap().abs() <= 0.03 * 0.8, "{z:?}");
-    }
+    // The grippy table and light object: identified everywhere, and
+    // rendered within the JND in every zone but the first, quiet free one,
+    // which scores the 0.19 s of θ0 (0.5 kg) before the 0.20 kg is
+    // identified (z 12.9 % against a 1.7 % floor; see the README).
+    let r = &reports[1];
+    assert_identified("improved/rubber-lab.ron", r, 0.20, 0);
+    let rest = RunReport {
+        zones: r.zones[1..].to_vec(),
+        ..r.clone()
+    };
+    assert_rendered("improved/rubber-lab.ron", &rest);
     // A run that starts resting on the table: the surface carries the
     // weight, so the mass is unobservable there and μ is identified under
     // the assumed 0.5 kg (its product with the load, what is rendered, is
     // right); once lifted, the mass is learned and every later zone, the
     // table's revisit included, is identified.
-    let (_, r) = run("improved/start-on-table.ron", 1);
+    let r = &reports[2];
     let first = &r.zones[0];
     assert_eq!(first.zone, "Surface");
     assert!(first.friction_error.unwrap().abs() <= 0.08, "{first:?}");
-    assert_identified("improved/start-on-table.ron", &r, 0.35, 1);
+    assert_identified("improved/start-on-table.ron", r, 0.35, 1);
 }
 
 /// No rendered parameter is ever out of its declared range or non-finite

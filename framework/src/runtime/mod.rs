@@ -18,6 +18,7 @@
 mod build;
 mod ends;
 mod executor;
+mod hand_over;
 mod local;
 mod one_site;
 mod realtime;

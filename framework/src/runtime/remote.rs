@@ -47,6 +47,8 @@ pub struct RemoteSite {
     /// surface is detected there within a few ticks, when the free-space
     /// estimator has fitted the supported object's weight as about 0 kg.
     settle: usize,
+    /// The active submodel's fused estimates of the last few hundred ms.
+    history: super::hand_over::EstimateHistory,
 }
 
 impl RemoteSite {
@@ -89,6 +91,7 @@ impl RemoteSite {
             last_position: start,
             samples: vec![0; models.len()],
             settle,
+            history: super::hand_over::EstimateHistory::new(rate_hz),
             models,
         }
     }
@@ -152,20 +155,14 @@ impl RemoteSite {
         let mut theta = [0.0; MAX_PARAMETERS];
         let n = self.models[to_i].parameters().len();
         theta[..n].copy_from_slice(self.models[to_i].initial_parameters());
-        // One value per shared parameter from every channel, each weighted
-        // by its certainty (one channel's value alone can be far off: the
-        // free-space x channel's mass, on a table-to-cavity hand-over).
-        let mut fusion = crate::estimation::Fusion::new();
-        for e in &self.estimators[from] {
-            let mut variance = [f64::NAN; MAX_PARAMETERS];
-            for (i, v) in variance.iter_mut().enumerate().take(e.theta().len()) {
-                *v = e.variance(i);
-            }
-            fusion.add(e.theta(), &variance);
-        }
         let settled = self.samples.get(from).is_some_and(|&n| n >= self.settle);
         if settled && !self.estimators[from].is_empty() {
-            let current = fusion.theta();
+            // From before the transition's evidence began (see
+            // `hand_over`), or the newest when the history is that short.
+            let current = self
+                .history
+                .before_transition()
+                .unwrap_or_else(|| self.fused(from));
             for (i, p) in self.models[to_i].parameters().iter().enumerate() {
                 if let Some(j) = self.models[from]
                     .parameters()
@@ -181,7 +178,23 @@ impl RemoteSite {
         }
         self.models[to_i].restart(&theta[..n]);
         self.samples[to_i] = 0;
+        self.history.clear();
         self.active = to;
+    }
+
+    /// One value per parameter of submodel `s` from every channel, each
+    /// weighted by its certainty (one channel's value alone can be far off:
+    /// the free-space x channel's mass, on a table-to-cavity hand-over).
+    fn fused(&self, s: usize) -> [f64; MAX_PARAMETERS] {
+        let mut fusion = crate::estimation::Fusion::new();
+        for e in &self.estimators[s] {
+            let mut variance = [f64::NAN; MAX_PARAMETERS];
+            for (i, v) in variance.iter_mut().enumerate().take(e.theta().len()) {
+                *v = e.variance(i);
+            }
+            fusion.add(e.theta(), &variance);
+        }
+        fusion.theta()
     }
 
     /// One tick: the latest target (if one arrived) in, the tick's products out.
@@ -239,6 +252,9 @@ impl RemoteSite {
                     } else {
                         f64::NAN
                     };
+                    if s == self.active as usize {
+                        self.history.error(error);
+                    }
                     let mut theta = [0.0; MAX_PARAMETERS];
                     theta[..n].copy_from_slice(est.theta());
                     // Past θ's length 0, so that reports compare equal.
@@ -258,6 +274,10 @@ impl RemoteSite {
                         k += 1;
                     }
                 }
+            }
+            if self.history.tick() {
+                let theta = self.fused(self.active as usize);
+                self.history.snapshot(theta);
             }
         }
         Ok(RemoteTick {

@@ -2,7 +2,9 @@
 //! is in. A surface's zone is its bounded plane within Δ above it (the
 //! constrained-surface set of §4.6.1); a cavity's is its column below the
 //! upper limit. Elsewhere is free space. A detection is emitted when the zone
-//! changes.
+//! changes. Leaving a zone takes a margin beyond its edge (`hysteresis`), so
+//! a position that hovers at an edge (the proxy settling on a surface at Δ)
+//! is one entry, not a recall every few milliseconds.
 
 use mmt_framework::config::{check, ParamDoc, PluginConfig};
 use mmt_framework::geometry::Geometry;
@@ -20,23 +22,60 @@ pub struct LocalTransitionConfig {
     /// Δ: height above a surface still counted as on it, m.
     #[serde(deserialize_with = "check::positive")]
     pub surface_band: f64,
+    /// How far beyond a zone's edge the position must go to leave it, m.
+    #[serde(deserialize_with = "check::non_negative")]
+    pub hysteresis: f64,
 }
 
 impl Default for LocalTransitionConfig {
     fn default() -> Self {
         LocalTransitionConfig {
             surface_band: 0.005,
+            hysteresis: 0.003,
         }
     }
 }
 
 impl PluginConfig for LocalTransitionConfig {
-    const PARAMS: &'static [ParamDoc] = &[ParamDoc {
-        name: "surface_band",
-        unit: "m",
-        range: "(0, inf)",
-        doc: "Δ of §4.6.1: height above a surface still counted as on it",
-    }];
+    const PARAMS: &'static [ParamDoc] = &[
+        ParamDoc {
+            name: "surface_band",
+            unit: "m",
+            range: "(0, inf)",
+            doc: "Δ of §4.6.1: height above a surface still counted as on it",
+        },
+        ParamDoc {
+            name: "hysteresis",
+            unit: "m",
+            range: "[0, inf)",
+            doc: "distance beyond a zone's edge (above Δ, past a surface's bounds, above a cavity's limit) needed to leave it",
+        },
+    ];
+}
+
+/// True when `position` is inside `object`'s zone grown by `margin` on every
+/// side: above Δ + margin, past the bounds by margin, above the upper limit
+/// by margin.
+fn within_grown(
+    position: &mmt_framework::signals::Vec3,
+    object: &MapObject,
+    band: f64,
+    margin: f64,
+) -> bool {
+    match &object.geometry {
+        Geometry::Plane(p) => {
+            let l = p.local_position(position);
+            l.x.abs() < p.half_extents.x + margin
+                && l.y.abs() < p.half_extents.y + margin
+                && l.z < band + margin
+        }
+        Geometry::Cavity(c) => {
+            (position.x - c.centre.x).abs() <= c.clearance.x + band + margin
+                && (position.y - c.centre.y).abs() <= c.clearance.y + band + margin
+                && position.z < c.top + margin
+        }
+        Geometry::Free => false,
+    }
 }
 
 /// The zone a position is in: (submodel, object).
@@ -66,6 +105,7 @@ pub fn zone_of(
 /// The local transition detector.
 pub struct LocalTransition {
     band: f64,
+    hysteresis: f64,
     free: SubmodelId,
     zone: Option<(SubmodelId, ObjectId)>,
     started: bool,
@@ -76,6 +116,7 @@ impl Configure<DetectorFamily> for LocalTransition {
     fn configure(c: LocalTransitionConfig, args: &DetectorArgs) -> Result<Self, String> {
         Ok(LocalTransition {
             band: c.surface_band,
+            hysteresis: c.hysteresis,
             free: args.free_submodel,
             zone: None,
             started: false,
@@ -90,6 +131,19 @@ impl Detector for LocalTransition {
 
     fn observe(&mut self, input: &DetectorInput<'_>) -> Option<Detection> {
         let mut zone = zone_of(&input.position, input.map, self.band);
+        // The current zone is left only past its edge by the hysteresis
+        // (another zone entered takes over at once).
+        if zone.is_none() {
+            let held =
+                self.zone.filter(|(_, o)| {
+                    input.map.iter().find(|m| m.object == *o).is_some_and(|m| {
+                        within_grown(&input.position, m, self.band, self.hysteresis)
+                    })
+                });
+            if held.is_some() {
+                zone = held;
+            }
+        }
         // An object leaves a pocket only upwards: pushed into a wall below
         // the cavity's upper limit (as an operator's hand is, further with
         // delay), it is still in the cavity.
@@ -198,5 +252,86 @@ mod tests {
         );
         // From free space, the same lateral offset below the limit is not an entry.
         assert_eq!(observe(&mut d, &map, Vec3::new(0.558, 0.2, 0.13)), None);
+    }
+}
+
+#[cfg(test)]
+mod hysteresis_tests {
+    use super::*;
+    use mmt_framework::geometry::Plane;
+    use mmt_framework::signals::{Vec2, Vec3, Wrench};
+
+    #[test]
+    fn hovering_at_a_surface_band_is_one_entry_and_leaving_takes_the_margin() {
+        let map = [MapObject {
+            object: 0,
+            submodel: 1,
+            geometry: Geometry::Plane(Plane::horizontal(
+                Vec3::new(0.5, 0.0, 0.04),
+                Vec2::new(0.4, 0.3),
+            )),
+        }];
+        let args = DetectorArgs {
+            rate_hz: 1000.0,
+            free_submodel: 0,
+        };
+        let mut d = LocalTransition::configure(LocalTransitionConfig::default(), &args).unwrap();
+        let mut detections = Vec::new();
+        // From high above down to Δ = 5 mm, then 2 s hovering ±1 mm about it.
+        let heights = (0..100)
+            .map(|k| 0.10 - 0.0006 * k as f64)
+            .chain((0..2000).map(|k| 0.045 + 0.001 * (k as f64 * 0.37).sin()));
+        for (k, z) in heights.enumerate() {
+            let input = DetectorInput {
+                t: k as f64 * 1e-3,
+                position: Vec3::new(0.5, 0.0, z),
+                velocity: Vec3::zeros(),
+                wrench: Wrench::ZERO,
+                current: None,
+                map: &map,
+            };
+            if let Some(det) = d.observe(&input) {
+                detections.push((det.t, det.transition));
+            }
+        }
+        // The start (free) and one entry.
+        assert_eq!(detections.len(), 2, "{detections:?}");
+        assert_eq!(detections[1].1, Transition::FreeToSurface);
+        // 2 mm above Δ is still on it, 4 mm above is off (the margin is 3 mm).
+        for (z, expect) in [(0.047, None), (0.049, Some(Transition::SurfaceToFree))] {
+            let input = DetectorInput {
+                t: 3.0,
+                position: Vec3::new(0.5, 0.0, z),
+                velocity: Vec3::zeros(),
+                wrench: Wrench::ZERO,
+                current: None,
+                map: &map,
+            };
+            assert_eq!(d.observe(&input).map(|d| d.transition), expect, "z = {z}");
+        }
+        // Without hysteresis, the same hovering chatters.
+        let mut d = LocalTransition::configure(
+            LocalTransitionConfig {
+                hysteresis: 0.0,
+                ..Default::default()
+            },
+            &args,
+        )
+        .unwrap();
+        let chatter = (0..2000)
+            .filter(|&k| {
+                let z = 0.045 + 0.001 * (k as f64 * 0.37).sin();
+                d.observe(&DetectorInput {
+                    t: k as f64 * 1e-3,
+                    position: Vec3::new(0.5, 0.0, z),
+                    velocity: Vec3::zeros(),
+                    wrench: Wrench::ZERO,
+                    current: None,
+                    map: &map,
+                })
+                .is_some()
+            })
+            .count();
+        assert!(chatter > 100, "{chatter}");
     }
 }

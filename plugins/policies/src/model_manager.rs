@@ -279,6 +279,11 @@ impl ModelManager {
 
 impl SwitchingPolicy for ModelManager {
     fn decide(&mut self, input: &PolicyInput<'_>) -> Option<Selection> {
+        // A remote detection restarts that submodel's estimators (§5.3.6);
+        // the estimates of the same tick already come from the restart.
+        for d in input.remote {
+            self.tracker.restarted(d.submodel);
+        }
         for r in input.estimates {
             self.tracker.push(r);
         }

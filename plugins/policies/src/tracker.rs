@@ -15,8 +15,9 @@ struct Channel {
     thetas: Vec<[f64; MAX_PARAMETERS]>,
     /// The newest report's variances.
     variance: [f64; MAX_PARAMETERS],
-    /// The largest variance seen since the last reset (the estimator's
-    /// prior, or what forgetting wound it up to while unexcited).
+    /// The largest variance seen since the estimator last restarted (its
+    /// prior, or what forgetting wound it up to while unexcited); see
+    /// [`EstimateTracker::restarted`].
     peak: [f64; MAX_PARAMETERS],
     parameters: usize,
     next: usize,
@@ -89,7 +90,21 @@ impl EstimateTracker {
         ch.filled = (ch.filled + 1).min(self.window);
     }
 
-    /// Forgets a submodel's history (after a switch, the criterion starts anew).
+    /// The remote estimators of `s` restarted (its remote detection): the
+    /// variances to shrink from are those reported from now on. Kept apart
+    /// from [`Self::reset`], which the policy calls when both sites agree,
+    /// often after the restarted estimator has already converged (free
+    /// space identifies the mass within milliseconds).
+    pub fn restarted(&mut self, s: SubmodelId) {
+        if let Some(chs) = self.channels.get_mut(s as usize) {
+            for ch in chs {
+                ch.peak = [0.0; MAX_PARAMETERS];
+            }
+        }
+    }
+
+    /// Forgets a submodel's REE and θ windows (after a switch, the
+    /// criterion starts anew).
     pub fn reset(&mut self, s: SubmodelId) {
         if let Some(chs) = self.channels.get_mut(s as usize) {
             for ch in chs {
@@ -100,7 +115,6 @@ impl EstimateTracker {
                 ch.square_filled = 0;
                 ch.next = 0;
                 ch.filled = 0;
-                ch.peak = [0.0; MAX_PARAMETERS];
             }
         }
     }

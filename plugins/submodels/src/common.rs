@@ -124,6 +124,49 @@ pub const DOC_CONTACT_MASS: ParamDoc = ParamDoc {
     doc: "the mass in contact: estimated jointly with mu (B.2/B.3, the thesis) or the handed-over mass taken as known",
 };
 
+/// The direction of the friction term in the planar regression.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum FrictionDirection {
+    /// `sign(v_x)`, `sign(v_y)` per axis (B.2, the thesis): sliding mostly
+    /// along x with a small drift in y, the y row asks for the whole μ N
+    /// where the friction's y component is μ N v_y / |v|, so μ is
+    /// underestimated on that channel.
+    PerAxis,
+    /// `v_t / |v_t|`, the unit tangential velocity: Coulomb friction is a
+    /// vector opposing the sliding velocity (isotropic, as the rig and the
+    /// proxy have it), zero within the dead band of |v_t|.
+    #[default]
+    Velocity,
+}
+
+/// Docs of the planar submodels' `friction_direction` field.
+pub const DOC_FRICTION_DIRECTION: ParamDoc = ParamDoc {
+    name: "friction_direction",
+    unit: "-",
+    range: "PerAxis or Velocity",
+    doc: "friction regressor's direction: sign(v) per axis (B.2, the thesis) or the unit tangential velocity (isotropic Coulomb)",
+};
+
+/// The friction regressor's direction per tangential axis for velocity
+/// `(vx, vy)` in the surface frame, m/s, under `mode` and `deadband`.
+pub fn friction_direction(mode: FrictionDirection, vx: f64, vy: f64, deadband: f64) -> [f64; 2] {
+    use mmt_framework::signals::sign_with_deadband;
+    match mode {
+        FrictionDirection::PerAxis => [
+            sign_with_deadband(vx, deadband),
+            sign_with_deadband(vy, deadband),
+        ],
+        FrictionDirection::Velocity => {
+            let speed = vx.hypot(vy);
+            if speed > deadband {
+                [vx / speed, vy / speed]
+            } else {
+                [0.0, 0.0]
+            }
+        }
+    }
+}
+
 /// What the cavity's friction regressor takes as the walls' load.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub enum WallLoad {

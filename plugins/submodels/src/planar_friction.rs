@@ -53,6 +53,8 @@ pub struct PlanarFrictionConfig {
     pub normal_load: NormalLoad,
     /// The mass in the regression: estimated, or the handed-over one known.
     pub mass: ContactMass,
+    /// The direction of the friction term in the regression.
+    pub friction_direction: FrictionDirection,
 }
 
 impl Default for PlanarFrictionConfig {
@@ -70,6 +72,7 @@ impl Default for PlanarFrictionConfig {
             rotational_friction: 0.0,
             normal_load: NormalLoad::WithWeight,
             mass: ContactMass::Known,
+            friction_direction: FrictionDirection::Velocity,
         }
     }
 }
@@ -113,6 +116,7 @@ impl PluginConfig for PlanarFrictionConfig {
             doc: "friction regressor's normal load: -F.n (B.2, the thesis) or -(F + m g).n with the handed-over mass",
         },
         DOC_CONTACT_MASS,
+        DOC_FRICTION_DIRECTION,
     ];
 }
 
@@ -150,7 +154,8 @@ impl Submodel for PlanarFriction {
         self.known_mass = restarted_mass(theta0, self.known_mass);
     }
 
-    /// B.2 in the surface frame: φ = [a_t, sign(v_t) F_n], y = F_t − m_g a_t,
+    /// B.2 in the surface frame: φ = [a_t, d_t F_n], y = F_t − m_g a_t, with
+    /// d_t = sign(v_t) per axis (`PerAxis`) or v_t / |v_t| (`Velocity`),
     /// with F_n = max(0, −F·n) the measured force pressing into the surface
     /// (`Measured`) or max(0, −(F + m g)·n), the push and the weight
     /// (`WithWeight`, m the mass handed over at the detection).
@@ -166,10 +171,16 @@ impl Submodel for PlanarFriction {
                 (-(f.z + weight.z)).max(0.0)
             }
         };
+        let direction = friction_direction(
+            self.c.friction_direction,
+            v.x,
+            v.y,
+            self.c.velocity_deadband,
+        );
         for (axis, row) in rows.iter_mut().enumerate().take(2) {
             let y = without_gripper_inertia(f[axis], a[axis], self.c.gripper_mass);
             (row.y, row.phi[0]) = contact_mass_term(self.c.mass, y, a[axis], self.known_mass);
-            row.phi[1] = sign_with_deadband(v[axis], self.c.velocity_deadband) * normal_load;
+            row.phi[1] = direction[axis] * normal_load;
         }
     }
 
