@@ -19,10 +19,10 @@ fn short_report(system: &str) -> String {
         records.push(run.step().unwrap());
     }
     assert!(run.finished());
-    let ids: Vec<String> = env.system.submodels.iter().map(|s| s.id.clone()).collect();
+    let names = mmt_framework::runtime::report_names(&env, &registry).unwrap();
     let r = report(
         &format!("short_{system}"),
-        &ids,
+        &names,
         |z, o| true_submodel(&env, z, o),
         &records,
     );

@@ -26,8 +26,8 @@ fn run(name: &str, seed: u64) -> (Vec<TickRecord>, RunReport) {
         .unwrap();
     assert!(summary.stop.is_none(), "{name}: {:?}", summary.stop);
     let e = mmt_framework::config::load(&env(name), &mut registry).unwrap();
-    let ids: Vec<String> = e.system.submodels.iter().map(|s| s.id.clone()).collect();
-    let r = report(name, &ids, |z, o| true_submodel(&e, z, o), &records);
+    let names = mmt_framework::runtime::report_names(&e, &registry).unwrap();
+    let r = report(name, &names, |z, o| true_submodel(&e, z, o), &records);
     (records, r)
 }
 

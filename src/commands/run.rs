@@ -6,7 +6,9 @@ use super::{builtin_registry, Failure};
 use crate::log::McapLog;
 use indicatif::{ProgressBar, ProgressStyle};
 use mmt_framework::report::{report, to_markdown, RunReport};
-use mmt_framework::runtime::{build, build_site, true_submodel, SafeStop, TickRecord};
+use mmt_framework::runtime::{
+    build, build_site, report_names, true_submodel, SafeStop, TickRecord,
+};
 use std::path::{Path, PathBuf};
 
 /// Records in flight between the run and the log writer.
@@ -148,6 +150,10 @@ pub(crate) fn execute(
         message: format!("error: {e}"),
         code: 2,
     })?;
+    let names = report_names(&env, &registry).map_err(|e| Failure {
+        message: format!("error: {e}"),
+        code: 2,
+    })?;
     // A network runs on the wall clock: virtual time would outrun it.
     let realtime = match realtime {
         None if local_only || (!replaying && lockstep.link_needs_wall_clock()) => {
@@ -263,7 +269,12 @@ pub(crate) fn execute(
         .map_err(|_| internal("the log writer")("panicked".into()))?
         .map_err(internal("writing the log"))?;
     let wall = started.elapsed().as_secs_f64();
-    let mut rep = report(&name, &ids, |z, obj| true_submodel(&env, z, obj), &records);
+    let mut rep = report(
+        &name,
+        &names,
+        |z, obj| true_submodel(&env, z, obj),
+        &records,
+    );
     rep.deadlines = deadlines;
     rep.link = link;
     let truth = records

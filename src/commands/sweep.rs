@@ -10,7 +10,7 @@ use super::{builtin_registry, Failure};
 use indicatif::{ProgressBar, ProgressStyle};
 use mmt_framework::registry::LinkFamily;
 use mmt_framework::report::report;
-use mmt_framework::runtime::{build, true_submodel};
+use mmt_framework::runtime::{build, report_names, true_submodel};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -79,9 +79,12 @@ fn one(env: &Path, delay_ms: f64, seed: u64, max_seconds: f64) -> Result<SweepRu
             }
         }
     }
-    let ids: Vec<String> = e.system.submodels.iter().map(|s| s.id.clone()).collect();
+    let names = report_names(&e, &registry).map_err(|b| Failure {
+        message: format!("error: {}: {b}", env.display()),
+        code: 2,
+    })?;
     let system = name_of(env);
-    let rep = report(&system, &ids, |z, o| true_submodel(&e, z, o), &records);
+    let rep = report(&system, &names, |z, o| true_submodel(&e, z, o), &records);
     let first = |zone: &str| rep.zones.iter().find(|z| z.zone == zone);
     let rate = e.run.rate_hz;
     let squares: f64 = records

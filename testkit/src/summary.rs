@@ -5,8 +5,8 @@ use mmt_framework::registry::{
     DetectorFamily, EstimatorFamily, Family, HapticFamily, LinkFamily, PolicyFamily, Registry,
     RobotFamily, SubmodelFamily,
 };
-use mmt_framework::report::report;
-use mmt_framework::runtime::{true_submodel, TickRecord};
+use mmt_framework::report::{report, Names, SubmodelNames};
+use mmt_framework::runtime::{report_names, true_submodel, TickRecord};
 use serde::{Deserialize, Serialize};
 
 /// A run in numbers a reviewer can read: what switched when, how fast the
@@ -85,6 +85,12 @@ pub struct ZoneSummary {
     pub right_submodel_percent: f64,
     /// NRMSE of rendered against measured force, x/y/z, % (eq. 6.2).
     pub nrmse_percent: [Option<f64>; 3],
+    /// The map object the zone is on.
+    pub object: Option<String>,
+    /// The zone's submodel's parameters last rendered, by name.
+    pub parameters: Vec<(String, f64)>,
+    /// Parameter C_t from the zone's entry, s (see `mmt_framework::report::Zone`).
+    pub parameter_convergence: Option<f64>,
     /// Rendered minus true mass, kg.
     pub mass_error: Option<f64>,
     /// Rendered minus true kinetic μ.
@@ -109,7 +115,19 @@ impl Summary {
         stop: Option<String>,
     ) -> Summary {
         let ids: Vec<String> = env.system.submodels.iter().map(|s| s.id.clone()).collect();
-        let r = report(name, &ids, |z, o| true_submodel(env, z, o), records);
+        // The run built these submodels, so they build again; should one
+        // not, the zones are still named, without parameters.
+        let names = report_names(env, registry).unwrap_or_else(|_| Names {
+            submodels: ids
+                .iter()
+                .map(|id| SubmodelNames {
+                    id: id.clone(),
+                    parameters: Vec::new(),
+                })
+                .collect(),
+            objects: env.world.objects.iter().map(|o| o.id.clone()).collect(),
+        });
+        let r = report(name, &names, |z, o| true_submodel(env, z, o), records);
         let mut switches = Vec::new();
         for rec in records.iter().filter(|r| r.switched) {
             if let Some(sel) = rec.selection {
@@ -135,6 +153,13 @@ impl Summary {
                 convergence_from_detection: z.convergence_from_detection.map(|c| round(c, 1e-3)),
                 right_submodel_percent: round(100.0 * z.correct_fraction, 0.1),
                 nrmse_percent: z.nrmse.map(|n| n.map(|n| round(100.0 * n, 0.1))),
+                object: z.object.clone(),
+                parameters: z
+                    .parameters
+                    .iter()
+                    .map(|p| (p.name.clone(), round(p.value, 1e-3)))
+                    .collect(),
+                parameter_convergence: z.parameter_convergence.map(|c| round(c, 1e-3)),
                 mass_error: z.mass_error.map(|e| round(e, 1e-3)),
                 friction_error: z.friction_error.map(|e| round(e, 1e-3)),
             })

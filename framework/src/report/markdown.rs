@@ -25,9 +25,9 @@ pub fn to_markdown(r: &RunReport) -> String {
     );
     let _ = writeln!(
         s,
-        "| zone | submodel | from (s) | to (s) | switches (t s: mode -> submodel) |"
+        "| zone | object | submodel | from (s) | to (s) | switches (t s: mode -> submodel) |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|");
+    let _ = writeln!(s, "|---|---|---|---|---|---|");
     for z in &r.zones {
         let sw: Vec<String> = z
             .switches
@@ -36,9 +36,10 @@ pub fn to_markdown(r: &RunReport) -> String {
             .collect();
         let _ = writeln!(
             s,
-            "| {}{} | {} | {:.3} | {:.3} | {} |",
+            "| {}{} | {} | {} | {:.3} | {:.3} | {} |",
             z.zone,
             if z.revisit { " (again)" } else { "" },
+            z.object.as_deref().unwrap_or("-"),
             z.submodel,
             z.start,
             z.end,
@@ -86,6 +87,41 @@ pub fn to_markdown(r: &RunReport) -> String {
             opt(z.nrmse[2], 100.0, 1),
             opt(z.mass_error, 1.0, 3),
             opt(z.friction_error, 1.0, 3)
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\n## Parameters per zone\n\nThe last values rendered for the zone's submodel, by the names it declares, with the simulator's truth in brackets; parameter C_t is the time from entry until every parameter with a truth stays within 5 % (mass) or 0.02 (μ) of it.\n"
+    );
+    let _ = writeln!(s, "| zone | parameter C_t (s) | parameters |");
+    let _ = writeln!(s, "|---|---|---|");
+    for z in &r.zones {
+        let values: Vec<String> = z
+            .parameters
+            .iter()
+            .map(|p| {
+                let unit = if p.unit == "-" {
+                    String::new()
+                } else {
+                    format!(" {}", p.unit)
+                };
+                match p.truth {
+                    Some(t) => format!("{} = {:.3}{unit} ({t:.3})", p.name, p.value),
+                    None => format!("{} = {:.3}{unit}", p.name, p.value),
+                }
+            })
+            .collect();
+        let _ = writeln!(
+            s,
+            "| {}{} | {} | {} |",
+            z.zone,
+            if z.revisit { " (again)" } else { "" },
+            opt(z.parameter_convergence, 1.0, 3),
+            if values.is_empty() {
+                "-".into()
+            } else {
+                values.join("; ")
+            }
         );
     }
     let _ = writeln!(

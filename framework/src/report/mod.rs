@@ -7,17 +7,81 @@
 //! - NRMSE per axis in each zone (Table 7.3, eq. 6.2), rendered against
 //!   measured force while the clutch is released;
 //! - the fraction of time the selected submodel is the true one, and the
-//!   rendered parameters' errors against the truth.
+//!   rendered parameters, by the names their submodel declares, against the
+//!   truth where the rig knows it, with the time they took to get there.
+//!
+//! A parameter is scored against the simulator's truth by its name: `m`
+//! (the grasped object's mass, kg) and `mu` (the contact's kinetic friction
+//! coefficient) are the rig's truths; a plugin whose parameters are named
+//! otherwise is reported, not scored.
 
 mod markdown;
 
 use crate::metrics::nrmse;
-use crate::plugin::{SubmodelId, SwitchMode, TrueZone};
+use crate::plugin::{GroundTruth, ParameterSpec, SubmodelId, SwitchMode, TrueZone};
 use crate::runtime::TickRecord;
 use serde::Serialize;
 
 /// Zones shorter than this are passing contacts, not zones, s.
 const MIN_ZONE_S: f64 = 0.05;
+
+/// What a report names: each submodel's id and declared parameters, and
+/// each map object's id (by index, as the ground truth refers to them).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Names {
+    /// Per submodel, in the environment's order.
+    pub submodels: Vec<SubmodelNames>,
+    /// Per map object, in the world's order.
+    pub objects: Vec<String>,
+}
+
+/// A submodel's id and its θ as declared ([`crate::plugin::Submodel::parameters`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SubmodelNames {
+    /// The environment's id of the submodel.
+    pub id: String,
+    /// Its parameters, in θ's order.
+    pub parameters: Vec<ParameterSpec>,
+}
+
+impl Names {
+    fn submodel(&self, s: SubmodelId) -> String {
+        self.submodels
+            .get(s as usize)
+            .map_or_else(|| format!("#{s}"), |n| n.id.clone())
+    }
+    fn parameters(&self, s: SubmodelId) -> &[ParameterSpec] {
+        self.submodels
+            .get(s as usize)
+            .map_or(&[], |n| &n.parameters[..])
+    }
+}
+
+/// One rendered parameter of a zone's submodel, the last value rendered in
+/// the zone, against the truth where the rig knows it.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ParameterScore {
+    /// The name its submodel declares.
+    pub name: String,
+    /// Its unit.
+    pub unit: String,
+    /// The last value rendered for the zone's submodel in the zone.
+    pub value: f64,
+    /// The simulator's truth, for `m` and `mu`.
+    pub truth: Option<f64>,
+    /// `value − truth`.
+    pub error: Option<f64>,
+}
+
+/// The truth of a parameter named `name` in a zone, and how close to it
+/// counts as converged: 5 % of the mass, 0.02 of μ.
+fn truth_of(name: &str, zone: TrueZone, truth: &GroundTruth) -> Option<(f64, f64)> {
+    match name {
+        "m" => Some((truth.mass, 0.05 * truth.mass.abs())),
+        "mu" if zone != TrueZone::Free => Some((truth.kinetic_friction, 0.02)),
+        _ => None,
+    }
+}
 
 /// A switch of the local model.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -37,6 +101,8 @@ pub struct Switch {
 pub struct Zone {
     /// Free, Surface or Cavity.
     pub zone: String,
+    /// The map object the zone is on (its id in the world), if any.
+    pub object: Option<String>,
     /// The submodel that is right here.
     pub submodel: String,
     /// Entry and exit, s.
@@ -66,9 +132,16 @@ pub struct Zone {
     pub device_rate_rms: f64,
     /// RMS of the measured (F/T) force's rate in the zone, N/s.
     pub measured_rate_rms: f64,
-    /// Mass last rendered for the zone's submodel in the zone minus the true mass, kg.
+    /// The zone's submodel's parameters last rendered in the zone.
+    pub parameters: Vec<ParameterScore>,
+    /// Parameter C_t: from the zone's entry until every parameter with a
+    /// truth, whenever the zone's submodel is rendered, is within 5 % (the
+    /// mass) or 0.02 (μ) of it and stays there, s; 0 when it already was at
+    /// entry; None when it never settles (or nothing has a truth).
+    pub parameter_convergence: Option<f64>,
+    /// The rendered parameter named `m` minus the true mass, kg.
     pub mass_error: Option<f64>,
-    /// μ last rendered for the zone's submodel in the zone minus the true kinetic μ.
+    /// The rendered parameter named `mu` minus the true kinetic μ.
     pub friction_error: Option<f64>,
 }
 
@@ -134,7 +207,7 @@ fn mode_name(m: SwitchMode) -> &'static str {
 /// where `truth_submodel` names the right submodel of a zone and object.
 pub fn report(
     environment: &str,
-    ids: &[String],
+    names: &Names,
     truth_submodel: impl Fn(TrueZone, Option<u16>) -> Option<SubmodelId>,
     records: &[TickRecord],
 ) -> RunReport {
@@ -146,11 +219,7 @@ pub fn report(
             _ => segments.push((truth.zone, truth.object, i, i)),
         }
     }
-    let name = |s: SubmodelId| {
-        ids.get(s as usize)
-            .cloned()
-            .unwrap_or_else(|| format!("#{s}"))
-    };
+    let name = |s: SubmodelId| names.submodel(s);
     let dt = if records.len() > 1 {
         records[1].t - records[0].t
     } else {
@@ -254,8 +323,37 @@ pub fn report(
             .iter()
             .rev()
             .find_map(|r| r.selection.filter(|s| s.submodel == expected));
+        let specs = names.parameters(expected);
+        let parameters: Vec<ParameterScore> = rendered
+            .map(|sel| {
+                specs
+                    .iter()
+                    .enumerate()
+                    .take(sel.theta.len())
+                    .map(|(i, p)| {
+                        let t = truth_of(p.name, zone, &truth).map(|(t, _)| t);
+                        ParameterScore {
+                            name: p.name.into(),
+                            unit: p.unit.into(),
+                            value: sel.theta[i],
+                            truth: t,
+                            error: t.map(|t| sel.theta[i] - t),
+                        }
+                    })
+                    .collect()
+            })
+            .unwrap_or_default();
+        let error_of = |n: &str| {
+            parameters
+                .iter()
+                .find(|p| p.name == n)
+                .and_then(|p| p.error)
+        };
+        let parameter_convergence =
+            parameter_convergence(ticks, expected, specs, zone, start, &truth);
         zones.push(Zone {
             zone: zone_name(zone).into(),
+            object: object.and_then(|o| names.objects.get(o as usize).cloned()),
             submodel: name(expected),
             start,
             end,
@@ -269,10 +367,10 @@ pub fn report(
             max_device_step,
             device_rate_rms,
             measured_rate_rms,
-            mass_error: rendered.map(|s| s.theta[0] - truth.mass),
-            friction_error: rendered
-                .filter(|_| zone != TrueZone::Free)
-                .map(|s| s.theta[1] - truth.kinetic_friction),
+            mass_error: error_of("m"),
+            friction_error: error_of("mu"),
+            parameters,
+            parameter_convergence,
         });
     }
     RunReport {
@@ -292,6 +390,43 @@ pub fn report(
         deadlines: Vec::new(),
         link: None,
     }
+}
+
+/// Parameter C_t of one zone (see [`Zone::parameter_convergence`]): the
+/// ticks rendering `expected` are scored; the last one out of tolerance
+/// ends the search, and C_t is the next scored tick's time from `start`.
+fn parameter_convergence(
+    ticks: &[TickRecord],
+    expected: SubmodelId,
+    specs: &[ParameterSpec],
+    zone: TrueZone,
+    start: f64,
+    truth: &GroundTruth,
+) -> Option<f64> {
+    let checks: Vec<(usize, f64, f64)> = specs
+        .iter()
+        .enumerate()
+        .filter_map(|(i, p)| truth_of(p.name, zone, truth).map(|(t, tol)| (i, t, tol)))
+        .collect();
+    if checks.is_empty() {
+        return None;
+    }
+    let within = |r: &TickRecord| {
+        r.selection.map(|s| {
+            s.submodel != expected
+                || checks
+                    .iter()
+                    .all(|&(i, t, tol)| s.theta.get(i).is_some_and(|v| (v - t).abs() <= tol))
+        })
+    };
+    let scored = |r: &&TickRecord| r.selection.is_some_and(|s| s.submodel == expected);
+    // The first scored tick after the last one out of tolerance.
+    let last_out = ticks.iter().rposition(|r| within(r) == Some(false));
+    let from = last_out.map_or(0, |i| i + 1);
+    ticks[from..]
+        .iter()
+        .find(scored)
+        .map(|r| (r.t - start).max(0.0))
 }
 
 pub use markdown::{deadlines as deadlines_markdown, link as link_markdown, to_markdown};

@@ -68,10 +68,14 @@ fn run(switches: &[(f64, SubmodelId, SwitchMode)]) -> RunReport {
             tick(t, zone, current, switch.is_some())
         })
         .collect();
-    let ids = ["free".to_string(), "table".into(), "cavity".into()];
+    let names = names_of(&[
+        ("free", &["m"]),
+        ("table", &["m", "mu"]),
+        ("cavity", &["m", "mu"]),
+    ]);
     report(
         "synthetic",
-        &ids,
+        &names,
         |z, _| match z {
             TrueZone::Free => Some(0),
             TrueZone::Cavity => Some(2),
@@ -112,4 +116,106 @@ fn a_recall_of_another_submodel_is_not_convergence() {
         "{}",
         cavity.correct_fraction
     );
+}
+
+#[test]
+fn parameters_are_scored_by_name_and_their_convergence_timed() {
+    // The cavity detected at 1.6 s with μ0, updated at 2.0 s within 0.02 of
+    // the truth (0.28), refined out of it at 2.5 s and back at 2.7 s.
+    let mut r = run(&[
+        (0.2, 0, SwitchMode::Detection),
+        (1.6, 2, SwitchMode::Detection),
+        (2.0, 2, SwitchMode::Update),
+        (2.5, 2, SwitchMode::Update),
+        (2.7, 2, SwitchMode::Update),
+    ]);
+    let cavity = r.zones.iter().find(|z| z.zone == "Cavity").unwrap();
+    assert_eq!(cavity.object.as_deref(), Some("block"));
+    assert_eq!(cavity.parameters.len(), 2);
+    assert_eq!(cavity.parameters[1].name, "mu");
+    assert_eq!(cavity.parameters[1].truth, Some(0.28));
+    // θ = [0.35, 0.4] throughout: the mass is right, μ never is.
+    assert_eq!(cavity.mass_error, Some(0.0));
+    assert!((cavity.friction_error.unwrap() - 0.12).abs() < 1e-12);
+    assert_eq!(cavity.parameter_convergence, None);
+    // With μ as updated: converged for good at 2.7 s, 1.2 s after entry.
+    let records: Vec<TickRecord> = (0..3000)
+        .map(|k| {
+            let t = k as f64 * 1e-3;
+            let mut rec = tick(
+                t,
+                if t < 1.5 {
+                    TrueZone::Free
+                } else {
+                    TrueZone::Cavity
+                },
+                Some(if t < 1.6 {
+                    (0, SwitchMode::Detection)
+                } else {
+                    (2, SwitchMode::Update)
+                }),
+                false,
+            );
+            let mu = match t {
+                t if t < 2.0 => 0.4,
+                t if t < 2.5 => 0.29,
+                t if t < 2.7 => 0.31,
+                _ => 0.285,
+            };
+            if let Some(sel) = rec.selection.as_mut() {
+                sel.theta[1] = mu;
+            }
+            rec
+        })
+        .collect();
+    let names = names_of(&[
+        ("free", &["m"]),
+        ("table", &["m", "mu"]),
+        ("cavity", &["m", "mu"]),
+    ]);
+    let report = report("synthetic", &names, cavity_truth, &records);
+    let cavity = report.zones.iter().find(|z| z.zone == "Cavity").unwrap();
+    let ct = cavity.parameter_convergence.unwrap();
+    assert!((ct - 1.2).abs() < 1e-9, "{ct}");
+    // A plugin that orders its θ [k, m] is scored on its m, not on θ[0].
+    let names = names_of(&[
+        ("free", &["m"]),
+        ("table", &["m", "mu"]),
+        ("cavity", &["k", "m"]),
+    ]);
+    r = super::report("synthetic", &names, cavity_truth, &records);
+    let cavity = r.zones.iter().find(|z| z.zone == "Cavity").unwrap();
+    assert!((cavity.mass_error.unwrap() - (0.285 - 0.35)).abs() < 1e-12);
+    assert_eq!(cavity.friction_error, None);
+    assert_eq!(cavity.parameters[0].truth, None);
+}
+
+fn cavity_truth(z: TrueZone, _: Option<u16>) -> Option<SubmodelId> {
+    match z {
+        TrueZone::Free => Some(0),
+        TrueZone::Cavity => Some(2),
+        _ => None,
+    }
+}
+
+fn names_of(submodels: &[(&str, &[&'static str])]) -> Names {
+    Names {
+        submodels: submodels
+            .iter()
+            .map(|(id, params)| SubmodelNames {
+                id: (*id).into(),
+                parameters: params
+                    .iter()
+                    .map(|&name| ParameterSpec {
+                        name,
+                        unit: "-",
+                        doc: "",
+                        min: f64::NEG_INFINITY,
+                        max: f64::INFINITY,
+                    })
+                    .collect(),
+            })
+            .collect(),
+        objects: vec!["table".into(), "block".into()],
+    }
 }

@@ -57,6 +57,36 @@ pub fn true_submodel(
     }
 }
 
+/// What a run's report names ([`crate::report::Names`]): each submodel's id
+/// and declared parameters (the submodels are built to read them) and each
+/// map object's id.
+pub fn report_names(
+    env: &Environment,
+    registry: &Registry,
+) -> Result<crate::report::Names, BuildError> {
+    let args = SubmodelArgs {
+        rate_hz: env.run.rate_hz,
+    };
+    let submodels = env
+        .system
+        .submodels
+        .iter()
+        .map(|s| {
+            let model = registry
+                .build::<SubmodelFamily>(&s.kind, &s.params, &args)
+                .map_err(err(&s.id))?;
+            Ok(crate::report::SubmodelNames {
+                id: s.id.clone(),
+                parameters: model.parameters().to_vec(),
+            })
+        })
+        .collect::<Result<_, BuildError>>()?;
+    Ok(crate::report::Names {
+        submodels,
+        objects: env.world.objects.iter().map(|o| o.id.clone()).collect(),
+    })
+}
+
 /// "family `id` (kind `k`, <source>)": a plugin named in an error.
 fn label<F: crate::registry::Family>(registry: &Registry, id: Option<&str>, kind: &str) -> String {
     let source = registry

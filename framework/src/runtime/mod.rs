@@ -29,8 +29,8 @@ mod safe_stop;
 mod threaded;
 
 pub use build::{
-    build, build_given, build_site, build_with, free_submodel, local_rendering, true_submodel,
-    BuildError,
+    build, build_given, build_site, build_with, free_submodel, local_rendering, report_names,
+    true_submodel, BuildError,
 };
 pub use ends::{Watchdog, LINK_SILENT, LOCAL_SILENT};
 pub use executor::Lockstep;

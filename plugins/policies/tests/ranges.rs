@@ -154,11 +154,31 @@ proptest! {
     }
 
     #[test]
-    fn the_policies_do_select_estimated_values_under_this_input(
-        ticks in proptest::collection::vec(tick(), 400..401),
+    fn the_ree_selector_never_selects_an_unphysical_value(
+        ticks in proptest::collection::vec(tick(), 50..400),
     ) {
-        // Guards the two tests above against passing vacuously: beyond the
-        // start, both policies select (estimated values) under this input.
+        let mut policy = ReeSelector::configure(ReeSelectorConfig {}, &args()).unwrap();
+        drive(&mut policy, &ticks);
+    }
+}
+
+/// Guards the properties above against passing vacuously: over 64 inputs
+/// drawn as they draw theirs (a fixed seed, so that it cannot flake), most
+/// make both policies select estimated values beyond the start. Not every
+/// input does: one whose free-space errors never balance inside the REE
+/// window is never "converged", and that is right.
+#[test]
+fn the_policies_do_select_estimated_values_under_this_input() {
+    use proptest::strategy::ValueTree;
+    use proptest::test_runner::{RngAlgorithm, TestRng, TestRunner};
+    let mut runner = TestRunner::new_with_rng(
+        ProptestConfig::default(),
+        TestRng::deterministic_rng(RngAlgorithm::ChaCha),
+    );
+    let strategy = proptest::collection::vec(tick(), 400..401);
+    let (mut managed, mut selected) = (0, 0);
+    for _ in 0..64 {
+        let ticks = strategy.new_tree(&mut runner).unwrap().current();
         let config = ModelManagerConfig {
             recall: true,
             excitation: None,
@@ -166,16 +186,16 @@ proptest! {
             residual: None,
         };
         let mut manager = ModelManager::configure(config, &args()).unwrap();
-        prop_assert!(drive(&mut manager, &ticks) > 1);
+        managed += usize::from(drive(&mut manager, &ticks) > 1);
         let mut selector = ReeSelector::configure(ReeSelectorConfig {}, &args()).unwrap();
-        prop_assert!(drive(&mut selector, &ticks) > 0);
+        selected += usize::from(drive(&mut selector, &ticks) > 0);
     }
-
-    #[test]
-    fn the_ree_selector_never_selects_an_unphysical_value(
-        ticks in proptest::collection::vec(tick(), 50..400),
-    ) {
-        let mut policy = ReeSelector::configure(ReeSelectorConfig {}, &args()).unwrap();
-        drive(&mut policy, &ticks);
-    }
+    assert!(
+        managed >= 48,
+        "the model manager selected on {managed} of 64"
+    );
+    assert!(
+        selected >= 48,
+        "the REE selector selected on {selected} of 64"
+    );
 }
