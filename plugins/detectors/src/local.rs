@@ -275,6 +275,15 @@ mod hysteresis_tests {
             rate_hz: 1000.0,
             free_submodel: 0,
         };
+        // The position (0.5, 0, z) at time t, still.
+        let at = |t: f64, z: f64| DetectorInput {
+            t,
+            position: Vec3::new(0.5, 0.0, z),
+            velocity: Vec3::zeros(),
+            wrench: Wrench::ZERO,
+            current: None,
+            map: &map,
+        };
         let mut d = LocalTransition::configure(LocalTransitionConfig::default(), &args).unwrap();
         let mut detections = Vec::new();
         // From high above down to Δ = 5 mm, then 2 s hovering ±1 mm about it.
@@ -282,15 +291,7 @@ mod hysteresis_tests {
             .map(|k| 0.10 - 0.0006 * k as f64)
             .chain((0..2000).map(|k| 0.045 + 0.001 * (k as f64 * 0.37).sin()));
         for (k, z) in heights.enumerate() {
-            let input = DetectorInput {
-                t: k as f64 * 1e-3,
-                position: Vec3::new(0.5, 0.0, z),
-                velocity: Vec3::zeros(),
-                wrench: Wrench::ZERO,
-                current: None,
-                map: &map,
-            };
-            if let Some(det) = d.observe(&input) {
+            if let Some(det) = d.observe(&at(k as f64 * 1e-3, z)) {
                 detections.push((det.t, det.transition));
             }
         }
@@ -299,15 +300,11 @@ mod hysteresis_tests {
         assert_eq!(detections[1].1, Transition::FreeToSurface);
         // 2 mm above Δ is still on it, 4 mm above is off (the margin is 3 mm).
         for (z, expect) in [(0.047, None), (0.049, Some(Transition::SurfaceToFree))] {
-            let input = DetectorInput {
-                t: 3.0,
-                position: Vec3::new(0.5, 0.0, z),
-                velocity: Vec3::zeros(),
-                wrench: Wrench::ZERO,
-                current: None,
-                map: &map,
-            };
-            assert_eq!(d.observe(&input).map(|d| d.transition), expect, "z = {z}");
+            assert_eq!(
+                d.observe(&at(3.0, z)).map(|d| d.transition),
+                expect,
+                "z = {z}"
+            );
         }
         // Without hysteresis, the same hovering chatters.
         let mut d = LocalTransition::configure(
@@ -321,15 +318,7 @@ mod hysteresis_tests {
         let chatter = (0..2000)
             .filter(|&k| {
                 let z = 0.045 + 0.001 * (k as f64 * 0.37).sin();
-                d.observe(&DetectorInput {
-                    t: k as f64 * 1e-3,
-                    position: Vec3::new(0.5, 0.0, z),
-                    velocity: Vec3::zeros(),
-                    wrench: Wrench::ZERO,
-                    current: None,
-                    map: &map,
-                })
-                .is_some()
+                d.observe(&at(k as f64 * 1e-3, z)).is_some()
             })
             .count();
         assert!(chatter > 100, "{chatter}");

@@ -1,40 +1,16 @@
 //! The model manager's update and refinement on estimates that sit beyond
 //! a submodel's declared range: one update, then quiet, not one per tick.
 
-use mmt_framework::geometry::{Geometry, Plane};
 use mmt_framework::plugin::{
-    Detection, EstimateReport, MapObject, PolicyArgs, PolicyInput, Site, SwitchMode,
-    SwitchingPolicy, Transition, MAX_PARAMETERS,
+    Detection, EstimateReport, PolicyInput, Site, SwitchMode, SwitchingPolicy, Transition,
+    MAX_PARAMETERS,
 };
 use mmt_framework::registry::Configure;
-use mmt_framework::signals::{Vec2, Vec3};
+use mmt_framework::signals::Vec3;
 use mmt_policies::{ModelManager, ModelManagerConfig};
 
-/// Free space (θ = [m]) and a table (θ = [m, μ], μ in [0, 2]).
-fn args() -> PolicyArgs {
-    PolicyArgs {
-        rate_hz: 1000.0,
-        map: vec![MapObject {
-            object: 0,
-            submodel: 1,
-            geometry: Geometry::Plane(Plane::horizontal(
-                Vec3::new(0.5, 0.0, 0.04),
-                Vec2::new(0.4, 0.3),
-            )),
-        }],
-        initial: vec![vec![0.5], vec![0.5, 0.4]],
-        channels: vec![3, 2],
-        parameters: vec![vec!["m"], vec!["m", "mu"]],
-        ranges: vec![
-            vec![(0.0, f64::INFINITY)],
-            vec![(0.0, f64::INFINITY), (0.0, 2.0)],
-        ],
-        free_submodel: 0,
-        ree_window: 10,
-        ree_threshold: 0.5,
-        detectors: (1, 1),
-    }
-}
+mod common;
+use common::args;
 
 fn detection(site: Site) -> Detection {
     Detection {
