@@ -12,102 +12,17 @@
 //! mass was identified is a recall too. The run starts in free space in
 //! detection mode.
 
+mod config;
+
+pub use config::ModelManagerConfig;
+
 use crate::tracker::EstimateTracker;
-use mmt_framework::config::{ParamDoc, PluginConfig};
 use mmt_framework::geometry::{Geometry, Placement};
 use mmt_framework::plugin::{
     Detection, MapObject, ObjectId, PolicyArgs, PolicyInput, Selection, SubmodelId, SwitchMode,
     SwitchingPolicy, MAX_PARAMETERS,
 };
 use mmt_framework::registry::{Configure, PolicyFamily};
-use serde::{Deserialize, Serialize};
-
-/// Config of [`ModelManager`].
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct ModelManagerConfig {
-    /// Recall stored parameters on re-entry (§5.3.5); off, every entry is a detection.
-    pub recall: bool,
-    /// Send an update only once the data has informed every parameter: its
-    /// variance shrunk to this fraction of its peak since the detection.
-    /// `None`: REE alone decides (the thesis), so μ is "identified" while
-    /// the object still sticks.
-    #[serde(deserialize_with = "fraction_option")]
-    pub excitation: Option<f64>,
-    /// Keep estimating after the first update, and send (and store) a refined
-    /// one whenever the windowed estimate of a parameter moves from the
-    /// stored one by more than this fraction of it; on a revisit the stored
-    /// values are refined too. `None`: one update per detection (the thesis).
-    #[serde(deserialize_with = "fraction_option")]
-    pub refine: Option<f64>,
-    /// An estimate is also ready when every channel's RMS a-priori error
-    /// over the REE window is at most this, N (about the F/T sensor's noise
-    /// and quantisation): it predicts the force as well as the sensor
-    /// measures it. `None`: REE alone (the thesis), which noise meets or
-    /// misses by chance.
-    #[serde(deserialize_with = "residual_option")]
-    pub residual: Option<f64>,
-}
-
-impl Default for ModelManagerConfig {
-    fn default() -> Self {
-        ModelManagerConfig {
-            recall: true,
-            excitation: None,
-            refine: None,
-            residual: None,
-        }
-    }
-}
-
-fn fraction_option<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
-    use serde::de::Error as _;
-    match Option::<f64>::deserialize(d)? {
-        Some(v) if !(v.is_finite() && v > 0.0 && v < 1.0) => Err(D::Error::custom(format!(
-            "{v} is out of range: allowed (0, 1), or None"
-        ))),
-        other => Ok(other),
-    }
-}
-
-fn residual_option<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
-    use serde::de::Error as _;
-    match Option::<f64>::deserialize(d)? {
-        Some(v) if !(v.is_finite() && v > 0.0) => Err(D::Error::custom(format!(
-            "{v} is out of range: allowed (0, inf) N, or None"
-        ))),
-        other => Ok(other),
-    }
-}
-
-impl PluginConfig for ModelManagerConfig {
-    const PARAMS: &'static [ParamDoc] = &[
-        ParamDoc {
-            name: "recall",
-            unit: "-",
-            range: "true or false",
-            doc: "switch at once from the map on re-entering an identified object (§5.3.5 recall mode)",
-        },
-        ParamDoc {
-            name: "excitation",
-            unit: "-",
-            range: "None or (0, 1)",
-            doc: "update only once every parameter's variance shrank to this fraction of its peak (None: REE alone, the thesis)",
-        },
-        ParamDoc {
-            name: "refine",
-            unit: "-",
-            range: "None or (0, 1)",
-            doc: "after an update, send a refined one when an estimate moves by more than this fraction (None: one update, the thesis)",
-        },
-        ParamDoc {
-            name: "residual",
-            unit: "N",
-            range: "None or (0, inf)",
-            doc: "an estimate is also ready when every channel's RMS a-priori error over the REE window is at most this (None: REE alone, the thesis)",
-        },
-    ];
-}
 
 /// A map entry: an object, or free space (`object: None`).
 #[derive(Clone, Copy, Debug, PartialEq)]
