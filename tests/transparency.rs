@@ -39,8 +39,35 @@ fn largest_step(records: &[TickRecord]) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// The remote site confirms every contact zone met for the first time
+/// within 0.2 s of the measured force's departure from its free-space
+/// prediction, and detects nothing the truth does not have.
+fn assert_detected_fast(name: &str, r: &RunReport) {
+    assert!(
+        r.false_detections.is_empty(),
+        "{name}: {:?}",
+        r.false_detections
+    );
+    let mut checked = 0;
+    for z in r.zones.iter().filter(|z| !z.revisit) {
+        if let Some(departure) = z.force_departure {
+            let latency = z.detection_latency.unwrap_or(f64::INFINITY);
+            assert!(
+                (0.0..=0.2).contains(&latency),
+                "{name}, {} at {:.2} s: force departed at {departure:.3} s, remote detection {:?}",
+                z.zone,
+                z.start,
+                z.remote_detection
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked >= 1, "{name}: no contact zone had a departure");
+}
+
 /// The bounds every improved run must hold, whatever the world and delay.
 fn assert_smooth(name: &str, records: &[TickRecord], r: &RunReport) {
+    assert_detected_fast(name, r);
     assert!(records.len() > 10_000, "{name}: {} ticks", records.len());
     for rec in records {
         assert!(rec.device.is_finite(), "{name}: t = {}", rec.t);
@@ -215,7 +242,7 @@ fn the_bounds_hold_on_other_worlds_scenarios_and_with_delay() {
     // The grippy table and light object: identified everywhere, and
     // rendered within the JND in every zone but the first, quiet free one,
     // which scores the 0.19 s of θ0 (0.5 kg) before the 0.20 kg is
-    // identified (z 12.9 % against a 1.7 % floor; see the README).
+    // identified (z 12.7 % against a 1.7 % floor; see the README).
     let r = &reports[1];
     assert_identified("improved/rubber-lab.ron", r, 0.20, 0);
     let rest = RunReport {

@@ -53,6 +53,13 @@ pub struct DetectorInput<'a> {
     pub current: Option<SubmodelId>,
     /// The map of the environment.
     pub map: &'a [MapObject],
+    /// The remote site's free-space residual: the measured force minus what
+    /// the free submodel predicts with its current estimate (its estimators'
+    /// a-priori errors on the channels named `x`, `y`, `z`), world frame, N,
+    /// from the previous tick. `None` on the local site, and while the free
+    /// submodel's estimators do not run (under `Detected` gating, once a
+    /// contact is detected) or gave no finite error.
+    pub free_residual: Option<Vec3>,
 }
 
 /// A detection: which submodel, on which object, where, by which transition.

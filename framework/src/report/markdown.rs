@@ -124,6 +124,7 @@ pub fn to_markdown(r: &RunReport) -> String {
             }
         );
     }
+    detection(&mut s, r);
     let _ = writeln!(
         s,
         "\n## Rendering smoothness and noise floor\n\nThe NRMSE a perfect model would score given the sensor's noise over each zone's measured range, the largest one-tick change of the device force, and the RMS rate of the device force next to the measured one.\n"
@@ -209,5 +210,45 @@ pub fn deadlines(s: &mut String, d: &crate::runtime::Deadlines) {
     let _ = writeln!(s);
     for note in &d.notes {
         let _ = writeln!(s, "- {note}");
+    }
+}
+
+/// The remote detection against the force per contact zone, and the false
+/// remote detections.
+fn detection(s: &mut String, r: &RunReport) {
+    let _ = writeln!(
+        s,
+        "\n## Remote detection against the force\n\nWhen the measured force first left the remote site's free-space prediction by more than {:.1} N for 5 ms, when the remote site detected the zone, and the latency between them.\n",
+        super::DEPARTURE_BOUND
+    );
+    let _ = writeln!(
+        s,
+        "| zone | force departure (s) | remote detection (s) | latency (s) |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|");
+    for z in r
+        .zones
+        .iter()
+        .filter(|z| z.zone == "Surface" || z.zone == "Cavity")
+    {
+        let _ = writeln!(
+            s,
+            "| {}{} | {} | {} | {} |",
+            z.zone,
+            if z.revisit { " (again)" } else { "" },
+            opt(z.force_departure, 1.0, 3),
+            opt(z.remote_detection, 1.0, 3),
+            opt(z.detection_latency, 1.0, 3)
+        );
+    }
+    if r.false_detections.is_empty() {
+        let _ = writeln!(s, "\nFalse remote detections: none.");
+    } else {
+        let list: Vec<String> = r
+            .false_detections
+            .iter()
+            .map(|f| format!("{:.3} s: {} (truth {})", f.t, f.submodel, f.truth))
+            .collect();
+        let _ = writeln!(s, "\nFalse remote detections: {}.", list.join("; "));
     }
 }

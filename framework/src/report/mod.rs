@@ -15,10 +15,16 @@
 //! coefficient) are the rig's truths; a plugin whose parameters are named
 //! otherwise is reported, not scored.
 
+mod detection;
 mod markdown;
+mod parameters;
+
+pub use detection::{FalseDetection, DEPARTURE_BOUND};
+pub use parameters::ParameterScore;
+use parameters::{parameter_convergence, truth_of};
 
 use crate::metrics::nrmse;
-use crate::plugin::{GroundTruth, ParameterSpec, SubmodelId, SwitchMode, TrueZone};
+use crate::plugin::{ParameterSpec, SubmodelId, SwitchMode, TrueZone};
 use crate::runtime::TickRecord;
 use serde::Serialize;
 
@@ -54,32 +60,6 @@ impl Names {
         self.submodels
             .get(s as usize)
             .map_or(&[], |n| &n.parameters[..])
-    }
-}
-
-/// One rendered parameter of a zone's submodel, the last value rendered in
-/// the zone, against the truth where the rig knows it.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct ParameterScore {
-    /// The name its submodel declares.
-    pub name: String,
-    /// Its unit.
-    pub unit: String,
-    /// The last value rendered for the zone's submodel in the zone.
-    pub value: f64,
-    /// The simulator's truth, for `m` and `mu`.
-    pub truth: Option<f64>,
-    /// `value − truth`.
-    pub error: Option<f64>,
-}
-
-/// The truth of a parameter named `name` in a zone, and how close to it
-/// counts as converged: 5 % of the mass, 0.02 of μ.
-fn truth_of(name: &str, zone: TrueZone, truth: &GroundTruth) -> Option<(f64, f64)> {
-    match name {
-        "m" => Some((truth.mass, 0.05 * truth.mass.abs())),
-        "mu" if zone != TrueZone::Free => Some((truth.kinetic_friction, 0.02)),
-        _ => None,
     }
 }
 
@@ -139,6 +119,15 @@ pub struct Zone {
     /// mass) or 0.02 (μ) of it and stays there, s; 0 when it already was at
     /// entry; None when it never settles (or nothing has a truth).
     pub parameter_convergence: Option<f64>,
+    /// When the measured force first left the remote site's free-space
+    /// prediction by more than [`DEPARTURE_BOUND`], from the zone's entry,
+    /// s; contact zones only, and only while the free estimator ran.
+    pub force_departure: Option<f64>,
+    /// The remote site's first detection of the zone's submodel, from 0.2 s
+    /// before entry, s.
+    pub remote_detection: Option<f64>,
+    /// `remote_detection − force_departure`, s.
+    pub detection_latency: Option<f64>,
     /// The rendered parameter named `m` minus the true mass, kg.
     pub mass_error: Option<f64>,
     /// The rendered parameter named `mu` minus the true kinetic μ.
@@ -160,6 +149,8 @@ pub struct RunReport {
     pub correct_fraction: f64,
     /// Largest device force sent, N.
     pub max_device_force: f64,
+    /// Remote detections of a submodel the truth did not have.
+    pub false_detections: Vec<FalseDetection>,
     /// Deadline figures per thread, when the run was paced in real time.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub deadlines: Vec<crate::runtime::Deadlines>,
@@ -225,6 +216,7 @@ pub fn report(
     } else {
         1e-3
     };
+    let free = truth_submodel(TrueZone::Free, None);
     let mut seen: Vec<(TrueZone, Option<u16>)> = Vec::new();
     let (mut right, mut counted) = (0usize, 0usize);
     let mut zones = Vec::new();
@@ -351,6 +343,13 @@ pub fn report(
         };
         let parameter_convergence =
             parameter_convergence(ticks, expected, specs, zone, start, &truth);
+        let (force_departure, remote_detection) = match (zone, free) {
+            (TrueZone::Surface | TrueZone::Cavity, Some(free)) => (
+                detection::force_departure(records, free, start, end),
+                detection::remote_detection(records, expected, start, end),
+            ),
+            _ => (None, None),
+        };
         zones.push(Zone {
             zone: zone_name(zone).into(),
             object: object.and_then(|o| names.objects.get(o as usize).cloned()),
@@ -367,6 +366,9 @@ pub fn report(
             max_device_step,
             device_rate_rms,
             measured_rate_rms,
+            force_departure,
+            remote_detection,
+            detection_latency: force_departure.zip(remote_detection).map(|(f, d)| d - f),
             mass_error: error_of("m"),
             friction_error: error_of("mu"),
             parameters,
@@ -387,46 +389,10 @@ pub fn report(
             .iter()
             .map(|r| r.device.force.norm())
             .fold(0.0, f64::max),
+        false_detections: detection::false_detections(records, &truth_submodel, &name, zone_name),
         deadlines: Vec::new(),
         link: None,
     }
-}
-
-/// Parameter C_t of one zone (see [`Zone::parameter_convergence`]): the
-/// ticks rendering `expected` are scored; the last one out of tolerance
-/// ends the search, and C_t is the next scored tick's time from `start`.
-fn parameter_convergence(
-    ticks: &[TickRecord],
-    expected: SubmodelId,
-    specs: &[ParameterSpec],
-    zone: TrueZone,
-    start: f64,
-    truth: &GroundTruth,
-) -> Option<f64> {
-    let checks: Vec<(usize, f64, f64)> = specs
-        .iter()
-        .enumerate()
-        .filter_map(|(i, p)| truth_of(p.name, zone, truth).map(|(t, tol)| (i, t, tol)))
-        .collect();
-    if checks.is_empty() {
-        return None;
-    }
-    let within = |r: &TickRecord| {
-        r.selection.map(|s| {
-            s.submodel != expected
-                || checks
-                    .iter()
-                    .all(|&(i, t, tol)| s.theta.get(i).is_some_and(|v| (v - t).abs() <= tol))
-        })
-    };
-    let scored = |r: &&TickRecord| r.selection.is_some_and(|s| s.submodel == expected);
-    // The first scored tick after the last one out of tolerance.
-    let last_out = ticks.iter().rposition(|r| within(r) == Some(false));
-    let from = last_out.map_or(0, |i| i + 1);
-    ticks[from..]
-        .iter()
-        .find(scored)
-        .map(|r| (r.t - start).max(0.0))
 }
 
 pub use markdown::{deadlines as deadlines_markdown, link as link_markdown, to_markdown};

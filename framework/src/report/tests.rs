@@ -219,3 +219,115 @@ fn names_of(submodels: &[(&str, &[&'static str])]) -> Names {
         objects: vec!["table".into(), "block".into()],
     }
 }
+
+/// A free-space estimate of channel `channel` with a-priori error `error`.
+fn free_estimate(channel: u8, error: f64) -> Option<crate::plugin::EstimateReport> {
+    Some(crate::plugin::EstimateReport {
+        submodel: 0,
+        channel,
+        theta: [0.35, 0.0, 0.0, 0.0][..MAX_PARAMETERS].try_into().unwrap(),
+        parameters: 1,
+        error,
+        variance: [0.0; MAX_PARAMETERS],
+    })
+}
+
+/// A remote detection of `submodel` at `t`.
+fn remote(t: f64, submodel: SubmodelId) -> Option<crate::plugin::Detection> {
+    Some(crate::plugin::Detection {
+        t,
+        site: crate::plugin::Site::Remote,
+        submodel,
+        object: None,
+        position: Vec3::zeros(),
+        transition: crate::plugin::Transition::FreeToCavity,
+    })
+}
+
+#[test]
+fn remote_detection_is_timed_from_the_forces_departure_and_false_ones_are_listed() {
+    // Free until 1.5 s, then the cavity. The free model's z residual is
+    // noise (0.3 N) until the wall is touched at 1.700 s (-2 N from then);
+    // the remote site detects the cavity at 1.730 s; a remote detection of
+    // the cavity at 0.8 s, in free space, is false.
+    let records: Vec<TickRecord> = (0..3000)
+        .map(|k| {
+            let t = k as f64 * 1e-3;
+            let zone = if t < 1.5 {
+                TrueZone::Free
+            } else {
+                TrueZone::Cavity
+            };
+            let mut r = tick(t, zone, Some((0, SwitchMode::Update)), false);
+            if t < 1.73 {
+                // A 3-tick 0.8 N spike at 1.6 s is a mispredicted
+                // acceleration, not a departure.
+                let z = match t {
+                    t if (1.6..1.6025).contains(&t) => 0.8,
+                    t if t < 1.7 => 0.3 * (t * 37.0).sin(),
+                    _ => -2.0,
+                };
+                r.estimates[0] = free_estimate(0, 0.0);
+                r.estimates[1] = free_estimate(2, z);
+            }
+            if k == 800 || k == 1730 {
+                r.remote_detection = remote(t, 2);
+            }
+            r
+        })
+        .collect();
+    let names = names_of(&[
+        ("free", &["m"]),
+        ("cavity", &["m", "mu"]),
+        ("cavity", &["m", "mu"]),
+    ]);
+    let r = super::report("synthetic", &names, cavity_truth, &records);
+    let cavity = r.zones.iter().find(|z| z.zone == "Cavity").unwrap();
+    assert_eq!(cavity.force_departure, Some(1.7));
+    assert_eq!(cavity.remote_detection, Some(1.73));
+    assert!((cavity.detection_latency.unwrap() - 0.03).abs() < 1e-9);
+    let free = r.zones.iter().find(|z| z.zone == "Free").unwrap();
+    assert_eq!(free.force_departure, None, "free zones are not timed");
+    assert_eq!(r.false_detections.len(), 1, "{:?}", r.false_detections);
+    assert_eq!(r.false_detections[0].t, 0.8);
+    assert_eq!(r.false_detections[0].truth, "Free");
+    let md = to_markdown(&r);
+    assert!(md.contains("| Cavity | 1.700 | 1.730 | 0.030 |"), "{md}");
+    assert!(md.contains("0.800 s: cavity (truth Free)"), "{md}");
+}
+
+#[test]
+fn a_departure_cut_short_by_the_detection_still_counts_and_a_spike_does_not() {
+    // Free until 1.5 s, then the cavity. The free model's residual leaves
+    // the bound at 1.700 s and the remote site switches estimators 2 ms
+    // later (no free estimates from 1.702 s); a 2-tick spike at 1.6 s
+    // while the free model runs on is no departure.
+    let records: Vec<TickRecord> = (0..3000)
+        .map(|k| {
+            let t = k as f64 * 1e-3;
+            let zone = if t < 1.5 {
+                TrueZone::Free
+            } else {
+                TrueZone::Cavity
+            };
+            let mut r = tick(t, zone, Some((0, SwitchMode::Update)), false);
+            if k < 1702 {
+                let z = if k == 1600 || k == 1601 || k >= 1700 {
+                    -1.0
+                } else {
+                    0.1
+                };
+                r.estimates[0] = free_estimate(2, z);
+            }
+            r
+        })
+        .collect();
+    let names = names_of(&[
+        ("free", &["m"]),
+        ("cavity", &["m", "mu"]),
+        ("cavity", &["m", "mu"]),
+    ]);
+    let r = super::report("synthetic", &names, cavity_truth, &records);
+    let cavity = r.zones.iter().find(|z| z.zone == "Cavity").unwrap();
+    assert_eq!(cavity.force_departure, Some(1.7));
+}

@@ -220,6 +220,7 @@ impl LocalSite {
                 wrench: Wrench::ZERO,
                 current: self.selection.map(|s| s.submodel),
                 map: &self.map,
+                free_residual: None,
             };
             if let Some(found) = d.observe(&input) {
                 detection.get_or_insert(found);

@@ -49,6 +49,12 @@ pub struct RemoteSite {
     settle: usize,
     /// The active submodel's fused estimates of the last few hundred ms.
     history: super::hand_over::EstimateHistory,
+    /// The free submodel.
+    free: SubmodelId,
+    /// The world axis of each of the free submodel's channels (`x`, `y`, `z`).
+    free_axes: [Option<usize>; MAX_CHANNELS],
+    /// The free submodel's a-priori error of the last tick ([`DetectorInput::free_residual`]).
+    free_residual: Option<Vec3>,
 }
 
 impl RemoteSite {
@@ -78,6 +84,12 @@ impl RemoteSite {
                     })
             })
             .collect();
+        let mut free_axes = [None; MAX_CHANNELS];
+        if let Some(m) = models.get(free_submodel as usize) {
+            for (axis, name) in free_axes.iter_mut().zip(m.channels()) {
+                *axis = ["x", "y", "z"].iter().position(|a| a == name);
+            }
+        }
         RemoteSite {
             robot,
             estimators,
@@ -93,6 +105,9 @@ impl RemoteSite {
             settle,
             history: super::hand_over::EstimateHistory::new(rate_hz),
             models,
+            free: free_submodel,
+            free_axes,
+            free_residual: None,
         }
     }
 
@@ -224,6 +239,7 @@ impl RemoteSite {
                 wrench: state.wrench,
                 current: Some(self.active),
                 map: &self.map,
+                free_residual: self.free_residual,
             };
             if let Some(found) = d.observe(&input) {
                 detection.get_or_insert(found);
@@ -234,6 +250,9 @@ impl RemoteSite {
         }
         let mut estimates = [None; MAX_ESTIMATES];
         let mut k = 0;
+        // Filled axis by axis from the free submodel's errors below.
+        let mut residual = [f64::NAN; 3];
+        self.free_residual = None;
         // A non-finite sample carries no information and must not reach an estimator.
         if sample.is_finite() {
             let mut rows = [Regression::default(); MAX_CHANNELS];
@@ -255,6 +274,11 @@ impl RemoteSite {
                     if s == self.active as usize {
                         self.history.error(error);
                     }
+                    if s == self.free as usize {
+                        if let Some(axis) = self.free_axes[c] {
+                            residual[axis] = error;
+                        }
+                    }
                     let mut theta = [0.0; MAX_PARAMETERS];
                     theta[..n].copy_from_slice(est.theta());
                     // Past θ's length 0, so that reports compare equal.
@@ -275,6 +299,8 @@ impl RemoteSite {
                     }
                 }
             }
+            let residual = Vec3::new(residual[0], residual[1], residual[2]);
+            self.free_residual = residual.iter().all(|e| e.is_finite()).then_some(residual);
             if self.history.tick() {
                 let theta = self.fused(self.active as usize);
                 self.history.snapshot(theta);

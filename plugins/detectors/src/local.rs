@@ -210,6 +210,7 @@ mod tests {
             wrench: Wrench::ZERO,
             current: None,
             map,
+            free_residual: None,
         })
         .map(|d| d.transition)
     }
@@ -283,6 +284,7 @@ mod hysteresis_tests {
             wrench: Wrench::ZERO,
             current: None,
             map: &map,
+            free_residual: None,
         };
         let mut d = LocalTransition::configure(LocalTransitionConfig::default(), &args).unwrap();
         let mut detections = Vec::new();

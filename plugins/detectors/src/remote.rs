@@ -10,7 +10,17 @@
 //!
 //! Force "signs" are debounced states rather than single-sample events, so
 //! that noise at the threshold does not chatter and the position and velocity
-//! evidence may come a little after the force evidence. Deviation: the thesis
+//! evidence may come a little after the force evidence.
+//!
+//! With `departure` set, a contact's force evidence may also be the moment
+//! the measured force leaves the remote site's free-space prediction (the
+//! free submodel's residual, [`DetectorInput::free_residual`]): a one-sided
+//! CUSUM test (Page 1954; Basseville & Nikiforov 1993, §2.2) on the residual
+//! beyond the sensor's noise bound, along a surface's normal (the support
+//! takes load) or in any direction in a cavity's column (the rim, a wall or
+//! the floor). A level threshold on the force alone waits until the support
+//! carries nearly all of the weight (a heavy object set down gently) or the
+//! operator pushes into a wall; the residual departs at the first touch. Deviation: the thesis
 //! asks for non-zero *perpendicular* velocity when leaving a cavity; a
 //! scripted operator lifts perfectly straight, so any motion counts here.
 
@@ -44,6 +54,23 @@ pub struct RemoteTransitionConfig {
     /// Samples a force state must hold before it counts.
     #[serde(deserialize_with = "check::at_least_one")]
     pub debounce: usize,
+    /// The free-space residual test; `None` (the thesis) uses the level
+    /// thresholds alone.
+    pub departure: Option<Departure>,
+}
+
+/// The CUSUM test on the free-space residual ([`RemoteTransitionConfig::departure`]).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Departure {
+    /// ν: the residual the free-space model leaves in free motion, the
+    /// sensor's noise bound; only the residual beyond it accumulates, N.
+    #[serde(deserialize_with = "check::positive")]
+    pub bound: f64,
+    /// h: the accumulated excess ∫(|r| − ν)⁺ dt that confirms a departure,
+    /// N·s (3 ms at 1 N beyond the bound for 0.003).
+    #[serde(deserialize_with = "check::positive")]
+    pub alarm: f64,
 }
 
 impl Default for RemoteTransitionConfig {
@@ -55,6 +82,7 @@ impl Default for RemoteTransitionConfig {
             carried_force: 1.0,
             wall_force: 1.0,
             debounce: 10,
+            departure: None,
         }
     }
 }
@@ -98,7 +126,27 @@ impl PluginConfig for RemoteTransitionConfig {
             range: "1 or more",
             doc: "samples a force state must hold",
         },
+        ParamDoc {
+            name: "departure",
+            unit: "(N, N·s)",
+            range: "None, or Some((bound: (0, inf), alarm: (0, inf)))",
+            doc: "CUSUM on the free-space residual beyond `bound` (the sensor's noise bound) confirming a contact once it passes `alarm`; None: level thresholds only (the thesis)",
+        },
     ];
+}
+
+/// A one-sided CUSUM statistic, S ← max(0, S + (x − ν) dt), alarmed past h.
+#[derive(Clone, Copy, Debug, Default)]
+struct Cusum {
+    sum: f64,
+}
+
+impl Cusum {
+    /// Adds one sample `x` (N) of `dt` s; true once the sum is past `h`.
+    fn update(&mut self, x: f64, test: &Departure, dt: f64) -> bool {
+        self.sum = (self.sum + (x - test.bound) * dt).max(0.0);
+        self.sum > test.alarm
+    }
 }
 
 /// A debounced boolean.
@@ -142,6 +190,12 @@ pub struct RemoteTransition {
     /// Whether the robot carries the weight against each surface's normal, by object.
     carried: [Debounced; MAX_SURFACES],
     walls: Debounced,
+    /// The residual's departure along each surface's normal, by object.
+    pressed: [Cusum; MAX_SURFACES],
+    /// The residual's departure in any direction (cavities).
+    departed: Cusum,
+    /// Tick length, s.
+    dt: f64,
 }
 
 impl Configure<DetectorFamily> for RemoteTransition {
@@ -161,6 +215,9 @@ impl Configure<DetectorFamily> for RemoteTransition {
             c,
             free: args.free_submodel,
             regime: Regime::Free,
+            pressed: [Cusum::default(); MAX_SURFACES],
+            departed: Cusum::default(),
+            dt: 1.0 / args.rate_hz,
         })
     }
 }
@@ -190,19 +247,51 @@ impl Detector for RemoteTransition {
     }
 
     fn observe(&mut self, input: &DetectorInput<'_>) -> Option<Detection> {
+        let found = self.transition(input);
+        if found.is_some() {
+            // Evidence of the last regime is no evidence of the next one (a
+            // free model that runs on in contact accumulates a large sum).
+            self.departed = Cusum::default();
+            self.pressed = [Cusum::default(); MAX_SURFACES];
+        }
+        found
+    }
+}
+
+impl RemoteTransition {
+    /// The regime's transition this tick, if any.
+    fn transition(&mut self, input: &DetectorInput<'_>) -> Option<Detection> {
         let p = input.position;
         let v = input.velocity;
         let f = input.wrench.force;
         let lateral_force = (f.x * f.x + f.y * f.y).sqrt();
         let touching_walls = self.walls.update(lateral_force > self.c.wall_force);
+        // Without a residual (the free model not running) nothing accumulates.
+        let residual = input.free_residual.filter(|_| self.c.departure.is_some());
+        let departed = match (residual, self.c.departure) {
+            (Some(r), Some(test)) => self.departed.update(r.norm(), &test, self.dt),
+            _ => {
+                self.departed = Cusum::default();
+                false
+            }
+        };
         // Every surface's force state is updated once per tick, whatever the regime.
         let mut carried = [true; MAX_SURFACES];
+        let mut pressed = [false; MAX_SURFACES];
         for o in input.map {
-            if let (Geometry::Plane(plane), Some(slot)) =
-                (&o.geometry, self.carried.get_mut(o.object as usize))
-            {
-                carried[o.object as usize] =
-                    slot.update(f.dot(&plane.normal) > self.c.carried_force);
+            let i = o.object as usize;
+            if let (Geometry::Plane(plane), Some(slot)) = (&o.geometry, self.carried.get_mut(i)) {
+                carried[i] = slot.update(f.dot(&plane.normal) > self.c.carried_force);
+                // The support takes load: less force along the normal than predicted.
+                pressed[i] = match (residual, self.c.departure) {
+                    (Some(r), Some(test)) => {
+                        self.pressed[i].update(-r.dot(&plane.normal), &test, self.dt)
+                    }
+                    _ => {
+                        self.pressed[i] = Cusum::default();
+                        false
+                    }
+                };
             }
         }
         match self.regime {
@@ -211,10 +300,11 @@ impl Detector for RemoteTransition {
                     match &o.geometry {
                         Geometry::Plane(plane) => {
                             let carried = carried.get(o.object as usize).copied().unwrap_or(true);
+                            let pressed = pressed.get(o.object as usize).copied().unwrap_or(false);
                             let near = plane.within_bounds(&p)
                                 && plane.local_position(&p).z.abs() < self.c.surface_band;
                             let still = v.dot(&plane.normal).abs() < self.c.still_speed;
-                            if near && still && !carried {
+                            if near && still && (!carried || pressed) {
                                 self.regime = Regime::Surface(o.object, o.submodel);
                                 return Some(self.detection(
                                     input,
@@ -230,7 +320,7 @@ impl Detector for RemoteTransition {
                                 <= c.clearance.x + self.c.surface_band
                                 && (p.y - c.centre.y).abs() <= c.clearance.y + self.c.surface_band;
                             let still = (v.x * v.x + v.y * v.y).sqrt() < self.c.still_speed;
-                            if below && in_column && still && touching_walls {
+                            if below && in_column && still && (touching_walls || departed) {
                                 self.regime = Regime::Cavity(o.object, o.submodel);
                                 return Some(self.detection(
                                     input,
@@ -290,3 +380,7 @@ mmt_framework::register_plugin!(
     RemoteTransition,
     "remote transition detector: position, velocity and force evidence of Table 4.2 (§4.6, §5.3.4)"
 );
+
+#[cfg(test)]
+#[path = "remote_tests.rs"]
+mod tests;

@@ -13,6 +13,16 @@ use rapier3d_f64::prelude::*;
 /// Lateral slack when deciding that the object is inside a cavity's column, m.
 const CAVITY_SLACK: f64 = 0.002;
 
+/// Impulse above which a contact pair carried force in a step, N·s: far
+/// below the sensor's resolution (0.04 N over 1 ms is 4e-5 N·s).
+const CARRIED_IMPULSE: f64 = 1e-9;
+
+/// How far the object must rise off a surface it rested on before the
+/// truth counts it as lifted, m: an object that hops 0.6 mm for 60 ms on
+/// landing (a heavy one set down under a spring-held hand) has not left
+/// the table.
+const SEPARATION: f64 = 0.002;
+
 /// The simulated remote world.
 pub struct Scene {
     world: PhysicsWorld,
@@ -23,6 +33,8 @@ pub struct Scene {
     owners: Vec<(ColliderHandle, ObjectId)>,
     /// Constraint geometry of each world object for the object's centre.
     geometry: Vec<Geometry>,
+    /// The surface the object last rested on, until it rises [`SEPARATION`] off it.
+    resting: Option<ObjectId>,
     dt: f64,
 }
 
@@ -116,6 +128,7 @@ impl Scene {
             tool_collider,
             owners,
             geometry,
+            resting: None,
             dt: 1.0 / rate_hz,
         }
     }
@@ -152,6 +165,12 @@ impl Scene {
     /// The objects touching the grasped body in the last step, each with the
     /// contact force of that step (world frame, N; its magnitude is rapier's
     /// normal impulse over the step, its sign unchecked). Returns how many.
+    ///
+    /// A pair counts only when it carried force: rapier keeps speculative
+    /// solver contacts up to its prediction distance (2 cm by default), and
+    /// counting those put the zone's entry a second before the object
+    /// touched the table while it hovered 2 cm above it with its weight
+    /// carried.
     pub fn contacts(&self, out: &mut [(ObjectId, Vec3)]) -> usize {
         let mut n = 0;
         for pair in self
@@ -159,7 +178,10 @@ impl Scene {
             .narrow_phase
             .contact_pairs_with(self.tool_collider)
         {
-            if !pair.has_any_active_contact() || n == out.len() {
+            if !pair.has_any_active_contact()
+                || pair.total_impulse().length() <= CARRIED_IMPULSE
+                || n == out.len()
+            {
                 continue;
             }
             let (other, sign) = if pair.collider1 == self.tool_collider {
@@ -184,8 +206,17 @@ impl Scene {
         n
     }
 
-    /// The regime the grasped object is physically in.
-    pub fn zone(&self) -> (TrueZone, Option<ObjectId>) {
+    /// The regime the grasped object is physically in, after the last step.
+    pub fn zone(&mut self) -> (TrueZone, Option<ObjectId>) {
+        let zone = self.contact_zone();
+        self.resting = match zone {
+            (TrueZone::Surface, o) => o,
+            _ => None,
+        };
+        zone
+    }
+
+    fn contact_zone(&self) -> (TrueZone, Option<ObjectId>) {
         let p = self.position();
         for (i, g) in self.geometry.iter().enumerate() {
             if let Geometry::Cavity(c) = g {
@@ -200,7 +231,19 @@ impl Scene {
         let mut touching = [(0 as ObjectId, Vec3::zeros()); 4];
         let n = self.contacts(&mut touching);
         if n == 0 {
-            return (TrueZone::Free, None);
+            // A hop off the surface it rested on is still on it.
+            let hopping = self
+                .resting
+                .filter(|&o| match self.geometry.get(o as usize) {
+                    Some(Geometry::Plane(plane)) => {
+                        plane.within_bounds(&p) && plane.local_position(&p).z < SEPARATION
+                    }
+                    _ => false,
+                });
+            return match hopping {
+                Some(o) => (TrueZone::Surface, Some(o)),
+                None => (TrueZone::Free, None),
+            };
         }
         let (object, _) = touching[0];
         match self.geometry.get(object as usize) {

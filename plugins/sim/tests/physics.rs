@@ -262,3 +262,43 @@ fn the_same_seed_gives_bit_identical_signals() {
     assert_eq!(a.len(), b.len());
     assert!(a.iter().zip(&b).all(|(x, y)| x == y));
 }
+
+#[test]
+fn the_truth_touches_the_table_when_it_carries_force_and_leaves_it_2_mm_above() {
+    let rest = 0.04; // object centre when resting on the table top at z = 0
+    let sag = M * G / 400.0; // the object hangs below the target in free space
+    let mut run = Run::new(Vec3::new(0.3, -0.1, 0.08), quiet());
+    // Hover 1 cm above the table, inside rapier's 2 cm prediction distance.
+    let hover = run.go(Vec3::new(0.3, -0.1, rest + 0.01 + sag), 0.05, 1.0);
+    let zone = |run: &mut Run| run.robot.ground_truth().unwrap().zone;
+    assert_eq!(zone(&mut run), TrueZone::Free);
+    assert!(run.log[hover.end - 1].position.z > rest + 0.009);
+    // Down onto it: Surface only once the object is on the table.
+    let mut labels = Vec::new();
+    for _ in 0..600 {
+        run.target.z -= 0.05 / 1000.0;
+        run.tick();
+        labels.push((run.log.last().unwrap().position.z, zone(&mut run)));
+    }
+    let touched = labels
+        .iter()
+        .find(|(_, z)| *z == TrueZone::Surface)
+        .expect("the object reached the table");
+    assert!(touched.0 - rest < 5e-4, "Surface from {:.4} m", touched.0);
+    // Slowly up: still on it within 2 mm, off it beyond.
+    let mut rising = Vec::new();
+    for _ in 0..8000 {
+        run.target.z += 0.005 / 1000.0;
+        run.tick();
+        rising.push((run.log.last().unwrap().position.z - rest, zone(&mut run)));
+    }
+    for (gap, z) in &rising {
+        if (1e-4..1.5e-3).contains(gap) {
+            assert_eq!(*z, TrueZone::Surface, "{gap:.4} m above");
+        }
+        if *gap > 2.5e-3 {
+            assert_eq!(*z, TrueZone::Free, "{gap:.4} m above");
+        }
+    }
+    assert!(rising.last().unwrap().0 > 3e-3, "{:?}", rising.last());
+}
