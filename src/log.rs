@@ -17,7 +17,10 @@
 //! | `/stop` | `t`, `tick`, `plugin`, `cause`, `message`, `master_zeroed`, `robot_held` (m or null): why a run ended in its safe state |
 //!
 //! Submodel ids in messages are indices into the environment's
-//! `system.submodels`, whose ids the file's metadata `submodels` lists.
+//! `system.submodels`, whose ids the channels' metadata `submodels` lists
+//! (comma-separated); `parameters` names each submodel's θ, in order, as
+//! JSON: one array per submodel of `{"name", "unit"}` (what
+//! `Submodel::parameters` declares), so that `theta` can be read by name.
 
 use mmt_framework::runtime::{SafeStop, StopCause, TickRecord};
 use serde_json::json;
@@ -80,8 +83,9 @@ pub struct McapLog {
 }
 
 impl McapLog {
-    /// Creates `path`; `submodels` are the environment's submodel ids, in order.
-    pub fn create(path: &Path, submodels: &[String]) -> Result<Self, String> {
+    /// Creates `path` for a run whose submodels (ids and parameters, in the
+    /// environment's order) are `names`.
+    pub fn create(path: &Path, names: &mmt_framework::report::Names) -> Result<Self, String> {
         let file = std::fs::File::create(path)
             .map_err(|e| format!("cannot create {}: {e}", path.display()))?;
         let options = mcap::WriteOptions::new()
@@ -91,7 +95,19 @@ impl McapLog {
             .create(BufWriter::new(file))
             .map_err(|e| e.to_string())?;
         let mut metadata = BTreeMap::new();
-        metadata.insert("submodels".to_string(), submodels.join(","));
+        let ids: Vec<&str> = names.submodels.iter().map(|s| s.id.as_str()).collect();
+        metadata.insert("submodels".to_string(), ids.join(","));
+        let parameters: Vec<Vec<serde_json::Value>> = names
+            .submodels
+            .iter()
+            .map(|s| {
+                s.parameters
+                    .iter()
+                    .map(|p| json!({"name": p.name, "unit": p.unit}))
+                    .collect()
+            })
+            .collect();
+        metadata.insert("parameters".to_string(), json!(parameters).to_string());
         let mut channels = BTreeMap::new();
         for (topic, schema) in TOPICS {
             let name = format!("mmt{}", topic.replace('/', "."));

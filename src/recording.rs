@@ -13,8 +13,34 @@ use std::path::Path;
 pub struct Recording {
     /// The environment's submodel ids, in order (the channels' metadata).
     pub submodels: Vec<String>,
+    /// Each submodel's parameters as (name, unit), in θ's order; empty for
+    /// a log written before they were recorded.
+    pub parameters: Vec<Vec<(String, String)>>,
     /// Every message, by topic, in log order: (log time ns, JSON).
     pub topics: BTreeMap<String, Vec<(u64, Value)>>,
+}
+
+/// The `parameters` metadata (see `log.rs`): per submodel, `{name, unit}`s.
+fn parameter_names(json: &str) -> Result<Vec<Vec<(String, String)>>, String> {
+    let value: Value = serde_json::from_str(json).map_err(|e| e.to_string())?;
+    let field = |p: &Value, k: &str| {
+        p.get(k)
+            .and_then(Value::as_str)
+            .map(str::to_string)
+            .ok_or_else(|| format!("a parameter without a `{k}`"))
+    };
+    value
+        .as_array()
+        .ok_or("not an array")?
+        .iter()
+        .map(|s| {
+            s.as_array()
+                .ok_or("a submodel's entry is not an array")?
+                .iter()
+                .map(|p| Ok((field(p, "name")?, field(p, "unit")?)))
+                .collect()
+        })
+        .collect()
 }
 
 fn vec3(v: &Value, what: &str) -> Result<Vec3, String> {
@@ -53,11 +79,18 @@ impl Recording {
             |e: mcap::McapError| format!("{} is not a readable mcap log: {e}", path.display());
         let mut topics: BTreeMap<String, Vec<(u64, Value)>> = BTreeMap::new();
         let mut submodels = Vec::new();
+        let mut parameters = Vec::new();
         for m in mcap::MessageStream::new(&bytes).map_err(not_mcap)? {
             let m = m.map_err(not_mcap)?;
             if submodels.is_empty() {
                 if let Some(ids) = m.channel.metadata.get("submodels") {
                     submodels = ids.split(',').map(str::to_string).collect();
+                }
+                // Logs before the names were written have none: θ by index.
+                if let Some(json) = m.channel.metadata.get("parameters") {
+                    parameters = parameter_names(json).map_err(|e| {
+                        format!("{}: its `parameters` metadata: {e}", path.display())
+                    })?;
                 }
             }
             let value: Value = serde_json::from_slice(&m.data).map_err(|e| {
@@ -78,7 +111,11 @@ impl Recording {
                 path.display()
             ));
         }
-        Ok(Recording { submodels, topics })
+        Ok(Recording {
+            submodels,
+            parameters,
+            topics,
+        })
     }
 
     fn topic(&self, name: &str) -> &[(u64, Value)] {

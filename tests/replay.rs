@@ -129,10 +129,27 @@ fn export_writes_one_csv_per_topic_with_every_tick() {
         .collect();
     assert_eq!(row.len(), 7);
     let estimates = std::fs::read_to_string(out.join("estimates.csv")).unwrap();
+    // θ under the names and units the submodels declare, not theta_i.
     assert!(
-        estimates.starts_with("t,channel,error,submodel,theta_0,theta_1"),
+        estimates.starts_with("t,channel,error,submodel,m_kg,mu\n"),
         "{}",
         &estimates[..80]
+    );
+    let switches = std::fs::read_to_string(out.join("switches.csv")).unwrap();
+    assert!(
+        switches.starts_with("t,mode,submodel,m_kg,mu\n"),
+        "{}",
+        &switches[..80]
+    );
+    // A free-space switch leaves μ empty; a table switch fills it.
+    let free = switches.lines().nth(1).unwrap();
+    assert!(free.ends_with(','), "{free}");
+    assert!(
+        switches.lines().any(|l| l.split(',').nth(2) == Some("1")
+            && l.split(',')
+                .nth(4)
+                .is_some_and(|mu| mu.parse::<f64>().is_ok())),
+        "{switches}"
     );
     assert!(estimates.lines().count() > ticks, "one row per estimate");
     let ids = std::fs::read_to_string(out.join("submodels.csv")).unwrap();

@@ -389,3 +389,35 @@ fn cavity_rendering_has_walls_floor_and_wall_friction() {
         w.force
     );
 }
+
+#[test]
+fn a_cavity_sample_touching_no_wall_is_uninformative_with_the_mass_known() {
+    let mut model = submodel("cavity_friction", "()");
+    model.restart(&[0.35, 0.4]);
+    let sample = |fx: f64, fy: f64, fz: f64| RemoteSample {
+        position: Vec3::new(0.55, 0.2, 0.13),
+        velocity: Vec3::new(0.0, 0.0, -0.02),
+        wrench: Wrench {
+            force: Vec3::new(fx, fy, fz),
+            torque: Vec3::zeros(),
+        },
+        ..Default::default()
+    };
+    let mut rows = [Regression::default(); 1];
+    // A rim grazed on the way in: the z force drops by 0.9 N while the
+    // lateral force is the sensor's noise, which read as μ = 2 before.
+    model.regress(
+        &sample(0.04, -0.04, 0.35 * G - 0.9),
+        &Placement::FREE,
+        &mut rows,
+    );
+    assert!(!rows[0].y.is_finite(), "{:?}", rows[0]);
+    // A wall pushed with 1.5 N: informative, the load is that wall's.
+    model.regress(
+        &sample(1.5, 0.04, 0.35 * G + 0.5),
+        &Placement::FREE,
+        &mut rows,
+    );
+    assert!(rows[0].y.is_finite(), "{:?}", rows[0]);
+    assert!((rows[0].phi[1] + 1.5).abs() < 1e-12, "{:?}", rows[0]);
+}

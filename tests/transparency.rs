@@ -88,6 +88,17 @@ fn assert_smooth(name: &str, records: &[TickRecord], r: &RunReport) {
             .iter()
             .filter(|s| s.mode == "recall" && s.submodel == z.submodel)
             .count();
+        // No refine storm: a cavity confirmed at its rim, before any wall
+        // is touched, refined μ 70 times in a second (from 2.0 down) while
+        // the lateral force was the sensor's noise.
+        let updates = z.switches.iter().filter(|s| s.mode == "update").count();
+        assert!(
+            updates <= 6,
+            "{name}, {} at {:.2} s: {updates} updates, {:?}",
+            z.zone,
+            z.start,
+            z.switches
+        );
         assert!(
             recalls <= 1,
             "{name}, {} at {:.2} s: {recalls} recalls, {:?}",

@@ -1,6 +1,10 @@
 //! `mmt export RUN.mcap --csv DIR`: one plain CSV file per log topic, for
 //! MATLAB, pandas and spreadsheets. Vectors become `_x`, `_y`, `_z` columns;
-//! each estimate of a tick is a row of `estimates.csv`.
+//! each estimate of a tick is a row of `estimates.csv`. θ in `estimates.csv`
+//! and `switches.csv` is written under the names and units its submodel
+//! declares (`m_kg`, `mu`), a column per distinct parameter of the run's
+//! submodels, empty where a row's submodel has no such parameter; a log
+//! without the names (written before they were recorded) keeps `theta_i`.
 
 use super::Failure;
 use crate::recording::Recording;
@@ -61,10 +65,67 @@ fn flatten(
     }
 }
 
-fn write_table(path: &Path, rows: &[(Vec<String>, Vec<String>)]) -> Result<usize, String> {
-    let Some((header, _)) = rows.iter().max_by_key(|(c, _)| c.len()) else {
-        return Ok(0);
+/// A parameter's column: its name, and its unit made an identifier
+/// (`m_kg`, `b_N_s_per_m`); a dimensionless one (`-`) is its name alone.
+fn parameter_column(name: &str, unit: &str) -> String {
+    if unit.is_empty() || unit == "-" {
+        return name.to_string();
+    }
+    let mut u = String::new();
+    for c in unit.replace('/', "_per_").chars() {
+        let c = if c.is_ascii_alphanumeric() { c } else { '_' };
+        if !(c == '_' && (u.is_empty() || u.ends_with('_'))) {
+            u.push(c);
+        }
+    }
+    format!("{name}_{}", u.trim_end_matches('_'))
+}
+
+/// Renames the `theta_i` columns of a row of `submodel` to its parameters'
+/// names, dropping the padding past its last parameter (a switch carries
+/// the full θ buffer).
+fn name_theta(
+    columns: &mut Vec<String>,
+    values: &mut Vec<String>,
+    parameters: &[Vec<(String, String)>],
+    submodel: Option<u64>,
+) {
+    let Some(names) = submodel.and_then(|s| parameters.get(s as usize)) else {
+        return;
     };
+    let mut i = 0;
+    while i < columns.len() {
+        let index = columns[i]
+            .strip_prefix("theta_")
+            .and_then(|k| k.parse::<usize>().ok());
+        match index {
+            Some(k) if k < names.len() => {
+                columns[i] = parameter_column(&names[k].0, &names[k].1);
+                i += 1;
+            }
+            Some(_) => {
+                columns.remove(i);
+                values.remove(i);
+            }
+            None => i += 1,
+        }
+    }
+}
+
+fn write_table(path: &Path, rows: &[(Vec<String>, Vec<String>)]) -> Result<usize, String> {
+    if rows.is_empty() {
+        return Ok(0);
+    }
+    // Every column any row has, in the order they first appear.
+    let mut header: Vec<&String> = Vec::new();
+    for (columns, _) in rows {
+        for c in columns {
+            if !header.contains(&c) {
+                header.push(c);
+            }
+        }
+    }
+    let header: Vec<String> = header.into_iter().cloned().collect();
     let mut text = header.join(",");
     text.push('\n');
     for (columns, values) in rows {
@@ -107,6 +168,8 @@ pub fn run(o: &ExportOptions) -> Result<(), Failure> {
                     let (mut c, mut x) = (vec!["t".to_string()], vec![cell(&object["t"])]);
                     if let Value::Object(e) = e {
                         flatten(e, &mut c, &mut x);
+                        let submodel = e.get("submodel").and_then(Value::as_u64);
+                        name_theta(&mut c, &mut x, &recording.parameters, submodel);
                     }
                     rows.push((c, x));
                 }
@@ -114,6 +177,10 @@ pub fn run(o: &ExportOptions) -> Result<(), Failure> {
             }
             let (mut c, mut x) = (Vec::new(), Vec::new());
             flatten(object, &mut c, &mut x);
+            if topic == "/switches" {
+                let submodel = object.get("submodel").and_then(Value::as_u64);
+                name_theta(&mut c, &mut x, &recording.parameters, submodel);
+            }
             rows.push((c, x));
         }
         let file = format!("{}.csv", topic.trim_start_matches('/').replace('/', "_"));
@@ -133,4 +200,40 @@ pub fn run(o: &ExportOptions) -> Result<(), Failure> {
     }
     println!("wrote {}:\n  {}", o.csv.display(), summary.join("\n  "));
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parameter_columns_carry_their_unit_as_an_identifier() {
+        assert_eq!(parameter_column("m", "kg"), "m_kg");
+        assert_eq!(parameter_column("mu", "-"), "mu");
+        assert_eq!(parameter_column("b", "N·s/m"), "b_N_s_per_m");
+        assert_eq!(parameter_column("k", "N/m"), "k_N_per_m");
+    }
+
+    #[test]
+    fn theta_is_renamed_by_the_rows_submodel_and_its_padding_dropped() {
+        let parameters = vec![
+            vec![("m".to_string(), "kg".to_string())],
+            vec![
+                ("k".to_string(), "N/m".to_string()),
+                ("m".to_string(), "kg".to_string()),
+            ],
+        ];
+        let mut columns: Vec<String> = ["t", "submodel", "theta_0", "theta_1", "theta_2"]
+            .map(String::from)
+            .to_vec();
+        let mut values: Vec<String> = ["0.1", "1", "400", "0.35", "0"].map(String::from).to_vec();
+        name_theta(&mut columns, &mut values, &parameters, Some(1));
+        assert_eq!(columns, ["t", "submodel", "k_N_per_m", "m_kg"]);
+        assert_eq!(values, ["0.1", "1", "400", "0.35"]);
+        // Without names (an older log) θ stays by index.
+        let mut c2: Vec<String> = ["theta_0"].map(String::from).to_vec();
+        let mut v2: Vec<String> = ["0.5"].map(String::from).to_vec();
+        name_theta(&mut c2, &mut v2, &[], Some(0));
+        assert_eq!(c2, ["theta_0"]);
+    }
 }

@@ -166,7 +166,7 @@ pub(crate) fn execute(
         out.unwrap_or_else(|| PathBuf::from("runs").join(format!("{name}-seed{}", env.run.seed)));
     std::fs::create_dir_all(&dir).map_err(io("create", &dir))?;
     let ids: Vec<String> = env.system.submodels.iter().map(|s| s.id.clone()).collect();
-    let log = McapLog::create(&dir.join("log.mcap"), &ids).map_err(internal("the log"))?;
+    let log = McapLog::create(&dir.join("log.mcap"), &names).map_err(internal("the log"))?;
     let max_ticks = (max_seconds * env.run.rate_hz) as usize;
     let (queue, incoming) = std::sync::mpsc::sync_channel::<LogItem>(LOG_QUEUE);
     let writer = std::thread::spawn(move || -> Result<Vec<TickRecord>, String> {

@@ -39,6 +39,12 @@ pub struct CavityFrictionConfig {
     pub damping: f64,
     /// The walls' load in the friction regressor.
     pub wall_load: WallLoad,
+    /// With `PerWall`: the lateral force on an axis below which its walls
+    /// count as untouched, N (the sensor's noise bound). A sample with no
+    /// wall touched has nothing to say about μ and, with the mass known,
+    /// nothing at all: it is uninformative.
+    #[serde(deserialize_with = "check::non_negative")]
+    pub wall_noise: f64,
     /// The mass in the regression: estimated, or the handed-over one known.
     pub mass: ContactMass,
 }
@@ -53,6 +59,7 @@ impl Default for CavityFrictionConfig {
             stiffness: DEFAULT_STIFFNESS,
             damping: DEFAULT_DAMPING,
             wall_load: WallLoad::PerWall,
+            wall_noise: 0.2,
             mass: ContactMass::Known,
         }
     }
@@ -71,6 +78,12 @@ impl PluginConfig for CavityFrictionConfig {
             unit: "-",
             range: "Combined or PerWall",
             doc: "friction regressor's wall load: sqrt(Fx^2 + Fy^2) (B.3, the thesis) or |Fx| + |Fy|, one wall each",
+        },
+        ParamDoc {
+            name: "wall_noise",
+            unit: "N",
+            range: "[0, inf)",
+            doc: "with PerWall, a lateral force below this leaves its walls untouched; with the mass known, a sample touching no wall is uninformative (a rim grazed on the way in read as μ = 2)",
         },
         DOC_CONTACT_MASS,
     ];
@@ -140,7 +153,21 @@ impl Submodel for CavityFriction {
         let f = &s.wrench.force;
         let lateral = match self.c.wall_load {
             WallLoad::Combined => (f.x * f.x + f.y * f.y).sqrt(),
-            WallLoad::PerWall => f.x.abs() + f.y.abs(),
+            WallLoad::PerWall => {
+                let touched = |f: f64| {
+                    if f.abs() > self.c.wall_noise {
+                        f.abs()
+                    } else {
+                        0.0
+                    }
+                };
+                let load = touched(f.x) + touched(f.y);
+                if load == 0.0 && self.c.mass == ContactMass::Known {
+                    rows.iter_mut().for_each(|r| *r = Regression::UNINFORMATIVE);
+                    return;
+                }
+                load
+            }
         };
         if let Some(row) = rows.first_mut() {
             let y = without_gripper_inertia(f.z, s.acceleration.z, self.c.gripper_mass);
