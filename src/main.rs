@@ -213,18 +213,18 @@ fn main() -> ExitCode {
             sched_fifo,
             lock_memory,
             site,
-        } => commands::run::run(&commands::run::RunOptions {
+        } => commands::run::run(&commands::session::RunOptions {
             env,
             out,
             seed,
             max_seconds,
-            realtime: (realtime || site.is_some()).then_some(commands::run::RealTime {
+            realtime: (realtime || site.is_some()).then_some(commands::session::RealTime {
                 sched_fifo,
                 lock_memory,
             }),
             site: site.map(|s| match s {
-                SiteArg::Local => commands::run::Site::Local,
-                SiteArg::Remote => commands::run::Site::Remote,
+                SiteArg::Local => commands::session::Site::Local,
+                SiteArg::Remote => commands::session::Site::Remote,
             }),
         }),
         Command::Keygen { file } => mmt_framework::link_key::write_new_key(&file)

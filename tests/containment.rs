@@ -385,3 +385,37 @@ fn with_each_site_on_its_own_thread_a_panic_still_ends_in_the_safe_state() {
     assert_eq!(done.deadlines[0].site, "local");
     assert_eq!(done.deadlines[0].ticks, 300);
 }
+
+#[test]
+fn the_virtual_loop_hands_over_the_failing_ticks_record_then_stops() {
+    let path = proactive_with_detectors(
+        "panicking_detector_virtual.ron",
+        r#"(kind: "local_transition"), (kind: "panics_on_tick"), (kind: "remote_transition")"#,
+    );
+    let mut registry = mmt_all::registry().unwrap();
+    let env = mmt_framework::config::load(&path, &mut registry)
+        .unwrap_or_else(|e| panic!("{}", e.render()));
+    let mut run = mmt_framework::runtime::build(&env, &registry).unwrap();
+    let mut records = Vec::new();
+    let stop = run
+        .run_virtual(1000, |r| {
+            records.push(r);
+            true
+        })
+        .expect("the detector panics on its 100th tick");
+    assert_eq!(stop.tick, 100);
+    // 99 good ticks and the failing one, as `mmt run`, `sweep` and the
+    // testkit all log it.
+    assert_eq!(records.len(), 100);
+    assert_eq!(Some(records[99]), stop.record);
+    // A sink that refuses ends the loop there, with no stop.
+    let mut run = mmt_framework::runtime::build(&env, &registry).unwrap();
+    let mut n = 0;
+    assert!(run
+        .run_virtual(1000, |_| {
+            n += 1;
+            n < 10
+        })
+        .is_none());
+    assert_eq!(n, 10);
+}

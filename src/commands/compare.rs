@@ -2,7 +2,7 @@
 //! parallel, one thread each) and writes a side-by-side report, with each
 //! run's own folder inside.
 
-use super::run::{execute, io, spinner, write_folder, Drivers};
+use super::session::{execute, io, spinner, write_folder, Drivers};
 use super::Failure;
 use mmt_framework::report::RunReport;
 use std::fmt::Write;
@@ -84,13 +84,13 @@ pub fn run(o: &CompareOptions) -> Result<(), Failure> {
             code: 2,
         });
     }
-    let names: Vec<String> = super::run::distinct_names(&o.envs);
+    let names: Vec<String> = super::session::distinct_names(&o.envs);
     let out = o
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("runs").join(format!("compare-{}", names.join("-"))));
     let bar = spinner();
-    let results: Vec<Result<super::run::Finished, Failure>> = std::thread::scope(|scope| {
+    let results: Vec<Result<super::session::Finished, Failure>> = std::thread::scope(|scope| {
         let handles: Vec<_> = o
             .envs
             .iter()
@@ -142,7 +142,7 @@ pub fn run(o: &CompareOptions) -> Result<(), Failure> {
     }
     // A run that ended in its safe state is not a result to compare.
     if let Some(r) = runs.iter().find(|r| r.stop.is_some()) {
-        return Err(super::run::stopped(
+        return Err(super::session::stopped(
             &r.report.environment,
             r.stop.as_ref().unwrap(),
             &r.dir,

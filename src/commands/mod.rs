@@ -8,6 +8,7 @@ pub mod plugins;
 pub mod remote_site;
 pub mod replay;
 pub mod run;
+pub mod session;
 pub mod sweep;
 
 use mmt_framework::config::diagnostic::{ConfigError, ErrorKind};

@@ -4,7 +4,7 @@
 //! deadlines and what the link counted, refused frames among them. The
 //! zones are scored by the local process, which has the records.
 
-use super::run::{io, name_of, RunOptions};
+use super::session::{io, name_of, RunOptions};
 use super::{builtin_registry, Failure};
 use mmt_framework::plugin::Site;
 use mmt_framework::report::LinkSummary;

@@ -4,7 +4,7 @@
 //! and writes the same run folder as `mmt run`, so that one recorded session
 //! scores many policies.
 
-use super::run::{conclude, execute, name_of, spinner};
+use super::session::{conclude, execute, name_of, spinner};
 use super::Failure;
 use crate::recording::Recording;
 use std::path::PathBuf;
@@ -38,7 +38,7 @@ pub fn run(o: &ReplayOptions) -> Result<(), Failure> {
         f64::INFINITY,
         Some(out),
         None,
-        super::run::Drivers::Replay(ticks),
+        super::session::Drivers::Replay(ticks),
         &bar,
     )?;
     bar.finish_and_clear();

@@ -5,7 +5,7 @@
 //! `sweep.png`/`.svg`: identification accuracy, C_t, NRMSE and the
 //! rendered force's stability against delay, one line per system.
 
-use super::run::{io, name_of};
+use super::session::{io, name_of};
 use super::{builtin_registry, Failure};
 use indicatif::{ProgressBar, ProgressStyle};
 use mmt_framework::registry::LinkFamily;
@@ -69,16 +69,12 @@ fn one(env: &Path, delay_ms: f64, seed: u64, max_seconds: f64) -> Result<SweepRu
     })?;
     let max_ticks = (max_seconds * e.run.rate_hz) as usize;
     let mut records = Vec::with_capacity(max_ticks.min(200_000));
-    let mut stopped = None;
-    while !run.finished() && records.len() < max_ticks {
-        match run.step() {
-            Ok(r) => records.push(r),
-            Err(s) => {
-                stopped = Some(s.to_string());
-                break;
-            }
-        }
-    }
+    let stopped = run
+        .run_virtual(max_ticks, |r| {
+            records.push(r);
+            true
+        })
+        .map(|s| s.to_string());
     let names = report_names(&e, &registry).map_err(|b| Failure {
         message: format!("error: {}: {b}", env.display()),
         code: 2,
@@ -252,7 +248,7 @@ pub fn run(o: &SweepOptions) -> Result<(), Failure> {
         })
         .collect::<Result<_, _>>()?;
     bar.finish_and_clear();
-    let systems: Vec<String> = super::run::distinct_names(&o.envs);
+    let systems: Vec<String> = super::session::distinct_names(&o.envs);
     let rows = rows(&runs, &systems, &o.delays_ms);
     let out = o
         .out

@@ -102,16 +102,12 @@ impl Trial {
         let max_ticks = (self.seconds.unwrap_or(600.0) * env.run.rate_hz).round() as usize;
         let mut records = Vec::with_capacity(max_ticks.min(1 << 20));
         let started = std::time::Instant::now();
-        let mut stop = None;
-        while !run.finished() && records.len() < max_ticks {
-            match run.step() {
-                Ok(r) => records.push(r),
-                Err(s) => {
-                    records.extend(s.record);
-                    stop = Some(s.to_string());
-                }
-            }
-        }
+        let stop = run
+            .run_virtual(max_ticks, |r| {
+                records.push(r);
+                true
+            })
+            .map(|s| s.to_string());
         let wall = started.elapsed().as_secs_f64();
         let name = self
             .env

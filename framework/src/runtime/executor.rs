@@ -137,6 +137,36 @@ impl Lockstep {
         Err(stop)
     }
 
+    /// The virtual-time loop, the one copy that `mmt run`, `mmt sweep`,
+    /// `mmt replay` and the testkit share: steps as fast as possible until
+    /// the scenario ends, `max_ticks` ticks have run, or `sink` refuses a
+    /// record (returns false). A safe stop hands `sink` the failing tick's
+    /// record where there is one, then returns the stop.
+    pub fn run_virtual(
+        &mut self,
+        max_ticks: usize,
+        mut sink: impl FnMut(TickRecord) -> bool,
+    ) -> Option<Box<SafeStop>> {
+        let mut ticks = 0usize;
+        while !self.finished() && ticks < max_ticks {
+            match self.step() {
+                Ok(record) => {
+                    if !sink(record) {
+                        return None;
+                    }
+                }
+                Err(stop) => {
+                    if let Some(record) = stop.record {
+                        sink(record);
+                    }
+                    return Some(stop);
+                }
+            }
+            ticks += 1;
+        }
+        None
+    }
+
     fn advance(&mut self) -> Result<TickRecord, (Culprit, Fault)> {
         let now = self.time();
         let local = self.local.step(self.link.as_mut(), now)?;

@@ -1,0 +1,340 @@
+//! What every command that runs an environment shares (`run`, `compare`,
+//! `replay`, `sweep` and either `--site`): its options, how a run executes
+//! into a run folder (`report.md`, `report.json`, the full log `log.mcap`
+//! and the plots), how it ends, and the errors it reports. Commands depend
+//! on this module; it depends on none of them.
+
+use super::{builtin_registry, Failure};
+use crate::log::McapLog;
+use indicatif::{ProgressBar, ProgressStyle};
+use mmt_framework::report::{report, to_markdown, RunReport};
+use mmt_framework::runtime::{
+    build, build_site, report_names, true_submodel, SafeStop, TickRecord,
+};
+use std::path::{Path, PathBuf};
+
+/// Records in flight between the run and the log writer.
+const LOG_QUEUE: usize = 4096;
+
+/// Options of `mmt run`.
+pub struct RunOptions {
+    pub env: PathBuf,
+    pub out: Option<PathBuf>,
+    pub seed: Option<u64>,
+    pub max_seconds: f64,
+    /// Pace in real time with these options (None: as fast as possible).
+    pub realtime: Option<RealTime>,
+    /// Run one site only, the other being another process (`--site`).
+    pub site: Option<Site>,
+}
+
+pub use mmt_framework::plugin::Site;
+
+/// `--realtime` options.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct RealTime {
+    pub sched_fifo: Option<i32>,
+    pub lock_memory: bool,
+}
+
+pub(crate) fn io(what: &str, path: &Path) -> impl FnOnce(std::io::Error) -> Failure {
+    let (what, path) = (what.to_string(), path.display().to_string());
+    move |e| Failure {
+        message: format!("error: cannot {what} {path}: {e}"),
+        code: 1,
+    }
+}
+
+fn internal(what: &str) -> impl FnOnce(String) -> Failure + '_ {
+    move |e| Failure {
+        message: format!("error: {what}: {e}"),
+        code: 1,
+    }
+}
+
+/// The environment's name: its file stem.
+pub(crate) fn name_of(env: &Path) -> String {
+    env.file_stem()
+        .map_or_else(|| "run".into(), |s| s.to_string_lossy().into_owned())
+}
+
+/// Names of environments shown side by side: their file stems, each
+/// prefixed with its folder's name where two stems are the same
+/// (`thesis-proactive` and `improved-proactive`).
+pub(crate) fn distinct_names(envs: &[PathBuf]) -> Vec<String> {
+    let stems: Vec<String> = envs.iter().map(|e| name_of(e)).collect();
+    stems
+        .iter()
+        .zip(envs)
+        .map(|(stem, env)| {
+            let twice = stems.iter().filter(|s| *s == stem).count() > 1;
+            let folder = env
+                .parent()
+                .and_then(|p| p.file_name())
+                .map(|f| f.to_string_lossy().into_owned());
+            match (twice, folder) {
+                (true, Some(folder)) => format!("{folder}-{stem}"),
+                _ => stem.clone(),
+            }
+        })
+        .collect()
+}
+
+/// A finished run.
+pub(crate) struct Finished {
+    pub report: RunReport,
+    /// The right submodel at each record, from the ground truth.
+    pub truth: Vec<Option<u16>>,
+    pub records: Vec<TickRecord>,
+    pub submodels: Vec<String>,
+    pub wall: f64,
+    /// The run folder.
+    pub dir: PathBuf,
+    /// The safe stop the run ended in, if a plugin panicked or faulted.
+    pub stop: Option<Box<SafeStop>>,
+}
+
+/// Where a run's driver signals come from.
+pub(crate) enum Drivers {
+    /// The environment's rig, both sites in this process.
+    Rig,
+    /// The rig's haptic device only: the remote site is another process.
+    LocalSite,
+    /// A recording, open loop.
+    Replay(Vec<mmt_framework::runtime::RecordedTick>),
+}
+
+/// What the run hands the log writer.
+enum LogItem {
+    Tick(TickRecord),
+    Stop(SafeStop),
+}
+
+/// Runs one environment to the end of its scenario (or `max_seconds`) into
+/// `out` (default `runs/<name>-seed<seed>`). The log leaves the run through a
+/// bounded queue to a writer thread that writes `log.mcap` as the run goes.
+pub(crate) fn execute(
+    env_path: &Path,
+    seed: Option<u64>,
+    max_seconds: f64,
+    out: Option<PathBuf>,
+    realtime: Option<RealTime>,
+    drivers: Drivers,
+    bar: &ProgressBar,
+) -> Result<Finished, Failure> {
+    let mut registry = builtin_registry()?;
+    let mut env = mmt_framework::config::load(env_path, &mut registry)?;
+    if let Some(seed) = seed {
+        env.run.seed = seed;
+    }
+    let replaying = matches!(drivers, Drivers::Replay(_));
+    let local_only = matches!(drivers, Drivers::LocalSite);
+    let built = match drivers {
+        Drivers::LocalSite => build_site(&env, &registry, Site::Local),
+        Drivers::Rig => build(&env, &registry),
+        Drivers::Replay(ticks) => {
+            // Open loop: the system sees the recorded signals; what it
+            // renders and commands goes nowhere.
+            let (haptic, robot) = mmt_framework::runtime::replay_drivers(ticks);
+            mmt_framework::runtime::build_given(
+                &env,
+                &registry,
+                Box::new(haptic),
+                Box::new(robot),
+                (
+                    "the recording's master".into(),
+                    "the recording's robot".into(),
+                ),
+            )
+        }
+    };
+    let mut lockstep = built.map_err(|e| Failure {
+        message: format!("error: {e}"),
+        code: 2,
+    })?;
+    let names = report_names(&env, &registry).map_err(|e| Failure {
+        message: format!("error: {e}"),
+        code: 2,
+    })?;
+    // A network runs on the wall clock: virtual time would outrun it.
+    let realtime = match realtime {
+        None if local_only || (!replaying && lockstep.link_needs_wall_clock()) => {
+            Some(RealTime::default())
+        }
+        r => r,
+    };
+    let name = name_of(env_path);
+    let dir =
+        out.unwrap_or_else(|| PathBuf::from("runs").join(format!("{name}-seed{}", env.run.seed)));
+    std::fs::create_dir_all(&dir).map_err(io("create", &dir))?;
+    let ids: Vec<String> = env.system.submodels.iter().map(|s| s.id.clone()).collect();
+    let log = McapLog::create(&dir.join("log.mcap"), &names).map_err(internal("the log"))?;
+    let max_ticks = (max_seconds * env.run.rate_hz) as usize;
+    let (queue, incoming) = std::sync::mpsc::sync_channel::<LogItem>(LOG_QUEUE);
+    let writer = std::thread::spawn(move || -> Result<Vec<TickRecord>, String> {
+        let mut log = log;
+        let mut kept = Vec::new();
+        for item in incoming {
+            match item {
+                LogItem::Tick(r) => {
+                    log.write(&r)?;
+                    kept.push(r);
+                }
+                LogItem::Stop(stop) => log.write_stop(&stop)?,
+            }
+        }
+        log.finish()?;
+        Ok(kept)
+    });
+    let started = std::time::Instant::now();
+    let mut stop = None;
+    let mut deadlines = Vec::new();
+    let mut link = None;
+    if let Some(rt) = realtime {
+        // The tick must not wait for the writer: a full queue drops the
+        // record and counts it (DESIGN §9).
+        let mut dropped = 0u64;
+        let options = mmt_framework::runtime::RealTimeOptions {
+            rate_hz: env.run.rate_hz,
+            max_seconds,
+            sched_fifo: rt.sched_fifo,
+            lock_memory: rt.lock_memory,
+        };
+        bar.set_message(format!("{name}: running in real time"));
+        let mut sink = |r| {
+            if queue.try_send(LogItem::Tick(r)).is_err() {
+                dropped += 1;
+            }
+        };
+        let (mut ds, safe) = if local_only {
+            let run = mmt_framework::runtime::run_local_site(&mut lockstep, &options, &mut sink);
+            link = Some(lockstep.link_summary("local"));
+            (vec![run.deadlines], run.stop)
+        } else {
+            match mmt_framework::runtime::run_threaded(lockstep, &options, &mut sink) {
+                Ok(run) => {
+                    link = Some(run.link);
+                    (run.deadlines, run.stop)
+                }
+                Err(back) => {
+                    let (mut lockstep, why) = *back;
+                    let (mut d, safe) =
+                        mmt_framework::runtime::run_realtime(&mut lockstep, &options, &mut sink);
+                    d.notes.push(why);
+                    link = Some(lockstep.link_summary("both"));
+                    (vec![d], safe)
+                }
+            }
+        };
+        if let Some(safe) = safe {
+            if let Some(r) = safe.record {
+                let _ = queue.send(LogItem::Tick(r));
+            }
+            let _ = queue.send(LogItem::Stop((*safe).clone()));
+            stop = Some(safe);
+        }
+        if let Some(d) = ds.first_mut() {
+            d.notes.push(format!(
+                "log: {dropped} tick records dropped because the writer fell behind"
+            ));
+        }
+        deadlines = ds;
+    } else {
+        let mut ticks = 0usize;
+        let safe = lockstep.run_virtual(max_ticks, |record| {
+            ticks += 1;
+            if ticks % 1000 == 0 {
+                bar.set_message(format!("{name}: t = {:.0} s simulated", record.t));
+                bar.tick();
+            }
+            // In virtual time a full queue just waits for the writer; a
+            // failed writer ends the run (its error is reported below).
+            queue.send(LogItem::Tick(record)).is_ok()
+        });
+        // Why the run ended, after its failing tick's record: the log is
+        // finished as usual, so it stays complete and readable.
+        if let Some(safe) = safe {
+            let _ = queue.send(LogItem::Stop((*safe).clone()));
+            stop = Some(safe);
+        }
+    }
+    drop(queue);
+    let records = writer
+        .join()
+        .map_err(|_| internal("the log writer")("panicked".into()))?
+        .map_err(internal("writing the log"))?;
+    let wall = started.elapsed().as_secs_f64();
+    let mut rep = report(
+        &name,
+        &names,
+        |z, obj| true_submodel(&env, z, obj),
+        &records,
+    );
+    rep.deadlines = deadlines;
+    rep.link = link;
+    let truth = records
+        .iter()
+        .map(|r| r.truth.and_then(|g| true_submodel(&env, g.zone, g.object)))
+        .collect();
+    Ok(Finished {
+        report: rep,
+        truth,
+        records,
+        submodels: ids,
+        wall,
+        dir,
+        stop,
+    })
+}
+
+/// The error a run that ended in its safe state exits with.
+pub(crate) fn stopped(name: &str, stop: &SafeStop, dir: &Path) -> Failure {
+    Failure {
+        message: format!(
+            "error: {name} stopped: {stop}\nthe log up to that tick is {}; the report and plots of the run so far are in {}",
+            dir.join("log.mcap").display(),
+            dir.display()
+        ),
+        code: 1,
+    }
+}
+
+/// Writes `report.json`, `report.md` and the plots into the run's folder.
+pub(crate) fn write_folder(run: &Finished) -> Result<String, Failure> {
+    let (dir, rep) = (&run.dir, &run.report);
+    let data = crate::plots::PlotData {
+        records: &run.records,
+        truth: &run.truth,
+        submodels: &run.submodels,
+        name: &rep.environment,
+    };
+    crate::plots::write_plots(dir, &data).map_err(internal("drawing the plots"))?;
+    let json =
+        serde_json::to_string_pretty(rep).map_err(|e| internal("report.json")(e.to_string()))?;
+    std::fs::write(dir.join("report.json"), json).map_err(io("write", &dir.join("report.json")))?;
+    let md = to_markdown(rep);
+    std::fs::write(dir.join("report.md"), &md).map_err(io("write", &dir.join("report.md")))?;
+    Ok(md)
+}
+
+/// A spinner on the terminal, hidden when stderr is not one.
+pub(crate) fn spinner() -> ProgressBar {
+    let bar = ProgressBar::new_spinner();
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} {msg} [{elapsed}]")
+            .unwrap_or_else(|_| ProgressStyle::default_spinner()),
+    );
+    bar
+}
+
+/// Writes the run folder, turns a safe stop into the run's error, else
+/// prints the report and `summary`.
+pub(crate) fn conclude(finished: &Finished, summary: &str) -> Result<(), Failure> {
+    let md = write_folder(finished)?;
+    if let Some(stop) = &finished.stop {
+        return Err(stopped(&finished.report.environment, stop, &finished.dir));
+    }
+    print!("{md}");
+    println!("\n{summary}");
+    Ok(())
+}
