@@ -198,6 +198,7 @@ impl McapLog {
         let (cause, message) = match &stop.cause {
             StopCause::Panicked(m) => ("panicked", m.as_str()),
             StopCause::Fault(what) => ("fault", *what),
+            StopCause::Interrupted => ("interrupted", "Ctrl-C or SIGTERM"),
         };
         self.put(
             "/stop",

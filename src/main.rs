@@ -152,7 +152,23 @@ enum SiteArg {
     Remote,
 }
 
+/// Ctrl-C and SIGTERM end a run in its safe state, with its log finished
+/// and its report written (`runtime::interrupt`); a second one while it
+/// does exits at once with 130.
+fn handle_interrupts() {
+    let flag = mmt_framework::runtime::interrupt::flag();
+    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        let registered =
+            signal_hook::flag::register_conditional_shutdown(signal, 130, flag.clone())
+                .and_then(|_| signal_hook::flag::register(signal, flag.clone()));
+        if let Err(e) = registered {
+            eprintln!("warning: cannot handle signal {signal} ({e}): an interrupt will kill the run without its safe state");
+        }
+    }
+}
+
 fn main() -> ExitCode {
+    handle_interrupts();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Check { env } => commands::check::run(&env),

@@ -287,8 +287,19 @@ pub(crate) fn execute(
     })
 }
 
-/// The error a run that ended in its safe state exits with.
+/// The error a run that ended in its safe state exits with: 130 when the
+/// operator interrupted it, else 1.
 pub(crate) fn stopped(name: &str, stop: &SafeStop, dir: &Path) -> Failure {
+    if stop.cause == mmt_framework::runtime::StopCause::Interrupted {
+        return Failure {
+            message: format!(
+                "{name}: {stop}\nthe log up to that tick is {}; the report and plots of the run so far are in {}",
+                dir.join("log.mcap").display(),
+                dir.display()
+            ),
+            code: 130,
+        };
+    }
     Failure {
         message: format!(
             "error: {name} stopped: {stop}\nthe log up to that tick is {}; the report and plots of the run so far are in {}",

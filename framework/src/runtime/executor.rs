@@ -111,12 +111,12 @@ impl Lockstep {
         }
         let t = self.time();
         let tick = self.tick + 1;
-        let outcome = self.advance();
+        let outcome = super::interrupt::check().and_then(|()| self.advance());
         // A panic is the root cause of whatever fault it left behind.
         let (culprit, cause, record) = match (self.contained_panic(), outcome) {
             (None, Ok(record)) => return Ok(record),
             (Some((c, m)), outcome) => (c, StopCause::Panicked(m.to_string()), outcome.ok()),
-            (None, Err((c, fault))) => (c, StopCause::Fault(fault.what), None),
+            (None, Err((c, fault))) => (c, StopCause::of(c, fault), None),
         };
         let detail = self
             .local

@@ -19,6 +19,7 @@ mod build;
 mod ends;
 mod executor;
 mod hand_over;
+pub mod interrupt;
 mod local;
 mod one_site;
 mod realtime;

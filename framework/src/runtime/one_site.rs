@@ -127,7 +127,8 @@ pub fn run_local_site(
         wait_until(slot);
         let began = Instant::now();
         let now = (began - start).as_secs_f64();
-        let outcome = run.local.step(run.link.as_mut(), now);
+        let outcome =
+            super::interrupt::check().and_then(|()| run.local.step(run.link.as_mut(), now));
         meter.record(slot, began, Instant::now());
         let panic = owned_panic(run.local.site.contained_panic(), run.link.as_ref());
         let (culprit, cause, tick) = match (panic, outcome) {
@@ -138,7 +139,7 @@ pub fn run_local_site(
                 continue;
             }
             (Some((c, m)), o) => (c, StopCause::Panicked(m), o.ok()),
-            (None, Err((c, f))) => (c, StopCause::Fault(f.what), None),
+            (None, Err((c, f))) => (c, StopCause::of(c, f), None),
         };
         let detail = with_link_notes(run.local.detail(culprit, &cause, now), culprit, &*run.link);
         let master_zeroed = run.local.site.zero_master();
@@ -192,13 +193,14 @@ pub fn run_remote_site(run: &mut Lockstep, options: &RealTimeOptions) -> SiteRun
         }
         let began = Instant::now();
         let now = (began - start).as_secs_f64();
-        let outcome = run.remote.step(run.link.as_mut(), now);
+        let outcome =
+            super::interrupt::check().and_then(|()| run.remote.step(run.link.as_mut(), now));
         meter.record(slot, began, Instant::now());
         let panic = owned_panic(run.remote.site.contained_panic(), run.link.as_ref());
         let (culprit, cause) = match (panic, outcome) {
             (None, Ok(_)) => continue,
             (Some((c, m)), _) => (c, StopCause::Panicked(m)),
-            (None, Err((c, f))) => (c, StopCause::Fault(f.what)),
+            (None, Err((c, f))) => (c, StopCause::of(c, f)),
         };
         let detail = run.remote.detail(culprit, &cause, now);
         let detail = with_link_notes(detail, culprit, &*run.link);

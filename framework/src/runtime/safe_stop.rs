@@ -27,6 +27,8 @@ pub enum Culprit {
     LocalDetector(usize),
     /// Remote detector `i`.
     RemoteDetector(usize),
+    /// Not a plugin: the operator interrupted the run ([`super::interrupt`]).
+    Interrupt,
 }
 
 /// Tags a plugin's panic message with the plugin.
@@ -90,6 +92,7 @@ impl Labels {
                 .unwrap_or_else(|| format!("estimator #{c} of submodel #{s}")),
             Culprit::LocalDetector(i) => pick(&self.local_detectors, i, "local detector"),
             Culprit::RemoteDetector(i) => pick(&self.remote_detectors, i, "remote detector"),
+            Culprit::Interrupt => "the operator".into(),
         }
     }
 }
@@ -101,6 +104,19 @@ pub enum StopCause {
     Panicked(String),
     /// The driver or link reported a fault.
     Fault(&'static str),
+    /// The operator interrupted the run (Ctrl-C, SIGTERM).
+    Interrupted,
+}
+
+impl StopCause {
+    /// The cause of a tick that ended with `fault` from `culprit`.
+    pub(crate) fn of(culprit: Culprit, fault: crate::plugin::Fault) -> Self {
+        if culprit == Culprit::Interrupt {
+            StopCause::Interrupted
+        } else {
+            StopCause::Fault(fault.what)
+        }
+    }
 }
 
 /// A run put in its safe state.
@@ -136,6 +152,11 @@ impl fmt::Display for SafeStop {
             StopCause::Fault(what) => {
                 write!(f, "{} failed in tick {}: {what}", self.plugin, self.tick)?
             }
+            StopCause::Interrupted => write!(
+                f,
+                "interrupted by {} (Ctrl-C or SIGTERM) before tick {}",
+                self.plugin, self.tick
+            )?,
         }
         write!(f, " (t = {:.3} s)", self.t)?;
         if let StopCause::Panicked(m) = &self.cause {

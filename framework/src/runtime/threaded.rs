@@ -129,7 +129,7 @@ pub fn run_threaded(
                         continue;
                     }
                     (Some((c, m)), _) => (c, StopCause::Panicked(m)),
-                    (None, Err((c, f))) => (c, StopCause::Fault(f.what)),
+                    (None, Err((c, f))) => (c, StopCause::of(c, f)),
                 };
                 let detail = remote.detail(culprit, &cause, now);
                 let held = remote.site.hold();
@@ -163,7 +163,8 @@ pub fn run_threaded(
             wait_until(slot);
             let began = Instant::now();
             let now = (began - start).as_secs_f64();
-            let outcome = local.step(local_link.as_mut(), now);
+            let outcome =
+                super::interrupt::check().and_then(|()| local.step(local_link.as_mut(), now));
             while let Some(r) = shared.remote_ticks.pop() {
                 latest = Some(r);
             }
@@ -177,7 +178,7 @@ pub fn run_threaded(
                     continue;
                 }
                 (Some((c, m)), o) => (c, StopCause::Panicked(m), o.ok()),
-                (None, Err((c, f))) => (c, StopCause::Fault(f.what), None),
+                (None, Err((c, f))) => (c, StopCause::of(c, f), None),
             };
             let detail = local.detail(culprit, &cause, now);
             master_zeroed = local.site.zero_master();
