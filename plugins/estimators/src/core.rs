@@ -8,6 +8,11 @@ use mmt_framework::plugin::MAX_PARAMETERS;
 
 const N: usize = MAX_PARAMETERS;
 
+/// Largest covariance entry kept, far above any that carries information
+/// (P grows ×2.7 a second without excitation at λ = 0.999 and would reach
+/// f64's range after 12 minutes); past it P is scaled back.
+const MAX_COVARIANCE: f64 = 1e100;
+
 /// Recursive least squares with forgetting factor λ (§5.2.3):
 ///
 /// ```text
@@ -78,6 +83,7 @@ impl RlsCore {
             // A non-finite sample carries no information; keep the estimate.
             return e;
         }
+        let theta_before = self.theta;
         let mut px = [0.0; N];
         for (i, pxi) in px.iter_mut().enumerate().take(n) {
             *pxi = (0..n).map(|j| self.p[i][j] * x[j]).sum();
@@ -102,7 +108,33 @@ impl RlsCore {
                 self.p[j][i] = m;
             }
         }
+        self.keep_healthy(&theta_before);
         e
+    }
+
+    /// After a long excitation gap P is astronomically large and the
+    /// update's cancellation can leave it indefinite (a negative or zero
+    /// variance, which freezes or inverts a parameter), or overflow it. Such
+    /// an update is undone and the covariance restarts at P₀ (θ kept); a
+    /// covariance past [`MAX_COVARIANCE`] is scaled back. Neither happens
+    /// while P carries information.
+    fn keep_healthy(&mut self, theta_before: &[f64; N]) {
+        let n = self.n;
+        let broken = self.theta[..n].iter().any(|t| !t.is_finite())
+            || (0..n).any(|i| self.p[i][i] <= 0.0 || !self.p[i][i].is_finite())
+            || (0..n).any(|i| (0..n).any(|j| !self.p[i][j].is_finite()));
+        if broken {
+            self.theta = *theta_before;
+            self.p = [[0.0; N]; N];
+            for i in 0..n {
+                self.p[i][i] = self.initial_covariance;
+            }
+            return;
+        }
+        let largest = (0..n).map(|i| self.p[i][i]).fold(0.0, f64::max);
+        if largest > MAX_COVARIANCE {
+            self.scale_covariance(MAX_COVARIANCE / largest);
+        }
     }
 
     /// θ_k.

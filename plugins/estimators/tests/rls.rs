@@ -175,3 +175,43 @@ fn too_many_parameters_is_a_configure_error() {
     .unwrap_err();
     assert!(err.contains("1 to 4"), "{err}");
 }
+
+/// Plain RLS (every shipped system's estimator) after an excitation gap of
+/// `gap_s` seconds at 1 kHz (φ = 0: the operator holds still), then 5 s of
+/// excitation towards new parameters.
+fn after_a_gap(gap_s: f64) -> Rls {
+    let mut est = rls(2, 0.999, 1000.0);
+    let mut rng = StdRng::seed_from_u64(3);
+    let mut excite = |est: &mut Rls, truth: [f64; 2], n: usize| {
+        for _ in 0..n {
+            let phi = [rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)];
+            let y = phi[0] * truth[0] + phi[1] * truth[1] + rng.random_range(-0.01..0.01);
+            est.update(&phi, y);
+        }
+    };
+    excite(&mut est, [0.35, 0.2], 5000);
+    for _ in 0..(gap_s * 1000.0) as usize {
+        est.update(&[0.0, 0.0], 0.0);
+    }
+    excite(&mut est, [0.5, 0.3], 5000);
+    est
+}
+
+#[test]
+fn plain_rls_survives_excitation_gaps_of_any_length() {
+    // Unguarded, P was indefinite on the first excited sample after gaps
+    // of 50 s or more, collapsed to 0 after some (θ frozen), and overflowed
+    // to NaN after 715 s.
+    for gap_s in [50.0, 200.0, 715.0, 1800.0] {
+        let est = after_a_gap(gap_s);
+        let theta = est.theta();
+        assert!(
+            (theta[0] - 0.5).abs() < 0.01 && (theta[1] - 0.3).abs() < 0.01,
+            "gap {gap_s} s: θ {theta:?}"
+        );
+        for i in 0..2 {
+            let v = est.variance(i);
+            assert!(v.is_finite() && v > 0.0, "gap {gap_s} s: P_{i}{i} = {v}");
+        }
+    }
+}
