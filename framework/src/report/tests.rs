@@ -244,12 +244,9 @@ fn remote(t: f64, submodel: SubmodelId) -> Option<crate::plugin::Detection> {
     })
 }
 
-#[test]
-fn remote_detection_is_timed_from_the_forces_departure_and_false_ones_are_listed() {
-    // Free until 1.5 s, then the cavity. The free model's z residual is
-    // noise (0.3 N) until the wall is touched at 1.700 s (-2 N from then);
-    // the remote site detects the cavity at 1.730 s; a remote detection of
-    // the cavity at 0.8 s, in free space, is false.
+/// Free for 1.5 s, then 1.5 s in the cavity, free space rendered; `fill`
+/// adds what tick `k` at `t` carries besides.
+fn free_then_cavity(fill: impl Fn(usize, f64, &mut TickRecord)) -> RunReport {
     let records: Vec<TickRecord> = (0..3000)
         .map(|k| {
             let t = k as f64 * 1e-3;
@@ -259,20 +256,7 @@ fn remote_detection_is_timed_from_the_forces_departure_and_false_ones_are_listed
                 TrueZone::Cavity
             };
             let mut r = tick(t, zone, Some((0, SwitchMode::Update)), false);
-            if t < 1.73 {
-                // A 3-tick 0.8 N spike at 1.6 s is a mispredicted
-                // acceleration, not a departure.
-                let z = match t {
-                    t if (1.6..1.6025).contains(&t) => 0.8,
-                    t if t < 1.7 => 0.3 * (t * 37.0).sin(),
-                    _ => -2.0,
-                };
-                r.estimates[0] = free_estimate(0, 0.0);
-                r.estimates[1] = free_estimate(2, z);
-            }
-            if k == 800 || k == 1730 {
-                r.remote_detection = remote(t, 2);
-            }
+            fill(k, t, &mut r);
             r
         })
         .collect();
@@ -281,7 +265,31 @@ fn remote_detection_is_timed_from_the_forces_departure_and_false_ones_are_listed
         ("cavity", &["m", "mu"]),
         ("cavity", &["m", "mu"]),
     ]);
-    let r = super::report("synthetic", &names, cavity_truth, &records);
+    super::report("synthetic", &names, cavity_truth, &records)
+}
+
+#[test]
+fn remote_detection_is_timed_from_the_forces_departure_and_false_ones_are_listed() {
+    // Free until 1.5 s, then the cavity. The free model's z residual is
+    // noise (0.3 N) until the wall is touched at 1.700 s (-2 N from then);
+    // the remote site detects the cavity at 1.730 s; a remote detection of
+    // the cavity at 0.8 s, in free space, is false.
+    let r = free_then_cavity(|k, t, r| {
+        if t < 1.73 {
+            // A 3-tick 0.8 N spike at 1.6 s is a mispredicted
+            // acceleration, not a departure.
+            let z = match t {
+                t if (1.6..1.6025).contains(&t) => 0.8,
+                t if t < 1.7 => 0.3 * (t * 37.0).sin(),
+                _ => -2.0,
+            };
+            r.estimates[0] = free_estimate(0, 0.0);
+            r.estimates[1] = free_estimate(2, z);
+        }
+        if k == 800 || k == 1730 {
+            r.remote_detection = remote(t, 2);
+        }
+    });
     let cavity = r.zones.iter().find(|z| z.zone == "Cavity").unwrap();
     assert_eq!(cavity.force_departure, Some(1.7));
     assert_eq!(cavity.remote_detection, Some(1.73));
@@ -302,32 +310,16 @@ fn a_departure_cut_short_by_the_detection_still_counts_and_a_spike_does_not() {
     // the bound at 1.700 s and the remote site switches estimators 2 ms
     // later (no free estimates from 1.702 s); a 2-tick spike at 1.6 s
     // while the free model runs on is no departure.
-    let records: Vec<TickRecord> = (0..3000)
-        .map(|k| {
-            let t = k as f64 * 1e-3;
-            let zone = if t < 1.5 {
-                TrueZone::Free
+    let r = free_then_cavity(|k, _, r| {
+        if k < 1702 {
+            let z = if k == 1600 || k == 1601 || k >= 1700 {
+                -1.0
             } else {
-                TrueZone::Cavity
+                0.1
             };
-            let mut r = tick(t, zone, Some((0, SwitchMode::Update)), false);
-            if k < 1702 {
-                let z = if k == 1600 || k == 1601 || k >= 1700 {
-                    -1.0
-                } else {
-                    0.1
-                };
-                r.estimates[0] = free_estimate(2, z);
-            }
-            r
-        })
-        .collect();
-    let names = names_of(&[
-        ("free", &["m"]),
-        ("cavity", &["m", "mu"]),
-        ("cavity", &["m", "mu"]),
-    ]);
-    let r = super::report("synthetic", &names, cavity_truth, &records);
+            r.estimates[0] = free_estimate(2, z);
+        }
+    });
     let cavity = r.zones.iter().find(|z| z.zone == "Cavity").unwrap();
     assert_eq!(cavity.force_departure, Some(1.7));
 }

@@ -176,10 +176,10 @@ fn too_many_parameters_is_a_configure_error() {
     assert!(err.contains("1 to 4"), "{err}");
 }
 
-/// Plain RLS (every shipped system's estimator) after an excitation gap of
-/// `gap_s` seconds at 1 kHz (φ = 0: the operator holds still), then 5 s of
-/// excitation towards new parameters.
-fn after_a_gap(gap_s: f64) -> Rls {
+/// Plain RLS (every shipped system's estimator) excited for 5 s towards
+/// [0.35, 0.2], then `gap_s` seconds at 1 kHz without excitation (φ = 0:
+/// the operator holds still), then `after` samples towards [0.5, 0.3].
+fn after_a_gap(gap_s: f64, after: usize) -> Rls {
     let mut est = rls(2, 0.999, 1000.0);
     let mut rng = StdRng::seed_from_u64(3);
     let mut excite = |est: &mut Rls, truth: [f64; 2], n: usize| {
@@ -193,25 +193,28 @@ fn after_a_gap(gap_s: f64) -> Rls {
     for _ in 0..(gap_s * 1000.0) as usize {
         est.update(&[0.0, 0.0], 0.0);
     }
-    excite(&mut est, [0.5, 0.3], 5000);
+    excite(&mut est, [0.5, 0.3], after);
     est
 }
 
 #[test]
 fn plain_rls_survives_excitation_gaps_of_any_length() {
-    // Unguarded, P was indefinite on the first excited sample after gaps
-    // of 50 s or more, collapsed to 0 after some (θ frozen), and overflowed
-    // to NaN after 715 s.
+    // Unguarded, P was indefinite on the first excited sample after long
+    // gaps, collapsed to 0 after some (θ frozen), and overflowed to NaN
+    // after 715 s (a 715 s gap left θ 0.02 off after 5 s of excitation).
     for gap_s in [50.0, 200.0, 715.0, 1800.0] {
-        let est = after_a_gap(gap_s);
-        let theta = est.theta();
-        assert!(
-            (theta[0] - 0.5).abs() < 0.01 && (theta[1] - 0.3).abs() < 0.01,
-            "gap {gap_s} s: θ {theta:?}"
-        );
-        for i in 0..2 {
-            let v = est.variance(i);
-            assert!(v.is_finite() && v > 0.0, "gap {gap_s} s: P_{i}{i} = {v}");
+        // Re-converged within 0.2 s of renewed excitation, and after 5 s.
+        for (after, tolerance) in [(200, 0.02), (5000, 0.01)] {
+            let est = after_a_gap(gap_s, after);
+            let theta = est.theta();
+            assert!(
+                (theta[0] - 0.5).abs() < tolerance && (theta[1] - 0.3).abs() < tolerance,
+                "gap {gap_s} s, {after} samples after: θ {theta:?}"
+            );
+            for i in 0..2 {
+                let v = est.variance(i);
+                assert!(v.is_finite() && v > 0.0, "gap {gap_s} s: P_{i}{i} = {v}");
+            }
         }
     }
 }
