@@ -4,6 +4,7 @@
 
 use mmt_framework::config::{self, ConfigError};
 use std::path::Path;
+use std::process::Command;
 
 fn load_relative(path: &Path) -> Result<config::Environment, ConfigError> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -46,7 +47,38 @@ fn out_of_range_values_state_the_allowed_range_and_field_path() {
         ),
         ("negative_grasped_mass", "world.grasped.mass", "(0, inf)"),
         ("zero_ree_window", "run.ree_window", "1 or more"),
-        ("negative_rate", "run.rate_hz", "(0, inf)"),
+        ("negative_rate", "run.rate_hz", "[10, 10000] Hz"),
+        // Accepted before, and then aborted, hung or ran nonsense.
+        ("huge_ree_window", "run.ree_window", "at most 1000000"),
+        ("rate_too_high", "run.rate_hz", "[10, 10000] Hz"),
+        ("rate_too_low", "run.rate_hz", "[10, 10000] Hz"),
+        ("huge_scaling", "run.scaling", "(0, 100]"),
+        (
+            "rub_cycles_max",
+            "scenario.steps[1].Rub.cycles",
+            "1 to 10000",
+        ),
+        (
+            "hold_forever",
+            "scenario.steps[0].Hold.duration",
+            "[0, 3600] s",
+        ),
+        ("zero_speed", "scenario.steps[0].MoveTo.speed", "(0, 2] m/s"),
+        (
+            "huge_hand_stiffness",
+            "scenario.operator.hand_stiffness",
+            "(0, 1e5] N/m",
+        ),
+        (
+            "nan_target",
+            "scenario.steps[0].MoveTo.target",
+            "every component must be finite",
+        ),
+        (
+            "huge_press",
+            "scenario.steps[0].PressDown.force",
+            "[0, 100] N",
+        ),
     ];
     for (file, field, range) in cases {
         let path =
@@ -74,4 +106,92 @@ fn an_unknown_kind_lists_the_registered_kinds_and_suggests_the_nearest() {
     );
     assert!(help.contains("did you mean `planar_friction`?"), "{help}");
     assert_eq!(err.position, Some((6, 33)));
+}
+
+/// A folder of its own under the test's temporary directory.
+fn scratch(name: &str) -> std::path::PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("diagnostics")
+        .join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn load_at(path: &Path) -> Result<config::Environment, ConfigError> {
+    let mut registry = mmt_all::registry().unwrap();
+    config::load(path, &mut registry)
+}
+
+#[test]
+fn includes_nest_at_most_32_deep_and_only_regular_files_of_bounded_size_are_read() {
+    // A chain of 40 includes (2 200 overflowed the stack).
+    let d = scratch("deep");
+    for i in 0..40 {
+        std::fs::write(
+            d.join(format!("{i}.ron")),
+            format!("Environment(include: [\"{}.ron\"])", i + 1),
+        )
+        .unwrap();
+    }
+    std::fs::write(d.join("40.ron"), "Environment()").unwrap();
+    let err = load_at(&d.join("0.ron")).unwrap_err();
+    assert!(
+        err.message.contains("nest more than 32 deep"),
+        "{}",
+        err.summary()
+    );
+    assert_eq!(err.field.as_deref(), Some("include"));
+
+    // A device and a directory are not environment files (a FIFO blocked
+    // the loader, /dev/zero was read without end).
+    let d = scratch("special");
+    for (name, target) in [("zero", "/dev/zero"), ("folder", d.to_str().unwrap())] {
+        let file = d.join(format!("{name}.ron"));
+        std::fs::write(&file, format!("Environment(include: [\"{target}\"])")).unwrap();
+        let err = load_at(&file).unwrap_err();
+        assert!(
+            err.message.contains("not a regular file"),
+            "{name}: {}",
+            err.summary()
+        );
+        assert!(err.position.is_some(), "{name}: located at the include");
+    }
+    if Command::new("mkfifo")
+        .arg(d.join("pipe"))
+        .status()
+        .is_ok_and(|s| s.success())
+    {
+        let file = d.join("fifo.ron");
+        std::fs::write(&file, "Environment(include: [\"pipe\"])").unwrap();
+        let err = load_at(&file).unwrap_err();
+        assert!(
+            err.message.contains("not a regular file"),
+            "{}",
+            err.summary()
+        );
+    }
+    // Larger than 4 MiB.
+    let big = d.join("big.ron");
+    std::fs::write(&big, vec![b' '; (4 << 20) + 1]).unwrap();
+    let err = load_at(&big).unwrap_err();
+    assert!(
+        err.message.contains("larger than 4 MiB"),
+        "{}",
+        err.summary()
+    );
+}
+
+#[test]
+fn a_leading_byte_order_mark_is_accepted() {
+    // It read as "Expected opening `(`".
+    let d = scratch("bom");
+    let env = Path::new(env!("CARGO_MANIFEST_DIR")).join("environments/thesis/proactive.ron");
+    let file = d.join("bom.ron");
+    let text = format!(
+        "\u{feff}Environment(include: [{:?}])",
+        env.display().to_string()
+    );
+    std::fs::write(&file, text).unwrap();
+    load_at(&file).unwrap_or_else(|e| panic!("{}", e.render()));
 }

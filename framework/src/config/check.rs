@@ -15,8 +15,19 @@ fn in_range<'de, D: Deserializer<'de>>(
         Ok(v)
     } else {
         Err(D::Error::custom(format!(
-            "{v} is out of range: allowed {range}"
+            "{} is out of range: allowed {range}",
+            number(v)
         )))
+    }
+}
+
+/// `v` as written by hand: in exponent form when very large or small
+/// (`1e300`, not 301 digits).
+fn number(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-3..1e6).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        v.to_string()
     }
 }
 
@@ -50,14 +61,99 @@ pub fn finite<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
     in_range(d, |_| true, "finite reals")
 }
 
-/// A count of at least one (window lengths, sample counts).
+/// Largest count a field takes (windows, debounces, cycles): 10⁶, over
+/// 16 minutes of samples at 1 kHz; a window beyond it would be allocated
+/// whole at build (`ree_window: 1e9` aborted on allocation).
+pub const MAX_COUNT: usize = 1_000_000;
+
+/// A count from 1 to [`MAX_COUNT`] (window lengths, sample counts, cycles).
 pub fn at_least_one<'de, D: Deserializer<'de>>(d: D) -> Result<usize, D::Error> {
     let v = usize::deserialize(d)?;
-    if v >= 1 {
+    if (1..=MAX_COUNT).contains(&v) {
         Ok(v)
     } else {
         Err(D::Error::custom(format!(
-            "{v} is out of range: allowed 1 or more"
+            "{v} is out of range: allowed 1 or more, at most {MAX_COUNT}"
+        )))
+    }
+}
+
+/// A number of scripted cycles, 1 to 10 000 (a rub's waypoints are
+/// expanded when the operator is built; `u64::MAX` aborted on allocation).
+pub fn cycles<'de, D: Deserializer<'de>>(d: D) -> Result<usize, D::Error> {
+    let v = usize::deserialize(d)?;
+    if (1..=10_000).contains(&v) {
+        Ok(v)
+    } else {
+        Err(D::Error::custom(format!(
+            "{v} is out of range: allowed 1 to 10000"
+        )))
+    }
+}
+
+/// A tick rate the drivers support, [10, 10000] Hz (the Franka's control
+/// loop runs at 1 kHz, the omega.6 up to 4 kHz); `rate_hz: 1e9` ran on and
+/// logged 700 MB a minute, `0.001` ran no tick at all.
+pub fn tick_rate<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    in_range(d, |v| (10.0..=10_000.0).contains(&v), "[10, 10000] Hz")
+}
+
+/// A duration of a scripted step, [0, 3600] s.
+pub fn duration<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    in_range(d, |v| (0.0..=3600.0).contains(&v), "[0, 3600] s")
+}
+
+/// A hand's speed, (0, 2] m/s (a human arm's range).
+pub fn speed<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    in_range(d, |v| v > 0.0 && v <= 2.0, "(0, 2] m/s")
+}
+
+/// An optional [`speed`].
+pub fn optional_speed<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+    match Option::<f64>::deserialize(d)? {
+        None => Ok(None),
+        Some(v) if v.is_finite() && v > 0.0 && v <= 2.0 => Ok(Some(v)),
+        Some(v) => Err(D::Error::custom(format!(
+            "{v} is out of range: allowed (0, 2] m/s"
+        ))),
+    }
+}
+
+/// A force an operator intends, [-100, 100] N (the devices' own limits,
+/// which the runtime enforces, are lower).
+pub fn intended_force<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    in_range(d, |v| v.abs() <= 100.0, "[-100, 100] N")
+}
+
+/// A pressing force, [0, 100] N.
+pub fn pressing_force<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    in_range(d, |v| (0.0..=100.0).contains(&v), "[0, 100] N")
+}
+
+/// A duration that must pass, (0, 3600] s.
+pub fn positive_duration<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    in_range(d, |v| v > 0.0 && v <= 3600.0, "(0, 3600] s")
+}
+
+/// A stiffness, (0, 1e5] N/m.
+pub fn stiffness<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    in_range(d, |v| v > 0.0 && v <= 1e5, "(0, 1e5] N/m")
+}
+
+/// A teleoperation scaling, (0, 100].
+pub fn scaling<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    in_range(d, |v| v > 0.0 && v <= 100.0, "(0, 100]")
+}
+
+/// A 3-vector of finite reals (positions).
+pub fn finite_vec3<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 3], D::Error> {
+    let v = <[f64; 3]>::deserialize(d)?;
+    if v.iter().all(|c| c.is_finite()) {
+        Ok(v)
+    } else {
+        Err(D::Error::custom(format!(
+            "({}, {}, {}) is not a position: every component must be finite",
+            v[0], v[1], v[2]
         )))
     }
 }

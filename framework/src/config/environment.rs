@@ -92,13 +92,13 @@ pub enum Gating {
 #[serde(deny_unknown_fields, default)]
 pub struct RunSettings {
     /// Tick rate of both sites, Hz.
-    #[serde(deserialize_with = "check::positive")]
+    #[serde(deserialize_with = "check::tick_rate")]
     pub rate_hz: f64,
     /// Seed of every random process (noise, jitter, loss).
     pub seed: u64,
     /// Teleoperation scaling from master to slave position, slave metres
     /// per master metre (the clutch covers larger travel, §6.1).
-    #[serde(deserialize_with = "check::positive")]
+    #[serde(deserialize_with = "check::scaling")]
     pub scaling: f64,
     /// Cut-off of the velocity low-pass filter before differentiation, Hz
     /// (Appendix A.1 used 1 Hz, which lags the acceleration by about

@@ -18,10 +18,43 @@ use std::path::{Path, PathBuf};
 /// Loads an environment file and everything it includes, loads the plugins it
 /// lists into `registry`, and resolves it.
 pub fn load(path: &Path, registry: &mut Registry) -> Result<Environment, ConfigError> {
-    let text = std::fs::read_to_string(path).map_err(|e| {
+    let text = read_source(path).map_err(|e| {
         ConfigError::new(format!("cannot read environment file: {e}")).in_file(path)
     })?;
     load_str(path, &text, registry)
+}
+
+/// How deep includes may nest: a 2 200-deep chain overflowed the stack.
+pub const MAX_INCLUDE_DEPTH: usize = 32;
+
+/// Largest environment file read, bytes: far beyond any hand-written one
+/// (`/dev/zero` as an include was read without end).
+pub const MAX_SOURCE_BYTES: u64 = 4 << 20;
+
+/// The text of an environment file: a regular file (a FIFO blocked the
+/// loader) of at most [`MAX_SOURCE_BYTES`], in UTF-8, a leading byte-order
+/// mark dropped.
+fn read_source(path: &Path) -> Result<String, String> {
+    use std::io::Read;
+    let meta = std::fs::metadata(path).map_err(|e| e.to_string())?;
+    if !meta.is_file() {
+        return Err("not a regular file (a directory, a FIFO or a device)".into());
+    }
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(MAX_SOURCE_BYTES + 1).read_to_end(&mut bytes))
+        .map_err(|e| e.to_string())?;
+    if bytes.len() as u64 > MAX_SOURCE_BYTES {
+        return Err(format!(
+            "larger than {} MiB; an environment file is text of a few kB",
+            MAX_SOURCE_BYTES >> 20
+        ));
+    }
+    let text = String::from_utf8(bytes).map_err(|e| format!("not UTF-8 text: {e}"))?;
+    Ok(text
+        .strip_prefix('\u{feff}')
+        .map(str::to_string)
+        .unwrap_or(text))
 }
 
 /// Like [`load`], with the top file's text given; includes and plugin paths
@@ -142,7 +175,16 @@ impl Loader {
                     .field("include")
                     .label("this include closes the cycle"));
             }
-            let text = std::fs::read_to_string(&target).map_err(|e| {
+            if self.stack.len() >= MAX_INCLUDE_DEPTH {
+                return Err(self
+                    .error_at(
+                        &include.location,
+                        format!("includes nest more than {MAX_INCLUDE_DEPTH} deep"),
+                    )
+                    .field("include")
+                    .label("this include is one too deep"));
+            }
+            let text = read_source(&target).map_err(|e| {
                 self.error_at(
                     &include.location,
                     format!("cannot read included file `{}`: {e}", include.value),
@@ -392,6 +434,20 @@ impl Loader {
     ) -> Result<(), ConfigError> {
         use super::scenario::Action;
         let out = |p: &Spanned<[f64; 3]>, field: String| {
+            if p.value.iter().any(|c| !c.is_finite()) {
+                // A NaN compares false with the reach, and passed.
+                return Some(
+                    self.error_at(
+                        &p.location,
+                        format!(
+                            "({}, {}, {}) is not a position: every component must be finite",
+                            p.value[0], p.value[1], p.value[2]
+                        ),
+                    )
+                    .field(field)
+                    .label("not a position"),
+                );
+            }
             let d = p.value.iter().map(|c| c * c).sum::<f64>().sqrt();
             (d > reach).then(|| {
                 self.error_at(&p.location, format!("({}, {}, {}) is {d:.3} m from the robot base, beyond its reach of {reach} m", p.value[0], p.value[1], p.value[2]))

@@ -24,10 +24,10 @@ pub struct Scenario {
 #[serde(deny_unknown_fields, default)]
 pub struct Operator {
     /// Travel speed when an action gives none, m/s.
-    #[serde(deserialize_with = "check::positive")]
+    #[serde(deserialize_with = "check::speed")]
     pub speed: f64,
     /// Stiffness coupling the hand to the handle, N/m.
-    #[serde(deserialize_with = "check::positive")]
+    #[serde(deserialize_with = "check::stiffness")]
     pub hand_stiffness: f64,
     /// Damping coupling the hand to the handle, N·s/m.
     #[serde(deserialize_with = "check::non_negative")]
@@ -35,14 +35,14 @@ pub struct Operator {
     /// How far the operator pushes past a contact per newton of intended
     /// force, as a stiffness, N/m (the teleoperator's felt stiffness; the
     /// robot impedance controller's K for the thesis's setup).
-    #[serde(deserialize_with = "check::positive")]
+    #[serde(deserialize_with = "check::stiffness")]
     pub press_stiffness: f64,
     /// Distance from the workspace centre at which the operator re-centres
     /// with the clutch, as a fraction of the workspace radius.
     #[serde(deserialize_with = "check::fraction_open")]
     pub clutch_at: f64,
     /// Time a clutch re-centring takes, s.
-    #[serde(deserialize_with = "check::positive")]
+    #[serde(deserialize_with = "check::positive_duration")]
     pub clutch_time: f64,
 }
 
@@ -90,16 +90,16 @@ pub enum Action {
         /// Target, m.
         target: Spanned<[f64; 3]>,
         /// Speed, m/s.
-        #[serde(default)]
+        #[serde(default, deserialize_with = "check::optional_speed")]
         speed: Option<f64>,
     },
     /// Lower straight down onto what lies below and press with `force` for `duration`.
     PressDown {
         /// Intended pressing force, N.
-        #[serde(deserialize_with = "check::non_negative")]
+        #[serde(deserialize_with = "check::pressing_force")]
         force: f64,
         /// Time spent pressing still, s.
-        #[serde(deserialize_with = "check::non_negative")]
+        #[serde(deserialize_with = "check::duration")]
         duration: f64,
     },
     /// Slide along an axis by a signed distance, keeping the press.
@@ -110,7 +110,7 @@ pub enum Action {
         #[serde(deserialize_with = "check::finite")]
         distance: f64,
         /// Speed, m/s.
-        #[serde(default)]
+        #[serde(default, deserialize_with = "check::optional_speed")]
         speed: Option<f64>,
     },
     /// Rub back and forth along an axis: +amplitude, −amplitude, back, per cycle.
@@ -121,10 +121,10 @@ pub enum Action {
         #[serde(deserialize_with = "check::positive")]
         amplitude: f64,
         /// Number of cycles.
-        #[serde(deserialize_with = "check::at_least_one")]
+        #[serde(deserialize_with = "check::cycles")]
         cycles: usize,
         /// Speed, m/s.
-        #[serde(default)]
+        #[serde(default, deserialize_with = "check::optional_speed")]
         speed: Option<f64>,
     },
     /// Release any press and rise by `height`.
@@ -133,7 +133,7 @@ pub enum Action {
         #[serde(deserialize_with = "check::positive")]
         height: f64,
         /// Speed, m/s.
-        #[serde(default)]
+        #[serde(default, deserialize_with = "check::optional_speed")]
         speed: Option<f64>,
     },
     /// Lower straight down by `depth` (into a cavity), without pressing.
@@ -142,7 +142,7 @@ pub enum Action {
         #[serde(deserialize_with = "check::positive")]
         depth: f64,
         /// Speed, m/s.
-        #[serde(default)]
+        #[serde(default, deserialize_with = "check::optional_speed")]
         speed: Option<f64>,
     },
     /// Push sideways with `force` along a signed axis, keeping height.
@@ -150,19 +150,19 @@ pub enum Action {
         /// Axis.
         axis: Axis,
         /// Signed intended force, N.
-        #[serde(deserialize_with = "check::finite")]
+        #[serde(deserialize_with = "check::intended_force")]
         force: f64,
     },
     /// Keep the current target (and any press) for `duration`.
     Hold {
         /// Duration, s.
-        #[serde(deserialize_with = "check::non_negative")]
+        #[serde(deserialize_with = "check::duration")]
         duration: f64,
     },
     /// Release any press or push and rest for `duration`.
     Wait {
         /// Duration, s.
-        #[serde(deserialize_with = "check::non_negative")]
+        #[serde(deserialize_with = "check::duration")]
         duration: f64,
     },
 }
