@@ -32,6 +32,11 @@ type GetButton = unsafe extern "C" fn(c_int, c_char) -> c_int;
 type SetForce = unsafe extern "C" fn(c_double, c_double, c_double, c_char) -> c_int;
 type ErrorGetLastStr = unsafe extern "C" fn() -> *const c_char;
 type Close = unsafe extern "C" fn(c_char) -> c_int;
+/// `dhdSetWatchdog`.
+pub type SetWatchdog = unsafe extern "C" fn(c_uchar, c_char) -> c_int;
+
+/// The unit of `dhdSetWatchdog`'s duration, s.
+pub const WATCHDOG_UNIT_S: f64 = 125e-6;
 
 /// The resolved functions. The library stays loaded while this lives.
 pub struct Dhd {
@@ -59,6 +64,10 @@ pub struct Dhd {
     pub error_get_last_str: ErrorGetLastStr,
     /// `int dhdClose(char ID)`.
     pub close: Close,
+    /// `int dhdSetWatchdog(uchar val, char ID)`: the device disables its
+    /// forces when no force command arrives for `val` × 125 µs (SDK 3.3.2
+    /// and later; `None` in older libraries).
+    pub set_watchdog: Option<SetWatchdog>,
     /// Where it was loaded from.
     pub path: PathBuf,
     _library: Library,
@@ -121,6 +130,10 @@ impl Dhd {
             set_force: sym!("dhdSetForce", SetForce),
             error_get_last_str: sym!("dhdErrorGetLastStr", ErrorGetLastStr),
             close: sym!("dhdClose", Close),
+            // SAFETY: the symbol, where it exists, has the dhdc.h signature.
+            set_watchdog: unsafe { lib.get::<SetWatchdog>(b"dhdSetWatchdog\0") }
+                .ok()
+                .map(|f| *f),
             path,
             _library: lib,
         })

@@ -44,6 +44,27 @@ pub struct Omega6Config {
     /// Rotation of the device frame about z into the world-aligned frame, rad.
     #[serde(deserialize_with = "check::finite")]
     pub yaw: f64,
+    /// The device's own watchdog: it disables its forces when no force
+    /// command arrives for this long, so that a process killed outright
+    /// (SIGKILL, a crash) does not leave its last force on the hand, s;
+    /// 0 leaves it unarmed. Armed at the first exchange, so that the time
+    /// between opening the device and the first tick does not trip it.
+    #[serde(deserialize_with = "watchdog")]
+    pub watchdog_s: f64,
+}
+
+/// Longest watchdog `dhdSetWatchdog` takes: 255 × 125 µs.
+const MAX_WATCHDOG_S: f64 = 255.0 * dhd::WATCHDOG_UNIT_S;
+
+fn watchdog<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    let v = f64::deserialize(d)?;
+    if (0.0..=MAX_WATCHDOG_S).contains(&v) {
+        Ok(v)
+    } else {
+        Err(serde::de::Error::custom(format!(
+            "{v} is out of range [0, {MAX_WATCHDOG_S}] s: the device's watchdog counts 125 µs in a byte"
+        )))
+    }
 }
 
 fn max_force<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
@@ -67,6 +88,7 @@ impl Default for Omega6Config {
             clutch_button: 0,
             max_force: DeviceLimits::OMEGA6.max_force,
             yaw: 0.0,
+            watchdog_s: 0.02,
         }
     }
 }
@@ -103,6 +125,12 @@ impl PluginConfig for Omega6Config {
             range: "finite",
             doc: "rotation of the device frame about z into the world-aligned frame",
         },
+        ParamDoc {
+            name: "watchdog_s",
+            unit: "s",
+            range: "[0, 0.031875]",
+            doc: "the device disables its forces when no command arrives for this long (dhdSetWatchdog, armed at the first exchange); 0: unarmed",
+        },
     ];
 }
 
@@ -118,6 +146,8 @@ pub struct Omega6 {
     /// Text of the last failed DHD call (capacity reserved at configure).
     detail: String,
     open: bool,
+    /// `dhdSetWatchdog`'s value still to arm at the first exchange.
+    watchdog: Option<std::ffi::c_uchar>,
 }
 
 fn rotate((c, s): (f64, f64), v: Vec3) -> Vec3 {
@@ -135,6 +165,16 @@ impl Configure<HapticFamily> for Omega6 {
         }
         let dhd = Dhd::load(c.library.as_deref())?;
         let at = dhd.path.display().to_string();
+        let watchdog = (c.watchdog_s > 0.0).then(|| {
+            (c.watchdog_s / dhd::WATCHDOG_UNIT_S)
+                .round()
+                .clamp(1.0, 255.0) as u8
+        });
+        if watchdog.is_some() && dhd.set_watchdog.is_none() {
+            return Err(format!(
+                "{at} has no dhdSetWatchdog (Force Dimension SDK 3.3.2 and later have it), so the device would keep its last force if this process were killed; update the SDK, or set `watchdog_s: 0` to run without the device's watchdog"
+            ));
+        }
         // SAFETY (every call below): the functions have the dhdc.h signatures
         // and take plain values or pointers to live locals.
         let count = unsafe { (dhd.get_device_count)() };
@@ -177,6 +217,7 @@ impl Configure<HapticFamily> for Omega6 {
             started: Instant::now(),
             detail: String::with_capacity(256),
             open: true,
+            watchdog,
             dhd,
         };
         // From here on, an error drops the driver, which closes the device.
@@ -238,6 +279,13 @@ impl HapticDriver for Omega6 {
         // SAFETY: dhdc.h signature, plain values.
         if unsafe { (self.dhd.set_force)(f.x, f.y, f.z, self.id) } < 0 {
             return Err(self.failed("dhdSetForce", "omega.6: dhdSetForce failed"));
+        }
+        if let (Some(val), Some(arm)) = (self.watchdog, self.dhd.set_watchdog) {
+            // SAFETY: dhdc.h signature, plain values.
+            if unsafe { arm(val, self.id) } < 0 {
+                return Err(self.failed("dhdSetWatchdog", "omega.6: dhdSetWatchdog failed"));
+            }
+            self.watchdog = None;
         }
         let position = self
             .read(self.dhd.get_position)

@@ -34,6 +34,8 @@ struct StandinState {
     max_force: f64,
     non_finite: i32,
     last_force: [f64; 3],
+    watchdog: i32,
+    forces_before_watchdog: i32,
 }
 
 /// The stand-in, built once, loaded by the test as well as by the driver
@@ -347,4 +349,36 @@ fn a_device_failure_mid_run_stops_the_run_with_the_dhd_message() {
     assert!(stop.robot_held.is_some());
     drop(run);
     assert_eq!(s.get().closed, 1);
+}
+
+#[test]
+fn the_devices_watchdog_is_armed_at_the_first_exchange_not_before() {
+    let (s, _g) = standin();
+    // Default 20 ms: 160 units of 125 µs, armed right after the first
+    // tick's force so that the time before the run does not trip it.
+    let mut dev = Omega6::configure(s.config(), &args()).unwrap();
+    assert_eq!(s.get().watchdog, 0, "not armed at open");
+    dev.exchange(&force(1.0, 0.0, 0.0)).unwrap();
+    let st = s.get();
+    assert_eq!(st.watchdog, 160);
+    assert_eq!(
+        st.forces_before_watchdog, 2,
+        "the zero at open and the first tick's"
+    );
+    dev.exchange(&force(1.0, 0.0, 0.0)).unwrap();
+    assert_eq!(s.get().forces_before_watchdog, 2, "armed once");
+    drop(dev);
+    // Unarmed on request.
+    s.set(|st| st.watchdog = 0);
+    let config = Omega6Config {
+        watchdog_s: 0.0,
+        ..s.config()
+    };
+    let mut dev = Omega6::configure(config, &args()).unwrap();
+    dev.exchange(&force(1.0, 0.0, 0.0)).unwrap();
+    assert_eq!(s.get().watchdog, 0);
+    drop(dev);
+    // Beyond what a byte of 125 µs holds: refused where it is written.
+    let err = ron::from_str::<Omega6Config>("(watchdog_s: 0.05)").unwrap_err();
+    assert!(err.to_string().contains("[0, 0.031875] s"), "{err}");
 }

@@ -58,6 +58,10 @@ pub struct StandinState {
     pub non_finite: c_int,
     /// The last force received, N.
     pub last_force: [c_double; 3],
+    /// The last `dhdSetWatchdog` value (× 125 µs; 0: never armed).
+    pub watchdog: c_int,
+    /// `dhdSetForce` calls made before the watchdog was armed.
+    pub forces_before_watchdog: c_int,
 }
 
 const INITIAL: StandinState = StandinState {
@@ -78,6 +82,8 @@ const INITIAL: StandinState = StandinState {
     max_force: 0.0,
     non_finite: 0,
     last_force: [0.0; 3],
+    watchdog: 0,
+    forces_before_watchdog: 0,
 };
 
 static STATE: Mutex<StandinState> = Mutex::new(INITIAL);
@@ -152,6 +158,18 @@ fn check_open(id: c_char) -> Result<std::sync::MutexGuard<'static, StandinState>
 pub extern "C" fn dhdGetSystemType(id: c_char) -> c_int {
     match check_open(id) {
         Ok(s) => s.system_type,
+        Err(e) => e,
+    }
+}
+
+#[no_mangle]
+pub extern "C" fn dhdSetWatchdog(val: c_uchar, id: c_char) -> c_int {
+    match check_open(id) {
+        Ok(mut s) => {
+            s.watchdog = val as c_int;
+            s.forces_before_watchdog = s.set_force_calls;
+            0
+        }
         Err(e) => e,
     }
 }
