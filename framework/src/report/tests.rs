@@ -46,10 +46,10 @@ fn tick(
     }
 }
 
-/// Free for 1.5 s, then 1.5 s in the cavity (submodel 2), with the given
-/// switches; a selection holds until the next switch, as in a run.
-fn run(switches: &[(f64, SubmodelId, SwitchMode)]) -> RunReport {
-    let mut current = None;
+/// Free for 1.5 s, then 1.5 s in the cavity (submodel 2), one tick a
+/// millisecond made by `at(k, t, zone)`, scored as the report scores a run
+/// of free, table and cavity.
+fn free_then_cavity(mut at: impl FnMut(usize, f64, TrueZone) -> TickRecord) -> RunReport {
     let records: Vec<TickRecord> = (0..3000)
         .map(|k| {
             let t = k as f64 * 1e-3;
@@ -58,14 +58,7 @@ fn run(switches: &[(f64, SubmodelId, SwitchMode)]) -> RunReport {
             } else {
                 TrueZone::Cavity
             };
-            let switch = switches
-                .iter()
-                .find(|(at, _, _)| (*at - t).abs() < 1e-9)
-                .map(|(_, s, m)| (*s, *m));
-            if switch.is_some() {
-                current = switch;
-            }
-            tick(t, zone, current, switch.is_some())
+            at(k, t, zone)
         })
         .collect();
     let names = names_of(&[
@@ -73,16 +66,23 @@ fn run(switches: &[(f64, SubmodelId, SwitchMode)]) -> RunReport {
         ("table", &["m", "mu"]),
         ("cavity", &["m", "mu"]),
     ]);
-    report(
-        "synthetic",
-        &names,
-        |z, _| match z {
-            TrueZone::Free => Some(0),
-            TrueZone::Cavity => Some(2),
-            _ => None,
-        },
-        &records,
-    )
+    report("synthetic", &names, cavity_truth, &records)
+}
+
+/// [`free_then_cavity`] with the given switches; a selection holds until
+/// the next switch, as in a run.
+fn run(switches: &[(f64, SubmodelId, SwitchMode)]) -> RunReport {
+    let mut current = None;
+    free_then_cavity(|_, t, zone| {
+        let switch = switches
+            .iter()
+            .find(|(at, _, _)| (*at - t).abs() < 1e-9)
+            .map(|(_, s, m)| (*s, *m));
+        if switch.is_some() {
+            current = switch;
+        }
+        tick(t, zone, current, switch.is_some())
+    })
 }
 
 #[test]
@@ -244,28 +244,14 @@ fn remote(t: f64, submodel: SubmodelId) -> Option<crate::plugin::Detection> {
     })
 }
 
-/// Free for 1.5 s, then 1.5 s in the cavity, free space rendered; `fill`
-/// adds what tick `k` at `t` carries besides.
-fn free_then_cavity(fill: impl Fn(usize, f64, &mut TickRecord)) -> RunReport {
-    let records: Vec<TickRecord> = (0..3000)
-        .map(|k| {
-            let t = k as f64 * 1e-3;
-            let zone = if t < 1.5 {
-                TrueZone::Free
-            } else {
-                TrueZone::Cavity
-            };
-            let mut r = tick(t, zone, Some((0, SwitchMode::Update)), false);
-            fill(k, t, &mut r);
-            r
-        })
-        .collect();
-    let names = names_of(&[
-        ("free", &["m"]),
-        ("cavity", &["m", "mu"]),
-        ("cavity", &["m", "mu"]),
-    ]);
-    super::report("synthetic", &names, cavity_truth, &records)
+/// [`free_then_cavity`] with free space rendered; `fill` adds what tick
+/// `k` at `t` carries besides.
+fn free_rendered(fill: impl Fn(usize, f64, &mut TickRecord)) -> RunReport {
+    free_then_cavity(|k, t, zone| {
+        let mut r = tick(t, zone, Some((0, SwitchMode::Update)), false);
+        fill(k, t, &mut r);
+        r
+    })
 }
 
 #[test]
@@ -274,7 +260,7 @@ fn remote_detection_is_timed_from_the_forces_departure_and_false_ones_are_listed
     // noise (0.3 N) until the wall is touched at 1.700 s (-2 N from then);
     // the remote site detects the cavity at 1.730 s; a remote detection of
     // the cavity at 0.8 s, in free space, is false.
-    let r = free_then_cavity(|k, t, r| {
+    let r = free_rendered(|k, t, r| {
         if t < 1.73 {
             // A 3-tick 0.8 N spike at 1.6 s is a mispredicted
             // acceleration, not a departure.
@@ -310,7 +296,7 @@ fn a_departure_cut_short_by_the_detection_still_counts_and_a_spike_does_not() {
     // the bound at 1.700 s and the remote site switches estimators 2 ms
     // later (no free estimates from 1.702 s); a 2-tick spike at 1.6 s
     // while the free model runs on is no departure.
-    let r = free_then_cavity(|k, _, r| {
+    let r = free_rendered(|k, _, r| {
         if k < 1702 {
             let z = if k == 1600 || k == 1601 || k >= 1700 {
                 -1.0
