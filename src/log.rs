@@ -14,7 +14,7 @@
 //! | `/detections` | `t`, `site`, `submodel`, `object`, `transition`, `position` |
 //! | `/switches` | `t`, `mode`, `submodel`, `theta` |
 //! | `/truth` | `t`, `zone`, `object`, `mass` (kg), `mu_k`, `mu_s` |
-//! | `/stop` | `t`, `tick`, `plugin`, `cause`, `message`, `master_zeroed`, `robot_held` (m or null): why a run ended in its safe state |
+//! | `/stop` | `t`, `tick`, `plugin`, `cause`, `message`, `detail` (the driver's own words, e.g. the robot's error, or null), `master_zeroed`, `robot_held` (m or null): why a run ended in its safe state |
 //!
 //! Submodel ids in messages are indices into the environment's
 //! `system.submodels`, whose ids the channels' metadata `submodels` lists
@@ -71,7 +71,7 @@ const TOPICS: [(&str, &str); 10] = [
     ),
     (
         "/stop",
-        r#"{"type":"object","properties":{"t":{"type":"number"},"tick":{"type":"integer"},"plugin":{"type":"string"},"cause":{"type":"string"},"message":{"type":"string"},"master_zeroed":{"type":"boolean"},"robot_held":{"type":["array","null"]}}}"#,
+        r#"{"type":"object","properties":{"t":{"type":"number"},"tick":{"type":"integer"},"plugin":{"type":"string"},"cause":{"type":"string"},"message":{"type":"string"},"detail":{"type":["string","null"]},"master_zeroed":{"type":"boolean"},"robot_held":{"type":["array","null"]}}}"#,
     ),
 ];
 
@@ -203,7 +203,7 @@ impl McapLog {
         self.put(
             "/stop",
             stop.t,
-            json!({"t": stop.t, "tick": stop.tick, "plugin": stop.plugin, "cause": cause, "message": message, "master_zeroed": stop.master_zeroed, "robot_held": stop.robot_held.map(|p| vec3(&p))}),
+            json!({"t": stop.t, "tick": stop.tick, "plugin": stop.plugin, "cause": cause, "message": message, "detail": stop.detail, "master_zeroed": stop.master_zeroed, "robot_held": stop.robot_held.map(|p| vec3(&p))}),
         )
     }
 

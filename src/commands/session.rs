@@ -7,7 +7,7 @@
 use super::{builtin_registry, Failure};
 use crate::log::McapLog;
 use indicatif::{ProgressBar, ProgressStyle};
-use mmt_framework::report::{report, to_markdown, RunReport};
+use mmt_framework::report::{report, to_markdown, RunReport, StopSummary};
 use mmt_framework::runtime::{
     build, build_site, report_names, true_submodel, SafeStop, TickRecord,
 };
@@ -272,6 +272,7 @@ pub(crate) fn execute(
     );
     rep.deadlines = deadlines;
     rep.link = link;
+    rep.stop = stop.as_deref().map(StopSummary::of);
     let truth = records
         .iter()
         .map(|r| r.truth.and_then(|g| true_submodel(&env, g.zone, g.object)))

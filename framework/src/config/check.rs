@@ -5,7 +5,10 @@
 use serde::de::Error as _;
 use serde::{Deserialize, Deserializer};
 
-fn in_range<'de, D: Deserializer<'de>>(
+/// Deserializes a finite `f64` that `accept` takes, else an error that
+/// names the value and `range` (as written in the plugin's `ParamDoc`): the
+/// building block of a plugin's own range checks.
+pub fn in_range<'de, D: Deserializer<'de>>(
     d: D,
     accept: impl Fn(f64) -> bool,
     range: &str,

@@ -11,12 +11,33 @@ fn opt(v: Option<f64>, scale: f64, digits: usize) -> String {
 pub fn to_markdown(r: &RunReport) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# mmt run: {}\n", r.environment);
+    if let Some(stop) = &r.stop {
+        let _ = writeln!(
+            s,
+            "**The run ended in its safe state at tick {} (t = {:.3} s): {}.** Everything below covers the run up to then.\n",
+            stop.tick,
+            stop.t,
+            stop.message.replace('\n', "; ")
+        );
+    }
+    let scored = if r.zones.is_empty() {
+        "no ground-truth zones to score (the robot driver reports none)".to_string()
+    } else {
+        format!(
+            "right submodel selected {:.1} % of the time in zones",
+            r.correct_fraction * 100.0
+        )
+    };
     let _ = writeln!(
         s,
-        "{:.1} s simulated, {} ticks; right submodel selected {:.1} % of the time in zones; largest device force {:.2} N.\n",
+        "{:.1} s {}, {} ticks; {scored}; largest device force {:.2} N.\n",
         r.duration,
+        if r.deadlines.is_empty() {
+            "simulated"
+        } else {
+            "in real time"
+        },
         r.ticks,
-        r.correct_fraction * 100.0,
         r.max_device_force
     );
     let _ = writeln!(
@@ -189,23 +210,40 @@ pub fn deadlines(s: &mut String, d: &crate::runtime::Deadlines) {
         "\n## Deadlines, {} (real time at {} Hz)\n",
         d.site, d.rate_hz
     );
-    let _ = writeln!(
-        s,
-        "{} ticks, {} late ({:.2} %); worst lateness {:.3} ms; tick time median {:.1} µs, worst {:.1} µs.\n",
-        d.ticks,
-        d.late,
-        100.0 * d.late as f64 / (d.ticks.max(1)) as f64,
-        d.worst_lateness_s * 1e3,
-        d.median_tick_s * 1e6,
-        d.worst_tick_s * 1e6
-    );
-    let _ = writeln!(s, "| finished | ticks |");
-    let _ = writeln!(s, "|---|---|");
-    for (label, n) in crate::runtime::Deadlines::BUCKETS
-        .iter()
-        .zip(d.lateness_histogram)
-    {
-        let _ = writeln!(s, "| {label} | {n} |");
+    let cpu = d.cpu_fraction.map_or_else(String::new, |f| {
+        format!(" The thread used {:.0} % of a core.", f * 100.0)
+    });
+    if d.paced_by_robot {
+        // The robot's clock sets the pace: there is no schedule to be late
+        // against, only the robot's period as the tick saw it.
+        let _ = writeln!(
+            s,
+            "{} ticks paced by the robot's states: period median {}, jitter (p99 of |interval - median|) {}, {} states missed; tick time (wait for the state included) worst {:.1} µs.{cpu}\n",
+            d.ticks,
+            opt(d.period_median_s, 1e3, 3) + " ms",
+            opt(d.period_jitter_p99_s, 1e3, 3) + " ms",
+            d.missed_states,
+            d.worst_tick_s * 1e6
+        );
+    } else {
+        let _ = writeln!(
+            s,
+            "{} ticks, {} late ({:.2} %); worst lateness {:.3} ms; tick time median {:.1} µs, worst {:.1} µs.{cpu}\n",
+            d.ticks,
+            d.late,
+            100.0 * d.late as f64 / (d.ticks.max(1)) as f64,
+            d.worst_lateness_s * 1e3,
+            d.median_tick_s * 1e6,
+            d.worst_tick_s * 1e6
+        );
+        let _ = writeln!(s, "| finished | ticks |");
+        let _ = writeln!(s, "|---|---|");
+        for (label, n) in crate::runtime::Deadlines::BUCKETS
+            .iter()
+            .zip(d.lateness_histogram)
+        {
+            let _ = writeln!(s, "| {label} | {n} |");
+        }
     }
     let _ = writeln!(s);
     for note in &d.notes {

@@ -158,6 +158,37 @@ pub struct RunReport {
     /// split across processes.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub link: Option<LinkSummary>,
+    /// How the run ended, when it ended in its safe state.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stop: Option<StopSummary>,
+}
+
+/// A safe stop as the report states it.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct StopSummary {
+    /// The tick it happened on, counted from 1.
+    pub tick: u64,
+    /// Its time, s.
+    pub t: f64,
+    /// The plugin that failed, panicked or was interrupted.
+    pub plugin: String,
+    /// What happened and what the safe state was, as the terminal says it.
+    pub message: String,
+    /// The driver's own words (e.g. the robot's error text).
+    pub detail: Option<String>,
+}
+
+impl StopSummary {
+    /// The summary of `stop`.
+    pub fn of(stop: &crate::runtime::SafeStop) -> StopSummary {
+        StopSummary {
+            tick: stop.tick,
+            t: stop.t,
+            plugin: stop.plugin.clone(),
+            message: stop.to_string(),
+            detail: stop.detail.clone(),
+        }
+    }
 }
 
 /// What a link counted and measured over a run (this process's ends).
@@ -392,6 +423,7 @@ pub fn report(
         false_detections: detection::false_detections(records, &truth_submodel, &name, zone_name),
         deadlines: Vec::new(),
         link: None,
+        stop: None,
     }
 }
 

@@ -309,3 +309,48 @@ fn a_departure_cut_short_by_the_detection_still_counts_and_a_spike_does_not() {
     let cavity = r.zones.iter().find(|z| z.zone == "Cavity").unwrap();
     assert_eq!(cavity.force_departure, Some(1.7));
 }
+
+#[test]
+fn a_run_without_zones_says_so_instead_of_scoring_zero_and_a_stop_comes_first() {
+    // A robot driver that reports no ground truth (hardware): no zones.
+    let records: Vec<TickRecord> = (0..100)
+        .map(|k| {
+            let mut r = tick(k as f64 * 1e-3, TrueZone::Free, None, false);
+            r.truth = None;
+            r
+        })
+        .collect();
+    let mut r = report(
+        "rehearsal",
+        &names_of(&[("free", &["m"])]),
+        |_, _| None,
+        &records,
+    );
+    assert!(r.zones.is_empty());
+    let md = to_markdown(&r);
+    assert!(md.contains("no ground-truth zones to score"), "{md}");
+    assert!(!md.contains("0.0 %"), "{md}");
+    assert!(md.contains("s simulated"), "{md}");
+    // A real-time run that ended in its safe state says so at the top.
+    r.deadlines.push(crate::runtime::Deadlines::default());
+    r.stop = Some(StopSummary {
+        tick: 42,
+        t: 0.041,
+        plugin: "robot franka".into(),
+        message: "robot franka failed in tick 42: franka: the robot ended the control loop (reflex)\nsafe state: zero force on the master".into(),
+        detail: Some("reflex".into()),
+    });
+    let md = to_markdown(&r);
+    let first = md.lines().nth(2).unwrap();
+    assert!(
+        first.starts_with(
+            "**The run ended in its safe state at tick 42 (t = 0.041 s): robot franka failed"
+        ),
+        "{md}"
+    );
+    assert!(
+        first.contains("; safe state: zero force on the master"),
+        "{first}"
+    );
+    assert!(md.contains("s in real time"), "{md}");
+}

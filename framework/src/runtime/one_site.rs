@@ -89,7 +89,7 @@ pub fn run_local_site(
     let mut notes = privileges(options);
     notes.push(pacing(false, options.rate_hz));
     let max_ticks = (options.max_seconds * options.rate_hz).round() as u64;
-    let mut meter = DeadlineMeter::new("local", options.rate_hz, max_ticks, notes);
+    let mut meter = DeadlineMeter::new("local", options.rate_hz, max_ticks, notes, false);
     // Start when the remote site is heard, as an operator would: no tick
     // and no force before the robot reports.
     let waiting = Instant::now();
@@ -172,7 +172,7 @@ pub fn run_remote_site(run: &mut Lockstep, options: &RealTimeOptions) -> SiteRun
     let mut notes = privileges(options);
     notes.push(pacing(robot_paces, options.rate_hz));
     let max_ticks = (options.max_seconds * options.rate_hz).round() as u64;
-    let mut meter = DeadlineMeter::new("remote", options.rate_hz, max_ticks, notes);
+    let mut meter = DeadlineMeter::new("remote", options.rate_hz, max_ticks, notes, robot_paces);
     run.remote.watchdog = Some(run.local.watchdog);
     let start = Instant::now();
     let mut stop = None;

@@ -33,12 +33,31 @@ pub struct RealTimeOptions {
 }
 
 /// The deadline figures of a real-time run, for one thread.
+///
+/// A thread paced by the wall clock is judged against its schedule
+/// (lateness). A thread paced by the robot driver's clock (the robot sends
+/// a state each of its cycles and the tick waits for it) has no schedule of
+/// its own: it is judged by the robot's period, its jitter and the states
+/// it missed, and the lateness fields stay zero.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct Deadlines {
     /// Which site's thread (`local`, `remote`, or `both sites`).
     pub site: String,
     /// Tick rate, Hz.
     pub rate_hz: f64,
+    /// Whether the robot driver's clock paced this thread.
+    pub paced_by_robot: bool,
+    /// Robot-paced: the median interval between consecutive ticks (the
+    /// robot's period as the tick saw it), s.
+    pub period_median_s: Option<f64>,
+    /// Robot-paced: the 99th percentile of |interval − median|, s.
+    pub period_jitter_p99_s: Option<f64>,
+    /// Robot-paced: the states the tick never saw (an interval of n
+    /// periods missed n − 1 of them).
+    pub missed_states: u64,
+    /// The thread's CPU time over the run's wall time: what waiting costs
+    /// (a spinning wait is 1.0).
+    pub cpu_fraction: Option<f64>,
     /// Ticks run.
     pub ticks: u64,
     /// Ticks that finished after the end of their period.
@@ -74,19 +93,36 @@ pub(crate) struct DeadlineMeter {
     d: Deadlines,
     period: Duration,
     took: Vec<f64>,
+    /// Robot-paced: intervals between consecutive tick starts, s.
+    intervals: Vec<f64>,
+    previous: Option<Instant>,
+    began: Instant,
+    cpu_at_start: Option<f64>,
 }
 
 impl DeadlineMeter {
-    pub fn new(site: &str, rate_hz: f64, max_ticks: u64, notes: Vec<String>) -> Self {
+    pub fn new(
+        site: &str,
+        rate_hz: f64,
+        max_ticks: u64,
+        notes: Vec<String>,
+        paced_by_robot: bool,
+    ) -> Self {
+        let room = max_ticks.min(10_000_000) as usize;
         DeadlineMeter {
             d: Deadlines {
                 site: site.into(),
                 rate_hz,
                 notes,
+                paced_by_robot,
                 ..Default::default()
             },
             period: Duration::from_secs_f64(1.0 / rate_hz),
-            took: Vec::with_capacity(max_ticks.min(10_000_000) as usize),
+            took: Vec::with_capacity(room),
+            intervals: Vec::with_capacity(if paced_by_robot { room } else { 0 }),
+            previous: None,
+            began: Instant::now(),
+            cpu_at_start: thread_cpu_seconds(),
         }
     }
 
@@ -97,6 +133,9 @@ impl DeadlineMeter {
 
     /// Records a tick that had `slot` and ran from `began` to `ended`.
     pub fn record(&mut self, slot: Instant, began: Instant, ended: Instant) {
+        if self.d.paced_by_robot {
+            return self.record_paced(began, ended);
+        }
         let d = &mut self.d;
         let tick_s = (ended - began).as_secs_f64();
         let end_of_slot = slot + self.period;
@@ -114,6 +153,27 @@ impl DeadlineMeter {
         }
     }
 
+    /// A robot-paced tick: the interval since the previous one is the
+    /// robot's period as this thread saw it.
+    fn record_paced(&mut self, began: Instant, ended: Instant) {
+        let tick_s = (ended - began).as_secs_f64();
+        self.d.ticks += 1;
+        self.d.worst_tick_s = self.d.worst_tick_s.max(tick_s);
+        self.d.lateness_histogram[0] += 1;
+        if self.took.len() < self.took.capacity() {
+            self.took.push(tick_s);
+        }
+        if let Some(previous) = self.previous {
+            let interval = (ended - previous).as_secs_f64();
+            let periods = (interval / self.period.as_secs_f64()).round() as u64;
+            self.d.missed_states += periods.saturating_sub(1);
+            if self.intervals.len() < self.intervals.capacity() {
+                self.intervals.push(interval);
+            }
+        }
+        self.previous = Some(ended);
+    }
+
     pub fn ticks(&self) -> u64 {
         self.d.ticks
     }
@@ -123,7 +183,41 @@ impl DeadlineMeter {
             self.took.sort_by(f64::total_cmp);
             self.d.median_tick_s = self.took[self.took.len() / 2];
         }
+        if !self.intervals.is_empty() {
+            self.intervals.sort_by(f64::total_cmp);
+            let median = self.intervals[self.intervals.len() / 2];
+            let mut off: Vec<f64> = self.intervals.iter().map(|i| (i - median).abs()).collect();
+            off.sort_by(f64::total_cmp);
+            self.d.period_median_s = Some(median);
+            self.d.period_jitter_p99_s = Some(off[(off.len() * 99 / 100).min(off.len() - 1)]);
+        }
+        let wall = self.began.elapsed().as_secs_f64();
+        if let (Some(a), Some(b)) = (self.cpu_at_start, thread_cpu_seconds()) {
+            if wall > 0.0 {
+                self.d.cpu_fraction = Some(((b - a) / wall).clamp(0.0, 1.0));
+            }
+        }
         self.d
+    }
+}
+
+/// The calling thread's CPU time, s.
+fn thread_cpu_seconds() -> Option<f64> {
+    #[cfg(target_os = "linux")]
+    {
+        let mut t = libc::timespec {
+            tv_sec: 0,
+            tv_nsec: 0,
+        };
+        // SAFETY: plain syscall with a valid pointer.
+        if unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) } == 0 {
+            return Some(t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9);
+        }
+        None
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        None
     }
 }
 
@@ -206,7 +300,13 @@ pub fn run_realtime(
     let paced_by_robot = run.robot_paces();
     notes.push(pacing(paced_by_robot, options.rate_hz));
     let max_ticks = (options.max_seconds * options.rate_hz).round() as u64;
-    let mut meter = DeadlineMeter::new("both sites", options.rate_hz, max_ticks, notes);
+    let mut meter = DeadlineMeter::new(
+        "both sites",
+        options.rate_hz,
+        max_ticks,
+        notes,
+        paced_by_robot,
+    );
     let start = Instant::now();
     let mut stop = None;
     while !run.finished() && meter.ticks() < max_ticks {
@@ -254,7 +354,44 @@ pub(crate) fn pacing(by_robot: bool, rate_hz: f64) -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::bucket;
+    use super::{bucket, DeadlineMeter};
+    use std::time::{Duration, Instant};
+
+    #[test]
+    fn a_robot_paced_thread_is_judged_by_the_robots_period_not_lateness() {
+        let mut meter = DeadlineMeter::new("remote", 1000.0, 100, vec![], true);
+        let t0 = Instant::now();
+        let ms = |n: f64| t0 + Duration::from_secs_f64(n * 1e-3);
+        // States every 1 ms, one 3 ms gap (two states missed), one 1.2 ms.
+        let ends = [1.0, 2.0, 3.0, 6.0, 7.0, 8.2, 9.2, 10.2];
+        for e in ends {
+            meter.record(t0, ms(e - 0.9), ms(e));
+        }
+        let d = meter.finish();
+        assert!(d.paced_by_robot);
+        assert_eq!(d.ticks, 8);
+        assert_eq!(d.late, 0);
+        assert_eq!(d.worst_lateness_s, 0.0);
+        assert_eq!(d.missed_states, 2);
+        let median = d.period_median_s.unwrap();
+        assert!((median - 1e-3).abs() < 1e-9, "{median}");
+        let jitter = d.period_jitter_p99_s.unwrap();
+        assert!((jitter - 2e-3).abs() < 1e-9, "{jitter}");
+        assert!(d.cpu_fraction.is_some());
+    }
+
+    #[test]
+    fn a_wall_clock_thread_counts_lateness_against_its_slots() {
+        let mut meter = DeadlineMeter::new("local", 1000.0, 100, vec![], false);
+        let t0 = Instant::now();
+        let slot = meter.slot(t0, 0);
+        meter.record(slot, slot, slot + Duration::from_micros(1500));
+        let d = meter.finish();
+        assert_eq!(d.late, 1);
+        assert!((d.worst_lateness_s - 5e-4).abs() < 1e-9);
+        assert_eq!(d.period_median_s, None);
+        assert_eq!(d.missed_states, 0);
+    }
 
     #[test]
     fn lateness_falls_in_the_right_bucket() {

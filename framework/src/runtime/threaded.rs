@@ -101,7 +101,8 @@ pub fn run_threaded(
         let remote_thread = scope.spawn(move || -> (Deadlines, Option<Vec3>) {
             let mut notes = privileges(options);
             notes.push(pacing(robot_paces, options.rate_hz));
-            let mut meter = DeadlineMeter::new("remote", options.rate_hz, max_ticks, notes);
+            let mut meter =
+                DeadlineMeter::new("remote", options.rate_hz, max_ticks, notes, robot_paces);
             loop {
                 if shared.stopping.load(Ordering::Acquire) {
                     return (meter.finish(), remote.site.hold());
@@ -132,7 +133,10 @@ pub fn run_threaded(
                     (None, Err((c, f))) => (c, StopCause::of(c, f)),
                 };
                 let detail = remote.detail(culprit, &cause, now);
-                let held = remote.site.hold();
+                // The cause first, the hold after: holding a robot whose
+                // driver just failed may take its own timeout, and the local
+                // site must learn the real cause before its watchdog calls
+                // the link silent.
                 shared.stop(Cause {
                     tick: k + 1,
                     t: now,
@@ -141,13 +145,14 @@ pub fn run_threaded(
                     detail,
                     record: None,
                 });
+                let held = remote.site.hold();
                 return (meter.finish(), held);
             }
         });
 
         let mut notes = privileges(options);
         notes.push(pacing(false, options.rate_hz));
-        let mut meter = DeadlineMeter::new("local", options.rate_hz, max_ticks, notes);
+        let mut meter = DeadlineMeter::new("local", options.rate_hz, max_ticks, notes, false);
         let mut latest: Option<RemoteTick> = None;
         loop {
             if shared.stopping.load(Ordering::Acquire) {
