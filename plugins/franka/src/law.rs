@@ -91,7 +91,29 @@ pub fn orientation_error(rotation: &Matrix3<f64>, desired: &UnitQuaternion<f64>)
     -(rotation * e.vector())
 }
 
-/// The joint torques of the impedance law.
+/// The largest wrench the impedance law may ask for at the end effector:
+/// a target far from the arm, or a fast motion, saturates here instead of
+/// commanding whatever `K e` says.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WrenchCap {
+    /// Largest force, N.
+    pub force: f64,
+    /// Largest moment, N·m.
+    pub moment: f64,
+}
+
+/// Scales `v` down to norm `cap` if it is longer.
+fn capped(v: Vec3, cap: f64) -> Vec3 {
+    let n = v.norm();
+    if n > cap {
+        v * (cap / n)
+    } else {
+        v
+    }
+}
+
+/// The joint torques of the impedance law, with the Cartesian wrench it
+/// asks for capped by `cap`.
 #[allow(clippy::too_many_arguments)]
 pub fn impedance_torques(
     jacobian: &Jacobian,
@@ -103,6 +125,7 @@ pub fn impedance_torques(
     orientation_d: &UnitQuaternion<f64>,
     stiffness: &SMatrix<f64, 6, 6>,
     damping: &SMatrix<f64, 6, 6>,
+    cap: &WrenchCap,
 ) -> [f64; 7] {
     let mut e = SVector::<f64, 6>::zeros();
     e.fixed_view_mut::<3, 1>(0, 0)
@@ -110,7 +133,12 @@ pub fn impedance_torques(
     e.fixed_view_mut::<3, 1>(3, 0)
         .copy_from(&orientation_error(rotation, orientation_d));
     let dq = SVector::<f64, 7>::from_column_slice(dq);
-    let tau = jacobian.transpose() * (-(stiffness * e) - damping * (jacobian * dq));
+    let mut wrench = -(stiffness * e) - damping * (jacobian * dq);
+    let force = capped(wrench.fixed_view::<3, 1>(0, 0).into_owned(), cap.force);
+    let moment = capped(wrench.fixed_view::<3, 1>(3, 0).into_owned(), cap.moment);
+    wrench.fixed_view_mut::<3, 1>(0, 0).copy_from(&force);
+    wrench.fixed_view_mut::<3, 1>(3, 0).copy_from(&moment);
+    let tau = jacobian.transpose() * wrench;
     let mut out = [0.0; 7];
     for (i, o) in out.iter_mut().enumerate() {
         *o = tau[i] + coriolis[i];
@@ -195,12 +223,45 @@ mod tests {
             &q_d,
             &k,
             &d,
+            &WrenchCap {
+                force: 30.0,
+                moment: 5.0,
+            },
         );
         assert!((tau[0] - 4.0).abs() < 1e-12, "{tau:?}");
         assert!((tau[1] + 4.0).abs() < 1e-12, "{tau:?}");
         assert!(tau[2].abs() < 1e-12 && tau[3].abs() < 1e-12);
         assert_eq!(tau[6], 0.7);
         assert!((linear_velocity(&j, &dq) - Vec3::new(0.0, 0.1, 0.0)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn a_far_target_saturates_at_the_wrench_cap() {
+        let mut j = Jacobian::zeros();
+        for i in 0..6 {
+            j[(i, i)] = 1.0;
+        }
+        let (k, d) = compliance(400.0, 20.0, 1.0);
+        let (p, r) = decompose(&pose());
+        let q_d = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r));
+        let cap = WrenchCap {
+            force: 30.0,
+            moment: 5.0,
+        };
+        // 50 cm away: K e would be 200 N; the cap keeps 30 N, same direction.
+        let far = p + Vec3::new(0.3, 0.4, 0.0);
+        let tau = impedance_torques(&j, &[0.0; 7], &[0.0; 7], &p, &r, &far, &q_d, &k, &d, &cap);
+        assert!(
+            (tau[0] - 18.0).abs() < 1e-9 && (tau[1] - 24.0).abs() < 1e-9,
+            "{tau:?}"
+        );
+        // Turned 1 rad off: 20 N m/rad asks for about 20 N m; capped at 5.
+        let turned = Rotation3::from_axis_angle(&Vec3::x_axis(), 1.0).matrix() * r;
+        let tau = impedance_torques(
+            &j, &[0.0; 7], &[0.0; 7], &p, &turned, &p, &q_d, &k, &d, &cap,
+        );
+        let moment = Vec3::new(tau[3], tau[4], tau[5]).norm();
+        assert!((moment - 5.0).abs() < 1e-9, "{tau:?}");
     }
 
     #[test]

@@ -18,6 +18,7 @@
 
 #![warn(missing_docs)]
 
+pub mod approach;
 pub mod law;
 
 #[cfg(feature = "franka")]
@@ -75,8 +76,71 @@ pub struct FrankaConfig {
     #[serde(deserialize_with = "check::positive")]
     pub connect_timeout_s: f64,
     /// Longest wait for the next robot state in a tick, s.
-    #[serde(deserialize_with = "check::positive")]
+    #[serde(deserialize_with = "state_timeout")]
     pub state_timeout_s: f64,
+    /// Longest the handshake may take, from connecting to the control
+    /// loop's first cycle, s.
+    #[serde(deserialize_with = "check::positive_duration")]
+    pub handshake_timeout_s: f64,
+    /// Peak speed of the approach to the scenario's start, m/s.
+    #[serde(deserialize_with = "approach_speed")]
+    pub approach_speed: f64,
+    /// How close to the start the approach must settle, m.
+    #[serde(deserialize_with = "approach_tolerance")]
+    pub approach_tolerance: f64,
+    /// Fastest the tracked target may move, m/s.
+    #[serde(deserialize_with = "check::speed")]
+    pub max_target_speed: f64,
+    /// Largest rate of change of a commanded joint torque, N·m/s.
+    #[serde(deserialize_with = "torque_rate")]
+    pub max_torque_rate: f64,
+    /// Largest force the impedance law asks for, N.
+    #[serde(deserialize_with = "max_force")]
+    pub max_force: f64,
+    /// Largest moment the impedance law asks for, N·m.
+    #[serde(deserialize_with = "moment")]
+    pub max_moment: f64,
+}
+
+/// The FR3's torque-rate limit (libfranka's `kMaxTorqueRate`), N·m/s: a
+/// command that changes faster aborts with `controller_torque_discontinuity`.
+pub const ROBOT_TORQUE_RATE_LIMIT: f64 = 1000.0;
+
+/// Peak acceleration of the approach, m/s² (far inside the FR3's 9 m/s²).
+pub const APPROACH_ACCELERATION: f64 = 0.25;
+
+/// The shortest approach, s, even when the arm is already at the start.
+pub const APPROACH_MIN_DURATION: f64 = 0.5;
+
+/// How long past its planned end the approach may take to settle, s.
+pub const APPROACH_SETTLE_S: f64 = 3.0;
+
+fn torque_rate<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    check::in_range(
+        d,
+        |v| v > 0.0 && v < ROBOT_TORQUE_RATE_LIMIT,
+        "(0, 1000) N m/s",
+    )
+}
+
+fn state_timeout<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    check::in_range(d, |v| v > 0.0 && v <= 1.0, "(0, 1] s")
+}
+
+fn approach_speed<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    check::in_range(d, |v| v > 0.0 && v <= 0.5, "(0, 0.5] m/s")
+}
+
+fn approach_tolerance<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    check::in_range(d, |v| v > 0.0 && v <= 0.1, "(0, 0.1] m")
+}
+
+fn max_force<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    check::in_range(d, |v| v > 0.0 && v <= 100.0, "(0, 100] N")
+}
+
+fn moment<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    check::in_range(d, |v| v > 0.0 && v <= 20.0, "(0, 20] N m")
 }
 
 impl Default for FrankaConfig {
@@ -92,7 +156,17 @@ impl Default for FrankaConfig {
             ft_silence_s: 0.05,
             sensor_sign: -1.0,
             connect_timeout_s: 2.0,
-            state_timeout_s: 0.01,
+            // 10 ms faulted a third of the runs on a loaded 2-core machine
+            // against franka-sim; the robot's own communication check (20
+            // lost cycles) is the tighter guard anyway.
+            state_timeout_s: 0.05,
+            handshake_timeout_s: 10.0,
+            approach_speed: 0.1,
+            approach_tolerance: 0.01,
+            max_target_speed: 1.0,
+            max_torque_rate: 500.0,
+            max_force: 30.0,
+            max_moment: 5.0,
         }
     }
 }
@@ -162,8 +236,50 @@ impl PluginConfig for FrankaConfig {
         ParamDoc {
             name: "state_timeout_s",
             unit: "s",
-            range: "(0, inf)",
+            range: "(0, 1]",
             doc: "longest wait for the next robot state in a tick (a fault past it)",
+        },
+        ParamDoc {
+            name: "handshake_timeout_s",
+            unit: "s",
+            range: "(0, 3600]",
+            doc: "longest the handshake may take, connect to the first control cycle (names the stalled step)",
+        },
+        ParamDoc {
+            name: "approach_speed",
+            unit: "m/s",
+            range: "(0, 0.5]",
+            doc: "peak speed of the minimum-jerk approach to the scenario's start before the run",
+        },
+        ParamDoc {
+            name: "approach_tolerance",
+            unit: "m",
+            range: "(0, 0.1]",
+            doc: "how close to the start the approach must settle before the run begins",
+        },
+        ParamDoc {
+            name: "max_target_speed",
+            unit: "m/s",
+            range: "(0, 2]",
+            doc: "fastest the tracked target moves: a jump in the command becomes a bounded motion",
+        },
+        ParamDoc {
+            name: "max_torque_rate",
+            unit: "N m/s",
+            range: "(0, 1000)",
+            doc: "rate limit on each commanded joint torque (the FR3 aborts above 1000)",
+        },
+        ParamDoc {
+            name: "max_force",
+            unit: "N",
+            range: "(0, 100]",
+            doc: "largest force the impedance law asks for",
+        },
+        ParamDoc {
+            name: "max_moment",
+            unit: "N m",
+            range: "(0, 20]",
+            doc: "largest moment the impedance law asks for",
         },
     ];
     /// The translational impedance the control thread applies, D = 2 ζ √K
@@ -209,19 +325,43 @@ pub struct Franka {
 
 impl Configure<RobotFamily> for Franka {
     type Config = FrankaConfig;
-    fn configure(c: FrankaConfig, _: &RobotArgs) -> Result<Self, String> {
+    fn configure(c: FrankaConfig, args: &RobotArgs) -> Result<Self, String> {
         #[cfg(not(feature = "franka"))]
         {
-            let _ = c;
+            let _ = (c, args);
             Err("this mmt was built without the `franka` feature, so it cannot drive a Franka arm: rebuild with `cargo build --release --features franka`".into())
         }
         #[cfg(feature = "franka")]
         {
             probe(&c.address, Duration::from_secs_f64(c.connect_timeout_s))?;
             Ok(Franka {
-                connection: connection::Connection::open(&c)?,
+                connection: connection::Connection::open(&c, args.start)?,
             })
         }
+    }
+}
+
+#[cfg(feature = "franka")]
+pub use connection::Approach;
+
+#[cfg(feature = "franka")]
+impl Franka {
+    /// The approach to the scenario's start the driver made before the run.
+    pub fn approach(&self) -> Option<Approach> {
+        self.connection.approach()
+    }
+
+    /// The fastest change of a commanded joint torque so far, N·m/s
+    /// (against the torques the robot last received).
+    pub fn peak_torque_rate(&self) -> f64 {
+        self.connection.peak_torque_rate()
+    }
+
+    /// Ends the run as dropping the driver does (hold, ramp the torques
+    /// down, finish the motion) and says whether the robot ended it in an
+    /// error.
+    pub fn finish(mut self) -> Result<(), String> {
+        self.connection.finish()
     }
 }
 

@@ -1,0 +1,181 @@
+//! `mmt run` with the real `franka` driver against franka-sim (issue 21):
+//! the rehearsal a hardware user makes before the real arm, end to end, and
+//! a control box that dies mid-run. Built with `--features franka`; `.ci/run`
+//! installs franka-sim.
+#![cfg(feature = "franka")]
+
+#[path = "../plugins/franka/tests/sim_server/mod.rs"]
+mod sim_server;
+
+use sim_server::{Options, SimServer};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn dir(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("franka-sim-run")
+        .join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// The shipped rehearsal with the simulator's port and `steps`.
+fn environment(dir: &Path, sim: &SimServer, steps: &str) -> PathBuf {
+    let rehearsal = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("environments/hardware/franka-sim-rehearsal.ron");
+    let text = std::fs::read_to_string(&rehearsal)
+        .unwrap()
+        .replace(
+            "../systems/reactive.ron",
+            &format!(
+                "{}/environments/systems/reactive.ron",
+                env!("CARGO_MANIFEST_DIR")
+            ),
+        )
+        .replace("127.0.0.1:1337", &sim.address);
+    let start = text.find("        steps: [").unwrap();
+    let end = start + text[start..].find("        ],").unwrap() + "        ],".len();
+    let text = format!(
+        "{}        steps: [{steps}],{}",
+        &text[..start],
+        &text[end..]
+    );
+    let path = dir.join("rehearsal.ron");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+fn report(out: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn a_rehearsal_against_franka_sim_runs_paced_by_the_robot() {
+    let sim = SimServer::start(Options {
+        enforce: true,
+        ..Default::default()
+    });
+    let work = dir("rehearsal");
+    let env = environment(
+        &work,
+        &sim,
+        "MoveTo(target: (0.45, 0.10, 0.40), speed: 0.08), MoveTo(target: (0.40, 0.0, 0.35), speed: 0.08)",
+    );
+    let out = work.join("run");
+    let run = Command::new(env!("CARGO_BIN_EXE_mmt"))
+        .arg("run")
+        .arg(&env)
+        .arg("--realtime")
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "{stderr}");
+    let r = report(&out);
+    assert!(r.get("stop").is_none(), "{r}");
+    let deadlines = r["deadlines"].as_array().unwrap();
+    let remote = deadlines
+        .iter()
+        .find(|d| d["site"] == "remote")
+        .unwrap_or_else(|| panic!("{deadlines:?}"));
+    assert_eq!(remote["paced_by_robot"], true);
+    assert_eq!(remote["late"], 0, "a robot-paced site is not judged late");
+    let period = remote["period_median_s"].as_f64().unwrap();
+    // About the robot's 1 ms; a debug build on a loaded machine misses
+    // some states, which lengthens the median a little.
+    assert!((0.0009..0.002).contains(&period), "{period}");
+    // The tick sleeps until the robot's next state: a spin would be a
+    // whole core.
+    let cpu = remote["cpu_fraction"].as_f64().unwrap();
+    eprintln!(
+        "remote site: period {:.3} ms, jitter p99 {:.3} ms, {} missed, {:.0} % of a core",
+        period * 1e3,
+        remote["period_jitter_p99_s"].as_f64().unwrap() * 1e3,
+        remote["missed_states"],
+        cpu * 100.0
+    );
+    assert!(cpu < 0.5, "{cpu}");
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(md.contains("no ground-truth zones to score"), "{md}");
+    assert!(
+        md.contains("ticks paced by the robot's states: period median"),
+        "{md}"
+    );
+}
+
+#[test]
+fn a_control_box_that_dies_mid_run_ends_it_in_the_safe_state_with_the_cause_reported() {
+    let mut sim = SimServer::start(Options {
+        enforce: true,
+        ..Default::default()
+    });
+    let work = dir("killed");
+    let env = environment(&work, &sim, "Hold(duration: 30.0)");
+    let out = work.join("run");
+    let child = Command::new(env!("CARGO_BIN_EXE_mmt"))
+        .arg("run")
+        .arg(&env)
+        .arg("--realtime")
+        .arg("--out")
+        .arg(&out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let started = Instant::now();
+    while !out.join("log.mcap").exists() {
+        assert!(started.elapsed() < Duration::from_secs(30), "never started");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    // The approach (about 2 s) and a second of the run.
+    std::thread::sleep(Duration::from_secs(4));
+    sim.kill();
+    let killed = Instant::now();
+    let output = child.wait_with_output().unwrap();
+    assert!(
+        killed.elapsed() < Duration::from_secs(5),
+        "{:?}",
+        killed.elapsed()
+    );
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("franka: "), "{stderr}");
+    assert!(
+        stderr.contains("safe state: zero force on the master"),
+        "{stderr}"
+    );
+    let r = report(&out);
+    assert!(
+        r["stop"]["message"].as_str().unwrap().contains("franka: "),
+        "{r}"
+    );
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        md.lines()
+            .nth(2)
+            .unwrap()
+            .starts_with("**The run ended in its safe state at tick"),
+        "{md}"
+    );
+    // The log is finished, and its /stop record carries the driver's words.
+    let csv = out.join("csv");
+    let export = Command::new(env!("CARGO_BIN_EXE_mmt"))
+        .arg("export")
+        .arg(out.join("log.mcap"))
+        .arg("--csv")
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert!(
+        export.status.success(),
+        "{}",
+        String::from_utf8_lossy(&export.stderr)
+    );
+    let stop = std::fs::read_to_string(csv.join("stop.csv")).unwrap();
+    eprintln!("{stop}");
+    assert!(stop.contains(",fault,franka: "), "{stop}");
+    assert!(stop.contains("the robot reported no error"), "{stop}");
+}
