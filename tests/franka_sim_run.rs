@@ -175,7 +175,18 @@ fn a_control_box_that_dies_mid_run_ends_it_in_the_safe_state_with_the_cause_repo
         String::from_utf8_lossy(&export.stderr)
     );
     let stop = std::fs::read_to_string(csv.join("stop.csv")).unwrap();
-    eprintln!("{stop}");
-    assert!(stop.contains(",fault,franka: "), "{stop}");
-    assert!(stop.contains("the robot reported no error"), "{stop}");
+    let header: Vec<&str> = stop.lines().next().unwrap().split(',').collect();
+    let row = stop.lines().nth(1).unwrap();
+    let column = |k: &str| header.iter().position(|h| *h == k).unwrap();
+    // The detail is quoted (it holds commas): read the fields around it.
+    let cells: Vec<&str> = row.split(',').collect();
+    assert_eq!(cells[column("cause")], "fault", "{stop}");
+    assert!(
+        row.contains(",franka: no robot state within state_timeout_s,"),
+        "{stop}"
+    );
+    assert!(
+        row.contains("\"the control box sent no state in time, and the robot reported no error"),
+        "{stop}"
+    );
 }
