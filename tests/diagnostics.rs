@@ -195,3 +195,42 @@ fn a_leading_byte_order_mark_is_accepted() {
     std::fs::write(&file, text).unwrap();
     load_at(&file).unwrap_or_else(|e| panic!("{}", e.render()));
 }
+
+#[test]
+fn an_integer_in_any_ron_notation_is_a_number_and_a_bom_is_accepted() {
+    // `0x3E8` was read as 0 and refused as out of range.
+    let d = scratch("notation");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = format!(
+        "\u{feff}Environment(include: [\"{}\"], run: (rate_hz: 0x3E8, ree_window: 0b1100100))",
+        root.join("environments/thesis/reactive.ron").display()
+    );
+    std::fs::write(d.join("hex.ron"), text).unwrap();
+    let env = load_at(&d.join("hex.ron")).unwrap();
+    assert_eq!(env.run.rate_hz, 1000.0);
+    assert_eq!(env.run.ree_window, 100);
+}
+
+#[test]
+fn a_start_resting_on_a_surface_or_in_a_pocket_is_not_inside_an_object() {
+    let d = scratch("resting");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    for (name, start) in [
+        // On the thesis table (top at z = 0): the cube's centre 40 mm up.
+        ("table", "(0.45, 0.0, 0.04)"),
+        // On the pocket's floor (the block's top 0.10, 30 mm deep).
+        ("pocket", "(0.55, 0.20, 0.11)"),
+    ] {
+        let text = format!(
+            "Environment(include: [\"{}\"], scenario: (start: {start}, steps: [Hold(duration: 0.5)]))",
+            root.join("environments/thesis/reactive.ron").display()
+        );
+        let path = d.join(format!("{name}.ron"));
+        std::fs::write(&path, text).unwrap();
+        assert!(
+            load_at(&path).is_ok(),
+            "{name}: {}",
+            load_at(&path).unwrap_err().summary()
+        );
+    }
+}

@@ -13,7 +13,7 @@ pub fn in_range<'de, D: Deserializer<'de>>(
     accept: impl Fn(f64) -> bool,
     range: &str,
 ) -> Result<f64, D::Error> {
-    let v = f64::deserialize(d)?;
+    let v = Number::deserialize(d)?.value();
     if v.is_finite() && accept(v) {
         Ok(v)
     } else {
@@ -21,6 +21,44 @@ pub fn in_range<'de, D: Deserializer<'de>>(
             "{} is out of range: allowed {range}",
             number(v)
         )))
+    }
+}
+
+/// A number as written: a float, or an integer in any of RON's notations
+/// (`0x3E8` was read as 0, then refused as out of range).
+struct Number(f64);
+
+impl<'de> Deserialize<'de> for Number {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl serde::de::Visitor<'_> for Visitor {
+            type Value = Number;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a number")
+            }
+            fn visit_f64<E>(self, v: f64) -> Result<Number, E> {
+                Ok(Number(v))
+            }
+            fn visit_i64<E>(self, v: i64) -> Result<Number, E> {
+                Ok(Number(v as f64))
+            }
+            fn visit_u64<E>(self, v: u64) -> Result<Number, E> {
+                Ok(Number(v as f64))
+            }
+            fn visit_i128<E>(self, v: i128) -> Result<Number, E> {
+                Ok(Number(v as f64))
+            }
+            fn visit_u128<E>(self, v: u128) -> Result<Number, E> {
+                Ok(Number(v as f64))
+            }
+        }
+        d.deserialize_any(Visitor)
+    }
+}
+
+impl Number {
+    fn value(self) -> f64 {
+        self.0
     }
 }
 

@@ -42,6 +42,19 @@ pub struct ErrorDetails {
     snippet: Option<(NamedSource<String>, Range<usize>)>,
 }
 
+/// `text` with every control character but tab and line ends shown as
+/// `?`, byte for byte (an escape sequence in a quoted excerpt would drive
+/// the terminal; a one-byte stand-in keeps the spans' offsets).
+fn printable(text: &str) -> String {
+    text.chars()
+        .flat_map(|c| {
+            let keep = !c.is_control() || matches!(c, '\t' | '\n' | '\r');
+            let n = if keep { 0 } else { c.len_utf8() };
+            (keep.then_some(c).into_iter()).chain(std::iter::repeat_n('?', n))
+        })
+        .collect()
+}
+
 impl ConfigError {
     /// An invalid-input error with no location yet.
     pub fn new(message: impl Into<String>) -> Self {
@@ -71,7 +84,7 @@ impl ConfigError {
         self.0.position = Some(super::span::line_col(text, start));
         self.0.file = Some(file.to_path_buf());
         let name = file.display().to_string();
-        self.0.snippet = Some((NamedSource::new(name, text.to_string()), start..end));
+        self.0.snippet = Some((NamedSource::new(name, printable(text)), start..end));
         self
     }
 

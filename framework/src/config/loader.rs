@@ -24,6 +24,40 @@ pub fn load(path: &Path, registry: &mut Registry) -> Result<Environment, ConfigE
     load_str(path, &text, registry)
 }
 
+/// The most objects a world may hold: each is a collider of the simulated
+/// rig and an entry of the map, and 60 000 made the pairwise checks take
+/// minutes.
+pub const MAX_OBJECTS: usize = 1000;
+
+/// True when a grasped cube of half-size `half` centred at `p` shares more
+/// than a millimetre of volume with `shape` (outside its pocket): resting
+/// on a surface or standing in a pocket is fine.
+fn starts_inside(shape: &Shape, p: [f64; 3], half: f64) -> bool {
+    const SLACK: f64 = 1e-3;
+    let overlaps = |lo: [f64; 3], hi: [f64; 3]| {
+        (0..3).all(|k| (p[k] + half).min(hi[k]) - (p[k] - half).max(lo[k]) > SLACK)
+    };
+    let (lo, hi) = shape.bounds();
+    if !overlaps(lo, hi) {
+        return false;
+    }
+    match *shape {
+        Shape::Surface { .. } => true,
+        Shape::CavityBlock {
+            base_centre,
+            size,
+            pocket,
+        } => {
+            // Inside the pocket's column (open upwards) is not inside the block.
+            let top = base_centre[2] + size[2];
+            let in_column = (0..2)
+                .all(|k| (p[k] - base_centre[k]).abs() + half <= pocket[k] / 2.0 + SLACK)
+                && p[2] - half >= top - pocket[2] - SLACK;
+            !in_column
+        }
+    }
+}
+
 /// How deep includes may nest: a 2 200-deep chain overflowed the stack.
 pub const MAX_INCLUDE_DEPTH: usize = 32;
 
@@ -300,6 +334,7 @@ impl Loader {
                         "the id is first used at line {l}, column {c}; submodel ids must be unique"
                     )));
             }
+            self.check_id(&s.id, &format!("{field}.id"))?;
             seen.push(&s.id);
             let (kind, params) =
                 self.resolve_entry::<SubmodelFamily>(registry, &s.kind, &s.params, &field)?;
@@ -346,9 +381,34 @@ impl Loader {
             None => None,
         };
 
+        if let Some(o) = world_doc.objects.get(MAX_OBJECTS) {
+            return Err(self
+                .error_at(
+                    &o.id.location,
+                    format!(
+                        "the world has {} objects; at most {MAX_OBJECTS} are supported",
+                        world_doc.objects.len()
+                    ),
+                )
+                .field(format!("world.objects[{MAX_OBJECTS}]"))
+                .help("every object is a collider of the simulated rig and an entry of the map; split a large world into the part the run visits"));
+        }
         let mut objects: Vec<WorldObject> = Vec::new();
         for (i, o) in world_doc.objects.iter().enumerate() {
             let field = format!("world.objects[{i}]");
+            self.check_id(&o.id, &format!("{field}.id"))?;
+            if o.friction.mu_k > o.friction.mu_s {
+                return Err(self
+                    .error_at(
+                        &o.id.location,
+                        format!(
+                            "object `{}` has a kinetic friction coefficient above its static one (mu_k {} > mu_s {})",
+                            o.id.value, o.friction.mu_k, o.friction.mu_s
+                        ),
+                    )
+                    .field(format!("{field}.friction"))
+                    .help("Coulomb friction has a static peak: mu_s >= mu_k (set them equal for no stiction)"));
+            }
             if objects.iter().any(|x| x.id == o.id.value) {
                 return Err(self
                     .error_at(
@@ -366,6 +426,16 @@ impl Loader {
                     .help(format!("declared submodel ids: {}{}", ids.join(", "), suggestion(&o.submodel.value, &ids))));
             }
             if let Shape::CavityBlock { size, pocket, .. } = o.shape {
+                let cube = world_doc.grasped.size;
+                if pocket[0] < cube || pocket[1] < cube {
+                    return Err(self
+                        .error_at(&o.id.location, format!(
+                            "the pocket of `{}` ({} x {} m) is narrower than the grasped object ({cube} m): the object cannot enter it",
+                            o.id.value, pocket[0], pocket[1]
+                        ))
+                        .field(format!("{field}.shape.CavityBlock.pocket"))
+                        .help("a pocket must be at least as wide as world.grasped.size along x and y"));
+                }
                 if pocket[0] >= size[0] || pocket[1] >= size[1] || pocket[2] >= size[2] {
                     return Err(self
                         .error_at(&o.id.location, format!(
@@ -402,16 +472,17 @@ impl Loader {
             });
         }
 
+        let world = World {
+            objects,
+            grasped: world_doc.grasped,
+            robot_reach: world_doc.robot_reach,
+        };
         if let Some(scenario) = &merged.scenario {
-            self.check_reach(scenario, world_doc.robot_reach)?;
+            self.check_scenario(scenario, &world)?;
         }
         Ok(Environment {
             plugins,
-            world: World {
-                objects,
-                grasped: world_doc.grasped,
-                robot_reach: world_doc.robot_reach,
-            },
+            world,
             system: System {
                 submodels,
                 estimator,
@@ -427,41 +498,152 @@ impl Loader {
         })
     }
 
-    fn check_reach(
+    /// An id as the terminal and the report print it: no control
+    /// characters (an escape sequence in an id was printed raw).
+    fn check_id(&self, id: &Spanned<String>, field: &str) -> Result<(), ConfigError> {
+        if id.value.is_empty() || id.value.chars().any(char::is_control) {
+            return Err(self
+                .error_at(
+                    &id.location,
+                    format!(
+                        "the id \"{}\" is empty or holds a control character",
+                        id.value.escape_debug()
+                    ),
+                )
+                .field(field.to_string())
+                .label("not a printable id")
+                .help("ids are names people read in reports and on the terminal: letters, digits, `_`, `-`, spaces"));
+        }
+        Ok(())
+    }
+
+    /// The scenario's nominal path: the start outside every object, and
+    /// the start and where each step ends within reach (the operator's own
+    /// plan knows the contact heights; this follows the steps as written,
+    /// which is what a user can fix).
+    fn check_scenario(
         &self,
         scenario: &super::scenario::Scenario,
-        reach: f64,
+        world: &World,
     ) -> Result<(), ConfigError> {
         use super::scenario::Action;
-        let out = |p: &Spanned<[f64; 3]>, field: String| {
-            if p.value.iter().any(|c| !c.is_finite()) {
+        let reach = world.robot_reach;
+        let located = |location: &Option<Location>, field: String, what: &str, p: [f64; 3]| {
+            if p.iter().any(|c| !c.is_finite()) {
                 // A NaN compares false with the reach, and passed.
                 return Some(
                     self.error_at(
-                        &p.location,
+                        location,
                         format!(
-                            "({}, {}, {}) is not a position: every component must be finite",
-                            p.value[0], p.value[1], p.value[2]
+                            "{what} ({}, {}, {}), which is not a position: every component must be finite",
+                            p[0], p[1], p[2]
                         ),
                     )
                     .field(field)
                     .label("not a position"),
                 );
             }
-            let d = p.value.iter().map(|c| c * c).sum::<f64>().sqrt();
+            let d = p.iter().map(|c| c * c).sum::<f64>().sqrt();
             (d > reach).then(|| {
-                self.error_at(&p.location, format!("({}, {}, {}) is {d:.3} m from the robot base, beyond its reach of {reach} m", p.value[0], p.value[1], p.value[2]))
+                self.error_at(location, format!("{what} ({:.3}, {:.3}, {:.3}), {d:.3} m from the robot base, beyond its reach of {reach} m", p[0], p[1], p[2]))
                     .field(field)
                     .label("out of reach")
-                    .help("targets are the object centre in the world frame, whose origin is the robot base; see world.robot_reach")
+                    .help("positions are the object centre in the world frame, whose origin is the robot base; see world.robot_reach")
             })
         };
-        if let Some(e) = out(&scenario.start, "scenario.start".into()) {
+        let start = scenario.start.value;
+        if let Some(e) = located(
+            &scenario.start.location,
+            "scenario.start".into(),
+            "the start is at",
+            start,
+        ) {
             return Err(e);
         }
+        let half = world.grasped.size / 2.0;
+        for o in &world.objects {
+            if starts_inside(&o.shape, start, half) {
+                return Err(self
+                    .error_at(
+                        &scenario.start.location,
+                        format!(
+                            "the start ({}, {}, {}) puts the grasped object inside `{}`",
+                            start[0], start[1], start[2], o.id
+                        ),
+                    )
+                    .field("scenario.start")
+                    .label("inside an object")
+                    .help(format!("the object centre must be at least half the object's size ({half} m) outside every object; resting on a surface is fine")));
+            }
+        }
+        let mut at = start;
         for (i, step) in scenario.steps.iter().enumerate() {
-            if let Action::MoveTo { target, .. } = step {
-                if let Some(e) = out(target, format!("scenario.steps[{i}].MoveTo.target")) {
+            let n = i + 1;
+            let (name, ends) = match &step.value {
+                Action::MoveTo { target, .. } => {
+                    at = target.value;
+                    if let Some(e) = located(
+                        &target.location,
+                        format!("scenario.steps[{i}].MoveTo.target"),
+                        &format!("step {n} (MoveTo) goes to"),
+                        at,
+                    ) {
+                        return Err(e);
+                    }
+                    continue;
+                }
+                Action::Slide { axis, distance, .. } => {
+                    at[axis.index()] += distance;
+                    ("Slide", vec![at])
+                }
+                Action::Lift { height, .. } => {
+                    at[2] += height;
+                    ("Lift", vec![at])
+                }
+                Action::Insert { depth, .. } => {
+                    at[2] -= depth;
+                    ("Insert", vec![at])
+                }
+                Action::PressDown { .. } => {
+                    if world.support_height(at[0], at[1]).is_none() {
+                        return Err(self
+                            .error_at(
+                                &step.location,
+                                format!(
+                                    "step {n} (PressDown) presses down at ({:.3}, {:.3}), where nothing lies below",
+                                    at[0], at[1]
+                                ),
+                            )
+                            .field(format!("scenario.steps[{i}].PressDown"))
+                            .label("nothing below")
+                            .help("move over a surface or into a pocket first (MoveTo), or press where an object is"));
+                    }
+                    continue;
+                }
+                Action::Rub {
+                    axis, amplitude, ..
+                } => {
+                    let (mut plus, mut minus) = (at, at);
+                    plus[axis.index()] += amplitude;
+                    minus[axis.index()] -= amplitude;
+                    ("Rub", vec![plus, minus])
+                }
+                _ => continue,
+            };
+            for p in ends {
+                if let Some(e) = located(
+                    &step.location,
+                    format!("scenario.steps[{i}].{name}"),
+                    &format!(
+                        "step {n} ({name}) {}",
+                        if name == "Rub" {
+                            "swings to"
+                        } else {
+                            "ends at"
+                        }
+                    ),
+                    p,
+                ) {
                     return Err(e);
                 }
             }

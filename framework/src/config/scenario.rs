@@ -16,7 +16,7 @@ pub struct Scenario {
     #[serde(default)]
     pub operator: Operator,
     /// The actions, in order.
-    pub steps: Vec<Action>,
+    pub steps: Vec<Spanned<Action>>,
 }
 
 /// The scripted operator's hand and habits.

@@ -213,6 +213,14 @@ pub fn error_range(text: &str, span: &ron::error::Span) -> Range<usize> {
     while start < end && text[start..].starts_with(char::is_whitespace) {
         start += text[start..].chars().next().map_or(1, char::len_utf8);
     }
+    // RON's span of a value read through `deserialize_any` starts one
+    // character in, after a sign or an opening quote: take it back.
+    if start > 0
+        && matches!(text.as_bytes()[start - 1], b'-' | b'+' | b'"')
+        && text[start..].starts_with(|c: char| c.is_alphanumeric() || c == '.')
+    {
+        start -= 1;
+    }
     let end = if end > start {
         end
     } else {

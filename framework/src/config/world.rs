@@ -176,6 +176,37 @@ impl Shape {
 }
 
 impl World {
+    /// The height of the highest face an object pressed down at `(x, y)`
+    /// rests on (a pocket's floor inside a pocket), world frame, m; None
+    /// where nothing lies below.
+    pub fn support_height(&self, x: f64, y: f64) -> Option<f64> {
+        self.objects
+            .iter()
+            .filter_map(|o| match o.shape {
+                Shape::Surface {
+                    top_centre: [cx, cy, z],
+                    size,
+                    ..
+                } => ((x - cx).abs() <= size[0] / 2.0 && (y - cy).abs() <= size[1] / 2.0)
+                    .then_some(z),
+                Shape::CavityBlock {
+                    base_centre: [cx, cy, z],
+                    size,
+                    pocket,
+                } => {
+                    let top = z + size[2];
+                    if (x - cx).abs() <= pocket[0] / 2.0 && (y - cy).abs() <= pocket[1] / 2.0 {
+                        Some(top - pocket[2])
+                    } else if (x - cx).abs() <= size[0] / 2.0 && (y - cy).abs() <= size[1] / 2.0 {
+                        Some(top)
+                    } else {
+                        None
+                    }
+                }
+            })
+            .max_by(f64::total_cmp)
+    }
+
     /// The map of §5.3.5: each object with its submodel (resolved by
     /// `submodel_index`, the position of its id in `system.submodels`).
     pub fn map(&self, submodel_index: impl Fn(&str) -> Option<SubmodelId>) -> Vec<MapObject> {

@@ -7,7 +7,7 @@
 //! it really presses unless forces are rendered on the master.
 
 use mmt_framework::config::scenario::{Action, Operator, Scenario};
-use mmt_framework::config::world::{Shape, World};
+use mmt_framework::config::world::World;
 use mmt_framework::signals::Vec3;
 
 /// Time over which a side push or a release is applied, s.
@@ -32,36 +32,6 @@ pub struct Plan {
     segments: Vec<Segment>,
     ends: Vec<f64>,
     cursor: usize,
-}
-
-/// Height of the highest support below (x, y), m: a surface's top, a block's
-/// top, or a pocket's floor when (x, y) is over the pocket.
-pub fn support_height(world: &World, x: f64, y: f64) -> Option<f64> {
-    world
-        .objects
-        .iter()
-        .filter_map(|o| match o.shape {
-            Shape::Surface {
-                top_centre: [cx, cy, z],
-                size,
-                ..
-            } => ((x - cx).abs() <= size[0] / 2.0 && (y - cy).abs() <= size[1] / 2.0).then_some(z),
-            Shape::CavityBlock {
-                base_centre: [cx, cy, z],
-                size,
-                pocket,
-            } => {
-                let top = z + size[2];
-                if (x - cx).abs() <= pocket[0] / 2.0 && (y - cy).abs() <= pocket[1] / 2.0 {
-                    Some(top - pocket[2])
-                } else if (x - cx).abs() <= size[0] / 2.0 && (y - cy).abs() <= size[1] / 2.0 {
-                    Some(top)
-                } else {
-                    None
-                }
-            }
-        })
-        .max_by(f64::total_cmp)
 }
 
 struct Builder<'a> {
@@ -116,7 +86,7 @@ impl Plan {
             step: 0,
         };
         let half = world.grasped.size / 2.0;
-        for (i, action) in scenario.steps.iter().enumerate() {
+        for (i, action) in scenario.steps.iter().map(|s| &s.value).enumerate() {
             b.step = i;
             match action {
                 Action::MoveTo { target, speed } => {
@@ -126,7 +96,7 @@ impl Plan {
                     b.to(Vec3::from(target.value), *speed);
                 }
                 Action::PressDown { force, duration } => {
-                    let top = support_height(b.world, b.cur.x, b.cur.y).ok_or_else(|| {
+                    let top = b.world.support_height(b.cur.x, b.cur.y).ok_or_else(|| {
                         format!("scenario step {i} presses down at ({:.3}, {:.3}), where nothing lies below", b.cur.x, b.cur.y)
                     })?;
                     let rest = top + half;
