@@ -6,9 +6,14 @@
 //! sensor's `netftapi2.xml`) and publishes it through a lock-free slot
 //! ([`mmt_framework::handoff`]); the tick reads the newest with
 //! [`NetFt::latest`], which never blocks. Gaps in the RDT sequence are
-//! counted as lost packets; a record with a non-zero status word is kept
-//! and surfaced by [`NetFt::status_error`]. [`NetFt::tare`] sends the bias
-//! command. Dropping the client stops the stream and joins the thread.
+//! counted as lost packets, a record a little older than the newest as
+//! reordered, and one far older as a restart of the stream (the box
+//! numbers from 1 again), on which the client resynchronises; a record
+//! with a non-zero status word is kept and surfaced by
+//! [`NetFt::status_error`]. The start request is repeated until records
+//! flow, and with `bias_on_start` [`NetFt::connect`] returns only once the
+//! bias has taken effect. [`NetFt::tare`] sends the bias command. Dropping
+//! the client stops the stream and joins the thread.
 //!
 //! Frame: the sensor's own (tool) frame; the robot driver rotates it into
 //! the world frame with the end effector's pose.
@@ -36,8 +41,10 @@ pub struct NetFtConfig {
     /// RDT port.
     pub port: u16,
     /// Counts per newton; None: read from the sensor.
+    #[serde(deserialize_with = "counts_per_unit")]
     pub counts_per_force: Option<f64>,
     /// Counts per newton-metre; None: read from the sensor.
+    #[serde(deserialize_with = "counts_per_unit")]
     pub counts_per_torque: Option<f64>,
     /// The sensor's web server port, for `netftapi2.xml`.
     pub http_port: u16,
@@ -46,6 +53,36 @@ pub struct NetFtConfig {
     /// How long to wait for the first record (and for the calibration), s.
     pub timeout_s: f64,
 }
+
+/// The range of a calibration's counts per unit: ATI's are 1 to 10^7;
+/// `1e400` read as infinity and made every force 0 N.
+pub const COUNTS_PER_UNIT: (f64, f64) = (1e-3, 1e12);
+
+fn valid_counts(v: f64) -> bool {
+    v.is_finite() && v >= COUNTS_PER_UNIT.0 && v <= COUNTS_PER_UNIT.1
+}
+
+fn counts_per_unit<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+    use serde::de::Error as _;
+    match Option::<f64>::deserialize(d)? {
+        Some(v) if !valid_counts(v) => Err(D::Error::custom(format!(
+            "{v:e} is out of range: allowed [1e-3, 1e12] counts per unit"
+        ))),
+        v => Ok(v),
+    }
+}
+
+/// How far behind the newest a record may be and still count as reordered
+/// rather than as a restart of the stream.
+pub const REORDER_WINDOW: u32 = 64;
+
+/// How often the start request is repeated until records flow.
+const START_RETRY: Duration = Duration::from_millis(100);
+
+/// How long after the bias command the first biased record is taken: the
+/// box applies it at its next sample, and a record already on the wire
+/// is still raw.
+const BIAS_SETTLE: Duration = Duration::from_millis(20);
 
 impl Default for NetFtConfig {
     fn default() -> Self {
@@ -85,6 +122,11 @@ pub struct NetFtStats {
     pub status_errors: u64,
     /// Datagrams that were not 36-byte records.
     pub malformed: u64,
+    /// Records dropped as duplicates or older than the newest (within
+    /// [`REORDER_WINDOW`]).
+    pub reordered: u64,
+    /// Restarts of the stream's numbering the client resynchronised on.
+    pub restarts: u64,
 }
 
 #[derive(Default)]
@@ -94,6 +136,8 @@ struct Shared {
     lost: AtomicU64,
     status_errors: AtomicU64,
     malformed: AtomicU64,
+    reordered: AtomicU64,
+    restarts: AtomicU64,
     last_bad_status: AtomicU32,
     /// When the newest record arrived, ns after `NetFt::epoch`.
     last_received_ns: AtomicU64,
@@ -152,9 +196,9 @@ impl NetFt {
             (Some(f), Some(t)) => (f, t),
             _ => read_calibration(&config.address, config.http_port, timeout)?,
         };
-        if !(cpf > 0.0 && cpt > 0.0) {
+        if !(valid_counts(cpf) && valid_counts(cpt)) {
             return Err(format!(
-                "counts per unit must be positive (force {cpf}, torque {cpt})"
+                "the Net F/T's counts per unit are out of range (force {cpf:e}, torque {cpt:e}; allowed [1e-3, 1e12])"
             ));
         }
         let sensor = resolve(&config.address, config.port)?;
@@ -189,8 +233,9 @@ impl NetFt {
             sensor,
             epoch,
         };
-        client.send(rdt::CMD_START_REALTIME)?;
+        // A lost datagram was "RDT not enabled": the request is repeated.
         let started = Instant::now();
+        let mut asked = None::<Instant>;
         while client.shared.received.load(Ordering::Acquire) == 0 {
             if started.elapsed() > timeout {
                 return Err(format!(
@@ -198,10 +243,35 @@ impl NetFt {
                     config.timeout_s
                 ));
             }
+            if asked.is_none_or(|at| at.elapsed() >= START_RETRY) {
+                client.send(rdt::CMD_START_REALTIME)?;
+                asked = Some(Instant::now());
+            }
             std::thread::sleep(Duration::from_millis(1));
         }
         if config.bias_on_start {
             client.tare()?;
+            // The first sample the caller reads is biased: the records
+            // sent before the box applied the bias are passed over.
+            let sent = Instant::now();
+            let mut at_settle = None;
+            loop {
+                let n = client.shared.received.load(Ordering::Acquire);
+                if sent.elapsed() >= BIAS_SETTLE {
+                    match at_settle {
+                        None => at_settle = Some(n),
+                        Some(m) if n > m => break,
+                        Some(_) => {}
+                    }
+                }
+                if sent.elapsed() > timeout + BIAS_SETTLE {
+                    return Err(format!(
+                        "the Net F/T at {sensor} sent no record after the bias command within {:.1} s",
+                        config.timeout_s
+                    ));
+                }
+                std::thread::sleep(Duration::from_millis(1));
+            }
         }
         Ok(client)
     }
@@ -257,6 +327,8 @@ impl NetFt {
             lost: self.shared.lost.load(Ordering::Acquire),
             status_errors: self.shared.status_errors.load(Ordering::Acquire),
             malformed: self.shared.malformed.load(Ordering::Acquire),
+            reordered: self.shared.reordered.load(Ordering::Acquire),
+            restarts: self.shared.restarts.load(Ordering::Acquire),
         }
     }
 }
@@ -275,10 +347,19 @@ fn receive(socket: UdpSocket, shared: Arc<Shared>, cpf: f64, cpt: f64, epoch: In
         };
         if let Some(prev) = last {
             let gap = r.rdt_sequence.wrapping_sub(prev);
-            if gap == 0 || gap > u32::MAX / 2 {
-                continue; // duplicate or reordered: older than what we have
+            let behind = prev.wrapping_sub(r.rdt_sequence);
+            if gap == 0 || (gap > u32::MAX / 2 && behind <= REORDER_WINDOW) {
+                // A duplicate, or a little older than what we have.
+                shared.reordered.fetch_add(1, Ordering::AcqRel);
+                continue;
             }
-            shared.lost.fetch_add(u64::from(gap - 1), Ordering::AcqRel);
+            if gap > u32::MAX / 2 {
+                // Far older: the box numbers its stream afresh (a new start
+                // request, a reboot). Fresh data: resynchronise on it.
+                shared.restarts.fetch_add(1, Ordering::AcqRel);
+            } else {
+                shared.lost.fetch_add(u64::from(gap - 1), Ordering::AcqRel);
+            }
         }
         last = Some(r.rdt_sequence);
         if r.status != 0 {

@@ -133,14 +133,72 @@ fn sequence_gaps_are_counted_as_lost_and_a_status_error_is_reported() {
     assert!(ft.age() >= Duration::from_millis(90), "{:?}", ft.age());
 }
 
+/// How a [`streaming`] sensor behaves.
+#[derive(Clone, Copy, Default)]
+struct Behaviour {
+    /// Start requests it ignores before it starts streaming (lost datagrams).
+    ignore_starts: usize,
+    /// After this many records it numbers its stream from 1 again.
+    restart_after: Option<u32>,
+}
+
+/// A sensor that streams a record every millisecond while started, reading
+/// 5 N on z until 10 ms after it gets the bias command, 0 N after.
+fn streaming(behaviour: Behaviour) -> Sensor {
+    let socket = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let port = socket.local_addr().unwrap().port();
+    let requests = Arc::new(Mutex::new(Vec::new()));
+    let seen = requests.clone();
+    std::thread::spawn(move || {
+        socket
+            .set_read_timeout(Some(Duration::from_millis(1)))
+            .unwrap();
+        let mut buf = [0u8; 64];
+        let (mut client, mut ignored, mut biased_at) = (None, 0, None::<Instant>);
+        let (mut seq, mut sent) = (0u32, 0u32);
+        let deadline = Instant::now() + Duration::from_secs(10);
+        while Instant::now() < deadline {
+            if let Ok((n, from)) = socket.recv_from(&mut buf) {
+                if let Some(req) = rdt::parse_request(&buf[..n]) {
+                    seen.lock().unwrap().push(req);
+                    match req.0 {
+                        rdt::CMD_START_REALTIME if ignored < behaviour.ignore_starts => {
+                            ignored += 1
+                        }
+                        rdt::CMD_START_REALTIME => client = Some(from),
+                        rdt::CMD_SET_BIAS => biased_at = Some(Instant::now()),
+                        rdt::CMD_STOP => return,
+                        _ => {}
+                    }
+                }
+            }
+            if let Some(to) = client {
+                seq += 1;
+                sent += 1;
+                if behaviour.restart_after == Some(sent) {
+                    seq = 1;
+                }
+                let biased = biased_at.is_some_and(|t| t.elapsed() >= Duration::from_millis(10));
+                let z = if biased { 0 } else { 5_000_000 };
+                let _ = socket.send_to(&record(seq, 0, [0, 0, z, 0, 0, 0]).encode(), to);
+            }
+        }
+    });
+    Sensor { port, requests }
+}
+
 #[test]
 fn bias_is_sent_on_start_and_on_command_and_the_stream_is_stopped_on_drop() {
-    let s = sensor(vec![record(1, 0, [0; 6])]);
+    let s = streaming(Behaviour::default());
     let ft = NetFt::connect(&NetFtConfig {
         bias_on_start: true,
         ..config(s.port)
     })
     .unwrap();
+    // connect returns once the bias took effect: the first sample read is
+    // biased (the box applied it 10 ms after the command; 5 N before).
+    let first = ft.latest().unwrap();
+    assert_eq!(first.wrench.force.z, 0.0, "{first:?}");
     ft.tare().unwrap();
     drop(ft);
     std::thread::sleep(Duration::from_millis(100));
@@ -154,6 +212,55 @@ fn bias_is_sent_on_start_and_on_command_and_the_stream_is_stopped_on_drop() {
             rdt::CMD_STOP
         ]
     );
+}
+
+#[test]
+fn a_lost_start_request_is_repeated_until_records_flow() {
+    let s = streaming(Behaviour {
+        ignore_starts: 2,
+        ..Default::default()
+    });
+    let ft = NetFt::connect(&config(s.port)).unwrap();
+    wait_for(&ft, 1);
+    let starts = s
+        .requests
+        .lock()
+        .unwrap()
+        .iter()
+        .filter(|r| r.0 == rdt::CMD_START_REALTIME)
+        .count();
+    assert_eq!(starts, 3);
+}
+
+#[test]
+fn a_stream_that_numbers_from_one_again_is_resynchronised_and_counted() {
+    let s = streaming(Behaviour {
+        restart_after: Some(200),
+        ..Default::default()
+    });
+    let ft = NetFt::connect(&config(s.port)).unwrap();
+    wait_for(&ft, 260);
+    let stats = ft.stats();
+    assert_eq!(stats.restarts, 1, "{stats:?}");
+    // Fresh records are taken at once, not after the numbers catch up.
+    let newest = ft.latest().unwrap().rdt_sequence;
+    assert!(newest < 200, "{newest}");
+    assert_eq!(stats.reordered, 0, "{stats:?}");
+}
+
+#[test]
+fn counts_per_unit_out_of_range_are_refused_where_they_are_written() {
+    for text in [
+        "(counts_per_force: Some(1e400))",
+        "(counts_per_torque: Some(0.0))",
+    ] {
+        let e = ron::from_str::<NetFtConfig>(text).unwrap_err().to_string();
+        assert!(
+            e.contains("out of range: allowed [1e-3, 1e12]"),
+            "{text}: {e}"
+        );
+    }
+    assert!(ron::from_str::<NetFtConfig>("(counts_per_force: Some(1000000.0))").is_ok());
 }
 
 #[test]
