@@ -165,6 +165,7 @@ fn redact(text: &str) -> String {
         .replace(env!("CARGO_MANIFEST_DIR"), "[ROOT]")
         .replace(mmt_framework::RUSTC_VERSION, "[RUSTC]")
         .replace(mmt_framework::FRAMEWORK_VERSION, "[FRAMEWORK]")
+        .replace(mmt_framework::SOURCE_FINGERPRINT, "[SOURCE]")
 }
 
 #[test]

@@ -36,6 +36,12 @@ pub const FRAMEWORK_VERSION: &str = env!("CARGO_PKG_VERSION");
 /// built by the same one.
 pub const RUSTC_VERSION: &str = env!("MMT_RUSTC_VERSION");
 
+/// A fingerprint of this framework's code (its source, comments left out,
+/// hashed at build time): a shared-object plugin must have been built
+/// against a framework with the same one, so that a change of the plugin
+/// types' layout refuses the plugin even under the same version number.
+pub const SOURCE_FINGERPRINT: &str = env!("MMT_SOURCE_FINGERPRINT");
+
 #[doc(hidden)]
 pub mod __private {
     //! Re-exports used by the registration macros; not part of the public API.

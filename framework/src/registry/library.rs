@@ -19,8 +19,9 @@ use super::{any_origin, AnyFactory, Registry, Source};
 use std::fmt;
 use std::path::{Path, PathBuf};
 
-/// Bumped whenever the plugin traits, factories or messages change shape.
-pub const PLUGIN_ABI_VERSION: u32 = 3;
+/// Bumped whenever the plugin traits, factories or messages change shape
+/// (4: the declaration carries the framework's source fingerprint).
+pub const PLUGIN_ABI_VERSION: u32 = 4;
 
 /// First bytes of every declaration.
 pub const PLUGIN_MAGIC: [u8; 8] = *b"MMTPLUG\0";
@@ -40,6 +41,9 @@ pub struct PluginDeclaration {
     pub rustc_version: [u8; 96],
     /// Framework version the plugin was built against, NUL padded.
     pub framework_version: [u8; 32],
+    /// [`crate::SOURCE_FINGERPRINT`] of that framework, NUL padded. Read
+    /// only once `abi_version` matched: older declarations end before it.
+    pub source_fingerprint: [u8; 24],
 }
 
 const fn padded<const N: usize>(s: &str) -> [u8; N] {
@@ -67,7 +71,15 @@ impl PluginDeclaration {
             abi_version,
             rustc_version: padded(rustc_version),
             framework_version: padded(framework_version),
+            source_fingerprint: padded(crate::SOURCE_FINGERPRINT),
         }
+    }
+
+    /// The same declaration with another source fingerprint (for tests of
+    /// the refusal).
+    pub const fn with_fingerprint(mut self, fingerprint: &str) -> Self {
+        self.source_fingerprint = padded(fingerprint);
+        self
     }
 
     /// The versions, as text.
@@ -76,6 +88,12 @@ impl PluginDeclaration {
             abi: self.abi_version,
             rustc: unpadded(&self.rustc_version),
             framework: unpadded(&self.framework_version),
+            fingerprint: if self.abi_version == PLUGIN_ABI_VERSION {
+                unpadded(&self.source_fingerprint)
+            } else {
+                // An older declaration ends before the field.
+                String::new()
+            },
         }
     }
 }
@@ -89,6 +107,8 @@ pub struct Versions {
     pub rustc: String,
     /// Framework version.
     pub framework: String,
+    /// The framework's source fingerprint (empty when the ABI predates it).
+    pub fingerprint: String,
 }
 
 impl Versions {
@@ -107,8 +127,15 @@ impl fmt::Display for Versions {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "plugin ABI {}, mmt-framework {}, {}",
-            self.abi, self.framework, self.rustc
+            "plugin ABI {}, mmt-framework {} (source {}), {}",
+            self.abi,
+            self.framework,
+            if self.fingerprint.is_empty() {
+                "-"
+            } else {
+                &self.fingerprint
+            },
+            self.rustc
         )
     }
 }
@@ -118,6 +145,8 @@ impl fmt::Display for Versions {
 pub enum LibraryError {
     /// No file at the path.
     Missing(PathBuf),
+    /// Something at the path, but not a regular file.
+    NotAFile(PathBuf),
     /// The dynamic loader refused the file.
     Load(PathBuf, String),
     /// The file is a library but not an mmt plugin.
@@ -141,6 +170,7 @@ impl fmt::Display for LibraryError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             LibraryError::Missing(p) => write!(f, "plugin library {} does not exist", p.display()),
+            LibraryError::NotAFile(p) => write!(f, "plugin library {} is not a regular file (a directory or a device?)", p.display()),
             LibraryError::Load(p, why) => write!(f, "cannot load plugin library {}: {why}", p.display()),
             LibraryError::NotAPlugin(p, why) => write!(f, "{} is not an mmt plugin: {why}", p.display()),
             LibraryError::VersionMismatch { path, expected, found } => write!(
@@ -198,6 +228,16 @@ pub fn no_init() -> Result<(), String> {
 
 type RegisterFn = fn(&mut dyn PluginRegistrar) -> Result<(), String>;
 
+/// The dynamic loader's own words: libloading's message alone is "dlopen
+/// failed", its source says why (not an ELF file, truncated, a missing
+/// dependency).
+fn loader_reason(e: &libloading::Error) -> String {
+    match std::error::Error::source(e) {
+        Some(why) => format!("{e}: {why}"),
+        None => e.to_string(),
+    }
+}
+
 /// Reads and checks a declaration against this host's versions.
 pub fn check_declaration(path: &Path, declaration: &PluginDeclaration) -> Result<(), LibraryError> {
     if declaration.magic != PLUGIN_MAGIC {
@@ -222,8 +262,10 @@ impl Registry {
     /// Loads a shared-object plugin and registers its kinds. Returns how many
     /// kinds it registered. The library is never unloaded.
     pub fn load_library(&mut self, path: &Path) -> Result<usize, LibraryError> {
-        if !path.is_file() {
-            return Err(LibraryError::Missing(path.to_path_buf()));
+        match std::fs::metadata(path) {
+            Err(_) => return Err(LibraryError::Missing(path.to_path_buf())),
+            Ok(m) if !m.is_file() => return Err(LibraryError::NotAFile(path.to_path_buf())),
+            Ok(_) => {}
         }
         let canonical = path.canonicalize().unwrap_or_else(|_| path.to_path_buf());
         if self.libraries.contains(&canonical) {
@@ -232,7 +274,7 @@ impl Registry {
         // SAFETY: loading runs the library's initialisers; an mmt plugin's are
         // inventory's registrations, which only link static nodes.
         let library = unsafe { libloading::Library::new(&canonical) }
-            .map_err(|e| LibraryError::Load(canonical.clone(), e.to_string()))?;
+            .map_err(|e| LibraryError::Load(canonical.clone(), loader_reason(&e)))?;
         // SAFETY: the symbol, if present, is a `#[repr(C)]` struct of plain
         // bytes, readable whatever built it.
         let declaration: &PluginDeclaration = unsafe {
@@ -331,5 +373,49 @@ mod tests {
             err.contains("x.so") && err.contains("0.0.0") && err.contains(crate::FRAMEWORK_VERSION),
             "{err}"
         );
+    }
+
+    #[test]
+    fn a_plugin_built_against_other_framework_code_under_the_same_version_is_refused() {
+        let host = PluginDeclaration::new(
+            PLUGIN_ABI_VERSION,
+            crate::RUSTC_VERSION,
+            crate::FRAMEWORK_VERSION,
+        );
+        assert_eq!(crate::SOURCE_FINGERPRINT.len(), 16);
+        assert_eq!(host.versions().fingerprint, crate::SOURCE_FINGERPRINT);
+        // Same ABI, compiler and version; other types (a field swapped).
+        let other = PluginDeclaration::new(
+            PLUGIN_ABI_VERSION,
+            crate::RUSTC_VERSION,
+            crate::FRAMEWORK_VERSION,
+        )
+        .with_fingerprint("0123456789abcdef");
+        let err = check_declaration(Path::new("x.so"), &other)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("(source 0123456789abcdef)")
+                && err.contains(&format!("(source {})", crate::SOURCE_FINGERPRINT)),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn the_loader_says_why_it_refused_a_file() {
+        let dir = std::env::temp_dir().join(format!("mmt-loader-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let junk = dir.join("junk.so");
+        std::fs::write(&junk, b"not an ELF file at all").unwrap();
+        let mut registry = Registry::default();
+        let err = registry.load_library(&junk).unwrap_err().to_string();
+        assert!(err.contains("cannot load plugin library"), "{err}");
+        assert!(
+            err.contains("invalid ELF header") || err.contains("file too short"),
+            "the loader's own reason: {err}"
+        );
+        let err = registry.load_library(&dir).unwrap_err().to_string();
+        assert!(err.contains("is not a regular file"), "{err}");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }
