@@ -208,3 +208,50 @@ fn compare_writes_a_side_by_side_report_of_the_two_systems() {
     let one = mmt(&["compare", "tests/environments/short_reactive.ron"]);
     assert_eq!(one.status.code(), Some(2));
 }
+
+#[test]
+fn check_finds_what_a_run_would_meet_before_its_first_tick() {
+    // A missing link key (found only by `run` before), and an environment
+    // with no link section.
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("cli-preflight");
+    std::fs::create_dir_all(&dir).unwrap();
+    let root = env!("CARGO_MANIFEST_DIR");
+    let no_key = dir.join("no-key.ron");
+    std::fs::write(
+        &no_key,
+        format!(
+            "Environment(include: [\"{root}/environments/thesis/proactive.ron\"], link: (kind: \"zenoh\", params: (session: \"s\", key_file: \"{}/absent.key\")))",
+            dir.display()
+        ),
+    )
+    .unwrap();
+    let out = mmt(&["check", no_key.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2), "{}", stdout(&out));
+    let err = stderr(&out);
+    assert!(err.contains("loads, but a run of it would fail"), "{err}");
+    assert!(
+        err.contains("link.params: cannot read the link key file"),
+        "{err}"
+    );
+    assert!(err.contains("mmt keygen"), "{err}");
+
+    let no_link = dir.join("no-link.ron");
+    std::fs::write(
+        &no_link,
+        format!(
+            "Environment(include: [\"{root}/environments/thesis/lab.ron\", \"{root}/environments/thesis/protocol.ron\", \"{root}/environments/systems/reactive.ron\"])"
+        ),
+    )
+    .unwrap();
+    let out = mmt(&["check", no_link.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = stderr(&out);
+    assert!(
+        err.contains("rig: the environment has no rig section"),
+        "{err}"
+    );
+    assert!(
+        err.contains("link: the environment has no link section"),
+        "{err}"
+    );
+}

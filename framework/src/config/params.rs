@@ -34,6 +34,20 @@ pub trait PluginConfig: Serialize + DeserializeOwned + Default + 'static {
     fn impedance(&self) -> Option<crate::rendering::Coupling> {
         None
     }
+    /// What `mmt check` verifies beyond each value's own range, before a
+    /// run would find it: a file the config names exists and reads (a link
+    /// key), fields that must agree. Must not touch the network or a
+    /// device. The default finds nothing wrong.
+    fn preflight(&self) -> Result<(), String> {
+        Ok(())
+    }
+}
+
+/// [`PluginConfig::preflight`] of a plugin's resolved `params`.
+pub fn preflight<C: PluginConfig>(resolved: &str) -> Result<(), String> {
+    parse::<C>(Some(resolved))
+        .map_err(|e| e.message)?
+        .preflight()
 }
 
 /// The impedance a plugin's resolved `params` declare

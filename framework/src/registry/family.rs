@@ -55,6 +55,8 @@ pub struct Factory<F: Family> {
     /// The translational impedance resolved params declare, for a robot
     /// driver ([`crate::config::PluginConfig::impedance`]).
     pub impedance: fn(&str) -> Option<crate::rendering::Coupling>,
+    /// The resolved params' [`crate::config::PluginConfig::preflight`].
+    pub preflight: fn(&str) -> Result<(), String>,
 }
 
 /// A factory's constructor: resolved params and the family's args to a boxed plugin.
@@ -222,6 +224,8 @@ macro_rules! register_plugin {
                 resolve: $crate::config::params::resolve::<
                     <$ty as $crate::registry::Configure<$crate::registry::$family>>::Config>,
                 impedance: $crate::config::params::impedance::<
+                    <$ty as $crate::registry::Configure<$crate::registry::$family>>::Config>,
+                preflight: $crate::config::params::preflight::<
                     <$ty as $crate::registry::Configure<$crate::registry::$family>>::Config>,
                 // Built and contained by code instantiated here, in the
                 // plugin's crate: for a shared object its panics are caught by

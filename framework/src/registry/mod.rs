@@ -5,6 +5,7 @@ pub mod containment;
 mod describe;
 mod family;
 pub mod library;
+mod preflight;
 
 pub use describe::describe;
 pub use family::{

@@ -94,6 +94,17 @@ impl Default for Omega6Config {
 }
 
 impl PluginConfig for Omega6Config {
+    /// A `library` given by path must be a file there (relative paths are
+    /// taken from the working directory, as the run takes them).
+    fn preflight(&self) -> Result<(), String> {
+        match &self.library {
+            Some(p) if !p.is_file() => Err(format!(
+                "library {} is not a file (install the Force Dimension SDK, or set library: None to search the loader path)",
+                p.display()
+            )),
+            _ => Ok(()),
+        }
+    }
     const PARAMS: &'static [ParamDoc] = &[
         ParamDoc {
             name: "library",

@@ -116,7 +116,7 @@ impl ZenohLinkConfig {
         }
     }
 
-    /// Checks what serde cannot: the session name and the key file.
+    /// Checks what serde cannot: the session name and the key file's name.
     pub fn validate(&self) -> Result<(), String> {
         if self.session.is_empty()
             || !self
@@ -137,6 +137,12 @@ impl ZenohLinkConfig {
 }
 
 impl PluginConfig for ZenohLinkConfig {
+    /// The session name, and the key file: it must exist and hold a key
+    /// (found by `mmt check`, not by the run).
+    fn preflight(&self) -> Result<(), String> {
+        self.validate()?;
+        mmt_framework::link_key::read_key(std::path::Path::new(&self.key_file)).map(|_| ())
+    }
     const PARAMS: &'static [ParamDoc] = &[
         ParamDoc {
             name: "session",

@@ -1,0 +1,86 @@
+//! What `mmt check` verifies of a loaded environment beyond its values:
+//! the sections a run needs, and each plugin's own
+//! [`crate::config::PluginConfig::preflight`] (a link key file that must
+//! exist, say), so that a run does not find them first.
+
+use super::{
+    DetectorFamily, EstimatorFamily, Family, HapticFamily, LinkFamily, PolicyFamily, Registry,
+    RobotFamily, SubmodelFamily,
+};
+use crate::config::Environment;
+
+/// A factory's preflight.
+type Check = fn(&str) -> Result<(), String>;
+
+impl Registry {
+    /// Every problem a run of `env` would meet before its first tick that
+    /// can be found without the network or a device, each naming its field.
+    pub fn preflight(&self, env: &Environment) -> Vec<String> {
+        let mut checks: Vec<(Option<Check>, String, &str)> = Vec::new();
+        for (i, s) in env.system.submodels.iter().enumerate() {
+            checks.push((
+                self.check_of::<SubmodelFamily>(&s.kind),
+                format!("system.submodels[{i}]"),
+                &s.params,
+            ));
+        }
+        let e = &env.system.estimator;
+        checks.push((
+            self.check_of::<EstimatorFamily>(&e.kind),
+            "system.estimator".into(),
+            &e.params,
+        ));
+        for (i, d) in env.system.detectors.iter().enumerate() {
+            checks.push((
+                self.check_of::<DetectorFamily>(&d.kind),
+                format!("system.detectors[{i}]"),
+                &d.params,
+            ));
+        }
+        if let Some(p) = &env.system.policy {
+            checks.push((
+                self.check_of::<PolicyFamily>(&p.kind),
+                "system.policy".into(),
+                &p.params,
+            ));
+        }
+        let mut problems = Vec::new();
+        match &env.rig {
+            Some(rig) => {
+                checks.push((
+                    self.check_of::<HapticFamily>(&rig.haptic.kind),
+                    "rig.haptic".into(),
+                    &rig.haptic.params,
+                ));
+                checks.push((
+                    self.check_of::<RobotFamily>(&rig.robot.kind),
+                    "rig.robot".into(),
+                    &rig.robot.params,
+                ));
+            }
+            None => problems.push(
+                "rig: the environment has no rig section, and a run needs one (include environments/rigs/sim.ron for the simulated rig)".into(),
+            ),
+        }
+        match &env.link {
+            Some(link) => checks.push((
+                self.check_of::<LinkFamily>(&link.kind),
+                "link".into(),
+                &link.params,
+            )),
+            None => problems.push(
+                "link: the environment has no link section, and a run needs one (`link: (kind: \"delay\")` for both sites in one process)".into(),
+            ),
+        }
+        for (check, field, params) in checks {
+            if let Some(Err(e)) = check.map(|c| c(params)) {
+                problems.push(format!("{field}.params: {e}"));
+            }
+        }
+        problems
+    }
+
+    fn check_of<F: Family>(&self, kind: &str) -> Option<Check> {
+        self.get::<F>(kind).map(|r| r.factory.preflight)
+    }
+}
