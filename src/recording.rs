@@ -1,6 +1,7 @@
-//! Reading a run's `log.mcap` back: every message by topic (for `mmt
-//! export`), and the tick-by-tick master and robot signals with the ground
-//! truth (for `mmt replay`). The topics are those `log.rs` writes.
+//! Reading a run's `log.mcap` back: as a stream of messages (for `mmt
+//! export`, in memory independent of the log's length), and whole, the
+//! tick-by-tick master and robot signals with the ground truth (for `mmt
+//! replay`). The topics are those `log.rs` writes.
 
 use mmt_framework::plugin::{GroundTruth, MasterState, RobotState, TrueZone};
 use mmt_framework::runtime::RecordedTick;
@@ -11,11 +12,6 @@ use std::path::Path;
 
 /// A recorded run.
 pub struct Recording {
-    /// The environment's submodel ids, in order (the channels' metadata).
-    pub submodels: Vec<String>,
-    /// Each submodel's parameters as (name, unit), in θ's order; empty for
-    /// a log written before they were recorded.
-    pub parameters: Vec<Vec<(String, String)>>,
     /// Every message, by topic, in log order: (log time ns, JSON).
     pub topics: BTreeMap<String, Vec<(u64, Value)>>,
 }
@@ -70,52 +66,78 @@ fn zone(v: &Value) -> Result<TrueZone, String> {
     })
 }
 
+/// What a log says about the run that wrote it (its channels' metadata).
+#[derive(Clone, Debug, Default)]
+pub struct LogMeta {
+    /// The environment's submodel ids, in order.
+    pub submodels: Vec<String>,
+    /// Each submodel's parameters as (name, unit), in θ's order; empty for
+    /// a log written before they were recorded.
+    pub parameters: Vec<Vec<(String, String)>>,
+}
+
+/// Reads `path` as a stream, calling `visit(meta, topic, log time ns,
+/// message)` for each message in file order: memory bounded by the largest
+/// chunk, not the log's length (a 600 s log took 7.3 GB whole).
+pub fn stream(
+    path: &Path,
+    mut visit: impl FnMut(&LogMeta, &str, u64, Value) -> Result<(), String>,
+) -> Result<LogMeta, String> {
+    let file =
+        std::fs::File::open(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let not_mcap =
+        |e: mcap::McapError| format!("{} is not a readable mcap log: {e}", path.display());
+    let mut meta = LogMeta::default();
+    let mut read_meta = false;
+    let mut masters = 0u64;
+    for m in mcap::io::MessageReader::new(std::io::BufReader::with_capacity(1 << 16, file)) {
+        let m = m.map_err(not_mcap)?;
+        if !read_meta {
+            read_meta = true;
+            if let Some(ids) = m.channel.metadata.get("submodels") {
+                meta.submodels = ids.split(',').map(str::to_string).collect();
+            }
+            // Logs before the names were written have none: θ by index.
+            if let Some(json) = m.channel.metadata.get("parameters") {
+                meta.parameters = parameter_names(json)
+                    .map_err(|e| format!("{}: its `parameters` metadata: {e}", path.display()))?;
+            }
+        }
+        let value: Value = serde_json::from_slice(&m.data).map_err(|e| {
+            format!(
+                "{}: a {} message is not JSON: {e}",
+                path.display(),
+                m.channel.topic
+            )
+        })?;
+        if m.channel.topic == "/master" {
+            masters += 1;
+        }
+        visit(&meta, &m.channel.topic, m.log_time, value)?;
+    }
+    if masters == 0 {
+        return Err(format!(
+            "{} has no /master messages: it is not an mmt run log",
+            path.display()
+        ));
+    }
+    Ok(meta)
+}
+
 impl Recording {
-    /// Reads `path`.
+    /// Reads `path` whole.
     pub fn read(path: &Path) -> Result<Recording, String> {
-        let bytes =
-            std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-        let not_mcap =
-            |e: mcap::McapError| format!("{} is not a readable mcap log: {e}", path.display());
         let mut topics: BTreeMap<String, Vec<(u64, Value)>> = BTreeMap::new();
-        let mut submodels = Vec::new();
-        let mut parameters = Vec::new();
-        for m in mcap::MessageStream::new(&bytes).map_err(not_mcap)? {
-            let m = m.map_err(not_mcap)?;
-            if submodels.is_empty() {
-                if let Some(ids) = m.channel.metadata.get("submodels") {
-                    submodels = ids.split(',').map(str::to_string).collect();
-                }
-                // Logs before the names were written have none: θ by index.
-                if let Some(json) = m.channel.metadata.get("parameters") {
-                    parameters = parameter_names(json).map_err(|e| {
-                        format!("{}: its `parameters` metadata: {e}", path.display())
-                    })?;
+        stream(path, |_, topic, t, value| {
+            match topics.get_mut(topic) {
+                Some(v) => v.push((t, value)),
+                None => {
+                    topics.insert(topic.to_string(), vec![(t, value)]);
                 }
             }
-            let value: Value = serde_json::from_slice(&m.data).map_err(|e| {
-                format!(
-                    "{}: a {} message is not JSON: {e}",
-                    path.display(),
-                    m.channel.topic
-                )
-            })?;
-            topics
-                .entry(m.channel.topic.clone())
-                .or_default()
-                .push((m.log_time, value));
-        }
-        if !topics.contains_key("/master") {
-            return Err(format!(
-                "{} has no /master messages: it is not an mmt run log",
-                path.display()
-            ));
-        }
-        Ok(Recording {
-            submodels,
-            parameters,
-            topics,
-        })
+            Ok(())
+        })?;
+        Ok(Recording { topics })
     }
 
     fn topic(&self, name: &str) -> &[(u64, Value)] {

@@ -7,9 +7,11 @@
 //! without the names (written before they were recorded) keeps `theta_i`.
 
 use super::Failure;
-use crate::recording::Recording;
+use crate::recording;
 use serde_json::Value;
-use std::fmt::Write as _;
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::{BufWriter, Write as _};
 use std::path::{Path, PathBuf};
 
 /// Options of `mmt export`.
@@ -24,7 +26,7 @@ fn cell(v: &Value) -> String {
         Value::Null => String::new(),
         Value::Bool(b) => (*b as u8).to_string(),
         Value::Number(n) => n.to_string(),
-        Value::String(s) if s.contains([',', '"', '\n']) => {
+        Value::String(s) if s.contains([',', '"', '\n', '\r']) => {
             format!("\"{}\"", s.replace('"', "\"\""))
         }
         Value::String(s) => s.clone(),
@@ -112,36 +114,50 @@ fn name_theta(
     }
 }
 
-fn write_table(path: &Path, rows: &[(Vec<String>, Vec<String>)]) -> Result<usize, String> {
-    if rows.is_empty() {
-        return Ok(0);
-    }
-    // Every column any row has, in the order they first appear.
-    let mut header: Vec<&String> = Vec::new();
-    for (columns, _) in rows {
-        for c in columns {
-            if !header.contains(&c) {
-                header.push(c);
-            }
-        }
-    }
-    let header: Vec<String> = header.into_iter().cloned().collect();
-    let mut text = header.join(",");
-    text.push('\n');
-    for (columns, values) in rows {
-        let line: Vec<&str> = header
-            .iter()
-            .map(|h| {
-                columns
-                    .iter()
-                    .position(|c| c == h)
-                    .map_or("", |i| values[i].as_str())
+/// The CSV rows of one message of `topic`: one per estimate for
+/// `/estimates` (under the tick's time), else one.
+fn rows_of(
+    topic: &str,
+    object: &serde_json::Map<String, Value>,
+    parameters: &[Vec<(String, String)>],
+) -> Vec<(Vec<String>, Vec<String>)> {
+    if topic == "/estimates" {
+        return object
+            .get("estimates")
+            .and_then(Value::as_array)
+            .into_iter()
+            .flatten()
+            .map(|e| {
+                let (mut c, mut x) = (vec!["t".to_string()], vec![cell(&object["t"])]);
+                if let Value::Object(e) = e {
+                    flatten(e, &mut c, &mut x);
+                    let submodel = e.get("submodel").and_then(Value::as_u64);
+                    name_theta(&mut c, &mut x, parameters, submodel);
+                }
+                (c, x)
             })
             .collect();
-        let _ = writeln!(text, "{}", line.join(","));
     }
-    std::fs::write(path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
-    Ok(rows.len())
+    let (mut c, mut x) = (Vec::new(), Vec::new());
+    flatten(object, &mut c, &mut x);
+    if topic == "/switches" {
+        let submodel = object.get("submodel").and_then(Value::as_u64);
+        name_theta(&mut c, &mut x, parameters, submodel);
+    }
+    vec![(c, x)]
+}
+
+fn file_of(topic: &str) -> String {
+    format!("{}.csv", topic.trim_start_matches('/').replace('/', "_"))
+}
+
+/// One topic's table: its header (every column any row has, in the order
+/// they first appear) and, in the second pass, its open file.
+#[derive(Default)]
+struct Table {
+    header: Vec<String>,
+    rows: usize,
+    out: Option<BufWriter<File>>,
 }
 
 pub fn run(o: &ExportOptions) -> Result<(), Failure> {
@@ -149,46 +165,73 @@ pub fn run(o: &ExportOptions) -> Result<(), Failure> {
         message: format!("error: {message}"),
         code,
     };
-    let recording = Recording::read(&o.recording).map_err(|e| fail(e, 2))?;
+    // Two passes over the log as a stream: the headers, then the rows, so
+    // that memory does not grow with the log's length.
+    let mut tables: BTreeMap<String, Table> = BTreeMap::new();
+    let meta = recording::stream(&o.recording, |meta, topic, _, v| {
+        let Value::Object(object) = v else {
+            return Ok(());
+        };
+        let table = tables.entry(topic.to_string()).or_default();
+        for (columns, _) in rows_of(topic, &object, &meta.parameters) {
+            for c in columns {
+                if !table.header.contains(&c) {
+                    table.header.push(c);
+                }
+            }
+            table.rows += 1;
+        }
+        Ok(())
+    })
+    .map_err(|e| fail(e, 2))?;
     std::fs::create_dir_all(&o.csv)
         .map_err(|e| fail(format!("cannot create {}: {e}", o.csv.display()), 1))?;
-    let mut summary = Vec::new();
-    for (topic, messages) in &recording.topics {
-        let mut rows = Vec::with_capacity(messages.len());
-        for (_, v) in messages {
-            let Value::Object(object) = v else { continue };
-            if topic == "/estimates" {
-                // One row per estimate, under the tick's time.
-                for e in object
-                    .get("estimates")
-                    .and_then(Value::as_array)
-                    .into_iter()
-                    .flatten()
-                {
-                    let (mut c, mut x) = (vec!["t".to_string()], vec![cell(&object["t"])]);
-                    if let Value::Object(e) = e {
-                        flatten(e, &mut c, &mut x);
-                        let submodel = e.get("submodel").and_then(Value::as_u64);
-                        name_theta(&mut c, &mut x, &recording.parameters, submodel);
-                    }
-                    rows.push((c, x));
-                }
-                continue;
-            }
-            let (mut c, mut x) = (Vec::new(), Vec::new());
-            flatten(object, &mut c, &mut x);
-            if topic == "/switches" {
-                let submodel = object.get("submodel").and_then(Value::as_u64);
-                name_theta(&mut c, &mut x, &recording.parameters, submodel);
-            }
-            rows.push((c, x));
-        }
-        let file = format!("{}.csv", topic.trim_start_matches('/').replace('/', "_"));
-        let n = write_table(&o.csv.join(&file), &rows).map_err(|e| fail(e, 1))?;
-        summary.push(format!("{file}: {n} rows"));
+    let write_error =
+        |path: &Path, e: std::io::Error| format!("cannot write {}: {e}", path.display());
+    for (topic, table) in tables.iter_mut().filter(|(_, t)| t.rows > 0) {
+        let path = o.csv.join(file_of(topic));
+        let file = File::create(&path).map_err(|e| fail(write_error(&path, e), 1))?;
+        let mut out = BufWriter::with_capacity(1 << 16, file);
+        writeln!(out, "{}", table.header.join(",")).map_err(|e| fail(write_error(&path, e), 1))?;
+        table.out = Some(out);
     }
-    if !recording.submodels.is_empty() {
-        let ids: String = recording
+    recording::stream(&o.recording, |meta, topic, _, v| {
+        let Value::Object(object) = v else {
+            return Ok(());
+        };
+        let Some(table) = tables.get_mut(topic) else {
+            return Ok(());
+        };
+        let Some(out) = table.out.as_mut() else {
+            return Ok(());
+        };
+        for (columns, values) in rows_of(topic, &object, &meta.parameters) {
+            let line: Vec<&str> = table
+                .header
+                .iter()
+                .map(|h| {
+                    columns
+                        .iter()
+                        .position(|c| c == h)
+                        .map_or("", |i| values[i].as_str())
+                })
+                .collect();
+            writeln!(out, "{}", line.join(","))
+                .map_err(|e| format!("cannot write {}: {e}", file_of(topic)))?;
+        }
+        Ok(())
+    })
+    .map_err(|e| fail(e, 1))?;
+    let mut summary = Vec::new();
+    for (topic, table) in &mut tables {
+        if let Some(mut out) = table.out.take() {
+            out.flush()
+                .map_err(|e| fail(format!("cannot write {}: {e}", file_of(topic)), 1))?;
+            summary.push(format!("{}: {} rows", file_of(topic), table.rows));
+        }
+    }
+    if !meta.submodels.is_empty() {
+        let ids: String = meta
             .submodels
             .iter()
             .enumerate()
@@ -196,7 +239,7 @@ pub fn run(o: &ExportOptions) -> Result<(), Failure> {
             .collect();
         std::fs::write(o.csv.join("submodels.csv"), format!("submodel,id\n{ids}"))
             .map_err(|e| fail(format!("cannot write submodels.csv: {e}"), 1))?;
-        summary.push(format!("submodels.csv: {} rows", recording.submodels.len()));
+        summary.push(format!("submodels.csv: {} rows", meta.submodels.len()));
     }
     println!("wrote {}:\n  {}", o.csv.display(), summary.join("\n  "));
     Ok(())
