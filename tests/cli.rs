@@ -243,6 +243,31 @@ fn check_finds_what_a_run_would_meet_before_its_first_tick() {
         ),
     )
     .unwrap();
+    // A surface given the cavity submodel: refused by check, and by run
+    // before any driver is configured.
+    let out = mmt(&[
+        "check",
+        "tests/environments/surface_given_the_cavity_submodel.ron",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = stderr(&out);
+    assert!(
+        err.contains("world.objects[0].submodel: object `table` is a Surface, but its submodel `table` (kind `cavity_friction`) does not model that shape"),
+        "{err}"
+    );
+    let out = mmt(&[
+        "run",
+        "tests/environments/surface_given_the_cavity_submodel.ron",
+        "--out",
+        dir.join("fit").to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    assert!(
+        stderr(&out).contains("does not model that shape"),
+        "{}",
+        stderr(&out)
+    );
+
     let out = mmt(&["check", no_link.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2));
     let err = stderr(&out);

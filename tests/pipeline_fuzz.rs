@@ -33,7 +33,7 @@ enum Object {
 #[derive(Clone, Debug)]
 struct Generated {
     system: &'static str,
-    objects: Vec<(Object, f64, f64)>,
+    objects: Vec<(Object, f64, f64, u8)>,
     grasped: (f64, f64, f64),
     start: [f64; 3],
     steps: Vec<String>,
@@ -46,7 +46,9 @@ fn point() -> impl Strategy<Value = [f64; 3]> {
     (0.2..0.75f64, -0.35..0.35f64, -0.05..0.55f64).prop_map(|(x, y, z)| [x, y, z])
 }
 
-fn object(band: usize) -> impl Strategy<Value = (Object, f64, f64)> {
+/// An object, its friction (mu_k and mu_s - mu_k) and a die for its
+/// submodel (mostly the one that models its shape).
+fn object(band: usize) -> impl Strategy<Value = (Object, f64, f64, u8)> {
     // One x band per object, so that most worlds do not overlap.
     let x0 = 0.2 + 0.2 * band as f64;
     let surface = (
@@ -79,7 +81,12 @@ fn object(band: usize) -> impl Strategy<Value = (Object, f64, f64)> {
                 pocket: [pocket, pocket, d * h],
             }
         });
-    (prop_oneof![surface, block], 0.0..1.0f64, 0.0..0.3f64)
+    (
+        prop_oneof![surface, block],
+        0.0..1.0f64,
+        0.0..0.3f64,
+        0u8..10,
+    )
 }
 
 fn step() -> impl Strategy<Value = String> {
@@ -138,8 +145,8 @@ fn generated() -> impl Strategy<Value = Generated> {
 
 fn text(g: &Generated, root: &Path) -> String {
     let mut objects = String::new();
-    for (i, (o, mu_k, extra)) in g.objects.iter().enumerate() {
-        let (submodel, shape) = match o {
+    for (i, (o, mu_k, extra, die)) in g.objects.iter().enumerate() {
+        let (mut submodel, shape) = match o {
             Object::Surface { at, size, thickness } => ("table", format!(
                 "Surface(top_centre: ({:.4}, {:.4}, {:.4}), size: ({:.4}, {:.4}), thickness: {thickness:.4})",
                 at[0], at[1], at[2], size[0], size[1]
@@ -148,6 +155,12 @@ fn text(g: &Generated, root: &Path) -> String {
                 "CavityBlock(base_centre: ({:.4}, {:.4}, {:.4}), size: ({:.4}, {:.4}, {:.4}), pocket: ({:.4}, {:.4}, {:.4}))",
                 at[0], at[1], at[2], size[0], size[1], size[2], pocket[0], pocket[1], pocket[2]
             )),
+        };
+        submodel = match die {
+            0 => "free",
+            1 if submodel == "table" => "cavity",
+            1 => "table",
+            _ => submodel,
         };
         let _ = writeln!(
             objects,
@@ -206,6 +219,15 @@ fn exercise(
             return Ok(());
         }
     };
+    // `mmt check` also runs every plugin's preflight and the map's fit.
+    let problems = registry.preflight(&env);
+    if !problems.is_empty() {
+        prop_assert!(problems.iter().all(|p| p.contains(": ")), "{problems:?}");
+        if std::env::var_os("MMT_FUZZ_REFUSALS").is_some() {
+            eprintln!("refused: {}", problems[0].split(':').next().unwrap_or("-"));
+        }
+        return Ok(());
+    }
     accepted.set(accepted.get() + 1);
     let mut run = mmt_framework::runtime::build(&env, registry).map_err(|e| {
         TestCaseError::fail(format!(
@@ -251,7 +273,7 @@ fn whatever_check_accepts_builds_and_runs_sanely() {
     let cases = std::env::var("MMT_FUZZ_CASES")
         .ok()
         .and_then(|c| c.parse().ok())
-        .unwrap_or(24);
+        .unwrap_or(200);
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("pipeline_fuzz");
     std::fs::create_dir_all(&dir).unwrap();
     let registry = RefCell::new(mmt_all::registry().unwrap());

@@ -577,8 +577,19 @@ impl Loader {
             }
         }
         let mut at = start;
+        // Whether any step moves or takes time: one that neither would
+        // run no tick at all and write an empty report.
+        let mut eventful = false;
         for (i, step) in scenario.steps.iter().enumerate() {
             let n = i + 1;
+            eventful |= match &step.value {
+                Action::MoveTo { target, .. } => target.value != at,
+                Action::Slide { distance, .. } => *distance != 0.0,
+                Action::PushSide { force, .. } => *force != 0.0,
+                Action::PressDown { force, duration } => *force > 0.0 || *duration > 0.0,
+                Action::Hold { duration } | Action::Wait { duration } => *duration > 0.0,
+                Action::Lift { .. } | Action::Insert { .. } | Action::Rub { .. } => true,
+            };
             let (name, ends) = match &step.value {
                 Action::MoveTo { target, .. } => {
                     at = target.value;
@@ -620,6 +631,12 @@ impl Loader {
                     }
                     continue;
                 }
+                Action::PushSide { axis, force } => {
+                    // The scripted hand gives way by the push over its
+                    // stiffness, as the operator plans it.
+                    at[axis.index()] += force / scenario.operator.press_stiffness;
+                    ("PushSide", vec![at])
+                }
                 Action::Rub {
                     axis, amplitude, ..
                 } => {
@@ -647,6 +664,15 @@ impl Loader {
                     return Err(e);
                 }
             }
+        }
+        if !eventful {
+            return Err(self
+                .error_at(
+                    &scenario.start.location,
+                    "the scenario's steps neither move nor take time: the run would have no tick",
+                )
+                .field("scenario.steps")
+                .help("give it a step that moves the object or a Hold with a duration"));
         }
         Ok(())
     }

@@ -1,6 +1,6 @@
 //! The submodel family: one dynamic regime of the remote environment (§4).
 
-use crate::geometry::Placement;
+use crate::geometry::{Geometry, Placement};
 use crate::rendering::{ProxyLoad, ProxyStep};
 use crate::signals::{MasterMotion, RemoteSample, Wrench};
 
@@ -105,6 +105,14 @@ pub trait Submodel: Send {
     ) -> Option<ProxyLoad> {
         let _ = (step, placement, theta);
         None
+    }
+    /// Whether this submodel models contact with `geometry`: a map object
+    /// whose shape its submodel does not model is refused by `mmt check`
+    /// and by the build (a surface given the cavity submodel identified a
+    /// mass error of -0.95 kg). The default, true, fits every geometry.
+    fn fits(&self, geometry: &Geometry) -> bool {
+        let _ = geometry;
+        true
     }
     /// The message of a panic the framework caught in this plugin, once one
     /// happened. Plugins do not implement this: the containment wrapper every

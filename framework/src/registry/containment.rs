@@ -163,6 +163,10 @@ impl Submodel for ContainedSubmodel {
         guarded(&self.panic, || inner.environment(step, placement, theta))
             .unwrap_or(Some(ProxyLoad::free(0.0)))
     }
+    fn fits(&self, geometry: &crate::geometry::Geometry) -> bool {
+        let inner = &self.inner;
+        guarded(&self.panic, || inner.fits(geometry)).unwrap_or(true)
+    }
     fn contained_panic(&self) -> Option<&str> {
         self.panic.get().map(String::as_str)
     }

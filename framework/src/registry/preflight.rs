@@ -7,7 +7,9 @@ use super::{
     DetectorFamily, EstimatorFamily, Family, HapticFamily, LinkFamily, PolicyFamily, Registry,
     RobotFamily, SubmodelFamily,
 };
+use crate::config::world::Shape;
 use crate::config::Environment;
+use crate::plugin::SubmodelArgs;
 
 /// A factory's preflight.
 type Check = fn(&str) -> Result<(), String>;
@@ -77,7 +79,39 @@ impl Registry {
                 problems.push(format!("{field}.params: {e}"));
             }
         }
+        if let Err(e) = self.map_fits(env) {
+            problems.push(e);
+        }
         problems
+    }
+
+    /// Each map object's submodel models the object's shape
+    /// ([`crate::plugin::Submodel::fits`]), or the first that does not,
+    /// named with its field.
+    pub fn map_fits(&self, env: &Environment) -> Result<(), String> {
+        let args = SubmodelArgs {
+            rate_hz: env.run.rate_hz,
+        };
+        for (i, o) in env.world.objects.iter().enumerate() {
+            let Some(s) = env.system.submodels.iter().find(|s| s.id == o.submodel) else {
+                continue; // the loader refuses an unknown id
+            };
+            let Ok(model) = self.build::<SubmodelFamily>(&s.kind, &s.params, &args) else {
+                continue; // the build says why
+            };
+            let geometry = o.shape.geometry(&env.world.grasped);
+            if !model.fits(&geometry) {
+                let shape = match o.shape {
+                    Shape::Surface { .. } => "a Surface",
+                    Shape::CavityBlock { .. } => "a CavityBlock",
+                };
+                return Err(format!(
+                    "world.objects[{i}].submodel: object `{}` is {shape}, but its submodel `{}` (kind `{}`) does not model that shape; assign it a submodel that does (the thesis: a Surface to planar_friction, a CavityBlock to cavity_friction)",
+                    o.id, s.id, s.kind
+                ));
+            }
+        }
+        Ok(())
     }
 
     fn check_of<F: Family>(&self, kind: &str) -> Option<Check> {

@@ -112,6 +112,8 @@ pub fn build_with(
     wrap_haptic: &mut dyn FnMut(Box<dyn HapticDriver>) -> Box<dyn HapticDriver>,
     wrap_robot: &mut dyn FnMut(Box<dyn RobotDriver>) -> Box<dyn RobotDriver>,
 ) -> Result<Lockstep, BuildError> {
+    // Before any driver is configured (a robot's moves to its start).
+    registry.map_fits(env).map_err(BuildError)?;
     let rig = env
         .rig
         .as_ref()
@@ -155,6 +157,7 @@ pub fn build_site(
     registry: &Registry,
     site: Site,
 ) -> Result<Lockstep, BuildError> {
+    registry.map_fits(env).map_err(BuildError)?;
     let rig = env
         .rig
         .as_ref()

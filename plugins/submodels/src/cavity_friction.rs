@@ -131,6 +131,10 @@ impl Submodel for CavityFriction {
     fn channels(&self) -> &[&'static str] {
         &["z"]
     }
+    /// A cavity.
+    fn fits(&self, geometry: &Geometry) -> bool {
+        matches!(geometry, Geometry::Cavity(_))
+    }
     fn initial_parameters(&self) -> &[f64] {
         &self.theta0
     }

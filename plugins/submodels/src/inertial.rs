@@ -59,6 +59,10 @@ impl Submodel for Inertial {
     fn channels(&self) -> &[&'static str] {
         &["x", "y", "z"]
     }
+    /// Free space only: no map object is modelled by the free submodel.
+    fn fits(&self, geometry: &mmt_framework::geometry::Geometry) -> bool {
+        matches!(geometry, mmt_framework::geometry::Geometry::Free)
+    }
     fn initial_parameters(&self) -> &[f64] {
         &self.theta0
     }

@@ -147,6 +147,10 @@ impl Submodel for PlanarFriction {
     fn channels(&self) -> &[&'static str] {
         &["x", "y"]
     }
+    /// A planar surface.
+    fn fits(&self, geometry: &mmt_framework::geometry::Geometry) -> bool {
+        matches!(geometry, mmt_framework::geometry::Geometry::Plane(_))
+    }
     fn initial_parameters(&self) -> &[f64] {
         &self.theta0
     }
