@@ -7,7 +7,7 @@
 use super::{builtin_registry, Failure};
 use crate::log::McapLog;
 use indicatif::{ProgressBar, ProgressStyle};
-use mmt_framework::report::{report, to_markdown, RunReport, StopSummary};
+use mmt_framework::report::{report, to_markdown, DropMeter, RunReport, StopSummary};
 use mmt_framework::runtime::{
     build, build_site, report_names, true_submodel, SafeStop, TickRecord,
 };
@@ -171,6 +171,13 @@ pub(crate) fn execute(
     let log = McapLog::create(&dir.join("log.mcap"), &names).map_err(internal("the log"))?;
     let max_ticks = (max_seconds * env.run.rate_hz) as usize;
     let (queue, incoming) = std::sync::mpsc::sync_channel::<LogItem>(LOG_QUEUE);
+    // A test hook: a writer that stalls this long at its first record falls
+    // behind a real-time run, as one starved of CPU does
+    // (tests/starved_writer.rs).
+    let mut writer_stall = std::env::var("MMT_TEST_WRITER_STALL_MS")
+        .ok()
+        .and_then(|v| v.parse::<u64>().ok())
+        .map(std::time::Duration::from_millis);
     let writer = std::thread::spawn(move || -> Result<Vec<TickRecord>, String> {
         let mut log = log;
         let mut kept = Vec::new();
@@ -179,6 +186,9 @@ pub(crate) fn execute(
                 LogItem::Tick(r) => {
                     log.write(&r)?;
                     kept.push(r);
+                    if let Some(d) = writer_stall.take() {
+                        std::thread::sleep(d);
+                    }
                 }
                 LogItem::Stop(stop) => log.write_stop(&stop)?,
             }
@@ -188,12 +198,12 @@ pub(crate) fn execute(
     });
     let started = std::time::Instant::now();
     let mut stop = None;
+    let mut drops = DropMeter::default();
     let mut deadlines = Vec::new();
     let mut link = None;
     if let Some(rt) = realtime {
         // The tick must not wait for the writer: a full queue drops the
-        // record and counts it (DESIGN §9).
-        let mut dropped = 0u64;
+        // record, and the meter says which (DESIGN §9).
         let options = mmt_framework::runtime::RealTimeOptions {
             rate_hz: env.run.rate_hz,
             max_seconds,
@@ -201,10 +211,13 @@ pub(crate) fn execute(
             lock_memory: rt.lock_memory,
         };
         bar.set_message(format!("{name}: running in real time"));
-        let mut sink = |r| {
-            if queue.try_send(LogItem::Tick(r)).is_err() {
-                dropped += 1;
-            }
+        let mut sink = |r| match queue.try_send(LogItem::Tick(r)) {
+            Ok(()) => drops.kept(),
+            Err(
+                std::sync::mpsc::TrySendError::Full(LogItem::Tick(r))
+                | std::sync::mpsc::TrySendError::Disconnected(LogItem::Tick(r)),
+            ) => drops.dropped(&r),
+            Err(_) => {}
         };
         let (mut ds, safe) = if local_only {
             let run = mmt_framework::runtime::run_local_site(&mut lockstep, &options, &mut sink);
@@ -235,7 +248,8 @@ pub(crate) fn execute(
         }
         if let Some(d) = ds.first_mut() {
             d.notes.push(format!(
-                "log: {dropped} tick records dropped because the writer fell behind"
+                "log: {} tick records dropped because the writer fell behind",
+                drops.ticks()
             ));
         }
         deadlines = ds;
@@ -273,6 +287,7 @@ pub(crate) fn execute(
     rep.deadlines = deadlines;
     rep.link = link;
     rep.stop = stop.as_deref().map(StopSummary::of);
+    rep.set_dropped(drops.finish());
     let truth = records
         .iter()
         .map(|r| r.truth.and_then(|g| true_submodel(&env, g.zone, g.object)))

@@ -40,6 +40,9 @@ pub fn to_markdown(r: &RunReport) -> String {
         r.ticks,
         r.max_device_force
     );
+    if let Some(d) = &r.dropped {
+        dropped(&mut s, d);
+    }
     let _ = writeln!(
         s,
         "## Switch timeline per ground-truth zone (cf. Fig. 7.1)\n"
@@ -57,9 +60,14 @@ pub fn to_markdown(r: &RunReport) -> String {
             .collect();
         let _ = writeln!(
             s,
-            "| {}{} | {} | {} | {:.3} | {:.3} | {} |",
+            "| {}{}{} | {} | {} | {:.3} | {:.3} | {} |",
             z.zone,
             if z.revisit { " (again)" } else { "" },
+            if z.dropped_ticks > 0 {
+                format!(" ({} records not logged)", z.dropped_ticks)
+            } else {
+                String::new()
+            },
             z.object.as_deref().unwrap_or("-"),
             z.submodel,
             z.start,
@@ -249,6 +257,47 @@ pub fn deadlines(s: &mut String, d: &crate::runtime::Deadlines) {
     for note in &d.notes {
         let _ = writeln!(s, "- {note}");
     }
+}
+
+/// The records a real-time run could not log, first, since every table
+/// below is over the rest.
+fn dropped(s: &mut String, d: &super::Dropped) {
+    let _ = writeln!(
+        s,
+        "**{} tick records were not logged: the log writer fell behind the real-time run.** Every table below is over the records that were kept; a zone a gap touches says how many of its records are missing, and a switch or detection inside a gap is missing from the timeline.\n",
+        d.ticks
+    );
+    let _ = writeln!(
+        s,
+        "| from (s) | to (s) | records | zones | switches lost | detections lost |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|");
+    for g in &d.gaps {
+        let _ = writeln!(
+            s,
+            "| {:.3} | {:.3} | {} | {} | {} | {} |",
+            g.from,
+            g.to,
+            g.ticks,
+            if g.zones.is_empty() {
+                "-".to_string()
+            } else {
+                g.zones.join(", ")
+            },
+            g.switches,
+            g.detections
+        );
+    }
+    let itemised: u64 = d.gaps.iter().map(|g| g.ticks).sum();
+    if itemised < d.ticks {
+        let _ = writeln!(
+            s,
+            "\n{} more in gaps past the first {}.",
+            d.ticks - itemised,
+            super::MAX_GAPS
+        );
+    }
+    let _ = writeln!(s);
 }
 
 /// The remote detection against the force per contact zone, and the false

@@ -16,10 +16,12 @@
 //! otherwise is reported, not scored.
 
 mod detection;
+mod dropped;
 mod markdown;
 mod parameters;
 
 pub use detection::{FalseDetection, DEPARTURE_BOUND};
+pub use dropped::{DropMeter, Dropped, Gap, MAX_GAPS};
 pub use parameters::ParameterScore;
 use parameters::{parameter_convergence, truth_of};
 
@@ -91,6 +93,10 @@ pub struct Zone {
     pub end: f64,
     /// Whether this zone was met before in the run.
     pub revisit: bool,
+    /// Records of a real-time run the log writer could not take within
+    /// the zone (its scores are over the rest).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub dropped_ticks: u64,
     /// Switches made while in the zone (from 1 s before entry, when the
     /// virtual position leads the object, to its exit).
     pub switches: Vec<Switch>,
@@ -161,6 +167,13 @@ pub struct RunReport {
     /// How the run ended, when it ended in its safe state.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub stop: Option<StopSummary>,
+    /// The records a real-time run could not log, when it dropped any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dropped: Option<Dropped>,
+}
+
+fn is_zero(n: &u64) -> bool {
+    *n == 0
 }
 
 /// A safe stop as the report states it.
@@ -388,6 +401,7 @@ pub fn report(
             start,
             end,
             revisit,
+            dropped_ticks: 0,
             switches,
             convergence_from_entry,
             convergence_from_detection,
@@ -424,6 +438,7 @@ pub fn report(
         deadlines: Vec::new(),
         link: None,
         stop: None,
+        dropped: None,
     }
 }
 

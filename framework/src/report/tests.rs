@@ -354,3 +354,84 @@ fn a_run_without_zones_says_so_instead_of_scoring_zero_and_a_stop_comes_first() 
     );
     assert!(md.contains("s in real time"), "{md}");
 }
+
+#[test]
+fn dropped_records_are_itemised_by_gap_and_the_zones_they_touch_are_marked() {
+    // Free until 1.5 s, then the cavity; the writer drops 0.2-0.3 s (in
+    // free space, a switch among them) and 1.45-1.6 s (across the entry).
+    let mut meter = DropMeter::default();
+    let mut kept = Vec::new();
+    for k in 0..3000 {
+        let t = k as f64 * 1e-3;
+        let zone = if t < 1.5 {
+            TrueZone::Free
+        } else {
+            TrueZone::Cavity
+        };
+        let r = tick(t, zone, Some((0, SwitchMode::Update)), k == 250);
+        if (200..300).contains(&k) || (1450..1600).contains(&k) {
+            meter.dropped(&r);
+        } else {
+            meter.kept();
+            kept.push(r);
+        }
+    }
+    let names = names_of(&[
+        ("free", &["m"]),
+        ("table", &["m", "mu"]),
+        ("cavity", &["m", "mu"]),
+    ]);
+    let mut r = report("synthetic", &names, cavity_truth, &kept);
+    let dropped = meter.finish().unwrap();
+    assert_eq!(dropped.ticks, 250);
+    assert_eq!(dropped.gaps.len(), 2);
+    let (a, b) = (&dropped.gaps[0], &dropped.gaps[1]);
+    assert_eq!((a.from, a.to, a.ticks, a.switches), (0.2, 0.299, 100, 1));
+    assert_eq!(a.zones, ["Free"]);
+    assert_eq!(
+        (b.ticks, b.zones.clone()),
+        (150, vec!["Free".to_string(), "Cavity".to_string()])
+    );
+    r.set_dropped(Some(dropped));
+    let free = r.zones.iter().find(|z| z.zone == "Free").unwrap();
+    assert_eq!(free.dropped_ticks, 250, "{free:?}");
+    let cavity = r.zones.iter().find(|z| z.zone == "Cavity").unwrap();
+    assert_eq!(cavity.dropped_ticks, 150);
+    let md = to_markdown(&r);
+    assert!(md.contains("**250 tick records were not logged"), "{md}");
+    assert!(
+        md.contains("| 0.200 | 0.299 | 100 | Free | 1 | 0 |"),
+        "{md}"
+    );
+    assert!(md.contains("(250 records not logged)"), "{md}");
+    // Nothing dropped: nothing said.
+    assert!(DropMeter::default().finish().is_none());
+}
+
+#[test]
+fn gaps_past_the_itemised_ones_are_still_counted() {
+    let mut meter = DropMeter::default();
+    for k in 0..(2 * MAX_GAPS) {
+        let r = tick(k as f64 * 1e-3, TrueZone::Free, None, false);
+        if k % 2 == 0 {
+            meter.dropped(&r);
+        } else {
+            meter.kept();
+        }
+    }
+    let d = meter.finish().unwrap();
+    assert_eq!(d.ticks, MAX_GAPS as u64);
+    assert_eq!(d.gaps.len(), MAX_GAPS);
+    let mut many = DropMeter::default();
+    for k in 0..(4 * MAX_GAPS) {
+        let r = tick(k as f64 * 1e-3, TrueZone::Free, None, false);
+        if k % 2 == 0 {
+            many.dropped(&r);
+        } else {
+            many.kept();
+        }
+    }
+    let d = many.finish().unwrap();
+    assert_eq!(d.ticks, 2 * MAX_GAPS as u64);
+    assert_eq!(d.gaps.len(), MAX_GAPS);
+}
