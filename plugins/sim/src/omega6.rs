@@ -29,8 +29,14 @@ pub struct SimOmega6Config {
     #[serde(deserialize_with = "check::positive")]
     pub workspace_radius: f64,
     /// Largest force, N (omega.6: 12).
-    #[serde(deserialize_with = "check::positive")]
+    #[serde(deserialize_with = "device_force")]
     pub max_force: f64,
+}
+
+/// A haptic device's force limit: `1e300` sent 4.8e10 N to the simulated
+/// hand.
+fn device_force<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    check::in_range(d, |v| v > 0.0 && v <= 50.0, "(0, 50] N")
 }
 
 impl Default for SimOmega6Config {
@@ -60,8 +66,8 @@ impl PluginConfig for SimOmega6Config {
         ParamDoc {
             name: "max_force",
             unit: "N",
-            range: "(0, inf)",
-            doc: "force limit (omega.6: 12)",
+            range: "(0, 50]",
+            doc: "force limit (omega.6: 12; 50 N is beyond any desktop haptic device)",
         },
     ];
 }
