@@ -4,6 +4,7 @@
 //! installs franka-sim.
 #![cfg(feature = "franka")]
 
+mod common;
 #[path = "../plugins/franka/tests/sim_server/mod.rs"]
 mod sim_server;
 
@@ -161,20 +162,7 @@ fn a_control_box_that_dies_mid_run_ends_it_in_the_safe_state_with_the_cause_repo
         "{md}"
     );
     // The log is finished, and its /stop record carries the driver's words.
-    let csv = out.join("csv");
-    let export = Command::new(env!("CARGO_BIN_EXE_mmt"))
-        .arg("export")
-        .arg(out.join("log.mcap"))
-        .arg("--csv")
-        .arg(&csv)
-        .output()
-        .unwrap();
-    assert!(
-        export.status.success(),
-        "{}",
-        String::from_utf8_lossy(&export.stderr)
-    );
-    let stop = std::fs::read_to_string(csv.join("stop.csv")).unwrap();
+    let stop = common::exported_stop(&out);
     let header: Vec<&str> = stop.lines().next().unwrap().split(',').collect();
     let row = stop.lines().nth(1).unwrap();
     let column = |k: &str| header.iter().position(|h| *h == k).unwrap();

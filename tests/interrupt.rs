@@ -2,6 +2,8 @@
 //! on the master, the robot holding, the log finished and readable, the
 //! report written, exit code 130 (issue 15).
 
+mod common;
+
 use mmt_framework::runtime::{interrupt, StopCause};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -77,20 +79,7 @@ fn ctrl_c_and_sigterm_end_a_real_time_run_in_its_safe_state_with_its_log_and_rep
                 .unwrap();
         let ticks = report["ticks"].as_u64().unwrap();
         assert!(ticks > 100 && ticks < 60_000, "{ticks} ticks");
-        let csv = out.join("csv");
-        let export = Command::new(env!("CARGO_BIN_EXE_mmt"))
-            .arg("export")
-            .arg(out.join("log.mcap"))
-            .arg("--csv")
-            .arg(&csv)
-            .output()
-            .unwrap();
-        assert!(
-            export.status.success(),
-            "{}",
-            String::from_utf8_lossy(&export.stderr)
-        );
-        let stop = std::fs::read_to_string(csv.join("stop.csv")).unwrap();
+        let stop = common::exported_stop(&out);
         let header: Vec<&str> = stop.lines().next().unwrap().split(',').collect();
         let row: Vec<&str> = stop.lines().nth(1).unwrap().split(',').collect();
         let field = |k: &str| row[header.iter().position(|h| *h == k).unwrap()];

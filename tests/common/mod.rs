@@ -1,5 +1,8 @@
 //! Helpers shared by integration tests.
 
+// Each test binary links the helpers it uses; the others are unused there.
+#![allow(dead_code)]
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -25,4 +28,24 @@ pub fn build_stribeck_plugin() -> PathBuf {
     let lib = root.join("target/release/libmmt_example_stribeck.so");
     assert!(lib.is_file());
     lib
+}
+
+/// Exports the run folder `out`'s `log.mcap` to `out/csv` with `mmt export`
+/// and returns the text of its `stop.csv`: the log must be finished and
+/// readable to its end.
+pub fn exported_stop(out: &Path) -> String {
+    let csv = out.join("csv");
+    let export = Command::new(env!("CARGO_BIN_EXE_mmt"))
+        .arg("export")
+        .arg(out.join("log.mcap"))
+        .arg("--csv")
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert!(
+        export.status.success(),
+        "{}",
+        String::from_utf8_lossy(&export.stderr)
+    );
+    std::fs::read_to_string(csv.join("stop.csv")).unwrap()
 }
