@@ -1,8 +1,9 @@
 //! Round trip of the zenoh link on loopback at 1 kHz: the local end sends a
 //! command every millisecond; a thread at the remote end answers each with
 //! a report as soon as it arrives; the local end times the answer. Both
-//! ends run the link's whole path (encoding, HMAC-SHA256, the I/O thread,
-//! Zenoh over TCP, the subscriber's check and decoding).
+//! ends run the link's whole path (encoding, sealing with
+//! ChaCha20-Poly1305, the I/O thread, Zenoh over TCP, the subscriber's
+//! check and decoding).
 //!
 //!     cargo bench -p mmt-zenoh --bench round_trip
 

@@ -32,6 +32,18 @@ fn peer() -> Mode {
     Mode::Peer
 }
 
+impl Endpoints {
+    /// Refuses Zenoh's TLS transport, with the reason and what to use.
+    fn validate(&self, site: &str) -> Result<(), String> {
+        match self.listen.iter().chain(&self.connect).find(|e| e.starts_with("tls/")) {
+            Some(endpoint) => Err(format!(
+                "{site}: endpoint `{endpoint}`: Zenoh's TLS transports are not offered, because zenoh-link-tls reads and writes one rustls stream from two tasks at once (eclipse-zenoh/zenoh#2557), which aborted an operator process here after 31 s of 1 kHz traffic; use `tcp/…`: the link encrypts and authenticates every frame itself (ChaCha20-Poly1305 under a per-session key)"
+            )),
+            None => Ok(()),
+        }
+    }
+}
+
 /// Config of the `zenoh` link.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -132,7 +144,8 @@ impl ZenohLinkConfig {
         if self.key_file.is_empty() {
             return Err("key_file is not set: the remote site accepts commands only from a local site holding the same key (write one with `mmt keygen FILE` and copy it to both machines)".into());
         }
-        Ok(())
+        self.local.validate("local")?;
+        self.remote.validate("remote")
     }
 }
 
@@ -154,7 +167,7 @@ impl PluginConfig for ZenohLinkConfig {
             name: "key_file",
             unit: "-",
             range: "path",
-            doc: "shared key file (hex, >= 32 bytes, `mmt keygen`); every frame carries its HMAC-SHA256",
+            doc: "shared key file (hex, >= 32 bytes, `mmt keygen`); each run derives a fresh session key from it that encrypts and authenticates every frame",
         },
         ParamDoc {
             name: "local",

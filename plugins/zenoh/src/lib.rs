@@ -1,11 +1,16 @@
 //! `zenoh`: the link between two processes, the operator's machine and the
 //! robot's (DESIGN §3, issue 7), over Zenoh.
 //!
-//! - Frames ([`wire`]) carry a schema version, a sequence number, the send
-//!   time and an HMAC-SHA256 tag with a shared key from a file
-//!   ([`mmt_framework::link_key`]); the remote site accepts commands only from a local site
-//!   that holds the key. Refused frames are counted and the first of each
-//!   sort is logged.
+//! - Frames ([`wire`]) carry a schema version, a sequence number and the
+//!   send time. Each run makes a fresh session key from a shared key in a
+//!   file ([`mmt_framework::link_key`]) and two nonces ([`handshake`]);
+//!   every frame after the handshake is encrypted and authenticated under
+//!   it (ChaCha20-Poly1305, a counter per direction). The remote site
+//!   accepts commands only from a local site that holds the key, frames of
+//!   an earlier session do not open, and a replayed counter is refused.
+//!   Refused frames are counted and the first of each sort is logged.
+//! - Zenoh's TLS transport is refused: it is unsound under full-duplex
+//!   traffic (eclipse-zenoh/zenoh#2557).
 //! - Clocks are not synchronised: lateness is measured against the fastest
 //!   one-way time seen ([`emulation::Lateness`]), and the round trip from
 //!   the echo of the newest command in each report.
@@ -23,6 +28,7 @@
 
 pub mod config;
 pub mod emulation;
+pub mod handshake;
 mod local;
 mod remote;
 pub mod transport;
@@ -149,7 +155,7 @@ mmt_framework::register_plugin!(
     LinkFamily,
     "zenoh",
     ZenohLink,
-    "two processes over Zenoh: HMAC-authenticated, versioned, sequenced frames; added delay, jitter and loss"
+    "two processes over Zenoh: encrypted, authenticated, versioned frames under a fresh key per session; added delay, jitter and loss"
 );
 
 /// Referenced by `mmt-all` so that this crate's registration is linked.

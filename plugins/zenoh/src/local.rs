@@ -3,11 +3,13 @@
 
 use crate::config::ZenohLinkConfig;
 use crate::emulation::{Emulation, Lateness};
+use crate::handshake::{Handshake, Role};
 use crate::transport::{open_session, Inbox, Outbox};
-use crate::wire::{Codec, Kind, Payload};
+use crate::wire::{Kind, Payload, Unsealed};
 use hdrhistogram::Histogram;
 use mmt_framework::plugin::{CommandMsg, LinkStats, PeerStatus, ReportMsg};
 use std::sync::atomic::Ordering;
+use std::sync::Arc;
 
 /// Copies of the goodbye sent, so that one lost frame does not leave the
 /// remote site waiting for its watchdog.
@@ -18,8 +20,7 @@ pub struct LocalHalf {
     // Dropped first: the outbox sends what is due before the session closes.
     outbox: Outbox,
     inbox: Inbox,
-    codec: Codec,
-    command_key: String,
+    handshake: Arc<Handshake>,
     emulation: Emulation,
     lateness: Lateness,
     heartbeat_s: f64,
@@ -40,15 +41,13 @@ impl LocalHalf {
     /// Opens the local end of `config` with `key`.
     pub fn open(config: &ZenohLinkConfig, key: &[u8], seed: u64) -> Result<Self, String> {
         let session = open_session(&config.local, config.connect_timeout_s)?;
-        let codec = Codec::new(key);
+        let handshake = Arc::new(Handshake::new(Role::Local, key)?);
         let prefix = format!("mmt/{}", config.session);
-        let command_key = format!("{prefix}/command");
         Ok(LocalHalf {
-            outbox: Outbox::new(&session, command_key.clone())?,
-            inbox: Inbox::new(&session, format!("{prefix}/report"), codec.clone())?,
+            outbox: Outbox::new(&session, format!("{prefix}/command"), handshake.clone())?,
+            inbox: Inbox::new(&session, format!("{prefix}/report"), handshake.clone())?,
             _session: session,
-            codec,
-            command_key,
+            handshake,
             emulation: Emulation::new(config, seed ^ 0x5EED_C0DE),
             lateness: Lateness::new(config.stale_after_s),
             heartbeat_s: config.heartbeat_s,
@@ -68,17 +67,13 @@ impl LocalHalf {
         self.last_sent = Some(now);
         match self.emulation.due() {
             None => self.commands.lost += 1,
-            Some(due) => self
-                .outbox
-                .push(due, self.codec.command(&self.command_key, msg)),
+            Some(due) => self.outbox.push(due, Unsealed::command(msg)),
         }
     }
 
     fn signal(&mut self, now: f64, kind: Kind, lossless: bool) {
         self.signal_seq += 1;
-        let frame = self
-            .codec
-            .signal(&self.command_key, kind, self.signal_seq, now);
+        let frame = Unsealed::signal(kind, self.signal_seq, now);
         let due = if lossless {
             Some(self.emulation.due_without_loss())
         } else {
@@ -161,24 +156,40 @@ impl LocalHalf {
                 self.reports.late
             ));
         }
+        notes.push(handshake_note(&self.handshake));
         notes.extend(refusal_notes("reports", &self.inbox));
         notes
+    }
+}
+
+/// When the session was made, and what fell due before it.
+pub(crate) fn handshake_note(handshake: &Handshake) -> String {
+    let unsent = handshake.unsent.load(Ordering::Relaxed);
+    match handshake.established_after() {
+        Some(after) => format!(
+            "session handshake: fresh session key {:.1} ms after this end opened; {unsent} frames fell due before it and were not sent",
+            after.as_secs_f64() * 1e3
+        ),
+        None => format!(
+            "session handshake: never completed (the peer's hello echoing this run's nonce did not arrive); {unsent} frames not sent"
+        ),
     }
 }
 
 /// Counted refusals, with the first of each sort.
 pub(crate) fn refusal_notes(what: &str, inbox: &Inbox) -> Vec<String> {
     let r = &inbox.refusals;
-    let (auth, schema, bad) = (
+    let (auth, schema, earlier, bad) = (
         r.not_authentic.load(Ordering::Relaxed),
         r.schema.load(Ordering::Relaxed),
+        r.replayed.load(Ordering::Relaxed),
         r.malformed.load(Ordering::Relaxed),
     );
-    if auth + schema + bad == 0 {
+    if auth + schema + earlier + bad == 0 {
         return Vec::new();
     }
     let mut notes = vec![format!(
-        "{what} refused: {auth} not authentic, {schema} of another schema version, {bad} malformed"
+        "{what} refused: {auth} not authentic, {schema} of another schema version, {earlier} replayed, {bad} malformed"
     )];
     notes.extend(
         r.first

@@ -3,18 +3,19 @@
 
 use crate::config::ZenohLinkConfig;
 use crate::emulation::{Emulation, Lateness};
-use crate::local::refusal_notes;
+use crate::handshake::{Handshake, Role};
+use crate::local::{handshake_note, refusal_notes};
 use crate::transport::{open_session, Inbox, Outbox};
-use crate::wire::{Codec, Echo, Payload};
+use crate::wire::{Echo, Payload, Unsealed};
 use mmt_framework::plugin::{CommandMsg, LinkStats, PeerStatus, ReportMsg};
 use std::sync::atomic::Ordering;
+use std::sync::Arc;
 
 /// The robot's end of the link.
 pub struct RemoteHalf {
     outbox: Outbox,
     inbox: Inbox,
-    codec: Codec,
-    report_key: String,
+    handshake: Arc<Handshake>,
     emulation: Emulation,
     lateness: Lateness,
     commands: LinkStats,
@@ -34,15 +35,13 @@ impl RemoteHalf {
     /// Opens the remote end of `config` with `key`.
     pub fn open(config: &ZenohLinkConfig, key: &[u8], seed: u64) -> Result<Self, String> {
         let session = open_session(&config.remote, config.connect_timeout_s)?;
-        let codec = Codec::new(key);
+        let handshake = Arc::new(Handshake::new(Role::Remote, key)?);
         let prefix = format!("mmt/{}", config.session);
-        let report_key = format!("{prefix}/report");
         Ok(RemoteHalf {
-            outbox: Outbox::new(&session, report_key.clone())?,
-            inbox: Inbox::new(&session, format!("{prefix}/command"), codec.clone())?,
+            outbox: Outbox::new(&session, format!("{prefix}/report"), handshake.clone())?,
+            inbox: Inbox::new(&session, format!("{prefix}/command"), handshake.clone())?,
             _session: session,
-            codec,
-            report_key,
+            handshake,
             emulation: Emulation::new(config, seed ^ 0x0EA0_7E57),
             lateness: Lateness::new(config.stale_after_s),
             commands: LinkStats::default(),
@@ -80,7 +79,7 @@ impl RemoteHalf {
                         self.finished = true;
                     }
                 }
-                Payload::Report(..) => {}
+                Payload::Report(..) | Payload::Hello(..) => {}
             }
         }
         None
@@ -101,9 +100,7 @@ impl RemoteHalf {
         };
         match self.emulation.due() {
             None => self.reports.lost += 1,
-            Some(due) => self
-                .outbox
-                .push(due, self.codec.report(&self.report_key, msg, echo)),
+            Some(due) => self.outbox.push(due, Unsealed::report(msg, echo)),
         }
     }
 
@@ -136,6 +133,7 @@ impl RemoteHalf {
                 self.commands.late
             ));
         }
+        notes.push(handshake_note(&self.handshake));
         notes.extend(refusal_notes("commands", &self.inbox));
         notes
     }

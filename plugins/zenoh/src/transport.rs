@@ -1,15 +1,18 @@
 //! The Zenoh side of one link end, off the tick path: the session, an
-//! outbox whose I/O thread publishes the tick's frames when the emulated
-//! delay has passed, and an inbox that the subscriber's callback (on
-//! Zenoh's threads) fills with frames it has authenticated and decoded.
-//! The tick only pushes to and pops from bounded lock-free queues.
+//! outbox whose I/O thread seals the tick's frames with the session key
+//! and publishes them when the emulated delay has passed, and an inbox
+//! that the subscriber's callback (on Zenoh's threads) fills with frames
+//! it has authenticated and decoded. Both run the session handshake
+//! ([`crate::handshake`]). The tick only pushes to and pops from bounded
+//! lock-free queues.
 
 use crate::config::{Endpoints, Mode};
-use crate::wire::{Codec, Frame, Payload, Rejection};
+use crate::handshake::{Handshake, HelloOutcome, HELLO_PERIOD, NONCE};
+use crate::wire::{kind_of, Kind, Payload, Rejection, SessionCodec, Unsealed};
 use crossbeam_queue::ArrayQueue;
 use std::collections::BinaryHeap;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, OnceLock};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 use zenoh::Wait;
@@ -65,7 +68,7 @@ pub fn open_session(endpoints: &Endpoints, timeout_s: f64) -> Result<zenoh::Sess
 /// A frame the tick handed over and when it is due on the wire.
 struct Outgoing {
     due: Instant,
-    frame: Frame,
+    frame: Unsealed,
 }
 
 impl PartialEq for Outgoing {
@@ -96,40 +99,80 @@ pub struct Outbox {
 }
 
 impl Outbox {
-    /// An outbox publishing on `key_expr` in `session`.
-    pub fn new(session: &zenoh::Session, key_expr: String) -> Result<Self, String> {
+    /// An outbox publishing on `key_expr` in `session`, sealing with the
+    /// session of `handshake` and sending its hellos.
+    pub fn new(
+        session: &zenoh::Session,
+        key_expr: String,
+        handshake: Arc<Handshake>,
+    ) -> Result<Self, String> {
         let publisher = session
             .declare_publisher(key_expr.clone())
             .wait()
             .map_err(|e| format!("zenoh could not declare the publisher on `{key_expr}`: {e}"))?;
         let queue = Arc::new(ArrayQueue::<Outgoing>::new(QUEUE));
         let stop = Arc::new(AtomicBool::new(false));
-        let (q, s) = (queue.clone(), stop.clone());
+        let (q, s, hs) = (queue.clone(), stop.clone(), handshake);
         let thread = std::thread::Builder::new()
             .name(format!("mmt-zenoh-out {key_expr}"))
             .spawn(move || {
                 let mut waiting = BinaryHeap::<Outgoing>::with_capacity(QUEUE);
+                let opened = Instant::now();
+                let mut next_hello = opened;
+                let mut hello_seq = 0;
+                // A hello echoing the peer has gone out since the session
+                // was made: the peer can open what follows.
+                let mut announced = false;
+                let mut codec: Option<SessionCodec> = None;
+                let mut counter = 0u64;
+                // A put fails only when the session is closing.
+                let put = |bytes: &[u8]| {
+                    let _ = publisher.put(bytes.to_vec()).wait();
+                };
                 loop {
                     while let Some(o) = q.pop() {
                         waiting.push(o);
                     }
                     let now = Instant::now();
+                    if codec.is_none() {
+                        codec = hs.session().map(|key| SessionCodec::new(key, &key_expr));
+                    }
+                    let session = codec.as_ref();
+                    let reply = hs.take_reply();
+                    let repeat = !hs.confirmed() && now >= next_hello;
+                    if reply || repeat || (session.is_some() && !announced) {
+                        hello_seq += 1;
+                        let (mine, echo) = hs.hello();
+                        let sent = (now - opened).as_secs_f64();
+                        let hello = Unsealed::hello(hello_seq, sent, &mine, &echo);
+                        put(hs.long_term().seal(&key_expr, hello).as_bytes());
+                        next_hello = now + HELLO_PERIOD;
+                        announced |= session.is_some() && echo != [0; NONCE];
+                    }
                     while waiting.peek().is_some_and(|o| o.due <= now) {
                         let o = waiting.pop().expect("peeked");
-                        // A put fails only when the session is closing.
-                        let _ = publisher.put(o.frame.as_bytes().to_vec()).wait();
+                        match session {
+                            Some(codec) => {
+                                counter += 1;
+                                put(codec.seal(o.frame, counter).as_bytes())
+                            }
+                            None => {
+                                hs.unsent.fetch_add(1, Ordering::Relaxed);
+                            }
+                        }
                     }
                     let stopping = s.load(Ordering::Acquire);
                     if stopping && waiting.is_empty() && q.is_empty() {
                         return;
                     }
-                    match waiting.peek() {
-                        Some(o) => {
-                            let left = o.due.saturating_duration_since(Instant::now());
-                            std::thread::park_timeout(left.min(Duration::from_millis(5)));
-                        }
-                        None => std::thread::park_timeout(Duration::from_millis(5)),
+                    let mut wake = now + Duration::from_millis(5);
+                    if let Some(o) = waiting.peek() {
+                        wake = wake.min(o.due);
                     }
+                    if !hs.confirmed() {
+                        wake = wake.min(next_hello);
+                    }
+                    std::thread::park_timeout(wake.saturating_duration_since(Instant::now()));
                 }
             })
             .map_err(|e| format!("cannot start the link's I/O thread: {e}"))?;
@@ -143,7 +186,7 @@ impl Outbox {
 
     /// Hands `frame` to the I/O thread, to go out at `due`. No allocation,
     /// no lock: a full queue drops and counts the frame.
-    pub fn push(&mut self, due: Instant, frame: Frame) {
+    pub fn push(&mut self, due: Instant, frame: Unsealed) {
         if self.queue.push(Outgoing { due, frame }).is_err() {
             self.overflowed += 1;
         }
@@ -171,6 +214,9 @@ pub struct Refusals {
     pub not_authentic: AtomicU64,
     /// Frames of another schema version.
     pub schema: AtomicU64,
+    /// Replays: authentic hellos of an earlier session, and session
+    /// frames whose counter is not above the last one's.
+    pub replayed: AtomicU64,
     /// Authentic frames that did not decode.
     pub malformed: AtomicU64,
     /// Frames the inbox was too full to take.
@@ -184,13 +230,15 @@ impl Refusals {
     pub fn rejected(&self) -> u64 {
         self.not_authentic.load(Ordering::Relaxed)
             + self.schema.load(Ordering::Relaxed)
+            + self.replayed.load(Ordering::Relaxed)
             + self.malformed.load(Ordering::Relaxed)
     }
 
     fn count(&self, key_expr: &str, why: Rejection) {
         let counter = match why {
-            Rejection::NotAFrame | Rejection::Tag => &self.not_authentic,
+            Rejection::NotAFrame | Rejection::Tag | Rejection::BeforeSession => &self.not_authentic,
             Rejection::Schema(_) => &self.schema,
+            Rejection::EarlierSession | Rejection::Replayed => &self.replayed,
             Rejection::Malformed(_) => &self.malformed,
         };
         if counter.fetch_add(1, Ordering::Relaxed) == 0 {
@@ -216,9 +264,13 @@ pub struct Inbox {
 }
 
 impl Inbox {
-    /// An inbox for what arrives on `key_expr` in `session`, checked with
-    /// `codec`.
-    pub fn new(session: &zenoh::Session, key_expr: String, codec: Codec) -> Result<Self, String> {
+    /// An inbox for what arrives on `key_expr` in `session`: hellos go to
+    /// `handshake`, every other frame is checked with its session key.
+    pub fn new(
+        session: &zenoh::Session,
+        key_expr: String,
+        handshake: Arc<Handshake>,
+    ) -> Result<Self, String> {
         let queue = Arc::new(ArrayQueue::<Payload>::new(QUEUE));
         let refusals = Arc::new(Refusals::default());
         let arrived = Arc::new(AtomicBool::new(false));
@@ -228,12 +280,45 @@ impl Inbox {
             key_expr.clone(),
             arrived.clone(),
         );
+        let opener = OnceLock::<SessionCodec>::new();
+        let last = AtomicU64::new(0);
         let subscriber = session
             .declare_subscriber(key_expr.clone())
             .callback(move |sample| {
                 let bytes = sample.payload().to_bytes();
-                match codec.open(&k, &bytes) {
-                    Ok(payload) => {
+                let kind = match kind_of(&bytes) {
+                    Ok(kind) => kind,
+                    Err(why) => return r.count(&k, why),
+                };
+                if kind == Kind::Hello as u8 {
+                    match handshake.long_term().open(&k, &bytes) {
+                        Ok(Payload::Hello(nonce, echo)) => {
+                            if handshake.on_hello(nonce, echo) == HelloOutcome::EarlierSession {
+                                r.count(&k, Rejection::EarlierSession);
+                            }
+                        }
+                        Ok(_) => r.count(&k, Rejection::Malformed("a hello that is not one")),
+                        Err(why) => r.count(&k, why),
+                    }
+                    return;
+                }
+                let Some(key) = handshake.session() else {
+                    return r.count(&k, Rejection::BeforeSession);
+                };
+                let codec = opener.get_or_init(|| SessionCodec::new(key, &k));
+                match codec.open(&bytes) {
+                    Ok((Payload::Hello(..), _)) => {
+                        r.count(&k, Rejection::Malformed("a hello under the session key"))
+                    }
+                    // One publisher per direction: counters go out rising.
+                    // Zenoh calls this from one task per connection, so
+                    // two copies of a frame can race here; the atomic max
+                    // lets exactly one through.
+                    Ok((_, counter)) if last.fetch_max(counter, Ordering::AcqRel) >= counter => {
+                        r.count(&k, Rejection::Replayed)
+                    }
+                    Ok((payload, _)) => {
+                        handshake.confirm();
                         a.store(true, Ordering::Release);
                         if q.push(payload).is_err() {
                             r.overflowed.fetch_add(1, Ordering::Relaxed);

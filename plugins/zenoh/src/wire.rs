@@ -6,19 +6,40 @@
 //! offset  size  field
 //! 0       2     magic "mz"
 //! 2       2     schema version (u16), SCHEMA_VERSION
-//! 4       1     kind: 1 command, 2 report, 3 heartbeat, 4 goodbye
+//! 4       1     kind: 1 command, 2 report, 3 heartbeat, 4 goodbye, 5 hello
 //! 5       3     zero
 //! 8       8     sequence number (u64), per sender and kind stream
 //! 16      8     send time on the sender's clock (f64, s)
-//! 24      ...   body (command 24 B, report 805 B, heartbeat and goodbye 0 B)
+//! 24      ...   body (command 24 B, report 805 B, heartbeat and goodbye 0 B,
+//!               hello 32 B: the sender's nonce, the nonce it echoes)
 //! end-32  32    HMAC-SHA256(key, key expression ‖ bytes 0..end-32)
 //! ```
+//!
+//! That is the layout a hello goes out in, tagged with the long-term key.
+//! Every other frame is sealed with the session key the hellos derive
+//! ([`crate::handshake`]), encrypted as well as authenticated:
+//!
+//! ```text
+//! offset  size  field
+//! 0       8     magic, schema version, kind, zero: in clear
+//! 8       8     counter (u64), per direction and session, from 1
+//! 16      ...   ChaCha20 of bytes 8.. of the layout above (sequence
+//!               number, send time, body)
+//! end-16  16    Poly1305 tag over all of it (RFC 8439); the key is
+//!               HMAC-SHA256(session key, "mmt-direction-v1" ‖ key expression)
+//! ```
+//!
+//! A frame of an earlier session does not open in this one; a counter not
+//! above the last one opened is a replay within the session.
 //!
 //! The tag covers the key expression the frame is published on, so a
 //! frame cannot be moved to another session or direction (a report
 //! replayed as a command). Every f64 is IEEE 754 little-endian; every
 //! `Option` is a presence byte (0 or 1) followed by its value, or zeros.
 
+use crate::handshake::{Nonce, NONCE};
+use chacha20poly1305::aead::AeadInPlace;
+use chacha20poly1305::ChaCha20Poly1305;
 use hmac::{Hmac, Mac};
 use mmt_framework::plugin::{
     CommandMsg, Detection, EstimateReport, GroundTruth, ReportMsg, RobotState, Site, Transition,
@@ -28,11 +49,18 @@ use mmt_framework::signals::{Vec3, Wrench};
 use sha2::Sha256;
 
 /// The layout version this build speaks; a frame of another is refused.
-pub const SCHEMA_VERSION: u16 = 2;
+pub const SCHEMA_VERSION: u16 = 3;
 /// Length of the authentication tag, bytes.
 pub const TAG: usize = 32;
 const HEADER: usize = 24;
+/// Magic, schema version, kind and padding: what a session frame shows in clear.
+const PREFIX: usize = 8;
+/// A session frame's counter, the AEAD nonce.
+const COUNTER: usize = 8;
+/// Length of a session frame's Poly1305 tag, bytes.
+pub const AEAD_TAG: usize = 16;
 const COMMAND_BODY: usize = 24;
+const HELLO_BODY: usize = 2 * NONCE;
 const ESTIMATE: usize = 1 + 2 + 1 + 1 + 8 * MAX_PARAMETERS + 8 + 8 * MAX_PARAMETERS;
 const DETECTION: usize = 1 + 8 + 1 + 2 + 3 + 24 + 1;
 const TRUTH: usize = 1 + 1 + 3 + 24;
@@ -52,6 +80,8 @@ pub enum Kind {
     Heartbeat = 3,
     /// Local → remote: the local site finished its run normally.
     Goodbye = 4,
+    /// Either way: the session handshake (long-term key).
+    Hello = 5,
 }
 
 /// The round-trip echo a report carries: the send time of the newest
@@ -80,6 +110,8 @@ pub enum Payload {
     Heartbeat(u64, f64),
     /// The local site's goodbye: its sequence number and send time.
     Goodbye(u64, f64),
+    /// A handshake hello: the sender's nonce and the nonce it echoes.
+    Hello(Nonce, Nonce),
 }
 
 /// Why a frame was refused.
@@ -89,8 +121,18 @@ pub enum Rejection {
     NotAFrame,
     /// A frame of another layout version.
     Schema(u16),
-    /// The tag does not match: another key, or the frame was altered.
+    /// The tag does not match: another key, a frame of an earlier
+    /// session, or the frame was altered.
     Tag,
+    /// A data frame that arrived before this end had a session to check
+    /// it with.
+    BeforeSession,
+    /// An authentic hello that echoes a nonce this end never drew: it was
+    /// recorded in an earlier session.
+    EarlierSession,
+    /// An authentic session frame whose counter is not above the last one
+    /// opened: a replay within the session.
+    Replayed,
     /// Authentic but inconsistent (unknown kind, wrong length, bad enum).
     Malformed(&'static str),
 }
@@ -105,7 +147,19 @@ impl std::fmt::Display for Rejection {
             ),
             Rejection::Tag => write!(
                 f,
-                "not authentic: its tag does not match the key (a sender without the key file, or a different key)"
+                "not authentic: its tag does not match the session's key (a sender without the key file, a different key, or a frame recorded in an earlier session)"
+            ),
+            Rejection::BeforeSession => write!(
+                f,
+                "not authentic yet: it arrived before the session handshake, with no session key to check it"
+            ),
+            Rejection::EarlierSession => write!(
+                f,
+                "a handshake of an earlier session: it echoes a nonce this run never drew (a replay)"
+            ),
+            Rejection::Replayed => write!(
+                f,
+                "a replay within the session: its counter is not above the last frame's"
             ),
             Rejection::Malformed(why) => write!(f, "malformed: {why}"),
         }
@@ -124,6 +178,96 @@ impl Frame {
     pub fn as_bytes(&self) -> &[u8] {
         &self.bytes[..self.len]
     }
+}
+
+/// A frame encoded but not yet sealed: the tick encodes, the I/O thread
+/// seals with the session key when the frame falls due.
+#[derive(Clone, Copy)]
+pub struct Unsealed(Frame);
+
+fn encode(body: impl FnOnce(&mut Writer)) -> Unsealed {
+    let mut frame = Frame {
+        bytes: [0; MAX_FRAME],
+        len: 0,
+    };
+    let mut w = Writer {
+        buf: &mut frame.bytes,
+        at: 0,
+    };
+    body(&mut w);
+    frame.len = w.at;
+    Unsealed(frame)
+}
+
+fn header(w: &mut Writer, kind: Kind, seq: u64, sent: f64) {
+    w.bytes(b"mz");
+    w.u16(SCHEMA_VERSION);
+    w.u8(kind as u8);
+    w.zeros(3);
+    w.u64(seq);
+    w.f64(sent);
+}
+
+impl Unsealed {
+    /// A command.
+    pub fn command(msg: &CommandMsg) -> Self {
+        encode(|w| {
+            header(w, Kind::Command, msg.seq, msg.sent);
+            w.vec3(&msg.target);
+        })
+    }
+
+    /// A heartbeat or goodbye.
+    pub fn signal(kind: Kind, seq: u64, sent: f64) -> Self {
+        encode(|w| header(w, kind, seq, sent))
+    }
+
+    /// A handshake hello carrying `nonce` and echoing `echo`.
+    pub fn hello(seq: u64, sent: f64, nonce: &Nonce, echo: &Nonce) -> Self {
+        encode(|w| {
+            header(w, Kind::Hello, seq, sent);
+            w.bytes(nonce);
+            w.bytes(echo);
+        })
+    }
+
+    /// A report, with its round-trip echo.
+    pub fn report(msg: &ReportMsg, echo: Echo) -> Self {
+        encode(|w| {
+            header(w, Kind::Report, msg.seq, msg.sent);
+            w.f64(echo.sent);
+            w.f64(echo.held);
+            let s = &msg.state;
+            w.f64(s.t);
+            w.vec3(&s.position);
+            w.vec3(&s.velocity);
+            w.vec3(&s.wrench.force);
+            w.vec3(&s.wrench.torque);
+            for e in &msg.estimates {
+                write_estimate(w, e);
+            }
+            write_detection(w, &msg.detection);
+            write_truth(w, &msg.truth);
+        })
+    }
+
+    /// Its kind.
+    pub fn kind(&self) -> u8 {
+        self.0.bytes[4]
+    }
+}
+
+/// The kind byte of a received frame of this build's schema, read before
+/// it is authenticated only to choose the key to check it with.
+pub fn kind_of(bytes: &[u8]) -> Result<u8, Rejection> {
+    if bytes.len() < PREFIX || &bytes[..2] != b"mz" {
+        return Err(Rejection::NotAFrame);
+    }
+    let schema = u16::from_le_bytes([bytes[2], bytes[3]]);
+    if schema != SCHEMA_VERSION {
+        return Err(Rejection::Schema(schema));
+    }
+    Ok(bytes[4])
 }
 
 struct Writer<'a> {
@@ -368,16 +512,11 @@ impl Codec {
         }
     }
 
-    fn header(&self, w: &mut Writer, kind: Kind, seq: u64, sent: f64) {
-        w.bytes(b"mz");
-        w.u16(self.schema);
-        w.u8(kind as u8);
-        w.zeros(3);
-        w.u64(seq);
-        w.f64(sent);
-    }
-
-    fn seal(&self, key_expr: &str, mut frame: Frame) -> Frame {
+    /// Seals `frame` for `key_expr`: stamps this codec's schema version
+    /// and appends the tag.
+    pub fn seal(&self, key_expr: &str, frame: Unsealed) -> Frame {
+        let mut frame = frame.0;
+        frame.bytes[2..4].copy_from_slice(&self.schema.to_le_bytes());
         let mut mac = self.mac.clone();
         mac.update(key_expr.as_bytes());
         mac.update(&frame.bytes[..frame.len]);
@@ -387,51 +526,19 @@ impl Codec {
         frame
     }
 
-    fn frame(&self, key_expr: &str, body: impl FnOnce(&mut Writer)) -> Frame {
-        let mut frame = Frame {
-            bytes: [0; MAX_FRAME],
-            len: 0,
-        };
-        let mut w = Writer {
-            buf: &mut frame.bytes,
-            at: 0,
-        };
-        body(&mut w);
-        frame.len = w.at;
-        self.seal(key_expr, frame)
-    }
-
-    /// A command frame for `key_expr`.
+    /// A sealed command frame for `key_expr`.
     pub fn command(&self, key_expr: &str, msg: &CommandMsg) -> Frame {
-        self.frame(key_expr, |w| {
-            self.header(w, Kind::Command, msg.seq, msg.sent);
-            w.vec3(&msg.target);
-        })
+        self.seal(key_expr, Unsealed::command(msg))
     }
 
-    /// A heartbeat or goodbye frame for `key_expr`.
+    /// A sealed heartbeat or goodbye frame for `key_expr`.
     pub fn signal(&self, key_expr: &str, kind: Kind, seq: u64, sent: f64) -> Frame {
-        self.frame(key_expr, |w| self.header(w, kind, seq, sent))
+        self.seal(key_expr, Unsealed::signal(kind, seq, sent))
     }
 
-    /// A report frame for `key_expr`, with its round-trip echo.
+    /// A sealed report frame for `key_expr`, with its round-trip echo.
     pub fn report(&self, key_expr: &str, msg: &ReportMsg, echo: Echo) -> Frame {
-        self.frame(key_expr, |w| {
-            self.header(w, Kind::Report, msg.seq, msg.sent);
-            w.f64(echo.sent);
-            w.f64(echo.held);
-            let s = &msg.state;
-            w.f64(s.t);
-            w.vec3(&s.position);
-            w.vec3(&s.velocity);
-            w.vec3(&s.wrench.force);
-            w.vec3(&s.wrench.torque);
-            for e in &msg.estimates {
-                write_estimate(w, e);
-            }
-            write_detection(w, &msg.detection);
-            write_truth(w, &msg.truth);
-        })
+        self.seal(key_expr, Unsealed::report(msg, echo))
     }
 
     /// Checks and decodes `bytes` received on `key_expr`: the magic, the
@@ -449,71 +556,162 @@ impl Codec {
         mac.update(key_expr.as_bytes());
         mac.update(signed);
         mac.verify_slice(tag).map_err(|_| Rejection::Tag)?;
-        let body = signed.len() - HEADER;
-        let mut r = Reader { buf: signed, at: 4 };
-        let kind = r.u8();
-        r.skip(3);
-        let seq = r.u64();
-        let sent = r.f64();
-        let expect = |n: usize| {
-            if body == n {
-                Ok(())
-            } else {
-                Err(Rejection::Malformed("length does not match the kind"))
-            }
-        };
-        match kind {
-            1 => {
-                expect(COMMAND_BODY)?;
-                let target = r.vec3();
-                if !(target.iter().all(|v| v.is_finite()) && sent.is_finite()) {
-                    return Err(Rejection::Malformed("non-finite command"));
-                }
-                Ok(Payload::Command(CommandMsg { seq, sent, target }))
-            }
-            2 => {
-                expect(REPORT_BODY)?;
-                let echo = Echo {
-                    sent: r.f64(),
-                    held: r.f64(),
-                };
-                let state = RobotState {
-                    t: r.f64(),
-                    position: r.vec3(),
-                    velocity: r.vec3(),
-                    wrench: Wrench {
-                        force: r.vec3(),
-                        torque: r.vec3(),
-                    },
-                };
-                let mut estimates = [None; MAX_REPORTS];
-                for e in &mut estimates {
-                    *e = read_estimate(&mut r)?;
-                }
-                let detection = read_detection(&mut r)?;
-                let truth = read_truth(&mut r)?;
-                Ok(Payload::Report(
-                    ReportMsg {
-                        seq,
-                        sent,
-                        state,
-                        estimates,
-                        detection,
-                        truth,
-                    },
-                    echo,
-                ))
-            }
-            3 | 4 => {
-                expect(0)?;
-                Ok(if kind == 3 {
-                    Payload::Heartbeat(seq, sent)
-                } else {
-                    Payload::Goodbye(seq, sent)
-                })
-            }
-            _ => Err(Rejection::Malformed("unknown kind")),
+        decode(signed)
+    }
+}
+
+/// Decodes an authentic frame's bytes without its tag (the layout of an
+/// [`Unsealed`] frame).
+fn decode(signed: &[u8]) -> Result<Payload, Rejection> {
+    if signed.len() < HEADER {
+        return Err(Rejection::Malformed("shorter than a header"));
+    }
+    let body = signed.len() - HEADER;
+    let mut r = Reader { buf: signed, at: 4 };
+    let kind = r.u8();
+    r.skip(3);
+    let seq = r.u64();
+    let sent = r.f64();
+    let expect = |n: usize| {
+        if body == n {
+            Ok(())
+        } else {
+            Err(Rejection::Malformed("length does not match the kind"))
         }
+    };
+    match kind {
+        1 => {
+            expect(COMMAND_BODY)?;
+            let target = r.vec3();
+            if !(target.iter().all(|v| v.is_finite()) && sent.is_finite()) {
+                return Err(Rejection::Malformed("non-finite command"));
+            }
+            Ok(Payload::Command(CommandMsg { seq, sent, target }))
+        }
+        2 => {
+            expect(REPORT_BODY)?;
+            let echo = Echo {
+                sent: r.f64(),
+                held: r.f64(),
+            };
+            let state = RobotState {
+                t: r.f64(),
+                position: r.vec3(),
+                velocity: r.vec3(),
+                wrench: Wrench {
+                    force: r.vec3(),
+                    torque: r.vec3(),
+                },
+            };
+            let mut estimates = [None; MAX_REPORTS];
+            for e in &mut estimates {
+                *e = read_estimate(&mut r)?;
+            }
+            let detection = read_detection(&mut r)?;
+            let truth = read_truth(&mut r)?;
+            Ok(Payload::Report(
+                ReportMsg {
+                    seq,
+                    sent,
+                    state,
+                    estimates,
+                    detection,
+                    truth,
+                },
+                echo,
+            ))
+        }
+        5 => {
+            expect(HELLO_BODY)?;
+            let nonce: Nonce = r.take();
+            let echo: Nonce = r.take();
+            Ok(Payload::Hello(nonce, echo))
+        }
+        3 | 4 => {
+            expect(0)?;
+            Ok(if kind == 3 {
+                Payload::Heartbeat(seq, sent)
+            } else {
+                Payload::Goodbye(seq, sent)
+            })
+        }
+        _ => Err(Rejection::Malformed("unknown kind")),
+    }
+}
+
+/// Seals and opens one direction's frames of one session (see the module
+/// documentation for the layout), in place, without allocating.
+#[derive(Clone)]
+pub struct SessionCodec {
+    aead: ChaCha20Poly1305,
+}
+
+impl SessionCodec {
+    /// The codec of the direction published on `key_expr` under
+    /// `session_key`.
+    pub fn new(session_key: &[u8; 32], key_expr: &str) -> Self {
+        let mut mac =
+            Hmac::<Sha256>::new_from_slice(session_key).expect("HMAC takes a key of any length");
+        mac.update(b"mmt-direction-v1");
+        mac.update(key_expr.as_bytes());
+        let key = mac.finalize().into_bytes();
+        SessionCodec {
+            aead: <ChaCha20Poly1305 as chacha20poly1305::KeyInit>::new(&key),
+        }
+    }
+
+    fn nonce(counter: u64) -> chacha20poly1305::Nonce {
+        let mut n = [0u8; 12];
+        n[..8].copy_from_slice(&counter.to_le_bytes());
+        n.into()
+    }
+
+    /// Seals `frame` as the direction's frame number `counter` (which must
+    /// never repeat in a session: the sender counts from 1).
+    pub fn seal(&self, frame: Unsealed, counter: u64) -> Frame {
+        let plain = frame.0;
+        let mut out = Frame {
+            bytes: [0; MAX_FRAME],
+            len: 0,
+        };
+        let secret = plain.len - PREFIX;
+        out.bytes[..PREFIX].copy_from_slice(&plain.bytes[..PREFIX]);
+        out.bytes[PREFIX..PREFIX + COUNTER].copy_from_slice(&counter.to_le_bytes());
+        let at = PREFIX + COUNTER;
+        out.bytes[at..at + secret].copy_from_slice(&plain.bytes[PREFIX..plain.len]);
+        let (clear, rest) = out.bytes.split_at_mut(at);
+        let tag = self
+            .aead
+            .encrypt_in_place_detached(&Self::nonce(counter), clear, &mut rest[..secret])
+            .expect("a frame is far below the AEAD's length limit");
+        rest[secret..secret + AEAD_TAG].copy_from_slice(&tag);
+        out.len = at + secret + AEAD_TAG;
+        out
+    }
+
+    /// Opens `bytes`: checks the prefix, decrypts and authenticates, then
+    /// decodes; returns the payload and the frame's counter.
+    pub fn open(&self, bytes: &[u8]) -> Result<(Payload, u64), Rejection> {
+        kind_of(bytes)?;
+        let at = PREFIX + COUNTER;
+        if bytes.len() < at + AEAD_TAG + HEADER - PREFIX || bytes.len() > MAX_FRAME {
+            return Err(Rejection::Tag);
+        }
+        let counter = u64::from_le_bytes(bytes[PREFIX..at].try_into().expect("8 bytes"));
+        let secret = bytes.len() - at - AEAD_TAG;
+        let mut plain = [0u8; MAX_FRAME];
+        plain[..PREFIX].copy_from_slice(&bytes[..PREFIX]);
+        plain[PREFIX..PREFIX + secret].copy_from_slice(&bytes[at..at + secret]);
+        let tag = chacha20poly1305::Tag::from_slice(&bytes[at + secret..]);
+        self.aead
+            .decrypt_in_place_detached(
+                &Self::nonce(counter),
+                &bytes[..at],
+                &mut plain[PREFIX..PREFIX + secret],
+                tag,
+            )
+            .map_err(|_| Rejection::Tag)?;
+        Ok((decode(&plain[..PREFIX + secret])?, counter))
     }
 }
 
@@ -606,6 +804,13 @@ mod tests {
             c.open("mmt/test/report", f.as_bytes()),
             Ok(Payload::Report(quiet, echo))
         );
+        let hello = c.seal(CMD, Unsealed::hello(2, 0.5, &[7; NONCE], &[9; NONCE]));
+        assert_eq!(hello.as_bytes().len(), HEADER + HELLO_BODY + TAG);
+        assert_eq!(kind_of(hello.as_bytes()), Ok(Kind::Hello as u8));
+        assert_eq!(
+            c.open(CMD, hello.as_bytes()),
+            Ok(Payload::Hello([7; NONCE], [9; NONCE]))
+        );
         for (kind, expect) in [
             (Kind::Heartbeat, Payload::Heartbeat(3, 1.5)),
             (Kind::Goodbye, Payload::Goodbye(3, 1.5)),
@@ -676,7 +881,87 @@ mod tests {
         );
     }
 
+    fn contains(haystack: &[u8], needle: &[u8]) -> bool {
+        haystack.windows(needle.len()).any(|w| w == needle)
+    }
+
+    #[test]
+    fn a_session_frame_round_trips_and_shows_nothing_of_its_content() {
+        let session = [5u8; 32];
+        let c = SessionCodec::new(&session, CMD);
+        let cmd = CommandMsg {
+            seq: 0x0102_0304_0506_0708,
+            sent: 12.625,
+            target: Vec3::new(0.123456789, -0.25, 0.3),
+        };
+        let f = c.seal(Unsealed::command(&cmd), 7);
+        assert_eq!(
+            f.as_bytes().len(),
+            HEADER + COMMAND_BODY + COUNTER + AEAD_TAG
+        );
+        assert_eq!(c.open(f.as_bytes()), Ok((Payload::Command(cmd), 7)));
+        for secret in [
+            &cmd.target.x.to_le_bytes()[..],
+            &cmd.target.y.to_le_bytes(),
+            &cmd.seq.to_le_bytes(),
+            &cmd.sent.to_le_bytes(),
+        ] {
+            assert!(!contains(f.as_bytes(), secret), "{secret:?} in clear");
+        }
+        let echo = Echo {
+            sent: 0.5,
+            held: 0.001,
+        };
+        let r = report(0.7);
+        let rc = SessionCodec::new(&session, "mmt/test/report");
+        let f = rc.seal(Unsealed::report(&r, echo), 1);
+        assert_eq!(rc.open(f.as_bytes()), Ok((Payload::Report(r, echo), 1)));
+        assert!(!contains(f.as_bytes(), &0.8f64.to_le_bytes()));
+        let f = c.seal(Unsealed::signal(Kind::Goodbye, 3, 1.5), u64::MAX);
+        assert_eq!(
+            c.open(f.as_bytes()),
+            Ok((Payload::Goodbye(3, 1.5), u64::MAX))
+        );
+    }
+
+    #[test]
+    fn a_session_frame_opens_only_in_its_session_and_direction_and_unaltered() {
+        let c = SessionCodec::new(&[5; 32], CMD);
+        let f = c.seal(
+            Unsealed::command(&CommandMsg {
+                seq: 1,
+                sent: 0.0,
+                target: Vec3::new(0.9, 0.9, 0.9),
+            }),
+            1,
+        );
+        let bytes = f.as_bytes();
+        assert_eq!(
+            SessionCodec::new(&[6; 32], CMD).open(bytes),
+            Err(Rejection::Tag)
+        );
+        assert_eq!(
+            SessionCodec::new(&[5; 32], "mmt/test/report").open(bytes),
+            Err(Rejection::Tag)
+        );
+        for i in 0..bytes.len() {
+            let mut b = bytes.to_vec();
+            b[i] ^= 0x10;
+            assert!(c.open(&b).is_err(), "bit at byte {i}");
+        }
+        assert!(c.open(&bytes[..bytes.len() - 1]).is_err());
+        // The long-term codec's frames are not session frames.
+        let long_term = Codec::new(KEY).command(CMD, &CommandMsg::default());
+        assert!(c.open(long_term.as_bytes()).is_err());
+    }
+
     proptest! {
+        #[test]
+        fn arbitrary_bytes_never_open_in_a_session(bytes in proptest::collection::vec(any::<u8>(), 0..900)) {
+            let c = SessionCodec::new(&[5; 32], CMD);
+            prop_assert!(c.open(&bytes).is_err());
+        }
+
         #[test]
         fn arbitrary_bytes_never_panic_and_never_pass(bytes in proptest::collection::vec(any::<u8>(), 0..700)) {
             let c = Codec::new(KEY);
