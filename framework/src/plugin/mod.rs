@@ -8,6 +8,7 @@
 pub mod detector;
 pub mod estimator;
 pub mod haptic;
+pub mod impairment;
 pub mod link;
 pub mod policy;
 pub mod robot;
@@ -16,6 +17,7 @@ pub mod submodel;
 pub use detector::{Detection, Detector, DetectorArgs, DetectorInput, MapObject, Site, Transition};
 pub use estimator::{Estimator, EstimatorArgs};
 pub use haptic::{DeviceLimits, HapticArgs, HapticDriver, MasterState};
+pub use impairment::Impairment;
 pub use link::{
     CommandMsg, Link, LinkArgs, LinkEnds, LinkStats, PeerStatus, ReportMsg, MAX_REPORTS,
 };

@@ -4,37 +4,28 @@
 //! receiving end, which holds what is not yet due. Times are the sites'
 //! common clock (seconds since the run started).
 
-use crate::delay::DelayLinkConfig;
+use crate::config::DelayLinkConfig;
+use crate::line::take_due;
 use crossbeam_queue::ArrayQueue;
-use mmt_framework::plugin::{CommandMsg, Fault, Link, LinkStats, ReportMsg};
-use rand::rngs::StdRng;
-use rand::{Rng, SeedableRng};
+use mmt_framework::plugin::{CommandMsg, Fault, Impairment, Link, LinkStats, ReportMsg};
 use std::collections::VecDeque;
 use std::sync::Arc;
 
 /// The sending half of one direction.
 pub struct Sender<T> {
     out: Arc<ArrayQueue<(f64, T)>>,
-    one_way: f64,
-    jitter: f64,
-    loss: f64,
-    rng: StdRng,
+    impairment: Impairment,
     stats: LinkStats,
 }
 
 impl<T> Sender<T> {
     fn send(&mut self, now: f64, msg: T) {
         self.stats.sent += 1;
-        if self.loss > 0.0 && self.rng.random::<f64>() < self.loss {
+        let Some(delay) = self.impairment.sample() else {
             self.stats.lost += 1;
             return;
-        }
-        let jitter = if self.jitter > 0.0 {
-            self.rng.random::<f64>() * self.jitter
-        } else {
-            0.0
         };
-        if self.out.push((now + self.one_way + jitter, msg)).is_err() {
+        if self.out.push((now + delay, msg)).is_err() {
             self.stats.overflowed += 1;
         }
     }
@@ -53,7 +44,7 @@ impl<T> Receiver<T> {
             let Some(m) = self.inbox.pop() else { break };
             self.pending.push_back(m);
         }
-        let msg = crate::delay::take_due(&mut self.pending, now)?;
+        let msg = take_due(&mut self.pending, now)?;
         self.stats.delivered += 1;
         Some(msg)
     }
@@ -69,10 +60,7 @@ pub fn direction<T>(
     (
         Sender {
             out: queue.clone(),
-            one_way: config.one_way_s,
-            jitter: config.jitter_s,
-            loss: config.loss,
-            rng: StdRng::seed_from_u64(seed),
+            impairment: config.impairment(seed),
             stats: LinkStats::default(),
         },
         Receiver {

@@ -1,48 +1,39 @@
-//! Delay, jitter and loss added on the sending side of each end, so that
-//! the same environment can be studied in one process (the `delay` link)
-//! and across two; the random choices are seeded from the run's seed.
+//! Delay, jitter and loss added on the sending side of each end, by the
+//! same model as the in-process `delay` link
+//! ([`mmt_framework::plugin::Impairment`]), so that the same environment
+//! can be studied in one process and across two; the random choices are
+//! seeded from the run's seed.
 
 use crate::config::ZenohLinkConfig;
-use rand::rngs::StdRng;
-use rand::{Rng, SeedableRng};
+use mmt_framework::plugin::Impairment;
 use std::time::{Duration, Instant};
 
-/// The emulated network of one direction.
+/// The emulated network of one direction, on the wall clock.
 pub struct Emulation {
-    one_way: f64,
-    jitter: f64,
-    loss: f64,
-    rng: StdRng,
+    impairment: Impairment,
 }
 
 impl Emulation {
     /// One direction of `config`, seeded with `seed`.
     pub fn new(config: &ZenohLinkConfig, seed: u64) -> Self {
         Emulation {
-            one_way: config.one_way_s,
-            jitter: config.jitter_s,
-            loss: config.loss,
-            rng: StdRng::seed_from_u64(seed),
+            impairment: Impairment::new(config.one_way_s, config.jitter_s, config.loss, seed),
         }
     }
 
     /// When a message sent now goes on the wire, or None if it is lost.
     pub fn due(&mut self) -> Option<Instant> {
-        if self.loss > 0.0 && self.rng.random::<f64>() < self.loss {
-            return None;
-        }
-        Some(self.due_without_loss())
+        self.impairment.sample().map(from_now)
     }
 
     /// When a message that must not be lost (the goodbye) goes out.
     pub fn due_without_loss(&mut self) -> Instant {
-        let jitter = if self.jitter > 0.0 {
-            self.rng.random::<f64>() * self.jitter
-        } else {
-            0.0
-        };
-        Instant::now() + Duration::from_secs_f64(self.one_way + jitter)
+        from_now(self.impairment.delay())
     }
+}
+
+fn from_now(delay_s: f64) -> Instant {
+    Instant::now() + Duration::from_secs_f64(delay_s)
 }
 
 /// Late-message detection without synchronised clocks: the one-way time

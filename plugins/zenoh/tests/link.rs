@@ -199,6 +199,16 @@ fn the_local_end_waits_for_a_remote_end_that_starts_later() {
     remote.join().unwrap().unwrap();
 }
 
+/// A loopback config whose two ends also connect to an eavesdropper's
+/// port, returned with it.
+fn spied_config(name: &str) -> (ZenohLinkConfig, u16) {
+    let spy = free_port();
+    let mut c = config(name, free_port());
+    c.remote.connect = vec![format!("tcp/127.0.0.1:{spy}")];
+    c.local.connect.push(format!("tcp/127.0.0.1:{spy}"));
+    (c, spy)
+}
+
 /// What a third Zenoh peer listening on its own port heard on
 /// `mmt/<session>/**`: when (after `start`), on which key, which bytes.
 type Recording = Arc<Mutex<Vec<(Duration, String, Vec<u8>)>>>;
@@ -263,10 +273,7 @@ fn session_traffic(
 #[test]
 fn frames_recorded_in_an_earlier_session_are_refused_in_the_next() {
     // Session 1, with an eavesdropper both ends also connect to.
-    let spy = free_port();
-    let mut c = config("replay", free_port());
-    c.remote.connect = vec![format!("tcp/127.0.0.1:{spy}")];
-    c.local.connect.push(format!("tcp/127.0.0.1:{spy}"));
+    let (c, spy) = spied_config("replay");
     let start = Instant::now();
     let (z, heard) = eavesdropper(spy, &c.session, start);
     let old = Vec3::new(0.9, 0.9, 0.9);
@@ -340,10 +347,7 @@ fn frames_recorded_in_an_earlier_session_are_refused_in_the_next() {
 fn a_frame_replayed_within_the_session_is_refused() {
     // An eavesdropper both ends also connect to republishes every frame it
     // hears at once, well within the lateness bound.
-    let spy = free_port();
-    let mut c = config("replay-within", free_port());
-    c.remote.connect = vec![format!("tcp/127.0.0.1:{spy}")];
-    c.local.connect.push(format!("tcp/127.0.0.1:{spy}"));
+    let (c, spy) = spied_config("replay-within");
     let endpoints = mmt_zenoh::Endpoints {
         mode: mmt_zenoh::Mode::Peer,
         listen: vec![format!("tcp/127.0.0.1:{spy}")],
