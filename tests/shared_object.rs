@@ -264,7 +264,8 @@ fn files_that_are_not_mmt_plugins_are_refused() {
     if let Some(libm) = libm {
         let err = registry.load_library(&libm).unwrap_err().to_string();
         assert!(
-            err.contains("is not an mmt plugin: it exports no MMT_PLUGIN_DECLARATION"),
+            err.contains("is not an mmt plugin: it exports no MMT_PLUGIN_DECLARATION")
+                && err.contains("`mmt_framework::declare_plugin!();`"),
             "{err}"
         );
     }

@@ -289,9 +289,9 @@ impl Loader {
                 .unwrap_or_default();
             let path = dir.join(&p.value);
             registry.load_library(&path).map_err(|e| {
-                let help = match (&e, crate_of_library(&path)) {
-                    (crate::registry::LibraryError::Missing(_), Some(name)) => format!(
-                        "plugin paths are relative to the file that lists them; if it is built from a crate, build it first, e.g. `cargo build --release -p {name}`"
+                let help = match (&e, super::build_hint::build_command(&path)) {
+                    (crate::registry::LibraryError::Missing(_), Some(command)) => format!(
+                        "plugin paths are relative to the file that lists them; if it is built from a crate, build it first: {command}"
                     ),
                     _ => "plugin paths are relative to the file that lists them".to_string(),
                 };
@@ -752,12 +752,4 @@ fn param_help(params: &[super::params::ParamDoc], path: &str) -> String {
             format!("parameters of this kind: {}", names.join(", "))
         }
     }
-}
-
-/// The cargo package a `lib<name>.so` is most likely built from
-/// (`libmmt_example_stribeck.so` -> `mmt-example-stribeck`).
-fn crate_of_library(path: &Path) -> Option<String> {
-    let file = path.file_name()?.to_str()?;
-    let stem = file.strip_prefix("lib")?.strip_suffix(".so")?;
-    (!stem.is_empty()).then(|| stem.replace('_', "-"))
 }

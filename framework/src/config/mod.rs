@@ -5,6 +5,7 @@
 //! `(kind: "planar_friction", params: (mu0: 0.4))`; `params` is deserialized by
 //! the plugin's own typed config ([`params::PluginConfig`]) with its defaults.
 
+pub mod build_hint;
 pub mod check;
 pub mod diagnostic;
 pub mod environment;

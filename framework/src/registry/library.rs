@@ -283,7 +283,7 @@ impl Registry {
                 .map_err(|_| {
                     LibraryError::NotAPlugin(
                         canonical.clone(),
-                        "it exports no MMT_PLUGIN_DECLARATION",
+                        "it exports no MMT_PLUGIN_DECLARATION (a plugin crate calls `mmt_framework::declare_plugin!();` once at its root and is built with `crate-type = [\"cdylib\"]`)",
                     )
                 })?;
             &**symbol
