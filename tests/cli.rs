@@ -1,14 +1,9 @@
 //! The `mmt` binary: `plugins` and `check`, their output and exit codes.
 
-use std::process::{Command, Output};
+use std::process::Output;
 
-fn mmt(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_mmt"))
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args(args)
-        .output()
-        .expect("mmt runs")
-}
+mod common;
+use common::mmt;
 
 fn stdout(o: &Output) -> String {
     String::from_utf8(o.stdout.clone()).unwrap()

@@ -4,14 +4,10 @@
 
 use mmt_testkit::Trial;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 
-fn mmt(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_mmt"))
-        .args(args)
-        .output()
-        .unwrap()
-}
+mod common;
+use common::mmt;
 
 /// The target folder the shared-object tests use too, so that the framework
 /// and its dependencies compile once for both.

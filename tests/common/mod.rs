@@ -4,7 +4,17 @@
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Command, Output};
+
+/// Runs the `mmt` binary under test with `args`, from the repository's
+/// root (so that relative environment paths resolve), and waits for it.
+pub fn mmt(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_mmt"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(args)
+        .output()
+        .expect("mmt runs")
+}
 
 /// Builds the example plugin `mmt-example-stribeck` into
 /// `<root>/target/release`, the path `environments/thesis/proactive-stiction.ron`
