@@ -10,6 +10,7 @@
 use hdrhistogram::Histogram;
 use mmt_framework::plugin::{CommandMsg, Link, LinkEnds, ReportMsg, RobotState, MAX_REPORTS};
 use mmt_framework::signals::Vec3;
+use mmt_zenoh::wire::{Echo, SessionCodec, Unsealed};
 use mmt_zenoh::{ZenohLink, ZenohLinkConfig};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -84,9 +85,23 @@ fn main() {
         }
         done.store(true, Ordering::Release);
     });
+    // The sizes on the wire, measured from the codec rather than written down.
+    let codec = SessionCodec::new(&[0; 32], "mmt/bench/command");
+    let command = codec.seal(Unsealed::command(&CommandMsg::default()), 1);
+    let report = ReportMsg {
+        seq: 0,
+        sent: 0.0,
+        state: RobotState::default(),
+        estimates: [None; MAX_REPORTS],
+        detection: None,
+        truth: None,
+    };
+    let report = codec.seal(Unsealed::report(&report, Echo::default()), 1);
     println!(
         "zenoh link round trip on loopback at 1 kHz, {SECONDS} s after a 0.5 s warm-up \
-         (TCP, HMAC-SHA256 per frame, 80 B commands, 605 B reports):"
+         (TCP, ChaCha20-Poly1305 per frame, {} B commands, {} B reports):",
+        command.as_bytes().len(),
+        report.as_bytes().len()
     );
     println!(
         "  median {} µs, p90 {} µs, p99 {} µs, p99.9 {} µs, max {} µs",
