@@ -1,8 +1,8 @@
-//! `mmt new-plugin`: the generated crate builds, passes its own tests and
-//! clippy, loads as a shared object through the environment file it came
-//! with, and runs on the simulated rig.
+//! `mmt new-plugin`: the generated crate builds out of tree, with its
+//! target folder outside it, passes its own tests and clippy, and its
+//! generated trial loads it as a shared object through the environment file
+//! it came with and runs it on the simulated rig.
 
-use mmt_testkit::Trial;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -15,7 +15,7 @@ fn target_dir() -> PathBuf {
     Path::new(env!("CARGO_TARGET_TMPDIR")).join("shared-object-plugins/target")
 }
 
-fn cargo(dir: &Path, args: &[&str]) {
+fn cargo(dir: &Path, args: &[&str]) -> String {
     let out = Command::new(env!("CARGO"))
         .current_dir(dir)
         .env("CARGO_TARGET_DIR", target_dir())
@@ -28,6 +28,7 @@ fn cargo(dir: &Path, args: &[&str]) {
         dir.display(),
         String::from_utf8_lossy(&out.stderr)
     );
+    String::from_utf8_lossy(&out.stdout).into_owned()
 }
 
 #[test]
@@ -54,45 +55,50 @@ fn a_generated_submodel_plugin_builds_loads_and_runs_as_generated() {
         "Cargo.lock",
         "src/lib.rs",
         "environments/damped_inertia.ron",
+        "tests/trial.rs",
         "README.md",
     ] {
         assert!(dir.join(f).is_file(), "{f} was not written");
     }
-    // Its own tests and lints pass as generated.
-    cargo(&dir, &["test", "--quiet"]);
+    // Its own tests, the trial on the simulated rig among them, and its
+    // lints pass as generated. The trial finds the library that `cargo
+    // test` built under the target folder outside the crate.
+    let tests = cargo(&dir, &["test", "--", "--test-threads", "2"]);
+    assert!(
+        tests.contains(
+            "the_plugin_loads_from_its_shared_object_and_identifies_the_mass_on_the_rig ... ok"
+        ),
+        "{tests}"
+    );
+    assert!(
+        !dir.join("target").exists(),
+        "the build went inside the crate"
+    );
     cargo(
         &dir,
         &["clippy", "--quiet", "--all-targets", "--", "-D", "warnings"],
     );
+    // And `mmt` loads what `cargo build` writes, through the same file.
     cargo(&dir, &["build", "--quiet"]);
-    // Where the generated environment file expects the shared object.
-    let lib = "libdamped_inertia.so";
-    std::fs::create_dir_all(dir.join("target/debug")).unwrap();
-    std::fs::copy(
-        target_dir().join("debug").join(lib),
-        dir.join("target/debug").join(lib),
-    )
-    .unwrap();
-
-    let mut registry = mmt_all::registry().unwrap();
-    let summary = Trial::new(dir.join("environments/damped_inertia.ron"))
-        .run(&mut registry)
-        .unwrap_or_else(|e| panic!("{e}"));
-    let free = summary.plugins.iter().find(|p| p.id == "free").unwrap();
-    assert_eq!(free.kind, "damped_inertia");
+    let env = dir.join("environments/damped_inertia.ron");
+    let out = Command::new(env!("CARGO_BIN_EXE_mmt"))
+        .env("CARGO_TARGET_DIR", target_dir())
+        .args(["check", &env.display().to_string()])
+        .output()
+        .unwrap();
     assert!(
-        free.source.contains("shared object") && free.source.ends_with(lib),
+        out.status.success(),
         "{}",
-        free.source
+        String::from_utf8_lossy(&out.stderr)
     );
-    assert!(summary.stop.is_none(), "{:?}", summary.stop);
-    let zones: Vec<&str> = summary.zones.iter().map(|z| z.zone.as_str()).collect();
-    assert_eq!(zones, ["Free", "Surface", "Free"]);
-    // The generated model is identified in free space: C_t exists and the
-    // mass comes out within 50 g of the simulated 0.35 kg.
-    let first = &summary.zones[0];
-    assert!(first.convergence_from_entry.is_some());
-    assert!(first.mass_error.unwrap().abs() < 0.05, "{first:?}");
+    assert!(
+        String::from_utf8_lossy(&out.stdout).contains(&format!(
+            "{}",
+            target_dir().join("debug/libdamped_inertia.so").display()
+        )),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
 }
 
 #[test]

@@ -107,11 +107,7 @@ fn a_shared_object_plugin_loads_from_an_environment_file_and_works() {
     // Build the loaded kind through the registry and identify it.
     let table = &env.system.submodels[1];
     let mut model = registry
-        .build::<SubmodelFamily>(
-            &table.kind,
-            &table.params,
-            &SubmodelArgs { rate_hz: 1000.0 },
-        )
+        .build::<SubmodelFamily>(&table.kind, &table.params, &SubmodelArgs::default())
         .unwrap();
     assert_eq!(model.initial_parameters(), &[0.5, 2.0]);
     let args = EstimatorArgs {

@@ -17,7 +17,7 @@ fn registry() -> Registry {
 
 fn submodel(kind: &str, params: &str) -> Box<dyn Submodel> {
     registry()
-        .build::<SubmodelFamily>(kind, params, &SubmodelArgs { rate_hz: 1000.0 })
+        .build::<SubmodelFamily>(kind, params, &SubmodelArgs::default())
         .unwrap()
 }
 
@@ -99,7 +99,7 @@ fn inertial_regression_recovers_the_object_mass() {
             }
         })
         .collect();
-    let mut model = submodel("inertial", "(gripper_mass: 0.7)");
+    let mut model = submodel("inertial", "()");
     for theta in identify(model.as_mut(), &Placement::FREE, &samples) {
         assert_close(&theta, &[m], 1e-6);
     }
@@ -420,4 +420,50 @@ fn a_cavity_sample_touching_no_wall_is_uninformative_with_the_mass_known() {
     );
     assert!(rows[0].y.is_finite(), "{:?}", rows[0]);
     assert!((rows[0].phi[1] + 1.5).abs() < 1e-12, "{:?}", rows[0]);
+}
+
+/// The gripper below the sensor is the world's (`world.grasped.gripper_mass`),
+/// given to every submodel by the framework: with a 0.4 kg gripper, a
+/// lateral stroke's biased reading regresses to the object's mass alone.
+#[test]
+fn every_built_in_submodel_removes_the_worlds_gripper_not_a_default_one() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("light-gripper");
+    std::fs::create_dir_all(&dir).unwrap();
+    let root = env!("CARGO_MANIFEST_DIR");
+    let lab = std::fs::read_to_string(format!("{root}/environments/thesis/lab.ron")).unwrap();
+    assert!(lab.contains("gripper_mass: 0.7"));
+    std::fs::write(
+        dir.join("lab.ron"),
+        lab.replace("gripper_mass: 0.7", "gripper_mass: 0.4"),
+    )
+    .unwrap();
+    let file = dir.join("light_gripper.ron");
+    std::fs::write(
+        &file,
+        format!(
+            "Environment(include: [\"lab.ron\", \"{root}/environments/thesis/protocol.ron\", \"{root}/environments/rigs/sim.ron\", \"{root}/environments/systems/proactive.ron\"])"
+        ),
+    )
+    .unwrap();
+    let mut reg = registry();
+    let env = mmt_framework::config::loader::load(&file, &mut reg).unwrap();
+    let args = env.submodel_args();
+    assert_eq!(args.gripper_mass, 0.4);
+    let (m, a) = (0.35, 2.0);
+    let sample = RemoteSample {
+        acceleration: Vec3::new(a, 0.0, 0.0),
+        velocity: Vec3::new(0.1, 0.0, 0.0),
+        wrench: Wrench {
+            // The object's inertia and the 0.4 kg gripper's, no friction.
+            force: Vec3::new((m + 0.4) * a, 0.0, 0.0),
+            torque: Vec3::zeros(),
+        },
+        ..Default::default()
+    };
+    let mut model = reg
+        .build::<SubmodelFamily>("inertial", "()", &args)
+        .unwrap();
+    let mut rows = [Regression::default(); MAX_CHANNELS];
+    model.regress(&sample, &Placement::FREE, &mut rows);
+    assert!((rows[0].y - m * a).abs() < 1e-12, "y = {}", rows[0].y);
 }

@@ -70,7 +70,7 @@ type SubmodelWithEstimators = (Box<dyn Submodel>, Vec<Box<dyn Estimator>>);
 #[test]
 fn configured_tick_pieces_do_not_allocate() {
     let registry = mmt_all::registry().unwrap();
-    let sub_args = SubmodelArgs { rate_hz: 1000.0 };
+    let sub_args = SubmodelArgs::default();
     let plane = Plane::horizontal(Vec3::new(0.5, 0.0, 0.04), Vec2::new(0.4, 0.3));
     let placement = Placement {
         geometry: Geometry::Plane(plane),

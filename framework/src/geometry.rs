@@ -91,11 +91,36 @@ impl Cavity {
 
 /// Where a submodel is valid and where it was engaged: its geometry and the
 /// anchor position `p0` at which it was detected (§5.3.2 "input three").
+///
+/// What it holds, per geometry of the map object the submodel is assigned
+/// to (`world.objects[].submodel`):
+///
+/// | geometry | `geometry` | use it for |
+/// |---|---|---|
+/// | none (free space, or a system without a map) | [`Geometry::Free`] | nothing constrains the object; [`Placement::plane`] is the horizontal plane through the anchor |
+/// | `Surface` | [`Geometry::Plane`]: where the object's centre rests on it (`origin`), outward `normal`, `tangent` and half extents, world frame | the surface frame of a friction law ([`Plane::to_surface`], [`Plane::local_position`]) |
+/// | `CavityBlock` | [`Geometry::Cavity`]: the pocket's centre (x, y), the object centre's lateral clearance to the walls, its heights at the floor and at the rim | the walls and floor a cavity law pushes against |
+///
+/// The **anchor** is the object's position (world frame, m) where the
+/// submodel was engaged:
+/// - on the remote site (what [`crate::plugin::Submodel::regress`] gets):
+///   where the run started for the submodel active at the start, and where
+///   the remote site handed over to it on its last detection otherwise
+///   (`gating: Detected`); under `gating: All` every submodel regresses from
+///   the start, anchored there;
+/// - on the local site (what `environment` and `render` get): the position
+///   the switching policy reports with its selection, the object's position
+///   at the detection (the model manager) or at the switch (the REE
+///   selector).
+///
+/// A submodel whose force depends on a displacement from where it began (a
+/// spring, a stick anchor) measures it from `anchor`; a law that depends on
+/// the geometry only (Coulomb friction on a plane) ignores it.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Placement {
     /// The geometry the submodel is constrained by.
     pub geometry: Geometry,
-    /// Object position at which the submodel was detected, world frame, m.
+    /// Object position where the submodel was engaged, world frame, m (see above).
     pub anchor: Vec3,
 }
 

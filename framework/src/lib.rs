@@ -6,7 +6,7 @@
 //! placed on ([`geometry`]), the plugin traits of every family ([`plugin`]), the
 //! registry that compiled-in and shared-object plugins register with
 //! ([`registry`]), environment files and their diagnostics ([`config`]), signal
-//! conditioning ([`estimation`]), the local model's rendering ([`rendering`]) and the evaluation metrics of §6.4
+//! conditioning ([`estimation`]), the F/T sensor model a regression removes ([`sensor`]), the local model's rendering ([`rendering`]) and the evaluation metrics of §6.4
 //! ([`metrics`]).
 //!
 //! Section numbers (§) refer to the thesis *Design of a MMT system for an
@@ -25,6 +25,7 @@ pub mod registry;
 pub mod rendering;
 pub mod report;
 pub mod runtime;
+pub mod sensor;
 pub mod signals;
 pub mod teleop;
 

@@ -15,14 +15,22 @@
 //! # Sign convention (written once, followed everywhere)
 //! An **interaction force** is the force the manipulator (the slave robot, or
 //! the operator through the master) exerts *on the grasped object*, in the
-//! world frame. It is what the F/T sensor between flange and gripper measures
-//! after bias removal, and it is what every submodel equation computes: the
+//! world frame. It is what every submodel equation computes: the
 //! inertial submodel's `F = m (a - g)` (eq. 4.3) means that holding the object
 //! still takes an upward force `m·9.81`. A submodel's rendering returns the
 //! interaction force the operator would need; the **device force** the haptic
 //! master applies to the operator's hand is its reaction,
 //! [`device_force_from_interaction`]. Eq. 5.5 of the thesis is written as a
 //! device force and is converted accordingly.
+//!
+//! # What the F/T wrench contains
+//! [`RemoteSample::wrench`] is the F/T sensor's reading between flange and
+//! gripper, biased with the gripper hanging still: the interaction force on
+//! the object **plus the gripper's inertia** `m_g a`, not its weight. It is
+//! not yet the force of a submodel equation: a regression removes the
+//! gripper's inertia first with [`crate::sensor::object_force`] (B.1). The
+//! gripper mass is given to every submodel in
+//! [`crate::plugin::SubmodelArgs::gripper_mass`].
 
 use nalgebra::{Vector2, Vector3};
 use serde::{Deserialize, Serialize};
@@ -73,7 +81,7 @@ pub fn device_force_from_interaction(interaction: Wrench) -> Wrench {
 }
 
 /// One conditioned sample of the remote site (world frame): end-effector
-/// kinematics and the F/T sensor's interaction wrench after bias removal.
+/// kinematics and the F/T sensor's biased wrench (see [`crate::sensor`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct RemoteSample {
     /// Time of the sample, s.
@@ -84,7 +92,9 @@ pub struct RemoteSample {
     pub velocity: Vec3,
     /// End-effector linear acceleration, m/s², estimated (Appendix A.1).
     pub acceleration: Vec3,
-    /// Interaction wrench measured by the F/T sensor (see the sign convention).
+    /// Wrench the F/T sensor measures, biased with the gripper hanging:
+    /// the interaction force on the object plus the gripper's inertia
+    /// `m_g a` (see [`crate::sensor`]; regress on [`crate::sensor::object_force`]).
     pub wrench: Wrench,
 }
 

@@ -32,6 +32,10 @@ const SUBMODEL: &[(&str, &str)] = &[
         include_str!("../../templates/submodel/env.ron.tmpl"),
     ),
     (
+        "tests/trial.rs",
+        include_str!("../../templates/submodel/trial.rs.tmpl"),
+    ),
+    (
         "README.md",
         include_str!("../../templates/submodel/README.md.tmpl"),
     ),
@@ -127,6 +131,7 @@ pub fn run(o: &NewPluginOptions) -> Result<(), Failure> {
             .replace("{{Type}}", &type_name(&crate_name))
             .replace("{{framework}}", &text_of(&framework))
             .replace("{{environments}}", &text_of(&environments))
+            .replace("{{testkit}}", &text_of(&checkout.join("testkit")))
     };
     let io = |what: &str, p: &Path| {
         let (what, p) = (what.to_string(), p.display().to_string());

@@ -7,7 +7,7 @@
 //! everything machine-specific kept in fields that [`settings`] redacts.
 //!
 //! ```no_run
-//! let mut registry = mmt_all::registry().unwrap();
+//! let mut registry = mmt_testkit::registry().unwrap();
 //! let summary = mmt_testkit::Trial::new("environments/thesis/proactive.ron")
 //!     .seed(7)
 //!     .seconds(20.0)
@@ -26,6 +26,26 @@ mod trial;
 
 pub use summary::{PluginUse, Summary, SwitchSummary, ZoneSummary};
 pub use trial::{Trial, TrialError};
+
+use mmt_framework::registry::{DuplicateKind, Registry};
+
+/// A registry with the built-in kinds a trial on the simulated rig uses:
+/// the submodels, estimators, detectors and switching policies, the
+/// simulated rig's drivers and the in-process links. It leaves out the
+/// hardware drivers and the zenoh link (`mmt_all::registry` has every
+/// kind), which is what keeps this crate a light dev-dependency of a plugin
+/// crate out of tree. Shared objects an environment lists are loaded into
+/// it as into any registry.
+pub fn registry() -> Result<Registry, DuplicateKind> {
+    // Referencing each crate keeps the linker from dropping its registrations.
+    mmt_submodels::link();
+    mmt_estimators::link();
+    mmt_sim::link();
+    mmt_links::link();
+    mmt_detectors::link();
+    mmt_policies::link();
+    Registry::builtin()
+}
 
 #[doc(hidden)]
 pub mod __private {

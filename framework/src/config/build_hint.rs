@@ -54,7 +54,8 @@ fn package_named(root: &Path, stem: &str) -> Option<String> {
         manifests.extend(subdirs(&dir).into_iter().map(|d| d.join("Cargo.toml")));
     }
     manifests.iter().find_map(|m| {
-        let name = package_name(&std::fs::read_to_string(m).ok()?)?;
+        let name =
+            super::cargo_library::value_in(&std::fs::read_to_string(m).ok()?, "[package]", "name")?;
         (name.replace('-', "_") == stem).then_some(name)
     })
 }
@@ -68,22 +69,6 @@ fn subdirs(dir: &Path) -> Vec<std::path::PathBuf> {
         .map(|e| e.path())
         .filter(|p| p.is_dir() && !p.ends_with("target") && !p.ends_with(".git"))
         .collect()
-}
-
-/// The `name` of a manifest's `[package]` section.
-fn package_name(manifest: &str) -> Option<String> {
-    let mut in_package = false;
-    for line in manifest.lines().map(str::trim) {
-        if line.starts_with('[') {
-            in_package = line == "[package]";
-        } else if in_package {
-            if let Some(value) = line.strip_prefix("name") {
-                let value = value.trim_start().strip_prefix('=')?.trim();
-                return Some(value.trim_matches('"').to_string());
-            }
-        }
-    }
-    None
 }
 
 #[cfg(test)]

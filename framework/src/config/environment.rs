@@ -189,6 +189,15 @@ impl Environment {
             .position(|s| s.id == id)
             .map(|i| i as u16)
     }
+
+    /// What every submodel of this environment is built with: the run's
+    /// rate and the world's gripper mass.
+    pub fn submodel_args(&self) -> crate::plugin::SubmodelArgs {
+        crate::plugin::SubmodelArgs {
+            rate_hz: self.run.rate_hz,
+            gripper_mass: self.world.grasped.gripper_mass,
+        }
+    }
 }
 
 // ---- The document types: one file as written, with locations. ----

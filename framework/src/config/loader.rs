@@ -287,7 +287,17 @@ impl Loader {
                 .as_ref()
                 .map(|l| self.dir_of(l.file))
                 .unwrap_or_default();
-            let path = dir.join(&p.value);
+            let path = match p.value.strip_prefix(super::cargo_library::PREFIX) {
+                Some(crate_dir) => {
+                    super::cargo_library::locate(&dir.join(crate_dir)).map_err(|e| {
+                        self.error_at(&p.location, e.message)
+                            .field(format!("plugins[{i}]"))
+                            .label("this plugin crate")
+                            .help(format!("build it first: {}", e.build))
+                    })?
+                }
+                None => dir.join(&p.value),
+            };
             registry.load_library(&path).map_err(|e| {
                 let help = match (&e, super::build_hint::build_command(&path)) {
                     (crate::registry::LibraryError::Missing(_), Some(command)) => format!(

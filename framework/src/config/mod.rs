@@ -6,6 +6,7 @@
 //! the plugin's own typed config ([`params::PluginConfig`]) with its defaults.
 
 pub mod build_hint;
+pub mod cargo_library;
 pub mod check;
 pub mod diagnostic;
 pub mod environment;

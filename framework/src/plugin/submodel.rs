@@ -49,11 +49,26 @@ impl Regression {
     };
 }
 
-/// What a submodel is built with besides its own config.
+/// What a submodel is built with besides its own config: facts of the rig
+/// and the world that every submodel shares, so no submodel config repeats them.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SubmodelArgs {
     /// Tick rate, Hz.
     pub rate_hz: f64,
+    /// Mass of the gripper below the F/T sensor, kg, from the world section
+    /// (`world.grasped.gripper_mass`): what [`crate::sensor::object_force`]
+    /// removes from a reading (B.1).
+    pub gripper_mass: f64,
+}
+
+impl Default for SubmodelArgs {
+    /// The thesis rig: 1 kHz, a 0.7 kg gripper (B.1).
+    fn default() -> Self {
+        SubmodelArgs {
+            rate_hz: 1000.0,
+            gripper_mass: 0.7,
+        }
+    }
 }
 
 /// A submodel: the dynamics of one regime (free space, a surface, a cavity…),

@@ -9,7 +9,6 @@ use super::{
 };
 use crate::config::world::Shape;
 use crate::config::Environment;
-use crate::plugin::SubmodelArgs;
 
 /// A factory's preflight.
 type Check = fn(&str) -> Result<(), String>;
@@ -89,9 +88,7 @@ impl Registry {
     /// ([`crate::plugin::Submodel::fits`]), or the first that does not,
     /// named with its field.
     pub fn map_fits(&self, env: &Environment) -> Result<(), String> {
-        let args = SubmodelArgs {
-            rate_hz: env.run.rate_hz,
-        };
+        let args = env.submodel_args();
         for (i, o) in env.world.objects.iter().enumerate() {
             let Some(s) = env.system.submodels.iter().find(|s| s.id == o.submodel) else {
                 continue; // the loader refuses an unknown id

@@ -5,7 +5,7 @@ use super::{Labels, LocalRendering, LocalSite, Lockstep, RemoteSite};
 use crate::config::{Environment, Gating};
 use crate::plugin::{
     DetectorArgs, EstimatorArgs, HapticDriver, LinkArgs, LinkEnds, MapObject, PolicyArgs,
-    RobotDriver, Site, SubmodelArgs, SubmodelId,
+    RobotDriver, Site, SubmodelId,
 };
 use crate::registry::{
     DetectorFamily, EstimatorFamily, HapticFamily, LinkFamily, PolicyFamily, Registry, RobotFamily,
@@ -64,9 +64,7 @@ pub fn report_names(
     env: &Environment,
     registry: &Registry,
 ) -> Result<crate::report::Names, BuildError> {
-    let args = SubmodelArgs {
-        rate_hz: env.run.rate_hz,
-    };
+    let args = env.submodel_args();
     let submodels = env
         .system
         .submodels
@@ -262,7 +260,7 @@ fn build_parts(
         BuildError("every submodel is assigned to a map object: none is left for free space".into())
     })?;
 
-    let sub_args = SubmodelArgs { rate_hz: rate };
+    let sub_args = env.submodel_args();
     let build_submodels = || -> Result<Vec<_>, BuildError> {
         env.system
             .submodels

@@ -167,6 +167,8 @@ impl RemoteSite {
         if from == to_i || to_i >= self.models.len() {
             return;
         }
+        // The submodel is engaged here: its regression's anchor p0.
+        self.placements[to_i].anchor = self.last_position;
         let mut theta = [0.0; MAX_PARAMETERS];
         let n = self.models[to_i].parameters().len();
         theta[..n].copy_from_slice(self.models[to_i].initial_parameters());

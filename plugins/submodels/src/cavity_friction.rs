@@ -25,9 +25,6 @@ pub struct CavityFrictionConfig {
     /// Mass rendered before any estimate, kg.
     #[serde(deserialize_with = "check::non_negative")]
     pub initial_mass: f64,
-    /// Gripper mass below the F/T sensor, kg.
-    #[serde(deserialize_with = "check::non_negative")]
-    pub gripper_mass: f64,
     /// Dead band of sign(v_z), m/s.
     #[serde(deserialize_with = "check::non_negative")]
     pub velocity_deadband: f64,
@@ -54,7 +51,6 @@ impl Default for CavityFrictionConfig {
         CavityFrictionConfig {
             mu0: 0.4,
             initial_mass: 0.5,
-            gripper_mass: 0.7,
             velocity_deadband: 0.002,
             stiffness: DEFAULT_STIFFNESS,
             damping: DEFAULT_DAMPING,
@@ -69,7 +65,6 @@ impl PluginConfig for CavityFrictionConfig {
     const PARAMS: &'static [ParamDoc] = &[
         DOC_MU0,
         DOC_INITIAL_MASS,
-        DOC_GRIPPER_MASS,
         DOC_DEADBAND,
         DOC_STIFFNESS,
         DOC_DAMPING,
@@ -93,6 +88,8 @@ impl PluginConfig for CavityFrictionConfig {
 #[derive(Clone, Debug)]
 pub struct CavityFriction {
     c: CavityFrictionConfig,
+    /// Gripper below the F/T sensor, kg (the world's, B.1).
+    gripper_mass: f64,
     theta0: [f64; 2],
     /// The mass taken as known (the hand-over's).
     known_mass: f64,
@@ -100,8 +97,9 @@ pub struct CavityFriction {
 
 impl Configure<SubmodelFamily> for CavityFriction {
     type Config = CavityFrictionConfig;
-    fn configure(c: CavityFrictionConfig, _: &SubmodelArgs) -> Result<Self, String> {
+    fn configure(c: CavityFrictionConfig, args: &SubmodelArgs) -> Result<Self, String> {
         Ok(CavityFriction {
+            gripper_mass: args.gripper_mass,
             theta0: [c.initial_mass, c.mu0],
             known_mass: c.initial_mass,
             c,
@@ -174,7 +172,7 @@ impl Submodel for CavityFriction {
             }
         };
         if let Some(row) = rows.first_mut() {
-            let y = without_gripper_inertia(f.z, s.acceleration.z, self.c.gripper_mass);
+            let y = without_gripper_inertia(f.z, s.acceleration.z, self.gripper_mass);
             let phi_m = s.acceleration.z - GRAVITY.z;
             (row.y, row.phi[0]) = contact_mass_term(self.c.mass, y, phi_m, self.known_mass);
             row.phi[1] = sign_with_deadband(s.velocity.z, self.c.velocity_deadband) * lateral;
@@ -269,11 +267,9 @@ mod tests {
 
     #[test]
     fn samples_on_the_floor_are_uninformative_and_above_it_are_b3() {
-        let mut c = CavityFriction::configure(
-            CavityFrictionConfig::default(),
-            &SubmodelArgs { rate_hz: 1e3 },
-        )
-        .unwrap();
+        let mut c =
+            CavityFriction::configure(CavityFrictionConfig::default(), &SubmodelArgs::default())
+                .unwrap();
         c.restart(&[0.35, 0.4]);
         let mut rows = [Regression::default()];
         // Between the walls above the floor: y = F_z − m (a − g), φ_μ = sign(v) L.

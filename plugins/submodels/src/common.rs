@@ -22,14 +22,7 @@ pub const FRICTION: ParameterSpec = ParameterSpec {
     max: 2.0,
 };
 
-/// Output of a regression row with the gripper's inertia removed (B.1).
-///
-/// The sensor is biased with the gripper hanging still, so its weight is
-/// gone from the reading but its inertia `m_g a` is not: `F = m (a - g) + m_g a`.
-/// Subtracting `m_g a` leaves `y = m (a - g)`, so that θ's mass is the object's.
-pub fn without_gripper_inertia(force: f64, acceleration: f64, gripper_mass: f64) -> f64 {
-    force - gripper_mass * acceleration
-}
+pub use mmt_framework::sensor::without_gripper_inertia;
 
 /// Docs of the fields every built-in submodel config has.
 pub const DOC_INITIAL_MASS: ParamDoc = ParamDoc {
@@ -37,13 +30,6 @@ pub const DOC_INITIAL_MASS: ParamDoc = ParamDoc {
     unit: "kg",
     range: "[0, inf)",
     doc: "mass rendered before any estimate, θ0's m",
-};
-pub const DOC_GRIPPER_MASS: ParamDoc = ParamDoc {
-    name: "gripper_mass",
-    unit: "kg",
-    range: "[0, inf)",
-    doc:
-        "gripper mass below the F/T sensor, removed from the regression (B.1; 0.7 kg in the thesis)",
 };
 pub const DOC_DEADBAND: ParamDoc = ParamDoc {
     name: "velocity_deadband",

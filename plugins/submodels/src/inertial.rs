@@ -17,22 +17,16 @@ pub struct InertialConfig {
     /// Mass rendered before any estimate, kg.
     #[serde(deserialize_with = "check::non_negative")]
     pub initial_mass: f64,
-    /// Gripper mass below the F/T sensor, kg.
-    #[serde(deserialize_with = "check::non_negative")]
-    pub gripper_mass: f64,
 }
 
 impl Default for InertialConfig {
     fn default() -> Self {
-        InertialConfig {
-            initial_mass: 0.5,
-            gripper_mass: 0.7,
-        }
+        InertialConfig { initial_mass: 0.5 }
     }
 }
 
 impl PluginConfig for InertialConfig {
-    const PARAMS: &'static [ParamDoc] = &[DOC_INITIAL_MASS, DOC_GRIPPER_MASS];
+    const PARAMS: &'static [ParamDoc] = &[DOC_INITIAL_MASS];
 }
 
 /// Free-space inertia (§4.4).
@@ -44,9 +38,9 @@ pub struct Inertial {
 
 impl Configure<SubmodelFamily> for Inertial {
     type Config = InertialConfig;
-    fn configure(c: InertialConfig, _: &SubmodelArgs) -> Result<Self, String> {
+    fn configure(c: InertialConfig, args: &SubmodelArgs) -> Result<Self, String> {
         Ok(Inertial {
-            gripper_mass: c.gripper_mass,
+            gripper_mass: args.gripper_mass,
             theta0: [c.initial_mass],
         })
     }

@@ -25,9 +25,6 @@ pub struct PlanarFrictionConfig {
     /// Mass rendered before any estimate, kg.
     #[serde(deserialize_with = "check::non_negative")]
     pub initial_mass: f64,
-    /// Gripper mass below the F/T sensor, kg.
-    #[serde(deserialize_with = "check::non_negative")]
-    pub gripper_mass: f64,
     /// Dead band of sign(v), m/s.
     #[serde(deserialize_with = "check::non_negative")]
     pub velocity_deadband: f64,
@@ -62,7 +59,6 @@ impl Default for PlanarFrictionConfig {
         PlanarFrictionConfig {
             mu0: 0.4,
             initial_mass: 0.5,
-            gripper_mass: 0.7,
             velocity_deadband: 0.002,
             stiffness: DEFAULT_STIFFNESS,
             damping: DEFAULT_DAMPING,
@@ -81,7 +77,6 @@ impl PluginConfig for PlanarFrictionConfig {
     const PARAMS: &'static [ParamDoc] = &[
         DOC_MU0,
         DOC_INITIAL_MASS,
-        DOC_GRIPPER_MASS,
         DOC_DEADBAND,
         DOC_STIFFNESS,
         DOC_DAMPING,
@@ -124,6 +119,8 @@ impl PluginConfig for PlanarFrictionConfig {
 #[derive(Clone, Debug)]
 pub struct PlanarFriction {
     c: PlanarFrictionConfig,
+    /// Gripper below the F/T sensor, kg (the world's, B.1).
+    gripper_mass: f64,
     theta0: [f64; 2],
     /// The mass taken as known in the normal load (the hand-over's).
     known_mass: f64,
@@ -131,8 +128,9 @@ pub struct PlanarFriction {
 
 impl Configure<SubmodelFamily> for PlanarFriction {
     type Config = PlanarFrictionConfig;
-    fn configure(c: PlanarFrictionConfig, _: &SubmodelArgs) -> Result<Self, String> {
+    fn configure(c: PlanarFrictionConfig, args: &SubmodelArgs) -> Result<Self, String> {
         Ok(PlanarFriction {
+            gripper_mass: args.gripper_mass,
             theta0: [c.initial_mass, c.mu0],
             known_mass: c.initial_mass,
             c,
@@ -182,7 +180,7 @@ impl Submodel for PlanarFriction {
             self.c.velocity_deadband,
         );
         for (axis, row) in rows.iter_mut().enumerate().take(2) {
-            let y = without_gripper_inertia(f[axis], a[axis], self.c.gripper_mass);
+            let y = without_gripper_inertia(f[axis], a[axis], self.gripper_mass);
             (row.y, row.phi[0]) = contact_mass_term(self.c.mass, y, a[axis], self.known_mass);
             row.phi[1] = direction[axis] * normal_load;
         }

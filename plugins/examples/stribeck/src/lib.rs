@@ -46,6 +46,7 @@ use mmt_framework::plugin::{ParameterSpec, Regression, Submodel, SubmodelArgs};
 use mmt_framework::registry::{Configure, SubmodelFamily};
 use mmt_framework::rendering::contact::{self, Friction};
 use mmt_framework::rendering::{ProxyLoad, ProxyStep};
+use mmt_framework::sensor::object_force;
 use mmt_framework::signals::{
     sign_with_deadband, MasterMotion, RemoteSample, Vec2, Vec3, Wrench, G,
 };
@@ -64,9 +65,6 @@ pub struct StribeckFrictionConfig {
     /// Mass rendered before any estimate, kg.
     #[serde(deserialize_with = "check::non_negative")]
     pub initial_mass: f64,
-    /// Gripper mass below the F/T sensor, kg (B.1).
-    #[serde(deserialize_with = "check::non_negative")]
-    pub gripper_mass: f64,
     /// Stribeck velocity v_s, m/s.
     #[serde(deserialize_with = "check::positive")]
     pub stribeck_velocity: f64,
@@ -90,7 +88,6 @@ impl Default for StribeckFrictionConfig {
             mu0: 0.4,
             mu_s0: 0.5,
             initial_mass: 0.5,
-            gripper_mass: 0.7,
             stribeck_velocity: 0.002,
             velocity_deadband: 0.002,
             stick_stiffness: 400.0,
@@ -119,12 +116,6 @@ impl PluginConfig for StribeckFrictionConfig {
             unit: "kg",
             range: "[0, inf)",
             doc: "mass rendered before any estimate",
-        },
-        ParamDoc {
-            name: "gripper_mass",
-            unit: "kg",
-            range: "[0, inf)",
-            doc: "gripper mass below the F/T sensor, removed from the regression (B.1)",
         },
         ParamDoc {
             name: "stribeck_velocity",
@@ -193,6 +184,8 @@ const ANCHOR_RESET_JUMP: f64 = 0.005;
 pub struct StribeckFriction {
     c: StribeckFrictionConfig,
     theta0: [f64; 3],
+    /// Gripper below the F/T sensor, kg (the world's, B.1).
+    pub(crate) gripper_mass: f64,
     /// Stick anchor in the surface frame (x, y), m.
     anchor: Option<Vec2>,
     /// Surface-frame position of the last rendering, m.
@@ -201,7 +194,7 @@ pub struct StribeckFriction {
 
 impl Configure<SubmodelFamily> for StribeckFriction {
     type Config = StribeckFrictionConfig;
-    fn configure(c: StribeckFrictionConfig, _: &SubmodelArgs) -> Result<Self, String> {
+    fn configure(c: StribeckFrictionConfig, args: &SubmodelArgs) -> Result<Self, String> {
         if c.mu_s0 < c.mu0 {
             return Err(format!(
                 "mu_s0 = {} is below mu0 = {}: static friction is at least the kinetic one",
@@ -210,6 +203,7 @@ impl Configure<SubmodelFamily> for StribeckFriction {
         }
         Ok(StribeckFriction {
             theta0: [c.initial_mass, c.mu0, c.mu_s0],
+            gripper_mass: args.gripper_mass,
             c,
             anchor: None,
             last: Vec2::zeros(),
@@ -241,13 +235,14 @@ impl Submodel for StribeckFriction {
         &self.theta0
     }
 
-    /// φ = [a_t, s F_n (1 − e), s F_n e], y = F_t − m_g a_t in the surface
-    /// frame, F_n = max(0, −F·n) (B.2).
+    /// φ = [a_t, s F_n (1 − e), s F_n e], y = F_t in the surface frame,
+    /// F_n = max(0, −F·n) (B.2), with F the reading less the gripper's
+    /// inertia (`mmt_framework::sensor::object_force`, B.1).
     fn regress(&mut self, s: &RemoteSample, placement: &Placement, rows: &mut [Regression]) {
         let plane = placement.plane();
         let a = plane.to_surface(&s.acceleration);
         let v = plane.to_surface(&s.velocity);
-        let f = plane.to_surface(&s.wrench.force);
+        let f = plane.to_surface(&object_force(s, self.gripper_mass));
         let normal_load = (-f.z).max(0.0);
         for (axis, row) in rows.iter_mut().enumerate().take(2) {
             let sign = sign_with_deadband(v[axis], self.c.velocity_deadband);
@@ -255,7 +250,7 @@ impl Submodel for StribeckFriction {
             row.phi[0] = a[axis];
             row.phi[1] = sign * normal_load * (1.0 - e);
             row.phi[2] = sign * normal_load * e;
-            row.y = f[axis] - self.c.gripper_mass * a[axis];
+            row.y = f[axis];
         }
     }
 

@@ -3,7 +3,7 @@ use mmt_framework::geometry::{Geometry, Plane};
 use mmt_framework::plugin::MAX_PARAMETERS;
 
 fn model(config: StribeckFrictionConfig) -> StribeckFriction {
-    StribeckFriction::configure(config, &SubmodelArgs { rate_hz: 1000.0 }).unwrap()
+    StribeckFriction::configure(config, &SubmodelArgs::default()).unwrap()
 }
 
 fn table() -> Placement {
@@ -40,7 +40,7 @@ fn the_regression_recovers_mass_and_both_friction_levels() {
         let load = 5.0 + 2.0 * (0.7 * t).sin();
         let s = sign_with_deadband(v, sm.c.velocity_deadband);
         let mu = mu_k + (mu_s - mu_k) * sm.stribeck_weight(v);
-        let fx = m * a + mu * load * s + sm.c.gripper_mass * a;
+        let fx = m * a + mu * load * s + sm.gripper_mass * a;
         let sample = RemoteSample {
             t,
             position: Vec3::new(0.5, 0.0, 0.04),
@@ -130,6 +130,6 @@ fn a_static_level_below_the_kinetic_one_is_refused() {
         mu_s0: 0.3,
         ..Default::default()
     };
-    let e = StribeckFriction::configure(config, &SubmodelArgs { rate_hz: 1000.0 }).unwrap_err();
+    let e = StribeckFriction::configure(config, &SubmodelArgs::default()).unwrap_err();
     assert!(e.contains("mu_s0 = 0.3 is below mu0 = 0.4"), "{e}");
 }

@@ -12,6 +12,7 @@ use mmt_framework::plugin::{ParameterSpec, Regression, Submodel, SubmodelArgs};
 use mmt_framework::registry::{Configure, SubmodelFamily};
 use mmt_framework::rendering::contact::{self, Friction};
 use mmt_framework::rendering::{ProxyLoad, ProxyStep};
+use mmt_framework::sensor::without_gripper_inertia;
 use mmt_framework::signals::{MasterMotion, RemoteSample, Vec3, Wrench};
 use serde::{Deserialize, Serialize};
 
@@ -25,9 +26,6 @@ pub struct ViscousFrictionConfig {
     /// Damping rendered before any estimate, N·s/m.
     #[serde(deserialize_with = "check::non_negative")]
     pub initial_damping: f64,
-    /// Gripper mass below the F/T sensor, kg (B.1).
-    #[serde(deserialize_with = "check::non_negative")]
-    pub gripper_mass: f64,
 }
 
 impl Default for ViscousFrictionConfig {
@@ -35,7 +33,6 @@ impl Default for ViscousFrictionConfig {
         ViscousFrictionConfig {
             initial_mass: 0.5,
             initial_damping: 1.0,
-            gripper_mass: 0.7,
         }
     }
 }
@@ -54,12 +51,6 @@ impl PluginConfig for ViscousFrictionConfig {
             range: "[0, inf)",
             doc: "damping rendered before any estimate",
         },
-        ParamDoc {
-            name: "gripper_mass",
-            unit: "kg",
-            range: "[0, inf)",
-            doc: "gripper mass below the F/T sensor (B.1)",
-        },
     ];
 }
 
@@ -74,9 +65,9 @@ pub struct ViscousFriction {
 
 impl Configure<SubmodelFamily> for ViscousFriction {
     type Config = ViscousFrictionConfig;
-    fn configure(c: ViscousFrictionConfig, _: &SubmodelArgs) -> Result<Self, String> {
+    fn configure(c: ViscousFrictionConfig, args: &SubmodelArgs) -> Result<Self, String> {
         Ok(ViscousFriction {
-            gripper_mass: c.gripper_mass,
+            gripper_mass: args.gripper_mass,
             theta0: [c.initial_mass, c.initial_damping],
             ticks: 0,
         })
@@ -118,7 +109,12 @@ impl Submodel for ViscousFriction {
         for (axis, row) in rows.iter_mut().enumerate().take(2) {
             row.phi[0] = s.acceleration[axis];
             row.phi[1] = s.velocity[axis];
-            row.y = s.wrench.force[axis] - self.gripper_mass * s.acceleration[axis];
+            // The F/T reading less the gripper's inertia (B.1).
+            row.y = without_gripper_inertia(
+                s.wrench.force[axis],
+                s.acceleration[axis],
+                self.gripper_mass,
+            );
         }
     }
     fn render(&mut self, motion: &MasterMotion, _: &Placement, theta: &[f64]) -> Wrench {
