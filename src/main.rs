@@ -85,7 +85,7 @@ enum Command {
     NewPlugin {
         /// The crate and kind name, e.g. `damped_inertia`.
         name: String,
-        /// The plugin family (templates: submodel).
+        /// The plugin family: submodel, estimator, detector or policy.
         #[arg(long, default_value = "submodel")]
         family: String,
         /// Where to write it (default: ./NAME).

@@ -31,45 +31,35 @@ fn cargo(dir: &Path, args: &[&str]) -> String {
     String::from_utf8_lossy(&out.stdout).into_owned()
 }
 
-#[test]
-fn a_generated_submodel_plugin_builds_loads_and_runs_as_generated() {
+/// Generates a `family` crate called `name` out of tree, runs its tests
+/// (the generated trial `trial` among them) with the target folder outside
+/// the crate, and its lints; returns the crate's folder.
+fn generate_and_test(family: &str, name: &str, trial: &str) -> PathBuf {
     let base = Path::new(env!("CARGO_TARGET_TMPDIR")).join("new-plugin");
-    let _ = std::fs::remove_dir_all(&base);
-    let dir = base.join("damped_inertia");
+    let dir = base.join(name);
+    let _ = std::fs::remove_dir_all(&dir);
     let dir_arg = dir.display().to_string();
-    let out = mmt(&[
-        "new-plugin",
-        "damped_inertia",
-        "--family",
-        "submodel",
-        "--dir",
-        &dir_arg,
-    ]);
+    let out = mmt(&["new-plugin", name, "--family", family, "--dir", &dir_arg]);
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
     for f in [
-        "Cargo.toml",
-        "Cargo.lock",
-        "src/lib.rs",
-        "environments/damped_inertia.ron",
-        "tests/trial.rs",
-        "README.md",
+        "Cargo.toml".to_string(),
+        "Cargo.lock".to_string(),
+        "src/lib.rs".to_string(),
+        format!("environments/{name}.ron"),
+        "tests/trial.rs".to_string(),
+        "README.md".to_string(),
     ] {
-        assert!(dir.join(f).is_file(), "{f} was not written");
+        assert!(dir.join(&f).is_file(), "{f} was not written");
     }
     // Its own tests, the trial on the simulated rig among them, and its
     // lints pass as generated. The trial finds the library that `cargo
     // test` built under the target folder outside the crate.
     let tests = cargo(&dir, &["test", "--", "--test-threads", "2"]);
-    assert!(
-        tests.contains(
-            "the_plugin_loads_from_its_shared_object_and_identifies_the_mass_on_the_rig ... ok"
-        ),
-        "{tests}"
-    );
+    assert!(tests.contains(&format!("{trial} ... ok")), "{tests}");
     assert!(
         !dir.join("target").exists(),
         "the build went inside the crate"
@@ -77,6 +67,16 @@ fn a_generated_submodel_plugin_builds_loads_and_runs_as_generated() {
     cargo(
         &dir,
         &["clippy", "--quiet", "--all-targets", "--", "-D", "warnings"],
+    );
+    dir
+}
+
+#[test]
+fn a_generated_submodel_plugin_builds_loads_and_runs_as_generated() {
+    let dir = generate_and_test(
+        "submodel",
+        "damped_inertia",
+        "the_plugin_loads_from_its_shared_object_and_identifies_the_mass_on_the_rig",
     );
     // And `mmt` loads what `cargo build` writes, through the same file.
     cargo(&dir, &["build", "--quiet"]);
@@ -91,13 +91,38 @@ fn a_generated_submodel_plugin_builds_loads_and_runs_as_generated() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    let resolved = String::from_utf8_lossy(&out.stdout);
+    let built = target_dir().join("debug/libdamped_inertia.so");
     assert!(
-        String::from_utf8_lossy(&out.stdout).contains(&format!(
-            "{}",
-            target_dir().join("debug/libdamped_inertia.so").display()
-        )),
-        "{}",
-        String::from_utf8_lossy(&out.stdout)
+        resolved.contains(&built.display().to_string()),
+        "{resolved}"
+    );
+}
+
+#[test]
+fn a_generated_estimator_plugin_builds_loads_and_identifies_as_generated() {
+    generate_and_test(
+        "estimator",
+        "drift_kalman",
+        "the_estimator_loads_from_its_shared_object_and_identifies_the_mass_on_the_rig",
+    );
+}
+
+#[test]
+fn a_generated_detector_plugin_builds_loads_and_detects_as_generated() {
+    generate_and_test(
+        "detector",
+        "residual_contact",
+        "the_detector_loads_from_its_shared_object_and_finds_the_table_on_the_rig",
+    );
+}
+
+#[test]
+fn a_generated_policy_plugin_builds_loads_and_switches_as_generated() {
+    generate_and_test(
+        "policy",
+        "ree_switch",
+        "the_policy_loads_from_its_shared_object_and_renders_the_right_submodel_on_the_rig",
     );
 }
 
@@ -117,8 +142,12 @@ fn new_plugin_refuses_bad_names_unknown_families_and_used_folders() {
     let out = mmt(&["new-plugin", "Bad Name"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("is not a plugin name"));
-    let out = mmt(&["new-plugin", "fine_name", "--family", "policy"]);
+    let out = mmt(&["new-plugin", "fine_name", "--family", "robot"]);
     assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr)
-        .contains("there is no template for the `policy` family yet"));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("there is no template for the `robot` family")
+            && stderr.contains("submodel, estimator, detector, policy"),
+        "{stderr}"
+    );
 }

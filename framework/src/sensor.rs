@@ -30,7 +30,15 @@
 //! the biased-out gripper weight; the thesis treats it as an error source,
 //! not a parameter.
 
-use crate::signals::{RemoteSample, Vec3};
+use crate::signals::{RemoteSample, Vec3, GRAVITY};
+
+/// The reading the bias (tare) removes, N (world frame): the gripper's
+/// weight as the sensor carries it, `−m_g g`, upward. A robot driver whose
+/// sensor cannot be tared subtracts it from every reading itself, so that
+/// what reaches a submodel is biased as this module describes.
+pub fn gripper_bias(gripper_mass: f64) -> Vec3 {
+    -GRAVITY * gripper_mass
+}
 
 /// The gripper's inertial force `m_g a` a biased F/T reading still holds, N
 /// (world frame), for gripper mass `gripper_mass` kg and acceleration `a` m/s².
@@ -54,7 +62,7 @@ pub fn without_gripper_inertia(force: f64, acceleration: f64, gripper_mass: f64)
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::signals::{Wrench, GRAVITY};
+    use crate::signals::Wrench;
 
     /// A biased reading of gripper plus object accelerating: removing the
     /// gripper's inertia leaves exactly the object's `m (a - g)`.
@@ -64,7 +72,10 @@ mod tests {
         let a = Vec3::new(0.4, -1.2, 2.0);
         // The flange carries both bodies; the bias took out the gripper's weight.
         let flange = (a - GRAVITY) * (m + m_g);
-        let reading = flange - (-GRAVITY) * m_g;
+        let reading = flange - gripper_bias(m_g);
+        // Held still, the tare takes out exactly the gripper's weight.
+        assert!((gripper_bias(m_g) - (Vec3::zeros() - GRAVITY) * m_g).norm() < 1e-12);
+        assert!(gripper_bias(m_g).z > 0.0);
         let sample = RemoteSample {
             acceleration: a,
             wrench: Wrench {

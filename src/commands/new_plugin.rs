@@ -1,4 +1,4 @@
-//! `mmt new-plugin NAME --family submodel [--dir DIR]`: writes a plugin
+//! `mmt new-plugin NAME --family FAMILY [--dir DIR]`: writes a plugin
 //! crate that builds as generated (a shared object depending only on
 //! mmt-framework), with its own tests, an environment file that loads it on
 //! the simulated rig, and a README. The templates are `templates/<family>/`.
@@ -17,32 +17,50 @@ pub struct NewPluginOptions {
 /// The mmt checkout this binary was built from.
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
-/// Families with a template, and the files each writes (path, template).
-const SUBMODEL: &[(&str, &str)] = &[
+/// Files every generated crate has (path, template).
+const COMMON: &[(&str, &str)] = &[
     (
         "Cargo.toml",
-        include_str!("../../templates/submodel/Cargo.toml.tmpl"),
-    ),
-    (
-        "src/lib.rs",
-        include_str!("../../templates/submodel/lib.rs.tmpl"),
-    ),
-    (
-        "environments/{{name}}.ron",
-        include_str!("../../templates/submodel/env.ron.tmpl"),
-    ),
-    (
-        "tests/trial.rs",
-        include_str!("../../templates/submodel/trial.rs.tmpl"),
-    ),
-    (
-        "README.md",
-        include_str!("../../templates/submodel/README.md.tmpl"),
+        include_str!("../../templates/common/Cargo.toml.tmpl"),
     ),
     (
         ".gitignore",
-        include_str!("../../templates/submodel/gitignore.tmpl"),
+        include_str!("../../templates/common/gitignore.tmpl"),
     ),
+];
+
+/// The files of one family's template: `src/lib.rs`, its environment file,
+/// `tests/trial.rs` and the README.
+macro_rules! family {
+    ($family:literal) => {
+        &[
+            (
+                "src/lib.rs",
+                include_str!(concat!("../../templates/", $family, "/lib.rs.tmpl")),
+            ),
+            (
+                "environments/{{name}}.ron",
+                include_str!(concat!("../../templates/", $family, "/env.ron.tmpl")),
+            ),
+            (
+                "tests/trial.rs",
+                include_str!(concat!("../../templates/", $family, "/trial.rs.tmpl")),
+            ),
+            (
+                "README.md",
+                include_str!(concat!("../../templates/", $family, "/README.md.tmpl")),
+            ),
+        ]
+    };
+}
+
+/// The families with a template, and their files. Drivers and links carry
+/// the rig's safety and are documented in the guide (§9) instead.
+pub const FAMILIES: &[(&str, &[(&str, &str)])] = &[
+    ("submodel", family!("submodel")),
+    ("estimator", family!("estimator")),
+    ("detector", family!("detector")),
+    ("policy", family!("policy")),
 ];
 
 fn invalid(message: String) -> Failure {
@@ -95,13 +113,13 @@ fn text_of(p: &Path) -> String {
 
 pub fn run(o: &NewPluginOptions) -> Result<(), Failure> {
     check_name(&o.name)?;
-    let files = match o.family.as_str() {
-        "submodel" => SUBMODEL,
-        other => {
-            return Err(invalid(format!(
-                "error: there is no template for the `{other}` family yet (templates: submodel); the built-in crates under plugins/ are worked examples of every family"
-            )))
-        }
+    let Some((_, files)) = FAMILIES.iter().find(|(f, _)| *f == o.family) else {
+        let known: Vec<&str> = FAMILIES.iter().map(|(f, _)| *f).collect();
+        return Err(invalid(format!(
+            "error: there is no template for the `{}` family (templates: {}); drivers and links are described in docs/writing-a-plugin.md §9, and the built-in crates under plugins/ are worked examples of every family",
+            o.family,
+            known.join(", ")
+        )));
     };
     let framework = absolute(
         &o.framework
@@ -129,6 +147,7 @@ pub fn run(o: &NewPluginOptions) -> Result<(), Failure> {
             .replace("{{crate}}", &crate_name)
             .replace("{{kind}}", &crate_name)
             .replace("{{Type}}", &type_name(&crate_name))
+            .replace("{{family}}", &o.family)
             .replace("{{framework}}", &text_of(&framework))
             .replace("{{environments}}", &text_of(&environments))
             .replace("{{testkit}}", &text_of(&checkout.join("testkit")))
@@ -140,7 +159,7 @@ pub fn run(o: &NewPluginOptions) -> Result<(), Failure> {
             code: 1,
         }
     };
-    for (path, template) in files {
+    for (path, template) in COMMON.iter().chain(files.iter()) {
         let path = dir.join(fill(path));
         if let Some(parent) = path.parent() {
             std::fs::create_dir_all(parent).map_err(io("create", parent))?;
