@@ -25,11 +25,13 @@ fn built() -> &'static Built {
     BUILT.get_or_init(|| {
         let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("shared-object-plugins");
         let target = dir.join("target");
-        for (variant, features) in [
-            ("good", None),
-            ("mismatch", Some("abi-mismatch")),
-            ("panics", Some("panic-on-load")),
-            ("panics_on_tick", Some("panic-on-tick")),
+        // The broken builds are a build-time option of the example
+        // (MMT_EXAMPLE_FAULT, its build.rs), not features: they exclude each other.
+        for (variant, fault) in [
+            ("good", ""),
+            ("mismatch", "abi-mismatch"),
+            ("panics", "panic-on-load"),
+            ("panics_on_tick", "panic-on-tick"),
         ] {
             let mut cmd = Command::new(env!("CARGO"));
             cmd.current_dir(env!("CARGO_MANIFEST_DIR"))
@@ -41,9 +43,7 @@ fn built() -> &'static Built {
                     "--target-dir",
                 ])
                 .arg(&target);
-            if let Some(f) = features {
-                cmd.args(["--features", f]);
-            }
+            cmd.env("MMT_EXAMPLE_FAULT", fault);
             let status = cmd.status().expect("cargo runs");
             assert!(
                 status.success(),

@@ -103,7 +103,7 @@ impl Submodel for ViscousFriction {
     }
     fn regress(&mut self, s: &RemoteSample, _: &Placement, rows: &mut [Regression]) {
         self.ticks += 1;
-        if cfg!(feature = "panic-on-tick") && self.ticks == 100 {
+        if cfg!(fault = "panic_on_tick") && self.ticks == 100 {
             panic!("the example plugin was built to panic on its 100th tick");
         }
         for (axis, row) in rows.iter_mut().enumerate().take(2) {
@@ -157,22 +157,22 @@ mmt_framework::register_plugin!(
     "example shared-object plugin: viscous friction F = m a + b v in x and y"
 );
 
-#[cfg(not(any(feature = "abi-mismatch", feature = "panic-on-load")))]
+// One declaration per build; `MMT_EXAMPLE_FAULT` (build.rs) picks a broken
+// one for the host's tests.
+#[cfg(not(any(fault = "abi_mismatch", fault = "panic_on_load")))]
 mmt_framework::declare_plugin!();
 
-// An init that panics, for the host's containment test. With
-// `abi-mismatch` also on (`--all-features`), the wrong declaration wins: the
-// host refuses it before any init could run, so the features stay additive.
-#[cfg(all(feature = "panic-on-load", not(feature = "abi-mismatch")))]
+// An init that panics, for the host's containment test.
+#[cfg(fault = "panic_on_load")]
 fn panicking_init() -> Result<(), String> {
     panic!("the example plugin was built to panic while loading")
 }
 
-#[cfg(all(feature = "panic-on-load", not(feature = "abi-mismatch")))]
+#[cfg(fault = "panic_on_load")]
 mmt_framework::declare_plugin!(init = panicking_init);
 
 // A deliberately wrong declaration, for the host's refusal test.
-#[cfg(feature = "abi-mismatch")]
+#[cfg(fault = "abi_mismatch")]
 mmt_framework::declare_plugin!(@versions
     mmt_framework::registry::PLUGIN_ABI_VERSION + 100,
     mmt_framework::RUSTC_VERSION,
