@@ -19,6 +19,8 @@ pub mod world;
 pub use diagnostic::ConfigError;
 pub use environment::{Environment, Gating, PluginEntry, Rig, RunSettings, SubmodelEntry, System};
 pub use loader::{load, load_str};
+/// `#[derive(PluginConfig)]`: the parameter documentation from the fields (see `mmt_derive`).
+pub use mmt_derive::PluginConfig;
 pub use params::{ParamDoc, PluginConfig};
 pub use scenario::Scenario;
 pub use world::World;

@@ -6,7 +6,7 @@
 //! a position that hovers at an edge (the proxy settling on a surface at Δ)
 //! is one entry, not a recall every few milliseconds.
 
-use mmt_framework::config::{check, ParamDoc, PluginConfig};
+use mmt_framework::config::{check, PluginConfig};
 use mmt_framework::geometry::Geometry;
 use mmt_framework::plugin::{
     Detection, Detector, DetectorArgs, DetectorInput, MapObject, ObjectId, Site, SubmodelId,
@@ -16,13 +16,18 @@ use mmt_framework::registry::{Configure, DetectorFamily};
 use serde::{Deserialize, Serialize};
 
 /// Config of [`LocalTransition`].
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, PluginConfig)]
 #[serde(default, deny_unknown_fields)]
 pub struct LocalTransitionConfig {
-    /// Δ: height above a surface still counted as on it, m.
+    /// Δ of §4.6.1: height above a surface still counted as on it.
+    #[param(unit = "m")]
     #[serde(deserialize_with = "check::positive")]
     pub surface_band: f64,
+    /// Distance beyond a zone's edge (above Δ, past a surface's bounds, above a
+    /// cavity's limit) needed to leave it.
+    ///
     /// How far beyond a zone's edge the position must go to leave it, m.
+    #[param(unit = "m")]
     #[serde(deserialize_with = "check::non_negative")]
     pub hysteresis: f64,
 }
@@ -34,23 +39,6 @@ impl Default for LocalTransitionConfig {
             hysteresis: 0.003,
         }
     }
-}
-
-impl PluginConfig for LocalTransitionConfig {
-    const PARAMS: &'static [ParamDoc] = &[
-        ParamDoc {
-            name: "surface_band",
-            unit: "m",
-            range: "(0, inf)",
-            doc: "Δ of §4.6.1: height above a surface still counted as on it",
-        },
-        ParamDoc {
-            name: "hysteresis",
-            unit: "m",
-            range: "[0, inf)",
-            doc: "distance beyond a zone's edge (above Δ, past a surface's bounds, above a cavity's limit) needed to leave it",
-        },
-    ];
 }
 
 /// True when `position` is inside `object`'s zone grown by `margin` on every

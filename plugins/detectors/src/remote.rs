@@ -24,7 +24,7 @@
 //! asks for non-zero *perpendicular* velocity when leaving a cavity; a
 //! scripted operator lifts perfectly straight, so any motion counts here.
 
-use mmt_framework::config::{check, ParamDoc, PluginConfig};
+use mmt_framework::config::{check, PluginConfig};
 use mmt_framework::geometry::Geometry;
 use mmt_framework::plugin::{
     Detection, Detector, DetectorArgs, DetectorInput, ObjectId, Site, SubmodelId, Transition,
@@ -33,29 +33,56 @@ use mmt_framework::registry::{Configure, DetectorFamily};
 use serde::{Deserialize, Serialize};
 
 /// Config of [`RemoteTransition`].
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, PluginConfig)]
 #[serde(default, deny_unknown_fields)]
 pub struct RemoteTransitionConfig {
+    /// Δ of §4.6.1 and §4.6.3 against the mapped surface.
+    ///
     /// Δ: distance from a mapped surface still counted as on it, m.
+    #[param(unit = "m")]
     #[serde(deserialize_with = "check::positive")]
     pub surface_band: f64,
+    /// A velocity below this is ≈ 0 (§4.6.3, §4.6.4).
+    ///
     /// Speed below which a velocity counts as ≈ 0, m/s.
+    #[param(unit = "m/s")]
     #[serde(deserialize_with = "check::positive")]
     pub still_speed: f64,
+    /// A velocity above this is ≠ 0 (§4.6.1, §4.6.2).
+    ///
     /// Speed above which the object counts as moving, m/s.
+    #[param(unit = "m/s")]
     #[serde(deserialize_with = "check::positive")]
     pub moving_speed: f64,
+    /// Normal force above which the robot carries the weight: the 'sign' of
+    /// §4.6.1/§4.6.3.
+    ///
     /// Normal force above which the weight counts as carried by the robot, N.
+    #[param(unit = "N", range = "finite")]
     #[serde(deserialize_with = "check::finite")]
     pub carried_force: f64,
+    /// Perpendicular force marking contact with a cavity wall (§4.6.2, §4.6.4).
+    ///
     /// Perpendicular force above which a cavity wall counts as touched, N.
+    #[param(unit = "N")]
     #[serde(deserialize_with = "check::positive")]
     pub wall_force: f64,
+    /// Samples a force state must hold.
+    ///
     /// Samples a force state must hold before it counts.
+    #[param(unit = "samples", range = "1 or more")]
     #[serde(deserialize_with = "check::at_least_one")]
     pub debounce: usize,
+    /// CUSUM on the free-space residual beyond `bound` (the sensor's noise
+    /// bound) confirming a contact once it passes `alarm`; None: level
+    /// thresholds only (the thesis).
+    ///
     /// The free-space residual test; `None` (the thesis) uses the level
     /// thresholds alone.
+    #[param(
+        unit = "(N, N·s)",
+        range = "None, or Some((bound: (0, inf), alarm: (0, inf)))"
+    )]
     pub departure: Option<Departure>,
 }
 
@@ -85,54 +112,6 @@ impl Default for RemoteTransitionConfig {
             departure: None,
         }
     }
-}
-
-impl PluginConfig for RemoteTransitionConfig {
-    const PARAMS: &'static [ParamDoc] = &[
-        ParamDoc {
-            name: "surface_band",
-            unit: "m",
-            range: "(0, inf)",
-            doc: "Δ of §4.6.1 and §4.6.3 against the mapped surface",
-        },
-        ParamDoc {
-            name: "still_speed",
-            unit: "m/s",
-            range: "(0, inf)",
-            doc: "a velocity below this is ≈ 0 (§4.6.3, §4.6.4)",
-        },
-        ParamDoc {
-            name: "moving_speed",
-            unit: "m/s",
-            range: "(0, inf)",
-            doc: "a velocity above this is ≠ 0 (§4.6.1, §4.6.2)",
-        },
-        ParamDoc {
-            name: "carried_force",
-            unit: "N",
-            range: "finite",
-            doc:
-                "normal force above which the robot carries the weight: the 'sign' of §4.6.1/§4.6.3",
-        },
-        ParamDoc {
-            name: "wall_force",
-            unit: "N",
-            range: "(0, inf)",
-            doc: "perpendicular force marking contact with a cavity wall (§4.6.2, §4.6.4)",
-        },
-        ParamDoc {
-            name: "debounce",
-            unit: "samples",
-            range: "1 or more",
-            doc: "samples a force state must hold",
-        },
-        ParamDoc {
-            name: "departure",
-            unit: "(N, N·s)",
-            range: "None, or Some((bound: (0, inf), alarm: (0, inf)))",
-            doc: "CUSUM on the free-space residual beyond `bound` (the sensor's noise bound) confirming a contact once it passes `alarm`; None: level thresholds only (the thesis)",
-        },
-    ];
 }
 
 /// A one-sided CUSUM statistic, S ← max(0, S + (x − ν) dt), alarmed past h.

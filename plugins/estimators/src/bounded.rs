@@ -8,22 +8,27 @@
 //! the estimator is exactly [`crate::Rls`].
 
 use crate::core::RlsCore;
-use mmt_framework::config::{check, ParamDoc, PluginConfig};
+use mmt_framework::config::{check, PluginConfig};
 use mmt_framework::plugin::{Estimator, EstimatorArgs};
 use mmt_framework::registry::{Configure, EstimatorFamily};
 use serde::{Deserialize, Serialize};
 
 /// Config of [`BoundedRls`].
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, PluginConfig)]
 #[serde(default, deny_unknown_fields)]
 pub struct BoundedRlsConfig {
-    /// Forgetting factor λ ∈ (0, 1].
+    /// Forgetting factor λ (§5.2.3).
+    #[param(unit = "-")]
     #[serde(deserialize_with = "check::forgetting_factor")]
     pub lambda: f64,
-    /// Initial covariance P₀ = p₀ I, > 0.
+    /// Initial covariance P0 = p0 I.
+    #[param(unit = "-")]
     #[serde(deserialize_with = "check::positive")]
     pub initial_covariance: f64,
+    /// Bound on trace(P) against wind-up without excitation.
+    ///
     /// Upper bound of trace(P), > 0.
+    #[param(unit = "-")]
     #[serde(deserialize_with = "check::positive")]
     pub max_trace: f64,
 }
@@ -36,29 +41,6 @@ impl Default for BoundedRlsConfig {
             max_trace: 1.0e4,
         }
     }
-}
-
-impl PluginConfig for BoundedRlsConfig {
-    const PARAMS: &'static [ParamDoc] = &[
-        ParamDoc {
-            name: "lambda",
-            unit: "-",
-            range: "(0, 1]",
-            doc: "forgetting factor λ (§5.2.3)",
-        },
-        ParamDoc {
-            name: "initial_covariance",
-            unit: "-",
-            range: "(0, inf)",
-            doc: "initial covariance P0 = p0 I",
-        },
-        ParamDoc {
-            name: "max_trace",
-            unit: "-",
-            range: "(0, inf)",
-            doc: "bound on trace(P) against wind-up without excitation",
-        },
-    ];
 }
 
 /// RLS with forgetting whose covariance trace is bounded.

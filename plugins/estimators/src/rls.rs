@@ -1,19 +1,25 @@
 //! The thesis's estimator: RLS with exponential forgetting (§5.2.3).
 
 use crate::core::RlsCore;
-use mmt_framework::config::{check, ParamDoc, PluginConfig};
+use mmt_framework::config::{check, PluginConfig};
 use mmt_framework::plugin::{Estimator, EstimatorArgs};
 use mmt_framework::registry::{Configure, EstimatorFamily};
 use serde::{Deserialize, Serialize};
 
 /// Config of [`Rls`].
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, PluginConfig)]
 #[serde(default, deny_unknown_fields)]
 pub struct RlsConfig {
+    /// Forgetting factor λ (§5.2.3, §6.4.1).
+    ///
     /// Forgetting factor λ ∈ (0, 1]; the thesis uses 0.999 at 1 kHz (§6.4.1).
+    #[param(unit = "-")]
     #[serde(deserialize_with = "check::forgetting_factor")]
     pub lambda: f64,
+    /// Initial covariance P0 = p0 I.
+    ///
     /// Initial covariance P₀ = p₀ I, > 0; large means "θ₀ is a guess".
+    #[param(unit = "-")]
     #[serde(deserialize_with = "check::positive")]
     pub initial_covariance: f64,
 }
@@ -25,23 +31,6 @@ impl Default for RlsConfig {
             initial_covariance: 1000.0,
         }
     }
-}
-
-impl PluginConfig for RlsConfig {
-    const PARAMS: &'static [ParamDoc] = &[
-        ParamDoc {
-            name: "lambda",
-            unit: "-",
-            range: "(0, 1]",
-            doc: "forgetting factor λ (§5.2.3, §6.4.1)",
-        },
-        ParamDoc {
-            name: "initial_covariance",
-            unit: "-",
-            range: "(0, inf)",
-            doc: "initial covariance P0 = p0 I",
-        },
-    ];
 }
 
 /// RLS with forgetting (§5.2.3).

@@ -24,7 +24,7 @@ pub mod law;
 #[cfg(feature = "franka")]
 mod connection;
 
-use mmt_framework::config::{check, ParamDoc, PluginConfig};
+use mmt_framework::config::{check, PluginConfig};
 use mmt_framework::plugin::{Fault, RobotArgs, RobotCommand, RobotDriver, RobotState};
 use mmt_framework::registry::{Configure, RobotFamily};
 use mmt_netft::NetFtConfig;
@@ -46,58 +46,105 @@ pub enum Realtime {
 }
 
 /// Config of [`Franka`].
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, PluginConfig)]
+#[plugin_config(impedance = robot_impedance)]
 #[serde(default, deny_unknown_fields)]
 pub struct FrankaConfig {
+    /// The control box (FCI enabled in Desk).
+    ///
     /// The control box's address (hostname or IP, optionally `:port`).
+    #[param(unit = "-", range = "host[:port]")]
     pub address: String,
+    /// Require a PREEMPT_RT kernel and SCHED_FIFO (Enforce) or not.
+    ///
     /// Real-time policy passed to franka-rs.
+    #[param(unit = "-", range = "Enforce | Ignore")]
     pub realtime: Realtime,
+    /// Translational impedance stiffness K.
+    ///
     /// Translational stiffness K, N/m (the thesis's impedance controller).
+    #[param(unit = "N/m")]
     #[serde(deserialize_with = "check::positive")]
     pub stiffness: f64,
+    /// Rotational impedance stiffness (the orientation is held).
+    ///
     /// Rotational stiffness, N·m/rad.
+    #[param(unit = "N m/rad")]
     #[serde(deserialize_with = "check::positive")]
     pub rotational_stiffness: f64,
+    /// Zeta of D = 2 zeta sqrt(K).
+    ///
     /// Damping ratio ζ of D = 2 ζ √K.
+    #[param(unit = "-")]
     #[serde(deserialize_with = "check::positive")]
     pub damping_ratio: f64,
-    /// The object centre in the end-effector frame, m.
+    /// The object centre in the end-effector frame.
+    #[param(unit = "m", range = "vector")]
     pub grasp_offset: [f64; 3],
+    /// ATI Net F/T (address, counts per unit, bias); None: the robot's own
+    /// estimate.
+    ///
     /// The F/T sensor; None: the robot's external wrench estimate.
+    #[param(unit = "-", range = "Net F/T config or None")]
     pub ft_sensor: Option<NetFtConfig>,
+    /// A F/T sample older than this is a fault (the watchdog of the sensor).
+    ///
     /// A sensor whose newest sample is older than this is a fault, s.
+    #[param(unit = "s")]
     #[serde(deserialize_with = "check::positive")]
     pub ft_silence_s: f64,
+    /// Turns the sensor's reading into the force on the object.
+    ///
     /// Sign that turns the sensor's reading into the interaction wrench.
+    #[param(unit = "-", range = "finite")]
     #[serde(deserialize_with = "check::finite")]
     pub sensor_sign: f64,
+    /// How long to try the control box before a clear error.
+    ///
     /// How long to try the control box before giving up, s.
+    #[param(unit = "s")]
     #[serde(deserialize_with = "check::positive")]
     pub connect_timeout_s: f64,
-    /// Longest wait for the next robot state in a tick, s.
+    /// Longest wait for the next robot state in a tick (a fault past it).
+    #[param(unit = "s", range = "(0, 1]")]
     #[serde(deserialize_with = "state_timeout")]
     pub state_timeout_s: f64,
+    /// Longest the handshake may take, connect to the first control cycle
+    /// (names the stalled step).
+    ///
     /// Longest the handshake may take, from connecting to the control
     /// loop's first cycle, s.
+    #[param(unit = "s", range = "(0, 3600]")]
     #[serde(deserialize_with = "check::positive_duration")]
     pub handshake_timeout_s: f64,
-    /// Peak speed of the approach to the scenario's start, m/s.
+    /// Peak speed of the minimum-jerk approach to the scenario's start before
+    /// the run.
+    #[param(unit = "m/s", range = "(0, 0.5]")]
     #[serde(deserialize_with = "approach_speed")]
     pub approach_speed: f64,
-    /// How close to the start the approach must settle, m.
+    /// How close to the start the approach must settle before the run begins.
+    #[param(unit = "m", range = "(0, 0.1]")]
     #[serde(deserialize_with = "approach_tolerance")]
     pub approach_tolerance: f64,
+    /// Fastest the tracked target moves: a jump in the command becomes a
+    /// bounded motion.
+    ///
     /// Fastest the tracked target may move, m/s.
+    #[param(unit = "m/s", range = "(0, 2]")]
     #[serde(deserialize_with = "check::speed")]
     pub max_target_speed: f64,
+    /// Rate limit on each commanded joint torque (the FR3 aborts above 1000).
+    ///
     /// Largest rate of change of a commanded joint torque, N·m/s.
+    #[param(unit = "N m/s", range = "(0, 1000)")]
     #[serde(deserialize_with = "torque_rate")]
     pub max_torque_rate: f64,
-    /// Largest force the impedance law asks for, N.
+    /// Largest force the impedance law asks for.
+    #[param(unit = "N", range = "(0, 100]")]
     #[serde(deserialize_with = "max_force")]
     pub max_force: f64,
-    /// Largest moment the impedance law asks for, N·m.
+    /// Largest moment the impedance law asks for.
+    #[param(unit = "N m", range = "(0, 20]")]
     #[serde(deserialize_with = "moment")]
     pub max_moment: f64,
 }
@@ -171,120 +218,10 @@ impl Default for FrankaConfig {
     }
 }
 
-impl PluginConfig for FrankaConfig {
-    const PARAMS: &'static [ParamDoc] = &[
-        ParamDoc {
-            name: "address",
-            unit: "-",
-            range: "host[:port]",
-            doc: "the control box (FCI enabled in Desk)",
-        },
-        ParamDoc {
-            name: "realtime",
-            unit: "-",
-            range: "Enforce | Ignore",
-            doc: "require a PREEMPT_RT kernel and SCHED_FIFO (Enforce) or not",
-        },
-        ParamDoc {
-            name: "stiffness",
-            unit: "N/m",
-            range: "(0, inf)",
-            doc: "translational impedance stiffness K",
-        },
-        ParamDoc {
-            name: "rotational_stiffness",
-            unit: "N m/rad",
-            range: "(0, inf)",
-            doc: "rotational impedance stiffness (the orientation is held)",
-        },
-        ParamDoc {
-            name: "damping_ratio",
-            unit: "-",
-            range: "(0, inf)",
-            doc: "zeta of D = 2 zeta sqrt(K)",
-        },
-        ParamDoc {
-            name: "grasp_offset",
-            unit: "m",
-            range: "vector",
-            doc: "the object centre in the end-effector frame",
-        },
-        ParamDoc {
-            name: "ft_sensor",
-            unit: "-",
-            range: "Net F/T config or None",
-            doc: "ATI Net F/T (address, counts per unit, bias); None: the robot's own estimate",
-        },
-        ParamDoc {
-            name: "ft_silence_s",
-            unit: "s",
-            range: "(0, inf)",
-            doc: "a F/T sample older than this is a fault (the watchdog of the sensor)",
-        },
-        ParamDoc {
-            name: "sensor_sign",
-            unit: "-",
-            range: "finite",
-            doc: "turns the sensor's reading into the force on the object",
-        },
-        ParamDoc {
-            name: "connect_timeout_s",
-            unit: "s",
-            range: "(0, inf)",
-            doc: "how long to try the control box before a clear error",
-        },
-        ParamDoc {
-            name: "state_timeout_s",
-            unit: "s",
-            range: "(0, 1]",
-            doc: "longest wait for the next robot state in a tick (a fault past it)",
-        },
-        ParamDoc {
-            name: "handshake_timeout_s",
-            unit: "s",
-            range: "(0, 3600]",
-            doc: "longest the handshake may take, connect to the first control cycle (names the stalled step)",
-        },
-        ParamDoc {
-            name: "approach_speed",
-            unit: "m/s",
-            range: "(0, 0.5]",
-            doc: "peak speed of the minimum-jerk approach to the scenario's start before the run",
-        },
-        ParamDoc {
-            name: "approach_tolerance",
-            unit: "m",
-            range: "(0, 0.1]",
-            doc: "how close to the start the approach must settle before the run begins",
-        },
-        ParamDoc {
-            name: "max_target_speed",
-            unit: "m/s",
-            range: "(0, 2]",
-            doc: "fastest the tracked target moves: a jump in the command becomes a bounded motion",
-        },
-        ParamDoc {
-            name: "max_torque_rate",
-            unit: "N m/s",
-            range: "(0, 1000)",
-            doc: "rate limit on each commanded joint torque (the FR3 aborts above 1000)",
-        },
-        ParamDoc {
-            name: "max_force",
-            unit: "N",
-            range: "(0, 100]",
-            doc: "largest force the impedance law asks for",
-        },
-        ParamDoc {
-            name: "max_moment",
-            unit: "N m",
-            range: "(0, 20]",
-            doc: "largest moment the impedance law asks for",
-        },
-    ];
+impl FrankaConfig {
     /// The translational impedance the control thread applies, D = 2 ζ √K
     /// (as `law.rs` builds it): the local proxy's coupling.
-    fn impedance(&self) -> Option<mmt_framework::rendering::Coupling> {
+    fn robot_impedance(&self) -> Option<mmt_framework::rendering::Coupling> {
         Some(mmt_framework::rendering::Coupling {
             stiffness: self.stiffness,
             damping: 2.0 * self.damping_ratio * self.stiffness.sqrt(),

@@ -1,20 +1,27 @@
 //! The delay link's configuration: the impairment of both directions.
 
-use mmt_framework::config::{check, ParamDoc, PluginConfig};
+use mmt_framework::config::{check, PluginConfig};
 use mmt_framework::plugin::Impairment;
 use serde::{Deserialize, Serialize};
 
 /// Config of [`DelayLink`].
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, PluginConfig)]
 #[serde(default, deny_unknown_fields)]
 pub struct DelayLinkConfig {
+    /// one-way delay in each direction.
+    ///
     /// One-way delay, s (the thesis ran at 0).
+    #[param(unit = "s")]
     #[serde(deserialize_with = "check::non_negative")]
     pub one_way_s: f64,
+    /// Uniform extra delay in [0, jitter_s].
+    ///
     /// Extra delay drawn uniformly from [0, jitter_s], s.
+    #[param(unit = "s")]
     #[serde(deserialize_with = "check::non_negative")]
     pub jitter_s: f64,
-    /// Probability that a message is lost, [0, 1).
+    /// Probability that a message is lost.
+    #[param(unit = "-")]
     #[serde(deserialize_with = "check::probability")]
     pub loss: f64,
 }
@@ -27,29 +34,6 @@ impl Default for DelayLinkConfig {
             loss: 0.0,
         }
     }
-}
-
-impl PluginConfig for DelayLinkConfig {
-    const PARAMS: &'static [ParamDoc] = &[
-        ParamDoc {
-            name: "one_way_s",
-            unit: "s",
-            range: "[0, inf)",
-            doc: "one-way delay in each direction",
-        },
-        ParamDoc {
-            name: "jitter_s",
-            unit: "s",
-            range: "[0, inf)",
-            doc: "uniform extra delay in [0, jitter_s]",
-        },
-        ParamDoc {
-            name: "loss",
-            unit: "-",
-            range: "[0, 1)",
-            doc: "probability that a message is lost",
-        },
-    ];
 }
 
 impl DelayLinkConfig {

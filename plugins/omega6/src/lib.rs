@@ -19,7 +19,7 @@ mod dhd;
 
 pub use dhd::{Dhd, DEFAULT_NAMES, DHD_DEVICE_OMEGA33, DHD_DEVICE_OMEGA33_LEFT};
 
-use mmt_framework::config::{check, ParamDoc, PluginConfig};
+use mmt_framework::config::{check, PluginConfig};
 use mmt_framework::plugin::{DeviceLimits, Fault, HapticArgs, HapticDriver, MasterState};
 use mmt_framework::registry::{Configure, HapticFamily};
 use mmt_framework::signals::{Vec3, Wrench};
@@ -29,26 +29,40 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 /// Config of [`Omega6`].
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, PluginConfig)]
+#[plugin_config(preflight = check_preflight)]
 #[serde(default, deny_unknown_fields)]
 pub struct Omega6Config {
-    /// The DHD library; none: `libdhd.so.3`, then `libdhd.so`, on the loader path.
+    /// libdhd.so to load; None: libdhd.so.3 then libdhd.so on the loader path.
+    #[param(unit = "-", range = "path or None")]
     pub library: Option<PathBuf>,
-    /// Device index for `dhdOpenID`; -1: the first device (`dhdOpen`).
+    /// Which device to open (dhdOpenID); -1: the first (dhdOpen).
+    #[param(unit = "-", range = "-1 or a device index")]
     pub device: i32,
+    /// The button held to clutch (no motion is sent, §6.1).
+    ///
     /// The button that works as the clutch (§6.1).
+    #[param(unit = "-", range = "[0, 7]")]
     pub clutch_button: i32,
+    /// Force limit applied right before dhdSetForce.
+    ///
     /// Force limit, N; at most the omega.6's 12 N.
+    #[param(unit = "N", range = "(0, 12]")]
     #[serde(deserialize_with = "max_force")]
     pub max_force: f64,
-    /// Rotation of the device frame about z into the world-aligned frame, rad.
+    /// Rotation of the device frame about z into the world-aligned frame.
+    #[param(unit = "rad", range = "finite")]
     #[serde(deserialize_with = "check::finite")]
     pub yaw: f64,
+    /// The device disables its forces when no command arrives for this long
+    /// (dhdSetWatchdog, armed at the first exchange); 0: unarmed.
+    ///
     /// The device's own watchdog: it disables its forces when no force
     /// command arrives for this long, so that a process killed outright
     /// (SIGKILL, a crash) does not leave its last force on the hand, s;
     /// 0 leaves it unarmed. Armed at the first exchange, so that the time
     /// between opening the device and the first tick does not trip it.
+    #[param(unit = "s", range = "[0, 0.031875]")]
     #[serde(deserialize_with = "watchdog")]
     pub watchdog_s: f64,
 }
@@ -93,10 +107,10 @@ impl Default for Omega6Config {
     }
 }
 
-impl PluginConfig for Omega6Config {
+impl Omega6Config {
     /// A `library` given by path must be a file there (relative paths are
     /// taken from the working directory, as the run takes them).
-    fn preflight(&self) -> Result<(), String> {
+    fn check_preflight(&self) -> Result<(), String> {
         match &self.library {
             Some(p) if !p.is_file() => Err(format!(
                 "library {} is not a file (install the Force Dimension SDK, or set library: None to search the loader path)",
@@ -105,44 +119,6 @@ impl PluginConfig for Omega6Config {
             _ => Ok(()),
         }
     }
-    const PARAMS: &'static [ParamDoc] = &[
-        ParamDoc {
-            name: "library",
-            unit: "-",
-            range: "path or None",
-            doc: "libdhd.so to load; None: libdhd.so.3 then libdhd.so on the loader path",
-        },
-        ParamDoc {
-            name: "device",
-            unit: "-",
-            range: "-1 or a device index",
-            doc: "which device to open (dhdOpenID); -1: the first (dhdOpen)",
-        },
-        ParamDoc {
-            name: "clutch_button",
-            unit: "-",
-            range: "[0, 7]",
-            doc: "the button held to clutch (no motion is sent, §6.1)",
-        },
-        ParamDoc {
-            name: "max_force",
-            unit: "N",
-            range: "(0, 12]",
-            doc: "force limit applied right before dhdSetForce",
-        },
-        ParamDoc {
-            name: "yaw",
-            unit: "rad",
-            range: "finite",
-            doc: "rotation of the device frame about z into the world-aligned frame",
-        },
-        ParamDoc {
-            name: "watchdog_s",
-            unit: "s",
-            range: "[0, 0.031875]",
-            doc: "the device disables its forces when no command arrives for this long (dhdSetWatchdog, armed at the first exchange); 0: unarmed",
-        },
-    ];
 }
 
 /// An open omega.6.

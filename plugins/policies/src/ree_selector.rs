@@ -7,7 +7,7 @@
 //! map, so the submodel is placed at the virtual position, unbounded.
 
 use crate::tracker::EstimateTracker;
-use mmt_framework::config::{ParamDoc, PluginConfig};
+use mmt_framework::config::PluginConfig;
 use mmt_framework::geometry::{Geometry, Placement};
 use mmt_framework::plugin::{
     PolicyArgs, PolicyInput, Selection, SubmodelId, SwitchMode, SwitchingPolicy,
@@ -16,13 +16,9 @@ use mmt_framework::registry::{Configure, PolicyFamily};
 use serde::{Deserialize, Serialize};
 
 /// Config of [`ReeSelector`]: none beyond the run's REE window and threshold.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, PluginConfig)]
 #[serde(default, deny_unknown_fields)]
 pub struct ReeSelectorConfig {}
-
-impl PluginConfig for ReeSelectorConfig {
-    const PARAMS: &'static [ParamDoc] = &[];
-}
 
 /// The REE selector.
 pub struct ReeSelector {

@@ -8,7 +8,7 @@
 
 use crate::scene::Scene;
 use crate::sensor::{ForceSensor, SensorConfig};
-use mmt_framework::config::{check, ParamDoc, PluginConfig};
+use mmt_framework::config::{check, PluginConfig};
 use mmt_framework::plugin::{
     Fault, GroundTruth, ObjectId, RobotArgs, RobotCommand, RobotDriver, RobotState, TrueZone,
 };
@@ -17,24 +17,41 @@ use mmt_framework::signals::{Vec3, Wrench, GRAVITY};
 use serde::{Deserialize, Serialize};
 
 /// Config of [`SimFranka`].
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, PluginConfig)]
+#[plugin_config(impedance = robot_impedance)]
 #[serde(default, deny_unknown_fields)]
 pub struct SimFrankaConfig {
+    /// Impedance controller translational stiffness K.
+    ///
     /// Translational stiffness K, N/m (franka_ros example: up to 400).
+    #[param(unit = "N/m")]
     #[serde(deserialize_with = "check::positive")]
     pub stiffness: f64,
+    /// Impedance controller translational damping D.
+    ///
     /// Translational damping D, N·s/m (franka_ros example: 2 √K).
+    #[param(unit = "N s/m")]
     #[serde(deserialize_with = "check::non_negative")]
     pub damping: f64,
+    /// Largest commanded flange force.
+    ///
     /// Largest flange force the controller commands, N.
+    #[param(unit = "N")]
     #[serde(deserialize_with = "check::positive")]
     pub max_force: f64,
+    /// Sliding speed over which friction falls from static to kinetic.
+    ///
     /// Stribeck velocity of every contact, m/s (see `friction`).
+    #[param(unit = "m/s")]
     #[serde(deserialize_with = "check::positive")]
     pub stribeck_velocity: f64,
+    /// Start position without a scenario.
+    ///
     /// Object centre at start when the environment has no scenario, m.
+    #[param(unit = "m", range = "within reach")]
     pub home: [f64; 3],
-    /// The F/T sensor model.
+    /// F/T model: noise_std (N), resolution (N), bias, drift_rate (rad/s).
+    #[param(unit = "-", range = "-")]
     pub sensor: SensorConfig,
 }
 
@@ -51,47 +68,9 @@ impl Default for SimFrankaConfig {
     }
 }
 
-impl PluginConfig for SimFrankaConfig {
-    const PARAMS: &'static [ParamDoc] = &[
-        ParamDoc {
-            name: "stiffness",
-            unit: "N/m",
-            range: "(0, inf)",
-            doc: "impedance controller translational stiffness K",
-        },
-        ParamDoc {
-            name: "damping",
-            unit: "N s/m",
-            range: "[0, inf)",
-            doc: "impedance controller translational damping D",
-        },
-        ParamDoc {
-            name: "max_force",
-            unit: "N",
-            range: "(0, inf)",
-            doc: "largest commanded flange force",
-        },
-        ParamDoc {
-            name: "stribeck_velocity",
-            unit: "m/s",
-            range: "(0, inf)",
-            doc: "sliding speed over which friction falls from static to kinetic",
-        },
-        ParamDoc {
-            name: "home",
-            unit: "m",
-            range: "within reach",
-            doc: "start position without a scenario",
-        },
-        ParamDoc {
-            name: "sensor",
-            unit: "-",
-            range: "-",
-            doc: "F/T model: noise_std (N), resolution (N), bias, drift_rate (rad/s)",
-        },
-    ];
+impl SimFrankaConfig {
     /// The impedance law's K and D: the local proxy's coupling.
-    fn impedance(&self) -> Option<mmt_framework::rendering::Coupling> {
+    fn robot_impedance(&self) -> Option<mmt_framework::rendering::Coupling> {
         Some(mmt_framework::rendering::Coupling {
             stiffness: self.stiffness,
             damping: self.damping,

@@ -11,7 +11,7 @@
 
 use crate::operator::Plan;
 use mmt_framework::config::scenario::Operator;
-use mmt_framework::config::{check, ParamDoc, PluginConfig};
+use mmt_framework::config::{check, PluginConfig};
 use mmt_framework::plugin::{DeviceLimits, Fault, HapticArgs, HapticDriver, MasterState};
 use mmt_framework::registry::{Configure, HapticFamily};
 use mmt_framework::signals::{Vec3, Wrench};
@@ -19,16 +19,19 @@ use mmt_framework::teleop::TeleopMap;
 use serde::{Deserialize, Serialize};
 
 /// Config of [`SimOmega6`].
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, PluginConfig)]
 #[serde(default, deny_unknown_fields)]
 pub struct SimOmega6Config {
-    /// Effective moving mass of handle and hand, kg.
+    /// Moving mass of handle and hand.
+    #[param(unit = "kg")]
     #[serde(deserialize_with = "check::positive")]
     pub handle_mass: f64,
-    /// Translational workspace radius, m (omega.6: 0.075).
+    /// Translational workspace radius (omega.6: 0.075).
+    #[param(unit = "m")]
     #[serde(deserialize_with = "check::positive")]
     pub workspace_radius: f64,
-    /// Largest force, N (omega.6: 12).
+    /// Force limit (omega.6: 12; 50 N is beyond any desktop haptic device).
+    #[param(unit = "N", range = "(0, 50]")]
     #[serde(deserialize_with = "device_force")]
     pub max_force: f64,
 }
@@ -47,29 +50,6 @@ impl Default for SimOmega6Config {
             max_force: DeviceLimits::OMEGA6.max_force,
         }
     }
-}
-
-impl PluginConfig for SimOmega6Config {
-    const PARAMS: &'static [ParamDoc] = &[
-        ParamDoc {
-            name: "handle_mass",
-            unit: "kg",
-            range: "(0, inf)",
-            doc: "moving mass of handle and hand",
-        },
-        ParamDoc {
-            name: "workspace_radius",
-            unit: "m",
-            range: "(0, inf)",
-            doc: "translational workspace radius (omega.6: 0.075)",
-        },
-        ParamDoc {
-            name: "max_force",
-            unit: "N",
-            range: "(0, 50]",
-            doc: "force limit (omega.6: 12; 50 N is beyond any desktop haptic device)",
-        },
-    ];
 }
 
 /// A clutch re-centring in progress.

@@ -4,7 +4,7 @@
 //! spring-dampers like eq. 5.5.
 
 use crate::common::*;
-use mmt_framework::config::{check, ParamDoc, PluginConfig};
+use mmt_framework::config::{check, PluginConfig};
 use mmt_framework::geometry::{Geometry, Placement};
 use mmt_framework::plugin::{ParameterSpec, Regression, Submodel, SubmodelArgs};
 use mmt_framework::registry::{Configure, SubmodelFamily};
@@ -16,33 +16,55 @@ use mmt_framework::signals::{
 use serde::{Deserialize, Serialize};
 
 /// Config of [`CavityFriction`].
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, PluginConfig)]
 #[serde(default, deny_unknown_fields)]
 pub struct CavityFrictionConfig {
-    /// μ rendered before any estimate (§5.3.5).
+    /// Friction coefficient rendered before any estimate (0.4 in the thesis,
+    /// §5.3.5).
+    #[param(unit = "-")]
     #[serde(deserialize_with = "check::non_negative")]
     pub mu0: f64,
-    /// Mass rendered before any estimate, kg.
+    /// Mass rendered before any estimate, θ0's m.
+    #[param(unit = "kg")]
     #[serde(deserialize_with = "check::non_negative")]
     pub initial_mass: f64,
+    /// |v| below which sign(v) is 0, so noise at rest does not flip the
+    /// friction term.
+    ///
     /// Dead band of sign(v_z), m/s.
+    #[param(unit = "m/s")]
     #[serde(deserialize_with = "check::non_negative")]
     pub velocity_deadband: f64,
+    /// Constraint spring, the impedance controller's K (eq. 5.5).
+    ///
     /// Wall and floor stiffness K, N/m.
+    #[param(unit = "N/m")]
     #[serde(deserialize_with = "check::positive")]
     pub stiffness: f64,
+    /// Constraint damper, the impedance controller's B (eq. 5.5).
+    ///
     /// Wall and floor damping B, N·s/m.
+    #[param(unit = "N s/m")]
     #[serde(deserialize_with = "check::non_negative")]
     pub damping: f64,
-    /// The walls' load in the friction regressor.
+    /// Friction regressor's wall load: sqrt(Fx^2 + Fy^2) (B.3, the thesis) or
+    /// |Fx| + |Fy|, one wall each.
+    #[param(unit = "-", range = "Combined or PerWall")]
     pub wall_load: WallLoad,
+    /// With PerWall, a lateral force below this leaves its walls untouched;
+    /// with the mass known, a sample touching no wall is uninformative (a rim
+    /// grazed on the way in read as μ = 2).
+    ///
     /// With `PerWall`: the lateral force on an axis below which its walls
     /// count as untouched, N (the sensor's noise bound). A sample with no
     /// wall touched has nothing to say about μ and, with the mass known,
     /// nothing at all: it is uninformative.
+    #[param(unit = "N")]
     #[serde(deserialize_with = "check::non_negative")]
     pub wall_noise: f64,
-    /// The mass in the regression: estimated, or the handed-over one known.
+    /// The mass in contact: estimated jointly with mu (B.2/B.3, the thesis) or
+    /// the handed-over mass taken as known.
+    #[param(unit = "-", range = "Estimated or Known")]
     pub mass: ContactMass,
 }
 
@@ -59,29 +81,6 @@ impl Default for CavityFrictionConfig {
             mass: ContactMass::Known,
         }
     }
-}
-
-impl PluginConfig for CavityFrictionConfig {
-    const PARAMS: &'static [ParamDoc] = &[
-        DOC_MU0,
-        DOC_INITIAL_MASS,
-        DOC_DEADBAND,
-        DOC_STIFFNESS,
-        DOC_DAMPING,
-        ParamDoc {
-            name: "wall_load",
-            unit: "-",
-            range: "Combined or PerWall",
-            doc: "friction regressor's wall load: sqrt(Fx^2 + Fy^2) (B.3, the thesis) or |Fx| + |Fy|, one wall each",
-        },
-        ParamDoc {
-            name: "wall_noise",
-            unit: "N",
-            range: "[0, inf)",
-            doc: "with PerWall, a lateral force below this leaves its walls untouched; with the mass known, a sample touching no wall is uninformative (a rim grazed on the way in read as μ = 2)",
-        },
-        DOC_CONTACT_MASS,
-    ];
 }
 
 /// Friction in a vertical cavity (§4.5).

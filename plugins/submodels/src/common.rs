@@ -1,6 +1,5 @@
 //! Pieces shared by the built-in submodels.
 
-use mmt_framework::config::ParamDoc;
 use mmt_framework::plugin::ParameterSpec;
 use serde::{Deserialize, Serialize};
 
@@ -23,38 +22,6 @@ pub const FRICTION: ParameterSpec = ParameterSpec {
 };
 
 pub use mmt_framework::sensor::without_gripper_inertia;
-
-/// Docs of the fields every built-in submodel config has.
-pub const DOC_INITIAL_MASS: ParamDoc = ParamDoc {
-    name: "initial_mass",
-    unit: "kg",
-    range: "[0, inf)",
-    doc: "mass rendered before any estimate, θ0's m",
-};
-pub const DOC_DEADBAND: ParamDoc = ParamDoc {
-    name: "velocity_deadband",
-    unit: "m/s",
-    range: "[0, inf)",
-    doc: "|v| below which sign(v) is 0, so noise at rest does not flip the friction term",
-};
-pub const DOC_MU0: ParamDoc = ParamDoc {
-    name: "mu0",
-    unit: "-",
-    range: "[0, inf)",
-    doc: "friction coefficient rendered before any estimate (0.4 in the thesis, §5.3.5)",
-};
-pub const DOC_STIFFNESS: ParamDoc = ParamDoc {
-    name: "stiffness",
-    unit: "N/m",
-    range: "(0, inf)",
-    doc: "constraint spring, the impedance controller's K (eq. 5.5)",
-};
-pub const DOC_DAMPING: ParamDoc = ParamDoc {
-    name: "damping",
-    unit: "N s/m",
-    range: "[0, inf)",
-    doc: "constraint damper, the impedance controller's B (eq. 5.5)",
-};
 
 /// What the friction regressor takes as the surface's normal load.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -102,14 +69,6 @@ pub fn restarted_mass(theta0: &[f64], known: f64) -> f64 {
         .unwrap_or(known)
 }
 
-/// Docs of the contact submodels' `mass` field.
-pub const DOC_CONTACT_MASS: ParamDoc = ParamDoc {
-    name: "mass",
-    unit: "-",
-    range: "Estimated or Known",
-    doc: "the mass in contact: estimated jointly with mu (B.2/B.3, the thesis) or the handed-over mass taken as known",
-};
-
 /// The direction of the friction term in the planar regression.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub enum FrictionDirection {
@@ -124,14 +83,6 @@ pub enum FrictionDirection {
     #[default]
     Velocity,
 }
-
-/// Docs of the planar submodels' `friction_direction` field.
-pub const DOC_FRICTION_DIRECTION: ParamDoc = ParamDoc {
-    name: "friction_direction",
-    unit: "-",
-    range: "PerAxis or Velocity",
-    doc: "friction regressor's direction: sign(v) per axis (B.2, the thesis) or the unit tangential velocity (isotropic Coulomb)",
-};
 
 /// The friction regressor's direction per tangential axis for velocity
 /// `(vx, vy)` in the surface frame, m/s, under `mode` and `deadband`.

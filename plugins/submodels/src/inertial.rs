@@ -2,7 +2,7 @@
 //! channel per axis with φ = [a - g] (B.1).
 
 use crate::common::*;
-use mmt_framework::config::{check, ParamDoc, PluginConfig};
+use mmt_framework::config::{check, PluginConfig};
 use mmt_framework::geometry::Placement;
 use mmt_framework::plugin::{ParameterSpec, Regression, Submodel, SubmodelArgs};
 use mmt_framework::registry::{Configure, SubmodelFamily};
@@ -11,10 +11,11 @@ use mmt_framework::signals::{MasterMotion, RemoteSample, Vec3, Wrench, GRAVITY};
 use serde::{Deserialize, Serialize};
 
 /// Config of [`Inertial`].
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, PluginConfig)]
 #[serde(default, deny_unknown_fields)]
 pub struct InertialConfig {
-    /// Mass rendered before any estimate, kg.
+    /// Mass rendered before any estimate, θ0's m.
+    #[param(unit = "kg")]
     #[serde(deserialize_with = "check::non_negative")]
     pub initial_mass: f64,
 }
@@ -23,10 +24,6 @@ impl Default for InertialConfig {
     fn default() -> Self {
         InertialConfig { initial_mass: 0.5 }
     }
-}
-
-impl PluginConfig for InertialConfig {
-    const PARAMS: &'static [ParamDoc] = &[DOC_INITIAL_MASS];
 }
 
 /// Free-space inertia (§4.4).

@@ -4,7 +4,7 @@
 //! constraint forces of eq. 5.5-5.7 against the plane.
 
 use crate::common::*;
-use mmt_framework::config::{check, ParamDoc, PluginConfig};
+use mmt_framework::config::{check, PluginConfig};
 use mmt_framework::geometry::Placement;
 use mmt_framework::plugin::{ParameterSpec, Regression, Submodel, SubmodelArgs};
 use mmt_framework::registry::{Configure, SubmodelFamily};
@@ -16,41 +16,74 @@ use mmt_framework::signals::{
 use serde::{Deserialize, Serialize};
 
 /// Config of [`PlanarFriction`].
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, PluginConfig)]
 #[serde(default, deny_unknown_fields)]
 pub struct PlanarFrictionConfig {
-    /// μ rendered before any estimate (§5.3.5).
+    /// Friction coefficient rendered before any estimate (0.4 in the thesis,
+    /// §5.3.5).
+    #[param(unit = "-")]
     #[serde(deserialize_with = "check::non_negative")]
     pub mu0: f64,
-    /// Mass rendered before any estimate, kg.
+    /// Mass rendered before any estimate, θ0's m.
+    #[param(unit = "kg")]
     #[serde(deserialize_with = "check::non_negative")]
     pub initial_mass: f64,
+    /// |v| below which sign(v) is 0, so noise at rest does not flip the
+    /// friction term.
+    ///
     /// Dead band of sign(v), m/s.
+    #[param(unit = "m/s")]
     #[serde(deserialize_with = "check::non_negative")]
     pub velocity_deadband: f64,
+    /// Constraint spring, the impedance controller's K (eq. 5.5).
+    ///
     /// Constraint stiffness K, N/m (eq. 5.5).
+    #[param(unit = "N/m")]
     #[serde(deserialize_with = "check::positive")]
     pub stiffness: f64,
+    /// Constraint damper, the impedance controller's B (eq. 5.5).
+    ///
     /// Constraint damping B, N·s/m (eq. 5.5).
+    #[param(unit = "N s/m")]
     #[serde(deserialize_with = "check::non_negative")]
     pub damping: f64,
+    /// Constraint torque spring about the in-plane axes (eq. 5.6-5.7).
+    ///
     /// Rotational stiffness, N·m/rad (eq. 5.6-5.7).
+    #[param(unit = "N m/rad")]
     #[serde(deserialize_with = "check::non_negative")]
     pub rotational_stiffness: f64,
+    /// Constraint torque damper about the in-plane axes (eq. 5.6-5.7).
+    ///
     /// Rotational damping, N·m·s/rad (eq. 5.6-5.7).
+    #[param(unit = "N m s/rad")]
     #[serde(deserialize_with = "check::non_negative")]
     pub rotational_damping: f64,
+    /// Inertia I about the normal (eq. 5.4); not estimated.
+    ///
     /// Rotational inertia I about the normal, kg·m² (eq. 5.4).
+    #[param(unit = "kg m^2")]
     #[serde(deserialize_with = "check::non_negative")]
     pub rotational_inertia: f64,
+    /// Coulomb torque e about the normal (eq. 5.4); not estimated.
+    ///
     /// Rotational Coulomb friction e about the normal, N·m (eq. 5.4).
+    #[param(unit = "N m")]
     #[serde(deserialize_with = "check::non_negative")]
     pub rotational_friction: f64,
-    /// The normal load in the friction regressor.
+    /// Friction regressor's normal load: -F.n (B.2, the thesis) or -(F + m g).n
+    /// with the handed-over mass.
+    #[param(unit = "-", range = "Measured or WithWeight")]
     pub normal_load: NormalLoad,
-    /// The mass in the regression: estimated, or the handed-over one known.
+    /// The mass in contact: estimated jointly with mu (B.2/B.3, the thesis) or
+    /// the handed-over mass taken as known.
+    #[param(unit = "-", range = "Estimated or Known")]
     pub mass: ContactMass,
+    /// Friction regressor's direction: sign(v) per axis (B.2, the thesis) or
+    /// the unit tangential velocity (isotropic Coulomb).
+    ///
     /// The direction of the friction term in the regression.
+    #[param(unit = "-", range = "PerAxis or Velocity")]
     pub friction_direction: FrictionDirection,
 }
 
@@ -71,48 +104,6 @@ impl Default for PlanarFrictionConfig {
             friction_direction: FrictionDirection::Velocity,
         }
     }
-}
-
-impl PluginConfig for PlanarFrictionConfig {
-    const PARAMS: &'static [ParamDoc] = &[
-        DOC_MU0,
-        DOC_INITIAL_MASS,
-        DOC_DEADBAND,
-        DOC_STIFFNESS,
-        DOC_DAMPING,
-        ParamDoc {
-            name: "rotational_stiffness",
-            unit: "N m/rad",
-            range: "[0, inf)",
-            doc: "constraint torque spring about the in-plane axes (eq. 5.6-5.7)",
-        },
-        ParamDoc {
-            name: "rotational_damping",
-            unit: "N m s/rad",
-            range: "[0, inf)",
-            doc: "constraint torque damper about the in-plane axes (eq. 5.6-5.7)",
-        },
-        ParamDoc {
-            name: "rotational_inertia",
-            unit: "kg m^2",
-            range: "[0, inf)",
-            doc: "inertia I about the normal (eq. 5.4); not estimated",
-        },
-        ParamDoc {
-            name: "rotational_friction",
-            unit: "N m",
-            range: "[0, inf)",
-            doc: "Coulomb torque e about the normal (eq. 5.4); not estimated",
-        },
-        ParamDoc {
-            name: "normal_load",
-            unit: "-",
-            range: "Measured or WithWeight",
-            doc: "friction regressor's normal load: -F.n (B.2, the thesis) or -(F + m g).n with the handed-over mass",
-        },
-        DOC_CONTACT_MASS,
-        DOC_FRICTION_DIRECTION,
-    ];
 }
 
 /// Friction on a bounded plane (§4.3).

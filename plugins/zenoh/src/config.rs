@@ -1,6 +1,6 @@
 //! The zenoh link's configuration, as written in an environment file.
 
-use mmt_framework::config::{check, ParamDoc, PluginConfig};
+use mmt_framework::config::{check, PluginConfig};
 use serde::{Deserialize, Serialize};
 
 /// How a site's Zenoh session joins the network.
@@ -45,37 +45,62 @@ impl Endpoints {
 }
 
 /// Config of the `zenoh` link.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, PluginConfig)]
+#[plugin_config(preflight = check_preflight)]
 #[serde(default, deny_unknown_fields)]
 pub struct ZenohLinkConfig {
+    /// Key prefix mmt/<session>/ so that two rigs on one network do not mix.
+    ///
     /// Session name: the key prefix `mmt/<session>/…`, so that two rigs on
     /// one network do not mix. Letters, digits, `-` and `_`.
+    #[param(unit = "-", range = "[A-Za-z0-9_-]+")]
     pub session: String,
+    /// Shared key file (hex, >= 32 bytes, `mmt keygen`); each run derives a
+    /// fresh session key from it that encrypts and authenticates every frame.
+    ///
     /// File holding the shared key (hexadecimal, ≥ 32 bytes; `mmt keygen`),
     /// relative to the working directory. Never the environment file.
+    #[param(unit = "-", range = "path")]
     pub key_file: String,
+    /// The operator's Zenoh endpoints (mode Peer or Client).
+    ///
     /// The operator's machine (`--site local`).
+    #[param(unit = "-", range = "(mode, listen, connect)")]
     pub local: Endpoints,
+    /// The robot's Zenoh endpoints.
+    ///
     /// The robot's machine (`--site remote`).
+    #[param(unit = "-", range = "(mode, listen, connect)")]
     pub remote: Endpoints,
-    /// Longest wait to reach or bind the endpoints, s.
+    /// Longest wait to reach or bind the endpoints.
+    #[param(unit = "s")]
     #[serde(deserialize_with = "check::positive")]
     pub connect_timeout_s: f64,
-    /// Added one-way delay in each direction, s.
+    /// Added one-way delay in each direction.
+    #[param(unit = "s")]
     #[serde(deserialize_with = "check::non_negative")]
     pub one_way_s: f64,
-    /// Added uniform jitter in [0, jitter_s], s.
+    /// Added uniform jitter in [0, jitter_s].
+    #[param(unit = "s")]
     #[serde(deserialize_with = "check::non_negative")]
     pub jitter_s: f64,
-    /// Probability that a message is dropped on purpose, [0, 1).
+    /// Probability that a message is dropped on purpose.
+    #[param(unit = "-")]
     #[serde(deserialize_with = "check::probability")]
     pub loss: f64,
+    /// Drop a message later than the fastest one-way time seen by more than
+    /// this.
+    ///
     /// A message whose one-way time exceeds the fastest seen by more than
     /// this is dropped as late, s.
+    #[param(unit = "s")]
     #[serde(deserialize_with = "check::positive")]
     pub stale_after_s: f64,
+    /// The local site's heartbeat period while it sends no command.
+    ///
     /// The local site sends a heartbeat when it has sent nothing for this
     /// long (the clutch held), s.
+    #[param(unit = "s")]
     #[serde(deserialize_with = "check::positive")]
     pub heartbeat_s: f64,
 }
@@ -149,73 +174,11 @@ impl ZenohLinkConfig {
     }
 }
 
-impl PluginConfig for ZenohLinkConfig {
+impl ZenohLinkConfig {
     /// The session name, and the key file: it must exist and hold a key
     /// (found by `mmt check`, not by the run).
-    fn preflight(&self) -> Result<(), String> {
+    fn check_preflight(&self) -> Result<(), String> {
         self.validate()?;
         mmt_framework::link_key::read_key(std::path::Path::new(&self.key_file)).map(|_| ())
     }
-    const PARAMS: &'static [ParamDoc] = &[
-        ParamDoc {
-            name: "session",
-            unit: "-",
-            range: "[A-Za-z0-9_-]+",
-            doc: "key prefix mmt/<session>/ so that two rigs on one network do not mix",
-        },
-        ParamDoc {
-            name: "key_file",
-            unit: "-",
-            range: "path",
-            doc: "shared key file (hex, >= 32 bytes, `mmt keygen`); each run derives a fresh session key from it that encrypts and authenticates every frame",
-        },
-        ParamDoc {
-            name: "local",
-            unit: "-",
-            range: "(mode, listen, connect)",
-            doc: "the operator's Zenoh endpoints (mode Peer or Client)",
-        },
-        ParamDoc {
-            name: "remote",
-            unit: "-",
-            range: "(mode, listen, connect)",
-            doc: "the robot's Zenoh endpoints",
-        },
-        ParamDoc {
-            name: "connect_timeout_s",
-            unit: "s",
-            range: "(0, inf)",
-            doc: "longest wait to reach or bind the endpoints",
-        },
-        ParamDoc {
-            name: "one_way_s",
-            unit: "s",
-            range: "[0, inf)",
-            doc: "added one-way delay in each direction",
-        },
-        ParamDoc {
-            name: "jitter_s",
-            unit: "s",
-            range: "[0, inf)",
-            doc: "added uniform jitter in [0, jitter_s]",
-        },
-        ParamDoc {
-            name: "loss",
-            unit: "-",
-            range: "[0, 1)",
-            doc: "probability that a message is dropped on purpose",
-        },
-        ParamDoc {
-            name: "stale_after_s",
-            unit: "s",
-            range: "(0, inf)",
-            doc: "drop a message later than the fastest one-way time seen by more than this",
-        },
-        ParamDoc {
-            name: "heartbeat_s",
-            unit: "s",
-            range: "(0, inf)",
-            doc: "the local site's heartbeat period while it sends no command",
-        },
-    ];
 }

@@ -40,7 +40,7 @@
 
 #![warn(missing_docs)]
 
-use mmt_framework::config::{check, ParamDoc, PluginConfig};
+use mmt_framework::config::{check, PluginConfig};
 use mmt_framework::geometry::Placement;
 use mmt_framework::plugin::{ParameterSpec, Regression, Submodel, SubmodelArgs};
 use mmt_framework::registry::{Configure, SubmodelFamily};
@@ -53,31 +53,55 @@ use mmt_framework::signals::{
 use serde::{Deserialize, Serialize};
 
 /// Config of [`StribeckFriction`].
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, PluginConfig)]
 #[serde(default, deny_unknown_fields)]
 pub struct StribeckFrictionConfig {
+    /// Kinetic friction coefficient rendered before any estimate (0.4 in the
+    /// thesis).
+    ///
     /// Kinetic μ rendered before any estimate (the thesis's μ0, §5.3.5).
+    #[param(unit = "-")]
     #[serde(deserialize_with = "check::non_negative")]
     pub mu0: f64,
+    /// Static friction coefficient rendered before any estimate.
+    ///
     /// Static μ rendered before any estimate; at least `mu0`.
+    #[param(unit = "-", range = "[mu0, inf)")]
     #[serde(deserialize_with = "check::non_negative")]
     pub mu_s0: f64,
-    /// Mass rendered before any estimate, kg.
+    /// Mass rendered before any estimate.
+    #[param(unit = "kg")]
     #[serde(deserialize_with = "check::non_negative")]
     pub initial_mass: f64,
+    /// v_s of the Stribeck curve mu(v) = mu_k + (mu_s - mu_k) exp(-(v/v_s)^2).
+    ///
     /// Stribeck velocity v_s, m/s.
+    #[param(unit = "m/s")]
     #[serde(deserialize_with = "check::positive")]
     pub stribeck_velocity: f64,
+    /// |v| below which the object sticks.
+    ///
     /// |v| below which the object sticks (sign(v) = 0 in the regression), m/s.
+    #[param(unit = "m/s")]
     #[serde(deserialize_with = "check::non_negative")]
     pub velocity_deadband: f64,
+    /// Elastic anchor rendered in the stick phase (the remote impedance
+    /// stiffness).
+    ///
     /// Elastic anchor of the stick phase, N/m.
+    #[param(unit = "N/m")]
     #[serde(deserialize_with = "check::positive")]
     pub stick_stiffness: f64,
+    /// Constraint spring against the plane (eq. 5.5).
+    ///
     /// Constraint stiffness K, N/m (eq. 5.5).
+    #[param(unit = "N/m")]
     #[serde(deserialize_with = "check::positive")]
     pub stiffness: f64,
+    /// Constraint damper against the plane (eq. 5.5).
+    ///
     /// Constraint damping B, N·s/m (eq. 5.5).
+    #[param(unit = "N s/m")]
     #[serde(deserialize_with = "check::non_negative")]
     pub damping: f64,
 }
@@ -95,59 +119,6 @@ impl Default for StribeckFrictionConfig {
             damping: 63.2,
         }
     }
-}
-
-impl PluginConfig for StribeckFrictionConfig {
-    const PARAMS: &'static [ParamDoc] = &[
-        ParamDoc {
-            name: "mu0",
-            unit: "-",
-            range: "[0, inf)",
-            doc: "kinetic friction coefficient rendered before any estimate (0.4 in the thesis)",
-        },
-        ParamDoc {
-            name: "mu_s0",
-            unit: "-",
-            range: "[mu0, inf)",
-            doc: "static friction coefficient rendered before any estimate",
-        },
-        ParamDoc {
-            name: "initial_mass",
-            unit: "kg",
-            range: "[0, inf)",
-            doc: "mass rendered before any estimate",
-        },
-        ParamDoc {
-            name: "stribeck_velocity",
-            unit: "m/s",
-            range: "(0, inf)",
-            doc: "v_s of the Stribeck curve mu(v) = mu_k + (mu_s - mu_k) exp(-(v/v_s)^2)",
-        },
-        ParamDoc {
-            name: "velocity_deadband",
-            unit: "m/s",
-            range: "[0, inf)",
-            doc: "|v| below which the object sticks",
-        },
-        ParamDoc {
-            name: "stick_stiffness",
-            unit: "N/m",
-            range: "(0, inf)",
-            doc: "elastic anchor rendered in the stick phase (the remote impedance stiffness)",
-        },
-        ParamDoc {
-            name: "stiffness",
-            unit: "N/m",
-            range: "(0, inf)",
-            doc: "constraint spring against the plane (eq. 5.5)",
-        },
-        ParamDoc {
-            name: "damping",
-            unit: "N s/m",
-            range: "[0, inf)",
-            doc: "constraint damper against the plane (eq. 5.5)",
-        },
-    ];
 }
 
 /// θ = [m, μk, μs].

@@ -6,7 +6,7 @@
 //! it registers its kind with [`mmt_framework::register_plugin!`] and exports
 //! itself with [`mmt_framework::declare_plugin!`].
 
-use mmt_framework::config::{check, ParamDoc, PluginConfig};
+use mmt_framework::config::{check, PluginConfig};
 use mmt_framework::geometry::Placement;
 use mmt_framework::plugin::{ParameterSpec, Regression, Submodel, SubmodelArgs};
 use mmt_framework::registry::{Configure, SubmodelFamily};
@@ -17,13 +17,17 @@ use mmt_framework::signals::{MasterMotion, RemoteSample, Vec3, Wrench};
 use serde::{Deserialize, Serialize};
 
 /// Config of [`ViscousFriction`].
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, PluginConfig)]
 #[serde(default, deny_unknown_fields)]
 pub struct ViscousFrictionConfig {
-    /// Mass rendered before any estimate, kg.
+    /// Mass rendered before any estimate.
+    #[param(unit = "kg")]
     #[serde(deserialize_with = "check::non_negative")]
     pub initial_mass: f64,
+    /// Damping rendered before any estimate.
+    ///
     /// Damping rendered before any estimate, N·s/m.
+    #[param(unit = "N s/m")]
     #[serde(deserialize_with = "check::non_negative")]
     pub initial_damping: f64,
 }
@@ -35,23 +39,6 @@ impl Default for ViscousFrictionConfig {
             initial_damping: 1.0,
         }
     }
-}
-
-impl PluginConfig for ViscousFrictionConfig {
-    const PARAMS: &'static [ParamDoc] = &[
-        ParamDoc {
-            name: "initial_mass",
-            unit: "kg",
-            range: "[0, inf)",
-            doc: "mass rendered before any estimate",
-        },
-        ParamDoc {
-            name: "initial_damping",
-            unit: "N s/m",
-            range: "[0, inf)",
-            doc: "damping rendered before any estimate",
-        },
-    ];
 }
 
 /// Viscous friction in the horizontal plane: `F = m a + b v` along x and y.

@@ -1,31 +1,47 @@
 //! The model manager's config: its switches and their ranges.
 
-use mmt_framework::config::{ParamDoc, PluginConfig};
+use mmt_framework::config::PluginConfig;
 use serde::{Deserialize, Serialize};
 
 /// Config of [`super::ModelManager`].
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, PluginConfig)]
 #[serde(default, deny_unknown_fields)]
 pub struct ModelManagerConfig {
+    /// Switch at once from the map on re-entering an identified object (§5.3.5
+    /// recall mode).
+    ///
     /// Recall stored parameters on re-entry (§5.3.5); off, every entry is a detection.
+    #[param(unit = "-", range = "true or false")]
     pub recall: bool,
+    /// Update only once every parameter's variance shrank to this fraction of
+    /// its peak (None: REE alone, the thesis).
+    ///
     /// Send an update only once the data has informed every parameter: its
     /// variance shrunk to this fraction of its peak since the detection.
     /// `None`: REE alone decides (the thesis), so μ is "identified" while
     /// the object still sticks.
+    #[param(unit = "-", range = "None or (0, 1)")]
     #[serde(deserialize_with = "fraction_option")]
     pub excitation: Option<f64>,
+    /// After an update, send a refined one when an estimate moves by more than
+    /// this fraction (None: one update, the thesis).
+    ///
     /// Keep estimating after the first update, and send (and store) a refined
     /// one whenever the windowed estimate of a parameter moves from the
     /// stored one by more than this fraction of it; on a revisit the stored
     /// values are refined too. `None`: one update per detection (the thesis).
+    #[param(unit = "-", range = "None or (0, 1)")]
     #[serde(deserialize_with = "fraction_option")]
     pub refine: Option<f64>,
+    /// An estimate is also ready when every channel's RMS a-priori error over
+    /// the REE window is at most this (None: REE alone, the thesis).
+    ///
     /// An estimate is also ready when every channel's RMS a-priori error
     /// over the REE window is at most this, N (about the F/T sensor's noise
     /// and quantisation): it predicts the force as well as the sensor
     /// measures it. `None`: REE alone (the thesis), which noise meets or
     /// misses by chance.
+    #[param(unit = "N", range = "None or (0, inf)")]
     #[serde(deserialize_with = "residual_option")]
     pub residual: Option<f64>,
 }
@@ -59,33 +75,4 @@ fn residual_option<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<f64>
         ))),
         other => Ok(other),
     }
-}
-
-impl PluginConfig for ModelManagerConfig {
-    const PARAMS: &'static [ParamDoc] = &[
-        ParamDoc {
-            name: "recall",
-            unit: "-",
-            range: "true or false",
-            doc: "switch at once from the map on re-entering an identified object (§5.3.5 recall mode)",
-        },
-        ParamDoc {
-            name: "excitation",
-            unit: "-",
-            range: "None or (0, 1)",
-            doc: "update only once every parameter's variance shrank to this fraction of its peak (None: REE alone, the thesis)",
-        },
-        ParamDoc {
-            name: "refine",
-            unit: "-",
-            range: "None or (0, 1)",
-            doc: "after an update, send a refined one when an estimate moves by more than this fraction (None: one update, the thesis)",
-        },
-        ParamDoc {
-            name: "residual",
-            unit: "N",
-            range: "None or (0, inf)",
-            doc: "an estimate is also ready when every channel's RMS a-priori error over the REE window is at most this (None: REE alone, the thesis)",
-        },
-    ];
 }
