@@ -197,7 +197,7 @@ impl McapLog {
     pub fn write_stop(&mut self, stop: &SafeStop) -> Result<(), String> {
         let (cause, message) = match &stop.cause {
             StopCause::Panicked(m) => ("panicked", m.as_str()),
-            StopCause::Fault(what) => ("fault", *what),
+            StopCause::Fault(fault) => ("fault", fault.what),
             StopCause::Interrupted => ("interrupted", "Ctrl-C or SIGTERM"),
         };
         self.put(

@@ -5,7 +5,7 @@
 //! case, where the panic must be caught inside the library, is in
 //! `shared_object.rs`.)
 
-use mmt_framework::config::{check, ParamDoc, PluginConfig};
+use mmt_framework::config::{check, PluginConfig};
 use mmt_framework::plugin::{
     Detection, Detector, DetectorArgs, DetectorInput, Fault, GroundTruth, HapticDriver,
     MasterState, RobotCommand, RobotDriver, RobotState, Site,
@@ -17,9 +17,11 @@ use serde::{Deserialize, Serialize};
 use std::sync::{Arc, Mutex};
 
 /// Config of [`PanicsOnTick`].
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, PluginConfig)]
 #[serde(default, deny_unknown_fields)]
 struct PanicsOnTickConfig {
+    /// The observation that panics.
+    #[param(unit = "-")]
     #[serde(deserialize_with = "check::positive")]
     tick: f64,
 }
@@ -28,15 +30,6 @@ impl Default for PanicsOnTickConfig {
     fn default() -> Self {
         PanicsOnTickConfig { tick: 100.0 }
     }
-}
-
-impl PluginConfig for PanicsOnTickConfig {
-    const PARAMS: &'static [ParamDoc] = &[ParamDoc {
-        name: "tick",
-        unit: "-",
-        range: "(0, inf)",
-        doc: "the observation that panics",
-    }];
 }
 
 /// A local detector that detects nothing and panics on its `tick`th call.
@@ -223,9 +216,7 @@ fn a_driver_fault_also_ends_in_the_safe_state_naming_the_driver() {
         fn exchange(&mut self, c: &RobotCommand) -> Result<RobotState, Fault> {
             self.1 += 1;
             if self.1 == 10 {
-                return Err(Fault {
-                    what: "lost the robot",
-                });
+                return Err(Fault::device("lost the robot"));
             }
             self.0.exchange(c)
         }
@@ -240,7 +231,10 @@ fn a_driver_fault_also_ends_in_the_safe_state_naming_the_driver() {
     .unwrap();
     let stop = (0..20).find_map(|_| run.step().err()).unwrap();
     assert_eq!(stop.tick, 10);
-    assert_eq!(stop.cause, StopCause::Fault("lost the robot"));
+    assert_eq!(
+        stop.cause,
+        StopCause::Fault(Fault::device("lost the robot"))
+    );
     assert_eq!(
         stop.plugin,
         "robot driver `sim_franka` (built-in crate `mmt-sim`)"

@@ -2,16 +2,17 @@
 //! the robot holds within `run.watchdog_s`; a link that never delivers trips
 //! `run.startup_timeout_s`.
 
-use mmt_framework::config::{check, ParamDoc, PluginConfig};
-use mmt_framework::plugin::{CommandMsg, Fault, Link, LinkArgs, LinkStats, ReportMsg};
+use mmt_framework::config::{check, PluginConfig};
+use mmt_framework::plugin::{CommandMsg, Fault, FaultKind, Link, LinkArgs, LinkStats, ReportMsg};
 use mmt_framework::registry::{Configure, LinkFamily};
 use mmt_framework::runtime::{build, StopCause, LINK_SILENT};
 use serde::{Deserialize, Serialize};
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, PluginConfig)]
 #[serde(default, deny_unknown_fields)]
 struct SilentAfterConfig {
-    /// Delivers nothing from this time on, s.
+    /// Time from which nothing is delivered.
+    #[param(unit = "s")]
     #[serde(deserialize_with = "check::non_negative")]
     after_s: f64,
 }
@@ -20,15 +21,6 @@ impl Default for SilentAfterConfig {
     fn default() -> Self {
         SilentAfterConfig { after_s: 1.0 }
     }
-}
-
-impl PluginConfig for SilentAfterConfig {
-    const PARAMS: &'static [ParamDoc] = &[ParamDoc {
-        name: "after_s",
-        unit: "s",
-        range: "[0, inf)",
-        doc: "time from which nothing is delivered",
-    }];
 }
 
 /// A zero-delay link that goes silent (cable pulled) at `after_s`.
@@ -80,6 +72,45 @@ mmt_framework::register_plugin!(
     "test link that delivers nothing after a given time"
 );
 
+/// A link whose own device fails at `after_s` with a fault that reads like
+/// the watchdog's: the runtime must tell them apart by kind, not by text.
+struct FailsAfter(SilentAfter);
+
+impl Configure<LinkFamily> for FailsAfter {
+    type Config = SilentAfterConfig;
+    fn configure(c: SilentAfterConfig, args: &LinkArgs) -> Result<Self, String> {
+        SilentAfter::configure(c, args).map(FailsAfter)
+    }
+}
+
+impl Link for FailsAfter {
+    fn send_command(&mut self, now: f64, msg: &CommandMsg) -> Result<(), Fault> {
+        self.0.send_command(now, msg)
+    }
+    fn send_report(&mut self, now: f64, msg: &ReportMsg) -> Result<(), Fault> {
+        if now >= self.0.after {
+            return Err(Fault::device(LINK_SILENT.what));
+        }
+        self.0.send_report(now, msg)
+    }
+    fn receive_command(&mut self, now: f64) -> Option<CommandMsg> {
+        self.0.receive_command(now)
+    }
+    fn receive_report(&mut self, now: f64) -> Option<ReportMsg> {
+        self.0.receive_report(now)
+    }
+    fn stats(&self) -> (LinkStats, LinkStats) {
+        Default::default()
+    }
+}
+
+mmt_framework::register_plugin!(
+    LinkFamily,
+    "fails_after",
+    FailsAfter,
+    "test link whose device fails after a given time"
+);
+
 fn environment(name: &str, link: &str, run: &str) -> std::path::PathBuf {
     let root = env!("CARGO_MANIFEST_DIR");
     let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("watchdog");
@@ -126,7 +157,7 @@ fn a_link_that_goes_silent_stops_the_run_within_the_watchdog_time() {
     // The last report left at t = 0.999 s; silence is declared on the first
     // tick more than 50 ms later.
     assert!((stop.t - 1.050).abs() < 0.0015, "{}", stop.t);
-    assert_eq!(stop.cause, StopCause::Fault(LINK_SILENT.what));
+    assert_eq!(stop.cause, StopCause::Fault(LINK_SILENT));
     assert!(
         stop.plugin.starts_with("link `silent_after`"),
         "{}",
@@ -178,4 +209,31 @@ fn a_delay_below_the_watchdog_time_runs_to_the_end() {
     while !run.finished() {
         run.step().unwrap();
     }
+}
+
+#[test]
+fn a_device_fault_worded_like_the_watchdog_is_not_explained_as_one() {
+    let path = environment(
+        "fails.ron",
+        r#"(kind: "fails_after", params: (after_s: 1.0))"#,
+        "(rate_hz: 1000, seed: 1, watchdog_s: 0.05)",
+    );
+    let mut registry = mmt_all::registry().unwrap();
+    let env = mmt_framework::config::load(&path, &mut registry)
+        .unwrap_or_else(|e| panic!("{}", e.render()));
+    let mut run = build(&env, &registry).unwrap();
+    let stop = loop {
+        if let Err(stop) = run.step() {
+            break stop;
+        }
+    };
+    // It stops on the tick the device failed, not a watchdog time later.
+    assert!((stop.t - 1.0).abs() < 0.0015, "{}", stop.t);
+    let StopCause::Fault(fault) = stop.cause else {
+        panic!("{stop}");
+    };
+    assert_eq!(fault.kind, FaultKind::Device);
+    assert_eq!(fault.what, LINK_SILENT.what);
+    // No watchdog explanation for what the watchdog did not find.
+    assert_eq!(stop.detail, None, "{stop}");
 }

@@ -7,6 +7,7 @@
 
 pub mod detector;
 pub mod estimator;
+pub mod fault;
 pub mod haptic;
 pub mod impairment;
 pub mod link;
@@ -16,6 +17,7 @@ pub mod submodel;
 
 pub use detector::{Detection, Detector, DetectorArgs, DetectorInput, MapObject, Site, Transition};
 pub use estimator::{Estimator, EstimatorArgs};
+pub use fault::{Fault, FaultKind};
 pub use haptic::{DeviceLimits, HapticArgs, HapticDriver, MasterState};
 pub use impairment::Impairment;
 pub use link::{
@@ -31,19 +33,3 @@ pub use submodel::{
 pub type SubmodelId = u16;
 /// Identifies an object by its index in the environment's `world.objects`.
 pub type ObjectId = u16;
-
-/// A fault a driver or link reports instead of a sample; the runtime turns it
-/// into a safe state (zero force on the master, robot holding position).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Fault {
-    /// A static description, so that reporting it does not allocate.
-    pub what: &'static str,
-}
-
-impl std::fmt::Display for Fault {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.what)
-    }
-}
-
-impl std::error::Error for Fault {}

@@ -23,7 +23,7 @@
 use crate::geometry::Placement;
 use crate::plugin::Detector;
 use crate::plugin::{
-    CommandMsg, Detection, DetectorInput, DeviceLimits, Estimator, Fault, GroundTruth,
+    CommandMsg, Detection, DetectorInput, DeviceLimits, Estimator, Fault, FaultKind, GroundTruth,
     HapticDriver, Link, LinkStats, MasterState, ParameterSpec, PeerStatus, PolicyInput, Regression,
     ReportMsg, RobotCommand, RobotDriver, RobotState, Selection, Site, Submodel, SwitchingPolicy,
     MAX_PARAMETERS,
@@ -34,9 +34,7 @@ use std::cell::OnceCell;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 /// The fault a driver or link reports once it has panicked.
-pub const PANICKED: Fault = Fault {
-    what: "the plugin panicked",
-};
+pub const PANICKED: Fault = Fault::new(FaultKind::Panicked, "the plugin panicked");
 
 /// Runs `f` unless the plugin already failed; a panic is caught and its
 /// message kept in `panic`.

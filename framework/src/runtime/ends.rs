@@ -7,7 +7,9 @@ use super::local::{LocalSite, LocalTick};
 use super::record::{TickRecord, MAX_ESTIMATES};
 use super::remote::{RemoteSite, RemoteTick};
 use super::safe_stop::{Culprit, Labels, SafeStop, StopCause};
-use crate::plugin::{CommandMsg, Detection, EstimateReport, Fault, Link, ReportMsg, MAX_REPORTS};
+use crate::plugin::{
+    CommandMsg, Detection, EstimateReport, Fault, FaultKind, Link, ReportMsg, MAX_REPORTS,
+};
 
 /// Most remote messages delivered to the local site in one tick.
 const MAX_DELIVERED: usize = 8;
@@ -77,15 +79,17 @@ impl Watchdog {
 }
 
 /// The fault a silent link is reported as.
-pub const LINK_SILENT: Fault = Fault {
-    what: "watchdog: the link went silent (no report from the remote site)",
-};
+pub const LINK_SILENT: Fault = Fault::new(
+    FaultKind::ReportsSilent,
+    "watchdog: the link went silent (no report from the remote site)",
+);
 
 /// The fault the remote site's watchdog reports, when it runs in its own
 /// process.
-pub const LOCAL_SILENT: Fault = Fault {
-    what: "watchdog: the link went silent (nothing authentic from the local site)",
-};
+pub const LOCAL_SILENT: Fault = Fault::new(
+    FaultKind::OperatorSilent,
+    "watchdog: the link went silent (nothing authentic from the local site)",
+);
 
 /// The local site and its bookkeeping of the link.
 pub(crate) struct LocalEnd {
@@ -198,7 +202,9 @@ impl LocalEnd {
     pub fn detail(&self, culprit: Culprit, cause: &StopCause, t: f64) -> Option<String> {
         match (cause, culprit) {
             (StopCause::Fault(_), Culprit::Haptic) => self.site.haptic_fault_detail(),
-            (StopCause::Fault(w), Culprit::Link) if *w == LINK_SILENT.what => Some(self.silence(t)),
+            (StopCause::Fault(f), Culprit::Link) if f.kind == FaultKind::ReportsSilent => {
+                Some(self.silence(t))
+            }
             _ => None,
         }
     }
@@ -265,7 +271,9 @@ impl RemoteEnd {
     pub fn detail(&self, culprit: Culprit, cause: &StopCause, t: f64) -> Option<String> {
         match (cause, culprit, &self.watchdog) {
             (StopCause::Fault(_), Culprit::Robot, _) => self.site.robot_fault_detail(),
-            (StopCause::Fault(w), Culprit::Link, Some(watchdog)) if *w == LOCAL_SILENT.what => {
+            (StopCause::Fault(f), Culprit::Link, Some(watchdog))
+                if f.kind == FaultKind::OperatorSilent =>
+            {
                 Some(watchdog.explain(self.heard, t, "message heard"))
             }
             _ => None,

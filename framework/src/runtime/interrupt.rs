@@ -5,7 +5,7 @@
 //! written; it is not killed mid-tick.
 
 use super::Culprit;
-use crate::plugin::Fault;
+use crate::plugin::{Fault, FaultKind};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
 
@@ -25,9 +25,7 @@ pub fn requested() -> bool {
 }
 
 /// The fault an interrupt ends a tick with.
-const INTERRUPTED: Fault = Fault {
-    what: "interrupted",
-};
+const INTERRUPTED: Fault = Fault::new(FaultKind::Interrupted, "interrupted");
 
 /// `Err` once an interrupt was requested: the tick is not run, and the
 /// executor takes the safe state as for a fault of [`Culprit::Interrupt`].

@@ -16,8 +16,8 @@ use super::safe_stop::{Culprit, StopCause};
 use super::threaded::owned_panic;
 use super::{Deadlines, Lockstep, RealTimeOptions, SafeStop, TickRecord};
 use crate::plugin::{
-    DeviceLimits, Fault, HapticDriver, Link, MasterState, RobotCommand, RobotDriver, RobotState,
-    Site,
+    DeviceLimits, Fault, FaultKind, HapticDriver, Link, MasterState, RobotCommand, RobotDriver,
+    RobotState, Site,
 };
 use crate::signals::Wrench;
 use std::time::{Duration, Instant};
@@ -27,9 +27,10 @@ use std::time::{Duration, Instant};
 pub struct Elsewhere;
 
 /// The fault of a driver that belongs to the other process.
-const ELSEWHERE: Fault = Fault {
-    what: "this driver belongs to the site the other process runs",
-};
+const ELSEWHERE: Fault = Fault::new(
+    FaultKind::WrongSite,
+    "this driver belongs to the site the other process runs",
+);
 
 impl HapticDriver for Elsewhere {
     fn limits(&self) -> DeviceLimits {
@@ -102,7 +103,7 @@ pub fn run_local_site(
                 tick: 0,
                 t,
                 culprit: Culprit::Link,
-                cause: StopCause::Fault(LINK_SILENT.what),
+                cause: StopCause::Fault(LINK_SILENT),
                 detail,
                 record: None,
             };

@@ -4,8 +4,8 @@
 //! recorded one saw, open loop (`mmt replay`).
 
 use crate::plugin::{
-    DeviceLimits, Fault, GroundTruth, HapticDriver, MasterState, RobotCommand, RobotDriver,
-    RobotState,
+    DeviceLimits, Fault, FaultKind, GroundTruth, HapticDriver, MasterState, RobotCommand,
+    RobotDriver, RobotState,
 };
 use std::sync::Arc;
 
@@ -21,9 +21,7 @@ pub struct RecordedTick {
 }
 
 /// The fault after the last recorded tick.
-const ENDED: Fault = Fault {
-    what: "replay: the recording has ended",
-};
+const ENDED: Fault = Fault::new(FaultKind::RecordingEnded, "replay: the recording has ended");
 
 /// The master's side of a recording.
 pub struct ReplayHaptic {

@@ -103,7 +103,7 @@ pub enum StopCause {
     /// The plugin panicked; the panic's message.
     Panicked(String),
     /// The driver or link reported a fault.
-    Fault(&'static str),
+    Fault(crate::plugin::Fault),
     /// The operator interrupted the run (Ctrl-C, SIGTERM).
     Interrupted,
 }
@@ -114,7 +114,7 @@ impl StopCause {
         if culprit == Culprit::Interrupt {
             StopCause::Interrupted
         } else {
-            StopCause::Fault(fault.what)
+            StopCause::Fault(fault)
         }
     }
 }

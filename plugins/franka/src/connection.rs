@@ -436,7 +436,7 @@ impl Connection {
             end -= 1;
         }
         self.detail.push_str(&detail[..end]);
-        Fault { what }
+        Fault::device(what)
     }
 
     /// The robot's own error, when its control loop has ended.

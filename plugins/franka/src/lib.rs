@@ -311,9 +311,7 @@ impl RobotDriver for Franka {
         #[cfg(not(feature = "franka"))]
         {
             let _ = command;
-            Err(Fault {
-                what: "built without the franka feature",
-            })
+            Err(Fault::device("built without the franka feature"))
         }
     }
     fn paces(&self) -> bool {

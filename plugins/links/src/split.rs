@@ -7,7 +7,7 @@
 use crate::config::DelayLinkConfig;
 use crate::line::take_due;
 use crossbeam_queue::ArrayQueue;
-use mmt_framework::plugin::{CommandMsg, Fault, Impairment, Link, LinkStats, ReportMsg};
+use mmt_framework::plugin::{CommandMsg, Fault, FaultKind, Impairment, Link, LinkStats, ReportMsg};
 use std::collections::VecDeque;
 use std::sync::Arc;
 
@@ -71,9 +71,10 @@ pub fn direction<T>(
     )
 }
 
-const WRONG_END: Fault = Fault {
-    what: "delay link: this end of the split link does not send that way",
-};
+const WRONG_END: Fault = Fault::new(
+    FaultKind::WrongSite,
+    "delay link: this end of the split link does not send that way",
+);
 
 /// The local site's end: sends commands, receives reports.
 pub struct LocalEnd {

@@ -239,7 +239,7 @@ impl Omega6 {
         self.detail.push_str(call);
         self.detail.push_str(": ");
         self.dhd.last_error_into(&mut self.detail);
-        Fault { what }
+        Fault::device(what)
     }
 
     fn read(&self, f: dhd::GetVector) -> Result<Vec3, ()> {

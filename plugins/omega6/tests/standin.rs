@@ -335,7 +335,9 @@ fn a_device_failure_mid_run_stops_the_run_with_the_dhd_message() {
     assert_eq!(stop.tick, 50);
     assert_eq!(
         stop.cause,
-        StopCause::Fault("omega.6: dhdGetPosition failed")
+        StopCause::Fault(mmt_framework::plugin::Fault::device(
+            "omega.6: dhdGetPosition failed"
+        ))
     );
     assert_eq!(
         stop.detail.as_deref(),

@@ -171,9 +171,7 @@ impl RobotDriver for SimFranka {
             command.target
         };
         if !target.iter().all(|c| c.is_finite()) {
-            return Err(Fault {
-                what: "non-finite target position",
-            });
+            return Err(Fault::device("non-finite target position"));
         }
         let flange = self.control(&target);
         let measured = self.sensor.measure(&flange, self.t);

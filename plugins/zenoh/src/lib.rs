@@ -39,14 +39,15 @@ pub use local::LocalHalf;
 pub use remote::RemoteHalf;
 
 use mmt_framework::plugin::{
-    CommandMsg, Fault, Link, LinkArgs, LinkEnds, LinkStats, PeerStatus, ReportMsg,
+    CommandMsg, Fault, FaultKind, Link, LinkArgs, LinkEnds, LinkStats, PeerStatus, ReportMsg,
 };
 use mmt_framework::registry::{Configure, LinkFamily};
 use std::path::Path;
 
-const NOT_HERE: Fault = Fault {
-    what: "this end of the zenoh link runs in the other process",
-};
+const NOT_HERE: Fault = Fault::new(
+    FaultKind::WrongSite,
+    "this end of the zenoh link runs in the other process",
+);
 
 /// The `zenoh` link: this process's ends.
 pub struct ZenohLink {
