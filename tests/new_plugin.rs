@@ -78,8 +78,9 @@ fn a_generated_submodel_plugin_builds_loads_and_runs_as_generated() {
         "damped_inertia",
         "the_plugin_loads_from_its_shared_object_and_identifies_the_mass_on_the_rig",
     );
-    // And `mmt` loads what `cargo build` writes, through the same file.
-    cargo(&dir, &["build", "--quiet"]);
+    // And `mmt` finds the library `cargo test` built, through the same file
+    // (what `cargo build` writes is found the same way: the unit tests of
+    // mmt_framework::config::cargo_library).
     let env = dir.join("environments/damped_inertia.ron");
     let out = Command::new(env!("CARGO_BIN_EXE_mmt"))
         .env("CARGO_TARGET_DIR", target_dir())
@@ -92,7 +93,7 @@ fn a_generated_submodel_plugin_builds_loads_and_runs_as_generated() {
         String::from_utf8_lossy(&out.stderr)
     );
     let resolved = String::from_utf8_lossy(&out.stdout);
-    let built = target_dir().join("debug/libdamped_inertia.so");
+    let built = target_dir().join("debug/deps/libdamped_inertia.so");
     assert!(
         resolved.contains(&built.display().to_string()),
         "{resolved}"
