@@ -7,8 +7,7 @@ use std::path::{Path, PathBuf};
 
 use std::sync::OnceLock;
 
-mod common;
-use common::mmt;
+use crate::common::mmt;
 
 fn dir(name: &str) -> PathBuf {
     let d = Path::new(env!("CARGO_TARGET_TMPDIR"))
