@@ -140,6 +140,9 @@ enum Command {
         /// Shared-object plugins to load first.
         #[arg(long = "load", value_name = "LIB")]
         load: Vec<PathBuf>,
+        /// Print JSON for tools (editors, scripts) instead of the listing.
+        #[arg(long)]
+        json: bool,
     },
 }
 
@@ -172,7 +175,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Check { env } => commands::check::run(&env),
-        Command::Plugins { load } => commands::plugins::run(&load),
+        Command::Plugins { load, json } => commands::plugins::run(&load, json),
         Command::Sweep {
             envs,
             delay,

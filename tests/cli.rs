@@ -22,6 +22,50 @@ fn plugins_lists_every_builtin_kind_with_parameters_and_defaults() {
     insta::assert_snapshot!(stdout(&out));
 }
 
+/// The JSON form holds what the listing does: the same kinds, each
+/// parameter with its unit, range, default and doc.
+#[test]
+fn plugins_json_describes_every_listed_kind_and_parameter() {
+    let listing = stdout(&mmt(&["plugins"]));
+    let out = mmt(&["plugins", "--json"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let doc: serde_json::Value = serde_json::from_str(&stdout(&out)).expect("valid JSON");
+    assert_eq!(doc["schema"], "mmt-plugins/1");
+    let kinds = doc["kinds"].as_array().unwrap();
+    // Every `  kind (source)` line of the listing is one entry, in order.
+    let listed: Vec<&str> = listing
+        .lines()
+        .filter(|l| l.starts_with("  ") && !l.starts_with("   ") && l.contains(" ("))
+        .map(|l| l.trim().split(' ').next().unwrap())
+        .collect();
+    let described: Vec<&str> = kinds.iter().map(|k| k["kind"].as_str().unwrap()).collect();
+    assert_eq!(described, listed);
+    let rls = kinds
+        .iter()
+        .find(|k| k["family"] == "estimator" && k["kind"] == "rls")
+        .unwrap();
+    assert!(
+        rls["library"].is_null() && rls["origin"] == "mmt-estimators",
+        "{rls}"
+    );
+    let lambda = &rls["params"][0];
+    assert_eq!(lambda["name"], "lambda");
+    assert_eq!(lambda["unit"], "-");
+    assert_eq!(lambda["range"], "(0, 1]");
+    assert_eq!(lambda["default"], "0.999");
+    assert!(lambda["doc"].as_str().unwrap().contains("λ"), "{lambda}");
+    // As many parameter lines in the listing as parameters described.
+    let params: usize = kinds
+        .iter()
+        .map(|k| k["params"].as_array().unwrap().len())
+        .sum();
+    let lines = listing
+        .lines()
+        .filter(|l| l.starts_with("    ") && l.split_whitespace().nth(1) == Some("="))
+        .count();
+    assert_eq!(params, lines);
+}
+
 #[test]
 fn check_prints_the_resolved_thesis_environment() {
     let out = mmt(&["check", "environments/thesis/reactive.ron"]);

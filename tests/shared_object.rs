@@ -285,6 +285,19 @@ fn mmt_plugins_lists_a_loaded_kind() {
     );
     assert!(text.contains("initial_damping        = 1.0"), "{text}");
     let out = Command::new(env!("CARGO_BIN_EXE_mmt"))
+        .args(["plugins", "--json", "--load"])
+        .arg(&lib)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    // The JSON form names the library it came from, as an absolute path.
+    let library = lib.canonicalize().unwrap().display().to_string();
+    assert!(
+        text.contains(&format!("\"library\": {library:?}")),
+        "{text}"
+    );
+    let out = Command::new(env!("CARGO_BIN_EXE_mmt"))
         .args(["plugins", "--load"])
         .arg(built().dir.join("mismatch").join(LIB))
         .output()

@@ -7,7 +7,7 @@ mod family;
 pub mod library;
 mod preflight;
 
-pub use describe::describe;
+pub use describe::{describe, descriptions, KindDescription, ParamDescription};
 pub use family::{
     for_each_inventory_factory, AnyFactory, Configure, DetectorFamily, EstimatorFamily, Factory,
     Family, HapticFamily, LinkFamily, PolicyFamily, Registered, RobotFamily, Source,
