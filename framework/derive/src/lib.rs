@@ -31,7 +31,6 @@
 //! signature.
 
 use proc_macro::TokenStream;
-use proc_macro2::Span;
 use quote::quote;
 use syn::{parse_macro_input, Data, DeriveInput, Error, Fields, LitStr};
 
@@ -187,8 +186,8 @@ fn field_doc(field: &syn::Field) -> syn::Result<Option<FieldDoc>> {
         }
     };
     let doc = first_paragraph(&field.attrs).ok_or_else(|| {
-        Error::new(
-            Span::call_site(),
+        Error::new_spanned(
+            ident,
             format!("parameter `{name}` needs a doc comment: its first paragraph is what `mmt plugins` shows"),
         )
     })?;
