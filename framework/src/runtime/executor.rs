@@ -3,10 +3,13 @@
 
 use super::ends::{record, Cause, LocalEnd, RemoteEnd, Watchdog};
 use super::local::LocalSite;
+use super::realtime::DeadlineMeter;
 use super::record::TickRecord;
 use super::remote::RemoteSite;
-use super::safe_stop::{Culprit, Labels, SafeStop, StopCause};
+use super::safe_stop::{Culprit, Labels, SafeStop};
+use super::site_loop::{self, Concluded, Failure, Pacing, Side};
 use crate::plugin::{Fault, Link, LinkStats};
+use std::time::Instant;
 
 /// A lockstep run.
 pub struct Lockstep {
@@ -109,62 +112,71 @@ impl Lockstep {
         if let Some(stop) = &self.stopped {
             return Err(stop.clone());
         }
-        let t = self.time();
-        let tick = self.tick + 1;
-        let outcome = super::interrupt::check().and_then(|()| self.advance());
-        // A panic is the root cause of whatever fault it left behind.
-        let (culprit, cause, record) = match (self.contained_panic(), outcome) {
-            (None, Ok(record)) => return Ok(record),
-            (Some((c, m)), outcome) => (c, StopCause::Panicked(m.to_string()), outcome.ok()),
-            (None, Err((c, fault))) => (c, StopCause::of(c, fault), None),
-        };
-        let detail = self
-            .local
-            .detail(culprit, &cause, t)
-            .or_else(|| self.remote.detail(culprit, &cause, t));
-        let master_zeroed = self.local.site.zero_master();
-        let robot_held = self.remote.site.hold();
-        let stop = Cause {
-            tick,
-            t,
-            culprit,
-            cause,
-            detail,
-            record,
+        let mut delivered = None;
+        let mut side = Stepping::new(self, |record| {
+            delivered = Some(record);
+            true
+        });
+        let outcome = side.step(0.0);
+        let concluded = site_loop::conclude(&mut side, 0, 0.0, outcome);
+        match (concluded, &self.stopped, delivered) {
+            (Concluded::Stopped, Some(stop), _) => Err(stop.clone()),
+            (_, _, Some(record)) => Ok(record),
+            // A tick that neither delivered nor stopped does not exist:
+            // `conclude` does one or the other.
+            _ => unreachable!("a lockstep tick either delivers its record or stops"),
         }
-        .into_stop(&self.labels, master_zeroed, robot_held);
-        self.stopped = Some(stop.clone());
-        Err(stop)
     }
 
-    /// The virtual-time loop, the one copy that `mmt run`, `mmt sweep`,
-    /// `mmt replay` and the testkit share: steps as fast as possible until
-    /// the scenario ends, `max_ticks` ticks have run, or `sink` refuses a
-    /// record (returns false). A safe stop hands `sink` the failing tick's
-    /// record where there is one, then returns the stop.
+    /// The virtual-time loop that `mmt run`, `mmt sweep`, `mmt replay` and
+    /// the testkit share: steps as fast as possible until the scenario
+    /// ends, `max_ticks` ticks have run, or `sink` refuses a record
+    /// (returns false). A safe stop hands `sink` the failing tick's record
+    /// where there is one, then returns the stop.
     pub fn run_virtual(
         &mut self,
         max_ticks: usize,
-        mut sink: impl FnMut(TickRecord) -> bool,
+        sink: impl FnMut(TickRecord) -> bool,
     ) -> Option<Box<SafeStop>> {
-        let mut ticks = 0usize;
-        while !self.finished() && ticks < max_ticks {
-            match self.step() {
-                Ok(record) => {
-                    if !sink(record) {
-                        return None;
-                    }
-                }
-                Err(stop) => {
-                    if let Some(record) = stop.record {
-                        sink(record);
-                    }
-                    return Some(stop);
-                }
-            }
-            ticks += 1;
+        self.run_paced(Pacing::Virtual, max_ticks as u64, None, sink)
+    }
+
+    /// Runs the site loop over both sites with `pacing`; the stop it ended
+    /// in, if it ended in one (not one from before the call).
+    pub(crate) fn run_paced(
+        &mut self,
+        pacing: Pacing,
+        max_ticks: u64,
+        meter: Option<&mut DeadlineMeter>,
+        sink: impl FnMut(TickRecord) -> bool,
+    ) -> Option<Box<SafeStop>> {
+        if self.stopped.is_some() {
+            return None;
         }
-        None
+        let mut side = Stepping::new(self, sink);
+        site_loop::run(&mut side, pacing, Instant::now(), max_ticks, meter);
+        self.stopped.clone()
+    }
+
+    /// Puts the rig in its safe state after tick `number` at `t` failed,
+    /// and keeps the stop.
+    fn fail(&mut self, number: u64, t: f64, failure: Failure<TickRecord>) -> &SafeStop {
+        let detail = self
+            .local
+            .detail(failure.culprit, &failure.cause, t)
+            .or_else(|| self.remote.detail(failure.culprit, &failure.cause, t));
+        let master_zeroed = self.local.site.zero_master();
+        let robot_held = self.remote.site.hold();
+        let stop = Cause {
+            tick: number,
+            t,
+            culprit: failure.culprit,
+            cause: failure.cause,
+            detail,
+            record: failure.tick,
+        }
+        .into_stop(&self.labels, master_zeroed, robot_held);
+        self.stopped.insert(stop)
     }
 
     fn advance(&mut self) -> Result<TickRecord, (Culprit, Fault)> {
@@ -173,5 +185,50 @@ impl Lockstep {
         let remote = self.remote.step(self.link.as_mut(), now)?;
         self.tick += 1;
         Ok(record(now, &local, &remote))
+    }
+}
+
+/// Both sites in lockstep as the site loop drives them, each record going
+/// to `sink`. Time is the run's virtual time at any pace.
+struct Stepping<'a, F> {
+    run: &'a mut Lockstep,
+    sink: F,
+    /// The number and time of the tick being stepped.
+    at: (u64, f64),
+}
+
+impl<'a, F: FnMut(TickRecord) -> bool> Stepping<'a, F> {
+    fn new(run: &'a mut Lockstep, sink: F) -> Self {
+        Stepping {
+            run,
+            sink,
+            at: (0, 0.0),
+        }
+    }
+}
+
+impl<F: FnMut(TickRecord) -> bool> Side for Stepping<'_, F> {
+    type Tick = TickRecord;
+    fn time(&self, _wall: f64) -> f64 {
+        self.run.time()
+    }
+    fn proceed(&mut self) -> bool {
+        !self.run.finished()
+    }
+    fn step(&mut self, _now: f64) -> Result<TickRecord, (Culprit, Fault)> {
+        self.at = (self.run.tick + 1, self.run.time());
+        super::interrupt::check().and_then(|()| self.run.advance())
+    }
+    fn panic(&self) -> Option<(Culprit, String)> {
+        self.run.contained_panic().map(|(c, m)| (c, m.to_string()))
+    }
+    fn deliver(&mut self, _now: f64, record: TickRecord) -> bool {
+        (self.sink)(record)
+    }
+    fn stop(&mut self, _number: u64, _now: f64, failure: Failure<TickRecord>) {
+        let (number, t) = self.at;
+        if let Some(record) = self.run.fail(number, t, failure).record {
+            (self.sink)(record);
+        }
     }
 }

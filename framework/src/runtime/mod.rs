@@ -27,6 +27,7 @@ mod record;
 mod remote;
 mod replay;
 mod safe_stop;
+mod site_loop;
 mod threaded;
 
 pub use build::{

@@ -11,8 +11,11 @@
 //! sends no command. Either watchdog puts its own site in its safe state.
 
 use super::ends::{record, Cause, LINK_SILENT};
-use super::realtime::{pacing, privileges, wait_until, DeadlineMeter};
+use super::local::LocalTick;
+use super::realtime::{pacing, privileges, DeadlineMeter};
+use super::remote::RemoteTick;
 use super::safe_stop::{Culprit, StopCause};
+use super::site_loop::{self, Failure, Pacing, Side};
 use super::threaded::owned_panic;
 use super::{Deadlines, Lockstep, RealTimeOptions, SafeStop, TickRecord};
 use crate::plugin::{
@@ -115,51 +118,21 @@ pub fn run_local_site(
         }
         std::thread::sleep(Duration::from_millis(1));
     }
-    let start = Instant::now();
-    let mut stop = None;
-    loop {
-        if run.local.site.finished() || meter.ticks() >= max_ticks {
-            let now = start.elapsed().as_secs_f64();
-            run.link.finish(now);
-            break;
-        }
-        let k = meter.ticks();
-        let slot = meter.slot(start, k);
-        wait_until(slot);
-        let began = Instant::now();
-        let now = (began - start).as_secs_f64();
-        let outcome =
-            super::interrupt::check().and_then(|()| run.local.step(run.link.as_mut(), now));
-        meter.record(slot, began, Instant::now());
-        let panic = owned_panic(run.local.site.contained_panic(), run.link.as_ref());
-        let (culprit, cause, tick) = match (panic, outcome) {
-            (None, Ok(tick)) => {
-                if let Some(remote) = run.local.latest_remote() {
-                    sink(record(now, &tick, remote));
-                }
-                continue;
-            }
-            (Some((c, m)), o) => (c, StopCause::Panicked(m), o.ok()),
-            (None, Err((c, f))) => (c, StopCause::of(c, f), None),
-        };
-        let detail = with_link_notes(run.local.detail(culprit, &cause, now), culprit, &*run.link);
-        let master_zeroed = run.local.site.zero_master();
-        let cause = Cause {
-            tick: k + 1,
-            t: now,
-            culprit,
-            cause,
-            detail,
-            record: tick
-                .zip(run.local.latest_remote())
-                .map(|(l, r)| record(now, &l, r)),
-        };
-        stop = Some(cause.into_site_stop(&run.labels, master_zeroed, None, Site::Remote));
-        break;
-    }
+    let mut side = LocalProcess {
+        run,
+        sink: &mut sink,
+        stop: None,
+    };
+    site_loop::run(
+        &mut side,
+        Pacing::Wall,
+        Instant::now(),
+        max_ticks,
+        Some(&mut meter),
+    );
     SiteRun {
         deadlines: meter.finish(),
-        stop,
+        stop: side.stop,
         peer_finished: false,
     }
 }
@@ -175,51 +148,116 @@ pub fn run_remote_site(run: &mut Lockstep, options: &RealTimeOptions) -> SiteRun
     let max_ticks = (options.max_seconds * options.rate_hz).round() as u64;
     let mut meter = DeadlineMeter::new("remote", options.rate_hz, max_ticks, notes, robot_paces);
     run.remote.watchdog = Some(run.local.watchdog);
-    let start = Instant::now();
-    let mut stop = None;
-    let mut peer_finished = false;
-    loop {
-        let peer = run.link.peer();
-        if peer.finished {
-            peer_finished = true;
-            break;
-        }
-        if meter.ticks() >= max_ticks {
-            break;
-        }
-        let k = meter.ticks();
-        let slot = meter.slot(start, k);
-        if !robot_paces {
-            wait_until(slot);
-        }
-        let began = Instant::now();
-        let now = (began - start).as_secs_f64();
-        let outcome =
-            super::interrupt::check().and_then(|()| run.remote.step(run.link.as_mut(), now));
-        meter.record(slot, began, Instant::now());
-        let panic = owned_panic(run.remote.site.contained_panic(), run.link.as_ref());
-        let (culprit, cause) = match (panic, outcome) {
-            (None, Ok(_)) => continue,
-            (Some((c, m)), _) => (c, StopCause::Panicked(m)),
-            (None, Err((c, f))) => (c, StopCause::of(c, f)),
-        };
-        let detail = run.remote.detail(culprit, &cause, now);
-        let detail = with_link_notes(detail, culprit, &*run.link);
-        let held = run.remote.site.hold();
-        let cause = Cause {
-            tick: k + 1,
-            t: now,
-            culprit,
-            cause,
-            detail,
-            record: None,
-        };
-        stop = Some(cause.into_site_stop(&run.labels, false, held, Site::Local));
-        break;
-    }
+    let mut side = RemoteProcess {
+        run,
+        stop: None,
+        peer_finished: false,
+    };
+    site_loop::run(
+        &mut side,
+        Pacing::of(robot_paces),
+        Instant::now(),
+        max_ticks,
+        Some(&mut meter),
+    );
+    let (stop, peer_finished) = (side.stop, side.peer_finished);
     SiteRun {
         deadlines: meter.finish(),
         stop,
         peer_finished,
+    }
+}
+
+/// The local site of a one-site run as the site loop drives it.
+struct LocalProcess<'a, F> {
+    run: &'a mut Lockstep,
+    sink: &'a mut F,
+    stop: Option<Box<SafeStop>>,
+}
+
+impl<F: FnMut(TickRecord)> Side for LocalProcess<'_, F> {
+    type Tick = LocalTick;
+    fn proceed(&mut self) -> bool {
+        !self.run.local.site.finished()
+    }
+    /// Tells the remote end that the operator is done.
+    fn finish(&mut self, now: f64) {
+        self.run.link.finish(now);
+    }
+    fn step(&mut self, now: f64) -> Result<LocalTick, (Culprit, Fault)> {
+        super::interrupt::check().and_then(|()| self.run.local.step(self.run.link.as_mut(), now))
+    }
+    fn panic(&self) -> Option<(Culprit, String)> {
+        owned_panic(
+            self.run.local.site.contained_panic(),
+            self.run.link.as_ref(),
+        )
+    }
+    fn deliver(&mut self, now: f64, tick: LocalTick) -> bool {
+        if let Some(remote) = self.run.local.latest_remote() {
+            (self.sink)(record(now, &tick, remote));
+        }
+        true
+    }
+    fn stop(&mut self, number: u64, now: f64, failure: Failure<LocalTick>) {
+        let run = &mut *self.run;
+        let detail = run.local.detail(failure.culprit, &failure.cause, now);
+        let detail = with_link_notes(detail, failure.culprit, &*run.link);
+        let master_zeroed = run.local.site.zero_master();
+        let cause = Cause {
+            tick: number,
+            t: now,
+            culprit: failure.culprit,
+            cause: failure.cause,
+            detail,
+            record: failure
+                .tick
+                .zip(run.local.latest_remote())
+                .map(|(l, r)| record(now, &l, r)),
+        };
+        self.stop = Some(cause.into_site_stop(&run.labels, master_zeroed, None, Site::Remote));
+    }
+}
+
+/// The remote site of a one-site run as the site loop drives it.
+struct RemoteProcess<'a> {
+    run: &'a mut Lockstep,
+    stop: Option<Box<SafeStop>>,
+    /// The local site said it finished.
+    peer_finished: bool,
+}
+
+impl Side for RemoteProcess<'_> {
+    type Tick = RemoteTick;
+    fn proceed(&mut self) -> bool {
+        self.peer_finished = self.run.link.peer().finished;
+        !self.peer_finished
+    }
+    fn step(&mut self, now: f64) -> Result<RemoteTick, (Culprit, Fault)> {
+        super::interrupt::check().and_then(|()| self.run.remote.step(self.run.link.as_mut(), now))
+    }
+    fn panic(&self) -> Option<(Culprit, String)> {
+        owned_panic(
+            self.run.remote.site.contained_panic(),
+            self.run.link.as_ref(),
+        )
+    }
+    fn deliver(&mut self, _now: f64, _tick: RemoteTick) -> bool {
+        true
+    }
+    fn stop(&mut self, number: u64, now: f64, failure: Failure<RemoteTick>) {
+        let run = &mut *self.run;
+        let detail = run.remote.detail(failure.culprit, &failure.cause, now);
+        let detail = with_link_notes(detail, failure.culprit, &*run.link);
+        let held = run.remote.site.hold();
+        let cause = Cause {
+            tick: number,
+            t: now,
+            culprit: failure.culprit,
+            cause: failure.cause,
+            detail,
+            record: None,
+        };
+        self.stop = Some(cause.into_site_stop(&run.labels, false, held, Site::Local));
     }
 }

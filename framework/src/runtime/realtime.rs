@@ -11,6 +11,7 @@
 //! are not skipped: the next one starts at once, so a transient overload
 //! shows as a run of late ticks rather than as lost ones.
 
+use super::site_loop::Pacing;
 use super::{Lockstep, SafeStop, TickRecord};
 use serde::Serialize;
 use std::time::{Duration, Instant};
@@ -174,10 +175,6 @@ impl DeadlineMeter {
         self.previous = Some(ended);
     }
 
-    pub fn ticks(&self) -> u64 {
-        self.d.ticks
-    }
-
     pub fn finish(mut self) -> Deadlines {
         if !self.took.is_empty() {
             self.took.sort_by(f64::total_cmp);
@@ -307,27 +304,15 @@ pub fn run_realtime(
         notes,
         paced_by_robot,
     );
-    let start = Instant::now();
-    let mut stop = None;
-    while !run.finished() && meter.ticks() < max_ticks {
-        let slot = meter.slot(start, meter.ticks());
-        if !paced_by_robot {
-            wait_until(slot);
-        }
-        let began = Instant::now();
-        let result = run.step();
-        meter.record(slot, began, Instant::now());
-        match result {
-            Ok(record) => sink(record),
-            Err(s) => {
-                if let Some(r) = s.record {
-                    sink(r);
-                }
-                stop = Some(s);
-                break;
-            }
-        }
-    }
+    let stop = run.run_paced(
+        Pacing::of(paced_by_robot),
+        max_ticks,
+        Some(&mut meter),
+        |record| {
+            sink(record);
+            true
+        },
+    );
     (meter.finish(), stop)
 }
 

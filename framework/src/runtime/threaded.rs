@@ -11,11 +11,14 @@
 //! force on the master, or the robot holding) and raises a flag on which
 //! the other takes its own, and the run ends with one [`SafeStop`].
 
-use super::ends::{record, Cause};
-use super::realtime::{pacing, privileges, wait_until, DeadlineMeter};
+use super::ends::{record, Cause, LocalEnd, RemoteEnd};
+use super::local::LocalTick;
+use super::realtime::{pacing, privileges, DeadlineMeter};
 use super::remote::RemoteTick;
-use super::safe_stop::{Culprit, StopCause};
+use super::safe_stop::Culprit;
+use super::site_loop::{self, Failure, Pacing, Side};
 use super::{Deadlines, Lockstep, RealTimeOptions, SafeStop, TickRecord};
+use crate::plugin::{Fault, Link};
 use crate::signals::Vec3;
 use crossbeam_queue::ArrayQueue;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -94,115 +97,54 @@ pub fn run_threaded(
     let max_ticks = (options.max_seconds * options.rate_hz).round() as u64;
     let robot_paces = remote.site.robot_paces();
     let start = Instant::now();
-    let mut master_zeroed = true;
-    let (local_deadlines, (remote_deadlines, robot_held)) = std::thread::scope(|scope| {
-        let shared = &shared;
-        let (remote, remote_link) = (&mut remote, &mut remote_link);
-        let remote_thread = scope.spawn(move || -> (Deadlines, Option<Vec3>) {
-            let mut notes = privileges(options);
-            notes.push(pacing(robot_paces, options.rate_hz));
-            let mut meter =
-                DeadlineMeter::new("remote", options.rate_hz, max_ticks, notes, robot_paces);
-            loop {
-                if shared.stopping.load(Ordering::Acquire) {
-                    return (meter.finish(), remote.site.hold());
-                }
-                if shared.done.load(Ordering::Acquire) || meter.ticks() >= max_ticks {
-                    return (meter.finish(), None);
-                }
-                let k = meter.ticks();
-                let slot = meter.slot(start, k);
-                if !robot_paces {
-                    wait_until(slot);
-                }
-                let began = Instant::now();
-                let now = (began - start).as_secs_f64();
-                let outcome = remote.step(remote_link.as_mut(), now);
-                meter.record(slot, began, Instant::now());
-                let panic = owned_panic(remote.site.contained_panic(), remote_link.as_ref());
-                let (culprit, cause) = match (panic, outcome) {
-                    (None, Ok(tick)) => {
-                        // Keep the newest: when the queue is full, the oldest goes.
-                        if let Err(tick) = shared.remote_ticks.push(tick) {
-                            let _ = shared.remote_ticks.pop();
-                            let _ = shared.remote_ticks.push(tick);
-                        }
-                        continue;
-                    }
-                    (Some((c, m)), _) => (c, StopCause::Panicked(m)),
-                    (None, Err((c, f))) => (c, StopCause::of(c, f)),
-                };
-                let detail = remote.detail(culprit, &cause, now);
-                // The cause first, the hold after: holding a robot whose
-                // driver just failed may take its own timeout, and the local
-                // site must learn the real cause before its watchdog calls
-                // the link silent.
-                shared.stop(Cause {
-                    tick: k + 1,
-                    t: now,
-                    culprit,
-                    cause,
-                    detail,
-                    record: None,
-                });
-                let held = remote.site.hold();
-                return (meter.finish(), held);
-            }
-        });
-
-        let mut notes = privileges(options);
-        notes.push(pacing(false, options.rate_hz));
-        let mut meter = DeadlineMeter::new("local", options.rate_hz, max_ticks, notes, false);
-        let mut latest: Option<RemoteTick> = None;
-        loop {
-            if shared.stopping.load(Ordering::Acquire) {
-                master_zeroed = local.site.zero_master();
-                break;
-            }
-            if local.site.finished() || meter.ticks() >= max_ticks {
-                shared.done.store(true, Ordering::Release);
-                break;
-            }
-            let k = meter.ticks();
-            let slot = meter.slot(start, k);
-            wait_until(slot);
-            let began = Instant::now();
-            let now = (began - start).as_secs_f64();
-            let outcome =
-                super::interrupt::check().and_then(|()| local.step(local_link.as_mut(), now));
-            while let Some(r) = shared.remote_ticks.pop() {
-                latest = Some(r);
-            }
-            meter.record(slot, began, Instant::now());
-            let panic = owned_panic(local.site.contained_panic(), local_link.as_ref());
-            let (culprit, cause, tick) = match (panic, outcome) {
-                (None, Ok(tick)) => {
-                    if let Some(r) = &latest {
-                        sink(record(now, &tick, r));
-                    }
-                    continue;
-                }
-                (Some((c, m)), o) => (c, StopCause::Panicked(m), o.ok()),
-                (None, Err((c, f))) => (c, StopCause::of(c, f), None),
+    let (master_zeroed, local_deadlines, (remote_deadlines, robot_held)) =
+        std::thread::scope(|scope| {
+            let shared = &shared;
+            let mut remote_side = RemoteThread {
+                end: &mut remote,
+                link: remote_link.as_mut(),
+                shared,
+                held: None,
             };
-            let detail = local.detail(culprit, &cause, now);
-            master_zeroed = local.site.zero_master();
-            shared.stop(Cause {
-                tick: k + 1,
-                t: now,
-                culprit,
-                cause,
-                detail,
-                record: tick.zip(latest.as_ref()).map(|(l, r)| record(now, &l, r)),
+            let remote_thread = scope.spawn(move || -> (Deadlines, Option<Vec3>) {
+                let mut notes = privileges(options);
+                notes.push(pacing(robot_paces, options.rate_hz));
+                let mut meter =
+                    DeadlineMeter::new("remote", options.rate_hz, max_ticks, notes, robot_paces);
+                site_loop::run(
+                    &mut remote_side,
+                    Pacing::of(robot_paces),
+                    start,
+                    max_ticks,
+                    Some(&mut meter),
+                );
+                (meter.finish(), remote_side.held)
             });
-            break;
-        }
-        let local_deadlines = meter.finish();
-        let remote = remote_thread
-            .join()
-            .unwrap_or_else(|_| (Deadlines::default(), None));
-        (local_deadlines, remote)
-    });
+
+            let mut notes = privileges(options);
+            notes.push(pacing(false, options.rate_hz));
+            let mut meter = DeadlineMeter::new("local", options.rate_hz, max_ticks, notes, false);
+            let mut local_side = LocalThread {
+                end: &mut local,
+                link: local_link.as_mut(),
+                shared,
+                sink: &mut sink,
+                latest: None,
+                master_zeroed: true,
+            };
+            site_loop::run(
+                &mut local_side,
+                Pacing::Wall,
+                start,
+                max_ticks,
+                Some(&mut meter),
+            );
+            let master_zeroed = local_side.master_zeroed;
+            let remote = remote_thread
+                .join()
+                .unwrap_or_else(|_| (Deadlines::default(), None));
+            (master_zeroed, meter.finish(), remote)
+        });
     let (local_counts, remote_counts) = (local_link.stats(), remote_link.stats());
     let mut notes = local_link.notes();
     notes.extend(remote_link.notes());
@@ -223,4 +165,108 @@ pub fn run_threaded(
         stop,
         link,
     })
+}
+
+/// The remote site's thread as the site loop drives it.
+struct RemoteThread<'a> {
+    end: &'a mut RemoteEnd,
+    link: &'a mut dyn Link,
+    shared: &'a Shared,
+    /// Where the robot holds, once this site took its safe action.
+    held: Option<Vec3>,
+}
+
+impl Side for RemoteThread<'_> {
+    type Tick = RemoteTick;
+    fn proceed(&mut self) -> bool {
+        if self.shared.stopping.load(Ordering::Acquire) {
+            self.held = self.end.site.hold();
+            return false;
+        }
+        !self.shared.done.load(Ordering::Acquire)
+    }
+    fn step(&mut self, now: f64) -> Result<RemoteTick, (Culprit, Fault)> {
+        self.end.step(self.link, now)
+    }
+    fn panic(&self) -> Option<(Culprit, String)> {
+        owned_panic(self.end.site.contained_panic(), self.link)
+    }
+    fn deliver(&mut self, _now: f64, tick: RemoteTick) -> bool {
+        // Keep the newest: when the queue is full, the oldest goes.
+        if let Err(tick) = self.shared.remote_ticks.push(tick) {
+            let _ = self.shared.remote_ticks.pop();
+            let _ = self.shared.remote_ticks.push(tick);
+        }
+        true
+    }
+    fn stop(&mut self, number: u64, now: f64, failure: Failure<RemoteTick>) {
+        let detail = self.end.detail(failure.culprit, &failure.cause, now);
+        // The cause first, the hold after: holding a robot whose driver
+        // just failed may take its own timeout, and the local site must
+        // learn the real cause before its watchdog calls the link silent.
+        self.shared.stop(Cause {
+            tick: number,
+            t: now,
+            culprit: failure.culprit,
+            cause: failure.cause,
+            detail,
+            record: None,
+        });
+        self.held = self.end.site.hold();
+    }
+}
+
+/// The local site's thread as the site loop drives it: each of its ticks
+/// is recorded with the newest remote tick.
+struct LocalThread<'a, F> {
+    end: &'a mut LocalEnd,
+    link: &'a mut dyn Link,
+    shared: &'a Shared,
+    sink: &'a mut F,
+    latest: Option<RemoteTick>,
+    /// Whether zeroing the master worked (true until it was needed).
+    master_zeroed: bool,
+}
+
+impl<F: FnMut(TickRecord)> Side for LocalThread<'_, F> {
+    type Tick = LocalTick;
+    fn proceed(&mut self) -> bool {
+        if self.shared.stopping.load(Ordering::Acquire) {
+            self.master_zeroed = self.end.site.zero_master();
+            return false;
+        }
+        !self.end.site.finished()
+    }
+    fn finish(&mut self, _now: f64) {
+        self.shared.done.store(true, Ordering::Release);
+    }
+    fn step(&mut self, now: f64) -> Result<LocalTick, (Culprit, Fault)> {
+        let outcome = super::interrupt::check().and_then(|()| self.end.step(self.link, now));
+        while let Some(r) = self.shared.remote_ticks.pop() {
+            self.latest = Some(r);
+        }
+        outcome
+    }
+    fn panic(&self) -> Option<(Culprit, String)> {
+        owned_panic(self.end.site.contained_panic(), self.link)
+    }
+    fn deliver(&mut self, now: f64, tick: LocalTick) -> bool {
+        if let Some(r) = &self.latest {
+            (self.sink)(record(now, &tick, r));
+        }
+        true
+    }
+    fn stop(&mut self, number: u64, now: f64, failure: Failure<LocalTick>) {
+        let detail = self.end.detail(failure.culprit, &failure.cause, now);
+        self.master_zeroed = self.end.site.zero_master();
+        let latest = self.latest.as_ref();
+        self.shared.stop(Cause {
+            tick: number,
+            t: now,
+            culprit: failure.culprit,
+            cause: failure.cause,
+            detail,
+            record: failure.tick.zip(latest).map(|(l, r)| record(now, &l, r)),
+        });
+    }
 }

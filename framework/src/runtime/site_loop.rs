@@ -1,0 +1,308 @@
+//! The site loop: the one loop every executor runs (DESIGN §3). What varies
+//! between executors is how the loop is paced ([`Pacing`]: virtual time,
+//! the wall clock, the robot driver's clock) and how the sites meet (one
+//! process in lockstep, two threads, two processes): each arrangement is a
+//! [`Side`], the part of the run one loop advances. The loop owns the
+//! order of a tick (end checks, wait, step, deadline meter, panic poll,
+//! delivery or stop); the side owns what a tick, a record and a safe action
+//! are for it.
+
+use super::realtime::{wait_until, DeadlineMeter};
+use super::safe_stop::{Culprit, StopCause};
+use crate::plugin::Fault;
+use std::time::Instant;
+
+/// What paces a loop's ticks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Pacing {
+    /// As fast as the CPU allows (simulated rigs, replay, sweeps).
+    Virtual,
+    /// The wall clock at the run's rate: each tick waits for its slot.
+    Wall,
+    /// The robot driver's clock: its exchange blocks until the robot's next
+    /// state, so the tick does not wait for a slot of its own.
+    Robot,
+}
+
+impl Pacing {
+    /// A real-time loop's pacing: the robot driver's clock when it has one.
+    pub fn of(robot_paces: bool) -> Self {
+        if robot_paces {
+            Pacing::Robot
+        } else {
+            Pacing::Wall
+        }
+    }
+}
+
+/// Why a tick failed, before the safe action: the plugin to blame, the
+/// cause, and what the tick produced if it completed (a panic caught after
+/// the step returned).
+pub(crate) struct Failure<T> {
+    /// The plugin to blame.
+    pub culprit: Culprit,
+    /// What happened.
+    pub cause: StopCause,
+    /// The tick's product, when the step itself returned.
+    pub tick: Option<T>,
+}
+
+/// The part of a run one site loop advances: both sites in lockstep, or
+/// one site with its end of the link.
+pub(crate) trait Side {
+    /// What one step produces.
+    type Tick;
+    /// The time the sites are stepped at, s, given the wall time since the
+    /// loop began: the wall time itself, or the virtual time of a lockstep
+    /// run (so that a run is the same sequence at any pace).
+    fn time(&self, wall: f64) -> f64 {
+        wall
+    }
+    /// Checked before each tick: false ends the loop in order (the scenario
+    /// is over, the peer finished, another thread is stopping; a side that
+    /// must act on the last two does so here).
+    fn proceed(&mut self) -> bool;
+    /// The loop ended without a fault (also after `max_ticks`), at `now`.
+    fn finish(&mut self, _now: f64) {}
+    /// One tick at `now`.
+    fn step(&mut self, now: f64) -> Result<Self::Tick, (Culprit, Fault)>;
+    /// The first panic caught in the side's plugins or its link end, the
+    /// message copied (only when there is one: the tick path stays free of
+    /// allocation).
+    fn panic(&self) -> Option<(Culprit, String)>;
+    /// A tick that went well; false ends the loop (a sink that has enough).
+    fn deliver(&mut self, now: f64, tick: Self::Tick) -> bool;
+    /// A tick that failed: the side takes its safe action and keeps the
+    /// stop. `number` is the failing tick's 1-based number in this loop.
+    fn stop(&mut self, number: u64, now: f64, failure: Failure<Self::Tick>);
+}
+
+/// A step's outcome with the panic poll after it: a panic is the root cause
+/// of whatever fault it left behind.
+fn settle<T>(
+    panic: Option<(Culprit, String)>,
+    outcome: Result<T, (Culprit, Fault)>,
+) -> Result<T, Failure<T>> {
+    match (panic, outcome) {
+        (None, Ok(tick)) => Ok(tick),
+        (Some((culprit, message)), outcome) => Err(Failure {
+            culprit,
+            cause: StopCause::Panicked(message),
+            tick: outcome.ok(),
+        }),
+        (None, Err((culprit, fault))) => Err(Failure {
+            culprit,
+            cause: StopCause::of(culprit, fault),
+            tick: None,
+        }),
+    }
+}
+
+/// How a tick ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Concluded {
+    /// Delivered; the loop goes on.
+    Go,
+    /// Delivered, and the side has enough: the loop ends in order.
+    Enough,
+    /// The side stopped in its safe state.
+    Stopped,
+}
+
+/// Concludes tick `number` at `now` from its step's outcome: delivers it,
+/// or stops the side.
+pub(crate) fn conclude<S: Side>(
+    side: &mut S,
+    number: u64,
+    now: f64,
+    outcome: Result<S::Tick, (Culprit, Fault)>,
+) -> Concluded {
+    match settle(side.panic(), outcome) {
+        Ok(tick) => {
+            if side.deliver(now, tick) {
+                Concluded::Go
+            } else {
+                Concluded::Enough
+            }
+        }
+        Err(failure) => {
+            side.stop(number, now, failure);
+            Concluded::Stopped
+        }
+    }
+}
+
+/// Runs `side` until it declines to proceed, fails, or `max_ticks` ticks
+/// have run. Wall time is measured from `start` (shared by the threads of
+/// one run, so that their link time stamps agree); each tick's slot is
+/// `start + k / rate` on the `meter`, which a real-time loop has and a
+/// virtual one does not. Returns the ticks run.
+pub(crate) fn run<S: Side>(
+    side: &mut S,
+    pacing: Pacing,
+    start: Instant,
+    max_ticks: u64,
+    mut meter: Option<&mut DeadlineMeter>,
+) -> u64 {
+    let mut k = 0u64;
+    loop {
+        if !side.proceed() || k >= max_ticks {
+            let now = side.time(start.elapsed().as_secs_f64());
+            side.finish(now);
+            return k;
+        }
+        let slot = meter.as_ref().map(|m| m.slot(start, k));
+        if let (Pacing::Wall, Some(slot)) = (pacing, slot) {
+            wait_until(slot);
+        }
+        let began = Instant::now();
+        let now = side.time((began - start).as_secs_f64());
+        let outcome = side.step(now);
+        if let (Some(m), Some(slot)) = (meter.as_deref_mut(), slot) {
+            m.record(slot, began, Instant::now());
+        }
+        k += 1;
+        match conclude(side, k, now, outcome) {
+            Concluded::Go => {}
+            Concluded::Enough => {
+                side.finish(now);
+                return k;
+            }
+            Concluded::Stopped => return k,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plugin::FaultKind;
+
+    /// A side that steps `ok` ticks, then fails its step (or panics after
+    /// one, with `panic_after_step`), and logs what the loop asked of it.
+    #[derive(Default)]
+    struct Script {
+        ok: u64,
+        steps: u64,
+        panic_after_step: bool,
+        enough_after: Option<u64>,
+        ends_after: Option<u64>,
+        log: Vec<String>,
+    }
+
+    impl Side for Script {
+        type Tick = u64;
+        fn proceed(&mut self) -> bool {
+            self.ends_after.is_none_or(|n| self.steps < n)
+        }
+        fn finish(&mut self, _now: f64) {
+            self.log.push(format!("finish after {}", self.steps));
+        }
+        fn step(&mut self, _now: f64) -> Result<u64, (Culprit, Fault)> {
+            self.steps += 1;
+            if self.steps > self.ok && !self.panic_after_step {
+                return Err((
+                    Culprit::Robot,
+                    Fault::new(FaultKind::Device, "the robot refused"),
+                ));
+            }
+            Ok(self.steps)
+        }
+        fn panic(&self) -> Option<(Culprit, String)> {
+            (self.panic_after_step && self.steps > self.ok)
+                .then(|| (Culprit::Policy, "boom".to_string()))
+        }
+        fn deliver(&mut self, _now: f64, tick: u64) -> bool {
+            self.log.push(format!("deliver {tick}"));
+            self.enough_after.is_none_or(|n| tick < n)
+        }
+        fn stop(&mut self, number: u64, _now: f64, failure: Failure<u64>) {
+            self.log.push(format!(
+                "stop at {number}: {:?} {:?} with {:?}",
+                failure.culprit, failure.cause, failure.tick
+            ));
+        }
+    }
+
+    fn run_virtual(side: &mut Script, max_ticks: u64) -> u64 {
+        run(side, Pacing::Virtual, Instant::now(), max_ticks, None)
+    }
+
+    #[test]
+    fn a_failing_step_stops_the_side_with_its_number_and_no_finish() {
+        let mut side = Script {
+            ok: 2,
+            ..Default::default()
+        };
+        assert_eq!(run_virtual(&mut side, 10), 3);
+        assert_eq!(side.log[..2], ["deliver 1", "deliver 2"]);
+        assert!(
+            side.log[2].starts_with("stop at 3: Robot"),
+            "{:?}",
+            side.log
+        );
+        assert!(side.log[2].ends_with("with None"), "{:?}", side.log);
+        assert_eq!(side.log.len(), 3);
+    }
+
+    #[test]
+    fn a_panic_caught_after_a_step_is_the_cause_and_keeps_the_ticks_product() {
+        let mut side = Script {
+            ok: 1,
+            panic_after_step: true,
+            ..Default::default()
+        };
+        run_virtual(&mut side, 10);
+        assert_eq!(side.log.len(), 2, "{:?}", side.log);
+        assert!(
+            side.log[1].starts_with("stop at 2: Policy"),
+            "{:?}",
+            side.log
+        );
+        assert!(side.log[1].contains("boom"), "{:?}", side.log);
+        assert!(side.log[1].ends_with("with Some(2)"), "{:?}", side.log);
+    }
+
+    #[test]
+    fn the_loop_ends_in_order_at_its_limit_when_the_side_declines_or_has_enough() {
+        let mut limit = Script {
+            ok: u64::MAX,
+            ..Default::default()
+        };
+        assert_eq!(run_virtual(&mut limit, 4), 4);
+        assert_eq!(limit.log.last().unwrap(), "finish after 4");
+
+        let mut declines = Script {
+            ok: u64::MAX,
+            ends_after: Some(2),
+            ..Default::default()
+        };
+        assert_eq!(run_virtual(&mut declines, 10), 2);
+        assert_eq!(declines.log, ["deliver 1", "deliver 2", "finish after 2"]);
+
+        let mut enough = Script {
+            ok: u64::MAX,
+            enough_after: Some(3),
+            ..Default::default()
+        };
+        assert_eq!(run_virtual(&mut enough, 10), 3);
+        assert_eq!(enough.log.last().unwrap(), "finish after 3");
+    }
+
+    #[test]
+    fn a_wall_paced_loop_waits_for_each_slot_and_meters_every_tick() {
+        let mut side = Script {
+            ok: u64::MAX,
+            ..Default::default()
+        };
+        let mut meter = DeadlineMeter::new("test", 1000.0, 20, vec![], false);
+        let start = Instant::now();
+        assert_eq!(
+            run(&mut side, Pacing::Wall, start, 20, Some(&mut meter)),
+            20
+        );
+        // Tick 20's slot begins 19 ms after the start.
+        assert!(start.elapsed() >= std::time::Duration::from_millis(19));
+        assert_eq!(meter.finish().ticks, 20);
+    }
+}
