@@ -6,9 +6,8 @@
 
 use super::session::{io, name_of, RunOptions};
 use super::{builtin_registry, Failure};
-use mmt_framework::plugin::Site;
 use mmt_framework::report::LinkSummary;
-use mmt_framework::runtime::{build_site, run_remote_site, Deadlines, RealTimeOptions};
+use mmt_framework::runtime::{build_remote_site, run_remote_site, Deadlines, RealTimeOptions};
 use serde::Serialize;
 use std::fmt::Write;
 use std::path::PathBuf;
@@ -49,7 +48,7 @@ pub fn run(o: &RunOptions) -> Result<(), Failure> {
     if let Some(seed) = o.seed {
         env.run.seed = seed;
     }
-    let mut run = build_site(&env, &registry, Site::Remote).map_err(|e| Failure {
+    let mut run = build_remote_site(&env, &registry).map_err(|e| Failure {
         message: format!("error: {e}"),
         code: 2,
     })?;
@@ -75,7 +74,7 @@ pub fn run(o: &RunOptions) -> Result<(), Failure> {
         ticks: done.deadlines.ticks,
         local_finished: done.peer_finished,
         deadlines: done.deadlines,
-        link: run.link_summary("remote"),
+        link: run.link_summary(),
         stop: done.stop.as_ref().map(|s| s.to_string()),
     };
     let json = serde_json::to_string_pretty(&summary).map_err(|e| Failure {

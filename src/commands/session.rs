@@ -9,7 +9,7 @@ use crate::log::McapLog;
 use indicatif::{ProgressBar, ProgressStyle};
 use mmt_framework::report::{report, to_markdown, DropMeter, RunReport, StopSummary};
 use mmt_framework::runtime::{
-    build, build_site, report_names, true_submodel, SafeStop, TickRecord,
+    build, build_local_site, report_names, true_submodel, LocalOnly, Lockstep, SafeStop, TickRecord,
 };
 use std::path::{Path, PathBuf};
 
@@ -104,6 +104,12 @@ pub(crate) enum Drivers {
     Replay(Vec<mmt_framework::runtime::RecordedTick>),
 }
 
+/// What was built: both sites, or the local one of a two-process run.
+enum Built {
+    Both(Box<Lockstep>),
+    Local(Box<LocalOnly>),
+}
+
 /// What the run hands the log writer.
 enum LogItem {
     Tick(TickRecord),
@@ -130,8 +136,8 @@ pub(crate) fn execute(
     let replaying = matches!(drivers, Drivers::Replay(_));
     let local_only = matches!(drivers, Drivers::LocalSite);
     let built = match drivers {
-        Drivers::LocalSite => build_site(&env, &registry, Site::Local),
-        Drivers::Rig => build(&env, &registry),
+        Drivers::LocalSite => build_local_site(&env, &registry).map(|s| Built::Local(Box::new(s))),
+        Drivers::Rig => build(&env, &registry).map(|r| Built::Both(Box::new(r))),
         Drivers::Replay(ticks) => {
             // Open loop: the system sees the recorded signals; what it
             // renders and commands goes nowhere.
@@ -146,9 +152,10 @@ pub(crate) fn execute(
                     "the recording's robot".into(),
                 ),
             )
+            .map(|r| Built::Both(Box::new(r)))
         }
     };
-    let mut lockstep = built.map_err(|e| Failure {
+    let built = built.map_err(|e| Failure {
         message: format!("error: {e}"),
         code: 2,
     })?;
@@ -157,10 +164,12 @@ pub(crate) fn execute(
         code: 2,
     })?;
     // A network runs on the wall clock: virtual time would outrun it.
+    let needs_wall_clock = match &built {
+        Built::Both(run) => run.link_needs_wall_clock(),
+        Built::Local(site) => site.link_needs_wall_clock(),
+    };
     let realtime = match realtime {
-        None if local_only || (!replaying && lockstep.link_needs_wall_clock()) => {
-            Some(RealTime::default())
-        }
+        None if local_only || (!replaying && needs_wall_clock) => Some(RealTime::default()),
         r => r,
     };
     let name = name_of(env_path);
@@ -219,23 +228,29 @@ pub(crate) fn execute(
             ) => drops.dropped(&r),
             Err(_) => {}
         };
-        let (mut ds, safe) = if local_only {
-            let run = mmt_framework::runtime::run_local_site(&mut lockstep, &options, &mut sink);
-            link = Some(lockstep.link_summary("local"));
-            (vec![run.deadlines], run.stop)
-        } else {
-            match mmt_framework::runtime::run_threaded(lockstep, &options, &mut sink) {
-                Ok(run) => {
-                    link = Some(run.link);
-                    (run.deadlines, run.stop)
-                }
-                Err(back) => {
-                    let (mut lockstep, why) = *back;
-                    let (mut d, safe) =
-                        mmt_framework::runtime::run_realtime(&mut lockstep, &options, &mut sink);
-                    d.notes.push(why);
-                    link = Some(lockstep.link_summary("both"));
-                    (vec![d], safe)
+        let (mut ds, safe) = match built {
+            Built::Local(mut site) => {
+                let run = mmt_framework::runtime::run_local_site(&mut site, &options, &mut sink);
+                link = Some(site.link_summary());
+                (vec![run.deadlines], run.stop)
+            }
+            Built::Both(lockstep) => {
+                match mmt_framework::runtime::run_threaded(*lockstep, &options, &mut sink) {
+                    Ok(run) => {
+                        link = Some(run.link);
+                        (run.deadlines, run.stop)
+                    }
+                    Err(back) => {
+                        let (mut lockstep, why) = *back;
+                        let (mut d, safe) = mmt_framework::runtime::run_realtime(
+                            &mut lockstep,
+                            &options,
+                            &mut sink,
+                        );
+                        d.notes.push(why);
+                        link = Some(lockstep.link_summary());
+                        (vec![d], safe)
+                    }
                 }
             }
         };
@@ -254,6 +269,9 @@ pub(crate) fn execute(
         }
         deadlines = ds;
     } else {
+        let Built::Both(mut lockstep) = built else {
+            unreachable!("a one-site run is always real time");
+        };
         let mut ticks = 0usize;
         let safe = lockstep.run_virtual(max_ticks, |record| {
             ticks += 1;

@@ -1,11 +1,11 @@
 //! Building both sites from a resolved environment through the registry.
 
-use super::one_site::Elsewhere;
+use super::one_site::{LocalOnly, RemoteOnly};
 use super::{Labels, LocalRendering, LocalSite, Lockstep, RemoteSite};
 use crate::config::{Environment, Gating};
 use crate::plugin::{
-    DetectorArgs, EstimatorArgs, HapticDriver, LinkArgs, LinkEnds, MapObject, PolicyArgs,
-    RobotDriver, Site, SubmodelId,
+    DetectorArgs, EstimatorArgs, HapticDriver, Link, LinkArgs, LinkEnds, MapObject, PolicyArgs,
+    RobotDriver, Site, Submodel, SubmodelId,
 };
 use crate::registry::{
     DetectorFamily, EstimatorFamily, HapticFamily, LinkFamily, PolicyFamily, Registry, RobotFamily,
@@ -112,10 +112,7 @@ pub fn build_with(
 ) -> Result<Lockstep, BuildError> {
     // Before any driver is configured (a robot's moves to its start).
     registry.map_fits(env).map_err(BuildError)?;
-    let rig = env
-        .rig
-        .as_ref()
-        .ok_or_else(|| BuildError("the environment has no rig section".into()))?;
+    let rig = rig_of(env)?;
     let haptic = wrap_haptic(
         registry
             .build::<HapticFamily>(&rig.haptic.kind, &rig.haptic.params, &env.haptic_args())
@@ -143,60 +140,71 @@ pub fn build_given(
     robot: Box<dyn RobotDriver>,
     names: (String, String),
 ) -> Result<Lockstep, BuildError> {
-    build_parts(env, registry, haptic, robot, names, LinkEnds::Both)
+    let plan = Plan::of(env, registry)?;
+    let remote = plan.remote(env, registry, robot)?;
+    let local = plan.local(env, registry, haptic)?;
+    let link = plan.link(env, registry, LinkEnds::Both)?;
+    Ok(Lockstep::new(local, remote, link, env.run.rate_hz)
+        .with_labels(plan.labels(env, registry, names))
+        .with_watchdog(plan.watchdog(env)))
 }
 
-/// Builds the one site of `env` this process runs (`mmt run --site`):
-/// only that site's driver is built, the other site's is [`Elsewhere`], and
-/// the link opens only this site's end. Run it with
-/// [`super::run_local_site`] or [`super::run_remote_site`].
-pub fn build_site(
-    env: &Environment,
-    registry: &Registry,
-    site: Site,
-) -> Result<Lockstep, BuildError> {
+/// What names the driver of the site another process runs.
+const ELSEWHERE: &str = "runs in the other process";
+
+/// Builds the local site of `env` for a process of its own (`mmt run
+/// --site local`): the haptic driver, the local model and policy, and the
+/// link's local end; the robot's site is another process's. Run it with
+/// [`super::run_local_site`].
+pub fn build_local_site(env: &Environment, registry: &Registry) -> Result<LocalOnly, BuildError> {
     registry.map_fits(env).map_err(BuildError)?;
-    let rig = env
-        .rig
+    let rig = rig_of(env)?;
+    let haptic = registry
+        .build::<HapticFamily>(&rig.haptic.kind, &rig.haptic.params, &env.haptic_args())
+        .map_err(err(&rig.haptic.kind))?;
+    let names = (
+        label::<HapticFamily>(registry, None, &rig.haptic.kind),
+        ELSEWHERE.to_string(),
+    );
+    let plan = Plan::of(env, registry)?;
+    let site = plan.local(env, registry, haptic)?;
+    let link = plan.link(env, registry, LinkEnds::Local)?;
+    Ok(LocalOnly::new(
+        site,
+        link,
+        plan.labels(env, registry, names),
+        plan.watchdog(env),
+    ))
+}
+
+/// Builds the remote site of `env` for a process of its own (`mmt run
+/// --site remote`): the robot driver, the estimators and remote detectors,
+/// and the link's remote end. Run it with [`super::run_remote_site`].
+pub fn build_remote_site(env: &Environment, registry: &Registry) -> Result<RemoteOnly, BuildError> {
+    registry.map_fits(env).map_err(BuildError)?;
+    let rig = rig_of(env)?;
+    let robot = registry
+        .build::<RobotFamily>(&rig.robot.kind, &rig.robot.params, &env.robot_args())
+        .map_err(err(&rig.robot.kind))?;
+    let names = (
+        ELSEWHERE.to_string(),
+        label::<RobotFamily>(registry, None, &rig.robot.kind),
+    );
+    let plan = Plan::of(env, registry)?;
+    let site = plan.remote(env, registry, robot)?;
+    let link = plan.link(env, registry, LinkEnds::Remote)?;
+    Ok(RemoteOnly::new(
+        site,
+        link,
+        plan.labels(env, registry, names),
+        plan.watchdog(env),
+    ))
+}
+
+fn rig_of(env: &Environment) -> Result<&crate::config::Rig, BuildError> {
+    env.rig
         .as_ref()
-        .ok_or_else(|| BuildError("the environment has no rig section".into()))?;
-    let elsewhere = "runs in the other process".to_string();
-    match site {
-        Site::Local => {
-            let haptic = registry
-                .build::<HapticFamily>(&rig.haptic.kind, &rig.haptic.params, &env.haptic_args())
-                .map_err(err(&rig.haptic.kind))?;
-            let names = (
-                label::<HapticFamily>(registry, None, &rig.haptic.kind),
-                elsewhere,
-            );
-            build_parts(
-                env,
-                registry,
-                haptic,
-                Box::new(Elsewhere),
-                names,
-                LinkEnds::Local,
-            )
-        }
-        Site::Remote => {
-            let robot = registry
-                .build::<RobotFamily>(&rig.robot.kind, &rig.robot.params, &env.robot_args())
-                .map_err(err(&rig.robot.kind))?;
-            let names = (
-                elsewhere,
-                label::<RobotFamily>(registry, None, &rig.robot.kind),
-            );
-            build_parts(
-                env,
-                registry,
-                Box::new(Elsewhere),
-                robot,
-                names,
-                LinkEnds::Remote,
-            )
-        }
-    }
+        .ok_or_else(|| BuildError("the environment has no rig section".into()))
 }
 
 /// The local site's rendering for `env`: the proxy's coupling resolved from
@@ -241,192 +249,274 @@ pub fn local_rendering(
     })
 }
 
-fn build_parts(
-    env: &Environment,
-    registry: &Registry,
-    haptic: Box<dyn HapticDriver>,
-    robot: Box<dyn RobotDriver>,
-    names: (String, String),
-    ends: LinkEnds,
-) -> Result<Lockstep, BuildError> {
-    let rate = env.run.rate_hz;
-    let link = env
-        .link
-        .as_ref()
-        .ok_or_else(|| BuildError("the environment has no link section".into()))?;
-    let index = |id: &str| env.submodel_index(id);
-    let map: Vec<MapObject> = env.world.map(index);
-    let free_submodel = free_submodel(env).ok_or_else(|| {
-        BuildError("every submodel is assigned to a map object: none is left for free space".into())
-    })?;
+/// What both sites' builds share: the map, the free submodel, the start,
+/// which site each detector watches and each submodel's channels.
+struct Plan {
+    map: Vec<MapObject>,
+    free_submodel: SubmodelId,
+    start: Vec3,
+    detector_sites: Vec<Site>,
+    channels: Vec<Vec<&'static str>>,
+}
 
-    let sub_args = env.submodel_args();
-    let build_submodels = || -> Result<Vec<_>, BuildError> {
+impl Plan {
+    fn of(env: &Environment, registry: &Registry) -> Result<Plan, BuildError> {
+        if env.link.is_none() {
+            return Err(BuildError("the environment has no link section".into()));
+        }
+        let map: Vec<MapObject> = env.world.map(|id| env.submodel_index(id));
+        let free_submodel = free_submodel(env).ok_or_else(|| {
+            BuildError(
+                "every submodel is assigned to a map object: none is left for free space".into(),
+            )
+        })?;
+        let start = env
+            .scenario
+            .as_ref()
+            .map_or(Vec3::new(0.35, -0.15, 0.44), |s| Vec3::from(s.start.value));
+        let mut plan = Plan {
+            map,
+            free_submodel,
+            start,
+            detector_sites: Vec::new(),
+            channels: Vec::new(),
+        };
+        plan.channels = plan
+            .submodels(env, registry)?
+            .iter()
+            .map(|m| m.channels().to_vec())
+            .collect();
+        for d in &env.system.detectors {
+            let det = registry
+                .build::<DetectorFamily>(&d.kind, &d.params, &plan.detector_args(env))
+                .map_err(err(&d.kind))?;
+            plan.detector_sites.push(det.site());
+        }
+        if env.system.gating == Gating::Detected && !plan.detector_sites.contains(&Site::Remote) {
+            return Err(BuildError(
+                "gating Detected needs a remote detector to know which estimator to run".into(),
+            ));
+        }
+        Ok(plan)
+    }
+
+    fn detector_args(&self, env: &Environment) -> DetectorArgs {
+        DetectorArgs {
+            rate_hz: env.run.rate_hz,
+            free_submodel: self.free_submodel,
+        }
+    }
+
+    /// The detectors that watch `site`, built.
+    fn detectors(
+        &self,
+        env: &Environment,
+        registry: &Registry,
+        site: Site,
+    ) -> Result<Vec<Box<dyn crate::plugin::Detector>>, BuildError> {
+        env.system
+            .detectors
+            .iter()
+            .zip(&self.detector_sites)
+            .filter(|(_, s)| **s == site)
+            .map(|(d, _)| {
+                registry
+                    .build::<DetectorFamily>(&d.kind, &d.params, &self.detector_args(env))
+                    .map_err(err(&d.kind))
+            })
+            .collect()
+    }
+
+    fn count(&self, site: Site) -> usize {
+        self.detector_sites.iter().filter(|s| **s == site).count()
+    }
+
+    fn submodels(
+        &self,
+        env: &Environment,
+        registry: &Registry,
+    ) -> Result<Vec<Box<dyn Submodel>>, BuildError> {
+        let args = env.submodel_args();
         env.system
             .submodels
             .iter()
             .map(|s| {
                 registry
-                    .build::<SubmodelFamily>(&s.kind, &s.params, &sub_args)
+                    .build::<SubmodelFamily>(&s.kind, &s.params, &args)
                     .map_err(err(&s.id))
             })
             .collect()
-    };
-    let remote_models = build_submodels()?;
-    let local_models = build_submodels()?;
-    let mut estimators = Vec::new();
-    for (s, model) in env.system.submodels.iter().zip(&remote_models) {
-        let args = EstimatorArgs {
-            parameters: model.parameters().len(),
-            rate_hz: rate,
-        };
-        let mut per_channel = Vec::new();
-        for _ in model.channels() {
-            let mut e = registry
-                .build::<EstimatorFamily>(
-                    &env.system.estimator.kind,
-                    &env.system.estimator.params,
-                    &args,
-                )
-                .map_err(err(&format!("estimator of {}", s.id)))?;
-            e.reset(model.initial_parameters());
-            per_channel.push(e);
-        }
-        estimators.push(per_channel);
     }
-    let det_args = DetectorArgs {
-        rate_hz: rate,
-        free_submodel,
-    };
-    let (mut local_detectors, mut remote_detectors) = (Vec::new(), Vec::new());
-    let mut detector_sites = Vec::new();
-    for d in &env.system.detectors {
-        let det = registry
-            .build::<DetectorFamily>(&d.kind, &d.params, &det_args)
-            .map_err(err(&d.kind))?;
-        detector_sites.push((det.site(), label::<DetectorFamily>(registry, None, &d.kind)));
-        match det.site() {
-            Site::Local => local_detectors.push(det),
-            Site::Remote => remote_detectors.push(det),
-        }
-    }
-    let detector_labels = |site: Site| -> Vec<String> {
-        detector_sites
-            .iter()
-            .filter(|(s, _)| *s == site)
-            .map(|(_, l)| l.clone())
-            .collect()
-    };
-    let channel_names: Vec<Vec<&'static str>> = remote_models
-        .iter()
-        .map(|m| m.channels().to_vec())
-        .collect();
-    if env.system.gating == Gating::Detected && remote_detectors.is_empty() {
-        return Err(BuildError(
-            "gating Detected needs a remote detector to know which estimator to run".into(),
-        ));
-    }
-    let policy_entry = env
-        .system
-        .policy
-        .as_ref()
-        .ok_or_else(|| BuildError("the system has no policy".into()))?;
-    let policy_args = PolicyArgs {
-        rate_hz: rate,
-        map: map.clone(),
-        initial: remote_models
-            .iter()
-            .map(|m| m.initial_parameters().to_vec())
-            .collect(),
-        channels: remote_models.iter().map(|m| m.channels().len()).collect(),
-        parameters: remote_models
-            .iter()
-            .map(|m| m.parameters().iter().map(|p| p.name).collect())
-            .collect(),
-        ranges: remote_models
-            .iter()
-            .map(|m| m.parameters().iter().map(|p| (p.min, p.max)).collect())
-            .collect(),
-        free_submodel,
-        ree_window: env.run.ree_window,
-        ree_threshold: env.run.ree_threshold,
-        detectors: (local_detectors.len(), remote_detectors.len()),
-    };
-    let policy = registry
-        .build::<PolicyFamily>(&policy_entry.kind, &policy_entry.params, &policy_args)
-        .map_err(err(&format!("policy {}", policy_entry.kind)))?;
-    let link_kind = link.kind.clone();
-    let link = registry
-        .build::<LinkFamily>(
-            &link.kind,
-            &link.params,
-            &LinkArgs {
+
+    /// The remote site: robot, submodels with their estimators per channel,
+    /// remote detectors.
+    fn remote(
+        &self,
+        env: &Environment,
+        registry: &Registry,
+        robot: Box<dyn RobotDriver>,
+    ) -> Result<RemoteSite, BuildError> {
+        let rate = env.run.rate_hz;
+        let models = self.submodels(env, registry)?;
+        let mut estimators = Vec::new();
+        for (s, model) in env.system.submodels.iter().zip(&models) {
+            let args = EstimatorArgs {
+                parameters: model.parameters().len(),
                 rate_hz: rate,
-                seed: env.run.seed,
-                ends,
-            },
-        )
-        .map_err(err(&link.kind))?;
-    let start = env
-        .scenario
-        .as_ref()
-        .map_or(Vec3::new(0.35, -0.15, 0.44), |s| Vec3::from(s.start.value));
-    let local = LocalSite::new(
-        haptic,
-        local_models,
-        local_detectors,
-        policy,
-        map.clone(),
-        env.run.scaling,
-        rate,
-        env.run.acceleration_cutoff_hz,
-        start,
-        local_rendering(env, registry)?,
-    );
-    let remote = RemoteSite::new(
-        robot,
-        remote_models,
-        estimators,
-        remote_detectors,
-        map,
-        env.system.gating,
-        free_submodel,
-        rate,
-        env.run.acceleration_cutoff_hz,
-        start,
-        env.run.ree_window,
-    );
-    let labels = Labels {
-        haptic: names.0,
-        robot: names.1,
-        link: label::<LinkFamily>(registry, None, &link_kind),
-        policy: label::<PolicyFamily>(registry, None, &policy_entry.kind),
-        submodels: env
+            };
+            let mut per_channel = Vec::new();
+            for _ in model.channels() {
+                let mut e = registry
+                    .build::<EstimatorFamily>(
+                        &env.system.estimator.kind,
+                        &env.system.estimator.params,
+                        &args,
+                    )
+                    .map_err(err(&format!("estimator of {}", s.id)))?;
+                e.reset(model.initial_parameters());
+                per_channel.push(e);
+            }
+            estimators.push(per_channel);
+        }
+        Ok(RemoteSite::new(
+            robot,
+            models,
+            estimators,
+            self.detectors(env, registry, Site::Remote)?,
+            self.map.clone(),
+            env.system.gating,
+            self.free_submodel,
+            rate,
+            env.run.acceleration_cutoff_hz,
+            self.start,
+            env.run.ree_window,
+        ))
+    }
+
+    /// The local site: haptic device, the local model's submodels, local
+    /// detectors, the policy and the rendering.
+    fn local(
+        &self,
+        env: &Environment,
+        registry: &Registry,
+        haptic: Box<dyn HapticDriver>,
+    ) -> Result<LocalSite, BuildError> {
+        let rate = env.run.rate_hz;
+        let models = self.submodels(env, registry)?;
+        let detectors = self.detectors(env, registry, Site::Local)?;
+        let policy_entry = env
             .system
-            .submodels
-            .iter()
-            .map(|s| label::<SubmodelFamily>(registry, Some(&s.id), &s.kind))
-            .collect(),
-        estimators: env
-            .system
-            .submodels
-            .iter()
-            .zip(&channel_names)
-            .map(|(s, channels)| {
-                let est = label::<EstimatorFamily>(registry, None, &env.system.estimator.kind);
-                channels
-                    .iter()
-                    .map(|c| format!("{est} of submodel `{}`, channel `{c}`", s.id))
-                    .collect()
-            })
-            .collect(),
-        local_detectors: detector_labels(Site::Local),
-        remote_detectors: detector_labels(Site::Remote),
-    };
-    Ok(Lockstep::new(local, remote, link, rate)
-        .with_labels(labels)
-        .with_watchdog(super::Watchdog {
+            .policy
+            .as_ref()
+            .ok_or_else(|| BuildError("the system has no policy".into()))?;
+        let policy_args = PolicyArgs {
+            rate_hz: rate,
+            map: self.map.clone(),
+            initial: models
+                .iter()
+                .map(|m| m.initial_parameters().to_vec())
+                .collect(),
+            channels: models.iter().map(|m| m.channels().len()).collect(),
+            parameters: models
+                .iter()
+                .map(|m| m.parameters().iter().map(|p| p.name).collect())
+                .collect(),
+            ranges: models
+                .iter()
+                .map(|m| m.parameters().iter().map(|p| (p.min, p.max)).collect())
+                .collect(),
+            free_submodel: self.free_submodel,
+            ree_window: env.run.ree_window,
+            ree_threshold: env.run.ree_threshold,
+            detectors: (self.count(Site::Local), self.count(Site::Remote)),
+        };
+        let policy = registry
+            .build::<PolicyFamily>(&policy_entry.kind, &policy_entry.params, &policy_args)
+            .map_err(err(&format!("policy {}", policy_entry.kind)))?;
+        Ok(LocalSite::new(
+            haptic,
+            models,
+            detectors,
+            policy,
+            self.map.clone(),
+            env.run.scaling,
+            rate,
+            env.run.acceleration_cutoff_hz,
+            self.start,
+            local_rendering(env, registry)?,
+        ))
+    }
+
+    /// The link, with the ends this process runs.
+    fn link(
+        &self,
+        env: &Environment,
+        registry: &Registry,
+        ends: LinkEnds,
+    ) -> Result<Box<dyn Link>, BuildError> {
+        let link = env
+            .link
+            .as_ref()
+            .ok_or_else(|| BuildError("the environment has no link section".into()))?;
+        registry
+            .build::<LinkFamily>(
+                &link.kind,
+                &link.params,
+                &LinkArgs {
+                    rate_hz: env.run.rate_hz,
+                    seed: env.run.seed,
+                    ends,
+                },
+            )
+            .map_err(err(&link.kind))
+    }
+
+    fn watchdog(&self, env: &Environment) -> super::Watchdog {
+        super::Watchdog {
             silence_s: env.run.watchdog_s,
             startup_s: env.run.startup_timeout_s,
-        }))
+        }
+    }
+
+    /// The run's plugins named for its errors; `names` are the drivers'.
+    fn labels(&self, env: &Environment, registry: &Registry, names: (String, String)) -> Labels {
+        let detector_labels = |site: Site| -> Vec<String> {
+            env.system
+                .detectors
+                .iter()
+                .zip(&self.detector_sites)
+                .filter(|(_, s)| **s == site)
+                .map(|(d, _)| label::<DetectorFamily>(registry, None, &d.kind))
+                .collect()
+        };
+        let link_kind = env.link.as_ref().map_or("", |l| l.kind.as_str());
+        let policy_kind = env.system.policy.as_ref().map_or("", |p| p.kind.as_str());
+        Labels {
+            haptic: names.0,
+            robot: names.1,
+            link: label::<LinkFamily>(registry, None, link_kind),
+            policy: label::<PolicyFamily>(registry, None, policy_kind),
+            submodels: env
+                .system
+                .submodels
+                .iter()
+                .map(|s| label::<SubmodelFamily>(registry, Some(&s.id), &s.kind))
+                .collect(),
+            estimators: env
+                .system
+                .submodels
+                .iter()
+                .zip(&self.channels)
+                .map(|(s, channels)| {
+                    let est = label::<EstimatorFamily>(registry, None, &env.system.estimator.kind);
+                    channels
+                        .iter()
+                        .map(|c| format!("{est} of submodel `{}`, channel `{c}`", s.id))
+                        .collect()
+                })
+                .collect(),
+            local_detectors: detector_labels(Site::Local),
+            remote_detectors: detector_labels(Site::Remote),
+        }
+    }
 }

@@ -68,16 +68,9 @@ impl Lockstep {
         self.link.stats()
     }
 
-    /// The link's summary for the report, naming the ends run here.
-    pub fn link_summary(&self, ends: &str) -> crate::report::LinkSummary {
-        let (commands, reports) = self.link.stats();
-        crate::report::LinkSummary {
-            ends: ends.into(),
-            commands,
-            reports,
-            out_of_order: self.stale(),
-            notes: self.link.notes(),
-        }
+    /// The link's summary for the report (both ends run here).
+    pub fn link_summary(&self) -> crate::report::LinkSummary {
+        super::one_site::link_summary("both", &*self.link, self.stale())
     }
 
     /// True if the link runs on the wall clock, so the run must too.

@@ -31,13 +31,13 @@ mod site_loop;
 mod threaded;
 
 pub use build::{
-    build, build_given, build_site, build_with, free_submodel, local_rendering, report_names,
-    true_submodel, BuildError,
+    build, build_given, build_local_site, build_remote_site, build_with, free_submodel,
+    local_rendering, report_names, true_submodel, BuildError,
 };
 pub use ends::{Watchdog, LINK_SILENT, LOCAL_SILENT};
 pub use executor::Lockstep;
 pub use local::{LocalRendering, LocalSite};
-pub use one_site::{run_local_site, run_remote_site, Elsewhere, SiteRun};
+pub use one_site::{run_local_site, run_remote_site, LocalOnly, RemoteOnly, SiteRun};
 pub use realtime::{run_realtime, Deadlines, RealTimeOptions, LATENESS_EDGES_S};
 pub use record::{TickRecord, MAX_ESTIMATES};
 pub use remote::RemoteSite;

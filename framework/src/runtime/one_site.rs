@@ -10,47 +10,84 @@
 //! local site, commands or heartbeats ([`Link::peer`]), since a held clutch
 //! sends no command. Either watchdog puts its own site in its safe state.
 
-use super::ends::{record, Cause, LINK_SILENT};
+use super::ends::{record, Cause, LocalEnd, RemoteEnd, LINK_SILENT};
 use super::local::LocalTick;
 use super::realtime::{pacing, privileges, DeadlineMeter};
 use super::remote::RemoteTick;
-use super::safe_stop::{Culprit, StopCause};
+use super::safe_stop::{Culprit, Labels, StopCause};
 use super::site_loop::{self, Failure, Pacing, Side};
 use super::threaded::owned_panic;
-use super::{Deadlines, Lockstep, RealTimeOptions, SafeStop, TickRecord};
-use crate::plugin::{
-    DeviceLimits, Fault, FaultKind, HapticDriver, Link, MasterState, RobotCommand, RobotDriver,
-    RobotState, Site,
-};
-use crate::signals::Wrench;
+use super::{Deadlines, LocalSite, RealTimeOptions, RemoteSite, SafeStop, TickRecord, Watchdog};
+use crate::plugin::{Fault, Link, Site};
 use std::time::{Duration, Instant};
 
-/// The driver of the site another process runs: never exchanged with (the
-/// one-site loops run only their own site), and a fault if it were.
-pub struct Elsewhere;
+/// The local site built for a process of its own
+/// ([`super::build_local_site`]): the site with its end of the link.
+pub struct LocalOnly {
+    end: LocalEnd,
+    link: Box<dyn Link>,
+    labels: Labels,
+}
 
-/// The fault of a driver that belongs to the other process.
-const ELSEWHERE: Fault = Fault::new(
-    FaultKind::WrongSite,
-    "this driver belongs to the site the other process runs",
-);
-
-impl HapticDriver for Elsewhere {
-    fn limits(&self) -> DeviceLimits {
-        DeviceLimits {
-            max_force: 0.0,
-            max_torque: 0.0,
-            workspace_radius: 0.0,
-        }
+impl LocalOnly {
+    pub(crate) fn new(
+        site: LocalSite,
+        link: Box<dyn Link>,
+        labels: Labels,
+        watchdog: Watchdog,
+    ) -> Self {
+        let mut end = LocalEnd::new(site);
+        end.watchdog = watchdog;
+        LocalOnly { end, link, labels }
     }
-    fn exchange(&mut self, _device_force: &Wrench) -> Result<MasterState, Fault> {
-        Err(ELSEWHERE)
+
+    /// True if the link runs on the wall clock (every network link does).
+    pub fn link_needs_wall_clock(&self) -> bool {
+        self.link.wall_clock()
+    }
+
+    /// The link's summary for the report.
+    pub fn link_summary(&self) -> crate::report::LinkSummary {
+        link_summary("local", &*self.link, self.end.stale)
     }
 }
 
-impl RobotDriver for Elsewhere {
-    fn exchange(&mut self, _command: &RobotCommand) -> Result<RobotState, Fault> {
-        Err(ELSEWHERE)
+/// The remote site built for a process of its own
+/// ([`super::build_remote_site`]): the site with its end of the link and
+/// the watchdog on what it hears from the local site.
+pub struct RemoteOnly {
+    end: RemoteEnd,
+    link: Box<dyn Link>,
+    labels: Labels,
+}
+
+impl RemoteOnly {
+    pub(crate) fn new(
+        site: RemoteSite,
+        link: Box<dyn Link>,
+        labels: Labels,
+        watchdog: Watchdog,
+    ) -> Self {
+        let mut end = RemoteEnd::new(site);
+        end.watchdog = Some(watchdog);
+        RemoteOnly { end, link, labels }
+    }
+
+    /// The link's summary for the report.
+    pub fn link_summary(&self) -> crate::report::LinkSummary {
+        link_summary("remote", &*self.link, self.end.stale)
+    }
+}
+
+/// A link's counts for the report, `ends` naming the ends this process ran.
+pub(crate) fn link_summary(ends: &str, link: &dyn Link, stale: u64) -> crate::report::LinkSummary {
+    let (commands, reports) = link.stats();
+    crate::report::LinkSummary {
+        ends: ends.into(),
+        commands,
+        reports,
+        out_of_order: stale,
+        notes: link.notes(),
     }
 }
 
@@ -80,13 +117,13 @@ fn with_link_notes(detail: Option<String>, culprit: Culprit, link: &dyn Link) ->
     })
 }
 
-/// Runs the local site of a run built with [`super::build_site`] in real
+/// Runs a local site built with [`super::build_local_site`] in real
 /// time, from when the link reports the remote site reachable (a stop in
 /// the safe state if that takes longer than `run.startup_timeout_s`) until its scenario ends, `max_seconds` pass, or it stops in its
 /// safe state (zero force on the master). Each tick's record, paired with
 /// the newest report from the remote site, goes to `sink`.
 pub fn run_local_site(
-    run: &mut Lockstep,
+    run: &mut LocalOnly,
     options: &RealTimeOptions,
     mut sink: impl FnMut(TickRecord),
 ) -> SiteRun {
@@ -99,9 +136,9 @@ pub fn run_local_site(
     let waiting = Instant::now();
     while !run.link.peer().reachable {
         let t = waiting.elapsed().as_secs_f64();
-        if t > run.local.watchdog.startup_s {
-            let detail = with_link_notes(Some(run.local.silence(t)), Culprit::Link, &*run.link);
-            let master_zeroed = run.local.site.zero_master();
+        if t > run.end.watchdog.startup_s {
+            let detail = with_link_notes(Some(run.end.silence(t)), Culprit::Link, &*run.link);
+            let master_zeroed = run.end.site.zero_master();
             let cause = Cause {
                 tick: 0,
                 t,
@@ -137,17 +174,16 @@ pub fn run_local_site(
     }
 }
 
-/// Runs the remote site of a run built with [`super::build_site`] in real
+/// Runs a remote site built with [`super::build_remote_site`] in real
 /// time until the local site says it finished, `max_seconds` pass, or it
 /// stops in its safe state (the robot holding). Paced by the robot driver
 /// when it has a clock, else by the wall clock.
-pub fn run_remote_site(run: &mut Lockstep, options: &RealTimeOptions) -> SiteRun {
-    let robot_paces = run.remote.site.robot_paces();
+pub fn run_remote_site(run: &mut RemoteOnly, options: &RealTimeOptions) -> SiteRun {
+    let robot_paces = run.end.site.robot_paces();
     let mut notes = privileges(options);
     notes.push(pacing(robot_paces, options.rate_hz));
     let max_ticks = (options.max_seconds * options.rate_hz).round() as u64;
     let mut meter = DeadlineMeter::new("remote", options.rate_hz, max_ticks, notes, robot_paces);
-    run.remote.watchdog = Some(run.local.watchdog);
     let mut side = RemoteProcess {
         run,
         stop: None,
@@ -170,7 +206,7 @@ pub fn run_remote_site(run: &mut Lockstep, options: &RealTimeOptions) -> SiteRun
 
 /// The local site of a one-site run as the site loop drives it.
 struct LocalProcess<'a, F> {
-    run: &'a mut Lockstep,
+    run: &'a mut LocalOnly,
     sink: &'a mut F,
     stop: Option<Box<SafeStop>>,
 }
@@ -178,32 +214,29 @@ struct LocalProcess<'a, F> {
 impl<F: FnMut(TickRecord)> Side for LocalProcess<'_, F> {
     type Tick = LocalTick;
     fn proceed(&mut self) -> bool {
-        !self.run.local.site.finished()
+        !self.run.end.site.finished()
     }
     /// Tells the remote end that the operator is done.
     fn finish(&mut self, now: f64) {
         self.run.link.finish(now);
     }
     fn step(&mut self, now: f64) -> Result<LocalTick, (Culprit, Fault)> {
-        super::interrupt::check().and_then(|()| self.run.local.step(self.run.link.as_mut(), now))
+        super::interrupt::check().and_then(|()| self.run.end.step(self.run.link.as_mut(), now))
     }
     fn panic(&self) -> Option<(Culprit, String)> {
-        owned_panic(
-            self.run.local.site.contained_panic(),
-            self.run.link.as_ref(),
-        )
+        owned_panic(self.run.end.site.contained_panic(), self.run.link.as_ref())
     }
     fn deliver(&mut self, now: f64, tick: LocalTick) -> bool {
-        if let Some(remote) = self.run.local.latest_remote() {
+        if let Some(remote) = self.run.end.latest_remote() {
             (self.sink)(record(now, &tick, remote));
         }
         true
     }
     fn stop(&mut self, number: u64, now: f64, failure: Failure<LocalTick>) {
         let run = &mut *self.run;
-        let detail = run.local.detail(failure.culprit, &failure.cause, now);
+        let detail = run.end.detail(failure.culprit, &failure.cause, now);
         let detail = with_link_notes(detail, failure.culprit, &*run.link);
-        let master_zeroed = run.local.site.zero_master();
+        let master_zeroed = run.end.site.zero_master();
         let cause = Cause {
             tick: number,
             t: now,
@@ -212,7 +245,7 @@ impl<F: FnMut(TickRecord)> Side for LocalProcess<'_, F> {
             detail,
             record: failure
                 .tick
-                .zip(run.local.latest_remote())
+                .zip(run.end.latest_remote())
                 .map(|(l, r)| record(now, &l, r)),
         };
         self.stop = Some(cause.into_site_stop(&run.labels, master_zeroed, None, Site::Remote));
@@ -221,7 +254,7 @@ impl<F: FnMut(TickRecord)> Side for LocalProcess<'_, F> {
 
 /// The remote site of a one-site run as the site loop drives it.
 struct RemoteProcess<'a> {
-    run: &'a mut Lockstep,
+    run: &'a mut RemoteOnly,
     stop: Option<Box<SafeStop>>,
     /// The local site said it finished.
     peer_finished: bool,
@@ -234,22 +267,19 @@ impl Side for RemoteProcess<'_> {
         !self.peer_finished
     }
     fn step(&mut self, now: f64) -> Result<RemoteTick, (Culprit, Fault)> {
-        super::interrupt::check().and_then(|()| self.run.remote.step(self.run.link.as_mut(), now))
+        super::interrupt::check().and_then(|()| self.run.end.step(self.run.link.as_mut(), now))
     }
     fn panic(&self) -> Option<(Culprit, String)> {
-        owned_panic(
-            self.run.remote.site.contained_panic(),
-            self.run.link.as_ref(),
-        )
+        owned_panic(self.run.end.site.contained_panic(), self.run.link.as_ref())
     }
     fn deliver(&mut self, _now: f64, _tick: RemoteTick) -> bool {
         true
     }
     fn stop(&mut self, number: u64, now: f64, failure: Failure<RemoteTick>) {
         let run = &mut *self.run;
-        let detail = run.remote.detail(failure.culprit, &failure.cause, now);
+        let detail = run.end.detail(failure.culprit, &failure.cause, now);
         let detail = with_link_notes(detail, failure.culprit, &*run.link);
-        let held = run.remote.site.hold();
+        let held = run.end.site.hold();
         let cause = Cause {
             tick: number,
             t: now,
