@@ -289,8 +289,7 @@ fn with_each_site_on_its_own_thread_ticks_do_not_allocate_after_warm_up() {
         lock_memory: false,
     };
     let mut records = 0u64;
-    let done = mmt_framework::runtime::run_threaded(run, &options, |_| records += 1)
-        .unwrap_or_else(|back| panic!("{}", back.1));
+    let done = mmt_framework::runtime::run_threaded(run, &options, |_| records += 1);
     COUNTING.with(|c| c.set(false));
     assert!(done.stop.is_none(), "{:?}", done.stop);
     assert!(records > 2_900, "{records}");

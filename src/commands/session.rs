@@ -235,23 +235,9 @@ pub(crate) fn execute(
                 (vec![run.deadlines], run.stop)
             }
             Built::Both(lockstep) => {
-                match mmt_framework::runtime::run_threaded(*lockstep, &options, &mut sink) {
-                    Ok(run) => {
-                        link = Some(run.link);
-                        (run.deadlines, run.stop)
-                    }
-                    Err(back) => {
-                        let (mut lockstep, why) = *back;
-                        let (mut d, safe) = mmt_framework::runtime::run_realtime(
-                            &mut lockstep,
-                            &options,
-                            &mut sink,
-                        );
-                        d.notes.push(why);
-                        link = Some(lockstep.link_summary());
-                        (vec![d], safe)
-                    }
-                }
+                let run = mmt_framework::runtime::run_threaded(*lockstep, &options, &mut sink);
+                link = Some(run.link);
+                (run.deadlines, run.stop)
             }
         };
         if let Some(safe) = safe {

@@ -358,8 +358,7 @@ fn with_each_site_on_its_own_thread_a_panic_still_ends_in_the_safe_state() {
         lock_memory: false,
     };
     let mut records = 0;
-    let done = mmt_framework::runtime::run_threaded(run, &options, |_| records += 1)
-        .unwrap_or_else(|back| panic!("{}", back.1));
+    let done = mmt_framework::runtime::run_threaded(run, &options, |_| records += 1);
     let stop = done.stop.expect("the detector panicked");
     assert_eq!(stop.tick, 300);
     assert_eq!(

@@ -3,10 +3,14 @@
 //! `run.startup_timeout_s`.
 
 use mmt_framework::config::{check, PluginConfig};
-use mmt_framework::plugin::{CommandMsg, Fault, FaultKind, Link, LinkArgs, LinkStats, ReportMsg};
+use mmt_framework::plugin::{
+    CommandMsg, Fault, FaultKind, Link, LinkArgs, LinkStats, LocalLink, OpenEnds, RemoteLink,
+    ReportMsg,
+};
 use mmt_framework::registry::{Configure, LinkFamily};
 use mmt_framework::runtime::{build, StopCause, LINK_SILENT};
 use serde::{Deserialize, Serialize};
+use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, PluginConfig)]
 #[serde(default, deny_unknown_fields)]
@@ -23,11 +27,13 @@ impl Default for SilentAfterConfig {
     }
 }
 
-/// A zero-delay link that goes silent (cable pulled) at `after_s`.
+/// A zero-delay link that goes silent (cable pulled) at `after_s`; with
+/// `fails`, the remote end's own device fails then instead, with a fault
+/// that reads like the watchdog's: the runtime must tell them apart by
+/// kind, not by text.
 struct SilentAfter {
     after: f64,
-    command: Option<CommandMsg>,
-    report: Option<ReportMsg>,
+    fails: bool,
 }
 
 impl Configure<LinkFamily> for SilentAfter {
@@ -35,30 +41,71 @@ impl Configure<LinkFamily> for SilentAfter {
     fn configure(c: SilentAfterConfig, _: &LinkArgs) -> Result<Self, String> {
         Ok(SilentAfter {
             after: c.after_s,
-            command: None,
-            report: None,
+            fails: false,
         })
     }
 }
 
 impl Link for SilentAfter {
+    fn into_ends(self: Box<Self>) -> OpenEnds {
+        let (command_out, command_in) = sync_channel(4);
+        let (report_out, report_in) = sync_channel(4);
+        OpenEnds {
+            local: Some(Box::new(SilentLocal {
+                after: self.after,
+                commands: command_out,
+                reports: report_in,
+            })),
+            remote: Some(Box::new(SilentRemote {
+                after: self.after,
+                fails: self.fails,
+                commands: command_in,
+                reports: report_out,
+            })),
+        }
+    }
+}
+
+struct SilentLocal {
+    after: f64,
+    commands: SyncSender<CommandMsg>,
+    reports: Receiver<ReportMsg>,
+}
+
+impl LocalLink for SilentLocal {
     fn send_command(&mut self, now: f64, msg: &CommandMsg) -> Result<(), Fault> {
         if now < self.after {
-            self.command = Some(*msg);
+            let _ = self.commands.try_send(*msg);
         }
         Ok(())
-    }
-    fn send_report(&mut self, now: f64, msg: &ReportMsg) -> Result<(), Fault> {
-        if now < self.after {
-            self.report = Some(*msg);
-        }
-        Ok(())
-    }
-    fn receive_command(&mut self, _: f64) -> Option<CommandMsg> {
-        self.command.take()
     }
     fn receive_report(&mut self, _: f64) -> Option<ReportMsg> {
-        self.report.take()
+        self.reports.try_recv().ok()
+    }
+    fn stats(&self) -> (LinkStats, LinkStats) {
+        Default::default()
+    }
+}
+
+struct SilentRemote {
+    after: f64,
+    fails: bool,
+    commands: Receiver<CommandMsg>,
+    reports: SyncSender<ReportMsg>,
+}
+
+impl RemoteLink for SilentRemote {
+    fn receive_command(&mut self, _: f64) -> Option<CommandMsg> {
+        self.commands.try_recv().ok()
+    }
+    fn send_report(&mut self, now: f64, msg: &ReportMsg) -> Result<(), Fault> {
+        if now >= self.after && self.fails {
+            return Err(Fault::device(LINK_SILENT.what));
+        }
+        if now < self.after {
+            let _ = self.reports.try_send(*msg);
+        }
+        Ok(())
     }
     fn stats(&self) -> (LinkStats, LinkStats) {
         Default::default()
@@ -72,35 +119,21 @@ mmt_framework::register_plugin!(
     "test link that delivers nothing after a given time"
 );
 
-/// A link whose own device fails at `after_s` with a fault that reads like
-/// the watchdog's: the runtime must tell them apart by kind, not by text.
+/// [`SilentAfter`] whose remote end's device fails at `after_s`.
 struct FailsAfter(SilentAfter);
 
 impl Configure<LinkFamily> for FailsAfter {
     type Config = SilentAfterConfig;
     fn configure(c: SilentAfterConfig, args: &LinkArgs) -> Result<Self, String> {
-        SilentAfter::configure(c, args).map(FailsAfter)
+        let mut link = SilentAfter::configure(c, args)?;
+        link.fails = true;
+        Ok(FailsAfter(link))
     }
 }
 
 impl Link for FailsAfter {
-    fn send_command(&mut self, now: f64, msg: &CommandMsg) -> Result<(), Fault> {
-        self.0.send_command(now, msg)
-    }
-    fn send_report(&mut self, now: f64, msg: &ReportMsg) -> Result<(), Fault> {
-        if now >= self.0.after {
-            return Err(Fault::device(LINK_SILENT.what));
-        }
-        self.0.send_report(now, msg)
-    }
-    fn receive_command(&mut self, now: f64) -> Option<CommandMsg> {
-        self.0.receive_command(now)
-    }
-    fn receive_report(&mut self, now: f64) -> Option<ReportMsg> {
-        self.0.receive_report(now)
-    }
-    fn stats(&self) -> (LinkStats, LinkStats) {
-        Default::default()
+    fn into_ends(self: Box<Self>) -> OpenEnds {
+        Box::new(self.0).into_ends()
     }
 }
 

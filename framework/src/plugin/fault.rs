@@ -24,9 +24,6 @@ pub enum FaultKind {
     Interrupted,
     /// A replayed recording has no more ticks.
     RecordingEnded,
-    /// A site asked for what belongs to the other process's site (a link
-    /// end or a driver this process does not run).
-    WrongSite,
 }
 
 /// A fault a driver or link reports instead of a sample. It is `Copy` and

@@ -111,41 +111,26 @@ pub struct ReportMsg {
     pub truth: Option<GroundTruth>,
 }
 
-/// A bidirectional link; `now` is the sender's or receiver's clock, s.
-pub trait Link: Send {
+/// The local site's end of a link: commands out, reports in. `now` is the
+/// local site's clock, s.
+pub trait LocalLink: Send {
     /// Sends a command towards the remote site.
     fn send_command(&mut self, now: f64, msg: &CommandMsg) -> Result<(), Fault>;
-    /// Sends a report towards the local site.
-    fn send_report(&mut self, now: f64, msg: &ReportMsg) -> Result<(), Fault>;
-    /// The next command due at the remote site by `now`, if any.
-    fn receive_command(&mut self, now: f64) -> Option<CommandMsg>;
     /// The next report due at the local site by `now`, if any.
     fn receive_report(&mut self, now: f64) -> Option<ReportMsg>;
-    /// Counts towards the remote site (commands) and towards the local site (reports).
+    /// What this end counted: of the commands (it sends them) and of the
+    /// reports (it receives them). The run's summary adds both ends.
     fn stats(&self) -> (LinkStats, LinkStats);
-    /// Splits the link, before a run, into its local end (`send_command`,
-    /// `receive_report`) and its remote end (`receive_command`,
-    /// `send_report`), so that the sites can run on two threads; each end's
-    /// `stats` counts what it sees. None: this link cannot (the run then
-    /// keeps both sites on one thread).
-    fn split(&mut self) -> Option<(Box<dyn Link>, Box<dyn Link>)> {
-        None
-    }
     /// The local site finished its run normally at `now`: a link to another
     /// process tells the remote end, so that it ends too rather than wait
     /// for its watchdog.
     fn finish(&mut self, _now: f64) {}
-    /// What this end has heard from the other. An in-process link answers
-    /// the default, and the one-process executors never ask.
+    /// What this end has heard from the remote end. An in-process link
+    /// answers the default; only a site in its own process asks.
     fn peer(&self) -> PeerStatus {
         PeerStatus::default()
     }
-    /// True if the link runs on the wall clock (a real network): the run
-    /// must then run in real time too, since virtual time would outrun it.
-    fn wall_clock(&self) -> bool {
-        false
-    }
-    /// What the link measured, a line each, for the run's report (called
+    /// What this end measured, a line each, for the run's report (called
     /// after the run, off the tick path).
     fn notes(&self) -> Vec<String> {
         Vec::new()
@@ -155,5 +140,54 @@ pub trait Link: Send {
     /// factory puts around a plugin does ([`crate::registry::containment`]).
     fn contained_panic(&self) -> Option<&str> {
         None
+    }
+}
+
+/// The remote site's end of a link: commands in, reports out. `now` is the
+/// remote site's clock, s.
+pub trait RemoteLink: Send {
+    /// The next command due at the remote site by `now`, if any.
+    fn receive_command(&mut self, now: f64) -> Option<CommandMsg>;
+    /// Sends a report towards the local site.
+    fn send_report(&mut self, now: f64, msg: &ReportMsg) -> Result<(), Fault>;
+    /// What this end counted: of the commands (it receives them) and of
+    /// the reports (it sends them).
+    fn stats(&self) -> (LinkStats, LinkStats);
+    /// What this end has heard from the local end (commands, heartbeats,
+    /// its goodbye), for the watchdog of a remote site in its own process.
+    fn peer(&self) -> PeerStatus {
+        PeerStatus::default()
+    }
+    /// What this end measured, a line each, for the run's report.
+    fn notes(&self) -> Vec<String> {
+        Vec::new()
+    }
+    /// The message of a panic the framework caught in this plugin (see
+    /// [`LocalLink::contained_panic`]); plugins do not implement this.
+    fn contained_panic(&self) -> Option<&str> {
+        None
+    }
+}
+
+/// The ends of a link this process runs ([`LinkArgs::ends`]).
+pub struct OpenEnds {
+    /// The local site's end (with `LinkEnds::Both` or `Local`).
+    pub local: Option<Box<dyn LocalLink>>,
+    /// The remote site's end (with `LinkEnds::Both` or `Remote`).
+    pub remote: Option<Box<dyn RemoteLink>>,
+}
+
+/// A link plugin as configured: what it opened for the ends this process
+/// runs. Each end is its own object, so that the sites can run on two
+/// threads or in two processes; an in-process link joins its two ends
+/// with queues, a network link each to its socket.
+pub trait Link: Send {
+    /// Hands over the ends opened for [`LinkArgs::ends`]; called once,
+    /// when the run is built.
+    fn into_ends(self: Box<Self>) -> OpenEnds;
+    /// True if the link runs on the wall clock (a real network): the run
+    /// must then run in real time too, since virtual time would outrun it.
+    fn wall_clock(&self) -> bool {
+        false
     }
 }

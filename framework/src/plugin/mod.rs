@@ -21,7 +21,8 @@ pub use fault::{Fault, FaultKind};
 pub use haptic::{DeviceLimits, HapticArgs, HapticDriver, MasterState};
 pub use impairment::Impairment;
 pub use link::{
-    CommandMsg, Link, LinkArgs, LinkEnds, LinkStats, PeerStatus, ReportMsg, MAX_REPORTS,
+    CommandMsg, Link, LinkArgs, LinkEnds, LinkStats, LocalLink, OpenEnds, PeerStatus, RemoteLink,
+    ReportMsg, MAX_REPORTS,
 };
 pub use policy::{EstimateReport, PolicyArgs, PolicyInput, Selection, SwitchMode, SwitchingPolicy};
 pub use robot::{GroundTruth, RobotArgs, RobotCommand, RobotDriver, RobotState, TrueZone};

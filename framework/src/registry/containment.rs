@@ -24,9 +24,9 @@ use crate::geometry::Placement;
 use crate::plugin::Detector;
 use crate::plugin::{
     CommandMsg, Detection, DetectorInput, DeviceLimits, Estimator, Fault, FaultKind, GroundTruth,
-    HapticDriver, Link, LinkStats, MasterState, ParameterSpec, PeerStatus, PolicyInput, Regression,
-    ReportMsg, RobotCommand, RobotDriver, RobotState, Selection, Site, Submodel, SwitchingPolicy,
-    MAX_PARAMETERS,
+    HapticDriver, Link, LinkStats, LocalLink, MasterState, OpenEnds, ParameterSpec, PeerStatus,
+    PolicyInput, Regression, RemoteLink, ReportMsg, RobotCommand, RobotDriver, RobotState,
+    Selection, Site, Submodel, SwitchingPolicy, MAX_PARAMETERS,
 };
 use crate::rendering::{ProxyLoad, ProxyStep};
 use crate::signals::{MasterMotion, RemoteSample, Wrench};
@@ -413,54 +413,76 @@ impl RobotDriver for ContainedRobot {
     }
 }
 
-/// A contained link; after a panic it sends nothing and delivers nothing.
+/// A contained link: its ends, taken and each contained when it was
+/// built (a panic while opening them is a build error).
 pub struct ContainedLink {
-    inner: Box<dyn Link>,
-    stats: (LinkStats, LinkStats),
+    local: Option<Box<dyn LocalLink>>,
+    remote: Option<Box<dyn RemoteLink>>,
     wall_clock: bool,
-    panic: OnceCell<String>,
 }
 
 impl ContainedLink {
-    /// Wraps `inner`.
-    pub fn new(inner: Box<dyn Link>) -> Self {
+    /// Takes `inner`'s ends and contains each.
+    pub fn new(inner: Box<dyn Link>) -> Result<Self, String> {
         let panic = OnceCell::new();
-        let wall_clock = guarded(&panic, || inner.wall_clock()).unwrap_or(false);
-        ContainedLink {
-            inner,
-            stats: Default::default(),
+        let opened = guarded(&panic, move || (inner.wall_clock(), inner.into_ends()));
+        let (wall_clock, ends) = opened.ok_or_else(|| {
+            format!(
+                "it panicked opening its ends: {}",
+                panic.get().map_or("", |s| s.as_str())
+            )
+        })?;
+        Ok(ContainedLink {
+            local: ends
+                .local
+                .map(|l| Box::new(ContainedLocalLink::new(l)) as Box<dyn LocalLink>),
+            remote: ends
+                .remote
+                .map(|r| Box::new(ContainedRemoteLink::new(r)) as Box<dyn RemoteLink>),
             wall_clock,
-            panic,
-        }
-    }
-}
-
-impl ContainedLink {
-    /// Keeps the last counts, so that they outlive a panic.
-    fn keep_stats(&mut self) {
-        let inner = &self.inner;
-        if let Some(stats) = guarded(&self.panic, || inner.stats()) {
-            self.stats = stats;
-        }
+        })
     }
 }
 
 impl Link for ContainedLink {
+    fn into_ends(self: Box<Self>) -> OpenEnds {
+        OpenEnds {
+            local: self.local,
+            remote: self.remote,
+        }
+    }
+    fn wall_clock(&self) -> bool {
+        self.wall_clock
+    }
+}
+
+/// A contained local link end; after a panic it sends nothing and
+/// delivers nothing, and keeps the last counts.
+pub struct ContainedLocalLink {
+    inner: Box<dyn LocalLink>,
+    stats: (LinkStats, LinkStats),
+    panic: OnceCell<String>,
+}
+
+impl ContainedLocalLink {
+    fn new(inner: Box<dyn LocalLink>) -> Self {
+        ContainedLocalLink {
+            inner,
+            stats: Default::default(),
+            panic: OnceCell::new(),
+        }
+    }
+}
+
+impl LocalLink for ContainedLocalLink {
     fn send_command(&mut self, now: f64, msg: &CommandMsg) -> Result<(), Fault> {
         let inner = &mut self.inner;
         let sent = guarded(&self.panic, || inner.send_command(now, msg)).unwrap_or(Err(PANICKED));
-        self.keep_stats();
+        let inner = &self.inner;
+        if let Some(stats) = guarded(&self.panic, || inner.stats()) {
+            self.stats = stats;
+        }
         sent
-    }
-    fn send_report(&mut self, now: f64, msg: &ReportMsg) -> Result<(), Fault> {
-        let inner = &mut self.inner;
-        let sent = guarded(&self.panic, || inner.send_report(now, msg)).unwrap_or(Err(PANICKED));
-        self.keep_stats();
-        sent
-    }
-    fn receive_command(&mut self, now: f64) -> Option<CommandMsg> {
-        let inner = &mut self.inner;
-        guarded(&self.panic, || inner.receive_command(now)).flatten()
     }
     fn receive_report(&mut self, now: f64) -> Option<ReportMsg> {
         let inner = &mut self.inner;
@@ -469,14 +491,6 @@ impl Link for ContainedLink {
     fn stats(&self) -> (LinkStats, LinkStats) {
         let inner = &self.inner;
         guarded(&self.panic, || inner.stats()).unwrap_or(self.stats)
-    }
-    fn split(&mut self) -> Option<(Box<dyn Link>, Box<dyn Link>)> {
-        let inner = &mut self.inner;
-        let (local, remote) = guarded(&self.panic, || inner.split()).flatten()?;
-        Some((
-            Box::new(ContainedLink::new(local)),
-            Box::new(ContainedLink::new(remote)),
-        ))
     }
     fn finish(&mut self, now: f64) {
         let inner = &mut self.inner;
@@ -490,8 +504,53 @@ impl Link for ContainedLink {
         let inner = &self.inner;
         guarded(&self.panic, || inner.notes()).unwrap_or_default()
     }
-    fn wall_clock(&self) -> bool {
-        self.wall_clock
+    fn contained_panic(&self) -> Option<&str> {
+        self.panic.get().map(String::as_str)
+    }
+}
+
+/// A contained remote link end (see [`ContainedLocalLink`]).
+pub struct ContainedRemoteLink {
+    inner: Box<dyn RemoteLink>,
+    stats: (LinkStats, LinkStats),
+    panic: OnceCell<String>,
+}
+
+impl ContainedRemoteLink {
+    fn new(inner: Box<dyn RemoteLink>) -> Self {
+        ContainedRemoteLink {
+            inner,
+            stats: Default::default(),
+            panic: OnceCell::new(),
+        }
+    }
+}
+
+impl RemoteLink for ContainedRemoteLink {
+    fn receive_command(&mut self, now: f64) -> Option<CommandMsg> {
+        let inner = &mut self.inner;
+        guarded(&self.panic, || inner.receive_command(now)).flatten()
+    }
+    fn send_report(&mut self, now: f64, msg: &ReportMsg) -> Result<(), Fault> {
+        let inner = &mut self.inner;
+        let sent = guarded(&self.panic, || inner.send_report(now, msg)).unwrap_or(Err(PANICKED));
+        let inner = &self.inner;
+        if let Some(stats) = guarded(&self.panic, || inner.stats()) {
+            self.stats = stats;
+        }
+        sent
+    }
+    fn stats(&self) -> (LinkStats, LinkStats) {
+        let inner = &self.inner;
+        guarded(&self.panic, || inner.stats()).unwrap_or(self.stats)
+    }
+    fn peer(&self) -> PeerStatus {
+        let inner = &self.inner;
+        guarded(&self.panic, || inner.peer()).unwrap_or_default()
+    }
+    fn notes(&self) -> Vec<String> {
+        let inner = &self.inner;
+        guarded(&self.panic, || inner.notes()).unwrap_or_default()
     }
     fn contained_panic(&self) -> Option<&str> {
         self.panic.get().map(String::as_str)

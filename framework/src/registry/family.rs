@@ -197,7 +197,7 @@ families! {
         |p| Ok(Box::new(ContainedRobot::new(p)));
     /// Links between the sites.
     LinkFamily, dyn Link, LinkArgs, "link", links, Link,
-        |p| Ok(Box::new(ContainedLink::new(p)));
+        |p| Ok(Box::new(ContainedLink::new(p)?));
 }
 
 /// Registers a compiled-in plugin.

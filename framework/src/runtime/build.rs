@@ -4,7 +4,7 @@ use super::one_site::{LocalOnly, RemoteOnly};
 use super::{Labels, LocalRendering, LocalSite, Lockstep, RemoteSite};
 use crate::config::{Environment, Gating};
 use crate::plugin::{
-    DetectorArgs, EstimatorArgs, HapticDriver, Link, LinkArgs, LinkEnds, MapObject, PolicyArgs,
+    DetectorArgs, EstimatorArgs, HapticDriver, LinkArgs, LinkEnds, MapObject, OpenEnds, PolicyArgs,
     RobotDriver, Site, Submodel, SubmodelId,
 };
 use crate::registry::{
@@ -143,10 +143,18 @@ pub fn build_given(
     let plan = Plan::of(env, registry)?;
     let remote = plan.remote(env, registry, robot)?;
     let local = plan.local(env, registry, haptic)?;
-    let link = plan.link(env, registry, LinkEnds::Both)?;
-    Ok(Lockstep::new(local, remote, link, env.run.rate_hz)
-        .with_labels(plan.labels(env, registry, names))
-        .with_watchdog(plan.watchdog(env)))
+    let (ends, wall_clock) = plan.link(env, registry, LinkEnds::Both)?;
+    let (Some(local_link), Some(remote_link)) = (ends.local, ends.remote) else {
+        return Err(missing_end(env, "both ends"));
+    };
+    Ok(Lockstep::new(
+        (local, local_link),
+        (remote, remote_link),
+        wall_clock,
+        env.run.rate_hz,
+    )
+    .with_labels(plan.labels(env, registry, names))
+    .with_watchdog(plan.watchdog(env)))
 }
 
 /// What names the driver of the site another process runs.
@@ -168,10 +176,14 @@ pub fn build_local_site(env: &Environment, registry: &Registry) -> Result<LocalO
     );
     let plan = Plan::of(env, registry)?;
     let site = plan.local(env, registry, haptic)?;
-    let link = plan.link(env, registry, LinkEnds::Local)?;
+    let (ends, wall_clock) = plan.link(env, registry, LinkEnds::Local)?;
+    let link = ends
+        .local
+        .ok_or_else(|| missing_end(env, "the local end"))?;
     Ok(LocalOnly::new(
         site,
         link,
+        wall_clock,
         plan.labels(env, registry, names),
         plan.watchdog(env),
     ))
@@ -192,12 +204,23 @@ pub fn build_remote_site(env: &Environment, registry: &Registry) -> Result<Remot
     );
     let plan = Plan::of(env, registry)?;
     let site = plan.remote(env, registry, robot)?;
-    let link = plan.link(env, registry, LinkEnds::Remote)?;
+    let (ends, _) = plan.link(env, registry, LinkEnds::Remote)?;
+    let link = ends
+        .remote
+        .ok_or_else(|| missing_end(env, "the remote end"))?;
     Ok(RemoteOnly::new(
         site,
         link,
         plan.labels(env, registry, names),
         plan.watchdog(env),
+    ))
+}
+
+/// A link plugin that did not open an end it was asked for.
+fn missing_end(env: &Environment, which: &str) -> BuildError {
+    let kind = env.link.as_ref().map_or("", |l| l.kind.as_str());
+    BuildError(format!(
+        "link `{kind}`: it was asked for {which} of the link and did not open it"
     ))
 }
 
@@ -447,13 +470,14 @@ impl Plan {
         ))
     }
 
-    /// The link, with the ends this process runs.
+    /// The link's ends this process runs, and whether it runs on the wall
+    /// clock.
     fn link(
         &self,
         env: &Environment,
         registry: &Registry,
         ends: LinkEnds,
-    ) -> Result<Box<dyn Link>, BuildError> {
+    ) -> Result<(OpenEnds, bool), BuildError> {
         let link = env
             .link
             .as_ref()
@@ -468,6 +492,8 @@ impl Plan {
                     ends,
                 },
             )
+            .map(|link| (link.wall_clock(), link.into_ends()))
+            .map(|(wall_clock, ends)| (ends, wall_clock))
             .map_err(err(&link.kind))
     }
 

@@ -1,14 +1,15 @@
 //! Each site with its end of the link: what one tick of a site does with
 //! the messages (sequence checks, stale drops, the watchdog). The lockstep
-//! executor runs both ends on one link object; the threaded real-time
-//! executor runs each on its own thread with its half of a split link.
+//! executor steps both ends on one thread, the threaded one each on its
+//! own, a one-site process only its own.
 
 use super::local::{LocalSite, LocalTick};
 use super::record::{TickRecord, MAX_ESTIMATES};
 use super::remote::{RemoteSite, RemoteTick};
 use super::safe_stop::{Culprit, Labels, SafeStop, StopCause};
 use crate::plugin::{
-    CommandMsg, Detection, EstimateReport, Fault, FaultKind, Link, ReportMsg, MAX_REPORTS,
+    CommandMsg, Detection, EstimateReport, Fault, FaultKind, LocalLink, RemoteLink, ReportMsg,
+    MAX_REPORTS,
 };
 
 /// Most remote messages delivered to the local site in one tick.
@@ -91,9 +92,10 @@ pub const LOCAL_SILENT: Fault = Fault::new(
     "watchdog: the link went silent (nothing authentic from the local site)",
 );
 
-/// The local site and its bookkeeping of the link.
+/// The local site with its end of the link and the bookkeeping of it.
 pub(crate) struct LocalEnd {
     pub site: LocalSite,
+    pub link: Box<dyn LocalLink>,
     command_seq: u64,
     last_report: u64,
     last_report_at: Option<f64>,
@@ -106,9 +108,10 @@ pub(crate) struct LocalEnd {
 }
 
 impl LocalEnd {
-    pub fn new(site: LocalSite) -> Self {
+    pub fn new(site: LocalSite, link: Box<dyn LocalLink>) -> Self {
         LocalEnd {
             site,
+            link,
             command_seq: 0,
             last_report: 0,
             last_report_at: None,
@@ -120,7 +123,7 @@ impl LocalEnd {
 
     /// One local tick at `now`: the reports that arrived (in sequence, stale
     /// ones dropped), the watchdog, the site's tick, the command out.
-    pub fn step(&mut self, link: &mut dyn Link, now: f64) -> Result<LocalTick, (Culprit, Fault)> {
+    pub fn step(&mut self, now: f64) -> Result<LocalTick, (Culprit, Fault)> {
         let mut estimates = [NO_ESTIMATE; MAX_REPORTS * MAX_DELIVERED];
         let mut detections = [NO_DETECTION; MAX_DELIVERED];
         let (mut ne, mut nd) = (0, 0);
@@ -129,7 +132,7 @@ impl LocalEnd {
             latest.detection = None;
         }
         for _ in 0..MAX_DELIVERED {
-            let Some(report) = link.receive_report(now) else {
+            let Some(report) = self.link.receive_report(now) else {
                 break;
             };
             if report.seq <= self.last_report {
@@ -162,7 +165,8 @@ impl LocalEnd {
                 sent: now,
                 target,
             };
-            link.send_command(now, &msg)
+            self.link
+                .send_command(now, &msg)
                 .map_err(|f| (Culprit::Link, f))?;
         }
         Ok(local)
@@ -210,9 +214,10 @@ impl LocalEnd {
     }
 }
 
-/// The remote site and its bookkeeping of the link.
+/// The remote site with its end of the link and the bookkeeping of it.
 pub(crate) struct RemoteEnd {
     pub site: RemoteSite,
+    pub link: Box<dyn RemoteLink>,
     last_command: u64,
     report_seq: u64,
     pub stale: u64,
@@ -223,9 +228,10 @@ pub(crate) struct RemoteEnd {
 }
 
 impl RemoteEnd {
-    pub fn new(site: RemoteSite) -> Self {
+    pub fn new(site: RemoteSite, link: Box<dyn RemoteLink>) -> Self {
         RemoteEnd {
             site,
+            link,
             last_command: 0,
             report_seq: 0,
             stale: 0,
@@ -236,15 +242,15 @@ impl RemoteEnd {
 
     /// One remote tick at `now`: the newest command that arrived, the
     /// site's tick, the report out.
-    pub fn step(&mut self, link: &mut dyn Link, now: f64) -> Result<RemoteTick, (Culprit, Fault)> {
+    pub fn step(&mut self, now: f64) -> Result<RemoteTick, (Culprit, Fault)> {
         if let Some(w) = &self.watchdog {
-            self.heard = link.peer().heard;
+            self.heard = self.link.peer().heard;
             if w.silent(self.heard, now) {
                 return Err((Culprit::Link, LOCAL_SILENT));
             }
         }
         let mut target = None;
-        while let Some(cmd) = link.receive_command(now) {
+        while let Some(cmd) = self.link.receive_command(now) {
             if cmd.seq <= self.last_command {
                 self.stale += 1;
                 continue;
@@ -262,7 +268,8 @@ impl RemoteEnd {
             detection: remote.detection,
             truth: remote.truth,
         };
-        link.send_report(now, &msg)
+        self.link
+            .send_report(now, &msg)
             .map_err(|f| (Culprit::Link, f))?;
         Ok(remote)
     }
@@ -278,6 +285,24 @@ impl RemoteEnd {
             }
             _ => None,
         }
+    }
+}
+
+impl LocalEnd {
+    /// The first panic of this site's plugins or its link end.
+    pub fn contained_panic(&self) -> Option<(Culprit, &str)> {
+        self.site
+            .contained_panic()
+            .or_else(|| self.link.contained_panic().map(|m| (Culprit::Link, m)))
+    }
+}
+
+impl RemoteEnd {
+    /// The first panic of this site's plugins or its link end.
+    pub fn contained_panic(&self) -> Option<(Culprit, &str)> {
+        self.site
+            .contained_panic()
+            .or_else(|| self.link.contained_panic().map(|m| (Culprit::Link, m)))
     }
 }
 

@@ -3,19 +3,19 @@
 
 use super::ends::{record, Cause, LocalEnd, RemoteEnd, Watchdog};
 use super::local::LocalSite;
-use super::realtime::DeadlineMeter;
 use super::record::TickRecord;
 use super::remote::RemoteSite;
 use super::safe_stop::{Culprit, Labels, SafeStop};
 use super::site_loop::{self, Concluded, Failure, Pacing, Side};
-use crate::plugin::{Fault, Link, LinkStats};
+use crate::plugin::{Fault, LinkStats, LocalLink, RemoteLink};
 use std::time::Instant;
 
 /// A lockstep run.
 pub struct Lockstep {
     pub(crate) local: LocalEnd,
     pub(crate) remote: RemoteEnd,
-    pub(crate) link: Box<dyn Link>,
+    /// The link runs on the wall clock.
+    wall_clock: bool,
     pub(crate) dt: f64,
     tick: u64,
     pub(crate) labels: Labels,
@@ -23,12 +23,18 @@ pub struct Lockstep {
 }
 
 impl Lockstep {
-    /// Joins two sites by a link.
-    pub fn new(local: LocalSite, remote: RemoteSite, link: Box<dyn Link>, rate_hz: f64) -> Self {
+    /// Joins two sites by the two ends of a link (`wall_clock`: it runs on
+    /// the wall clock).
+    pub fn new(
+        local: (LocalSite, Box<dyn LocalLink>),
+        remote: (RemoteSite, Box<dyn RemoteLink>),
+        wall_clock: bool,
+        rate_hz: f64,
+    ) -> Self {
         Lockstep {
-            local: LocalEnd::new(local),
-            remote: RemoteEnd::new(remote),
-            link,
+            local: LocalEnd::new(local.0, local.1),
+            remote: RemoteEnd::new(remote.0, remote.1),
+            wall_clock,
             dt: 1.0 / rate_hz,
             tick: 0,
             labels: Labels::default(),
@@ -63,19 +69,19 @@ impl Lockstep {
         self.local.stale + self.remote.stale
     }
 
-    /// The link's counts (towards remote, towards local).
+    /// The link's counts (towards remote, towards local), both ends added.
     pub fn link_stats(&self) -> (LinkStats, LinkStats) {
-        self.link.stats()
+        merged(self.local.link.stats(), self.remote.link.stats())
     }
 
     /// The link's summary for the report (both ends run here).
     pub fn link_summary(&self) -> crate::report::LinkSummary {
-        super::one_site::link_summary("both", &*self.link, self.stale())
+        link_summary(&self.local, &self.remote, "both")
     }
 
     /// True if the link runs on the wall clock, so the run must too.
     pub fn link_needs_wall_clock(&self) -> bool {
-        self.link.wall_clock()
+        self.wall_clock
     }
 
     /// True when the local site's scripted operator has finished, or the
@@ -95,7 +101,18 @@ impl Lockstep {
             .site
             .contained_panic()
             .or_else(|| self.remote.site.contained_panic())
-            .or_else(|| self.link.contained_panic().map(|m| (Culprit::Link, m)))
+            .or_else(|| {
+                self.local
+                    .link
+                    .contained_panic()
+                    .map(|m| (Culprit::Link, m))
+            })
+            .or_else(|| {
+                self.remote
+                    .link
+                    .contained_panic()
+                    .map(|m| (Culprit::Link, m))
+            })
     }
 
     /// Advances both sites by one tick. A plugin panic or a driver or link
@@ -131,23 +148,18 @@ impl Lockstep {
         max_ticks: usize,
         sink: impl FnMut(TickRecord) -> bool,
     ) -> Option<Box<SafeStop>> {
-        self.run_paced(Pacing::Virtual, max_ticks as u64, None, sink)
-    }
-
-    /// Runs the site loop over both sites with `pacing`; the stop it ended
-    /// in, if it ended in one (not one from before the call).
-    pub(crate) fn run_paced(
-        &mut self,
-        pacing: Pacing,
-        max_ticks: u64,
-        meter: Option<&mut DeadlineMeter>,
-        sink: impl FnMut(TickRecord) -> bool,
-    ) -> Option<Box<SafeStop>> {
+        // Only a stop of this run, not one from before the call.
         if self.stopped.is_some() {
             return None;
         }
         let mut side = Stepping::new(self, sink);
-        site_loop::run(&mut side, pacing, Instant::now(), max_ticks, meter);
+        site_loop::run(
+            &mut side,
+            Pacing::Virtual,
+            Instant::now(),
+            max_ticks as u64,
+            None,
+        );
         self.stopped.clone()
     }
 
@@ -174,10 +186,33 @@ impl Lockstep {
 
     fn advance(&mut self) -> Result<TickRecord, (Culprit, Fault)> {
         let now = self.time();
-        let local = self.local.step(self.link.as_mut(), now)?;
-        let remote = self.remote.step(self.link.as_mut(), now)?;
+        let local = self.local.step(now)?;
+        let remote = self.remote.step(now)?;
         self.tick += 1;
         Ok(record(now, &local, &remote))
+    }
+}
+
+/// Counts of two ends, each direction added.
+fn merged(a: (LinkStats, LinkStats), b: (LinkStats, LinkStats)) -> (LinkStats, LinkStats) {
+    (a.0.merged(b.0), a.1.merged(b.1))
+}
+
+/// The summary of both ends of a link, `ends` naming where they ran.
+pub(crate) fn link_summary(
+    local: &LocalEnd,
+    remote: &RemoteEnd,
+    ends: &str,
+) -> crate::report::LinkSummary {
+    let (commands, reports) = merged(local.link.stats(), remote.link.stats());
+    let mut notes = local.link.notes();
+    notes.extend(remote.link.notes());
+    crate::report::LinkSummary {
+        ends: ends.into(),
+        commands,
+        reports,
+        out_of_order: local.stale + remote.stale,
+        notes,
     }
 }
 

@@ -18,37 +18,47 @@ use super::safe_stop::{Culprit, Labels, StopCause};
 use super::site_loop::{self, Failure, Pacing, Side};
 use super::threaded::owned_panic;
 use super::{Deadlines, LocalSite, RealTimeOptions, RemoteSite, SafeStop, TickRecord, Watchdog};
-use crate::plugin::{Fault, Link, Site};
+use crate::plugin::{Fault, LinkStats, LocalLink, RemoteLink, Site};
 use std::time::{Duration, Instant};
 
 /// The local site built for a process of its own
 /// ([`super::build_local_site`]): the site with its end of the link.
 pub struct LocalOnly {
     end: LocalEnd,
-    link: Box<dyn Link>,
+    wall_clock: bool,
     labels: Labels,
 }
 
 impl LocalOnly {
     pub(crate) fn new(
         site: LocalSite,
-        link: Box<dyn Link>,
+        link: Box<dyn LocalLink>,
+        wall_clock: bool,
         labels: Labels,
         watchdog: Watchdog,
     ) -> Self {
-        let mut end = LocalEnd::new(site);
+        let mut end = LocalEnd::new(site, link);
         end.watchdog = watchdog;
-        LocalOnly { end, link, labels }
+        LocalOnly {
+            end,
+            wall_clock,
+            labels,
+        }
     }
 
     /// True if the link runs on the wall clock (every network link does).
     pub fn link_needs_wall_clock(&self) -> bool {
-        self.link.wall_clock()
+        self.wall_clock
     }
 
     /// The link's summary for the report.
     pub fn link_summary(&self) -> crate::report::LinkSummary {
-        link_summary("local", &*self.link, self.end.stale)
+        end_summary(
+            "local",
+            self.end.link.stats(),
+            self.end.link.notes(),
+            self.end.stale,
+        )
     }
 }
 
@@ -57,37 +67,44 @@ impl LocalOnly {
 /// the watchdog on what it hears from the local site.
 pub struct RemoteOnly {
     end: RemoteEnd,
-    link: Box<dyn Link>,
     labels: Labels,
 }
 
 impl RemoteOnly {
     pub(crate) fn new(
         site: RemoteSite,
-        link: Box<dyn Link>,
+        link: Box<dyn RemoteLink>,
         labels: Labels,
         watchdog: Watchdog,
     ) -> Self {
-        let mut end = RemoteEnd::new(site);
+        let mut end = RemoteEnd::new(site, link);
         end.watchdog = Some(watchdog);
-        RemoteOnly { end, link, labels }
+        RemoteOnly { end, labels }
     }
 
     /// The link's summary for the report.
     pub fn link_summary(&self) -> crate::report::LinkSummary {
-        link_summary("remote", &*self.link, self.end.stale)
+        end_summary(
+            "remote",
+            self.end.link.stats(),
+            self.end.link.notes(),
+            self.end.stale,
+        )
     }
 }
 
-/// A link's counts for the report, `ends` naming the ends this process ran.
-pub(crate) fn link_summary(ends: &str, link: &dyn Link, stale: u64) -> crate::report::LinkSummary {
-    let (commands, reports) = link.stats();
+fn end_summary(
+    ends: &str,
+    (commands, reports): (LinkStats, LinkStats),
+    notes: Vec<String>,
+    stale: u64,
+) -> crate::report::LinkSummary {
     crate::report::LinkSummary {
         ends: ends.into(),
         commands,
         reports,
         out_of_order: stale,
-        notes: link.notes(),
+        notes,
     }
 }
 
@@ -103,11 +120,10 @@ pub struct SiteRun {
 
 /// A link's stop explained with what the link counted (refused frames say
 /// why a site heard nothing authentic). Fault path only.
-fn with_link_notes(detail: Option<String>, culprit: Culprit, link: &dyn Link) -> Option<String> {
+fn with_link_notes(detail: Option<String>, culprit: Culprit, notes: Vec<String>) -> Option<String> {
     if culprit != Culprit::Link {
         return detail;
     }
-    let notes = link.notes();
     if notes.is_empty() {
         return detail;
     }
@@ -134,10 +150,14 @@ pub fn run_local_site(
     // Start when the remote site is heard, as an operator would: no tick
     // and no force before the robot reports.
     let waiting = Instant::now();
-    while !run.link.peer().reachable {
+    while !run.end.link.peer().reachable {
         let t = waiting.elapsed().as_secs_f64();
         if t > run.end.watchdog.startup_s {
-            let detail = with_link_notes(Some(run.end.silence(t)), Culprit::Link, &*run.link);
+            let detail = with_link_notes(
+                Some(run.end.silence(t)),
+                Culprit::Link,
+                run.end.link.notes(),
+            );
             let master_zeroed = run.end.site.zero_master();
             let cause = Cause {
                 tick: 0,
@@ -218,13 +238,13 @@ impl<F: FnMut(TickRecord)> Side for LocalProcess<'_, F> {
     }
     /// Tells the remote end that the operator is done.
     fn finish(&mut self, now: f64) {
-        self.run.link.finish(now);
+        self.run.end.link.finish(now);
     }
     fn step(&mut self, now: f64) -> Result<LocalTick, (Culprit, Fault)> {
-        super::interrupt::check().and_then(|()| self.run.end.step(self.run.link.as_mut(), now))
+        super::interrupt::check().and_then(|()| self.run.end.step(now))
     }
     fn panic(&self) -> Option<(Culprit, String)> {
-        owned_panic(self.run.end.site.contained_panic(), self.run.link.as_ref())
+        owned_panic(self.run.end.contained_panic())
     }
     fn deliver(&mut self, now: f64, tick: LocalTick) -> bool {
         if let Some(remote) = self.run.end.latest_remote() {
@@ -235,7 +255,7 @@ impl<F: FnMut(TickRecord)> Side for LocalProcess<'_, F> {
     fn stop(&mut self, number: u64, now: f64, failure: Failure<LocalTick>) {
         let run = &mut *self.run;
         let detail = run.end.detail(failure.culprit, &failure.cause, now);
-        let detail = with_link_notes(detail, failure.culprit, &*run.link);
+        let detail = with_link_notes(detail, failure.culprit, run.end.link.notes());
         let master_zeroed = run.end.site.zero_master();
         let cause = Cause {
             tick: number,
@@ -263,14 +283,14 @@ struct RemoteProcess<'a> {
 impl Side for RemoteProcess<'_> {
     type Tick = RemoteTick;
     fn proceed(&mut self) -> bool {
-        self.peer_finished = self.run.link.peer().finished;
+        self.peer_finished = self.run.end.link.peer().finished;
         !self.peer_finished
     }
     fn step(&mut self, now: f64) -> Result<RemoteTick, (Culprit, Fault)> {
-        super::interrupt::check().and_then(|()| self.run.end.step(self.run.link.as_mut(), now))
+        super::interrupt::check().and_then(|()| self.run.end.step(now))
     }
     fn panic(&self) -> Option<(Culprit, String)> {
-        owned_panic(self.run.end.site.contained_panic(), self.run.link.as_ref())
+        owned_panic(self.run.end.contained_panic())
     }
     fn deliver(&mut self, _now: f64, _tick: RemoteTick) -> bool {
         true
@@ -278,7 +298,7 @@ impl Side for RemoteProcess<'_> {
     fn stop(&mut self, number: u64, now: f64, failure: Failure<RemoteTick>) {
         let run = &mut *self.run;
         let detail = run.end.detail(failure.culprit, &failure.cause, now);
-        let detail = with_link_notes(detail, failure.culprit, &*run.link);
+        let detail = with_link_notes(detail, failure.culprit, run.end.link.notes());
         let held = run.end.site.hold();
         let cause = Cause {
             tick: number,

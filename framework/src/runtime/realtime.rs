@@ -1,18 +1,13 @@
-//! The real-time executor: the lockstep run paced by the wall clock at the
-//! run's rate (or by the robot driver, when it blocks on its own 1 kHz
-//! clock), with deadline accounting and optional SCHED_FIFO and memory
-//! locking that degrade to a warning when the process may not have them.
-//!
-//! Both sites run on this one thread, one after the other in each period:
-//! on a single machine that is the lowest-latency arrangement, and the link
-//! plugin still decides what reaches the other site when.
+//! What real-time loops share: the deadline meter, the wait for a tick's
+//! slot, and the optional SCHED_FIFO and memory locking that degrade to a
+//! warning when the process may not have them. A real-time loop is paced by
+//! the wall clock at the run's rate, or by the robot driver when it blocks
+//! on its own 1 kHz clock ([`super::site_loop::Pacing`]).
 //!
 //! A tick is late when it finishes after the end of its period. Late ticks
 //! are not skipped: the next one starts at once, so a transient overload
 //! shows as a run of late ticks rather than as lost ones.
 
-use super::site_loop::Pacing;
-use super::{Lockstep, SafeStop, TickRecord};
 use serde::Serialize;
 use std::time::{Duration, Instant};
 
@@ -282,38 +277,6 @@ pub(crate) fn wait_until(deadline: Instant) {
             std::hint::spin_loop();
         }
     }
-}
-
-/// Runs `run` in real time until its scenario ends, `max_seconds` pass or
-/// it stops in its safe state; every record goes to `sink` (which must not
-/// block: a logger behind it should drop and count). Returns the deadline
-/// figures and the safe stop, if the run ended in one.
-pub fn run_realtime(
-    run: &mut Lockstep,
-    options: &RealTimeOptions,
-    mut sink: impl FnMut(TickRecord),
-) -> (Deadlines, Option<Box<SafeStop>>) {
-    let mut notes = privileges(options);
-    let paced_by_robot = run.robot_paces();
-    notes.push(pacing(paced_by_robot, options.rate_hz));
-    let max_ticks = (options.max_seconds * options.rate_hz).round() as u64;
-    let mut meter = DeadlineMeter::new(
-        "both sites",
-        options.rate_hz,
-        max_ticks,
-        notes,
-        paced_by_robot,
-    );
-    let stop = run.run_paced(
-        Pacing::of(paced_by_robot),
-        max_ticks,
-        Some(&mut meter),
-        |record| {
-            sink(record);
-            true
-        },
-    );
-    (meter.finish(), stop)
 }
 
 /// Asks for what `options` wants; a note for each.

@@ -1,5 +1,5 @@
 //! The threaded real-time executor: each site on its own thread at the
-//! run's rate, joined by the two ends of a split link (DESIGN §3). The
+//! run's rate, each with its end of the link (DESIGN §3). The
 //! local site's thread is the calling one, paced by the wall clock; the
 //! remote site's is paced by the wall clock too, or by the robot driver
 //! when it blocks on its own control clock.
@@ -18,7 +18,7 @@ use super::remote::RemoteTick;
 use super::safe_stop::Culprit;
 use super::site_loop::{self, Failure, Pacing, Side};
 use super::{Deadlines, Lockstep, RealTimeOptions, SafeStop, TickRecord};
-use crate::plugin::{Fault, Link};
+use crate::plugin::Fault;
 use crate::signals::Vec3;
 use crossbeam_queue::ArrayQueue;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -46,14 +46,10 @@ impl Shared {
     }
 }
 
-/// A site's panic, else its link end's, with the message copied (only on
+/// A site's (or its link end's) panic with the message copied (only on
 /// the fault path: no panic, no allocation).
-pub(crate) fn owned_panic(
-    site: Option<(Culprit, &str)>,
-    link: &dyn crate::plugin::Link,
-) -> Option<(Culprit, String)> {
-    site.or_else(|| link.contained_panic().map(|m| (Culprit::Link, m)))
-        .map(|(c, m)| (c, m.to_string()))
+pub(crate) fn owned_panic(panic: Option<(Culprit, &str)>) -> Option<(Culprit, String)> {
+    panic.map(|(c, m)| (c, m.to_string()))
 }
 
 /// What a threaded run produced.
@@ -68,20 +64,12 @@ pub struct ThreadedRun {
 
 /// Runs `run` with each site on its own thread until its scenario ends,
 /// `max_seconds` pass, or it stops in its safe state. Each record goes to
-/// `sink` (called on the local site's thread; it must not block). A link
-/// that cannot be split hands the run back with the reason, for
-/// [`super::run_realtime`].
+/// `sink` (called on the local site's thread; it must not block).
 pub fn run_threaded(
-    mut run: Lockstep,
+    run: Lockstep,
     options: &RealTimeOptions,
     mut sink: impl FnMut(TickRecord),
-) -> Result<ThreadedRun, Box<(Lockstep, String)>> {
-    let Some((mut local_link, mut remote_link)) = run.link.split() else {
-        return Err(Box::new((
-            run,
-            "the link cannot be split into two ends, so both sites share one thread".into(),
-        )));
-    };
+) -> ThreadedRun {
     let Lockstep {
         mut local,
         mut remote,
@@ -102,7 +90,6 @@ pub fn run_threaded(
             let shared = &shared;
             let mut remote_side = RemoteThread {
                 end: &mut remote,
-                link: remote_link.as_mut(),
                 shared,
                 held: None,
             };
@@ -126,7 +113,6 @@ pub fn run_threaded(
             let mut meter = DeadlineMeter::new("local", options.rate_hz, max_ticks, notes, false);
             let mut local_side = LocalThread {
                 end: &mut local,
-                link: local_link.as_mut(),
                 shared,
                 sink: &mut sink,
                 latest: None,
@@ -145,32 +131,22 @@ pub fn run_threaded(
                 .unwrap_or_else(|_| (Deadlines::default(), None));
             (master_zeroed, meter.finish(), remote)
         });
-    let (local_counts, remote_counts) = (local_link.stats(), remote_link.stats());
-    let mut notes = local_link.notes();
-    notes.extend(remote_link.notes());
-    let link = crate::report::LinkSummary {
-        ends: "both".into(),
-        commands: local_counts.0.merged(remote_counts.0),
-        reports: local_counts.1.merged(remote_counts.1),
-        out_of_order: local.stale + remote.stale,
-        notes,
-    };
+    let link = super::executor::link_summary(&local, &remote, "both");
     let stop = shared
         .cause
         .into_inner()
         .unwrap_or_else(|p| p.into_inner())
         .map(|c| c.into_stop(&labels, master_zeroed, robot_held));
-    Ok(ThreadedRun {
+    ThreadedRun {
         deadlines: vec![local_deadlines, remote_deadlines],
         stop,
         link,
-    })
+    }
 }
 
 /// The remote site's thread as the site loop drives it.
 struct RemoteThread<'a> {
     end: &'a mut RemoteEnd,
-    link: &'a mut dyn Link,
     shared: &'a Shared,
     /// Where the robot holds, once this site took its safe action.
     held: Option<Vec3>,
@@ -186,10 +162,10 @@ impl Side for RemoteThread<'_> {
         !self.shared.done.load(Ordering::Acquire)
     }
     fn step(&mut self, now: f64) -> Result<RemoteTick, (Culprit, Fault)> {
-        self.end.step(self.link, now)
+        self.end.step(now)
     }
     fn panic(&self) -> Option<(Culprit, String)> {
-        owned_panic(self.end.site.contained_panic(), self.link)
+        owned_panic(self.end.contained_panic())
     }
     fn deliver(&mut self, _now: f64, tick: RemoteTick) -> bool {
         // Keep the newest: when the queue is full, the oldest goes.
@@ -220,7 +196,6 @@ impl Side for RemoteThread<'_> {
 /// is recorded with the newest remote tick.
 struct LocalThread<'a, F> {
     end: &'a mut LocalEnd,
-    link: &'a mut dyn Link,
     shared: &'a Shared,
     sink: &'a mut F,
     latest: Option<RemoteTick>,
@@ -241,14 +216,14 @@ impl<F: FnMut(TickRecord)> Side for LocalThread<'_, F> {
         self.shared.done.store(true, Ordering::Release);
     }
     fn step(&mut self, now: f64) -> Result<LocalTick, (Culprit, Fault)> {
-        let outcome = super::interrupt::check().and_then(|()| self.end.step(self.link, now));
+        let outcome = super::interrupt::check().and_then(|()| self.end.step(now));
         while let Some(r) = self.shared.remote_ticks.pop() {
             self.latest = Some(r);
         }
         outcome
     }
     fn panic(&self) -> Option<(Culprit, String)> {
-        owned_panic(self.end.site.contained_panic(), self.link)
+        owned_panic(self.end.contained_panic())
     }
     fn deliver(&mut self, now: f64, tick: LocalTick) -> bool {
         if let Some(r) = &self.latest {

@@ -1,19 +1,17 @@
-//! `delay`: the in-process link, a delay line in virtual time in each
-//! direction with a fixed one-way delay, uniform jitter and random loss
-//! ([`mmt_framework::plugin::Impairment`]).
+//! `delay`: the in-process link, with a fixed one-way delay, uniform jitter
+//! and random loss in each direction ([`mmt_framework::plugin::Impairment`]),
+//! in the run's time (virtual in lockstep, the wall clock on two threads).
 
 use crate::config::DelayLinkConfig;
-use crate::line::DelayLine;
-use mmt_framework::plugin::{CommandMsg, Fault, Link, LinkArgs, LinkEnds, LinkStats, ReportMsg};
+use crate::direction::direction;
+use crate::ends::{DelayLocal, DelayRemote};
+use mmt_framework::plugin::{Link, LinkArgs, LinkEnds, OpenEnds};
 use mmt_framework::registry::{Configure, LinkFamily};
 
-/// The in-process delay link.
+/// The in-process delay link: both ends, joined by a queue each way.
 pub struct DelayLink {
-    commands: DelayLine<CommandMsg>,
-    reports: DelayLine<ReportMsg>,
-    config: DelayLinkConfig,
-    capacity: usize,
-    seed: u64,
+    local: DelayLocal,
+    remote: DelayRemote,
 }
 
 impl Configure<LinkFamily> for DelayLink {
@@ -24,49 +22,27 @@ impl Configure<LinkFamily> for DelayLink {
         }
         let in_flight = ((c.one_way_s + c.jitter_s) * args.rate_hz).ceil() as usize;
         let capacity = 2 * in_flight + 64;
+        let (command_out, command_in) = direction(&c, capacity, args.seed ^ 0x5EED_C0DE);
+        let (report_out, report_in) = direction(&c, capacity, args.seed ^ 0x0EA0_7E57);
         Ok(DelayLink {
-            commands: DelayLine::new(&c, capacity, args.seed ^ 0x5EED_C0DE),
-            reports: DelayLine::new(&c, capacity, args.seed ^ 0x0EA0_7E57),
-            config: c,
-            capacity,
-            seed: args.seed,
+            local: DelayLocal {
+                commands: command_out,
+                reports: report_in,
+            },
+            remote: DelayRemote {
+                commands: command_in,
+                reports: report_out,
+            },
         })
     }
 }
 
 impl Link for DelayLink {
-    fn send_command(&mut self, now: f64, msg: &CommandMsg) -> Result<(), Fault> {
-        self.commands.send(now, *msg);
-        Ok(())
-    }
-    fn send_report(&mut self, now: f64, msg: &ReportMsg) -> Result<(), Fault> {
-        self.reports.send(now, *msg);
-        Ok(())
-    }
-    fn receive_command(&mut self, now: f64) -> Option<CommandMsg> {
-        self.commands.receive(now)
-    }
-    fn receive_report(&mut self, now: f64) -> Option<ReportMsg> {
-        self.reports.receive(now)
-    }
-    fn stats(&self) -> (LinkStats, LinkStats) {
-        (self.commands.stats(), self.reports.stats())
-    }
-    fn split(&mut self) -> Option<(Box<dyn Link>, Box<dyn Link>)> {
-        let (ctx, crx) =
-            crate::split::direction(&self.config, self.capacity, self.seed ^ 0x5EED_C0DE);
-        let (rtx, rrx) =
-            crate::split::direction(&self.config, self.capacity, self.seed ^ 0x0EA0_7E57);
-        Some((
-            Box::new(crate::split::LocalEnd {
-                commands: ctx,
-                reports: rrx,
-            }),
-            Box::new(crate::split::RemoteEnd {
-                commands: crx,
-                reports: rtx,
-            }),
-        ))
+    fn into_ends(self: Box<Self>) -> OpenEnds {
+        OpenEnds {
+            local: Some(Box::new(self.local)),
+            remote: Some(Box::new(self.remote)),
+        }
     }
 }
 
@@ -74,5 +50,5 @@ mmt_framework::register_plugin!(
     LinkFamily,
     "delay",
     DelayLink,
-    "in-process delay line in virtual time: one-way delay, jitter and loss in both directions"
+    "in-process link: one-way delay, jitter and loss in both directions"
 );

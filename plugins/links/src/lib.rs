@@ -1,19 +1,19 @@
 //! Built-in links between the local and the remote site (DESIGN §3).
 //!
-//! `config` holds the impairment both directions apply, `line` one
-//! direction in virtual time, `delay` the link that joins two sites in one
-//! process, and `split` its two ends for sites on two threads.
+//! `config` holds the impairment both directions apply, `direction` one
+//! direction (a sending and a receiving half joined by a queue), `ends` the
+//! two ends of the link, and `delay` the link plugin that opens them.
 
 #![warn(missing_docs)]
 
 mod config;
 mod delay;
-mod line;
-pub mod split;
+mod direction;
+mod ends;
 
 pub use config::DelayLinkConfig;
 pub use delay::DelayLink;
-pub use line::DelayLine;
+pub use ends::{DelayLocal, DelayRemote};
 
 /// Referenced by `mmt-all` so that this crate's registrations are linked.
 pub fn link() {}

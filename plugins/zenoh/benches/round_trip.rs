@@ -29,8 +29,8 @@ fn main() {
         .unwrap()
         .port();
     let config = ZenohLinkConfig::loopback("bench", &key.display().to_string(), port);
-    let mut link = ZenohLink::open(&config, LinkEnds::Both, 1).unwrap();
-    let (mut local, mut remote) = link.split().unwrap();
+    let ends = Box::new(ZenohLink::open(&config, LinkEnds::Both, 1).unwrap()).into_ends();
+    let (mut local, mut remote) = (ends.local.unwrap(), ends.remote.unwrap());
     let start = Instant::now();
     let done = AtomicBool::new(false);
     let mut rtt = Histogram::<u64>::new_with_bounds(1, 10_000_000, 3).unwrap();

@@ -38,22 +38,14 @@ pub use config::{Endpoints, Mode, ZenohLinkConfig};
 pub use local::LocalHalf;
 pub use remote::RemoteHalf;
 
-use mmt_framework::plugin::{
-    CommandMsg, Fault, FaultKind, Link, LinkArgs, LinkEnds, LinkStats, PeerStatus, ReportMsg,
-};
+use mmt_framework::plugin::{Link, LinkArgs, LinkEnds, OpenEnds};
 use mmt_framework::registry::{Configure, LinkFamily};
 use std::path::Path;
 
-const NOT_HERE: Fault = Fault::new(
-    FaultKind::WrongSite,
-    "this end of the zenoh link runs in the other process",
-);
-
-/// The `zenoh` link: this process's ends.
+/// The `zenoh` link: the ends this process opened.
 pub struct ZenohLink {
     local: Option<LocalHalf>,
     remote: Option<RemoteHalf>,
-    notes: Vec<String>,
 }
 
 impl ZenohLink {
@@ -65,19 +57,21 @@ impl ZenohLink {
             eprintln!("{n}");
         }
         // The remote end listens in the default layout: open it first.
-        let remote = match ends {
+        let mut remote = match ends {
             LinkEnds::Both | LinkEnds::Remote => Some(RemoteHalf::open(config, &key, seed)?),
             LinkEnds::Local => None,
         };
-        let local = match ends {
+        let mut local = match ends {
             LinkEnds::Both | LinkEnds::Local => Some(LocalHalf::open(config, &key, seed)?),
             LinkEnds::Remote => None,
         };
-        Ok(ZenohLink {
-            local,
-            remote,
-            notes,
-        })
+        // The key's notes once per process: on the local end when it runs here.
+        match (&mut local, &mut remote) {
+            (Some(l), _) => l.key_notes = notes,
+            (None, Some(r)) => r.key_notes = notes,
+            (None, None) => {}
+        }
+        Ok(ZenohLink { local, remote })
     }
 }
 
@@ -89,66 +83,14 @@ impl Configure<LinkFamily> for ZenohLink {
 }
 
 impl Link for ZenohLink {
-    fn send_command(&mut self, now: f64, msg: &CommandMsg) -> Result<(), Fault> {
-        self.local.as_mut().ok_or(NOT_HERE)?.send_command(now, msg);
-        Ok(())
-    }
-    fn send_report(&mut self, now: f64, msg: &ReportMsg) -> Result<(), Fault> {
-        self.remote.as_mut().ok_or(NOT_HERE)?.send_report(now, msg);
-        Ok(())
-    }
-    fn receive_command(&mut self, now: f64) -> Option<CommandMsg> {
-        self.remote.as_mut()?.receive_command(now)
-    }
-    fn receive_report(&mut self, now: f64) -> Option<ReportMsg> {
-        self.local.as_mut()?.receive_report(now)
-    }
-    fn stats(&self) -> (LinkStats, LinkStats) {
-        let none = (LinkStats::default(), LinkStats::default());
-        let (lc, lr) = self.local.as_ref().map_or(none, LocalHalf::stats);
-        let (rc, rr) = self.remote.as_ref().map_or(none, RemoteHalf::stats);
-        (lc.merged(rc), lr.merged(rr))
-    }
-    fn split(&mut self) -> Option<(Box<dyn Link>, Box<dyn Link>)> {
-        if self.local.is_none() || self.remote.is_none() {
-            return None;
-        }
-        let local = ZenohLink {
-            local: self.local.take(),
-            remote: None,
-            notes: std::mem::take(&mut self.notes),
-        };
-        let remote = ZenohLink {
-            local: None,
-            remote: self.remote.take(),
-            notes: Vec::new(),
-        };
-        Some((Box::new(local), Box::new(remote)))
-    }
-    fn finish(&mut self, now: f64) {
-        if let Some(l) = &mut self.local {
-            l.finish(now);
-        }
-    }
-    fn peer(&self) -> PeerStatus {
-        match (&self.remote, &self.local) {
-            (Some(r), _) => r.peer(),
-            (None, Some(l)) => l.peer(),
-            (None, None) => PeerStatus::default(),
+    fn into_ends(self: Box<Self>) -> OpenEnds {
+        OpenEnds {
+            local: self.local.map(|l| Box::new(l) as _),
+            remote: self.remote.map(|r| Box::new(r) as _),
         }
     }
     fn wall_clock(&self) -> bool {
         true
-    }
-    fn notes(&self) -> Vec<String> {
-        let mut notes = self.notes.clone();
-        if let Some(l) = &self.local {
-            notes.extend(l.notes());
-        }
-        if let Some(r) = &self.remote {
-            notes.extend(r.notes());
-        }
-        notes
     }
 }
 

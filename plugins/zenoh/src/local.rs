@@ -7,7 +7,7 @@ use crate::handshake::{Handshake, Role};
 use crate::transport::{open_session, Inbox, Outbox};
 use crate::wire::{Kind, Payload, Unsealed};
 use hdrhistogram::Histogram;
-use mmt_framework::plugin::{CommandMsg, LinkStats, PeerStatus, ReportMsg};
+use mmt_framework::plugin::{CommandMsg, Fault, LinkStats, LocalLink, PeerStatus, ReportMsg};
 use std::sync::atomic::Ordering;
 use std::sync::Arc;
 
@@ -32,6 +32,8 @@ pub struct LocalHalf {
     /// Round trips, µs, from the reports' echoes (quantised to the ticks
     /// of both sites).
     round_trip_us: Histogram<u64>,
+    /// What reading the key file noted (its permissions), for the report.
+    pub(crate) key_notes: Vec<String>,
     // Dropped last: the outbox flushes, the subscriber undeclares, then the
     // session closes.
     _session: zenoh::Session,
@@ -44,6 +46,7 @@ impl LocalHalf {
         let handshake = Arc::new(Handshake::new(Role::Local, key)?);
         let prefix = format!("mmt/{}", config.session);
         Ok(LocalHalf {
+            key_notes: Vec::new(),
             outbox: Outbox::new(&session, format!("{prefix}/command"), handshake.clone())?,
             inbox: Inbox::new(&session, format!("{prefix}/report"), handshake.clone())?,
             _session: session,
@@ -61,16 +64,6 @@ impl LocalHalf {
         })
     }
 
-    /// Sends a command (subject to the emulated loss and delay).
-    pub fn send_command(&mut self, now: f64, msg: &CommandMsg) {
-        self.commands.sent += 1;
-        self.last_sent = Some(now);
-        match self.emulation.due() {
-            None => self.commands.lost += 1,
-            Some(due) => self.outbox.push(due, Unsealed::command(msg)),
-        }
-    }
-
     fn signal(&mut self, now: f64, kind: Kind, lossless: bool) {
         self.signal_seq += 1;
         let frame = Unsealed::signal(kind, self.signal_seq, now);
@@ -83,10 +76,23 @@ impl LocalHalf {
             self.outbox.push(due, frame);
         }
     }
+}
+
+impl LocalLink for LocalHalf {
+    /// Sends a command (subject to the emulated loss and delay).
+    fn send_command(&mut self, now: f64, msg: &CommandMsg) -> Result<(), Fault> {
+        self.commands.sent += 1;
+        self.last_sent = Some(now);
+        match self.emulation.due() {
+            None => self.commands.lost += 1,
+            Some(due) => self.outbox.push(due, Unsealed::command(msg)),
+        }
+        Ok(())
+    }
 
     /// The next report in time, if any; a heartbeat goes out first when the
     /// site has been quiet for a heartbeat period.
-    pub fn receive_report(&mut self, now: f64) -> Option<ReportMsg> {
+    fn receive_report(&mut self, now: f64) -> Option<ReportMsg> {
         if self.last_sent.is_none_or(|t| now - t >= self.heartbeat_s) {
             self.last_sent = Some(now);
             self.signal(now, Kind::Heartbeat, false);
@@ -111,14 +117,14 @@ impl LocalHalf {
     }
 
     /// Says goodbye to the remote end.
-    pub fn finish(&mut self, now: f64) {
+    fn finish(&mut self, now: f64) {
         for _ in 0..GOODBYES {
             self.signal(now, Kind::Goodbye, true);
         }
     }
 
     /// (commands, reports) counts.
-    pub fn stats(&self) -> (LinkStats, LinkStats) {
+    fn stats(&self) -> (LinkStats, LinkStats) {
         let mut commands = self.commands;
         commands.overflowed += self.outbox.overflowed;
         let mut reports = self.reports;
@@ -128,7 +134,7 @@ impl LocalHalf {
     }
 
     /// What the local end has heard.
-    pub fn peer(&self) -> PeerStatus {
+    fn peer(&self) -> PeerStatus {
         PeerStatus {
             heard: self.heard,
             finished: false,
@@ -137,8 +143,8 @@ impl LocalHalf {
     }
 
     /// Round-trip figures and refusals.
-    pub fn notes(&self) -> Vec<String> {
-        let mut notes = Vec::new();
+    fn notes(&self) -> Vec<String> {
+        let mut notes = self.key_notes.clone();
         let h = &self.round_trip_us;
         if !h.is_empty() {
             notes.push(format!(

@@ -7,7 +7,7 @@ use crate::handshake::{Handshake, Role};
 use crate::local::{handshake_note, refusal_notes};
 use crate::transport::{open_session, Inbox, Outbox};
 use crate::wire::{Echo, Payload, Unsealed};
-use mmt_framework::plugin::{CommandMsg, LinkStats, PeerStatus, ReportMsg};
+use mmt_framework::plugin::{CommandMsg, Fault, LinkStats, PeerStatus, RemoteLink, ReportMsg};
 use std::sync::atomic::Ordering;
 use std::sync::Arc;
 
@@ -26,6 +26,8 @@ pub struct RemoteHalf {
     /// Send time of the newest command (local clock) and when it arrived
     /// here (remote clock).
     echo: Option<(f64, f64)>,
+    /// What reading the key file noted (its permissions), for the report.
+    pub(crate) key_notes: Vec<String>,
     // Dropped last: the outbox flushes, the subscriber undeclares, then the
     // session closes.
     _session: zenoh::Session,
@@ -38,6 +40,7 @@ impl RemoteHalf {
         let handshake = Arc::new(Handshake::new(Role::Remote, key)?);
         let prefix = format!("mmt/{}", config.session);
         Ok(RemoteHalf {
+            key_notes: Vec::new(),
             outbox: Outbox::new(&session, format!("{prefix}/report"), handshake.clone())?,
             inbox: Inbox::new(&session, format!("{prefix}/command"), handshake.clone())?,
             _session: session,
@@ -52,10 +55,12 @@ impl RemoteHalf {
             echo: None,
         })
     }
+}
 
+impl RemoteLink for RemoteHalf {
     /// The next authentic, timely command, if any; heartbeats and the
     /// goodbye are taken on the way.
-    pub fn receive_command(&mut self, now: f64) -> Option<CommandMsg> {
+    fn receive_command(&mut self, now: f64) -> Option<CommandMsg> {
         while let Some(payload) = self.inbox.pop() {
             match payload {
                 Payload::Command(cmd) => {
@@ -86,7 +91,7 @@ impl RemoteHalf {
     }
 
     /// Sends a report (subject to the emulated loss and delay).
-    pub fn send_report(&mut self, now: f64, msg: &ReportMsg) {
+    fn send_report(&mut self, now: f64, msg: &ReportMsg) -> Result<(), Fault> {
         self.reports.sent += 1;
         let echo = match self.echo {
             Some((sent, at)) => Echo {
@@ -102,10 +107,11 @@ impl RemoteHalf {
             None => self.reports.lost += 1,
             Some(due) => self.outbox.push(due, Unsealed::report(msg, echo)),
         }
+        Ok(())
     }
 
     /// (commands, reports) counts.
-    pub fn stats(&self) -> (LinkStats, LinkStats) {
+    fn stats(&self) -> (LinkStats, LinkStats) {
         let mut commands = self.commands;
         commands.rejected = self.inbox.refusals.rejected();
         commands.overflowed += self.inbox.refusals.overflowed.load(Ordering::Relaxed);
@@ -115,7 +121,7 @@ impl RemoteHalf {
     }
 
     /// What the remote end has heard from the local one.
-    pub fn peer(&self) -> PeerStatus {
+    fn peer(&self) -> PeerStatus {
         PeerStatus {
             heard: self.heard,
             finished: self.finished,
@@ -124,8 +130,8 @@ impl RemoteHalf {
     }
 
     /// Refusals and lateness.
-    pub fn notes(&self) -> Vec<String> {
-        let mut notes = Vec::new();
+    fn notes(&self) -> Vec<String> {
+        let mut notes = self.key_notes.clone();
         if self.lateness.fastest().is_finite() {
             notes.push(format!(
                 "commands: fastest receive − send {:.3} ms (the clock offset plus the smallest delay); {} dropped as late",

@@ -3,13 +3,65 @@
 //! the heartbeat and the goodbye reach the remote end, and the tick's side
 //! of each end does not allocate.
 
-use mmt_framework::plugin::{CommandMsg, Link, LinkEnds, ReportMsg, RobotState, MAX_REPORTS};
+use mmt_framework::plugin::{
+    CommandMsg, Fault, Link, LinkEnds, LinkStats, LocalLink, PeerStatus, RemoteLink, ReportMsg,
+    RobotState, MAX_REPORTS,
+};
 use mmt_framework::signals::Vec3;
 use mmt_zenoh::{ZenohLink, ZenohLinkConfig};
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use zenoh::Wait;
+
+/// Both ends of a link opened in this process, used as one.
+struct Both {
+    local: Box<dyn LocalLink>,
+    remote: Box<dyn RemoteLink>,
+    wall_clock: bool,
+}
+
+fn open_both(c: &ZenohLinkConfig, seed: u64) -> Both {
+    let link = Box::new(ZenohLink::open(c, LinkEnds::Both, seed).unwrap());
+    let wall_clock = link.wall_clock();
+    let ends = link.into_ends();
+    Both {
+        local: ends.local.expect("the local end"),
+        remote: ends.remote.expect("the remote end"),
+        wall_clock,
+    }
+}
+
+impl Both {
+    fn send_command(&mut self, now: f64, msg: &CommandMsg) -> Result<(), Fault> {
+        self.local.send_command(now, msg)
+    }
+    fn receive_report(&mut self, now: f64) -> Option<ReportMsg> {
+        self.local.receive_report(now)
+    }
+    fn receive_command(&mut self, now: f64) -> Option<CommandMsg> {
+        self.remote.receive_command(now)
+    }
+    fn send_report(&mut self, now: f64, msg: &ReportMsg) -> Result<(), Fault> {
+        self.remote.send_report(now, msg)
+    }
+    fn finish(&mut self, now: f64) {
+        self.local.finish(now)
+    }
+    /// What the remote end heard from the local one.
+    fn peer(&self) -> PeerStatus {
+        self.remote.peer()
+    }
+    fn stats(&self) -> (LinkStats, LinkStats) {
+        let (l, r) = (self.local.stats(), self.remote.stats());
+        (l.0.merged(r.0), l.1.merged(r.1))
+    }
+    fn notes(&self) -> Vec<String> {
+        let mut notes = self.local.notes();
+        notes.extend(self.remote.notes());
+        notes
+    }
+}
 
 fn key_file(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("mmt-zenoh-{name}-{}", std::process::id()));
@@ -54,7 +106,7 @@ fn report(seq: u64, sent: f64) -> ReportMsg {
 /// Sends a command every millisecond from the local end and polls the
 /// remote end until `n` arrived or `limit` passed; returns the arrival
 /// times after their send, s.
-fn exchange(link: &mut ZenohLink, n: u64, limit: Duration) -> Vec<f64> {
+fn exchange(link: &mut Both, n: u64, limit: Duration) -> Vec<f64> {
     let start = Instant::now();
     let mut sent_at = Vec::new();
     let mut delays = Vec::new();
@@ -87,8 +139,8 @@ fn exchange(link: &mut ZenohLink, n: u64, limit: Duration) -> Vec<f64> {
 fn commands_and_reports_cross_with_the_emulated_delay() {
     let mut c = config("delay", free_port());
     c.one_way_s = 0.05;
-    let mut link = ZenohLink::open(&c, LinkEnds::Both, 1).unwrap();
-    assert!(link.wall_clock());
+    let mut link = open_both(&c, 1);
+    assert!(link.wall_clock);
     let delays = exchange(&mut link, 200, Duration::from_secs(10));
     assert!(delays.len() >= 200, "{}", delays.len());
     let fastest = delays.iter().cloned().fold(f64::INFINITY, f64::min);
@@ -119,7 +171,7 @@ fn commands_and_reports_cross_with_the_emulated_delay() {
 fn loss_drops_about_the_configured_share() {
     let mut c = config("loss", free_port());
     c.loss = 0.3;
-    let mut link = ZenohLink::open(&c, LinkEnds::Both, 3).unwrap();
+    let mut link = open_both(&c, 3);
     let _ = exchange(&mut link, 500, Duration::from_secs(10));
     let (commands, _) = link.stats();
     let share = commands.lost as f64 / commands.sent as f64;
@@ -128,7 +180,7 @@ fn loss_drops_about_the_configured_share() {
 
 #[test]
 fn heartbeats_keep_the_remote_end_hearing_and_the_goodbye_ends_it() {
-    let mut link = ZenohLink::open(&config("heartbeat", free_port()), LinkEnds::Both, 1).unwrap();
+    let mut link = open_both(&config("heartbeat", free_port()), 1);
     let start = Instant::now();
     // No command at all (the clutch held): the local end's polling sends heartbeats.
     while link.peer().heard.is_none() && start.elapsed() < Duration::from_secs(5) {
@@ -145,15 +197,6 @@ fn heartbeats_keep_the_remote_end_hearing_and_the_goodbye_ends_it() {
         std::thread::sleep(Duration::from_millis(1));
     }
     assert!(link.peer().finished);
-}
-
-#[test]
-fn a_split_link_keeps_each_end_apart() {
-    let mut link = ZenohLink::open(&config("split", free_port()), LinkEnds::Both, 1).unwrap();
-    let (mut local, mut remote) = link.split().unwrap();
-    assert!(local.send_report(0.0, &report(1, 0.0)).is_err());
-    assert!(remote.send_command(0.0, &CommandMsg::default()).is_err());
-    assert!(link.split().is_none());
 }
 
 #[test]
@@ -239,7 +282,7 @@ fn eavesdropper(port: u16, session: &str, start: Instant) -> (zenoh::Session, Re
 /// Runs both ends for `seconds`: a command with `target` and a report at
 /// `position` every millisecond; returns what each end received.
 fn session_traffic(
-    link: &mut ZenohLink,
+    link: &mut Both,
     start: Instant,
     seconds: f64,
     target: Vec3,
@@ -277,7 +320,7 @@ fn frames_recorded_in_an_earlier_session_are_refused_in_the_next() {
     let start = Instant::now();
     let (z, heard) = eavesdropper(spy, &c.session, start);
     let old = Vec3::new(0.9, 0.9, 0.9);
-    let mut link = ZenohLink::open(&c, LinkEnds::Both, 1).unwrap();
+    let mut link = open_both(&c, 1);
     let (commands, reports) = session_traffic(&mut link, start, 1.5, old, old);
     assert!(commands.len() > 500 && !reports.is_empty());
     drop(link);
@@ -300,7 +343,7 @@ fn frames_recorded_in_an_earlier_session_are_refused_in_the_next() {
         format!("tcp/127.0.0.1:{spy}"),
     ];
     let start = Instant::now();
-    let mut link = ZenohLink::open(&c2, LinkEnds::Both, 2).unwrap();
+    let mut link = open_both(&c2, 2);
     let new = Vec3::new(0.1, 0.0, 0.2);
     let replayed = std::thread::scope(|s| {
         let replayer = s.spawn(|| {
@@ -383,7 +426,7 @@ fn a_frame_replayed_within_the_session_is_refused() {
         }
     });
     let start = Instant::now();
-    let mut link = ZenohLink::open(&c, LinkEnds::Both, 1).unwrap();
+    let mut link = open_both(&c, 1);
     let at = Vec3::new(0.2, 0.1, 0.3);
     let (commands, reports) = session_traffic(&mut link, start, 2.0, at, at);
     let mut seqs: Vec<u64> = commands.iter().map(|c| c.seq).collect();
@@ -456,7 +499,7 @@ fn a_tap_on_the_wire_reads_no_command_and_no_report() {
     let mut c = config("tap", port);
     c.local.connect = vec![format!("tcp/127.0.0.1:{tap_port}")];
     let start = Instant::now();
-    let mut link = ZenohLink::open(&c, LinkEnds::Both, 1).unwrap();
+    let mut link = open_both(&c, 1);
     let target = Vec3::new(0.123456789, -0.0987654321, 0.31415926);
     let position = Vec3::new(0.2718281828, 0.1414213562, 0.1732050807);
     let (commands, reports) = session_traffic(&mut link, start, 1.5, target, position);

@@ -3,7 +3,9 @@
 //! bounded lock-free queues; Zenoh's and the I/O threads allocate on their
 //! own threads. A counting allocator, per thread, proves it.
 
-use mmt_framework::plugin::{CommandMsg, Link, LinkEnds, ReportMsg, RobotState, MAX_REPORTS};
+use mmt_framework::plugin::{
+    CommandMsg, Link, LinkEnds, LocalLink, RemoteLink, ReportMsg, RobotState, MAX_REPORTS,
+};
 use mmt_framework::signals::Vec3;
 use mmt_zenoh::{ZenohLink, ZenohLinkConfig};
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -73,41 +75,42 @@ fn a_tick_of_either_end_does_not_allocate() {
         loss: 0.01,
         ..ZenohLinkConfig::loopback(&format!("alloc-{port}"), &key.display().to_string(), port)
     };
-    let mut link = ZenohLink::open(&config, LinkEnds::Both, 1).unwrap();
-    let (mut local, mut remote) = link.split().unwrap();
+    let ends = Box::new(ZenohLink::open(&config, LinkEnds::Both, 1).unwrap()).into_ends();
+    let (mut local, mut remote) = (ends.local.unwrap(), ends.remote.unwrap());
     let start = Instant::now();
     let mut seq = 0;
-    let mut tick = |local: &mut Box<dyn Link>, remote: &mut Box<dyn Link>| -> (u64, u64) {
-        seq += 1;
-        let now = start.elapsed().as_secs_f64();
-        let mut got = (0, 0);
-        while local.receive_report(now).is_some() {
-            got.1 += 1;
-        }
-        local
-            .send_command(
-                now,
-                &CommandMsg {
-                    seq,
-                    sent: now,
-                    target: Vec3::new(0.3, -0.1, 0.2),
-                },
-            )
-            .unwrap();
-        while remote.receive_command(now).is_some() {
-            got.0 += 1;
-        }
-        let report = ReportMsg {
-            seq,
-            sent: now,
-            state: RobotState::default(),
-            estimates: [None; MAX_REPORTS],
-            detection: None,
-            truth: None,
+    let mut tick =
+        |local: &mut Box<dyn LocalLink>, remote: &mut Box<dyn RemoteLink>| -> (u64, u64) {
+            seq += 1;
+            let now = start.elapsed().as_secs_f64();
+            let mut got = (0, 0);
+            while local.receive_report(now).is_some() {
+                got.1 += 1;
+            }
+            local
+                .send_command(
+                    now,
+                    &CommandMsg {
+                        seq,
+                        sent: now,
+                        target: Vec3::new(0.3, -0.1, 0.2),
+                    },
+                )
+                .unwrap();
+            while remote.receive_command(now).is_some() {
+                got.0 += 1;
+            }
+            let report = ReportMsg {
+                seq,
+                sent: now,
+                state: RobotState::default(),
+                estimates: [None; MAX_REPORTS],
+                detection: None,
+                truth: None,
+            };
+            remote.send_report(now, &report).unwrap();
+            got
         };
-        remote.send_report(now, &report).unwrap();
-        got
-    };
     // Warm up until traffic flows both ways.
     let mut flowing = (0, 0);
     while (flowing.0 < 100 || flowing.1 < 100) && start.elapsed() < Duration::from_secs(10) {
