@@ -37,6 +37,8 @@ fn main() {
     for kind in ["rls", "rls_bounded"] {
         let mut est = registry
             .build::<EstimatorFamily>(kind, "()", &args)
+            .unwrap()
+            .into_inner()
             .unwrap();
         let phis: Vec<[f64; 2]> = (0..1024)
             .map(|k| [((k as f64) * 0.37).sin(), ((k as f64) * 0.11).cos() * 3.0])

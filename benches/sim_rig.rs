@@ -21,9 +21,13 @@ fn main() {
     for run in 0..5 {
         let mut master = registry
             .build::<HapticFamily>(&rig.haptic.kind, &rig.haptic.params, &env.haptic_args())
+            .unwrap()
+            .into_inner()
             .unwrap();
         let mut robot = registry
             .build::<RobotFamily>(&rig.robot.kind, &rig.robot.params, &env.robot_args())
+            .unwrap()
+            .into_inner()
             .unwrap();
         let mut map = TeleopMap::new(env.run.scaling, Vec3::zeros(), start);
         let ticks = 75_000; // the protocol's length at 1 kHz, with its clutch pauses

@@ -108,6 +108,8 @@ fn a_shared_object_plugin_loads_from_an_environment_file_and_works() {
     let table = &env.system.submodels[1];
     let mut model = registry
         .build::<SubmodelFamily>(&table.kind, &table.params, &SubmodelArgs::default())
+        .unwrap()
+        .into_inner()
         .unwrap();
     assert_eq!(model.initial_parameters(), &[0.5, 2.0]);
     let args = EstimatorArgs {
@@ -116,6 +118,8 @@ fn a_shared_object_plugin_loads_from_an_environment_file_and_works() {
     };
     let mut est = registry
         .build::<EstimatorFamily>("rls", &env.system.estimator.params, &args)
+        .unwrap()
+        .into_inner()
         .unwrap();
     let (m, b) = (0.35, 1.5);
     let mut rows = [Regression::default(); 2];

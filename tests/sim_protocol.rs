@@ -18,6 +18,8 @@ fn the_open_loop_protocol_visits_the_zones_in_order_and_clutches_on_the_slide() 
     let rig = env.rig.as_ref().unwrap();
     let mut robot: Box<dyn RobotDriver> = registry
         .build::<RobotFamily>(&rig.robot.kind, &rig.robot.params, &env.robot_args())
+        .unwrap()
+        .into_inner()
         .unwrap();
     // The concrete operator, to read its plan and clutch use.
     assert!(registry.get::<HapticFamily>(&rig.haptic.kind).is_some());
@@ -106,9 +108,13 @@ fn signals(seed: u64, ticks: usize) -> Vec<mmt_framework::plugin::RobotState> {
     let rig = env.rig.clone().unwrap();
     let mut master = registry
         .build::<HapticFamily>(&rig.haptic.kind, &rig.haptic.params, &env.haptic_args())
+        .unwrap()
+        .into_inner()
         .unwrap();
     let mut robot = registry
         .build::<RobotFamily>(&rig.robot.kind, &rig.robot.params, &env.robot_args())
+        .unwrap()
+        .into_inner()
         .unwrap();
     let start = Vec3::from(env.scenario.as_ref().unwrap().start.value);
     let mut map = TeleopMap::new(env.run.scaling, Vec3::zeros(), start);

@@ -80,6 +80,8 @@ fn configured_tick_pieces_do_not_allocate() {
     for kind in ["inertial", "planar_friction", "cavity_friction"] {
         let model = registry
             .build::<SubmodelFamily>(kind, "()", &sub_args)
+            .unwrap()
+            .into_inner()
             .unwrap();
         let args = EstimatorArgs {
             parameters: model.parameters().len(),
@@ -87,8 +89,13 @@ fn configured_tick_pieces_do_not_allocate() {
         };
         let estimators = (0..model.channels().len())
             .flat_map(|_| {
-                ["rls", "rls_bounded"]
-                    .map(|e| registry.build::<EstimatorFamily>(e, "()", &args).unwrap())
+                ["rls", "rls_bounded"].map(|e| {
+                    registry
+                        .build::<EstimatorFamily>(e, "()", &args)
+                        .unwrap()
+                        .into_inner()
+                        .unwrap()
+                })
             })
             .collect();
         pieces.push((model, estimators));

@@ -19,6 +19,8 @@ fn submodel(kind: &str, params: &str) -> Box<dyn Submodel> {
     registry()
         .build::<SubmodelFamily>(kind, params, &SubmodelArgs::default())
         .unwrap()
+        .into_inner()
+        .unwrap()
 }
 
 /// Feeds `samples` through one estimator per channel and returns each channel's θ.
@@ -42,6 +44,8 @@ fn identify(
                     "(lambda: 0.999, initial_covariance: 1000.0)",
                     &args,
                 )
+                .unwrap()
+                .into_inner()
                 .unwrap();
             e.reset(model.initial_parameters());
             e
@@ -462,6 +466,8 @@ fn every_built_in_submodel_removes_the_worlds_gripper_not_a_default_one() {
     };
     let mut model = reg
         .build::<SubmodelFamily>("inertial", "()", &args)
+        .unwrap()
+        .into_inner()
         .unwrap();
     let mut rows = [Regression::default(); MAX_CHANNELS];
     model.regress(&sample, &Placement::FREE, &mut rows);

@@ -96,10 +96,4 @@ pub trait Detector: Send {
     /// Observes one tick; returns a detection when a transition is seen.
     /// Must not allocate.
     fn observe(&mut self, input: &DetectorInput<'_>) -> Option<Detection>;
-    /// The message of a panic the framework caught in this plugin, once one
-    /// happened. Plugins do not implement this: the containment wrapper every
-    /// factory puts around a plugin does ([`crate::registry::containment`]).
-    fn contained_panic(&self) -> Option<&str> {
-        None
-    }
 }

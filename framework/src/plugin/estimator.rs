@@ -29,10 +29,4 @@ pub trait Estimator: Send {
         let _ = i;
         f64::NAN
     }
-    /// The message of a panic the framework caught in this plugin, once one
-    /// happened. Plugins do not implement this: the containment wrapper every
-    /// factory puts around a plugin does ([`crate::registry::containment`]).
-    fn contained_panic(&self) -> Option<&str> {
-        None
-    }
 }

@@ -30,6 +30,14 @@ pub struct DeviceLimits {
 }
 
 impl DeviceLimits {
+    /// No force and no workspace at all: what a device that cannot state its
+    /// limits may be sent.
+    pub const NONE: DeviceLimits = DeviceLimits {
+        max_force: 0.0,
+        max_torque: 0.0,
+        workspace_radius: 0.0,
+    };
+
     /// The Force Dimension omega.6: 12 N, no torque feedback, 75 mm workspace radius.
     pub const OMEGA6: DeviceLimits = DeviceLimits {
         max_force: 12.0,
@@ -91,12 +99,6 @@ pub trait HapticDriver: Send {
     /// Details of the last fault `exchange` returned (e.g. the vendor
     /// library's error text), for the run's error message.
     fn fault_detail(&self) -> Option<&str> {
-        None
-    }
-    /// The message of a panic the framework caught in this plugin, once one
-    /// happened. Plugins do not implement this: the containment wrapper every
-    /// factory puts around a plugin does ([`crate::registry::containment`]).
-    fn contained_panic(&self) -> Option<&str> {
         None
     }
 }

@@ -135,12 +135,6 @@ pub trait LocalLink: Send {
     fn notes(&self) -> Vec<String> {
         Vec::new()
     }
-    /// The message of a panic the framework caught in this plugin, once one
-    /// happened. Plugins do not implement this: the containment wrapper every
-    /// factory puts around a plugin does ([`crate::registry::containment`]).
-    fn contained_panic(&self) -> Option<&str> {
-        None
-    }
 }
 
 /// The remote site's end of a link: commands in, reports out. `now` is the
@@ -161,11 +155,6 @@ pub trait RemoteLink: Send {
     /// What this end measured, a line each, for the run's report.
     fn notes(&self) -> Vec<String> {
         Vec::new()
-    }
-    /// The message of a panic the framework caught in this plugin (see
-    /// [`LocalLink::contained_panic`]); plugins do not implement this.
-    fn contained_panic(&self) -> Option<&str> {
-        None
     }
 }
 

@@ -94,10 +94,4 @@ pub trait SwitchingPolicy: Send {
     /// Decides this tick; returns a new selection when the local model must
     /// switch or update. Must not allocate.
     fn decide(&mut self, input: &PolicyInput<'_>) -> Option<Selection>;
-    /// The message of a panic the framework caught in this plugin, once one
-    /// happened. Plugins do not implement this: the containment wrapper every
-    /// factory puts around a plugin does ([`crate::registry::containment`]).
-    fn contained_panic(&self) -> Option<&str> {
-        None
-    }
 }

@@ -5,16 +5,14 @@
 //! and build it. Built-ins submit one with [`crate::register_plugin!`]; a
 //! shared object hands its own to the host (see [`super::library`]).
 
-use super::containment::{
-    ContainedDetector, ContainedEstimator, ContainedHaptic, ContainedLink, ContainedPolicy,
-    ContainedRobot, ContainedSubmodel,
-};
+use super::containment::Contained;
 use super::Registry;
 use crate::config::params::ParamDoc;
 use crate::config::span::FragmentError;
 use crate::plugin::{
     Detector, DetectorArgs, Estimator, EstimatorArgs, HapticArgs, HapticDriver, Link, LinkArgs,
-    PolicyArgs, RobotArgs, RobotDriver, Submodel, SubmodelArgs, SwitchingPolicy,
+    PolicyArgs, RobotArgs, RobotDriver, Submodel, SubmodelArgs, SwitchingPolicy, MAX_CHANNELS,
+    MAX_PARAMETERS,
 };
 
 /// A plugin family: the trait its plugins implement and what they are built with.
@@ -31,9 +29,9 @@ pub trait Family: Sized + 'static {
     fn table_mut(registry: &mut Registry) -> &mut Table<Self>;
     /// Wraps a factory of this family for a shared object's registrar.
     fn any(factory: &'static Factory<Self>) -> AnyFactory;
-    /// Puts a freshly built plugin inside its containment wrapper
-    /// ([`super::containment`]); an error if the plugin misdescribes itself.
-    fn contain(plugin: Box<Self::Object>) -> Result<Box<Self::Object>, String>;
+    /// Checks a freshly built, contained plugin ([`super::containment`]):
+    /// an error if it misdescribes itself or panics describing itself.
+    fn contain(plugin: Contained<Self::Object>) -> Result<Contained<Self::Object>, String>;
 }
 
 /// How to make one kind of plugin.
@@ -60,7 +58,8 @@ pub struct Factory<F: Family> {
 }
 
 /// A factory's constructor: resolved params and the family's args to a boxed plugin.
-pub type BuildFn<F> = fn(&str, &<F as Family>::Args) -> Result<Box<<F as Family>::Object>, String>;
+pub type BuildFn<F> =
+    fn(&str, &<F as Family>::Args) -> Result<Contained<<F as Family>::Object>, String>;
 
 /// Where a registered kind comes from.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -156,8 +155,8 @@ macro_rules! families {
                 fn table(registry: &Registry) -> &Table<Self> { &registry.$field }
                 fn table_mut(registry: &mut Registry) -> &mut Table<Self> { &mut registry.$field }
                 fn any(factory: &'static Factory<Self>) -> AnyFactory { AnyFactory::$variant(factory) }
-                fn contain(plugin: Box<$obj>) -> Result<Box<$obj>, String> {
-                    let contain: fn(Box<$obj>) -> Result<Box<$obj>, String> = $contain;
+                fn contain(plugin: Contained<$obj>) -> Result<Contained<$obj>, String> {
+                    let contain: fn(Contained<$obj>) -> Result<Contained<$obj>, String> = $contain;
                     contain(plugin)
                 }
             }
@@ -179,25 +178,77 @@ macro_rules! families {
 families! {
     /// Submodels (§4).
     SubmodelFamily, dyn Submodel, SubmodelArgs, "submodel", submodels, Submodel,
-        |p| Ok(Box::new(ContainedSubmodel::new(p)?));
+        check_submodel;
     /// Estimators (§5.2.3).
     EstimatorFamily, dyn Estimator, EstimatorArgs, "estimator", estimators, Estimator,
-        |p| Ok(Box::new(ContainedEstimator::new(p)));
+        Ok;
     /// Transition detectors (§4.6, §5.3.3-§5.3.4).
     DetectorFamily, dyn Detector, DetectorArgs, "detector", detectors, Detector,
-        |p| Ok(Box::new(ContainedDetector::new(p)?));
+        |d| describes(d, "naming its site", |d| d.site());
     /// Switching policies (§5.2.4, §5.3.5).
     PolicyFamily, dyn SwitchingPolicy, PolicyArgs, "policy", policies, Policy,
-        |p| Ok(Box::new(ContainedPolicy::new(p)));
+        Ok;
     /// Haptic master drivers.
     HapticFamily, dyn HapticDriver, HapticArgs, "haptic driver", haptics, Haptic,
-        |p| Ok(Box::new(ContainedHaptic::new(p)?));
+        |h| describes(h.releasing(), "stating its limits", |h| h.limits());
     /// Robot drivers.
     RobotFamily, dyn RobotDriver, RobotArgs, "robot driver", robots, Robot,
-        |p| Ok(Box::new(ContainedRobot::new(p)));
+        |r| Ok(r.releasing());
     /// Links between the sites.
     LinkFamily, dyn Link, LinkArgs, "link", links, Link,
-        |p| Ok(Box::new(ContainedLink::new(p)?));
+        Ok;
+}
+
+/// `plugin`, unless it panics answering `what` (a build error).
+fn describes<T: ?Sized, R>(
+    plugin: Contained<T>,
+    what: &str,
+    answer: impl FnOnce(&T) -> R,
+) -> Result<Contained<T>, String> {
+    if plugin.read(None, |p| Some(answer(p))).is_none() {
+        return Err(format!(
+            "it panicked {what}: {}",
+            plugin.panic().unwrap_or("")
+        ));
+    }
+    Ok(plugin)
+}
+
+/// A submodel's declared parameters, θ₀ and channels must fit the
+/// runtime's fixed-size buffers and hold values.
+fn check_submodel(model: Contained<dyn Submodel>) -> Result<Contained<dyn Submodel>, String> {
+    let model = describes(model, "describing itself", |m| {
+        (m.parameters().len(), m.initial_parameters().len())
+    })?;
+    let (parameters, initial, channels) = model.read((0, 0, 0), |m| {
+        (
+            m.parameters().len(),
+            m.initial_parameters().len(),
+            m.channels().len(),
+        )
+    });
+    if parameters > MAX_PARAMETERS || initial != parameters {
+        return Err(format!(
+            "it declares {parameters} parameters and {initial} initial values (at most {MAX_PARAMETERS}, and as many values as parameters)"
+        ));
+    }
+    let empty = model.read(None, |m| {
+        m.parameters()
+            .iter()
+            .find(|p| p.min.is_nan() || p.max.is_nan() || p.min > p.max)
+            .map(|p| (p.name, p.min, p.max))
+    });
+    if let Some((name, min, max)) = empty {
+        return Err(format!(
+            "its parameter `{name}` declares the range [{min}, {max}], which holds no value"
+        ));
+    }
+    if channels > MAX_CHANNELS {
+        return Err(format!(
+            "it declares {channels} channels, at most {MAX_CHANNELS} are allowed"
+        ));
+    }
+    Ok(model)
 }
 
 /// Registers a compiled-in plugin.

@@ -20,8 +20,9 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 
 /// Bumped whenever the plugin traits, factories or messages change shape
-/// (4: the declaration carries the framework's source fingerprint).
-pub const PLUGIN_ABI_VERSION: u32 = 4;
+/// (4: the declaration carries the framework's source fingerprint; 5: a
+/// link is two typed ends, `LocalLink` and `RemoteLink`).
+pub const PLUGIN_ABI_VERSION: u32 = 5;
 
 /// First bytes of every declaration.
 pub const PLUGIN_MAGIC: [u8; 8] = *b"MMTPLUG\0";

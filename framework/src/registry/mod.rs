@@ -2,6 +2,7 @@
 //! from a shared object, with where it came from.
 
 pub mod containment;
+pub use containment::Contained;
 mod describe;
 mod family;
 pub mod library;
@@ -94,7 +95,7 @@ impl Registry {
         kind: &str,
         params: &str,
         args: &F::Args,
-    ) -> Result<Box<F::Object>, String> {
+    ) -> Result<Contained<F::Object>, String> {
         let entry = self
             .get::<F>(kind)
             .ok_or_else(|| format!("no {} kind `{kind}` is registered", F::NAME))?;

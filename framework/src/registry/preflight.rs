@@ -97,7 +97,7 @@ impl Registry {
                 continue; // the build says why
             };
             let geometry = o.shape.geometry(&env.world.grasped);
-            if !model.fits(&geometry) {
+            if !model.read(true, |m| m.fits(&geometry)) {
                 let shape = match o.shape {
                     Shape::Surface { .. } => "a Surface",
                     Shape::CavityBlock { .. } => "a CavityBlock",

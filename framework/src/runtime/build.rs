@@ -4,12 +4,13 @@ use super::one_site::{LocalOnly, RemoteOnly};
 use super::{Labels, LocalRendering, LocalSite, Lockstep, RemoteSite};
 use crate::config::{Environment, Gating};
 use crate::plugin::{
-    DetectorArgs, EstimatorArgs, HapticDriver, LinkArgs, LinkEnds, MapObject, OpenEnds, PolicyArgs,
+    DetectorArgs, EstimatorArgs, HapticDriver, LinkArgs, LinkEnds, MapObject, PolicyArgs,
     RobotDriver, Site, Submodel, SubmodelId,
 };
+use crate::registry::containment::{self, ContainedEnds};
 use crate::registry::{
-    DetectorFamily, EstimatorFamily, HapticFamily, LinkFamily, PolicyFamily, Registry, RobotFamily,
-    SubmodelFamily,
+    Contained, DetectorFamily, EstimatorFamily, HapticFamily, LinkFamily, PolicyFamily, Registry,
+    RobotFamily, SubmodelFamily,
 };
 use crate::signals::Vec3;
 
@@ -75,7 +76,7 @@ pub fn report_names(
                 .map_err(err(&s.id))?;
             Ok(crate::report::SubmodelNames {
                 id: s.id.clone(),
-                parameters: model.parameters().to_vec(),
+                parameters: model.read(Vec::new(), |m| m.parameters().to_vec()),
             })
         })
         .collect::<Result<_, BuildError>>()?;
@@ -113,21 +114,19 @@ pub fn build_with(
     // Before any driver is configured (a robot's moves to its start).
     registry.map_fits(env).map_err(BuildError)?;
     let rig = rig_of(env)?;
-    let haptic = wrap_haptic(
-        registry
-            .build::<HapticFamily>(&rig.haptic.kind, &rig.haptic.params, &env.haptic_args())
-            .map_err(err(&rig.haptic.kind))?,
-    );
-    let robot = wrap_robot(
-        registry
-            .build::<RobotFamily>(&rig.robot.kind, &rig.robot.params, &env.robot_args())
-            .map_err(err(&rig.robot.kind))?,
-    );
+    let haptic = registry
+        .build::<HapticFamily>(&rig.haptic.kind, &rig.haptic.params, &env.haptic_args())
+        .map_err(err(&rig.haptic.kind))?
+        .wrap(wrap_haptic);
+    let robot = registry
+        .build::<RobotFamily>(&rig.robot.kind, &rig.robot.params, &env.robot_args())
+        .map_err(err(&rig.robot.kind))?
+        .wrap(wrap_robot);
     let names = (
         label::<HapticFamily>(registry, None, &rig.haptic.kind),
         label::<RobotFamily>(registry, None, &rig.robot.kind),
     );
-    build_given(env, registry, haptic, robot, names)
+    build_both(env, registry, haptic, robot, names)
 }
 
 /// Builds a run of `env`'s system (and link) around drivers made elsewhere
@@ -140,17 +139,30 @@ pub fn build_given(
     robot: Box<dyn RobotDriver>,
     names: (String, String),
 ) -> Result<Lockstep, BuildError> {
+    // Made by the host: caught by the host's own std.
+    let haptic = Contained::new(haptic, containment::catch).releasing();
+    let robot = Contained::new(robot, containment::catch).releasing();
+    build_both(env, registry, haptic, robot, names)
+}
+
+fn build_both(
+    env: &Environment,
+    registry: &Registry,
+    haptic: Contained<dyn HapticDriver>,
+    robot: Contained<dyn RobotDriver>,
+    names: (String, String),
+) -> Result<Lockstep, BuildError> {
     let plan = Plan::of(env, registry)?;
     let remote = plan.remote(env, registry, robot)?;
     let local = plan.local(env, registry, haptic)?;
-    let (ends, wall_clock) = plan.link(env, registry, LinkEnds::Both)?;
+    let ends = plan.link(env, registry, LinkEnds::Both)?;
     let (Some(local_link), Some(remote_link)) = (ends.local, ends.remote) else {
         return Err(missing_end(env, "both ends"));
     };
     Ok(Lockstep::new(
         (local, local_link),
         (remote, remote_link),
-        wall_clock,
+        ends.wall_clock,
         env.run.rate_hz,
     )
     .with_labels(plan.labels(env, registry, names))
@@ -176,7 +188,8 @@ pub fn build_local_site(env: &Environment, registry: &Registry) -> Result<LocalO
     );
     let plan = Plan::of(env, registry)?;
     let site = plan.local(env, registry, haptic)?;
-    let (ends, wall_clock) = plan.link(env, registry, LinkEnds::Local)?;
+    let ends = plan.link(env, registry, LinkEnds::Local)?;
+    let wall_clock = ends.wall_clock;
     let link = ends
         .local
         .ok_or_else(|| missing_end(env, "the local end"))?;
@@ -204,7 +217,7 @@ pub fn build_remote_site(env: &Environment, registry: &Registry) -> Result<Remot
     );
     let plan = Plan::of(env, registry)?;
     let site = plan.remote(env, registry, robot)?;
-    let (ends, _) = plan.link(env, registry, LinkEnds::Remote)?;
+    let ends = plan.link(env, registry, LinkEnds::Remote)?;
     let link = ends
         .remote
         .ok_or_else(|| missing_end(env, "the remote end"))?;
@@ -307,13 +320,14 @@ impl Plan {
         plan.channels = plan
             .submodels(env, registry)?
             .iter()
-            .map(|m| m.channels().to_vec())
+            .map(|m| m.read(Vec::new(), |m| m.channels().to_vec()))
             .collect();
         for d in &env.system.detectors {
             let det = registry
                 .build::<DetectorFamily>(&d.kind, &d.params, &plan.detector_args(env))
                 .map_err(err(&d.kind))?;
-            plan.detector_sites.push(det.site());
+            plan.detector_sites
+                .push(det.read(Site::Local, |d| d.site()));
         }
         if env.system.gating == Gating::Detected && !plan.detector_sites.contains(&Site::Remote) {
             return Err(BuildError(
@@ -336,7 +350,7 @@ impl Plan {
         env: &Environment,
         registry: &Registry,
         site: Site,
-    ) -> Result<Vec<Box<dyn crate::plugin::Detector>>, BuildError> {
+    ) -> Result<Vec<Contained<dyn crate::plugin::Detector>>, BuildError> {
         env.system
             .detectors
             .iter()
@@ -358,7 +372,7 @@ impl Plan {
         &self,
         env: &Environment,
         registry: &Registry,
-    ) -> Result<Vec<Box<dyn Submodel>>, BuildError> {
+    ) -> Result<Vec<Contained<dyn Submodel>>, BuildError> {
         let args = env.submodel_args();
         env.system
             .submodels
@@ -377,18 +391,25 @@ impl Plan {
         &self,
         env: &Environment,
         registry: &Registry,
-        robot: Box<dyn RobotDriver>,
+        robot: Contained<dyn RobotDriver>,
     ) -> Result<RemoteSite, BuildError> {
         let rate = env.run.rate_hz;
         let models = self.submodels(env, registry)?;
         let mut estimators = Vec::new();
         for (s, model) in env.system.submodels.iter().zip(&models) {
+            let (parameters, initial, channels) = model.read((0, Vec::new(), 0), |m| {
+                (
+                    m.parameters().len(),
+                    m.initial_parameters().to_vec(),
+                    m.channels().len(),
+                )
+            });
             let args = EstimatorArgs {
-                parameters: model.parameters().len(),
+                parameters,
                 rate_hz: rate,
             };
             let mut per_channel = Vec::new();
-            for _ in model.channels() {
+            for _ in 0..channels {
                 let mut e = registry
                     .build::<EstimatorFamily>(
                         &env.system.estimator.kind,
@@ -396,7 +417,7 @@ impl Plan {
                         &args,
                     )
                     .map_err(err(&format!("estimator of {}", s.id)))?;
-                e.reset(model.initial_parameters());
+                e.call((), |e| e.reset(&initial));
                 per_channel.push(e);
             }
             estimators.push(per_channel);
@@ -422,7 +443,7 @@ impl Plan {
         &self,
         env: &Environment,
         registry: &Registry,
-        haptic: Box<dyn HapticDriver>,
+        haptic: Contained<dyn HapticDriver>,
     ) -> Result<LocalSite, BuildError> {
         let rate = env.run.rate_hz;
         let models = self.submodels(env, registry)?;
@@ -432,21 +453,34 @@ impl Plan {
             .policy
             .as_ref()
             .ok_or_else(|| BuildError("the system has no policy".into()))?;
+        // Per submodel and parameter: its name, θ₀ and range.
+        let specs: Vec<Vec<(&'static str, f64, f64, f64)>> = models
+            .iter()
+            .map(|m| {
+                m.read(Vec::new(), |m| {
+                    m.parameters()
+                        .iter()
+                        .zip(m.initial_parameters())
+                        .map(|(p, v)| (p.name, *v, p.min, p.max))
+                        .collect()
+                })
+            })
+            .collect();
         let policy_args = PolicyArgs {
             rate_hz: rate,
             map: self.map.clone(),
-            initial: models
+            initial: specs
                 .iter()
-                .map(|m| m.initial_parameters().to_vec())
+                .map(|s| s.iter().map(|p| p.1).collect())
                 .collect(),
-            channels: models.iter().map(|m| m.channels().len()).collect(),
-            parameters: models
+            channels: self.channels.iter().map(Vec::len).collect(),
+            parameters: specs
                 .iter()
-                .map(|m| m.parameters().iter().map(|p| p.name).collect())
+                .map(|s| s.iter().map(|p| p.0).collect())
                 .collect(),
-            ranges: models
+            ranges: specs
                 .iter()
-                .map(|m| m.parameters().iter().map(|p| (p.min, p.max)).collect())
+                .map(|s| s.iter().map(|p| (p.2, p.3)).collect())
                 .collect(),
             free_submodel: self.free_submodel,
             ree_window: env.run.ree_window,
@@ -477,7 +511,7 @@ impl Plan {
         env: &Environment,
         registry: &Registry,
         ends: LinkEnds,
-    ) -> Result<(OpenEnds, bool), BuildError> {
+    ) -> Result<ContainedEnds, BuildError> {
         let link = env
             .link
             .as_ref()
@@ -492,8 +526,7 @@ impl Plan {
                     ends,
                 },
             )
-            .map(|link| (link.wall_clock(), link.into_ends()))
-            .map(|(wall_clock, ends)| (ends, wall_clock))
+            .and_then(Contained::into_ends)
             .map_err(err(&link.kind))
     }
 

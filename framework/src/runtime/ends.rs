@@ -8,9 +8,11 @@ use super::record::{TickRecord, MAX_ESTIMATES};
 use super::remote::{RemoteSite, RemoteTick};
 use super::safe_stop::{Culprit, Labels, SafeStop, StopCause};
 use crate::plugin::{
-    CommandMsg, Detection, EstimateReport, Fault, FaultKind, LocalLink, RemoteLink, ReportMsg,
-    MAX_REPORTS,
+    CommandMsg, Detection, EstimateReport, Fault, FaultKind, LinkStats, LocalLink, PeerStatus,
+    RemoteLink, ReportMsg, MAX_REPORTS,
 };
+use crate::registry::containment::PANICKED;
+use crate::registry::Contained;
 
 /// Most remote messages delivered to the local site in one tick.
 const MAX_DELIVERED: usize = 8;
@@ -95,7 +97,9 @@ pub const LOCAL_SILENT: Fault = Fault::new(
 /// The local site with its end of the link and the bookkeeping of it.
 pub(crate) struct LocalEnd {
     pub site: LocalSite,
-    pub link: Box<dyn LocalLink>,
+    link: Contained<dyn LocalLink>,
+    /// The link end's last counts, kept should it panic.
+    counts: (LinkStats, LinkStats),
     command_seq: u64,
     last_report: u64,
     last_report_at: Option<f64>,
@@ -108,10 +112,11 @@ pub(crate) struct LocalEnd {
 }
 
 impl LocalEnd {
-    pub fn new(site: LocalSite, link: Box<dyn LocalLink>) -> Self {
+    pub fn new(site: LocalSite, link: Contained<dyn LocalLink>) -> Self {
         LocalEnd {
             site,
             link,
+            counts: Default::default(),
             command_seq: 0,
             last_report: 0,
             last_report_at: None,
@@ -132,7 +137,7 @@ impl LocalEnd {
             latest.detection = None;
         }
         for _ in 0..MAX_DELIVERED {
-            let Some(report) = self.link.receive_report(now) else {
+            let Some(report) = self.link.call(None, |l| l.receive_report(now)) else {
                 break;
             };
             if report.seq <= self.last_report {
@@ -165,9 +170,9 @@ impl LocalEnd {
                 sent: now,
                 target,
             };
-            self.link
-                .send_command(now, &msg)
-                .map_err(|f| (Culprit::Link, f))?;
+            let sent = self.link.call(Err(PANICKED), |l| l.send_command(now, &msg));
+            self.counts = self.link.read(self.counts, |l| l.stats());
+            sent.map_err(|f| (Culprit::Link, f))?;
         }
         Ok(local)
     }
@@ -217,7 +222,9 @@ impl LocalEnd {
 /// The remote site with its end of the link and the bookkeeping of it.
 pub(crate) struct RemoteEnd {
     pub site: RemoteSite,
-    pub link: Box<dyn RemoteLink>,
+    link: Contained<dyn RemoteLink>,
+    /// The link end's last counts, kept should it panic.
+    counts: (LinkStats, LinkStats),
     last_command: u64,
     report_seq: u64,
     pub stale: u64,
@@ -228,10 +235,11 @@ pub(crate) struct RemoteEnd {
 }
 
 impl RemoteEnd {
-    pub fn new(site: RemoteSite, link: Box<dyn RemoteLink>) -> Self {
+    pub fn new(site: RemoteSite, link: Contained<dyn RemoteLink>) -> Self {
         RemoteEnd {
             site,
             link,
+            counts: Default::default(),
             last_command: 0,
             report_seq: 0,
             stale: 0,
@@ -244,13 +252,13 @@ impl RemoteEnd {
     /// site's tick, the report out.
     pub fn step(&mut self, now: f64) -> Result<RemoteTick, (Culprit, Fault)> {
         if let Some(w) = &self.watchdog {
-            self.heard = self.link.peer().heard;
+            self.heard = self.link.read(PeerStatus::default(), |l| l.peer()).heard;
             if w.silent(self.heard, now) {
                 return Err((Culprit::Link, LOCAL_SILENT));
             }
         }
         let mut target = None;
-        while let Some(cmd) = self.link.receive_command(now) {
+        while let Some(cmd) = self.link.call(None, |l| l.receive_command(now)) {
             if cmd.seq <= self.last_command {
                 self.stale += 1;
                 continue;
@@ -268,9 +276,9 @@ impl RemoteEnd {
             detection: remote.detection,
             truth: remote.truth,
         };
-        self.link
-            .send_report(now, &msg)
-            .map_err(|f| (Culprit::Link, f))?;
+        let sent = self.link.call(Err(PANICKED), |l| l.send_report(now, &msg));
+        self.counts = self.link.read(self.counts, |l| l.stats());
+        sent.map_err(|f| (Culprit::Link, f))?;
         Ok(remote)
     }
 
@@ -288,21 +296,41 @@ impl RemoteEnd {
     }
 }
 
-impl LocalEnd {
-    /// The first panic of this site's plugins or its link end.
-    pub fn contained_panic(&self) -> Option<(Culprit, &str)> {
-        self.site
-            .contained_panic()
-            .or_else(|| self.link.contained_panic().map(|m| (Culprit::Link, m)))
-    }
+/// What both ends' bookkeeping answers about their link end.
+macro_rules! link_end_queries {
+    ($end:ty) => {
+        impl $end {
+            /// The first panic of this site's plugins, else of its link end.
+            pub fn contained_panic(&self) -> Option<(Culprit, &str)> {
+                self.site.contained_panic().or_else(|| self.link_panic())
+            }
+            /// The link end's panic, if it panicked.
+            pub fn link_panic(&self) -> Option<(Culprit, &str)> {
+                self.link.panic().map(|m| (Culprit::Link, m))
+            }
+            /// What the link end counted (its last counts if it panicked).
+            pub fn link_stats(&self) -> (LinkStats, LinkStats) {
+                self.link.read(self.counts, |l| l.stats())
+            }
+            /// What the link end measured (off the tick path).
+            pub fn link_notes(&self) -> Vec<String> {
+                self.link.read(Vec::new(), |l| l.notes())
+            }
+            /// What the link end has heard from the other end.
+            pub fn peer(&self) -> PeerStatus {
+                self.link.read(PeerStatus::default(), |l| l.peer())
+            }
+        }
+    };
 }
 
-impl RemoteEnd {
-    /// The first panic of this site's plugins or its link end.
-    pub fn contained_panic(&self) -> Option<(Culprit, &str)> {
-        self.site
-            .contained_panic()
-            .or_else(|| self.link.contained_panic().map(|m| (Culprit::Link, m)))
+link_end_queries!(LocalEnd);
+link_end_queries!(RemoteEnd);
+
+impl LocalEnd {
+    /// Tells the remote end the operator is done.
+    pub fn finish_link(&mut self, now: f64) {
+        self.link.call((), |l| l.finish(now));
     }
 }
 

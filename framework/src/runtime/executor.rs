@@ -8,6 +8,7 @@ use super::remote::RemoteSite;
 use super::safe_stop::{Culprit, Labels, SafeStop};
 use super::site_loop::{self, Concluded, Failure, Pacing, Side};
 use crate::plugin::{Fault, LinkStats, LocalLink, RemoteLink};
+use crate::registry::Contained;
 use std::time::Instant;
 
 /// A lockstep run.
@@ -26,8 +27,8 @@ impl Lockstep {
     /// Joins two sites by the two ends of a link (`wall_clock`: it runs on
     /// the wall clock).
     pub fn new(
-        local: (LocalSite, Box<dyn LocalLink>),
-        remote: (RemoteSite, Box<dyn RemoteLink>),
+        local: (LocalSite, Contained<dyn LocalLink>),
+        remote: (RemoteSite, Contained<dyn RemoteLink>),
         wall_clock: bool,
         rate_hz: f64,
     ) -> Self {
@@ -71,7 +72,7 @@ impl Lockstep {
 
     /// The link's counts (towards remote, towards local), both ends added.
     pub fn link_stats(&self) -> (LinkStats, LinkStats) {
-        merged(self.local.link.stats(), self.remote.link.stats())
+        merged(self.local.link_stats(), self.remote.link_stats())
     }
 
     /// The link's summary for the report (both ends run here).
@@ -101,18 +102,8 @@ impl Lockstep {
             .site
             .contained_panic()
             .or_else(|| self.remote.site.contained_panic())
-            .or_else(|| {
-                self.local
-                    .link
-                    .contained_panic()
-                    .map(|m| (Culprit::Link, m))
-            })
-            .or_else(|| {
-                self.remote
-                    .link
-                    .contained_panic()
-                    .map(|m| (Culprit::Link, m))
-            })
+            .or_else(|| self.local.link_panic())
+            .or_else(|| self.remote.link_panic())
     }
 
     /// Advances both sites by one tick. A plugin panic or a driver or link
@@ -204,9 +195,9 @@ pub(crate) fn link_summary(
     remote: &RemoteEnd,
     ends: &str,
 ) -> crate::report::LinkSummary {
-    let (commands, reports) = merged(local.link.stats(), remote.link.stats());
-    let mut notes = local.link.notes();
-    notes.extend(remote.link.notes());
+    let (commands, reports) = merged(local.link_stats(), remote.link_stats());
+    let mut notes = local.link_notes();
+    notes.extend(remote.link_notes());
     crate::report::LinkSummary {
         ends: ends.into(),
         commands,

@@ -8,6 +8,8 @@ use crate::plugin::{
     Detection, Detector, DetectorInput, DeviceLimits, EstimateReport, Fault, HapticDriver,
     MapObject, MasterState, PolicyInput, Selection, Submodel, SwitchingPolicy,
 };
+use crate::registry::containment::PANICKED;
+use crate::registry::Contained;
 use crate::rendering::{Coupling, ForceRateLimiter, Proxy, ProxyLoad};
 use crate::signals::{device_force_from_interaction, MasterMotion, Vec3, Wrench};
 use crate::teleop::TeleopMap;
@@ -51,11 +53,13 @@ pub struct LocalTick {
 
 /// The local site.
 pub struct LocalSite {
-    haptic: Box<dyn HapticDriver>,
+    haptic: Contained<dyn HapticDriver>,
     limits: DeviceLimits,
-    models: Vec<Box<dyn Submodel>>,
-    detectors: Vec<Box<dyn Detector>>,
-    policy: Box<dyn SwitchingPolicy>,
+    models: Vec<Contained<dyn Submodel>>,
+    /// Each submodel's number of parameters, read when it was built.
+    parameters: Vec<usize>,
+    detectors: Vec<Contained<dyn Detector>>,
+    policy: Contained<dyn SwitchingPolicy>,
     map: Vec<MapObject>,
     teleop: TeleopMap,
     acceleration: AccelerationEstimator,
@@ -70,10 +74,10 @@ impl LocalSite {
     /// A local site whose slave starts at `start`.
     #[allow(clippy::too_many_arguments)]
     pub fn new(
-        haptic: Box<dyn HapticDriver>,
-        models: Vec<Box<dyn Submodel>>,
-        detectors: Vec<Box<dyn Detector>>,
-        policy: Box<dyn SwitchingPolicy>,
+        haptic: Contained<dyn HapticDriver>,
+        models: Vec<Contained<dyn Submodel>>,
+        detectors: Vec<Contained<dyn Detector>>,
+        policy: Contained<dyn SwitchingPolicy>,
         map: Vec<MapObject>,
         scaling: f64,
         rate_hz: f64,
@@ -83,8 +87,12 @@ impl LocalSite {
     ) -> Self {
         let dt = 1.0 / rate_hz;
         LocalSite {
-            limits: haptic.limits(),
+            limits: haptic.read(DeviceLimits::NONE, |h| h.limits()),
             haptic,
+            parameters: models
+                .iter()
+                .map(|m| m.read(0, |m| m.parameters().len()))
+                .collect(),
             models,
             detectors,
             policy,
@@ -103,30 +111,32 @@ impl LocalSite {
 
     /// True when a scripted operator has finished.
     pub fn finished(&self) -> bool {
-        self.haptic.finished()
+        self.haptic.read(true, |h| h.finished())
     }
 
     /// The first of this site's plugins that panicked, with the message.
     pub fn contained_panic(&self) -> Option<(Culprit, &str)> {
-        first(Culprit::Haptic, self.haptic.contained_panic())
+        first(Culprit::Haptic, self.haptic.panic())
             .or_else(|| {
                 self.models
                     .iter()
                     .enumerate()
-                    .find_map(|(i, m)| first(Culprit::LocalSubmodel(i), m.contained_panic()))
+                    .find_map(|(i, m)| first(Culprit::LocalSubmodel(i), m.panic()))
             })
             .or_else(|| {
                 self.detectors
                     .iter()
                     .enumerate()
-                    .find_map(|(i, d)| first(Culprit::LocalDetector(i), d.contained_panic()))
+                    .find_map(|(i, d)| first(Culprit::LocalDetector(i), d.panic()))
             })
-            .or_else(|| first(Culprit::Policy, self.policy.contained_panic()))
+            .or_else(|| first(Culprit::Policy, self.policy.panic()))
     }
 
     /// The haptic driver's details of its last fault.
     pub fn haptic_fault_detail(&self) -> Option<String> {
-        self.haptic.fault_detail().map(str::to_string)
+        self.haptic
+            .read(None, |h| h.fault_detail())
+            .map(str::to_string)
     }
 
     /// Safe state, master side: one exchange with zero force, and zero from
@@ -134,7 +144,9 @@ impl LocalSite {
     pub fn zero_master(&mut self) -> bool {
         self.device = Wrench::ZERO;
         self.limiter.reset();
-        self.haptic.exchange(&Wrench::ZERO).is_ok()
+        self.haptic
+            .call(Err(PANICKED), |h| h.exchange(&Wrench::ZERO))
+            .is_ok()
     }
 
     /// The interaction wrench the local model renders this tick for the
@@ -148,22 +160,28 @@ impl LocalSite {
     fn render(&mut self, motion: &MasterMotion) -> Wrench {
         let selected = self.selection.and_then(|sel| {
             let model = self.models.get_mut(sel.submodel as usize)?;
-            Some((sel, model))
+            let n = self.parameters[sel.submodel as usize];
+            Some((sel, model, n))
         });
         let rendered = match (self.proxy.as_mut(), selected) {
             (Some(proxy), selected) => {
                 let step = proxy.step(motion.position);
                 let load = match selected {
-                    Some((sel, model)) => {
-                        let n = model.parameters().len();
+                    Some((sel, model, n)) => {
                         let theta = &sel.theta[..n];
-                        match model.environment(&step, &sel.placement, theta) {
+                        // After a panic: free space with the mass unknown,
+                        // so the proxy renders only the gripper's inertia
+                        // until the safe stop.
+                        let free = Some(ProxyLoad::free(0.0));
+                        match model.call(free, |m| m.environment(&step, &sel.placement, theta)) {
                             Some(load) => load,
                             // A submodel without a proxy model renders
                             // directly; the proxy follows the hand meanwhile.
                             None => {
                                 proxy.advance(&step, ProxyLoad::free(0.0));
-                                return model.render(motion, &sel.placement, theta);
+                                return model.call(Wrench::ZERO, |m| {
+                                    m.render(motion, &sel.placement, theta)
+                                });
                             }
                         }
                     }
@@ -175,10 +193,9 @@ impl LocalSite {
                     torque: Vec3::zeros(),
                 }
             }
-            (None, Some((sel, model))) => {
-                let n = model.parameters().len();
-                model.render(motion, &sel.placement, &sel.theta[..n])
-            }
+            (None, Some((sel, model, n))) => model.call(Wrench::ZERO, |m| {
+                m.render(motion, &sel.placement, &sel.theta[..n])
+            }),
             (None, _) => Wrench::ZERO,
         };
         if self.selection.is_none() {
@@ -195,7 +212,8 @@ impl LocalSite {
         estimates: &[EstimateReport],
         remote: &[Detection],
     ) -> Result<LocalTick, Fault> {
-        let master = self.haptic.exchange(&self.device)?;
+        let device = self.device;
+        let master = self.haptic.call(Err(PANICKED), |h| h.exchange(&device))?;
         let command = self.teleop.update(&master);
         let position = self.teleop.target();
         let velocity = if master.clutch {
@@ -222,19 +240,20 @@ impl LocalSite {
                 map: &self.map,
                 free_residual: None,
             };
-            if let Some(found) = d.observe(&input) {
+            if let Some(found) = d.call(None, |d| d.observe(&input)) {
                 detection.get_or_insert(found);
             }
         }
         let n = estimates.len().min(MAX_INCOMING);
         let local = detection.as_slice();
-        let decided = self.policy.decide(&PolicyInput {
+        let input = PolicyInput {
             t,
             local,
             remote,
             estimates: &estimates[..n],
             position,
-        });
+        };
+        let decided = self.policy.call(None, |p| p.decide(&input));
         if let Some(s) = decided {
             self.selection = Some(s);
         }

@@ -19,6 +19,7 @@ use super::site_loop::{self, Failure, Pacing, Side};
 use super::threaded::owned_panic;
 use super::{Deadlines, LocalSite, RealTimeOptions, RemoteSite, SafeStop, TickRecord, Watchdog};
 use crate::plugin::{Fault, LinkStats, LocalLink, RemoteLink, Site};
+use crate::registry::Contained;
 use std::time::{Duration, Instant};
 
 /// The local site built for a process of its own
@@ -32,7 +33,7 @@ pub struct LocalOnly {
 impl LocalOnly {
     pub(crate) fn new(
         site: LocalSite,
-        link: Box<dyn LocalLink>,
+        link: Contained<dyn LocalLink>,
         wall_clock: bool,
         labels: Labels,
         watchdog: Watchdog,
@@ -55,8 +56,8 @@ impl LocalOnly {
     pub fn link_summary(&self) -> crate::report::LinkSummary {
         end_summary(
             "local",
-            self.end.link.stats(),
-            self.end.link.notes(),
+            self.end.link_stats(),
+            self.end.link_notes(),
             self.end.stale,
         )
     }
@@ -73,7 +74,7 @@ pub struct RemoteOnly {
 impl RemoteOnly {
     pub(crate) fn new(
         site: RemoteSite,
-        link: Box<dyn RemoteLink>,
+        link: Contained<dyn RemoteLink>,
         labels: Labels,
         watchdog: Watchdog,
     ) -> Self {
@@ -86,8 +87,8 @@ impl RemoteOnly {
     pub fn link_summary(&self) -> crate::report::LinkSummary {
         end_summary(
             "remote",
-            self.end.link.stats(),
-            self.end.link.notes(),
+            self.end.link_stats(),
+            self.end.link_notes(),
             self.end.stale,
         )
     }
@@ -150,13 +151,13 @@ pub fn run_local_site(
     // Start when the remote site is heard, as an operator would: no tick
     // and no force before the robot reports.
     let waiting = Instant::now();
-    while !run.end.link.peer().reachable {
+    while !run.end.peer().reachable {
         let t = waiting.elapsed().as_secs_f64();
         if t > run.end.watchdog.startup_s {
             let detail = with_link_notes(
                 Some(run.end.silence(t)),
                 Culprit::Link,
-                run.end.link.notes(),
+                run.end.link_notes(),
             );
             let master_zeroed = run.end.site.zero_master();
             let cause = Cause {
@@ -238,7 +239,7 @@ impl<F: FnMut(TickRecord)> Side for LocalProcess<'_, F> {
     }
     /// Tells the remote end that the operator is done.
     fn finish(&mut self, now: f64) {
-        self.run.end.link.finish(now);
+        self.run.end.finish_link(now);
     }
     fn step(&mut self, now: f64) -> Result<LocalTick, (Culprit, Fault)> {
         super::interrupt::check().and_then(|()| self.run.end.step(now))
@@ -255,7 +256,7 @@ impl<F: FnMut(TickRecord)> Side for LocalProcess<'_, F> {
     fn stop(&mut self, number: u64, now: f64, failure: Failure<LocalTick>) {
         let run = &mut *self.run;
         let detail = run.end.detail(failure.culprit, &failure.cause, now);
-        let detail = with_link_notes(detail, failure.culprit, run.end.link.notes());
+        let detail = with_link_notes(detail, failure.culprit, run.end.link_notes());
         let master_zeroed = run.end.site.zero_master();
         let cause = Cause {
             tick: number,
@@ -283,7 +284,7 @@ struct RemoteProcess<'a> {
 impl Side for RemoteProcess<'_> {
     type Tick = RemoteTick;
     fn proceed(&mut self) -> bool {
-        self.peer_finished = self.run.end.link.peer().finished;
+        self.peer_finished = self.run.end.peer().finished;
         !self.peer_finished
     }
     fn step(&mut self, now: f64) -> Result<RemoteTick, (Culprit, Fault)> {
@@ -298,7 +299,7 @@ impl Side for RemoteProcess<'_> {
     fn stop(&mut self, number: u64, now: f64, failure: Failure<RemoteTick>) {
         let run = &mut *self.run;
         let detail = run.end.detail(failure.culprit, &failure.cause, now);
-        let detail = with_link_notes(detail, failure.culprit, run.end.link.notes());
+        let detail = with_link_notes(detail, failure.culprit, run.end.link_notes());
         let held = run.end.site.hold();
         let cause = Cause {
             tick: number,

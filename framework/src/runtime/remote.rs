@@ -11,6 +11,8 @@ use crate::plugin::{
     Regression, RobotCommand, RobotDriver, RobotState, Submodel, SubmodelId, MAX_CHANNELS,
     MAX_PARAMETERS,
 };
+use crate::registry::containment::PANICKED;
+use crate::registry::Contained;
 use crate::signals::{RemoteSample, Vec3};
 
 /// What one remote tick produced.
@@ -26,13 +28,22 @@ pub struct RemoteTick {
     pub truth: Option<GroundTruth>,
 }
 
+/// A submodel's declarations, read once when the site is built.
+struct Declared {
+    parameters: Vec<crate::plugin::ParameterSpec>,
+    initial: Vec<f64>,
+    channels: usize,
+}
+
 /// The remote site.
 pub struct RemoteSite {
-    robot: Box<dyn RobotDriver>,
-    models: Vec<Box<dyn Submodel>>,
-    estimators: Vec<Vec<Box<dyn Estimator>>>,
+    robot: Contained<dyn RobotDriver>,
+    models: Vec<Contained<dyn Submodel>>,
+    /// What each submodel declared when it was built.
+    declared: Vec<Declared>,
+    estimators: Vec<Vec<Contained<dyn Estimator>>>,
     placements: Vec<Placement>,
-    detectors: Vec<Box<dyn Detector>>,
+    detectors: Vec<Contained<dyn Detector>>,
     map: Vec<MapObject>,
     gating: Gating,
     active: SubmodelId,
@@ -61,10 +72,10 @@ impl RemoteSite {
     /// A remote site; `estimators[s]` has one estimator per channel of submodel `s`.
     #[allow(clippy::too_many_arguments)]
     pub fn new(
-        robot: Box<dyn RobotDriver>,
-        models: Vec<Box<dyn Submodel>>,
-        estimators: Vec<Vec<Box<dyn Estimator>>>,
-        detectors: Vec<Box<dyn Detector>>,
+        robot: Contained<dyn RobotDriver>,
+        models: Vec<Contained<dyn Submodel>>,
+        estimators: Vec<Vec<Contained<dyn Estimator>>>,
+        detectors: Vec<Contained<dyn Detector>>,
         map: Vec<MapObject>,
         gating: Gating,
         free_submodel: SubmodelId,
@@ -86,10 +97,29 @@ impl RemoteSite {
             .collect();
         let mut free_axes = [None; MAX_CHANNELS];
         if let Some(m) = models.get(free_submodel as usize) {
-            for (axis, name) in free_axes.iter_mut().zip(m.channels()) {
-                *axis = ["x", "y", "z"].iter().position(|a| a == name);
-            }
+            m.read((), |m| {
+                for (axis, name) in free_axes.iter_mut().zip(m.channels()) {
+                    *axis = ["x", "y", "z"].iter().position(|a| a == name);
+                }
+            });
         }
+        let declared = models
+            .iter()
+            .map(|m| {
+                m.read(
+                    Declared {
+                        parameters: Vec::new(),
+                        initial: Vec::new(),
+                        channels: 0,
+                    },
+                    |m| Declared {
+                        parameters: m.parameters().to_vec(),
+                        initial: m.initial_parameters().to_vec(),
+                        channels: m.channels().len(),
+                    },
+                )
+            })
+            .collect();
         RemoteSite {
             robot,
             estimators,
@@ -102,6 +132,7 @@ impl RemoteSite {
             target: start,
             last_position: start,
             samples: vec![0; models.len()],
+            declared,
             settle,
             history: super::hand_over::EstimateHistory::new(rate_hz),
             models,
@@ -113,36 +144,38 @@ impl RemoteSite {
 
     /// The first of this site's plugins that panicked, with the message.
     pub fn contained_panic(&self) -> Option<(Culprit, &str)> {
-        first(Culprit::Robot, self.robot.contained_panic())
+        first(Culprit::Robot, self.robot.panic())
             .or_else(|| {
                 self.models
                     .iter()
                     .enumerate()
-                    .find_map(|(i, m)| first(Culprit::RemoteSubmodel(i), m.contained_panic()))
+                    .find_map(|(i, m)| first(Culprit::RemoteSubmodel(i), m.panic()))
             })
             .or_else(|| {
                 self.estimators.iter().enumerate().find_map(|(s, per)| {
                     per.iter()
                         .enumerate()
-                        .find_map(|(c, e)| first(Culprit::Estimator(s, c), e.contained_panic()))
+                        .find_map(|(c, e)| first(Culprit::Estimator(s, c), e.panic()))
                 })
             })
             .or_else(|| {
                 self.detectors
                     .iter()
                     .enumerate()
-                    .find_map(|(i, d)| first(Culprit::RemoteDetector(i), d.contained_panic()))
+                    .find_map(|(i, d)| first(Culprit::RemoteDetector(i), d.panic()))
             })
     }
 
     /// True when the robot driver blocks on its own control clock.
     pub fn robot_paces(&self) -> bool {
-        self.robot.paces()
+        self.robot.read(false, |r| r.paces())
     }
 
     /// The robot driver's details of its last fault.
     pub fn robot_fault_detail(&self) -> Option<String> {
-        self.robot.fault_detail().map(str::to_string)
+        self.robot
+            .read(None, |r| r.fault_detail())
+            .map(str::to_string)
     }
 
     /// Safe state, robot side: hold the last measured position. Returns the
@@ -152,7 +185,10 @@ impl RemoteSite {
             target: self.last_position,
             hold: true,
         };
-        self.robot.exchange(&command).ok().map(|s| s.position)
+        self.robot
+            .call(Err(PANICKED), |r| r.exchange(&command))
+            .ok()
+            .map(|s| s.position)
     }
 
     /// The submodel whose estimator runs under `Detected` gating.
@@ -170,8 +206,8 @@ impl RemoteSite {
         // The submodel is engaged here: its regression's anchor p0.
         self.placements[to_i].anchor = self.last_position;
         let mut theta = [0.0; MAX_PARAMETERS];
-        let n = self.models[to_i].parameters().len();
-        theta[..n].copy_from_slice(self.models[to_i].initial_parameters());
+        let n = self.declared[to_i].parameters.len();
+        theta[..n].copy_from_slice(&self.declared[to_i].initial);
         let settled = self.samples.get(from).is_some_and(|&n| n >= self.settle);
         if settled && !self.estimators[from].is_empty() {
             // From before the transition's evidence began (see
@@ -180,9 +216,9 @@ impl RemoteSite {
                 .history
                 .before_transition()
                 .unwrap_or_else(|| self.fused(from));
-            for (i, p) in self.models[to_i].parameters().iter().enumerate() {
-                if let Some(j) = self.models[from]
-                    .parameters()
+            for (i, p) in self.declared[to_i].parameters.iter().enumerate() {
+                if let Some(j) = self.declared[from]
+                    .parameters
                     .iter()
                     .position(|q| q.name == p.name)
                 {
@@ -191,9 +227,9 @@ impl RemoteSite {
             }
         }
         for e in self.estimators[to_i].iter_mut() {
-            e.reset(&theta[..n]);
+            e.call((), |e| e.reset(&theta[..n]));
         }
-        self.models[to_i].restart(&theta[..n]);
+        self.models[to_i].call((), |m| m.restart(&theta[..n]));
         self.samples[to_i] = 0;
         self.history.clear();
         self.active = to;
@@ -205,11 +241,13 @@ impl RemoteSite {
     fn fused(&self, s: usize) -> [f64; MAX_PARAMETERS] {
         let mut fusion = crate::estimation::Fusion::new();
         for e in &self.estimators[s] {
-            let mut variance = [f64::NAN; MAX_PARAMETERS];
-            for (i, v) in variance.iter_mut().enumerate().take(e.theta().len()) {
-                *v = e.variance(i);
-            }
-            fusion.add(e.theta(), &variance);
+            e.read((), |e| {
+                let mut variance = [f64::NAN; MAX_PARAMETERS];
+                for (i, v) in variance.iter_mut().enumerate().take(e.theta().len()) {
+                    *v = e.variance(i);
+                }
+                fusion.add(e.theta(), &variance);
+            });
         }
         fusion.theta()
     }
@@ -219,10 +257,11 @@ impl RemoteSite {
         if let Some(target) = command {
             self.target = target;
         }
-        let state = self.robot.exchange(&RobotCommand {
+        let command = RobotCommand {
             target: self.target,
             hold: false,
-        })?;
+        };
+        let state = self.robot.call(Err(PANICKED), |r| r.exchange(&command))?;
         self.last_position = state.position;
         let acceleration = self.acceleration.update(&state.velocity);
         let sample = RemoteSample {
@@ -243,7 +282,7 @@ impl RemoteSite {
                 map: &self.map,
                 free_residual: self.free_residual,
             };
-            if let Some(found) = d.observe(&input) {
+            if let Some(found) = d.call(None, |d| d.observe(&input)) {
                 detection.get_or_insert(found);
             }
         }
@@ -262,14 +301,24 @@ impl RemoteSite {
                 if self.gating == Gating::Detected && s != self.active as usize {
                     continue;
                 }
-                let channels = model.channels().len();
-                let n = model.parameters().len();
-                model.regress(&sample, &self.placements[s], &mut rows[..channels]);
+                let channels = self.declared[s].channels;
+                let n = self.declared[s].parameters.len();
+                let rows = &mut rows[..channels];
+                let placement = &self.placements[s];
+                // After a panic the rows carry nothing (the stop follows).
+                let regressed = model.call(false, |m| {
+                    m.regress(&sample, placement, rows);
+                    true
+                });
+                if !regressed {
+                    rows.fill(Regression::default());
+                }
                 self.samples[s] = self.samples[s].saturating_add(1);
                 for (c, est) in self.estimators[s].iter_mut().enumerate() {
                     // An uninformative row (non-finite y) leaves the estimator as it is.
-                    let error = if rows[c].y.is_finite() {
-                        est.update(&rows[c].phi[..n], rows[c].y)
+                    let row = rows[c];
+                    let error = if row.y.is_finite() {
+                        est.call(0.0, |e| e.update(&row.phi[..n], row.y))
                     } else {
                         f64::NAN
                     };
@@ -282,12 +331,14 @@ impl RemoteSite {
                         }
                     }
                     let mut theta = [0.0; MAX_PARAMETERS];
-                    theta[..n].copy_from_slice(est.theta());
                     // Past θ's length 0, so that reports compare equal.
                     let mut variance = [0.0; MAX_PARAMETERS];
-                    for (i, v) in variance.iter_mut().enumerate().take(n) {
-                        *v = est.variance(i);
-                    }
+                    est.read((), |e| {
+                        theta[..n].copy_from_slice(e.theta());
+                        for (i, v) in variance.iter_mut().enumerate().take(n) {
+                            *v = e.variance(i);
+                        }
+                    });
                     if k < MAX_ESTIMATES {
                         estimates[k] = Some(EstimateReport {
                             submodel: s as SubmodelId,
@@ -312,7 +363,7 @@ impl RemoteSite {
             state,
             detection,
             estimates,
-            truth: self.robot.ground_truth(),
+            truth: self.robot.read(None, |r| r.ground_truth()),
         })
     }
 }
