@@ -98,7 +98,7 @@ impl Trial {
         if let Some(seed) = self.seed {
             env.run.seed = seed;
         }
-        let mut run = build(&env, registry).map_err(|e| TrialError::Build(e.0))?;
+        let mut run = build(&env, registry).map_err(|e| TrialError::Build(e.to_string()))?;
         let max_ticks = (self.seconds.unwrap_or(600.0) * env.run.rate_hz).round() as usize;
         let mut records = Vec::with_capacity(max_ticks.min(1 << 20));
         let started = std::time::Instant::now();

@@ -15,19 +15,49 @@ use crate::registry::{
 use crate::signals::Vec3;
 
 /// Why a run could not be built.
-#[derive(Debug, Clone, PartialEq)]
-pub struct BuildError(pub String);
-
-impl std::fmt::Display for BuildError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum BuildError {
+    /// The environment lacks a section the run needs (`rig`, `link`).
+    #[error("the environment has no {0} section")]
+    MissingSection(&'static str),
+    /// The system names no switching policy.
+    #[error("the system has no policy")]
+    NoPolicy,
+    /// Every submodel is assigned to a map object.
+    #[error("every submodel is assigned to a map object: none is left for free space")]
+    NoFreeSubmodel,
+    /// `gating: Detected` without a remote detector to say what is detected.
+    #[error("gating Detected needs a remote detector to know which estimator to run")]
+    GatingWithoutRemoteDetector,
+    /// A map object no submodel fits ([`Registry::map_fits`]).
+    #[error("{0}")]
+    Map(String),
+    /// A plugin could not be built: which one, and its own reason.
+    #[error("{what}: {reason}")]
+    Plugin {
+        /// The plugin, as the environment names it.
+        what: String,
+        /// Its factory's reason.
+        reason: String,
+    },
+    /// A link plugin did not open an end it was asked for.
+    #[error("link `{kind}`: it was asked for {which} of the link and did not open it")]
+    MissingLinkEnd {
+        /// The link's kind.
+        kind: String,
+        /// Which end or ends.
+        which: &'static str,
+    },
+    /// The proxy copies an impedance the robot driver does not declare.
+    #[error("system.rendering: the proxy copies the robot driver's impedance (coupling: FromRobot), but {0}; give it as `model: Proxy(coupling: Given((stiffness: 400.0, damping: 40.0)))`, or render directly with `model: Direct`")]
+    NoImpedance(String),
 }
 
-impl std::error::Error for BuildError {}
-
 fn err<E: std::fmt::Display>(what: &str) -> impl FnOnce(E) -> BuildError + '_ {
-    move |e| BuildError(format!("{what}: {e}"))
+    move |e| BuildError::Plugin {
+        what: what.to_string(),
+        reason: e.to_string(),
+    }
 }
 
 /// The free-space submodel: the first one no map object is assigned.
@@ -111,22 +141,10 @@ pub fn build_with(
     wrap_haptic: &mut dyn FnMut(Box<dyn HapticDriver>) -> Box<dyn HapticDriver>,
     wrap_robot: &mut dyn FnMut(Box<dyn RobotDriver>) -> Box<dyn RobotDriver>,
 ) -> Result<Lockstep, BuildError> {
-    // Before any driver is configured (a robot's moves to its start).
-    registry.map_fits(env).map_err(BuildError)?;
-    let rig = rig_of(env)?;
-    let haptic = registry
-        .build::<HapticFamily>(&rig.haptic.kind, &rig.haptic.params, &env.haptic_args())
-        .map_err(err(&rig.haptic.kind))?
-        .wrap(wrap_haptic);
-    let robot = registry
-        .build::<RobotFamily>(&rig.robot.kind, &rig.robot.params, &env.robot_args())
-        .map_err(err(&rig.robot.kind))?
-        .wrap(wrap_robot);
-    let names = (
-        label::<HapticFamily>(registry, None, &rig.haptic.kind),
-        label::<RobotFamily>(registry, None, &rig.robot.kind),
-    );
-    build_both(env, registry, haptic, robot, names)
+    let (haptic, haptic_name) = haptic_of(env, registry)?;
+    let (robot, robot_name) = robot_of(env, registry)?;
+    let (haptic, robot) = (haptic.wrap(wrap_haptic), robot.wrap(wrap_robot));
+    build_both(env, registry, haptic, robot, (haptic_name, robot_name))
 }
 
 /// Builds a run of `env`'s system (and link) around drivers made elsewhere
@@ -177,15 +195,8 @@ const ELSEWHERE: &str = "runs in the other process";
 /// link's local end; the robot's site is another process's. Run it with
 /// [`super::run_local_site`].
 pub fn build_local_site(env: &Environment, registry: &Registry) -> Result<LocalOnly, BuildError> {
-    registry.map_fits(env).map_err(BuildError)?;
-    let rig = rig_of(env)?;
-    let haptic = registry
-        .build::<HapticFamily>(&rig.haptic.kind, &rig.haptic.params, &env.haptic_args())
-        .map_err(err(&rig.haptic.kind))?;
-    let names = (
-        label::<HapticFamily>(registry, None, &rig.haptic.kind),
-        ELSEWHERE.to_string(),
-    );
+    let (haptic, haptic_name) = haptic_of(env, registry)?;
+    let names = (haptic_name, ELSEWHERE.to_string());
     let plan = Plan::of(env, registry)?;
     let site = plan.local(env, registry, haptic)?;
     let ends = plan.link(env, registry, LinkEnds::Local)?;
@@ -206,15 +217,8 @@ pub fn build_local_site(env: &Environment, registry: &Registry) -> Result<LocalO
 /// --site remote`): the robot driver, the estimators and remote detectors,
 /// and the link's remote end. Run it with [`super::run_remote_site`].
 pub fn build_remote_site(env: &Environment, registry: &Registry) -> Result<RemoteOnly, BuildError> {
-    registry.map_fits(env).map_err(BuildError)?;
-    let rig = rig_of(env)?;
-    let robot = registry
-        .build::<RobotFamily>(&rig.robot.kind, &rig.robot.params, &env.robot_args())
-        .map_err(err(&rig.robot.kind))?;
-    let names = (
-        ELSEWHERE.to_string(),
-        label::<RobotFamily>(registry, None, &rig.robot.kind),
-    );
+    let (robot, robot_name) = robot_of(env, registry)?;
+    let names = (ELSEWHERE.to_string(), robot_name);
     let plan = Plan::of(env, registry)?;
     let site = plan.remote(env, registry, robot)?;
     let ends = plan.link(env, registry, LinkEnds::Remote)?;
@@ -230,17 +234,45 @@ pub fn build_remote_site(env: &Environment, registry: &Registry) -> Result<Remot
 }
 
 /// A link plugin that did not open an end it was asked for.
-fn missing_end(env: &Environment, which: &str) -> BuildError {
+fn missing_end(env: &Environment, which: &'static str) -> BuildError {
     let kind = env.link.as_ref().map_or("", |l| l.kind.as_str());
-    BuildError(format!(
-        "link `{kind}`: it was asked for {which} of the link and did not open it"
-    ))
+    BuildError::MissingLinkEnd {
+        kind: kind.to_string(),
+        which,
+    }
 }
 
-fn rig_of(env: &Environment) -> Result<&crate::config::Rig, BuildError> {
-    env.rig
-        .as_ref()
-        .ok_or_else(|| BuildError("the environment has no rig section".into()))
+fn rig_of<'a>(
+    env: &'a Environment,
+    registry: &Registry,
+) -> Result<&'a crate::config::Rig, BuildError> {
+    // Before any driver is configured (a robot's moves to its start).
+    registry.map_fits(env).map_err(BuildError::Map)?;
+    env.rig.as_ref().ok_or(BuildError::MissingSection("rig"))
+}
+
+/// The rig's haptic driver, built, and its name for errors.
+fn haptic_of(
+    env: &Environment,
+    registry: &Registry,
+) -> Result<(Contained<dyn HapticDriver>, String), BuildError> {
+    let h = &rig_of(env, registry)?.haptic;
+    let driver = registry
+        .build::<HapticFamily>(&h.kind, &h.params, &env.haptic_args())
+        .map_err(err(&h.kind))?;
+    Ok((driver, label::<HapticFamily>(registry, None, &h.kind)))
+}
+
+/// The rig's robot driver, built, and its name for errors.
+fn robot_of(
+    env: &Environment,
+    registry: &Registry,
+) -> Result<(Contained<dyn RobotDriver>, String), BuildError> {
+    let r = &rig_of(env, registry)?.robot;
+    let driver = registry
+        .build::<RobotFamily>(&r.kind, &r.params, &env.robot_args())
+        .map_err(err(&r.kind))?;
+    Ok((driver, label::<RobotFamily>(registry, None, &r.kind)))
 }
 
 /// The local site's rendering for `env`: the proxy's coupling resolved from
@@ -272,9 +304,7 @@ pub fn local_rendering(
                         )
                     },
                 );
-                BuildError(format!(
-                    "system.rendering: the proxy copies the robot driver's impedance (coupling: FromRobot), but {which}; give it as `model: Proxy(coupling: Given((stiffness: 400.0, damping: 40.0)))`, or render directly with `model: Direct`"
-                ))
+                BuildError::NoImpedance(which)
             })?)
         }
     };
@@ -298,14 +328,10 @@ struct Plan {
 impl Plan {
     fn of(env: &Environment, registry: &Registry) -> Result<Plan, BuildError> {
         if env.link.is_none() {
-            return Err(BuildError("the environment has no link section".into()));
+            return Err(BuildError::MissingSection("link"));
         }
         let map: Vec<MapObject> = env.world.map(|id| env.submodel_index(id));
-        let free_submodel = free_submodel(env).ok_or_else(|| {
-            BuildError(
-                "every submodel is assigned to a map object: none is left for free space".into(),
-            )
-        })?;
+        let free_submodel = free_submodel(env).ok_or(BuildError::NoFreeSubmodel)?;
         let start = env
             .scenario
             .as_ref()
@@ -330,9 +356,7 @@ impl Plan {
                 .push(det.read(Site::Local, |d| d.site()));
         }
         if env.system.gating == Gating::Detected && !plan.detector_sites.contains(&Site::Remote) {
-            return Err(BuildError(
-                "gating Detected needs a remote detector to know which estimator to run".into(),
-            ));
+            return Err(BuildError::GatingWithoutRemoteDetector);
         }
         Ok(plan)
     }
@@ -448,11 +472,7 @@ impl Plan {
         let rate = env.run.rate_hz;
         let models = self.submodels(env, registry)?;
         let detectors = self.detectors(env, registry, Site::Local)?;
-        let policy_entry = env
-            .system
-            .policy
-            .as_ref()
-            .ok_or_else(|| BuildError("the system has no policy".into()))?;
+        let policy_entry = env.system.policy.as_ref().ok_or(BuildError::NoPolicy)?;
         // Per submodel and parameter: its name, θ₀ and range.
         let specs: Vec<Vec<(&'static str, f64, f64, f64)>> = models
             .iter()
@@ -515,7 +535,7 @@ impl Plan {
         let link = env
             .link
             .as_ref()
-            .ok_or_else(|| BuildError("the environment has no link section".into()))?;
+            .ok_or(BuildError::MissingSection("link"))?;
         registry
             .build::<LinkFamily>(
                 &link.kind,

@@ -6,7 +6,7 @@ use super::local::LocalSite;
 use super::record::TickRecord;
 use super::remote::RemoteSite;
 use super::safe_stop::{Culprit, Labels, SafeStop};
-use super::site_loop::{self, Concluded, Failure, Pacing, Side};
+use super::site_loop::{self, Concluded, Pacing, Side};
 use crate::plugin::{Fault, LinkStats, LocalLink, RemoteLink};
 use crate::registry::Contained;
 use std::time::Instant;
@@ -154,24 +154,14 @@ impl Lockstep {
         self.stopped.clone()
     }
 
-    /// Puts the rig in its safe state after tick `number` at `t` failed,
-    /// and keeps the stop.
-    fn fail(&mut self, number: u64, t: f64, failure: Failure<TickRecord>) -> &SafeStop {
-        let detail = self
-            .local
-            .detail(failure.culprit, &failure.cause, t)
-            .or_else(|| self.remote.detail(failure.culprit, &failure.cause, t));
+    /// Explains `cause`, puts the rig in its safe state and keeps the stop.
+    fn fail(&mut self, mut cause: Cause) -> &SafeStop {
+        let (c, t) = (cause.culprit, cause.t);
+        cause.detail = (self.local.detail(c, &cause.cause, t))
+            .or_else(|| self.remote.detail(c, &cause.cause, t));
         let master_zeroed = self.local.site.zero_master();
         let robot_held = self.remote.site.hold();
-        let stop = Cause {
-            tick: number,
-            t,
-            culprit: failure.culprit,
-            cause: failure.cause,
-            detail,
-            record: failure.tick,
-        }
-        .into_stop(&self.labels, master_zeroed, robot_held);
+        let stop = cause.into_stop(&self.labels, master_zeroed, robot_held);
         self.stopped.insert(stop)
     }
 
@@ -244,9 +234,10 @@ impl<F: FnMut(TickRecord) -> bool> Side for Stepping<'_, F> {
     fn deliver(&mut self, _now: f64, record: TickRecord) -> bool {
         (self.sink)(record)
     }
-    fn stop(&mut self, _number: u64, _now: f64, failure: Failure<TickRecord>) {
-        let (number, t) = self.at;
-        if let Some(record) = self.run.fail(number, t, failure).record {
+    fn stop(&mut self, mut cause: Cause, tick: Option<TickRecord>) {
+        // Numbered and timed by the run, not by this loop.
+        (cause.tick, cause.t, cause.record) = (self.at.0, self.at.1, tick);
+        if let Some(record) = self.run.fail(cause).record {
             (self.sink)(record);
         }
     }

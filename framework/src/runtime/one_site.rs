@@ -15,7 +15,7 @@ use super::local::LocalTick;
 use super::realtime::{pacing, privileges, DeadlineMeter};
 use super::remote::RemoteTick;
 use super::safe_stop::{Culprit, Labels, StopCause};
-use super::site_loop::{self, Failure, Pacing, Side};
+use super::site_loop::{self, Pacing, Side};
 use super::threaded::owned_panic;
 use super::{Deadlines, LocalSite, RealTimeOptions, RemoteSite, SafeStop, TickRecord, Watchdog};
 use crate::plugin::{Fault, LinkStats, LocalLink, RemoteLink, Site};
@@ -253,22 +253,15 @@ impl<F: FnMut(TickRecord)> Side for LocalProcess<'_, F> {
         }
         true
     }
-    fn stop(&mut self, number: u64, now: f64, failure: Failure<LocalTick>) {
+    fn stop(&mut self, mut cause: Cause, tick: Option<LocalTick>) {
         let run = &mut *self.run;
-        let detail = run.end.detail(failure.culprit, &failure.cause, now);
-        let detail = with_link_notes(detail, failure.culprit, run.end.link_notes());
+        let (c, t) = (cause.culprit, cause.t);
+        let detail = run.end.detail(c, &cause.cause, t);
+        cause.detail = with_link_notes(detail, c, run.end.link_notes());
         let master_zeroed = run.end.site.zero_master();
-        let cause = Cause {
-            tick: number,
-            t: now,
-            culprit: failure.culprit,
-            cause: failure.cause,
-            detail,
-            record: failure
-                .tick
-                .zip(run.end.latest_remote())
-                .map(|(l, r)| record(now, &l, r)),
-        };
+        cause.record = tick
+            .zip(run.end.latest_remote())
+            .map(|(l, r)| record(t, &l, r));
         self.stop = Some(cause.into_site_stop(&run.labels, master_zeroed, None, Site::Remote));
     }
 }
@@ -296,19 +289,12 @@ impl Side for RemoteProcess<'_> {
     fn deliver(&mut self, _now: f64, _tick: RemoteTick) -> bool {
         true
     }
-    fn stop(&mut self, number: u64, now: f64, failure: Failure<RemoteTick>) {
+    fn stop(&mut self, mut cause: Cause, _: Option<RemoteTick>) {
         let run = &mut *self.run;
-        let detail = run.end.detail(failure.culprit, &failure.cause, now);
-        let detail = with_link_notes(detail, failure.culprit, run.end.link_notes());
+        let (c, t) = (cause.culprit, cause.t);
+        let detail = run.end.detail(c, &cause.cause, t);
+        cause.detail = with_link_notes(detail, c, run.end.link_notes());
         let held = run.end.site.hold();
-        let cause = Cause {
-            tick: number,
-            t: now,
-            culprit: failure.culprit,
-            cause: failure.cause,
-            detail,
-            record: None,
-        };
         self.stop = Some(cause.into_site_stop(&run.labels, false, held, Site::Local));
     }
 }

@@ -7,6 +7,7 @@
 //! delivery or stop); the side owns what a tick, a record and a safe action
 //! are for it.
 
+use super::ends::Cause;
 use super::realtime::{wait_until, DeadlineMeter};
 use super::safe_stop::{Culprit, StopCause};
 use crate::plugin::Fault;
@@ -35,18 +36,6 @@ impl Pacing {
     }
 }
 
-/// Why a tick failed, before the safe action: the plugin to blame, the
-/// cause, and what the tick produced if it completed (a panic caught after
-/// the step returned).
-pub(crate) struct Failure<T> {
-    /// The plugin to blame.
-    pub culprit: Culprit,
-    /// What happened.
-    pub cause: StopCause,
-    /// The tick's product, when the step itself returned.
-    pub tick: Option<T>,
-}
-
 /// The part of a run one site loop advances: both sites in lockstep, or
 /// one site with its end of the link.
 pub(crate) trait Side {
@@ -72,30 +61,11 @@ pub(crate) trait Side {
     fn panic(&self) -> Option<(Culprit, String)>;
     /// A tick that went well; false ends the loop (a sink that has enough).
     fn deliver(&mut self, now: f64, tick: Self::Tick) -> bool;
-    /// A tick that failed: the side takes its safe action and keeps the
-    /// stop. `number` is the failing tick's 1-based number in this loop.
-    fn stop(&mut self, number: u64, now: f64, failure: Failure<Self::Tick>);
-}
-
-/// A step's outcome with the panic poll after it: a panic is the root cause
-/// of whatever fault it left behind.
-fn settle<T>(
-    panic: Option<(Culprit, String)>,
-    outcome: Result<T, (Culprit, Fault)>,
-) -> Result<T, Failure<T>> {
-    match (panic, outcome) {
-        (None, Ok(tick)) => Ok(tick),
-        (Some((culprit, message)), outcome) => Err(Failure {
-            culprit,
-            cause: StopCause::Panicked(message),
-            tick: outcome.ok(),
-        }),
-        (None, Err((culprit, fault))) => Err(Failure {
-            culprit,
-            cause: StopCause::of(culprit, fault),
-            tick: None,
-        }),
-    }
+    /// A tick that failed: the side explains `cause` (its tick number in
+    /// this loop, time, culprit and cause are filled in), takes its safe
+    /// action and keeps the stop. `tick` is what the step produced, if it
+    /// returned before the panic was caught.
+    fn stop(&mut self, cause: Cause, tick: Option<Self::Tick>);
 }
 
 /// How a tick ended.
@@ -117,19 +87,29 @@ pub(crate) fn conclude<S: Side>(
     now: f64,
     outcome: Result<S::Tick, (Culprit, Fault)>,
 ) -> Concluded {
-    match settle(side.panic(), outcome) {
-        Ok(tick) => {
-            if side.deliver(now, tick) {
-                Concluded::Go
-            } else {
+    // A panic is the root cause of whatever fault it left behind.
+    let (culprit, cause, tick) = match (side.panic(), outcome) {
+        (None, Ok(tick)) => {
+            let enough = !side.deliver(now, tick);
+            return if enough {
                 Concluded::Enough
-            }
+            } else {
+                Concluded::Go
+            };
         }
-        Err(failure) => {
-            side.stop(number, now, failure);
-            Concluded::Stopped
-        }
-    }
+        (Some((c, message)), outcome) => (c, StopCause::Panicked(message), outcome.ok()),
+        (None, Err((c, fault))) => (c, StopCause::of(c, fault), None),
+    };
+    let cause = Cause {
+        tick: number,
+        t: now,
+        culprit,
+        cause,
+        detail: None,
+        record: None,
+    };
+    side.stop(cause, tick);
+    Concluded::Stopped
 }
 
 /// Runs `side` until it declines to proceed, fails, or `max_ticks` ticks
@@ -216,10 +196,10 @@ mod tests {
             self.log.push(format!("deliver {tick}"));
             self.enough_after.is_none_or(|n| tick < n)
         }
-        fn stop(&mut self, number: u64, _now: f64, failure: Failure<u64>) {
+        fn stop(&mut self, cause: Cause, tick: Option<u64>) {
             self.log.push(format!(
-                "stop at {number}: {:?} {:?} with {:?}",
-                failure.culprit, failure.cause, failure.tick
+                "stop at {}: {:?} {:?} with {:?}",
+                cause.tick, cause.culprit, cause.cause, tick
             ));
         }
     }

@@ -16,7 +16,7 @@ use super::local::LocalTick;
 use super::realtime::{pacing, privileges, DeadlineMeter};
 use super::remote::RemoteTick;
 use super::safe_stop::Culprit;
-use super::site_loop::{self, Failure, Pacing, Side};
+use super::site_loop::{self, Pacing, Side};
 use super::{Deadlines, Lockstep, RealTimeOptions, SafeStop, TickRecord};
 use crate::plugin::Fault;
 use crate::signals::Vec3;
@@ -175,19 +175,12 @@ impl Side for RemoteThread<'_> {
         }
         true
     }
-    fn stop(&mut self, number: u64, now: f64, failure: Failure<RemoteTick>) {
-        let detail = self.end.detail(failure.culprit, &failure.cause, now);
+    fn stop(&mut self, mut cause: Cause, _: Option<RemoteTick>) {
+        cause.detail = self.end.detail(cause.culprit, &cause.cause, cause.t);
         // The cause first, the hold after: holding a robot whose driver
         // just failed may take its own timeout, and the local site must
         // learn the real cause before its watchdog calls the link silent.
-        self.shared.stop(Cause {
-            tick: number,
-            t: now,
-            culprit: failure.culprit,
-            cause: failure.cause,
-            detail,
-            record: None,
-        });
+        self.shared.stop(cause);
         self.held = self.end.site.hold();
     }
 }
@@ -231,17 +224,13 @@ impl<F: FnMut(TickRecord)> Side for LocalThread<'_, F> {
         }
         true
     }
-    fn stop(&mut self, number: u64, now: f64, failure: Failure<LocalTick>) {
-        let detail = self.end.detail(failure.culprit, &failure.cause, now);
+    fn stop(&mut self, mut cause: Cause, tick: Option<LocalTick>) {
+        cause.detail = self.end.detail(cause.culprit, &cause.cause, cause.t);
         self.master_zeroed = self.end.site.zero_master();
-        let latest = self.latest.as_ref();
-        self.shared.stop(Cause {
-            tick: number,
-            t: now,
-            culprit: failure.culprit,
-            cause: failure.cause,
-            detail,
-            record: failure.tick.zip(latest).map(|(l, r)| record(now, &l, r)),
-        });
+        let t = cause.t;
+        cause.record = tick
+            .zip(self.latest.as_ref())
+            .map(|(l, r)| record(t, &l, r));
+        self.shared.stop(cause);
     }
 }
