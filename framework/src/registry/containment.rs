@@ -36,6 +36,18 @@ pub const PANICKED: Fault = Fault::new(FaultKind::Panicked, "the plugin panicked
 /// copy in the plugin's own crate is the one its [`Contained`] uses.
 pub type Catch = fn(&mut dyn FnMut()) -> Result<(), String>;
 
+/// A call that returned nothing: it cannot, since the closure runs once,
+/// unless the catch function never ran it.
+trait OrDefault<R> {
+    fn ok_or_default(self) -> Result<R, String>;
+}
+
+impl<R> OrDefault<R> for Option<R> {
+    fn ok_or_default(self) -> Result<R, String> {
+        self.ok_or_else(|| "its catch did not run the call".to_string())
+    }
+}
+
 /// The [`Catch`] of the crate this is compiled into.
 pub fn catch(call: &mut dyn FnMut()) -> Result<(), String> {
     catch_unwind(AssertUnwindSafe(call)).map_err(|payload| super::library::panic_text(&*payload))
@@ -46,6 +58,10 @@ pub fn catch(call: &mut dyn FnMut()) -> Result<(), String> {
 pub struct Contained<T: ?Sized> {
     inner: Option<Box<T>>,
     catch: Catch,
+    /// The plugin was compiled into this binary: its panics unwind with
+    /// the host's own std, so a call is caught in line, without going
+    /// through `catch` (one indirect call fewer on the tick path).
+    native: bool,
     panic: OnceCell<String>,
     /// Drop the plugin as soon as it panics (a driver releases its device).
     release: bool,
@@ -57,9 +73,17 @@ impl<T: ?Sized> Contained<T> {
         Contained {
             inner: Some(inner),
             catch,
+            native: false,
             panic: OnceCell::new(),
             release: false,
         }
+    }
+
+    /// Marks the plugin as compiled into this binary (the registry does, for
+    /// a built-in kind), so that its calls are caught in line.
+    pub fn native(mut self) -> Self {
+        self.native = true;
+        self
     }
 
     /// Drops the plugin as soon as it panics, so that a driver releases its
@@ -86,17 +110,23 @@ impl<T: ?Sized> Contained<T> {
         let Some(inner) = self.inner.as_deref_mut() else {
             return otherwise;
         };
-        let mut f = Some(f);
-        let mut out = None;
-        let caught = (self.catch)(&mut || {
-            if let Some(f) = f.take() {
-                out = Some(f(&mut *inner));
-            }
-        });
-        match (caught, out) {
-            (Ok(()), Some(out)) => out,
-            (Ok(()), None) => otherwise,
-            (Err(message), _) => {
+        let caught = if self.native {
+            catch_unwind(AssertUnwindSafe(|| f(inner)))
+                .map_err(|payload| super::library::panic_text(&*payload))
+        } else {
+            let mut f = Some(f);
+            let mut out = None;
+            (self.catch)(&mut || {
+                if let Some(f) = f.take() {
+                    out = Some(f(&mut *inner));
+                }
+            })
+            .map(|()| out)
+            .and_then(|out| out.ok_or_default())
+        };
+        match caught {
+            Ok(out) => out,
+            Err(message) => {
                 let _ = self.panic.set(message);
                 if self.release {
                     let catch = self.catch;
@@ -118,17 +148,23 @@ impl<T: ?Sized> Contained<T> {
         let Some(inner) = self.inner.as_deref() else {
             return otherwise;
         };
-        let mut f = Some(f);
-        let mut out = None;
-        let caught = (self.catch)(&mut || {
-            if let Some(f) = f.take() {
-                out = Some(f(inner));
-            }
-        });
-        match (caught, out) {
-            (Ok(()), Some(out)) => out,
-            (Ok(()), None) => otherwise,
-            (Err(message), _) => {
+        let caught = if self.native {
+            catch_unwind(AssertUnwindSafe(|| f(inner)))
+                .map_err(|payload| super::library::panic_text(&*payload))
+        } else {
+            let mut f = Some(f);
+            let mut out = None;
+            (self.catch)(&mut || {
+                if let Some(f) = f.take() {
+                    out = Some(f(inner));
+                }
+            })
+            .map(|()| out)
+            .and_then(|out| out.ok_or_default())
+        };
+        match caught {
+            Ok(out) => out,
+            Err(message) => {
                 let _ = self.panic.set(message);
                 otherwise
             }
@@ -150,7 +186,10 @@ impl<T: ?Sized> Contained<T> {
 
     /// Holds `other`, another object the same plugin made, with its catch.
     fn sibling<U: ?Sized>(&self, other: Box<U>) -> Contained<U> {
-        Contained::new(other, self.catch)
+        Contained {
+            native: self.native,
+            ..Contained::new(other, self.catch)
+        }
     }
 }
 
@@ -259,16 +298,23 @@ mod tests {
 
     #[test]
     fn a_panic_is_kept_and_the_plugin_is_not_called_again() {
-        let mut c = fragile(3, &Arc::default());
-        assert_eq!(c.call(0, |p| p.next()), 1);
-        assert_eq!(c.call(0, |p| p.next()), 2);
-        assert_eq!(c.panic(), None);
-        assert_eq!(c.call(99, |p| p.next()), 99);
-        assert_eq!(c.panic(), Some("gave up at 3"));
-        // Never called again: its count stays where the panic left it.
-        assert_eq!(c.call(99, |p| p.next()), 99);
-        assert_eq!(c.read(77, |p| p.peek()), 77);
-        assert!(c.into_inner().is_some_and(|p| p.peek() == 3));
+        // Through the plugin crate's catch, and caught in line (native).
+        for native in [false, true] {
+            let mut c = fragile(3, &Arc::default());
+            if native {
+                c = c.native();
+            }
+            assert_eq!(c.call(0, |p| p.next()), 1);
+            assert_eq!(c.call(0, |p| p.next()), 2);
+            assert_eq!(c.read(0, |p| p.peek()), 2);
+            assert_eq!(c.panic(), None);
+            assert_eq!(c.call(99, |p| p.next()), 99);
+            assert_eq!(c.panic(), Some("gave up at 3"));
+            // Never called again: its count stays where the panic left it.
+            assert_eq!(c.call(99, |p| p.next()), 99);
+            assert_eq!(c.read(77, |p| p.peek()), 77);
+            assert!(c.into_inner().is_some_and(|p| p.peek() == 3));
+        }
     }
 
     #[test]

@@ -99,7 +99,12 @@ impl Registry {
         let entry = self
             .get::<F>(kind)
             .ok_or_else(|| format!("no {} kind `{kind}` is registered", F::NAME))?;
-        (entry.factory.build)(params, args)
+        let plugin = (entry.factory.build)(params, args)?;
+        // A built-in kind unwinds with this binary's std: caught in line.
+        Ok(match entry.source {
+            Source::Builtin(_) => plugin.native(),
+            Source::Library { .. } => plugin,
+        })
     }
 
     /// The translational impedance a `kind` with resolved `params` declares

@@ -158,8 +158,12 @@ pub fn build_given(
     names: (String, String),
 ) -> Result<Lockstep, BuildError> {
     // Made by the host: caught by the host's own std.
-    let haptic = Contained::new(haptic, containment::catch).releasing();
-    let robot = Contained::new(robot, containment::catch).releasing();
+    let haptic = Contained::new(haptic, containment::catch)
+        .native()
+        .releasing();
+    let robot = Contained::new(robot, containment::catch)
+        .native()
+        .releasing();
     build_both(env, registry, haptic, robot, names)
 }
 

@@ -98,8 +98,6 @@ pub const LOCAL_SILENT: Fault = Fault::new(
 pub(crate) struct LocalEnd {
     pub site: LocalSite,
     link: Contained<dyn LocalLink>,
-    /// The link end's last counts, kept should it panic.
-    counts: (LinkStats, LinkStats),
     command_seq: u64,
     last_report: u64,
     last_report_at: Option<f64>,
@@ -116,7 +114,6 @@ impl LocalEnd {
         LocalEnd {
             site,
             link,
-            counts: Default::default(),
             command_seq: 0,
             last_report: 0,
             last_report_at: None,
@@ -170,9 +167,9 @@ impl LocalEnd {
                 sent: now,
                 target,
             };
-            let sent = self.link.call(Err(PANICKED), |l| l.send_command(now, &msg));
-            self.counts = self.link.read(self.counts, |l| l.stats());
-            sent.map_err(|f| (Culprit::Link, f))?;
+            self.link
+                .call(Err(PANICKED), |l| l.send_command(now, &msg))
+                .map_err(|f| (Culprit::Link, f))?;
         }
         Ok(local)
     }
@@ -223,8 +220,6 @@ impl LocalEnd {
 pub(crate) struct RemoteEnd {
     pub site: RemoteSite,
     link: Contained<dyn RemoteLink>,
-    /// The link end's last counts, kept should it panic.
-    counts: (LinkStats, LinkStats),
     last_command: u64,
     report_seq: u64,
     pub stale: u64,
@@ -239,7 +234,6 @@ impl RemoteEnd {
         RemoteEnd {
             site,
             link,
-            counts: Default::default(),
             last_command: 0,
             report_seq: 0,
             stale: 0,
@@ -276,9 +270,9 @@ impl RemoteEnd {
             detection: remote.detection,
             truth: remote.truth,
         };
-        let sent = self.link.call(Err(PANICKED), |l| l.send_report(now, &msg));
-        self.counts = self.link.read(self.counts, |l| l.stats());
-        sent.map_err(|f| (Culprit::Link, f))?;
+        self.link
+            .call(Err(PANICKED), |l| l.send_report(now, &msg))
+            .map_err(|f| (Culprit::Link, f))?;
         Ok(remote)
     }
 
@@ -308,9 +302,9 @@ macro_rules! link_end_queries {
             pub fn link_panic(&self) -> Option<(Culprit, &str)> {
                 self.link.panic().map(|m| (Culprit::Link, m))
             }
-            /// What the link end counted (its last counts if it panicked).
+            /// What the link end counted (nothing, once it panicked).
             pub fn link_stats(&self) -> (LinkStats, LinkStats) {
-                self.link.read(self.counts, |l| l.stats())
+                self.link.read(Default::default(), |l| l.stats())
             }
             /// What the link end measured (off the tick path).
             pub fn link_notes(&self) -> Vec<String> {

@@ -44,6 +44,17 @@ pub(crate) struct Receiver<T> {
 impl<T> Receiver<T> {
     /// The earliest message due by `now`, if any.
     pub fn receive(&mut self, now: f64) -> Option<T> {
+        // The common case (nothing held, one message in, due): it is the
+        // only candidate, so it goes out without the hold's copy and scan.
+        if self.pending.is_empty() {
+            if let Some((at, msg)) = self.inbox.pop() {
+                if at <= now + DUE_TOLERANCE && self.inbox.is_empty() {
+                    self.stats.delivered += 1;
+                    return Some(msg);
+                }
+                self.pending.push_back((at, msg));
+            }
+        }
         while self.pending.len() < self.pending.capacity() {
             let Some(m) = self.inbox.pop() else { break };
             self.pending.push_back(m);
@@ -54,10 +65,13 @@ impl<T> Receiver<T> {
     }
 }
 
-/// Takes the earliest message due by `now` out of `queue` (a small
-/// tolerance lets a zero delay deliver within the same instant).
+/// How late a message's due time may be and still count as due now: a zero
+/// delay delivers within the same instant.
+const DUE_TOLERANCE: f64 = 1e-9;
+
+/// Takes the earliest message due by `now` out of `queue`.
 fn take_due<T>(queue: &mut VecDeque<(f64, T)>, now: f64) -> Option<T> {
-    let due = now + 1e-9;
+    let due = now + DUE_TOLERANCE;
     let best = queue
         .iter()
         .enumerate()
