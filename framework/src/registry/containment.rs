@@ -36,16 +36,21 @@ pub const PANICKED: Fault = Fault::new(FaultKind::Panicked, "the plugin panicked
 /// copy in the plugin's own crate is the one its [`Contained`] uses.
 pub type Catch = fn(&mut dyn FnMut()) -> Result<(), String>;
 
-/// A call that returned nothing: it cannot, since the closure runs once,
-/// unless the catch function never ran it.
-trait OrDefault<R> {
-    fn ok_or_default(self) -> Result<R, String>;
-}
-
-impl<R> OrDefault<R> for Option<R> {
-    fn ok_or_default(self) -> Result<R, String> {
-        self.ok_or_else(|| "its catch did not run the call".to_string())
+/// Runs `f` under `catch_unwind`: in line for a `native` plugin, else
+/// through `catch`, the plugin crate's own.
+fn guarded<R>(native: bool, catch: Catch, f: impl FnOnce() -> R) -> Result<R, String> {
+    if native {
+        return catch_unwind(AssertUnwindSafe(f))
+            .map_err(|payload| super::library::panic_text(&*payload));
     }
+    let mut f = Some(f);
+    let mut out = None;
+    catch(&mut || {
+        if let Some(f) = f.take() {
+            out = Some(f());
+        }
+    })?;
+    out.ok_or_else(|| "its catch did not run the call".to_string())
 }
 
 /// The [`Catch`] of the crate this is compiled into.
@@ -110,20 +115,7 @@ impl<T: ?Sized> Contained<T> {
         let Some(inner) = self.inner.as_deref_mut() else {
             return otherwise;
         };
-        let caught = if self.native {
-            catch_unwind(AssertUnwindSafe(|| f(inner)))
-                .map_err(|payload| super::library::panic_text(&*payload))
-        } else {
-            let mut f = Some(f);
-            let mut out = None;
-            (self.catch)(&mut || {
-                if let Some(f) = f.take() {
-                    out = Some(f(&mut *inner));
-                }
-            })
-            .map(|()| out)
-            .and_then(|out| out.ok_or_default())
-        };
+        let caught = guarded(self.native, self.catch, || f(inner));
         match caught {
             Ok(out) => out,
             Err(message) => {
@@ -148,20 +140,7 @@ impl<T: ?Sized> Contained<T> {
         let Some(inner) = self.inner.as_deref() else {
             return otherwise;
         };
-        let caught = if self.native {
-            catch_unwind(AssertUnwindSafe(|| f(inner)))
-                .map_err(|payload| super::library::panic_text(&*payload))
-        } else {
-            let mut f = Some(f);
-            let mut out = None;
-            (self.catch)(&mut || {
-                if let Some(f) = f.take() {
-                    out = Some(f(inner));
-                }
-            })
-            .map(|()| out)
-            .and_then(|out| out.ok_or_default())
-        };
+        let caught = guarded(self.native, self.catch, || f(inner));
         match caught {
             Ok(out) => out,
             Err(message) => {
