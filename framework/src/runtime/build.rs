@@ -141,8 +141,9 @@ pub fn build_with(
     wrap_haptic: &mut dyn FnMut(Box<dyn HapticDriver>) -> Box<dyn HapticDriver>,
     wrap_robot: &mut dyn FnMut(Box<dyn RobotDriver>) -> Box<dyn RobotDriver>,
 ) -> Result<Lockstep, BuildError> {
-    let (haptic, haptic_name) = haptic_of(env, registry)?;
-    let (robot, robot_name) = robot_of(env, registry)?;
+    let rig = rig_of(env, registry)?;
+    let (haptic, haptic_name) = haptic_of(env, registry, rig)?;
+    let (robot, robot_name) = robot_of(env, registry, rig)?;
     let (haptic, robot) = (haptic.wrap(wrap_haptic), robot.wrap(wrap_robot));
     build_both(env, registry, haptic, robot, (haptic_name, robot_name))
 }
@@ -199,7 +200,7 @@ const ELSEWHERE: &str = "runs in the other process";
 /// link's local end; the robot's site is another process's. Run it with
 /// [`super::run_local_site`].
 pub fn build_local_site(env: &Environment, registry: &Registry) -> Result<LocalOnly, BuildError> {
-    let (haptic, haptic_name) = haptic_of(env, registry)?;
+    let (haptic, haptic_name) = haptic_of(env, registry, rig_of(env, registry)?)?;
     let names = (haptic_name, ELSEWHERE.to_string());
     let plan = Plan::of(env, registry)?;
     let site = plan.local(env, registry, haptic)?;
@@ -221,7 +222,7 @@ pub fn build_local_site(env: &Environment, registry: &Registry) -> Result<LocalO
 /// --site remote`): the robot driver, the estimators and remote detectors,
 /// and the link's remote end. Run it with [`super::run_remote_site`].
 pub fn build_remote_site(env: &Environment, registry: &Registry) -> Result<RemoteOnly, BuildError> {
-    let (robot, robot_name) = robot_of(env, registry)?;
+    let (robot, robot_name) = robot_of(env, registry, rig_of(env, registry)?)?;
     let names = (ELSEWHERE.to_string(), robot_name);
     let plan = Plan::of(env, registry)?;
     let site = plan.remote(env, registry, robot)?;
@@ -246,11 +247,12 @@ fn missing_end(env: &Environment, which: &'static str) -> BuildError {
     }
 }
 
+/// The rig section, once the map is known to fit the submodels (checked
+/// before any driver is configured: a robot moves to its start then).
 fn rig_of<'a>(
     env: &'a Environment,
     registry: &Registry,
 ) -> Result<&'a crate::config::Rig, BuildError> {
-    // Before any driver is configured (a robot's moves to its start).
     registry.map_fits(env).map_err(BuildError::Map)?;
     env.rig.as_ref().ok_or(BuildError::MissingSection("rig"))
 }
@@ -259,8 +261,9 @@ fn rig_of<'a>(
 fn haptic_of(
     env: &Environment,
     registry: &Registry,
+    rig: &crate::config::Rig,
 ) -> Result<(Contained<dyn HapticDriver>, String), BuildError> {
-    let h = &rig_of(env, registry)?.haptic;
+    let h = &rig.haptic;
     let driver = registry
         .build::<HapticFamily>(&h.kind, &h.params, &env.haptic_args())
         .map_err(err(&h.kind))?;
@@ -271,8 +274,9 @@ fn haptic_of(
 fn robot_of(
     env: &Environment,
     registry: &Registry,
+    rig: &crate::config::Rig,
 ) -> Result<(Contained<dyn RobotDriver>, String), BuildError> {
-    let r = &rig_of(env, registry)?.robot;
+    let r = &rig.robot;
     let driver = registry
         .build::<RobotFamily>(&r.kind, &r.params, &env.robot_args())
         .map_err(err(&r.kind))?;
