@@ -172,6 +172,7 @@ fn whole_ticks_of_both_thesis_systems_do_not_allocate_after_warm_up() {
         "thesis/proactive.ron",
         "thesis/reactive.ron",
         "improved/proactive.ron",
+        "improved/multiple-model.ron",
     ] {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("environments")

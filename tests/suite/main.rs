@@ -19,6 +19,7 @@ mod common;
 mod containment;
 mod export_memory;
 mod loader_fuzz;
+mod multiple_model;
 mod pipeline_fuzz;
 mod replay;
 mod submodels;

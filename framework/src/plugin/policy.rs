@@ -32,6 +32,11 @@ pub struct EstimateReport {
     /// Variance `P_ii` of each parameter ([`super::Estimator::variance`];
     /// NaN where the estimator keeps none).
     pub variance: [f64; MAX_PARAMETERS],
+    /// The regression row this tick's update used (φ_k, y_k; y NaN when the
+    /// row carried nothing): with it a policy scores the measurement under
+    /// parameters other than the estimator's, e^θ = y − φᵀθ (the
+    /// multiple-model policy's held estimates).
+    pub regression: super::Regression,
 }
 
 /// What a policy is built with besides its config.

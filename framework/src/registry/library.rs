@@ -21,8 +21,9 @@ use std::path::{Path, PathBuf};
 
 /// Bumped whenever the plugin traits, factories or messages change shape
 /// (4: the declaration carries the framework's source fingerprint; 5: a
-/// link is two typed ends, `LocalLink` and `RemoteLink`).
-pub const PLUGIN_ABI_VERSION: u32 = 5;
+/// link is two typed ends, `LocalLink` and `RemoteLink`; 6: an estimate
+/// report carries its regression row).
+pub const PLUGIN_ABI_VERSION: u32 = 6;
 
 /// First bytes of every declaration.
 pub const PLUGIN_MAGIC: [u8; 8] = *b"MMTPLUG\0";

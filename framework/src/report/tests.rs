@@ -229,6 +229,7 @@ fn free_estimate(channel: u8, error: f64) -> Option<crate::plugin::EstimateRepor
         parameters: 1,
         error,
         variance: [0.0; MAX_PARAMETERS],
+        regression: crate::plugin::Regression::UNINFORMATIVE,
     })
 }
 

@@ -26,6 +26,7 @@ const NO_ESTIMATE: EstimateReport = EstimateReport {
     parameters: 0,
     error: 0.0,
     variance: [0.0; crate::plugin::MAX_PARAMETERS],
+    regression: crate::plugin::Regression::UNINFORMATIVE,
 };
 const NO_DETECTION: Detection = Detection {
     t: 0.0,

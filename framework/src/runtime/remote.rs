@@ -347,6 +347,7 @@ impl RemoteSite {
                             parameters: n as u8,
                             error,
                             variance,
+                            regression: row,
                         });
                         k += 1;
                     }

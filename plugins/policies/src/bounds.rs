@@ -31,6 +31,13 @@ impl Bounds {
             .all(|((lo, hi), v)| v.is_finite() && *v >= *lo && *v <= *hi)
     }
 
+    /// True when `v` is finite and within the range of parameter `i` of `s`.
+    pub fn admits(&self, s: u16, i: usize, v: f64) -> bool {
+        self.of(s)
+            .get(i)
+            .is_some_and(|(lo, hi)| v.is_finite() && v >= *lo && v <= *hi)
+    }
+
     /// `theta` with each parameter of submodel `s` brought into its range (a
     /// NaN becomes the bound nearest zero).
     pub fn clamp(&self, s: u16, mut theta: [f64; MAX_PARAMETERS]) -> [f64; MAX_PARAMETERS] {

@@ -145,6 +145,14 @@ impl EstimateTracker {
             })
     }
 
+    /// True when every channel of `s` has a full window of reports.
+    pub fn full(&self, s: SubmodelId) -> bool {
+        self.channels
+            .get(s as usize)
+            .filter(|c| !c.is_empty())
+            .is_some_and(|chs| chs.iter().all(|c| c.filled == self.window))
+    }
+
     /// True when every channel of `s` satisfies REE < threshold.
     pub fn satisfied(&self, s: SubmodelId) -> bool {
         !self.channels.get(s as usize).is_none_or(|c| c.is_empty())

@@ -53,6 +53,7 @@ fn modes_with(
             parameters: 2,
             error: error(k),
             variance,
+            regression: mmt_framework::plugin::Regression::UNINFORMATIVE,
         });
         let input = PolicyInput {
             t: k as f64 * 1e-3,

@@ -7,7 +7,10 @@ use mmt_framework::plugin::{
 };
 use mmt_framework::registry::Configure;
 use mmt_framework::signals::Vec3;
-use mmt_policies::{ModelManager, ModelManagerConfig, ReeSelector, ReeSelectorConfig};
+use mmt_policies::{
+    ModelManager, ModelManagerConfig, MultipleModel, MultipleModelConfig, ReeSelector,
+    ReeSelectorConfig,
+};
 use proptest::prelude::*;
 
 mod common;
@@ -81,6 +84,11 @@ fn drive(policy: &mut dyn SwitchingPolicy, ticks: &[Tick]) -> usize {
             parameters: n as u8,
             error: e,
             variance,
+            // A row whose prediction under θ is the error given.
+            regression: mmt_framework::plugin::Regression {
+                phi: [1.0, 0.0, 0.0, 0.0],
+                y: theta[0] + e,
+            },
         };
         let local: Vec<Detection> = local
             .map(|s| detection(s, Site::Local))
@@ -126,6 +134,21 @@ proptest! {
         let config = ModelManagerConfig { recall: true, excitation, refine, residual };
         let mut policy = ModelManager::configure(config, &args()).unwrap();
         drive(&mut policy, &ticks);
+    }
+
+    #[test]
+    fn the_multiple_model_policy_never_selects_an_unphysical_value(
+        ticks in proptest::collection::vec(tick(), 50..400),
+        dwell in 0.0..0.05f64,
+        refine in proptest::option::of(0.01..0.5f64),
+    ) {
+        let config = MultipleModelConfig { dwell, refine, ..MultipleModelConfig::default() };
+        let mut policy = MultipleModel::configure(config, &args()).unwrap();
+        let selections = drive(&mut policy, &ticks);
+        // It always renders something: free space from the first tick.
+        prop_assert!(selections >= 1);
+        let total: f64 = policy.probabilities().iter().sum();
+        prop_assert!((total - 1.0).abs() < 1e-9, "probabilities sum to {}", total);
     }
 
     #[test]

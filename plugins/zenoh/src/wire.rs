@@ -10,7 +10,7 @@
 //! 5       3     zero
 //! 8       8     sequence number (u64), per sender and kind stream
 //! 16      8     send time on the sender's clock (f64, s)
-//! 24      ...   body (command 24 B, report 805 B, heartbeat and goodbye 0 B,
+//! 24      ...   body (command 24 B, report 1125 B, heartbeat and goodbye 0 B,
 //!               hello 32 B: the sender's nonce, the nonce it echoes)
 //! end-32  32    HMAC-SHA256(key, key expression ‖ bytes 0..end-32)
 //! ```
@@ -42,14 +42,14 @@ use chacha20poly1305::aead::AeadInPlace;
 use chacha20poly1305::ChaCha20Poly1305;
 use hmac::{Hmac, Mac};
 use mmt_framework::plugin::{
-    CommandMsg, Detection, EstimateReport, GroundTruth, ReportMsg, RobotState, Site, Transition,
-    TrueZone, MAX_PARAMETERS, MAX_REPORTS,
+    CommandMsg, Detection, EstimateReport, GroundTruth, Regression, ReportMsg, RobotState, Site,
+    Transition, TrueZone, MAX_PARAMETERS, MAX_REPORTS,
 };
 use mmt_framework::signals::{Vec3, Wrench};
 use sha2::Sha256;
 
 /// The layout version this build speaks; a frame of another is refused.
-pub const SCHEMA_VERSION: u16 = 3;
+pub const SCHEMA_VERSION: u16 = 4;
 /// Length of the authentication tag, bytes.
 pub const TAG: usize = 32;
 const HEADER: usize = 24;
@@ -61,7 +61,8 @@ const COUNTER: usize = 8;
 pub const AEAD_TAG: usize = 16;
 const COMMAND_BODY: usize = 24;
 const HELLO_BODY: usize = 2 * NONCE;
-const ESTIMATE: usize = 1 + 2 + 1 + 1 + 8 * MAX_PARAMETERS + 8 + 8 * MAX_PARAMETERS;
+const ESTIMATE: usize =
+    1 + 2 + 1 + 1 + 8 * MAX_PARAMETERS + 8 + 8 * MAX_PARAMETERS + 8 * MAX_PARAMETERS + 8;
 const DETECTION: usize = 1 + 8 + 1 + 2 + 3 + 24 + 1;
 const TRUTH: usize = 1 + 1 + 3 + 24;
 const REPORT_BODY: usize = 16 + 13 * 8 + MAX_REPORTS * ESTIMATE + DETECTION + TRUTH;
@@ -357,6 +358,10 @@ fn write_estimate(w: &mut Writer, e: &Option<EstimateReport>) {
     for v in e.variance {
         w.f64(v);
     }
+    for p in e.regression.phi {
+        w.f64(p);
+    }
+    w.f64(e.regression.y);
 }
 
 fn read_estimate(r: &mut Reader) -> Result<Option<EstimateReport>, Rejection> {
@@ -381,6 +386,11 @@ fn read_estimate(r: &mut Reader) -> Result<Option<EstimateReport>, Rejection> {
     for v in &mut variance {
         *v = r.f64();
     }
+    let mut regression = Regression::default();
+    for p in &mut regression.phi {
+        *p = r.f64();
+    }
+    regression.y = r.f64();
     Ok(Some(EstimateReport {
         submodel,
         channel,
@@ -388,6 +398,7 @@ fn read_estimate(r: &mut Reader) -> Result<Option<EstimateReport>, Rejection> {
         parameters,
         error,
         variance,
+        regression,
     }))
 }
 
@@ -733,6 +744,10 @@ mod tests {
             parameters: 3,
             error: -0.01 * seed,
             variance: [1e-3, 2e-2, seed, 0.0],
+            regression: Regression {
+                phi: [0.1 * seed, -9.81, 0.0, 0.0],
+                y: 3.5 - seed,
+            },
         });
         estimates[5] = Some(EstimateReport {
             submodel: 0,
@@ -741,6 +756,7 @@ mod tests {
             parameters: 1,
             error: 1e-9,
             variance: [0.5; MAX_PARAMETERS],
+            regression: Regression::default(),
         });
         ReportMsg {
             seq: 77,

@@ -21,7 +21,7 @@ pub struct ModelManagerConfig {
     /// `None`: REE alone decides (the thesis), so μ is "identified" while
     /// the object still sticks.
     #[param(unit = "-", range = "None or (0, 1)")]
-    #[serde(deserialize_with = "fraction_option")]
+    #[serde(deserialize_with = "crate::options::fraction_option")]
     pub excitation: Option<f64>,
     /// After an update, send a refined one when an estimate moves by more than
     /// this fraction (None: one update, the thesis).
@@ -31,7 +31,7 @@ pub struct ModelManagerConfig {
     /// stored one by more than this fraction of it; on a revisit the stored
     /// values are refined too. `None`: one update per detection (the thesis).
     #[param(unit = "-", range = "None or (0, 1)")]
-    #[serde(deserialize_with = "fraction_option")]
+    #[serde(deserialize_with = "crate::options::fraction_option")]
     pub refine: Option<f64>,
     /// An estimate is also ready when every channel's RMS a-priori error over
     /// the REE window is at most this (None: REE alone, the thesis).
@@ -54,16 +54,6 @@ impl Default for ModelManagerConfig {
             refine: None,
             residual: None,
         }
-    }
-}
-
-fn fraction_option<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
-    use serde::de::Error as _;
-    match Option::<f64>::deserialize(d)? {
-        Some(v) if !(v.is_finite() && v > 0.0 && v < 1.0) => Err(D::Error::custom(format!(
-            "{v} is out of range: allowed (0, 1), or None"
-        ))),
-        other => Ok(other),
     }
 }
 

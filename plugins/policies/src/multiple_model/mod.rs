@@ -1,0 +1,413 @@
+//! `multiple_model`, a switching policy that needs no map: every
+//! submodel's estimator runs (gating `All`) and each tick scores the
+//! measured wrench under every submodel, as the mode probabilities of an
+//! interacting multiple-model filter (Blom & Bar-Shalom 1988):
+//!
+//! - **likelihood**: each channel's residual y − φᵀθ̂ (the regression row
+//!   the remote estimator used, [`EstimateReport::regression`]) is Gaussian
+//!   with σ = `residual_noise`, mixed with an outlier density (probability
+//!   `outlier_probability`, uniform over the constraint spread) so that a
+//!   stick-slip reversal or an impact costs a bounded amount; an axis of the wrench a submodel does not
+//!   model (a surface's normal, a cavity's walls) is a constraint force,
+//!   uniform over ±`constraint_spread`; each parameter costs
+//!   `complexity_penalty` (an Occam prior: the simpler submodel wins when
+//!   the data do not separate them);
+//! - **held estimates θ̂**: the interaction step. Every estimator adapts,
+//!   so its own a-priori error hides a wrong equation within a second (the
+//!   free-space mass grows to carry a table's normal force). The policy
+//!   scores each submodel under parameters it holds instead: the selected
+//!   submodel's follow its estimator; the others keep what they had, with
+//!   the parameters they share by name (the mass) handed over from the
+//!   selected one, as IMM mixes each filter's state from the most probable;
+//! - **prior**: a Markov chain with `switch_rate` regime changes per
+//!   second; a submodel whose estimate is outside its declared physical
+//!   range is ineligible;
+//! - **hysteresis**: another submodel is selected once its probability
+//!   passes `select_probability`.
+//!
+//! Optional evidence: local detections over a map (`map_prior`, and the
+//! selection is then placed on the detected object) and remote detections
+//! (`remote_evidence`, the remote transition detector's force state).
+
+mod config;
+mod posterior;
+
+pub use config::MultipleModelConfig;
+pub use posterior::Posterior;
+
+use crate::tracker::EstimateTracker;
+use mmt_framework::geometry::{Geometry, Placement};
+use mmt_framework::plugin::{
+    Detection, EstimateReport, MapObject, ObjectId, PolicyArgs, PolicyInput, Selection, SubmodelId,
+    SwitchMode, SwitchingPolicy, MAX_PARAMETERS,
+};
+use mmt_framework::registry::{Configure, PolicyFamily};
+use std::f64::consts::TAU;
+
+/// Force axes of a wrench every submodel accounts for.
+const AXES: usize = 3;
+/// Shortest time between two refinements sent, s.
+const REFINE_PERIOD: f64 = 0.25;
+
+/// The multiple-model policy.
+pub struct MultipleModel {
+    c: MultipleModelConfig,
+    posterior: Posterior,
+    /// This tick's log-likelihood of each submodel, and how many of its
+    /// channels reported and informed.
+    log_likelihood: Vec<f64>,
+    reported: Vec<usize>,
+    informed: Vec<usize>,
+    /// θ̂: the parameters each submodel is scored under.
+    held: Vec<[f64; MAX_PARAMETERS]>,
+    /// Whether each θ̂ has followed an estimate that predicted the force;
+    /// until then it follows the estimator whatever its residual.
+    identified: Vec<bool>,
+    parameters: Vec<Vec<&'static str>>,
+    channels: Vec<usize>,
+    tracker: EstimateTracker,
+    bounds: crate::Bounds,
+    free: SubmodelId,
+    map: Vec<MapObject>,
+    /// The object of the last map detection, with its submodel.
+    detected: Option<(SubmodelId, Option<ObjectId>)>,
+    current: Option<SubmodelId>,
+    /// The submodel that has led past `select_probability`, and since when.
+    leading: Option<(SubmodelId, f64)>,
+    /// What was last sent and when.
+    sent: [f64; MAX_PARAMETERS],
+    sent_at: f64,
+    /// −ln(σ√(2π)), 1/(σ²), −ln(2 spread): the likelihood's constants.
+    log_normal: f64,
+    precision: f64,
+    log_constraint: f64,
+    /// ln(1 − ε) and ln(ε / (2 spread)): the outlier mixture's weights.
+    log_inlier: f64,
+    log_outlier: f64,
+}
+
+impl Configure<PolicyFamily> for MultipleModel {
+    type Config = MultipleModelConfig;
+    fn configure(c: MultipleModelConfig, args: &PolicyArgs) -> Result<Self, String> {
+        if c.map_prior.is_some() && args.detectors.0 == 0 {
+            return Err("map_prior needs a local transition detector over the map; add detectors: [(kind: \"local_transition\")] or set map_prior: None".into());
+        }
+        if c.remote_evidence.is_some() && args.detectors.1 == 0 {
+            return Err("remote_evidence needs a remote transition detector; add (kind: \"remote_transition\") to detectors or set remote_evidence: None".into());
+        }
+        let n = args.channels.len();
+        let held = args
+            .initial
+            .iter()
+            .map(|v| {
+                let mut t = [0.0; MAX_PARAMETERS];
+                let k = v.len().min(MAX_PARAMETERS);
+                t[..k].copy_from_slice(&v[..k]);
+                t
+            })
+            .chain(std::iter::repeat([0.0; MAX_PARAMETERS]))
+            .take(n)
+            .collect();
+        let sigma = c.residual_noise;
+        Ok(MultipleModel {
+            posterior: Posterior::new(n, c.switch_rate / args.rate_hz),
+            log_likelihood: vec![0.0; n],
+            reported: vec![0; n],
+            informed: vec![0; n],
+            held,
+            identified: vec![false; n],
+            parameters: args.parameters.clone(),
+            channels: args.channels.clone(),
+            tracker: EstimateTracker::new(&args.channels, args.ree_window, args.ree_threshold),
+            bounds: crate::Bounds::new(&args.ranges),
+            free: args.free_submodel.min(n.saturating_sub(1) as SubmodelId),
+            map: args.map.clone(),
+            detected: None,
+            current: None,
+            leading: None,
+            sent: [0.0; MAX_PARAMETERS],
+            sent_at: f64::NEG_INFINITY,
+            log_normal: -(sigma * TAU.sqrt()).ln(),
+            precision: 1.0 / (sigma * sigma),
+            log_constraint: -(2.0 * c.constraint_spread).ln(),
+            log_inlier: (-c.outlier_probability).ln_1p(),
+            log_outlier: c.outlier_probability.ln() - (2.0 * c.constraint_spread).ln(),
+            c,
+        })
+    }
+}
+
+impl MultipleModel {
+    /// Each submodel's probability now (the posterior a figure shows).
+    pub fn probabilities(&self) -> &[f64] {
+        self.posterior.probabilities()
+    }
+
+    fn parameter_count(&self, s: usize) -> usize {
+        self.parameters
+            .get(s)
+            .map_or(0, Vec::len)
+            .min(MAX_PARAMETERS)
+    }
+
+    /// Adds one report's residual under θ̂ to its submodel's likelihood.
+    fn score(&mut self, r: &EstimateReport) {
+        let s = r.submodel as usize;
+        if s >= self.held.len() {
+            return;
+        }
+        self.reported[s] += 1;
+        let n = (r.parameters as usize).min(MAX_PARAMETERS);
+        let row = &r.regression;
+        let predicted: f64 = row.phi[..n]
+            .iter()
+            .zip(&self.held[s][..n])
+            .map(|(p, t)| p * t)
+            .sum();
+        let residual = row.y - predicted;
+        if residual.is_finite() {
+            // Gaussian, or now and then an outlier anywhere in the spread
+            // (a stick-slip reversal, an impact): log of the mixture.
+            let gaussian =
+                self.log_inlier + self.log_normal - 0.5 * residual * residual * self.precision;
+            let (hi, lo) = if gaussian > self.log_outlier {
+                (gaussian, self.log_outlier)
+            } else {
+                (self.log_outlier, gaussian)
+            };
+            self.log_likelihood[s] += hi + (lo - hi).exp().ln_1p();
+            self.informed[s] += 1;
+        } else {
+            // The submodel declares the sample outside its equation (a
+            // cavity's floor): it is no candidate this tick.
+            self.log_likelihood[s] = f64::NAN;
+        }
+    }
+
+    /// Completes this tick's log-likelihoods: constraint axes and the Occam
+    /// penalty; a submodel that did not report is not a candidate.
+    fn close_likelihoods(&mut self) {
+        for s in 0..self.held.len() {
+            let reported = self.reported[s];
+            let batches = reported / self.channels[s].max(1);
+            if reported == 0 || batches == 0 {
+                self.log_likelihood[s] = f64::NEG_INFINITY;
+                continue;
+            }
+            let axes = (AXES * batches).saturating_sub(self.informed[s]);
+            self.log_likelihood[s] += axes as f64 * self.log_constraint
+                - (batches * self.parameter_count(s)) as f64 * self.c.complexity_penalty;
+        }
+    }
+
+    /// Index in the free submodel's parameters of parameter `i` of `s`, when
+    /// `s` is another submodel that shares it by name (the mass).
+    fn free_owned(&self, s: usize, i: usize) -> Option<usize> {
+        let free = self.free as usize;
+        let name = self.parameters.get(s)?.get(i)?;
+        (s != free)
+            .then(|| self.parameters.get(free)?.iter().position(|p| p == name))
+            .flatten()
+    }
+
+    /// θ̂ of submodel `s` takes its estimator's windowed estimate (within
+    /// the declared ranges), but for the parameters free space owns when
+    /// `handed`.
+    fn take_estimate(&mut self, s: usize, handed: bool) {
+        let estimate = self.tracker.mean_theta(s as SubmodelId);
+        for (i, v) in estimate.iter().enumerate().take(self.parameter_count(s)) {
+            // A value beyond its physical range is not taken (μ = −155
+            // says the equation is wrong, not that μ is 0).
+            if self.bounds.admits(s as SubmodelId, i, *v)
+                && !(handed && self.free_owned(s, i).is_some())
+            {
+                self.held[s][i] = *v;
+            }
+        }
+    }
+
+    /// θ̂ of the submodel the posterior is sure of (past
+    /// `select_probability`) follows its estimator while the estimate
+    /// predicts the force (RMS a-priori error within twice σ over a full
+    /// window: not while it is still adapting after a change of regime), and
+    /// is then identified; a submodel not yet identified follows its
+    /// estimator, whatever its residual. A parameter shared by name with
+    /// free space (the mass) is free space's once free space is identified,
+    /// where gravity identifies it: every other submodel holds that value
+    /// (before, as in a run that starts on a table, each its own estimate).
+    fn follow(&mut self) {
+        let bound = 2.0 * self.c.residual_noise;
+        let (sure, p) = self.posterior.most_probable();
+        let sure = (p >= self.c.select_probability).then_some(sure);
+        for s in 0..self.held.len() {
+            let id = s as SubmodelId;
+            if !self.tracker.full(id) {
+                continue;
+            }
+            let predicts = self.tracker.residual_within(id, bound);
+            if Some(s) == sure && predicts {
+                self.take_estimate(s, self.identified[self.free as usize]);
+                self.identified[s] = true;
+            } else if !self.identified[s] {
+                self.take_estimate(s, false);
+            }
+        }
+        if !self.identified[self.free as usize] {
+            return;
+        }
+        let free = self.free as usize;
+        for other in 0..self.held.len() {
+            for i in 0..self.parameter_count(other) {
+                if let Some(j) = self.free_owned(other, i) {
+                    self.held[other][i] = self.held[free][j];
+                }
+            }
+        }
+    }
+
+    fn evidence(&mut self, detections: &[Detection], probability: Option<f64>) -> bool {
+        let Some(p) = probability else { return false };
+        let mut any = false;
+        for d in detections {
+            if (d.submodel as usize) < self.held.len() {
+                self.posterior.favour(d.submodel as usize, p);
+                self.detected = Some((d.submodel, d.object));
+                any = true;
+            }
+        }
+        any
+    }
+
+    fn selection(&mut self, s: SubmodelId, mode: SwitchMode, input: &PolicyInput<'_>) -> Selection {
+        let theta = self.bounds.clamp(s, self.held[s as usize]);
+        self.current = Some(s);
+        self.sent = theta;
+        self.sent_at = input.t;
+        let geometry = match (self.c.map_prior, self.detected) {
+            (Some(_), Some((d, Some(object)))) if d == s => self
+                .map
+                .iter()
+                .find(|m| m.object == object)
+                .map_or(Geometry::Free, |m| m.geometry),
+            _ => Geometry::Free,
+        };
+        Selection {
+            submodel: s,
+            theta,
+            placement: Placement {
+                geometry,
+                anchor: input.position,
+            },
+            mode,
+        }
+    }
+
+    /// True when `best`, with this probability, may replace the selection:
+    /// past `select_probability` for `dwell` without a break, and, unless
+    /// it was identified before, its estimate within the declared physical
+    /// ranges (an estimator that wanders to m < 0 or μ = −155 is fitting
+    /// a wrong equation).
+    fn settled(&mut self, best: SubmodelId, probability: f64, t: f64) -> bool {
+        let eligible = probability >= self.c.select_probability
+            && (self.identified[best as usize]
+                || self.bounds.contains(best, &self.tracker.mean_theta(best)));
+        if !eligible {
+            self.leading = None;
+            return false;
+        }
+        match self.leading {
+            Some((s, since)) if s == best => t - since >= self.c.dwell - 1e-9,
+            _ => {
+                self.leading = Some((best, t));
+                self.c.dwell <= 0.0
+            }
+        }
+    }
+
+    /// True when θ̂ of `s` moved from what was sent by more than `fraction`.
+    fn moved(&self, s: SubmodelId, fraction: f64) -> bool {
+        let held = self.bounds.clamp(s, self.held[s as usize]);
+        (0..self.parameter_count(s as usize))
+            .any(|i| (held[i] - self.sent[i]).abs() > fraction * self.sent[i].abs().max(0.05))
+    }
+}
+
+impl SwitchingPolicy for MultipleModel {
+    fn decide(&mut self, input: &PolicyInput<'_>) -> Option<Selection> {
+        if self.held.is_empty() {
+            return None;
+        }
+        for r in input.estimates {
+            self.tracker.push(r);
+        }
+        if !input.estimates.is_empty() {
+            self.log_likelihood.fill(0.0);
+            self.reported.fill(0);
+            self.informed.fill(0);
+            for r in input.estimates {
+                self.score(r);
+            }
+            self.close_likelihoods();
+            // A sample the selected submodel declares outside its equation
+            // (the floor of the cavity it is in) neither confirms nor
+            // refutes it: it keeps its predicted probability.
+            if let Some(c) = self.current.map(usize::from) {
+                if self.log_likelihood.get(c).is_some_and(|l| l.is_nan()) {
+                    let best = self
+                        .log_likelihood
+                        .iter()
+                        .copied()
+                        .filter(|l| !l.is_nan())
+                        .fold(f64::NEG_INFINITY, f64::max);
+                    self.log_likelihood[c] = best;
+                }
+            }
+            self.posterior.update(&self.log_likelihood);
+        }
+        let mapped = self.evidence(input.local, self.c.map_prior);
+        let sensed = self.evidence(input.remote, self.c.remote_evidence);
+        let (best, probability) = self.posterior.most_probable();
+        let best = best as SubmodelId;
+        let switch = match self.current {
+            Some(current) if best != current => self.settled(best, probability, input.t),
+            _ => {
+                self.leading = None;
+                false
+            }
+        };
+        match self.current {
+            // The run starts in free space, as the proactive system does;
+            // a start in contact is a switch like any other.
+            None => {
+                self.follow();
+                Some(self.selection(self.free, SwitchMode::Estimation, input))
+            }
+            Some(_) if switch => {
+                self.follow();
+                let mode = if mapped || sensed {
+                    SwitchMode::Detection
+                } else {
+                    SwitchMode::Estimation
+                };
+                Some(self.selection(best, mode, input))
+            }
+            Some(current) => {
+                self.follow();
+                let due = input.t - self.sent_at >= REFINE_PERIOD;
+                match self.c.refine {
+                    Some(f) if due && self.moved(current, f) => {
+                        Some(self.selection(current, SwitchMode::Update, input))
+                    }
+                    _ => None,
+                }
+            }
+        }
+    }
+}
+
+mmt_framework::register_plugin!(
+    PolicyFamily,
+    "multiple_model",
+    MultipleModel,
+    "multiple-model switch: the most probable submodel under Gaussian residuals, a Markov prior and an Occam penalty, no map needed (IMM, Blom & Bar-Shalom 1988)"
+);

@@ -1,0 +1,49 @@
+//! The multiple-model policy (issue 14): with no map, the submodel in
+//! effect is told from the residual each leaves in the measured wrench,
+//! where the thesis's REE selector cannot tell free space from a surface.
+
+use mmt_testkit::{Summary, Trial};
+use std::path::Path;
+
+fn run(name: &str, seed: u64) -> Summary {
+    let mut registry = mmt_all::registry().unwrap();
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("environments")
+        .join(name);
+    let s = Trial::new(path).seed(seed).run(&mut registry).unwrap();
+    assert!(s.stop.is_none(), "{name}: {:?}", s.stop);
+    s
+}
+
+fn zone_percent(s: &Summary, zone: &str) -> f64 {
+    let zones: Vec<_> = s.zones_of(zone).collect();
+    assert!(!zones.is_empty(), "{}: no {zone} zone", s.environment);
+    zones.iter().map(|z| z.right_submodel_percent).sum::<f64>() / zones.len() as f64
+}
+
+#[test]
+fn without_a_map_the_right_submodel_is_selected_nine_tenths_of_zone_time() {
+    for name in [
+        "improved/multiple-model.ron",
+        "improved/multiple-model-rubber.ron",
+    ] {
+        let s = run(name, 1);
+        assert!(
+            s.right_submodel_percent >= 90.0,
+            "{name}: right submodel {:.1} %",
+            s.right_submodel_percent
+        );
+        // Free space and the table, which the REE selector confuses, are
+        // told apart almost all the time; the cavity is identified.
+        assert!(zone_percent(&s, "Free") >= 95.0, "{name}: {s:#?}");
+        assert!(zone_percent(&s, "Surface") >= 95.0, "{name}: {s:#?}");
+        assert!(zone_percent(&s, "Cavity") >= 50.0, "{name}: {s:#?}");
+        // The mass rendered on the table is the one free space identified.
+        for z in s.zones.iter().filter(|z| z.zone != "Cavity") {
+            let e = z.mass_error.unwrap_or(0.0);
+            assert!(e.abs() < 0.02, "{name}: {} mass error {e}", z.zone);
+        }
+    }
+    let reactive = run("thesis/reactive.ron", 1);
+    assert!(reactive.right_submodel_percent < 50.0);
+}
