@@ -1,5 +1,7 @@
-//! Per-tick cost of each thesis system, and of the improved proactive
-//! system that renders through the proxy, without the physics (`cargo bench
+//! Per-tick cost of each thesis system, of the improved proactive
+//! system that renders through the proxy, and of the multiple-model
+//! systems (every estimator running, the posterior over submodels each
+//! tick), without the physics (`cargo bench
 //! --bench tick`): everything between two driver exchanges, measured as the
 //! whole tick minus the robot driver's exchange (the simulated physics step).
 //! Median, p99 and max over at least 100 000 ticks; target p99 < 5 us. Also
@@ -42,6 +44,8 @@ fn main() {
         "thesis/reactive.ron",
         "thesis/proactive.ron",
         "improved/proactive.ron",
+        "improved/multiple-model.ron",
+        "improved/multiple-model-map.ron",
     ] {
         let path = Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("environments")

@@ -173,6 +173,7 @@ fn whole_ticks_of_both_thesis_systems_do_not_allocate_after_warm_up() {
         "thesis/reactive.ron",
         "improved/proactive.ron",
         "improved/multiple-model.ron",
+        "improved/multiple-model-map.ron",
     ] {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("environments")

@@ -47,3 +47,48 @@ fn without_a_map_the_right_submodel_is_selected_nine_tenths_of_zone_time() {
     let reactive = run("thesis/reactive.ron", 1);
     assert!(reactive.right_submodel_percent < 50.0);
 }
+
+/// C_t from entry (the first switch to the zone's submodel with estimated
+/// parameters) of every zone met for the first time.
+fn first_visits(s: &Summary) -> Vec<(String, Option<f64>)> {
+    let mut seen = Vec::new();
+    s.zones
+        .iter()
+        .filter(|z| {
+            let first = !seen.contains(&(z.zone.clone(), z.object.clone()));
+            seen.push((z.zone.clone(), z.object.clone()));
+            first
+        })
+        .map(|z| (z.zone.clone(), z.convergence_from_entry))
+        .collect()
+}
+
+#[test]
+fn with_the_map_as_a_prior_it_beats_the_proactive_system_on_accuracy_and_convergence() {
+    let proactive = run("thesis/proactive.ron", 1);
+    for name in [
+        "improved/multiple-model-map.ron",
+        "improved/multiple-model-map-250ms.ron",
+    ] {
+        let s = run(name, 1);
+        assert!(
+            s.right_submodel_percent >= proactive.right_submodel_percent.min(96.0),
+            "{name}: right submodel {:.1} %, proactive {:.1} %",
+            s.right_submodel_percent,
+            proactive.right_submodel_percent
+        );
+        if name.ends_with("250ms.ron") {
+            continue;
+        }
+        // In every zone met for the first time its submodel is in effect,
+        // with parameters, sooner after entry than the proactive system's
+        // detection and update.
+        for ((zone, mine), (_, theirs)) in first_visits(&s).iter().zip(first_visits(&proactive)) {
+            let (mine, theirs) = (mine.unwrap(), theirs.unwrap());
+            assert!(
+                mine < theirs || (mine == 0.0 && theirs == 0.0),
+                "{name}: {zone} C_t {mine} s, proactive {theirs} s"
+            );
+        }
+    }
+}

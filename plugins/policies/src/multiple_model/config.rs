@@ -77,24 +77,25 @@ pub struct MultipleModelConfig {
     #[param(unit = "-", range = "None or (0, 1)")]
     #[serde(deserialize_with = "crate::options::fraction_option")]
     pub refine: Option<f64>,
-    /// Use the map as a prior: a local detection sets the detected
-    /// submodel's probability to this (None: the map is not used).
+    /// The map as a prior: log-likelihood added per tick to the submodel the
+    /// local transition detector puts the object in (None: no map).
     ///
-    /// The map as a prior: a local transition detection over the map sets
-    /// the detected submodel's probability to this, and the selection is
-    /// placed on the detected object. `None`: the map is not used and a
-    /// selection is placed at the virtual position, unbounded.
-    #[param(unit = "-", range = "None or (0, 1)")]
-    #[serde(deserialize_with = "crate::options::fraction_option")]
+    /// The map as a prior: nats added per tick to the log-likelihood of the
+    /// submodel the local transition detector over the map last put the
+    /// object in, and the selection placed on that object (a cavity's
+    /// walls rendered). `None`: the map is not used and a selection is
+    /// placed at the virtual position, unbounded.
+    #[param(unit = "nats", range = "None or [0, inf)")]
+    #[serde(deserialize_with = "crate::options::weight_option")]
     pub map_prior: Option<f64>,
-    /// Use the remote transition detector's force state: a remote detection
-    /// sets the detected submodel's probability to this (None: not used).
+    /// The remote force state as evidence: log-likelihood added per tick to
+    /// the submodel of the last remote detection (None: not used).
     ///
-    /// The remote force state as evidence: a remote transition detection
-    /// (contact made or lost, walls touched) sets the detected submodel's
-    /// probability to this. `None`: not used.
-    #[param(unit = "-", range = "None or (0, 1)")]
-    #[serde(deserialize_with = "crate::options::fraction_option")]
+    /// The remote force state as evidence: nats added per tick to the
+    /// log-likelihood of the submodel the remote transition detector (contact
+    /// made or lost, walls touched) last detected. `None`: not used.
+    #[param(unit = "nats", range = "None or [0, inf)")]
+    #[serde(deserialize_with = "crate::options::weight_option")]
     pub remote_evidence: Option<f64>,
 }
 

@@ -25,9 +25,12 @@
 //! - **hysteresis**: another submodel is selected once its probability
 //!   passes `select_probability`.
 //!
-//! Optional evidence: local detections over a map (`map_prior`, and the
-//! selection is then placed on the detected object) and remote detections
-//! (`remote_evidence`, the remote transition detector's force state).
+//! Optional evidence, a log-likelihood weight per tick for the submodel a
+//! detector last put the object in: the local transition detector over a
+//! map (`map_prior`; the selection is then placed on the detected object,
+//! so a cavity renders its walls) and the remote transition detector's
+//! force state (`remote_evidence`). Evidence of the wrench that outweighs
+//! it still wins: a map that is wrong is overruled.
 
 mod config;
 mod posterior;
@@ -69,8 +72,10 @@ pub struct MultipleModel {
     bounds: crate::Bounds,
     free: SubmodelId,
     map: Vec<MapObject>,
-    /// The object of the last map detection, with its submodel.
+    /// The zone (submodel, object) of the last local detection over the
+    /// map, and of the last remote detection.
     detected: Option<(SubmodelId, Option<ObjectId>)>,
+    sensed: Option<(SubmodelId, Option<ObjectId>)>,
     current: Option<SubmodelId>,
     /// The submodel that has led past `select_probability`, and since when.
     leading: Option<(SubmodelId, f64)>,
@@ -123,6 +128,7 @@ impl Configure<PolicyFamily> for MultipleModel {
             free: args.free_submodel.min(n.saturating_sub(1) as SubmodelId),
             map: args.map.clone(),
             detected: None,
+            sensed: None,
             current: None,
             leading: None,
             sent: [0.0; MAX_PARAMETERS],
@@ -177,11 +183,11 @@ impl MultipleModel {
             };
             self.log_likelihood[s] += hi + (lo - hi).exp().ln_1p();
             self.informed[s] += 1;
-        } else {
-            // The submodel declares the sample outside its equation (a
-            // cavity's floor): it is no candidate this tick.
-            self.log_likelihood[s] = f64::NAN;
         }
+        // A row the submodel declares uninformative (outside its equation,
+        // as a cavity's floor, or telling it nothing, as no load on a wall)
+        // makes no prediction: that axis is scored as a constraint's, the
+        // broad density of a force the submodel does not model.
     }
 
     /// Completes this tick's log-likelihoods: constraint axes and the Occam
@@ -265,17 +271,29 @@ impl MultipleModel {
         }
     }
 
-    fn evidence(&mut self, detections: &[Detection], probability: Option<f64>) -> bool {
-        let Some(p) = probability else { return false };
-        let mut any = false;
-        for d in detections {
-            if (d.submodel as usize) < self.held.len() {
-                self.posterior.favour(d.submodel as usize, p);
-                self.detected = Some((d.submodel, d.object));
-                any = true;
+    /// The zone the newest of `detections` puts the object in, if any.
+    fn zone_of(detections: &[Detection], n: usize) -> Option<(SubmodelId, Option<ObjectId>)> {
+        detections
+            .iter()
+            .rev()
+            .find(|d| (d.submodel as usize) < n)
+            .map(|d| (d.submodel, d.object))
+    }
+
+    /// Adds the detectors' evidence to this tick's log-likelihoods: the
+    /// submodel the map (the local detector) and the remote force state
+    /// (the remote detector) put the object in gains their weight.
+    fn add_evidence(&mut self) {
+        for (zone, weight) in [
+            (self.detected, self.c.map_prior),
+            (self.sensed, self.c.remote_evidence),
+        ] {
+            if let (Some((s, _)), Some(w)) = (zone, weight) {
+                if let Some(l) = self.log_likelihood.get_mut(s as usize) {
+                    *l += w;
+                }
             }
         }
-        any
     }
 
     fn selection(&mut self, s: SubmodelId, mode: SwitchMode, input: &PolicyInput<'_>) -> Selection {
@@ -304,12 +322,19 @@ impl MultipleModel {
 
     /// True when `best`, with this probability, may replace the selection:
     /// past `select_probability` for `dwell` without a break, and, unless
-    /// it was identified before, its estimate within the declared physical
-    /// ranges (an estimator that wanders to m < 0 or μ = −155 is fitting
-    /// a wrong equation).
+    /// it was identified before or a detector the policy weighs names it,
+    /// its estimate within the declared physical ranges (an estimator that
+    /// wanders to m < 0 or μ = −155 is fitting a wrong equation; one that
+    /// has seen no informative sample since its last zone may still hold
+    /// such a value, and the detector says the zone changed).
     fn settled(&mut self, best: SubmodelId, probability: f64, t: f64) -> bool {
+        let named = |zone: Option<(SubmodelId, Option<ObjectId>)>, weight: Option<f64>| {
+            weight.is_some() && zone.is_some_and(|(s, _)| s == best)
+        };
         let eligible = probability >= self.c.select_probability
             && (self.identified[best as usize]
+                || named(self.detected, self.c.map_prior)
+                || named(self.sensed, self.c.remote_evidence)
                 || self.bounds.contains(best, &self.tracker.mean_theta(best)));
         if !eligible {
             self.leading = None;
@@ -340,6 +365,13 @@ impl SwitchingPolicy for MultipleModel {
         for r in input.estimates {
             self.tracker.push(r);
         }
+        let n = self.held.len();
+        if let Some(zone) = Self::zone_of(input.local, n) {
+            self.detected = Some(zone);
+        }
+        if let Some(zone) = Self::zone_of(input.remote, n) {
+            self.sensed = Some(zone);
+        }
         if !input.estimates.is_empty() {
             self.log_likelihood.fill(0.0);
             self.reported.fill(0);
@@ -348,24 +380,9 @@ impl SwitchingPolicy for MultipleModel {
                 self.score(r);
             }
             self.close_likelihoods();
-            // A sample the selected submodel declares outside its equation
-            // (the floor of the cavity it is in) neither confirms nor
-            // refutes it: it keeps its predicted probability.
-            if let Some(c) = self.current.map(usize::from) {
-                if self.log_likelihood.get(c).is_some_and(|l| l.is_nan()) {
-                    let best = self
-                        .log_likelihood
-                        .iter()
-                        .copied()
-                        .filter(|l| !l.is_nan())
-                        .fold(f64::NEG_INFINITY, f64::max);
-                    self.log_likelihood[c] = best;
-                }
-            }
+            self.add_evidence();
             self.posterior.update(&self.log_likelihood);
         }
-        let mapped = self.evidence(input.local, self.c.map_prior);
-        let sensed = self.evidence(input.remote, self.c.remote_evidence);
         let (best, probability) = self.posterior.most_probable();
         let best = best as SubmodelId;
         let switch = match self.current {
@@ -384,12 +401,7 @@ impl SwitchingPolicy for MultipleModel {
             }
             Some(_) if switch => {
                 self.follow();
-                let mode = if mapped || sensed {
-                    SwitchMode::Detection
-                } else {
-                    SwitchMode::Estimation
-                };
-                Some(self.selection(best, mode, input))
+                Some(self.selection(best, SwitchMode::Estimation, input))
             }
             Some(current) => {
                 self.follow();

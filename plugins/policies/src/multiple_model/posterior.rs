@@ -85,25 +85,6 @@ impl Posterior {
             }
         }
     }
-
-    /// Sets submodel `s`'s probability to `probability`, the others scaled
-    /// to share the rest: evidence from outside the likelihoods (a map's
-    /// detection).
-    pub fn favour(&mut self, s: usize, probability: f64) {
-        let Some(&ps) = self.p.get(s) else { return };
-        let probability = probability.clamp(0.0, 1.0);
-        let rest = 1.0 - ps;
-        let n = self.p.len();
-        for (i, p) in self.p.iter_mut().enumerate() {
-            *p = if i == s {
-                probability
-            } else if rest > 0.0 {
-                *p / rest * (1.0 - probability)
-            } else {
-                (1.0 - probability) / (n - 1).max(1) as f64
-            };
-        }
-    }
 }
 
 #[cfg(test)]
@@ -146,16 +127,5 @@ mod tests {
         // Nothing eligible: the tick tells nothing.
         p.update(&[f64::NAN, f64::NEG_INFINITY]);
         assert_eq!(p.probabilities(), &[0.0, 1.0]);
-    }
-
-    #[test]
-    fn favour_sets_one_probability_and_rescales_the_rest() {
-        let mut p = Posterior::new(3, 0.0);
-        p.update(&[0.0, -1.0, -2.0]);
-        p.favour(2, 0.9);
-        let q = p.probabilities();
-        assert!((q[2] - 0.9).abs() < 1e-12);
-        assert!(q[0] > q[1]);
-        assert!((sum(&p) - 1.0).abs() < 1e-12);
     }
 }
