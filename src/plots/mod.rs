@@ -51,8 +51,81 @@ pub(crate) fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
         .map_err(err)
 }
 
+/// True when the run's policy reported a belief over the submodels.
+fn has_belief(d: &PlotData) -> bool {
+    d.records
+        .iter()
+        .any(|r| !r.belief.probabilities().is_empty())
+}
+
+/// The switch timeline, with each submodel's probability under it when
+/// the policy keeps one (the multiple-model policy's posterior).
 fn timeline<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, d: &PlotData) -> Result<(), String> {
     root.fill(&WHITE).map_err(err)?;
+    if has_belief(d) {
+        let (top, bottom) = root.split_vertically(500);
+        selections(&top, d)?;
+        return belief(&bottom, d);
+    }
+    selections(root, d)
+}
+
+/// Each submodel's probability over time, a line each.
+fn belief<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, d: &PlotData) -> Result<(), String> {
+    let end = d.records.last().map_or(1.0, |r| r.t);
+    let mut chart = ChartBuilder::on(root)
+        .caption(
+            "probability of each submodel (the policy's posterior)",
+            ("sans-serif", 20),
+        )
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(90)
+        .build_cartesian_2d(0.0..end, 0.0..1.05)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("time (s)")
+        .y_desc("probability")
+        .draw()
+        .map_err(err)?;
+    let colours = [
+        BLUE,
+        RGBColor(230, 120, 0),
+        RGBColor(0, 150, 0),
+        RGBColor(160, 0, 160),
+    ];
+    for (i, name) in d
+        .submodels
+        .iter()
+        .enumerate()
+        .take(mmt_framework::plugin::MAX_BELIEF)
+    {
+        let colour = colours[i % colours.len()];
+        let points: Vec<(f64, f64)> = d
+            .records
+            .iter()
+            .step_by(STRIDE)
+            .filter_map(|r| {
+                let p = r.belief.probabilities().get(i)?;
+                Some((r.t, f64::from(*p)))
+            })
+            .collect();
+        chart
+            // One pixel wide: plotters' bitmap backend draws a wider
+            // polyline's vertical steps as spikes across the figure.
+            .draw_series(LineSeries::new(points, colour.stroke_width(1)))
+            .map_err(err)?
+            .label(name.clone())
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2)));
+    }
+    legend(&mut chart)
+}
+
+fn selections<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    d: &PlotData,
+) -> Result<(), String> {
     let end = d.records.last().map_or(1.0, |r| r.t);
     let n = d.submodels.len() as f64;
     let mut chart = ChartBuilder::on(root)
@@ -326,7 +399,8 @@ pub use sweep::write_sweep;
 pub fn write_plots(dir: &Path, d: &PlotData) -> Result<Vec<PathBuf>, String> {
     register_font();
     let mut files = Vec::new();
-    both!(dir, "timeline", (1400, 500), d, timeline, files);
+    let height = if has_belief(d) { 850 } else { 500 };
+    both!(dir, "timeline", (1400, height), d, timeline, files);
     both!(dir, "parameters", (1400, 700), d, parameters, files);
     both!(dir, "forces", (1400, 900), d, forces, files);
     Ok(files)

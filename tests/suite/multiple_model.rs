@@ -92,3 +92,37 @@ fn with_the_map_as_a_prior_it_beats_the_proactive_system_on_accuracy_and_converg
         }
     }
 }
+
+/// The policy's posterior reaches the record (and so the timeline figure):
+/// a probability per submodel on every tick, summing to one, for the
+/// multiple-model policy; nothing for the thesis's REE selector.
+#[test]
+fn the_record_carries_the_posterior_of_a_policy_that_keeps_one() {
+    let mut registry = mmt_all::registry().unwrap();
+    let env = |name: &str| {
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("environments")
+            .join(name)
+    };
+    let (_, records) = Trial::new(env("improved/multiple-model.ron"))
+        .seconds(20.0)
+        .run_records(&mut registry)
+        .unwrap();
+    for r in &records {
+        let p = r.belief.probabilities();
+        assert_eq!(p.len(), 3, "t {}", r.t);
+        let total: f32 = p.iter().sum();
+        assert!((total - 1.0).abs() < 1e-4, "t {}: {p:?}", r.t);
+    }
+    // On the table (17-20 s) the table is all but certain.
+    let on_table = records.iter().filter(|r| r.t > 18.0 && r.t < 20.0);
+    assert!(on_table.clone().count() > 1000);
+    assert!(on_table
+        .into_iter()
+        .all(|r| r.belief.probabilities()[1] > 0.99));
+    let (_, thesis) = Trial::new(env("thesis/reactive.ron"))
+        .seconds(1.0)
+        .run_records(&mut registry)
+        .unwrap();
+    assert!(thesis.iter().all(|r| r.belief.probabilities().is_empty()));
+}

@@ -24,7 +24,10 @@ pub use link::{
     CommandMsg, Link, LinkArgs, LinkEnds, LinkStats, LocalLink, OpenEnds, PeerStatus, RemoteLink,
     ReportMsg, MAX_REPORTS,
 };
-pub use policy::{EstimateReport, PolicyArgs, PolicyInput, Selection, SwitchMode, SwitchingPolicy};
+pub use policy::{
+    Belief, EstimateReport, PolicyArgs, PolicyInput, Selection, SwitchMode, SwitchingPolicy,
+    MAX_BELIEF,
+};
 pub use robot::{GroundTruth, RobotArgs, RobotCommand, RobotDriver, RobotState, TrueZone};
 pub use submodel::{
     ParameterSpec, Regression, Submodel, SubmodelArgs, MAX_CHANNELS, MAX_PARAMETERS,

@@ -94,9 +94,45 @@ pub struct Selection {
     pub mode: SwitchMode,
 }
 
+/// Most submodels whose probability a tick records ([`SwitchingPolicy::belief`]).
+pub const MAX_BELIEF: usize = 8;
+
+/// A policy's probability of each submodel after one tick, as the record
+/// keeps it: the first [`MAX_BELIEF`] of [`SwitchingPolicy::belief`].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Belief {
+    len: u8,
+    p: [f32; MAX_BELIEF],
+}
+
+impl Belief {
+    /// The belief `p` (by submodel index), cut at [`MAX_BELIEF`].
+    pub fn of(p: &[f64]) -> Belief {
+        let mut b = Belief::default();
+        for (slot, v) in b.p.iter_mut().zip(p) {
+            *slot = *v as f32;
+            b.len += 1;
+        }
+        b
+    }
+
+    /// Each submodel's probability; empty when the policy keeps none.
+    pub fn probabilities(&self) -> &[f32] {
+        &self.p[..self.len as usize]
+    }
+}
+
 /// A switching policy.
 pub trait SwitchingPolicy: Send {
     /// Decides this tick; returns a new selection when the local model must
     /// switch or update. Must not allocate.
     fn decide(&mut self, input: &PolicyInput<'_>) -> Option<Selection>;
+
+    /// The probability of each submodel (by index) after the last
+    /// [`Self::decide`], for the record and the timeline figure; empty for
+    /// a policy that keeps none (the thesis's). The first [`MAX_BELIEF`]
+    /// are recorded. Must not allocate.
+    fn belief(&self) -> &[f64] {
+        &[]
+    }
 }

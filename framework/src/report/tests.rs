@@ -36,6 +36,7 @@ fn tick(
         local_detection: None,
         remote_detection: None,
         estimates: [None; crate::runtime::MAX_ESTIMATES],
+        belief: crate::plugin::Belief::default(),
         truth: Some(GroundTruth {
             zone,
             object: (zone != TrueZone::Free).then_some(1),

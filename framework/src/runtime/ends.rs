@@ -349,6 +349,7 @@ pub(crate) fn record(t: f64, local: &LocalTick, remote: &RemoteTick) -> TickReco
         remote_detection: remote.detection,
         estimates: remote.estimates,
         truth: remote.truth,
+        belief: local.belief,
     }
 }
 

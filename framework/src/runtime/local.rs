@@ -5,7 +5,7 @@
 use super::safe_stop::{first, Culprit};
 use crate::estimation::AccelerationEstimator;
 use crate::plugin::{
-    Detection, Detector, DetectorInput, DeviceLimits, EstimateReport, Fault, HapticDriver,
+    Belief, Detection, Detector, DetectorInput, DeviceLimits, EstimateReport, Fault, HapticDriver,
     MapObject, MasterState, PolicyInput, Selection, Submodel, SwitchingPolicy,
 };
 use crate::registry::containment::PANICKED;
@@ -49,6 +49,9 @@ pub struct LocalTick {
     pub switched: bool,
     /// The selection in force.
     pub selection: Option<Selection>,
+    /// Each submodel's probability as the policy holds it
+    /// ([`SwitchingPolicy::belief`]).
+    pub belief: Belief,
 }
 
 /// The local site.
@@ -257,6 +260,9 @@ impl LocalSite {
         if let Some(s) = decided {
             self.selection = Some(s);
         }
+        let belief = self
+            .policy
+            .read(Belief::default(), |p| Belief::of(p.belief()));
         let motion = MasterMotion {
             position,
             velocity,
@@ -283,6 +289,7 @@ impl LocalSite {
             detection,
             switched: decided.is_some(),
             selection: self.selection,
+            belief,
         })
     }
 }

@@ -44,4 +44,8 @@ pub struct TickRecord {
     pub estimates: [Option<EstimateReport>; MAX_ESTIMATES],
     /// Ground truth, when the rig knows it.
     pub truth: Option<GroundTruth>,
+    /// Each submodel's probability as the policy held it after this tick
+    /// (none for a policy that keeps none:
+    /// [`crate::plugin::SwitchingPolicy::belief`]).
+    pub belief: crate::plugin::Belief,
 }

@@ -147,7 +147,7 @@ proptest! {
         let selections = drive(&mut policy, &ticks);
         // It always renders something: free space from the first tick.
         prop_assert!(selections >= 1);
-        let total: f64 = policy.probabilities().iter().sum();
+        let total: f64 = policy.belief().iter().sum();
         prop_assert!((total - 1.0).abs() < 1e-9, "probabilities sum to {}", total);
     }
 

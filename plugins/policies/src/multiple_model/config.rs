@@ -107,7 +107,7 @@ impl Default for MultipleModelConfig {
             constraint_spread: 20.0,
             switch_rate: 0.5,
             select_probability: 0.95,
-            dwell: 0.02,
+            dwell: 0.2,
             complexity_penalty: 0.01,
             refine: Some(0.05),
             map_prior: None,

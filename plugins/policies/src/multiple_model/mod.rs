@@ -144,11 +144,6 @@ impl Configure<PolicyFamily> for MultipleModel {
 }
 
 impl MultipleModel {
-    /// Each submodel's probability now (the posterior a figure shows).
-    pub fn probabilities(&self) -> &[f64] {
-        self.posterior.probabilities()
-    }
-
     fn parameter_count(&self, s: usize) -> usize {
         self.parameters
             .get(s)
@@ -248,6 +243,11 @@ impl MultipleModel {
         for s in 0..self.held.len() {
             let id = s as SubmodelId;
             if !self.tracker.full(id) {
+                // From its first report, not after a window: a run must not
+                // score free space under θ₀ for the window's length.
+                if !self.identified[s] {
+                    self.take_estimate(s, false);
+                }
                 continue;
             }
             let predicts = self.tracker.residual_within(id, bound);
@@ -414,6 +414,10 @@ impl SwitchingPolicy for MultipleModel {
                 }
             }
         }
+    }
+
+    fn belief(&self) -> &[f64] {
+        self.posterior.probabilities()
     }
 }
 
