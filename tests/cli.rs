@@ -240,7 +240,7 @@ fn compare_writes_a_side_by_side_report_of_the_two_systems() {
         md.contains("| short_reactive |") && md.contains("| short_proactive |"),
         "{md}"
     );
-    assert!(md.contains("| Surface |"), "{md}");
+    assert!(md.contains("| Surface (table) |"), "{md}");
     for name in ["short_reactive", "short_proactive"] {
         assert!(out.join(name).join("report.json").is_file());
     }

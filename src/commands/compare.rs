@@ -20,7 +20,50 @@ fn cell(v: Option<f64>, scale: f64, digits: usize) -> String {
     v.map_or_else(|| "-".into(), |v| format!("{:.*}", digits, v * scale))
 }
 
-/// The side-by-side Markdown: zones aligned by their order in the run.
+/// Which zone of a run a row is: its kind, its object and which visit of
+/// that object it is (0 the first).
+type ZoneKey = (String, Option<String>, usize);
+
+/// The key of each zone in a run's list of (kind, object).
+fn keys(zones: &[(String, Option<String>)]) -> Vec<ZoneKey> {
+    zones
+        .iter()
+        .enumerate()
+        .map(|(i, (zone, object))| {
+            let visit = zones[..i]
+                .iter()
+                .filter(|(z, o)| z == zone && o == object)
+                .count();
+            (zone.clone(), object.clone(), visit)
+        })
+        .collect()
+}
+
+/// A run's zones as (kind, object).
+fn kinds(r: &RunReport) -> Vec<(String, Option<String>)> {
+    r.zones
+        .iter()
+        .map(|z| (z.zone.clone(), z.object.clone()))
+        .collect()
+}
+
+/// The rows of the per-zone table: the zones of the run that has the most,
+/// in its order, then any zone only another run met. Runs are matched by
+/// what a zone is, not by its position: a system that never reaches the
+/// table has no Surface row of its own, and its cavity is the others'.
+fn rows(runs: &[Vec<ZoneKey>]) -> Vec<ZoneKey> {
+    let mut order: Vec<&Vec<ZoneKey>> = runs.iter().collect();
+    order.sort_by_key(|r| std::cmp::Reverse(r.len()));
+    let mut rows: Vec<ZoneKey> = Vec::new();
+    for key in order.into_iter().flatten() {
+        if !rows.contains(key) {
+            rows.push(key.clone());
+        }
+    }
+    rows
+}
+
+/// The side-by-side Markdown: zones aligned by what they are.
 pub fn side_by_side(reports: &[RunReport]) -> String {
     let mut s = String::new();
     let names: Vec<&str> = reports.iter().map(|r| r.environment.as_str()).collect();
@@ -40,7 +83,6 @@ pub fn side_by_side(reports: &[RunReport]) -> String {
             r.max_device_force
         );
     }
-    let zones = reports.iter().map(|r| r.zones.len()).max().unwrap_or(0);
     let header: Vec<String> = names
         .iter()
         .map(|n| format!("{n} C_t (s) | {n} NRMSE x/y/z (%) | {n} switches"))
@@ -51,24 +93,31 @@ pub fn side_by_side(reports: &[RunReport]) -> String {
     );
     let _ = writeln!(s, "| zone | {} |", header.join(" | "));
     let _ = writeln!(s, "|---|{}", "---|".repeat(3 * reports.len()));
-    for i in 0..zones {
-        let label = reports
-            .iter()
-            .find_map(|r| r.zones.get(i))
-            .map_or_else(String::new, |z| {
-                format!("{}{}", z.zone, if z.revisit { " (again)" } else { "" })
-            });
+    let keyed: Vec<Vec<ZoneKey>> = reports.iter().map(|r| keys(&kinds(r))).collect();
+    for key in rows(&keyed) {
+        let (zone, object, visit) = &key;
+        let label = format!(
+            "{zone}{}{}",
+            object
+                .as_ref()
+                .map_or_else(String::new, |o| format!(" ({o})")),
+            if *visit > 0 { " (again)" } else { "" }
+        );
         let cells: Vec<String> = reports
             .iter()
-            .map(|r| match r.zones.get(i) {
-                Some(z) => format!(
-                    "{} | {}/{}/{} | {}",
-                    cell(z.convergence_from_entry, 1.0, 3),
-                    cell(z.nrmse[0], 100.0, 1),
-                    cell(z.nrmse[1], 100.0, 1),
-                    cell(z.nrmse[2], 100.0, 1),
-                    z.switches.len()
-                ),
+            .zip(&keyed)
+            .map(|(r, keys)| match keys.iter().position(|k| *k == key) {
+                Some(i) => {
+                    let z = &r.zones[i];
+                    format!(
+                        "{} | {}/{}/{} | {}",
+                        cell(z.convergence_from_entry, 1.0, 3),
+                        cell(z.nrmse[0], 100.0, 1),
+                        cell(z.nrmse[1], 100.0, 1),
+                        cell(z.nrmse[2], 100.0, 1),
+                        z.switches.len()
+                    )
+                }
                 None => "- | - | -".into(),
             })
             .collect();
@@ -159,4 +208,38 @@ pub fn run(o: &CompareOptions) -> Result<(), Failure> {
     print!("{md}");
     println!("\nside-by-side report {}", out.join("compare.md").display());
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn zones(list: &[(&str, Option<&str>)]) -> Vec<ZoneKey> {
+        let list: Vec<(String, Option<String>)> = list
+            .iter()
+            .map(|(z, o)| (z.to_string(), o.map(str::to_string)))
+            .collect();
+        keys(&list)
+    }
+
+    #[test]
+    fn zones_are_matched_by_what_they_are_not_by_position() {
+        // The reactive system never reaches the table: its second zone is
+        // the cavity, the others' fourth.
+        let reactive = zones(&[("Free", None), ("Cavity", Some("block")), ("Free", None)]);
+        let proactive = zones(&[
+            ("Free", None),
+            ("Surface", Some("table")),
+            ("Free", None),
+            ("Cavity", Some("block")),
+            ("Free", None),
+        ]);
+        let rows = rows(&[reactive.clone(), proactive.clone()]);
+        assert_eq!(rows, proactive);
+        assert_eq!(reactive[1], ("Cavity".into(), Some("block".into()), 0));
+        assert_eq!(rows.iter().position(|k| *k == reactive[1]), Some(3));
+        // A zone only the shorter run met gets a row of its own.
+        let other = zones(&[("Surface", Some("bench"))]);
+        assert_eq!(super::rows(&[proactive, other]).len(), 6);
+    }
 }
