@@ -9,6 +9,7 @@ mod model_manager;
 mod multiple_model;
 mod options;
 mod ree_selector;
+mod theta;
 mod tracker;
 
 pub use bounds::Bounds;

@@ -80,11 +80,7 @@ impl Configure<PolicyFamily> for ModelManager {
         let initial = args
             .initial
             .iter()
-            .map(|v| {
-                let mut t = [0.0; MAX_PARAMETERS];
-                t[..v.len().min(MAX_PARAMETERS)].copy_from_slice(&v[..v.len().min(MAX_PARAMETERS)]);
-                t
-            })
+            .map(|v| crate::theta::padded(v))
             .collect();
         Ok(ModelManager {
             recall: c.recall,

@@ -104,12 +104,7 @@ impl Configure<PolicyFamily> for MultipleModel {
         let held = args
             .initial
             .iter()
-            .map(|v| {
-                let mut t = [0.0; MAX_PARAMETERS];
-                let k = v.len().min(MAX_PARAMETERS);
-                t[..k].copy_from_slice(&v[..k]);
-                t
-            })
+            .map(|v| crate::theta::padded(v))
             .chain(std::iter::repeat([0.0; MAX_PARAMETERS]))
             .take(n)
             .collect();
