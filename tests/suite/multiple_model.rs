@@ -21,11 +21,32 @@ fn zone_percent(s: &Summary, zone: &str) -> f64 {
     zones.iter().map(|z| z.right_submodel_percent).sum::<f64>() / zones.len() as f64
 }
 
+/// Switches (not parameter updates) within each zone met for the first
+/// time: the zone's name and how many.
+fn first_visit_switches(s: &Summary) -> Vec<(String, usize)> {
+    let mut seen = Vec::new();
+    let mut out = Vec::new();
+    for z in &s.zones {
+        let key = (z.zone.clone(), z.object.clone());
+        if seen.contains(&key) {
+            continue;
+        }
+        seen.push(key);
+        let n = s
+            .switches
+            .iter()
+            .filter(|w| w.mode != "update" && w.t >= z.from && w.t <= z.to)
+            .count();
+        out.push((z.zone.clone(), n));
+    }
+    out
+}
+
 #[test]
 fn without_a_map_the_right_submodel_is_selected_nine_tenths_of_zone_time() {
-    for name in [
-        "improved/multiple-model.ron",
-        "improved/multiple-model-rubber.ron",
+    for (name, cavity) in [
+        ("improved/multiple-model.ron", 85.0),
+        ("improved/multiple-model-rubber.ron", 65.0),
     ] {
         let s = run(name, 1);
         assert!(
@@ -34,10 +55,19 @@ fn without_a_map_the_right_submodel_is_selected_nine_tenths_of_zone_time() {
             s.right_submodel_percent
         );
         // Free space and the table, which the REE selector confuses, are
-        // told apart almost all the time; the cavity is identified.
+        // told apart almost all the time; the cavity is carried by the zone
+        // memory through its floor and its inside, where the wrench reads
+        // as a table or as free space.
         assert!(zone_percent(&s, "Free") >= 95.0, "{name}: {s:#?}");
         assert!(zone_percent(&s, "Surface") >= 95.0, "{name}: {s:#?}");
-        assert!(zone_percent(&s, "Cavity") >= 50.0, "{name}: {s:#?}");
+        assert!(zone_percent(&s, "Cavity") >= cavity, "{name}: {s:#?}");
+        // Every zone is identified, with at most three switches in a zone
+        // met for the first time (the cavity's floor once made four: free,
+        // cavity, free, table).
+        assert!(s.zones.iter().all(|z| z.convergence_from_entry.is_some()));
+        for (zone, n) in first_visit_switches(&s) {
+            assert!(n <= 3, "{name}: {n} switches in {zone}");
+        }
         // The mass rendered on the table is the one free space identified.
         for z in s.zones.iter().filter(|z| z.zone != "Cavity") {
             let e = z.mass_error.unwrap_or(0.0);
@@ -46,6 +76,32 @@ fn without_a_map_the_right_submodel_is_selected_nine_tenths_of_zone_time() {
     }
     let reactive = run("thesis/reactive.ron", 1);
     assert!(reactive.right_submodel_percent < 50.0);
+}
+
+/// The zone memory, learned from touch: on a tour that meets the cavity
+/// first and comes back to it, the revisit is recalled as it is entered
+/// (C_t 0), although nothing told the policy where the cavity is.
+#[test]
+fn without_a_map_a_revisited_cavity_is_recalled_on_entry() {
+    let s = run("improved/multiple-model-heavy-tour.ron", 1);
+    assert!(
+        s.right_submodel_percent >= 90.0,
+        "right submodel {:.1} %",
+        s.right_submodel_percent
+    );
+    let cavities: Vec<_> = s.zones_of("Cavity").collect();
+    assert_eq!(cavities.len(), 2, "{s:#?}");
+    let first = cavities[0].convergence_from_entry.unwrap();
+    let again = cavities[1].convergence_from_entry.unwrap();
+    assert!(
+        first > 0.5,
+        "the first visit is learned from its walls: {first}"
+    );
+    assert!(again < 0.05, "the revisit is recalled: C_t {again} s");
+    assert!(cavities[1].right_submodel_percent >= 95.0, "{s:#?}");
+    for (zone, n) in first_visit_switches(&s) {
+        assert!(n <= 3, "{n} switches in {zone}");
+    }
 }
 
 /// C_t from entry (the first switch to the zone's submodel with estimated

@@ -50,6 +50,9 @@ pub struct PolicyArgs {
     pub initial: Vec<Vec<f64>>,
     /// Channels of each submodel.
     pub channels: Vec<usize>,
+    /// Name of each channel of each submodel ([`super::Submodel::channels`]):
+    /// the axis of the wrench it models, in the submodel's frame ("x", "z").
+    pub channel_names: Vec<Vec<&'static str>>,
     /// Parameter names of each submodel (shared names, like `m`, are handed
     /// over on a switch, §5.3.6).
     pub parameters: Vec<Vec<&'static str>>,
@@ -79,6 +82,10 @@ pub struct PolicyInput<'a> {
     pub estimates: &'a [EstimateReport],
     /// Virtual position of the object, m.
     pub position: crate::signals::Vec3,
+    /// The robot's measured position (object centre, world frame, m) in the
+    /// newest remote report received: where the sample of the newest
+    /// estimates was taken, one link delay ago. `None` before any report.
+    pub robot: Option<crate::signals::Vec3>,
 }
 
 /// The local model's submodel, parameters and placement.

@@ -502,6 +502,7 @@ impl Plan {
                 .map(|s| s.iter().map(|p| p.1).collect())
                 .collect(),
             channels: self.channels.iter().map(Vec::len).collect(),
+            channel_names: self.channels.clone(),
             parameters: specs
                 .iter()
                 .map(|s| s.iter().map(|p| p.0).collect())

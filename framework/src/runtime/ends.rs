@@ -130,6 +130,7 @@ impl LocalEnd {
         let mut estimates = [NO_ESTIMATE; MAX_REPORTS * MAX_DELIVERED];
         let mut detections = [NO_DETECTION; MAX_DELIVERED];
         let (mut ne, mut nd) = (0, 0);
+        let mut robot = None;
         if let Some(latest) = &mut self.latest {
             latest.estimates = [None; MAX_ESTIMATES];
             latest.detection = None;
@@ -145,6 +146,7 @@ impl LocalEnd {
             self.last_report = report.seq;
             self.last_report_at = Some(now);
             self.keep_latest(&report);
+            robot = Some(report.state.position);
             for e in report.estimates.iter().flatten() {
                 estimates[ne] = *e;
                 ne += 1;
@@ -159,7 +161,7 @@ impl LocalEnd {
         }
         let local = self
             .site
-            .tick(now, &estimates[..ne], &detections[..nd])
+            .tick(now, &estimates[..ne], &detections[..nd], robot)
             .map_err(|f| (Culprit::Haptic, f))?;
         if let Some(target) = local.command {
             self.command_seq += 1;

@@ -67,6 +67,8 @@ pub struct LocalSite {
     teleop: TeleopMap,
     acceleration: AccelerationEstimator,
     selection: Option<Selection>,
+    /// The robot's position in the newest report received.
+    robot: Option<Vec3>,
     device: Wrench,
     scaling: f64,
     proxy: Option<Proxy>,
@@ -103,6 +105,7 @@ impl LocalSite {
             teleop: TeleopMap::new(scaling, Vec3::zeros(), start),
             acceleration: AccelerationEstimator::new(acceleration_cutoff_hz, dt),
             selection: None,
+            robot: None,
             device: Wrench::ZERO,
             scaling,
             proxy: rendering
@@ -208,13 +211,18 @@ impl LocalSite {
         }
     }
 
-    /// One tick with the remote reports (estimates, detections) that arrived.
+    /// One tick with the remote reports (estimates, detections, the newest
+    /// robot position) that arrived.
     pub fn tick(
         &mut self,
         t: f64,
         estimates: &[EstimateReport],
         remote: &[Detection],
+        robot: Option<Vec3>,
     ) -> Result<LocalTick, Fault> {
+        if robot.is_some() {
+            self.robot = robot;
+        }
         let device = self.device;
         let master = self.haptic.call(Err(PANICKED), |h| h.exchange(&device))?;
         let command = self.teleop.update(&master);
@@ -255,6 +263,7 @@ impl LocalSite {
             remote,
             estimates: &estimates[..n],
             position,
+            robot: self.robot,
         };
         let decided = self.policy.call(None, |p| p.decide(&input));
         if let Some(s) = decided {

@@ -61,6 +61,7 @@ fn modes_with(
             remote: if first { &remote } else { &[] },
             estimates: if k >= 1 { &estimates } else { &[] },
             position: Vec3::new(0.5, 0.0, 0.05),
+            robot: None,
         };
         if let Some(sel) = policy.decide(&input) {
             assert!(sel.theta.iter().all(|v| v.is_finite()));

@@ -104,6 +104,7 @@ fn drive(policy: &mut dyn SwitchingPolicy, ticks: &[Tick]) -> usize {
             remote: &remote,
             estimates: &[estimate],
             position: Vec3::new(0.5, 0.0, 0.04),
+            robot: Some(Vec3::new(0.5, 0.0, 0.04)),
         });
         if let Some(sel) = out {
             selections += 1;

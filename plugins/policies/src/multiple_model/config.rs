@@ -36,6 +36,17 @@ pub struct MultipleModelConfig {
     #[param(unit = "N")]
     #[serde(deserialize_with = "check::positive")]
     pub constraint_spread: f64,
+    /// Probability that an axis a submodel does not model carries a
+    /// constraint force rather than moving freely.
+    ///
+    /// Probability q that an axis of the wrench a submodel does not model
+    /// (a surface's normal, a cavity's walls) carries a constraint force,
+    /// uniform over ±`constraint_spread`, rather than none, when it moves
+    /// as free space says: a cavity whose walls are untouched scores as free
+    /// space does on them.
+    #[param(unit = "-", range = "(0, 1)")]
+    #[serde(deserialize_with = "check::fraction_open")]
+    pub constraint_probability: f64,
     /// Expected regime changes per second (the Markov prior's hazard).
     ///
     /// Expected changes of regime per second: the Markov transition prior
@@ -97,6 +108,26 @@ pub struct MultipleModelConfig {
     #[param(unit = "nats", range = "None or [0, inf)")]
     #[serde(deserialize_with = "crate::options::weight_option")]
     pub remote_evidence: Option<f64>,
+    /// Zone memory: log-likelihood added per tick to a submodel while the
+    /// object is near where it was felt (None: no memory).
+    ///
+    /// Zone memory, learned from touch: nats added per tick to the
+    /// log-likelihood of each submodel while the object is within
+    /// `memory_radius` of where the wrench made it the most likely submodel
+    /// while it was selected. It carries a zone through what the wrench
+    /// cannot tell (a cavity's floor reads as a table, its inside as free
+    /// space) and recalls a zone on re-entry. `None`: no memory.
+    #[param(unit = "nats", range = "None or [0, inf)")]
+    #[serde(deserialize_with = "crate::options::weight_option")]
+    pub zone_memory: Option<f64>,
+    /// How far from where a submodel was felt its zone is remembered.
+    ///
+    /// Reach of the zone memory, m: a position within this distance (per
+    /// world axis) of the box of positions where a submodel was felt is in
+    /// its zone. About a cavity's depth: the walls are felt part-way down.
+    #[param(unit = "m")]
+    #[serde(deserialize_with = "check::positive")]
+    pub memory_radius: f64,
 }
 
 impl Default for MultipleModelConfig {
@@ -105,6 +136,7 @@ impl Default for MultipleModelConfig {
             residual_noise: 0.1,
             outlier_probability: 0.01,
             constraint_spread: 20.0,
+            constraint_probability: 0.5,
             switch_rate: 0.5,
             select_probability: 0.95,
             dwell: 0.2,
@@ -112,6 +144,8 @@ impl Default for MultipleModelConfig {
             refine: Some(0.05),
             map_prior: None,
             remote_evidence: None,
+            zone_memory: None,
+            memory_radius: 0.01,
         }
     }
 }

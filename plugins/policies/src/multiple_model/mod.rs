@@ -7,9 +7,11 @@
 //!   the remote estimator used, [`EstimateReport::regression`]) is Gaussian
 //!   with σ = `residual_noise`, mixed with an outlier density (probability
 //!   `outlier_probability`, uniform over the constraint spread) so that a
-//!   stick-slip reversal or an impact costs a bounded amount; an axis of the wrench a submodel does not
-//!   model (a surface's normal, a cavity's walls) is a constraint force,
-//!   uniform over ±`constraint_spread`; each parameter costs
+//!   stick-slip reversal or an impact costs a bounded amount; an axis of
+//!   the wrench a submodel does not model (a surface's normal, a cavity's
+//!   walls) is free, scored as free space scores it, or, with probability
+//!   `constraint_probability`, holds a constraint force uniform over
+//!   ±`constraint_spread`; each parameter costs
 //!   `complexity_penalty` (an Occam prior: the simpler submodel wins when
 //!   the data do not separate them);
 //! - **held estimates θ̂**: the interaction step. Every estimator adapts,
@@ -25,6 +27,13 @@
 //! - **hysteresis**: another submodel is selected once its probability
 //!   passes `select_probability`.
 //!
+//! Zone memory (`zone_memory`, learned from touch, no map): where the
+//! wrench made the selected submodel the most likely one by more than the
+//! memory's weight, that submodel is weighed while the robot is within
+//! `memory_radius` ([`ZoneMemory`]). It carries a cavity through what the
+//! wrench cannot tell (its floor reads as a table, its inside as free
+//! space) and recalls a zone on re-entry.
+//!
 //! Optional evidence, a log-likelihood weight per tick for the submodel a
 //! detector last put the object in: the local transition detector over a
 //! map (`map_prior`; the selection is then placed on the detected object,
@@ -33,9 +42,11 @@
 //! it still wins: a map that is wrong is overruled.
 
 mod config;
+mod memory;
 mod posterior;
 
 pub use config::MultipleModelConfig;
+pub use memory::ZoneMemory;
 pub use posterior::Posterior;
 
 use crate::tracker::EstimateTracker;
@@ -60,7 +71,16 @@ pub struct MultipleModel {
     /// channels reported and informed.
     log_likelihood: Vec<f64>,
     reported: Vec<usize>,
-    informed: Vec<usize>,
+    /// Per submodel, how many of this tick's informative rows fell on each
+    /// of free space's axes.
+    covered: Vec<[usize; AXES]>,
+    /// Free space's score of each of its axes this tick, summed, and how
+    /// many rows: an axis another submodel leaves to a constraint is scored
+    /// as free space's when no constraint acts on it.
+    free_score: [f64; AXES],
+    free_rows: [usize; AXES],
+    /// The free-space axis each channel of each submodel models, by name.
+    axis_of: Vec<Vec<Option<usize>>>,
     /// θ̂: the parameters each submodel is scored under.
     held: Vec<[f64; MAX_PARAMETERS]>,
     /// Whether each θ̂ has followed an estimate that predicted the force;
@@ -72,6 +92,7 @@ pub struct MultipleModel {
     bounds: crate::Bounds,
     free: SubmodelId,
     map: Vec<MapObject>,
+    memory: ZoneMemory,
     /// The zone (submodel, object) of the last local detection over the
     /// map, and of the last remote detection.
     detected: Option<(SubmodelId, Option<ObjectId>)>,
@@ -89,6 +110,10 @@ pub struct MultipleModel {
     /// ln(1 − ε) and ln(ε / (2 spread)): the outlier mixture's weights.
     log_inlier: f64,
     log_outlier: f64,
+    /// ln(1 − q) and ln q − ln(2 spread): an unmodelled axis is free or
+    /// carries a constraint force.
+    log_unconstrained: f64,
+    log_constrained: f64,
 }
 
 impl Configure<PolicyFamily> for MultipleModel {
@@ -113,7 +138,10 @@ impl Configure<PolicyFamily> for MultipleModel {
             posterior: Posterior::new(n, c.switch_rate / args.rate_hz),
             log_likelihood: vec![0.0; n],
             reported: vec![0; n],
-            informed: vec![0; n],
+            covered: vec![[0; AXES]; n],
+            free_score: [0.0; AXES],
+            free_rows: [0; AXES],
+            axis_of: Self::axes(args),
             held,
             identified: vec![false; n],
             parameters: args.parameters.clone(),
@@ -122,6 +150,7 @@ impl Configure<PolicyFamily> for MultipleModel {
             bounds: crate::Bounds::new(&args.ranges),
             free: args.free_submodel.min(n.saturating_sub(1) as SubmodelId),
             map: args.map.clone(),
+            memory: ZoneMemory::new(n, c.memory_radius),
             detected: None,
             sensed: None,
             current: None,
@@ -133,6 +162,8 @@ impl Configure<PolicyFamily> for MultipleModel {
             log_constraint: -(2.0 * c.constraint_spread).ln(),
             log_inlier: (-c.outlier_probability).ln_1p(),
             log_outlier: c.outlier_probability.ln() - (2.0 * c.constraint_spread).ln(),
+            log_unconstrained: (-c.constraint_probability).ln_1p(),
+            log_constrained: c.constraint_probability.ln() - (2.0 * c.constraint_spread).ln(),
             c,
         })
     }
@@ -144,6 +175,33 @@ impl MultipleModel {
             .get(s)
             .map_or(0, Vec::len)
             .min(MAX_PARAMETERS)
+    }
+
+    /// The free-space axis (by channel name) each submodel's channels model.
+    fn axes(args: &PolicyArgs) -> Vec<Vec<Option<usize>>> {
+        let free = args
+            .channel_names
+            .get(args.free_submodel as usize)
+            .map_or(&[][..], Vec::as_slice);
+        args.channel_names
+            .iter()
+            .map(|names| {
+                names
+                    .iter()
+                    .map(|n| free.iter().position(|f| f == n).filter(|&a| a < AXES))
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// Log of a mixture of two densities given by their logs.
+    fn log_sum(a: f64, b: f64) -> f64 {
+        let (hi, lo) = if a > b { (a, b) } else { (b, a) };
+        if hi == f64::NEG_INFINITY {
+            hi
+        } else {
+            hi + (lo - hi).exp().ln_1p()
+        }
     }
 
     /// Adds one report's residual under θ̂ to its submodel's likelihood.
@@ -166,22 +224,32 @@ impl MultipleModel {
             // (a stick-slip reversal, an impact): log of the mixture.
             let gaussian =
                 self.log_inlier + self.log_normal - 0.5 * residual * residual * self.precision;
-            let (hi, lo) = if gaussian > self.log_outlier {
-                (gaussian, self.log_outlier)
-            } else {
-                (self.log_outlier, gaussian)
-            };
-            self.log_likelihood[s] += hi + (lo - hi).exp().ln_1p();
-            self.informed[s] += 1;
+            let l = Self::log_sum(gaussian, self.log_outlier);
+            self.log_likelihood[s] += l;
+            let axis = self
+                .axis_of
+                .get(s)
+                .and_then(|a| a.get(r.channel as usize).copied().flatten());
+            if let Some(a) = axis {
+                self.covered[s][a] += 1;
+                if s == self.free as usize {
+                    self.free_score[a] += l;
+                    self.free_rows[a] += 1;
+                }
+            }
         }
         // A row the submodel declares uninformative (outside its equation,
         // as a cavity's floor, or telling it nothing, as no load on a wall)
-        // makes no prediction: that axis is scored as a constraint's, the
-        // broad density of a force the submodel does not model.
+        // makes no prediction: that axis is scored as one it does not model.
     }
 
-    /// Completes this tick's log-likelihoods: constraint axes and the Occam
-    /// penalty; a submodel that did not report is not a candidate.
+    /// Completes this tick's log-likelihoods: the axes each submodel does
+    /// not model, and the Occam penalty; a submodel that did not report is
+    /// not a candidate. An unmodelled axis is either free (no constraint
+    /// acts on it: it moves as free space says, scored as free space's) or
+    /// holds a constraint force, uniform over the spread: resting on a
+    /// cavity's floor, whose walls are untouched, scores as on a table,
+    /// and a wall pushed scores as a constraint.
     fn close_likelihoods(&mut self) {
         for s in 0..self.held.len() {
             let reported = self.reported[s];
@@ -190,9 +258,24 @@ impl MultipleModel {
                 self.log_likelihood[s] = f64::NEG_INFINITY;
                 continue;
             }
-            let axes = (AXES * batches).saturating_sub(self.informed[s]);
-            self.log_likelihood[s] += axes as f64 * self.log_constraint
-                - (batches * self.parameter_count(s)) as f64 * self.c.complexity_penalty;
+            for a in 0..AXES {
+                let unmodelled = batches.saturating_sub(self.covered[s][a]);
+                if unmodelled == 0 {
+                    continue;
+                }
+                let free = if self.free_rows[a] > 0 {
+                    self.free_score[a] / self.free_rows[a] as f64
+                } else {
+                    f64::NEG_INFINITY
+                };
+                let axis = Self::log_sum(
+                    self.log_unconstrained + free,
+                    self.log_constrained + self.log_constraint,
+                );
+                self.log_likelihood[s] += unmodelled as f64 * axis;
+            }
+            self.log_likelihood[s] -=
+                (batches * self.parameter_count(s)) as f64 * self.c.complexity_penalty;
         }
     }
 
@@ -273,6 +356,39 @@ impl MultipleModel {
             .rev()
             .find(|d| (d.submodel as usize) < n)
             .map(|d| (d.submodel, d.object))
+    }
+
+    /// With a zone memory: remembers where the wrench makes the selected
+    /// contact submodel the most likely one, and weighs each submodel whose
+    /// zone the robot is in.
+    fn remember(&mut self, input: &PolicyInput<'_>) {
+        // Where the sample of these estimates was taken: the robot's
+        // position, not the virtual one, which leads it by the delay and
+        // sinks into a floor the local model does not know.
+        let (Some(weight), Some(at)) = (self.c.zone_memory, input.robot) else {
+            return;
+        };
+        // Only evidence that would hold against another zone's memory lays
+        // one down: the selected submodel ahead of every other by more than
+        // the memory's weight (a tick where every submodel is an outlier
+        // says nothing about where a zone is).
+        if let Some(current) = self.current.filter(|&c| c != self.free) {
+            let c = current as usize;
+            let mine = self.log_likelihood[c];
+            let ahead = self
+                .log_likelihood
+                .iter()
+                .enumerate()
+                .all(|(s, l)| s == c || mine - l > weight);
+            if mine.is_finite() && ahead {
+                self.memory.felt(c, &at);
+            }
+        }
+        for (s, l) in self.log_likelihood.iter_mut().enumerate() {
+            if l.is_finite() && self.memory.recalls(s, &at) {
+                *l += weight;
+            }
+        }
     }
 
     /// Adds the detectors' evidence to this tick's log-likelihoods: the
@@ -370,11 +486,14 @@ impl SwitchingPolicy for MultipleModel {
         if !input.estimates.is_empty() {
             self.log_likelihood.fill(0.0);
             self.reported.fill(0);
-            self.informed.fill(0);
+            self.covered.fill([0; AXES]);
+            self.free_score = [0.0; AXES];
+            self.free_rows = [0; AXES];
             for r in input.estimates {
                 self.score(r);
             }
             self.close_likelihoods();
+            self.remember(input);
             self.add_evidence();
             self.posterior.update(&self.log_likelihood);
         }

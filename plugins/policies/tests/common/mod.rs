@@ -19,6 +19,7 @@ pub fn args() -> PolicyArgs {
         }],
         initial: vec![vec![0.5], vec![0.5, 0.4]],
         channels: vec![3, 2],
+        channel_names: vec![vec!["x", "y", "z"], vec!["x", "y"]],
         parameters: vec![vec!["m"], vec!["m", "mu"]],
         ranges: vec![
             vec![(0.0, f64::INFINITY)],
