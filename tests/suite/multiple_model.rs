@@ -46,7 +46,7 @@ fn first_visit_switches(s: &Summary) -> Vec<(String, usize)> {
 fn without_a_map_the_right_submodel_is_selected_nine_tenths_of_zone_time() {
     for (name, cavity) in [
         ("improved/multiple-model.ron", 85.0),
-        ("improved/multiple-model-rubber.ron", 65.0),
+        ("improved/multiple-model-rubber.ron", 85.0),
     ] {
         let s = run(name, 1);
         assert!(

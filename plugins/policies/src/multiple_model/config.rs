@@ -120,14 +120,23 @@ pub struct MultipleModelConfig {
     #[param(unit = "nats", range = "None or [0, inf)")]
     #[serde(deserialize_with = "crate::options::weight_option")]
     pub zone_memory: Option<f64>,
-    /// How far from where a submodel was felt its zone is remembered.
+    /// How far across and above where a submodel was felt its zone is
+    /// remembered.
     ///
-    /// Reach of the zone memory, m: a position within this distance (per
-    /// world axis) of the box of positions where a submodel was felt is in
-    /// its zone. About a cavity's depth: the walls are felt part-way down.
+    /// Reach of the zone memory across and above, m: a position within this
+    /// distance (per world axis) of the box of positions where a submodel
+    /// was felt is in its zone.
     #[param(unit = "m")]
     #[serde(deserialize_with = "check::positive")]
     pub memory_radius: f64,
+    /// How far below where a submodel was felt its zone is remembered.
+    ///
+    /// Reach of the zone memory below the box, m (at least `memory_radius`):
+    /// a pocket's walls are felt part-way down and its floor lies below
+    /// them, while nothing lies below a surface the object rested on.
+    #[param(unit = "m")]
+    #[serde(deserialize_with = "check::positive")]
+    pub memory_depth: f64,
 }
 
 impl Default for MultipleModelConfig {
@@ -146,6 +155,7 @@ impl Default for MultipleModelConfig {
             remote_evidence: None,
             zone_memory: None,
             memory_radius: 0.01,
+            memory_depth: 0.03,
         }
     }
 }

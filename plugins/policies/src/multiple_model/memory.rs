@@ -32,6 +32,13 @@ impl Region {
             .fold(0.0, f64::max)
     }
 
+    /// True when `p` is within `radius` of the box across and above it, or
+    /// within `depth` below it (world z up).
+    fn near(&self, p: &Vec3, radius: f64, depth: f64) -> bool {
+        let across = (0..2).all(|i| self.min[i] - p[i] <= radius && p[i] - self.max[i] <= radius);
+        across && p.z - self.max.z <= radius && self.min.z - p.z <= depth
+    }
+
     fn grow(&mut self, p: &Vec3) {
         self.min = self.min.inf(p);
         self.max = self.max.sup(p);
@@ -43,15 +50,20 @@ impl Region {
 pub struct ZoneMemory {
     regions: Vec<[Option<Region>; REGIONS]>,
     radius: f64,
+    depth: f64,
 }
 
 impl ZoneMemory {
     /// An empty memory for `n` submodels; a position within `radius`, m, of
-    /// a box is in its zone.
-    pub fn new(n: usize, radius: f64) -> Self {
+    /// a box across and above it, or within `depth`, m, below it, is in its
+    /// zone. Below reaches further: a zone felt part-way down (a pocket's
+    /// walls) goes deeper, to a floor, while nothing lies below a surface
+    /// that the object rested on.
+    pub fn new(n: usize, radius: f64, depth: f64) -> Self {
         ZoneMemory {
             regions: vec![[None; REGIONS]; n],
             radius,
+            depth: depth.max(radius),
         }
     }
 
@@ -87,11 +99,15 @@ impl ZoneMemory {
         }
     }
 
-    /// True when `p` lies within `radius` of a box where `s` was felt.
+    /// True when `p` lies near a box where `s` was felt: within `radius`
+    /// across and above it, within `depth` below it.
     pub fn recalls(&self, s: usize, p: &Vec3) -> bool {
-        self.regions
-            .get(s)
-            .is_some_and(|regions| regions.iter().flatten().any(|r| r.gap(p) <= self.radius))
+        self.regions.get(s).is_some_and(|regions| {
+            regions
+                .iter()
+                .flatten()
+                .any(|r| r.near(p, self.radius, self.depth))
+        })
     }
 }
 
@@ -101,7 +117,7 @@ mod tests {
 
     #[test]
     fn a_zone_is_recalled_near_where_it_was_felt_and_nowhere_else() {
-        let mut m = ZoneMemory::new(2, 0.01);
+        let mut m = ZoneMemory::new(2, 0.01, 0.03);
         assert!(!m.recalls(1, &Vec3::new(0.0, 0.0, 0.0)));
         // A stroke along x on a surface.
         for i in 0..=40 {
@@ -110,6 +126,11 @@ mod tests {
         assert!(m.recalls(1, &Vec3::new(0.1, 0.005, 0.045)));
         assert!(m.recalls(1, &Vec3::new(0.205, 0.0, 0.04)));
         assert!(!m.recalls(1, &Vec3::new(0.1, 0.0, 0.06)), "above it");
+        // Below, it reaches `depth`: where a pocket's floor lies under the
+        // walls that were felt.
+        assert!(m.recalls(1, &Vec3::new(0.1, 0.0, 0.015)));
+        assert!(!m.recalls(1, &Vec3::new(0.1, 0.0, 0.005)));
+        assert!(!m.recalls(1, &Vec3::new(0.1, 0.02, 0.03)), "beside it");
         assert!(
             !m.recalls(0, &Vec3::new(0.1, 0.0, 0.04)),
             "another submodel"
@@ -123,7 +144,7 @@ mod tests {
 
     #[test]
     fn when_every_box_is_taken_the_nearest_grows_and_bad_input_is_ignored() {
-        let mut m = ZoneMemory::new(1, 0.001);
+        let mut m = ZoneMemory::new(1, 0.001, 0.001);
         for i in 0..REGIONS {
             m.felt(0, &Vec3::new(i as f64, 0.0, 0.0));
         }

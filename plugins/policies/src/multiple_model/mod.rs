@@ -150,7 +150,7 @@ impl Configure<PolicyFamily> for MultipleModel {
             bounds: crate::Bounds::new(&args.ranges),
             free: args.free_submodel.min(n.saturating_sub(1) as SubmodelId),
             map: args.map.clone(),
-            memory: ZoneMemory::new(n, c.memory_radius),
+            memory: ZoneMemory::new(n, c.memory_radius, c.memory_depth),
             detected: None,
             sensed: None,
             current: None,
