@@ -27,6 +27,11 @@ enum Command {
     Check {
         /// The environment file.
         env: PathBuf,
+        /// After the resolved environment, say which file each value
+        /// written came from (as RON comments; a later file's section
+        /// merges over an included one field by field, lists whole).
+        #[arg(long)]
+        explain: bool,
     },
     /// Run an environment (by default the simulated rig and its scripted
     /// operator) and write a run folder with report.md and report.json.
@@ -174,7 +179,7 @@ fn main() -> ExitCode {
     handle_interrupts();
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Check { env } => commands::check::run(&env),
+        Command::Check { env, explain } => commands::check::run(&env, explain),
         Command::Plugins { load, json } => commands::plugins::run(&load, json),
         Command::Sweep {
             envs,

@@ -80,6 +80,41 @@ fn check_prints_the_resolved_thesis_environment() {
     insta::assert_snapshot!(text);
 }
 
+/// `--explain` says which file each value came from, after a resolved
+/// environment that still loads (the explanation is RON comments).
+#[test]
+fn check_explain_names_the_file_of_each_value_and_stays_loadable() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("check-explain");
+    std::fs::create_dir_all(&dir).unwrap();
+    let heavier = dir.join("heavier.ron");
+    let proactive = std::fs::canonicalize("environments/thesis/proactive.ron").unwrap();
+    std::fs::write(
+        &heavier,
+        format!(
+            "Environment(include: [{:?}], world: (grasped: (mass: 0.5)))",
+            proactive.display().to_string()
+        ),
+    )
+    .unwrap();
+    let out = mmt(&["check", heavier.to_str().unwrap(), "--explain"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = stdout(&out);
+    let line = |field: &str| {
+        text.lines()
+            .find(|l| l.starts_with("//") && l.split_whitespace().nth(1) == Some(field))
+            .unwrap_or_else(|| panic!("no {field} in {text}"))
+            .to_string()
+    };
+    assert!(line("world.grasped.mass").ends_with("heavier.ron"));
+    assert!(line("world.objects").ends_with("lab.ron"));
+    assert!(line("system.policy.kind").ends_with("proactive.ron"));
+    assert!(text.contains("mass: 0.5"));
+    let resolved = dir.join("resolved.ron");
+    std::fs::write(&resolved, &text).unwrap();
+    let again = mmt(&["check", resolved.to_str().unwrap()]);
+    assert!(again.status.success(), "{}", stderr(&again));
+}
+
 #[test]
 fn invalid_input_exits_2_with_a_located_diagnostic() {
     let out = mmt(&["check", "tests/malformed/lambda_above_one.ron"]);

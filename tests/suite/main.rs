@@ -20,6 +20,7 @@ mod containment;
 mod export_memory;
 mod loader_fuzz;
 mod multiple_model;
+mod overrides;
 mod pipeline_fuzz;
 mod replay;
 mod submodels;

@@ -245,8 +245,12 @@ pub(crate) struct ObjectDoc {
 #[derive(Deserialize)]
 #[serde(rename = "System", deny_unknown_fields)]
 pub(crate) struct SystemDoc {
-    pub submodels: Vec<SubmodelDoc>,
-    pub estimator: EntryDoc,
+    // Optional in one file, so that a later file can override part of a
+    // system; the merged system must have both (the loader says so).
+    #[serde(default)]
+    pub submodels: Option<Vec<SubmodelDoc>>,
+    #[serde(default)]
+    pub estimator: Option<EntryDoc>,
     #[serde(default)]
     pub gating: Gating,
     #[serde(default)]
@@ -269,11 +273,111 @@ pub(crate) struct SubmodelDoc {
 pub(crate) struct EntryDoc {
     pub kind: Spanned<String>,
     pub params: Option<RawParams>,
+    /// The `params` of the same kind in earlier files, which `params`
+    /// overrides field by field (earliest first).
+    #[serde(skip)]
+    pub earlier: Vec<RawParams>,
 }
 
 #[derive(Deserialize)]
 #[serde(rename = "Rig", deny_unknown_fields)]
 pub(crate) struct RigDoc {
-    pub haptic: EntryDoc,
-    pub robot: EntryDoc,
+    #[serde(default)]
+    pub haptic: Option<EntryDoc>,
+    #[serde(default)]
+    pub robot: Option<EntryDoc>,
+}
+
+// ---- How a later file's sections are laid over earlier ones
+// (super::overlay). ----
+
+use super::overlay::{overlay_entry, overlay_option, take, Entry, Origins, Overlay, Written};
+
+impl Entry for EntryDoc {
+    fn kind(&self) -> &Spanned<String> {
+        &self.kind
+    }
+    fn params_mut(&mut self) -> (&mut Option<RawParams>, &mut Vec<RawParams>) {
+        (&mut self.params, &mut self.earlier)
+    }
+}
+
+impl Overlay for EntryDoc {
+    fn overlay(&mut self, later: Self, w: Written<'_>, o: &mut Origins, path: &str) {
+        overlay_entry(self, later, w, o, path);
+    }
+}
+
+impl Overlay for WorldDoc {
+    fn overlay(&mut self, later: Self, w: Written<'_>, _: &mut Origins, _: &str) {
+        take(&mut self.objects, later.objects, w, "objects");
+        // Destructured, so that a field added to `Grasped` must be merged.
+        let super::world::Grasped {
+            size,
+            mass,
+            gripper_mass,
+        } = later.grasped;
+        let g = w.get("grasped");
+        take(&mut self.grasped.size, size, g, "size");
+        take(&mut self.grasped.mass, mass, g, "mass");
+        take(
+            &mut self.grasped.gripper_mass,
+            gripper_mass,
+            g,
+            "gripper_mass",
+        );
+        take(&mut self.robot_reach, later.robot_reach, w, "robot_reach");
+    }
+}
+
+impl Overlay for SystemDoc {
+    fn overlay(&mut self, later: Self, w: Written<'_>, o: &mut Origins, path: &str) {
+        take(&mut self.submodels, later.submodels, w, "submodels");
+        let estimator = w.get("estimator");
+        let at = format!("{path}.estimator");
+        overlay_option(&mut self.estimator, later.estimator, estimator, o, &at);
+        take(&mut self.gating, later.gating, w, "gating");
+        take(&mut self.detectors, later.detectors, w, "detectors");
+        let at = format!("{path}.policy");
+        overlay_option(&mut self.policy, later.policy, w.get("policy"), o, &at);
+        if w.has("rendering") {
+            o.clear(&format!("{path}.rendering"));
+            self.rendering = later.rendering;
+        }
+    }
+}
+
+impl Overlay for RigDoc {
+    fn overlay(&mut self, later: Self, w: Written<'_>, o: &mut Origins, path: &str) {
+        let at = format!("{path}.haptic");
+        overlay_option(&mut self.haptic, later.haptic, w.get("haptic"), o, &at);
+        let at = format!("{path}.robot");
+        overlay_option(&mut self.robot, later.robot, w.get("robot"), o, &at);
+    }
+}
+
+impl Overlay for RunSettings {
+    fn overlay(&mut self, later: Self, w: Written<'_>, _: &mut Origins, _: &str) {
+        // Destructured, so that a field added to `RunSettings` must be merged.
+        let RunSettings {
+            rate_hz,
+            seed,
+            scaling,
+            acceleration_cutoff_hz,
+            ree_window,
+            ree_threshold,
+            watchdog_s,
+            startup_timeout_s,
+        } = later;
+        take(&mut self.rate_hz, rate_hz, w, "rate_hz");
+        take(&mut self.seed, seed, w, "seed");
+        take(&mut self.scaling, scaling, w, "scaling");
+        let cutoff = &mut self.acceleration_cutoff_hz;
+        take(cutoff, acceleration_cutoff_hz, w, "acceleration_cutoff_hz");
+        take(&mut self.ree_window, ree_window, w, "ree_window");
+        take(&mut self.ree_threshold, ree_threshold, w, "ree_threshold");
+        take(&mut self.watchdog_s, watchdog_s, w, "watchdog_s");
+        let startup = &mut self.startup_timeout_s;
+        take(startup, startup_timeout_s, w, "startup_timeout_s");
+    }
 }

@@ -5,6 +5,7 @@
 
 use super::diagnostic::ConfigError;
 use super::environment::*;
+use super::overlay::{overlay_option, replace, Written};
 use super::span::{
     clean_path, take_inner_error, FileId, Location, RawParams, SourceGuard, Spanned,
 };
@@ -98,14 +99,60 @@ pub fn load_str(
     text: &str,
     registry: &mut Registry,
 ) -> Result<Environment, ConfigError> {
+    load_explained(path, text, registry).map(|(environment, _)| environment)
+}
+
+/// Where a loaded environment came from: every file read, and where each
+/// value written was written.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Sources {
+    /// Every environment file read: the one loaded first, then its
+    /// includes in the order they were read.
+    pub files: Vec<PathBuf>,
+    /// Each value's field path (`world.grasped.mass`; a list is one value)
+    /// and the file it was written in, in path order.
+    pub origins: Vec<(String, PathBuf)>,
+}
+
+/// Like [`load`], with the files read and where each value written came
+/// from (`mmt check --explain`, a run's provenance).
+pub fn load_with_sources(
+    path: &Path,
+    registry: &mut Registry,
+) -> Result<(Environment, Sources), ConfigError> {
+    let text = read_source(path).map_err(|e| {
+        ConfigError::new(format!("cannot read environment file: {e}")).in_file(path)
+    })?;
+    load_explained(path, &text, registry)
+}
+
+fn load_explained(
+    path: &Path,
+    text: &str,
+    registry: &mut Registry,
+) -> Result<(Environment, Sources), ConfigError> {
     let mut loader = Loader {
         files: Vec::new(),
         stack: Vec::new(),
     };
     let canonical = path.canonicalize().unwrap_or_else(|_| path.to_path_buf());
     loader.stack.push(canonical);
-    let merged = loader.parse_tree(path, text.to_string())?;
-    loader.resolve(merged, registry)
+    let mut layers = Vec::new();
+    loader.parse_tree(path, text.to_string(), &mut layers)?;
+    let mut merged = Merged::default();
+    for layer in layers {
+        merged.apply(layer);
+    }
+    let origins = merged
+        .origins
+        .iter()
+        .map(|(field, file)| (field.to_string(), loader.files[file].path.clone()))
+        .collect();
+    let files = loader.files.iter().map(|f| f.path.clone()).collect();
+    Ok((
+        loader.resolve(merged, registry)?,
+        Sources { files, origins },
+    ))
 }
 
 struct SourceFile {
@@ -118,7 +165,16 @@ struct Loader {
     stack: Vec<PathBuf>,
 }
 
-/// Sections merged over includes: a later file's section replaces an earlier one.
+/// One file's sections as written, with its text parsed as a value (which
+/// fields it wrote, [`super::overlay`]).
+struct Layer {
+    file: FileId,
+    doc: EnvironmentDoc,
+    written: ron::Value,
+}
+
+/// Sections merged over includes, in include order: a later file's section
+/// is laid over the earlier one field by field ([`super::overlay`]).
 #[derive(Default)]
 struct Merged {
     plugins: Vec<Spanned<String>>,
@@ -128,17 +184,30 @@ struct Merged {
     link: Option<EntryDoc>,
     scenario: Option<super::scenario::Scenario>,
     run: Option<RunSettings>,
+    origins: super::overlay::Origins,
+    /// The last file that wrote each section: where a diagnostic about
+    /// what the merged section lacks points.
+    written_in: std::collections::BTreeMap<&'static str, FileId>,
 }
 
 impl Merged {
-    fn apply(&mut self, other: Merged) {
-        self.plugins.extend(other.plugins);
-        self.world = other.world.or(self.world.take());
-        self.system = other.system.or(self.system.take());
-        self.rig = other.rig.or(self.rig.take());
-        self.link = other.link.or(self.link.take());
-        self.scenario = other.scenario.or(self.scenario.take());
-        self.run = other.run.or(self.run.take());
+    fn apply(&mut self, layer: Layer) {
+        let Layer { file, doc, written } = layer;
+        let w = Written::new(Some(&written));
+        let o = &mut self.origins;
+        self.plugins.extend(doc.plugins);
+        overlay_option(&mut self.world, doc.world, w.get("world"), o, "world");
+        overlay_option(&mut self.system, doc.system, w.get("system"), o, "system");
+        overlay_option(&mut self.rig, doc.rig, w.get("rig"), o, "rig");
+        overlay_option(&mut self.link, doc.link, w.get("link"), o, "link");
+        replace(&mut self.scenario, doc.scenario, o, "scenario");
+        overlay_option(&mut self.run, doc.run, w.get("run"), o, "run");
+        for section in ["world", "system", "rig", "link", "scenario", "run"] {
+            o.record(section, w.get(section), file);
+            if w.has(section) {
+                self.written_in.insert(section, file);
+            }
+        }
     }
 }
 
@@ -163,6 +232,23 @@ impl Loader {
         }
     }
 
+    /// Where `section:` is written in `file`, for a diagnostic about the
+    /// section as a whole (the first `section` followed by a colon that is
+    /// not part of a longer name).
+    fn section_at(&self, file: Option<&FileId>, section: &str) -> Option<Location> {
+        let file = *file?;
+        let text = &self.files.get(file)?.text;
+        let word = |c: char| c.is_alphanumeric() || c == '_';
+        text.match_indices(section).find_map(|(at, _)| {
+            let before = text[..at].chars().next_back();
+            let after = text[at + section.len()..].trim_start().chars().next();
+            (!before.is_some_and(word) && after == Some(':')).then(|| Location {
+                file,
+                range: at..at + section.len(),
+            })
+        })
+    }
+
     fn dir_of(&self, file: FileId) -> PathBuf {
         self.files[file]
             .path
@@ -171,14 +257,24 @@ impl Loader {
             .unwrap_or_default()
     }
 
-    fn parse_tree(&mut self, path: &Path, text: String) -> Result<Merged, ConfigError> {
+    /// Parses `path` and, first, everything it includes, into `layers` in
+    /// the order they apply (includes in order, then the file itself).
+    fn parse_tree(
+        &mut self,
+        path: &Path,
+        text: String,
+        layers: &mut Vec<Layer>,
+    ) -> Result<(), ConfigError> {
         let id = self.files.len();
         self.files.push(SourceFile {
             path: path.to_path_buf(),
             text,
         });
         let doc = self.parse_file(id)?;
-        let mut merged = Merged::default();
+        // The document parsed, so the text is valid RON.
+        let written = super::ron_options()
+            .from_str(&self.files[id].text)
+            .unwrap_or(ron::Value::Unit);
         for include in &doc.include {
             let target = self.dir_of(id).join(&include.value);
             let canonical = target.canonicalize().map_err(|e| {
@@ -226,20 +322,15 @@ impl Loader {
                 .field("include")
             })?;
             self.stack.push(canonical);
-            let sub = self.parse_tree(&target, text)?;
+            self.parse_tree(&target, text, layers)?;
             self.stack.pop();
-            merged.apply(sub);
         }
-        merged.apply(Merged {
-            plugins: doc.plugins,
-            world: doc.world,
-            system: doc.system,
-            rig: doc.rig,
-            link: doc.link,
-            scenario: doc.scenario,
-            run: doc.run,
+        layers.push(Layer {
+            file: id,
+            doc,
+            written,
         });
-        Ok(merged)
+        Ok(())
     }
 
     fn parse_file(&self, id: FileId) -> Result<EnvironmentDoc, ConfigError> {
@@ -327,7 +418,9 @@ impl Loader {
 
         let mut submodels: Vec<SubmodelEntry> = Vec::new();
         let mut seen: Vec<&Spanned<String>> = Vec::new();
-        for (i, s) in system.submodels.iter().enumerate() {
+        let no_submodels = Vec::new();
+        let declared = system.submodels.as_ref().unwrap_or(&no_submodels);
+        for (i, s) in declared.iter().enumerate() {
             let field = format!("system.submodels[{i}]");
             if let Some(first) = seen.iter().find(|f| f.value == s.id.value) {
                 let (l, c) = first.location.as_ref().map_or((0, 0), |l| {
@@ -347,7 +440,7 @@ impl Loader {
             self.check_id(&s.id, &format!("{field}.id"))?;
             seen.push(&s.id);
             let (kind, params) =
-                self.resolve_entry::<SubmodelFamily>(registry, &s.kind, &s.params, &field)?;
+                self.resolve_entry::<SubmodelFamily>(registry, &s.kind, &s.params, &[], &field)?;
             submodels.push(SubmodelEntry {
                 id: s.id.value.clone(),
                 kind,
@@ -355,18 +448,23 @@ impl Loader {
             });
         }
         if submodels.is_empty() {
+            let system_at = self
+                .section_at(merged.written_in.get("system"), "system")
+                .or(top.clone());
             return Err(self
-                .error_at(&top, "the system has no submodels")
+                .error_at(&system_at, "the system has no submodels")
                 .field("system.submodels")
                 .help("declare at least one submodel, e.g. `(id: \"free\", kind: \"inertial\")`"));
         }
-        let (kind, params) = self.resolve_entry::<EstimatorFamily>(
-            registry,
-            &system.estimator.kind,
-            &system.estimator.params,
-            "system.estimator",
-        )?;
-        let estimator = PluginEntry { kind, params };
+        let system_at = self
+            .section_at(merged.written_in.get("system"), "system")
+            .or(top.clone());
+        let estimator = system.estimator.as_ref().ok_or_else(|| {
+            self.error_at(&system_at, "the system has no estimator")
+                .field("system.estimator")
+                .help("add `estimator: (kind: \"rls\")` to the system section")
+        })?;
+        let estimator = self.entry::<EstimatorFamily>(registry, estimator, "system.estimator")?;
         let mut detectors = Vec::new();
         for (i, d) in system.detectors.iter().enumerate() {
             detectors.push(self.entry::<DetectorFamily>(
@@ -380,10 +478,30 @@ impl Loader {
             None => None,
         };
         let rig = match &merged.rig {
-            Some(r) => Some(Rig {
-                haptic: self.entry::<HapticFamily>(registry, &r.haptic, "rig.haptic")?,
-                robot: self.entry::<RobotFamily>(registry, &r.robot, "rig.robot")?,
-            }),
+            Some(r) => {
+                let rig_at = self
+                    .section_at(merged.written_in.get("rig"), "rig")
+                    .or(top.clone());
+                let missing = |part: &str, example: &str| {
+                    self.error_at(&rig_at, format!("the rig has no {part} driver"))
+                        .field(format!("rig.{part}"))
+                        .help(format!(
+                            "add `{part}: (kind: \"{example}\")` to the rig section"
+                        ))
+                };
+                let haptic = r
+                    .haptic
+                    .as_ref()
+                    .ok_or_else(|| missing("haptic", "sim_omega6"))?;
+                let robot = r
+                    .robot
+                    .as_ref()
+                    .ok_or_else(|| missing("robot", "sim_franka"))?;
+                Some(Rig {
+                    haptic: self.entry::<HapticFamily>(registry, haptic, "rig.haptic")?,
+                    robot: self.entry::<RobotFamily>(registry, robot, "rig.robot")?,
+                })
+            }
             None => None,
         };
         let link = match &merged.link {
@@ -693,7 +811,8 @@ impl Loader {
         e: &EntryDoc,
         field: &str,
     ) -> Result<PluginEntry, ConfigError> {
-        let (kind, params) = self.resolve_entry::<F>(registry, &e.kind, &e.params, field)?;
+        let (kind, params) =
+            self.resolve_entry::<F>(registry, &e.kind, &e.params, &e.earlier, field)?;
         Ok(PluginEntry { kind, params })
     }
 
@@ -702,6 +821,7 @@ impl Loader {
         registry: &Registry,
         kind: &Spanned<String>,
         params: &Option<RawParams>,
+        earlier: &[RawParams],
         field: &str,
     ) -> Result<(String, String), ConfigError> {
         let Some(entry) = registry.get::<F>(&kind.value) else {
@@ -725,8 +845,8 @@ impl Loader {
                 .label("unknown kind")
                 .help(help));
         };
-        let resolved =
-            (entry.factory.resolve)(params.as_ref().map(|p| p.text.as_str())).map_err(|e| {
+        let resolve = |params: &Option<RawParams>, text: Option<&str>| {
+            (entry.factory.resolve)(text).map_err(|e| {
                 let location = params
                     .as_ref()
                     .and_then(|p| p.location.clone())
@@ -738,7 +858,40 @@ impl Loader {
                 self.error_at(&location, e.message)
                     .field(join_path(&format!("{field}.params"), &e.path))
                     .help(param_help(entry.factory.params, &e.path))
-            })?;
+            })
+        };
+        let resolved = resolve(params, params.as_ref().map(|p| p.text.as_str()))?;
+        if earlier.is_empty() {
+            return Ok((kind.value.clone(), resolved));
+        }
+        // Each layer on its own, so that an error names the file it is in;
+        // then the fields of all, the latest writer of each winning.
+        for layer in earlier {
+            let layer = Some(layer.clone());
+            resolve(&layer, layer.as_ref().map(|p| p.text.as_str()))?;
+        }
+        let mut fields: Vec<(String, String)> = Vec::new();
+        for layer in earlier.iter().chain(params) {
+            for (k, v) in super::span::raw_fields(&layer.text).unwrap_or_default() {
+                match fields.iter_mut().find(|(name, _)| *name == k) {
+                    Some(field) => field.1 = v,
+                    None => fields.push((k, v)),
+                }
+            }
+        }
+        let text: Vec<String> = fields.iter().map(|(k, v)| format!("{k}: {v}")).collect();
+        let merged = format!("({})", text.join(", "));
+        // Each layer resolved alone, so the union can fail only on what
+        // fields say together; it is put where the last layer was written.
+        let resolved = (entry.factory.resolve)(Some(&merged)).map_err(|e| {
+            let location = params.as_ref().and_then(|p| p.location.clone());
+            self.error_at(
+                &location,
+                format!("{} (with the params of the files it overrides)", e.message),
+            )
+            .field(join_path(&format!("{field}.params"), &e.path))
+            .help(param_help(entry.factory.params, &e.path))
+        })?;
         Ok((kind.value.clone(), resolved))
     }
 }

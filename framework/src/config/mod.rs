@@ -11,6 +11,7 @@ pub mod check;
 pub mod diagnostic;
 pub mod environment;
 pub mod loader;
+pub mod overlay;
 pub mod params;
 pub mod scenario;
 pub mod span;
@@ -18,7 +19,7 @@ pub mod world;
 
 pub use diagnostic::ConfigError;
 pub use environment::{Environment, Gating, PluginEntry, Rig, RunSettings, SubmodelEntry, System};
-pub use loader::{load, load_str};
+pub use loader::{load, load_str, load_with_sources, Sources};
 /// `#[derive(PluginConfig)]`: the parameter documentation from the fields (see `mmt_derive`).
 pub use mmt_derive::PluginConfig;
 pub use params::{ParamDoc, PluginConfig};

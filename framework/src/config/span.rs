@@ -144,6 +144,42 @@ impl<'de> Deserialize<'de> for RawParams {
     }
 }
 
+/// The fields of a RON struct fragment, `(a: 1, b: Some(2))`, each with
+/// its value's text as written: how a later file's `params` are laid over an
+/// earlier file's, field by field. Err when the fragment is not a struct.
+pub fn raw_fields(text: &str) -> Result<Vec<(String, String)>, String> {
+    struct Fields(Vec<(String, String)>);
+    impl<'de> Deserialize<'de> for Fields {
+        fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+            struct Each;
+            impl<'de> serde::de::Visitor<'de> for Each {
+                type Value = Fields;
+                fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                    f.write_str("a struct of parameters")
+                }
+                fn visit_unit<E>(self) -> Result<Fields, E> {
+                    Ok(Fields(Vec::new()))
+                }
+                fn visit_map<A: serde::de::MapAccess<'de>>(
+                    self,
+                    mut m: A,
+                ) -> Result<Fields, A::Error> {
+                    let mut fields = Vec::new();
+                    while let Some((k, v)) = m.next_entry::<String, &'de RawValue>()? {
+                        fields.push((k, v.get_ron().trim().to_string()));
+                    }
+                    Ok(Fields(fields))
+                }
+            }
+            d.deserialize_any(Each)
+        }
+    }
+    super::ron_options()
+        .from_str::<Fields>(text)
+        .map(|f| f.0)
+        .map_err(|e| e.to_string())
+}
+
 /// A RON error inside a text fragment, located relative to the fragment.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FragmentError {

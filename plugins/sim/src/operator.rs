@@ -97,7 +97,8 @@ impl Plan {
                 }
                 Action::PressDown { force, duration } => {
                     let top = b.world.support_height(b.cur.x, b.cur.y).ok_or_else(|| {
-                        format!("scenario step {i} presses down at ({:.3}, {:.3}), where nothing lies below", b.cur.x, b.cur.y)
+                        // 1-based, as the loader's check and a reader count steps.
+                        format!("scenario step {} (PressDown) presses down at ({:.3}, {:.3}), where nothing lies below", i + 1, b.cur.x, b.cur.y)
                     })?;
                     let rest = top + half;
                     b.press = force / b.op.press_stiffness;
