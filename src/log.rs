@@ -1,7 +1,18 @@
 //! The run log as MCAP (kept in the CLI so that plugin builds, which
 //! compile the framework, do not compile the log's compressor), the container Foxglove and ROS 2 read: one channel
 //! per signal group, JSON messages described by JSON Schemas stored in the
-//! file. Times are the run's virtual time in nanoseconds from its start.
+//! file. Each message's `t` is the run's time, s from its start. The
+//! records' `log_time` is the same in ns for a run in virtual time, and the
+//! wall clock (ns since the UNIX epoch: the run's start plus `t`) for a run
+//! paced in real time, split across processes or on hardware, so that the
+//! log lines up with a bag or a video of the same session.
+//!
+//! The log describes itself: a metadata record `mmt` holds the provenance
+//! (`mmt_version`, `git_commit`, `environment`, `seed`, `rate_hz`,
+//! `started_unix_ns`, and as JSON `files` and `plugins`, each plugin with
+//! its source), a metadata record `environment` holds the resolved
+//! environment (`resolved`, RON), and every environment file read is an
+//! attachment (named by its path, `text/plain`).
 //!
 //! | topic | fields |
 //! |---|---|
@@ -75,17 +86,37 @@ const TOPICS: [(&str, &str); 10] = [
     ),
 ];
 
+/// What a log says about the run it holds, besides its ticks.
+pub struct LogHeader<'a> {
+    /// What produced the run.
+    pub provenance: &'a mmt_framework::report::Provenance,
+    /// The resolved environment, RON.
+    pub resolved: &'a str,
+    /// Every environment file read: its path as read, and its text.
+    pub files: &'a [(String, String)],
+    /// Whether the run keeps the wall clock (real time, two processes,
+    /// hardware): `log_time` is then UNIX time.
+    pub wall_clock: bool,
+}
+
 /// An MCAP log being written, one tick record at a time.
 pub struct McapLog {
     writer: mcap::Writer<BufWriter<std::fs::File>>,
     channels: BTreeMap<&'static str, u16>,
     sequence: u32,
+    /// `log_time` of the run's t = 0, ns.
+    time_origin: u64,
 }
 
 impl McapLog {
     /// Creates `path` for a run whose submodels (ids and parameters, in the
-    /// environment's order) are `names`.
-    pub fn create(path: &Path, names: &mmt_framework::report::Names) -> Result<Self, String> {
+    /// environment's order) are `names`, with its provenance, environment
+    /// and files from `header`.
+    pub fn create(
+        path: &Path,
+        names: &mmt_framework::report::Names,
+        header: &LogHeader<'_>,
+    ) -> Result<Self, String> {
         let file = std::fs::File::create(path)
             .map_err(|e| format!("cannot create {}: {e}", path.display()))?;
         let options = mcap::WriteOptions::new()
@@ -119,16 +150,58 @@ impl McapLog {
                 .map_err(|e| e.to_string())?;
             channels.insert(topic, id);
         }
+        let p = header.provenance;
+        let json = |v: serde_json::Value| v.to_string();
+        let provenance = BTreeMap::from([
+            ("mmt_version".to_string(), p.mmt_version.clone()),
+            ("git_commit".to_string(), p.git_commit.clone()),
+            ("environment".to_string(), p.environment.clone()),
+            ("seed".to_string(), p.seed.to_string()),
+            ("rate_hz".to_string(), p.rate_hz.to_string()),
+            ("started_unix_ns".to_string(), p.started_unix_ns.to_string()),
+            ("files".to_string(), json(json!(p.files))),
+            ("plugins".to_string(), json(json!(p.plugins))),
+        ]);
+        let e = |e: mcap::McapError| e.to_string();
+        writer
+            .write_metadata(&mcap::records::Metadata {
+                name: "mmt".into(),
+                metadata: provenance,
+            })
+            .map_err(e)?;
+        writer
+            .write_metadata(&mcap::records::Metadata {
+                name: "environment".into(),
+                metadata: BTreeMap::from([("resolved".to_string(), header.resolved.to_string())]),
+            })
+            .map_err(e)?;
+        let time_origin = if header.wall_clock {
+            p.started_unix_ns
+        } else {
+            0
+        };
+        for (name, text) in header.files {
+            writer
+                .attach(&mcap::Attachment {
+                    log_time: time_origin,
+                    create_time: time_origin,
+                    name: name.clone(),
+                    media_type: "text/plain".into(),
+                    data: std::borrow::Cow::Borrowed(text.as_bytes()),
+                })
+                .map_err(e)?;
+        }
         Ok(McapLog {
             writer,
             channels,
             sequence: 0,
+            time_origin,
         })
     }
 
     fn put(&mut self, topic: &str, t: f64, value: serde_json::Value) -> Result<(), String> {
         self.sequence = self.sequence.wrapping_add(1);
-        let time = (t * 1e9).round() as u64;
+        let time = self.time_origin + (t.max(0.0) * 1e9).round() as u64;
         let header = mcap::records::MessageHeader {
             channel_id: self.channels[topic],
             sequence: self.sequence,

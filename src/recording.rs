@@ -156,9 +156,9 @@ impl Recording {
         );
         let mut ticks = Vec::with_capacity(self.topic("/master").len());
         for (time, m) in self.topic("/master") {
-            let at = |what: &str, e: String| {
-                format!("tick at {:.3} s: {what}: {e}", *time as f64 * 1e-9)
-            };
+            // The run's time (a wall-clock log's log_time is UNIX time).
+            let run_t = m["t"].as_f64().unwrap_or(*time as f64 * 1e-9);
+            let at = |what: &str, e: String| format!("tick at {run_t:.3} s: {what}: {e}");
             let s = slave
                 .get(time)
                 .ok_or_else(|| at("/slave", "missing".into()))?;

@@ -200,6 +200,53 @@ fn run_writes_both_reports_for_the_proactive_system() {
         per_topic["/switches"], 8,
         "detection, update x3 and two recalls"
     );
+    // The log and the report say what produced them (issue 17): the same
+    // provenance in both, and every environment file attached, as read.
+    let provenance = &json["provenance"];
+    assert_eq!(provenance["seed"], 1);
+    assert_eq!(provenance["mmt_version"], env!("CARGO_PKG_VERSION"));
+    assert!(!provenance["git_commit"].as_str().unwrap().is_empty());
+    let plugins = provenance["plugins"].as_array().unwrap();
+    assert!(plugins
+        .iter()
+        .any(|p| p["kind"] == "model_manager" && p["family"] == "policy"));
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    let metadata: Vec<_> = summary
+        .metadata_indexes
+        .iter()
+        .map(|i| mcap::read::metadata(&bytes, i).unwrap())
+        .collect();
+    let mmt = metadata.iter().find(|m| m.name == "mmt").unwrap();
+    assert_eq!(mmt.metadata["seed"], "1");
+    assert_eq!(mmt.metadata["git_commit"], provenance["git_commit"]);
+    let logged: serde_json::Value = serde_json::from_str(&mmt.metadata["plugins"]).unwrap();
+    assert_eq!(&logged, &provenance["plugins"]);
+    let environment = metadata.iter().find(|m| m.name == "environment").unwrap();
+    assert!(environment.metadata["resolved"].contains("kind: \"model_manager\""));
+    let attached: Vec<_> = summary
+        .attachment_indexes
+        .iter()
+        .map(|i| mcap::read::attachment(&bytes, i).unwrap())
+        .collect();
+    let protocol = attached
+        .iter()
+        .find(|a| a.name.ends_with("protocol.ron"))
+        .expect("the protocol is attached");
+    assert_eq!(
+        protocol.data.as_ref(),
+        std::fs::read("environments/thesis/protocol.ron").unwrap()
+    );
+    assert_eq!(
+        attached.len(),
+        provenance["files"].as_array().unwrap().len()
+    );
+    // In virtual time, log_time is the run's time from 0.
+    let first = mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap();
+    assert!(first.log_time < 1_000_000_000, "{}", first.log_time);
     // The figures, as PNG and SVG.
     for stem in ["timeline", "parameters", "forces"] {
         let png = std::fs::read(out.join(format!("{stem}.png"))).unwrap();

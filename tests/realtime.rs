@@ -11,6 +11,10 @@ fn ten_seconds_in_real_time_report_their_deadlines() {
     let out = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("realtime-run");
     let _ = std::fs::remove_dir_all(&out);
     let started = Instant::now();
+    let unix_before = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .as_nanos() as u64;
     let o = Command::new(env!("CARGO_BIN_EXE_mmt"))
         .current_dir(root)
         .args([
@@ -89,4 +93,23 @@ fn ten_seconds_in_real_time_report_their_deadlines() {
         "{md}"
     );
     assert!(md.contains("10000 ticks, "), "{md}");
+    // Under the wall clock the log's log_time is UNIX time: the run's start
+    // plus its time, within the test's own clock (issue 17); `t` stays the
+    // run's time.
+    let bytes = std::fs::read(out.join("log.mcap")).unwrap();
+    let first = mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap();
+    let unix_after = unix_before + (wall * 1e9) as u64;
+    assert!(
+        (unix_before..=unix_after).contains(&first.log_time),
+        "{} not within {unix_before}..{unix_after}",
+        first.log_time
+    );
+    let message: serde_json::Value = serde_json::from_slice(&first.data).unwrap();
+    assert!(message["t"].as_f64().unwrap() < 0.01, "{message}");
+    let start = json["provenance"]["started_unix_ns"].as_u64().unwrap();
+    assert!(first.log_time >= start && first.log_time - start < 10_000_000);
 }

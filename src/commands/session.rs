@@ -5,9 +5,11 @@
 //! on this module; it depends on none of them.
 
 use super::{builtin_registry, Failure};
-use crate::log::McapLog;
+use crate::log::{LogHeader, McapLog};
 use indicatif::{ProgressBar, ProgressStyle};
-use mmt_framework::report::{report, to_markdown, DropMeter, RunReport, StopSummary};
+use mmt_framework::report::{
+    plugins_used, report, to_markdown, DropMeter, Provenance, RunReport, StopSummary,
+};
 use mmt_framework::runtime::{
     build, build_local_site, report_names, true_submodel, LocalOnly, Lockstep, SafeStop, TickRecord,
 };
@@ -129,10 +131,13 @@ pub(crate) fn execute(
     bar: &ProgressBar,
 ) -> Result<Finished, Failure> {
     let mut registry = builtin_registry()?;
-    let mut env = mmt_framework::config::load(env_path, &mut registry)?;
+    let (mut env, sources) = mmt_framework::config::load_with_sources(env_path, &mut registry)?;
     if let Some(seed) = seed {
         env.run.seed = seed;
     }
+    let started_unix_ns = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as u64);
     let replaying = matches!(drivers, Drivers::Replay(_));
     let local_only = matches!(drivers, Drivers::LocalSite);
     let built = match drivers {
@@ -177,7 +182,34 @@ pub(crate) fn execute(
         out.unwrap_or_else(|| PathBuf::from("runs").join(format!("{name}-seed{}", env.run.seed)));
     std::fs::create_dir_all(&dir).map_err(io("create", &dir))?;
     let ids: Vec<String> = env.system.submodels.iter().map(|s| s.id.clone()).collect();
-    let log = McapLog::create(&dir.join("log.mcap"), &names).map_err(internal("the log"))?;
+    let provenance = Provenance {
+        mmt_version: env!("CARGO_PKG_VERSION").to_string(),
+        git_commit: env!("MMT_GIT_COMMIT").to_string(),
+        environment: env_path.display().to_string(),
+        files: sources
+            .files
+            .iter()
+            .map(|f| f.display().to_string())
+            .collect(),
+        seed: env.run.seed,
+        rate_hz: env.run.rate_hz,
+        started_unix_ns,
+        plugins: plugins_used(&env, &registry),
+    };
+    // Each file as it was read, so the log can rebuild the run on its own.
+    let files: Vec<(String, String)> = sources
+        .files
+        .iter()
+        .filter_map(|f| Some((f.display().to_string(), std::fs::read_to_string(f).ok()?)))
+        .collect();
+    let header = LogHeader {
+        provenance: &provenance,
+        resolved: &env.to_ron(),
+        files: &files,
+        wall_clock: realtime.is_some(),
+    };
+    let log =
+        McapLog::create(&dir.join("log.mcap"), &names, &header).map_err(internal("the log"))?;
     let max_ticks = (max_seconds * env.run.rate_hz) as usize;
     let (queue, incoming) = std::sync::mpsc::sync_channel::<LogItem>(LOG_QUEUE);
     // A test hook: a writer that stalls this long at its first record falls
@@ -292,6 +324,7 @@ pub(crate) fn execute(
     rep.link = link;
     rep.stop = stop.as_deref().map(StopSummary::of);
     rep.set_dropped(drops.finish());
+    rep.provenance = Some(provenance);
     let truth = records
         .iter()
         .map(|r| r.truth.and_then(|g| true_submodel(&env, g.zone, g.object)))

@@ -1,10 +1,7 @@
 //! The serialisable summary of a run, made for snapshots.
 
 use mmt_framework::config::Environment;
-use mmt_framework::registry::{
-    DetectorFamily, EstimatorFamily, Family, HapticFamily, LinkFamily, PolicyFamily, Registry,
-    RobotFamily, SubmodelFamily,
-};
+use mmt_framework::registry::Registry;
 use mmt_framework::report::{report, Names, SubmodelNames};
 use mmt_framework::runtime::{report_names, true_submodel, TickRecord};
 use serde::{Deserialize, Serialize};
@@ -42,18 +39,8 @@ pub struct Summary {
     pub stop: Option<String>,
 }
 
-/// One plugin of the run.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct PluginUse {
-    /// Family, e.g. `"submodel"`.
-    pub family: String,
-    /// The id it has in the environment (submodels), else the kind.
-    pub id: String,
-    /// Kind.
-    pub kind: String,
-    /// Where it comes from (redacted in snapshots).
-    pub source: String,
-}
+/// One plugin of the run (its `source` is redacted in snapshots).
+pub use mmt_framework::report::PluginUse;
 
 /// One switch.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -170,7 +157,7 @@ impl Summary {
             ticks: records.len(),
             simulated_seconds: round(r.duration, 1e-3),
             wall_seconds,
-            plugins: plugins(env, registry),
+            plugins: mmt_framework::report::plugins_used(env, registry),
             switches,
             zones,
             right_submodel_percent: round(100.0 * r.correct_fraction, 0.1),
@@ -183,47 +170,6 @@ impl Summary {
     pub fn zones_of<'a>(&'a self, zone: &'a str) -> impl Iterator<Item = &'a ZoneSummary> + 'a {
         self.zones.iter().filter(move |z| z.zone == zone)
     }
-}
-
-fn plugins(env: &Environment, registry: &Registry) -> Vec<PluginUse> {
-    fn one<F: Family>(registry: &Registry, id: &str, kind: &str) -> PluginUse {
-        PluginUse {
-            family: F::NAME.to_string(),
-            id: id.to_string(),
-            kind: kind.to_string(),
-            source: registry
-                .get::<F>(kind)
-                .map_or_else(|| "unregistered".into(), |r| r.source.to_string()),
-        }
-    }
-    let mut v = Vec::new();
-    for s in &env.system.submodels {
-        v.push(one::<SubmodelFamily>(registry, &s.id, &s.kind));
-    }
-    let e = &env.system.estimator.kind;
-    v.push(one::<EstimatorFamily>(registry, e, e));
-    for d in &env.system.detectors {
-        v.push(one::<DetectorFamily>(registry, &d.kind, &d.kind));
-    }
-    if let Some(p) = &env.system.policy {
-        v.push(one::<PolicyFamily>(registry, &p.kind, &p.kind));
-    }
-    if let Some(rig) = &env.rig {
-        v.push(one::<HapticFamily>(
-            registry,
-            &rig.haptic.kind,
-            &rig.haptic.kind,
-        ));
-        v.push(one::<RobotFamily>(
-            registry,
-            &rig.robot.kind,
-            &rig.robot.kind,
-        ));
-    }
-    if let Some(l) = &env.link {
-        v.push(one::<LinkFamily>(registry, &l.kind, &l.kind));
-    }
-    v
 }
 
 #[cfg(test)]

@@ -19,11 +19,13 @@ mod detection;
 mod dropped;
 mod markdown;
 mod parameters;
+mod provenance;
 
 pub use detection::{FalseDetection, DEPARTURE_BOUND};
 pub use dropped::{DropMeter, Dropped, Gap, MAX_GAPS};
 pub use parameters::ParameterScore;
 use parameters::{parameter_convergence, truth_of};
+pub use provenance::{plugins_used, PluginUse, Provenance};
 
 use crate::metrics::nrmse;
 use crate::plugin::{ParameterSpec, SubmodelId, SwitchMode, TrueZone};
@@ -170,6 +172,9 @@ pub struct RunReport {
     /// The records a real-time run could not log, when it dropped any.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub dropped: Option<Dropped>,
+    /// What produced the run, when the command that ran it knows.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub provenance: Option<Provenance>,
 }
 
 fn is_zero(n: &u64) -> bool {
@@ -439,6 +444,7 @@ pub fn report(
         link: None,
         stop: None,
         dropped: None,
+        provenance: None,
     }
 }
 
