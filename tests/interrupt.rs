@@ -85,7 +85,7 @@ fn ctrl_c_and_sigterm_end_a_real_time_run_in_its_safe_state_with_its_log_and_rep
         let field = |k: &str| row[header.iter().position(|h| *h == k).unwrap()];
         assert_eq!(field("cause"), "interrupted");
         assert_eq!(field("master_zeroed"), "1");
-        assert!(field("robot_held_z").parse::<f64>().is_ok(), "{stop}");
+        assert!(field("robot_held_z_m").parse::<f64>().is_ok(), "{stop}");
     }
 }
 

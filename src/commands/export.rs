@@ -1,5 +1,7 @@
 //! `mmt export RUN.mcap --csv DIR`: one plain CSV file per log topic, for
-//! MATLAB, pandas and spreadsheets. Vectors become `_x`, `_y`, `_z` columns;
+//! MATLAB, pandas and spreadsheets. Every column that has a unit carries it
+//! in its name, SI, as an identifier (`t_s`, `force_x_N`,
+//! `velocity_x_m_per_s`, `torque_x_N_m`); vectors become `_x`, `_y`, `_z` columns;
 //! each estimate of a tick is a row of `estimates.csv`. θ in `estimates.csv`
 //! and `switches.csv` is written under the names and units its submodel
 //! declares (`m_kg`, `mu`), a column per distinct parameter of the run's
@@ -34,8 +36,31 @@ fn cell(v: &Value) -> String {
     }
 }
 
+/// The SI unit of a log message's field, by its name (`src/log.rs` lists
+/// them); None for a count, a flag, a name or a dimensionless value.
+fn unit_of(field: &str) -> Option<&'static str> {
+    Some(match field {
+        "t" | "robot_t" => "s",
+        "position" | "virtual_position" | "robot_held" => "m",
+        "velocity" => "m/s",
+        "force" | "error" => "N",
+        "torque" => "N·m",
+        "mass" => "kg",
+        _ => return None,
+    })
+}
+
+/// A column's name: the field's, and its unit as an identifier when it has
+/// one (`force_x_N`).
+fn column(field: &str, name: String) -> String {
+    match unit_of(field) {
+        Some(unit) => parameter_column(&name, unit),
+        None => name,
+    }
+}
+
 /// Column names and values of one flat JSON object (3-vectors split in x/y/z,
-/// other arrays by index).
+/// other arrays by index), each name with its unit.
 fn flatten(
     object: &serde_json::Map<String, Value>,
     columns: &mut Vec<String>,
@@ -55,12 +80,12 @@ fn flatten(
                     } else {
                         i.to_string()
                     };
-                    columns.push(format!("{k}_{suffix}"));
+                    columns.push(column(k, format!("{k}_{suffix}")));
                     values.push(cell(x));
                 }
             }
             _ => {
-                columns.push(k.clone());
+                columns.push(column(k, k.clone()));
                 values.push(cell(v));
             }
         }
@@ -128,7 +153,7 @@ fn rows_of(
             .into_iter()
             .flatten()
             .map(|e| {
-                let (mut c, mut x) = (vec!["t".to_string()], vec![cell(&object["t"])]);
+                let (mut c, mut x) = (vec![column("t", "t".into())], vec![cell(&object["t"])]);
                 if let Value::Object(e) = e {
                     flatten(e, &mut c, &mut x);
                     let submodel = e.get("submodel").and_then(Value::as_u64);
@@ -255,6 +280,30 @@ mod tests {
         assert_eq!(parameter_column("mu", "-"), "mu");
         assert_eq!(parameter_column("b", "N·s/m"), "b_N_s_per_m");
         assert_eq!(parameter_column("k", "N/m"), "k_N_per_m");
+    }
+
+    #[test]
+    fn every_column_with_a_unit_names_it() {
+        let object = serde_json::json!({"t": 0.5, "force": [1, 2, 3], "clutch": false, "robot_t": 0.4, "velocity": [0, 0, 1], "zone": "Free"});
+        let (mut c, mut v) = (Vec::new(), Vec::new());
+        flatten(object.as_object().unwrap(), &mut c, &mut v);
+        assert_eq!(
+            c,
+            [
+                "t_s",
+                "clutch",
+                "force_x_N",
+                "force_y_N",
+                "force_z_N",
+                "robot_t_s",
+                "velocity_x_m_per_s",
+                "velocity_y_m_per_s",
+                "velocity_z_m_per_s",
+                "zone"
+            ]
+        );
+        assert_eq!(v[0], "0.5");
+        assert_eq!(column("torque", "torque_x".into()), "torque_x_N_m");
     }
 
     #[test]

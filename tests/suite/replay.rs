@@ -110,7 +110,7 @@ fn export_writes_one_csv_per_topic_with_every_tick() {
     let mut lines = master.lines();
     assert_eq!(
         lines.next(),
-        Some("t,clutch,position_x,position_y,position_z,velocity_x,velocity_y,velocity_z")
+        Some("t_s,clutch,position_x_m,position_y_m,position_z_m,velocity_x_m_per_s,velocity_y_m_per_s,velocity_z_m_per_s")
     );
     assert_eq!(lines.count(), ticks);
     let measured = std::fs::read_to_string(out.join("force_measured.csv")).unwrap();
@@ -122,16 +122,21 @@ fn export_writes_one_csv_per_topic_with_every_tick() {
         .map(|c| c.parse().unwrap())
         .collect();
     assert_eq!(row.len(), 7);
+    assert!(
+        measured.starts_with("t_s,force_x_N,force_y_N,force_z_N,torque_x_N_m,"),
+        "{}",
+        &measured[..80]
+    );
     let estimates = std::fs::read_to_string(out.join("estimates.csv")).unwrap();
     // θ under the names and units the submodels declare, not theta_i.
     assert!(
-        estimates.starts_with("t,channel,error,submodel,m_kg,mu\n"),
+        estimates.starts_with("t_s,channel,error_N,submodel,m_kg,mu\n"),
         "{}",
         &estimates[..80]
     );
     let switches = std::fs::read_to_string(out.join("switches.csv")).unwrap();
     assert!(
-        switches.starts_with("t,mode,submodel,m_kg,mu\n"),
+        switches.starts_with("t_s,mode,submodel,m_kg,mu\n"),
         "{}",
         &switches[..80]
     );
