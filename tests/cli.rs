@@ -259,6 +259,9 @@ fn run_writes_both_reports_for_the_proactive_system() {
             svg.contains("<svg") && svg.contains("time (s)"),
             "{stem}.svg"
         );
+        // A bar per run of one submodel, not a dot per tick (the timeline
+        // was 15 000 circles, 1.4 MB).
+        assert!(svg.matches("<circle").count() < 100, "{stem}.svg");
     }
     // Re-entered zones are recalled: no estimation wait.
     for z in zones.iter().filter(|z| z["revisit"].as_bool().unwrap()) {

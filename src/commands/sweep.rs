@@ -129,6 +129,18 @@ pub struct SweepRow {
     pub force_rate_rms: f64,
     pub max_device_force: f64,
     pub stopped: usize,
+    /// Lowest and highest over seeds of what the figure draws: right
+    /// submodel, C_t surface, NRMSE surface x, force rate RMS (its error
+    /// bars).
+    pub ranges: [Option<(f64, f64)>; 4],
+}
+
+/// Lowest and highest of the values present.
+fn range(values: impl Iterator<Item = Option<f64>>) -> Option<(f64, f64)> {
+    values.flatten().fold(None, |r, v| match r {
+        None => Some((v, v)),
+        Some((lo, hi)) => Some((lo.min(v), hi.max(v))),
+    })
 }
 
 fn rows(runs: &[SweepRun], systems: &[String], delays: &[f64]) -> Vec<SweepRow> {
@@ -157,6 +169,12 @@ fn rows(runs: &[SweepRun], systems: &[String], delays: &[f64]) -> Vec<SweepRow> 
                     .unwrap_or(0.0),
                 max_device_force: g.iter().map(|r| r.max_device_force).fold(0.0, f64::max),
                 stopped: g.iter().filter(|r| r.stopped.is_some()).count(),
+                ranges: [
+                    range(g.iter().map(|r| Some(r.right_percent))),
+                    range(g.iter().map(|r| r.convergence_surface)),
+                    range(g.iter().map(|r| r.nrmse_surface[0])),
+                    range(g.iter().map(|r| Some(r.force_rate_rms))),
+                ],
             });
         }
     }

@@ -39,16 +39,91 @@ pub(crate) fn err<E: std::fmt::Debug>(e: E) -> String {
     format!("{e:?}")
 }
 
+/// Text sizes, px, on the 1400 px wide figures: readable when a figure is
+/// shrunk to a column's width.
+const LABEL_PX: u32 = 16;
+const AXIS_PX: u32 = 18;
+
 /// Draws a chart's series legend in the figures' one style.
 pub(crate) fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
     chart: &mut ChartContext<'a, DB, CT>,
 ) -> Result<(), String> {
+    legend_at(chart, SeriesLabelPosition::UpperRight)
+}
+
+/// [`legend`] at `position`, where a figure knows its data leave room.
+pub(crate) fn legend_at<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    position: SeriesLabelPosition,
+) -> Result<(), String> {
     chart
         .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
+        .position(position)
+        .label_font(("sans-serif", LABEL_PX))
+        .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .draw()
         .map_err(err)
+}
+
+/// The tick labels' and axis descriptions' size, the same on every figure.
+pub(crate) fn axis_style<DB: DrawingBackend, X: Ranged, Y: Ranged>(
+    mesh: &mut plotters::chart::MeshStyle<'_, '_, X, Y, DB>,
+) {
+    mesh.label_style(("sans-serif", LABEL_PX))
+        .axis_desc_style(("sans-serif", AXIS_PX));
+}
+
+/// Markers that tell series apart without colour.
+#[derive(Clone, Copy)]
+pub(crate) enum Marker {
+    Circle,
+    Triangle,
+    Square,
+    Cross,
+}
+
+pub(crate) const MARKERS: [Marker; 4] = [
+    Marker::Circle,
+    Marker::Triangle,
+    Marker::Square,
+    Marker::Cross,
+];
+
+impl Marker {
+    /// The marker at `at` (backend pixels, relative to its anchor).
+    pub(crate) fn element<DB: DrawingBackend>(
+        self,
+        at: (i32, i32),
+        color: RGBColor,
+    ) -> DynElement<'static, DB, (i32, i32)> {
+        let (x, y) = at;
+        match self {
+            Marker::Circle => Circle::new((x, y), 5, color.filled()).into_dyn(),
+            Marker::Triangle => TriangleMarker::new((x, y), 7, color.filled()).into_dyn(),
+            Marker::Square => {
+                Rectangle::new([(x - 5, y - 5), (x + 5, y + 5)], color.filled()).into_dyn()
+            }
+            Marker::Cross => Cross::new((x, y), 6, color.stroke_width(2)).into_dyn(),
+        }
+    }
+}
+
+/// Runs of equal values over the records: (from, to, value), s.
+fn runs(points: impl Iterator<Item = (f64, Option<u16>)>) -> Vec<(f64, f64, u16)> {
+    let mut out: Vec<(f64, f64, u16)> = Vec::new();
+    let mut open: Option<(f64, f64, u16)> = None;
+    for (t, v) in points {
+        match (open.as_mut(), v) {
+            (Some(o), Some(v)) if o.2 == v => o.1 = t,
+            (_, v) => {
+                out.extend(open.take());
+                open = v.map(|v| (t, t, v));
+            }
+        }
+    }
+    out.extend(open);
+    out
 }
 
 /// True when the run's policy reported a belief over the submodels.
@@ -79,13 +154,13 @@ fn belief<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, d: &PlotData) -> Re
             ("sans-serif", 20),
         )
         .margin(12)
-        .x_label_area_size(40)
+        .x_label_area_size(50)
         .y_label_area_size(90)
         .build_cartesian_2d(0.0..end, 0.0..1.05)
         .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc("time (s)")
+    let mut mesh = chart.configure_mesh();
+    axis_style(&mut mesh);
+    mesh.x_desc("time (s)")
         .y_desc("probability")
         .draw()
         .map_err(err)?;
@@ -137,14 +212,15 @@ fn selections<DB: DrawingBackend>(
             ("sans-serif", 22),
         )
         .margin(12)
-        .x_label_area_size(40)
+        .x_label_area_size(50)
         .y_label_area_size(90)
         .build_cartesian_2d(0.0..end, -0.5..(n - 0.5))
         .map_err(err)?;
     let names = d.submodels.to_vec();
-    chart
-        .configure_mesh()
-        .x_desc("time (s)")
+    let mut mesh = chart.configure_mesh();
+    axis_style(&mut mesh);
+    mesh.x_desc("time (s)")
+        .y_desc("submodel")
         .y_labels(d.submodels.len())
         .y_label_formatter(&move |y| {
             let i = y.round() as usize;
@@ -156,29 +232,31 @@ fn selections<DB: DrawingBackend>(
         })
         .draw()
         .map_err(err)?;
-    let truth: Vec<(f64, f64)> = d
-        .records
-        .iter()
-        .zip(d.truth)
-        .step_by(STRIDE)
-        .filter_map(|(r, t)| t.map(|t| (r.t, t as f64 + 0.08)))
-        .collect();
+    let truth = runs(d.records.iter().zip(d.truth).map(|(r, t)| (r.t, *t)));
+    // One bar per run of equal values, not a dot per tick: the SVG stays
+    // small (it was 15 000 circles) and a bar is what it means.
+    let bar = |(from, to, v): (f64, f64, u16), offset: f64, colour: RGBColor| {
+        let y = v as f64 + offset;
+        Rectangle::new(
+            [(from, y - 0.025), (to.max(from + 1e-3), y + 0.025)],
+            colour.filled(),
+        )
+    };
     chart
-        .draw_series(truth.iter().map(|p| Circle::new(*p, 1, BLACK.filled())))
+        .draw_series(truth.into_iter().map(|r| bar(r, 0.08, BLACK)))
         .map_err(err)?
         .label("ground truth")
-        .legend(|(x, y)| Circle::new((x + 10, y), 3, BLACK.filled()));
-    let selected: Vec<(f64, f64)> = d
-        .records
-        .iter()
-        .step_by(STRIDE)
-        .filter_map(|r| r.selection.map(|s| (r.t, s.submodel as f64 - 0.08)))
-        .collect();
+        .legend(|(x, y)| Rectangle::new([(x, y - 3), (x + 24, y + 3)], BLACK.filled()));
+    let selected = runs(
+        d.records
+            .iter()
+            .map(|r| (r.t, r.selection.map(|s| s.submodel))),
+    );
     chart
-        .draw_series(selected.iter().map(|p| Circle::new(*p, 1, BLUE.filled())))
+        .draw_series(selected.into_iter().map(|r| bar(r, -0.08, BLUE)))
         .map_err(err)?
         .label("selected")
-        .legend(|(x, y)| Circle::new((x + 10, y), 3, BLUE.filled()));
+        .legend(|(x, y)| Rectangle::new([(x, y - 3), (x + 24, y + 3)], BLUE.filled()));
     for (mode, color) in [
         (SwitchMode::Detection, RGBColor(230, 120, 0)),
         (SwitchMode::Update, RGBColor(0, 150, 0)),
@@ -244,7 +322,8 @@ fn parameters<DB: DrawingBackend>(
             .chain(&truth)
             .map(|p| p.1)
             .fold(0.1f64, f64::max)
-            * 1.2;
+            // Headroom above the data for the legend, which sits there.
+            * 1.5;
         let lo = rendered
             .iter()
             .chain(&truth)
@@ -263,16 +342,13 @@ fn parameters<DB: DrawingBackend>(
                 ("sans-serif", 20),
             )
             .margin(10)
-            .x_label_area_size(35)
+            .x_label_area_size(50)
             .y_label_area_size(60)
             .build_cartesian_2d(0.0..end, lo..hi)
             .map_err(err)?;
-        chart
-            .configure_mesh()
-            .x_desc("time (s)")
-            .y_desc(label)
-            .draw()
-            .map_err(err)?;
+        let mut mesh = chart.configure_mesh();
+        axis_style(&mut mesh);
+        mesh.x_desc("time (s)").y_desc(label).draw().map_err(err)?;
         chart
             .draw_series(LineSeries::new(truth, BLACK.stroke_width(2)))
             .map_err(err)?
@@ -326,6 +402,8 @@ fn forces<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, d: &PlotData) -> Re
             .map(|p| p.1)
             .fold(-1.0f64, f64::min)
             .max(-30.0);
+        // Headroom above the data for the legend, which sits there.
+        let hi = hi + 0.35 * (hi - lo);
         let mut chart = ChartBuilder::on(panel)
             .caption(
                 if axis == 0 {
@@ -336,13 +414,13 @@ fn forces<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, d: &PlotData) -> Re
                 ("sans-serif", 20),
             )
             .margin(8)
-            .x_label_area_size(30)
+            .x_label_area_size(45)
             .y_label_area_size(60)
             .build_cartesian_2d(0.0..end, lo..hi)
             .map_err(err)?;
-        chart
-            .configure_mesh()
-            .x_desc("time (s)")
+        let mut mesh = chart.configure_mesh();
+        axis_style(&mut mesh);
+        mesh.x_desc("time (s)")
             .y_desc(format!("F{} (N)", ["x", "y", "z"][axis]))
             .draw()
             .map_err(err)?;
@@ -366,7 +444,9 @@ fn forces<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, d: &PlotData) -> Re
             .label("rendered")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED));
         if axis == 0 {
-            legend(&mut chart)?;
+            // A run starts in free space, near zero force, so the upper
+            // left has room.
+            legend_at(&mut chart, SeriesLabelPosition::UpperLeft)?;
         }
     }
     Ok(())
@@ -404,4 +484,26 @@ pub fn write_plots(dir: &Path, d: &PlotData) -> Result<Vec<PathBuf>, String> {
     both!(dir, "parameters", (1400, 700), d, parameters, files);
     both!(dir, "forces", (1400, 900), d, forces, files);
     Ok(files)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::runs;
+
+    #[test]
+    fn equal_values_make_one_run_and_a_gap_ends_it() {
+        let points = [
+            (0.0, Some(0)),
+            (0.1, Some(0)),
+            (0.2, Some(1)),
+            (0.3, None),
+            (0.4, Some(1)),
+            (0.5, Some(1)),
+        ];
+        assert_eq!(
+            runs(points.into_iter()),
+            [(0.0, 0.1, 0), (0.2, 0.2, 1), (0.4, 0.5, 1)]
+        );
+        assert!(runs(std::iter::empty()).is_empty());
+    }
 }
