@@ -178,6 +178,23 @@ pub(crate) fn execute(
         r => r,
     };
     let name = name_of(env_path);
+    // A scripted session's length is known: the bar shows the fraction done
+    // and an estimate of the time left, in virtual and in real time. A bar
+    // another run already measures (compare's) stays a spinner for this one.
+    let session = match &built {
+        Built::Both(run) => run.session_length(),
+        Built::Local(site) => site.session_length(),
+    }
+    .map(|s| s.min(max_seconds))
+    .filter(|s| *s > 0.0 && bar.length().is_none());
+    let progress = session.map(|s| {
+        bar.set_length((s * 1000.0).round() as u64);
+        bar.set_style(
+            ProgressStyle::with_template("{msg} [{bar:30}] {percent:>3}% [{elapsed} < {eta}]")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        bar.clone()
+    });
     let dir =
         out.unwrap_or_else(|| PathBuf::from("runs").join(format!("{name}-seed{}", env.run.seed)));
     std::fs::create_dir_all(&dir).map_err(io("create", &dir))?;
@@ -219,12 +236,20 @@ pub(crate) fn execute(
         .ok()
         .and_then(|v| v.parse::<u64>().ok())
         .map(std::time::Duration::from_millis);
+    // Under real time the writer moves the bar; in virtual time the run's
+    // loop does (the writer lags it).
+    let writer_progress = progress.clone().filter(|_| realtime.is_some());
     let writer = std::thread::spawn(move || -> Result<Vec<TickRecord>, String> {
         let mut log = log;
         let mut kept = Vec::new();
         for item in incoming {
             match item {
                 LogItem::Tick(r) => {
+                    // The writer, not the tick, moves the bar: under real
+                    // time the tick must not touch the terminal.
+                    if let Some(bar) = writer_progress.as_ref().filter(|_| kept.len() % 100 == 0) {
+                        bar.set_position((r.t * 1000.0) as u64);
+                    }
                     log.write(&r)?;
                     kept.push(r);
                     if let Some(d) = writer_stall.take() {
@@ -295,7 +320,10 @@ pub(crate) fn execute(
             ticks += 1;
             if ticks % 1000 == 0 {
                 bar.set_message(format!("{name}: t = {:.0} s simulated", record.t));
-                bar.tick();
+                match &progress {
+                    Some(p) => p.set_position((record.t * 1000.0) as u64),
+                    None => bar.tick(),
+                }
             }
             // In virtual time a full queue just waits for the writer; a
             // failed writer ends the run (its error is reported below).

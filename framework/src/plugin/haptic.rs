@@ -96,6 +96,12 @@ pub trait HapticDriver: Send {
     fn finished(&self) -> bool {
         false
     }
+    /// How long a scripted operator's session is planned to last, s: the
+    /// run's length, for its progress bar (a clutch re-centring may add to
+    /// it). None for a human at the handle.
+    fn session_length(&self) -> Option<f64> {
+        None
+    }
     /// Details of the last fault `exchange` returned (e.g. the vendor
     /// library's error text), for the run's error message.
     fn fault_detail(&self) -> Option<&str> {

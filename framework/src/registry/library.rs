@@ -23,8 +23,9 @@ use std::path::{Path, PathBuf};
 /// (4: the declaration carries the framework's source fingerprint; 5: a
 /// link is two typed ends, `LocalLink` and `RemoteLink`; 6: an estimate
 /// report carries its regression row; 7: a policy reports its belief; 8: a
-/// policy is told each submodel's channel names).
-pub const PLUGIN_ABI_VERSION: u32 = 8;
+/// policy is told each submodel's channel names; 9: a haptic driver tells
+/// its session's length).
+pub const PLUGIN_ABI_VERSION: u32 = 9;
 
 /// First bytes of every declaration.
 pub const PLUGIN_MAGIC: [u8; 8] = *b"MMTPLUG\0";

@@ -91,6 +91,11 @@ impl Lockstep {
         self.stopped.is_some() || self.local.site.finished()
     }
 
+    /// How long the scripted operator's session lasts, s, if it knows.
+    pub fn session_length(&self) -> Option<f64> {
+        self.local.site.session_length()
+    }
+
     /// True when the robot driver paces the run with its own clock.
     pub fn robot_paces(&self) -> bool {
         self.remote.site.robot_paces()

@@ -120,6 +120,11 @@ impl LocalSite {
         self.haptic.read(true, |h| h.finished())
     }
 
+    /// How long the haptic driver's scripted session lasts, s, if it knows.
+    pub fn session_length(&self) -> Option<f64> {
+        self.haptic.read(None, |h| h.session_length())
+    }
+
     /// The first of this site's plugins that panicked, with the message.
     pub fn contained_panic(&self) -> Option<(Culprit, &str)> {
         first(Culprit::Haptic, self.haptic.panic())

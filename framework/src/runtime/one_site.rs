@@ -52,6 +52,11 @@ impl LocalOnly {
         self.wall_clock
     }
 
+    /// How long the scripted operator's session lasts, s, if it knows.
+    pub fn session_length(&self) -> Option<f64> {
+        self.end.site.session_length()
+    }
+
     /// The link's summary for the report.
     pub fn link_summary(&self) -> crate::report::LinkSummary {
         end_summary(

@@ -168,6 +168,9 @@ impl HapticDriver for SimOmega6 {
         self.limits
     }
 
+    fn session_length(&self) -> Option<f64> {
+        self.plan.as_ref().map(Plan::duration)
+    }
     fn finished(&self) -> bool {
         self.plan.is_some() && self.plan_time >= self.plan_duration() && self.recentre.is_none()
     }

@@ -63,3 +63,40 @@ fn the_handle_stops_at_the_workspace_limit() {
     }
     assert!((last.norm() - 0.075).abs() < 1e-9, "{last:?}");
 }
+
+/// The scripted session's planned length (the run's progress bar): none
+/// without a scenario, the sum of its steps with one; the operator is not
+/// done before it, and is soon after (a re-centring may add to it).
+#[test]
+fn a_scripted_session_knows_its_length_and_a_bare_device_does_not() {
+    assert_eq!(device().session_length(), None);
+    let world = World {
+        objects: vec![],
+        grasped: Grasped::default(),
+        robot_reach: FRANKA_REACH,
+    };
+    let scenario: mmt_framework::config::Scenario = ron::from_str(
+        "(start: (0.4, 0.0, 0.3), steps: [Hold(duration: 1.5), MoveTo(target: (0.4, 0.0, 0.2), speed: 0.05)])",
+    )
+    .unwrap();
+    let args = HapticArgs {
+        rate_hz: 1000.0,
+        seed: 1,
+        world,
+        scenario: Some(scenario),
+        scaling: 1.0,
+    };
+    let mut d = SimOmega6::configure(SimOmega6Config::default(), &args).unwrap();
+    let length = d.session_length().unwrap();
+    // 1.5 s of hold and 0.1 m at 0.05 m/s.
+    assert!((length - 3.5).abs() < 0.2, "{length}");
+    let ticks = (length * 1000.0) as usize;
+    for _ in 0..ticks - 10 {
+        d.exchange(&Wrench::ZERO).unwrap();
+    }
+    assert!(!d.finished());
+    for _ in 0..ticks {
+        d.exchange(&Wrench::ZERO).unwrap();
+    }
+    assert!(d.finished());
+}
