@@ -8,7 +8,7 @@ mod log;
 mod plots;
 mod recording;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -69,6 +69,12 @@ enum Command {
     Keygen {
         /// The key file to create (it must not exist).
         file: PathBuf,
+    },
+    /// Print a shell completion script, e.g.
+    /// `mmt completions bash > ~/.local/share/bash-completion/completions/mmt`.
+    Completions {
+        /// bash, zsh, fish, elvish or powershell.
+        shell: clap_complete::Shell,
     },
     /// Run several environments (systems) and write a side-by-side report.
     Compare {
@@ -251,6 +257,10 @@ fn main() -> ExitCode {
                 SiteArg::Remote => commands::session::Site::Remote,
             }),
         }),
+        Command::Completions { shell } => {
+            clap_complete::generate(shell, &mut Cli::command(), "mmt", &mut std::io::stdout());
+            Ok(())
+        }
         Command::Keygen { file } => mmt_framework::link_key::write_new_key(&file)
             .map(|()| {
                 println!(

@@ -135,6 +135,21 @@ fn invalid_input_exits_2_with_a_located_diagnostic() {
     );
 }
 
+/// Completion scripts name every subcommand; an unknown shell is a usage
+/// error.
+#[test]
+fn completions_cover_every_subcommand() {
+    for shell in ["bash", "zsh", "fish"] {
+        let out = mmt(&["completions", shell]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        let script = stdout(&out);
+        for sub in ["check", "run", "compare", "sweep", "export", "new-plugin"] {
+            assert!(script.contains(sub), "{shell}: no {sub}");
+        }
+    }
+    assert_eq!(mmt(&["completions", "tcsh"]).status.code(), Some(2));
+}
+
 #[test]
 fn usage_errors_are_reported_by_clap() {
     let out = mmt(&["frobnicate"]);
