@@ -41,9 +41,10 @@ pub struct MultipleModelConfig {
     ///
     /// Probability q that an axis of the wrench a submodel does not model
     /// (a surface's normal, a cavity's walls) carries a constraint force,
-    /// uniform over ±`constraint_spread`, rather than none, when it moves
-    /// as free space says: a cavity whose walls are untouched scores as free
-    /// space does on them.
+    /// uniform over ±`constraint_spread` and costing a second such density
+    /// as a force the submodel does not predict, rather than none, when it
+    /// moves as free space says: a cavity whose walls are untouched scores
+    /// as free space does on them.
     #[param(unit = "-", range = "(0, 1)")]
     #[serde(deserialize_with = "check::fraction_open")]
     pub constraint_probability: f64,
@@ -112,9 +113,9 @@ pub struct MultipleModelConfig {
     /// object is near where it was felt (None: no memory).
     ///
     /// Zone memory, learned from touch: nats added per tick to the
-    /// log-likelihood of each submodel while the object is within
-    /// `memory_radius` of where the wrench made it the most likely submodel
-    /// while it was selected. It carries a zone through what the wrench
+    /// log-likelihood of each submodel while the robot is near (within
+    /// `memory_radius`, `memory_depth` below) where the wrench put it, while
+    /// selected, ahead of every other submodel by more than this weight. It carries a zone through what the wrench
     /// cannot tell (a cavity's floor reads as a table, its inside as free
     /// space) and recalls a zone on re-entry. `None`: no memory.
     #[param(unit = "nats", range = "None or [0, inf)")]

@@ -5,10 +5,10 @@
 //! floor (a press there reads as a table) or lifted out of it moves as in
 //! free space. What tells them apart is where the object is, and where the
 //! walls were felt. The memory keeps, per submodel, a few axis-aligned boxes
-//! around the positions (world frame) at which the wrench made that
-//! submodel the most likely one while it was selected; the policy then
-//! weighs the submodel while the object is within `radius` of one of its
-//! boxes. Nothing is given beforehand: the first visit of a zone is learned
+//! around the robot positions (world frame) at which the wrench clearly
+//! favoured that submodel while it was selected (the policy decides what
+//! counts); the policy then weighs the submodel while the robot is within
+//! `radius` of one of its boxes across and above, `depth` below. Nothing is given beforehand: the first visit of a zone is learned
 //! from its contact, a revisit is recalled on entry.
 
 use mmt_framework::signals::Vec3;

@@ -28,9 +28,10 @@
 //!   passes `select_probability`.
 //!
 //! Zone memory (`zone_memory`, learned from touch, no map): where the
-//! wrench made the selected submodel the most likely one by more than the
+//! wrench puts the selected submodel ahead of every other by more than the
 //! memory's weight, that submodel is weighed while the robot is within
-//! `memory_radius` ([`ZoneMemory`]). It carries a cavity through what the
+//! `memory_radius` of there across and above, `memory_depth` below
+//! ([`ZoneMemory`]). It carries a cavity through what the
 //! wrench cannot tell (its floor reads as a table, its inside as free
 //! space) and recalls a zone on re-entry.
 //!
@@ -68,7 +69,7 @@ pub struct MultipleModel {
     c: MultipleModelConfig,
     posterior: Posterior,
     /// This tick's log-likelihood of each submodel, and how many of its
-    /// channels reported and informed.
+    /// channels reported.
     log_likelihood: Vec<f64>,
     reported: Vec<usize>,
     /// Per submodel, how many of this tick's informative rows fell on each
@@ -103,15 +104,17 @@ pub struct MultipleModel {
     /// What was last sent and when.
     sent: [f64; MAX_PARAMETERS],
     sent_at: f64,
-    /// −ln(σ√(2π)), 1/(σ²), −ln(2 spread): the likelihood's constants.
+    /// −ln(σ√(2π)) and 1/(σ²): the Gaussian's constants.
     log_normal: f64,
     precision: f64,
-    log_constraint: f64,
     /// ln(1 − ε) and ln(ε / (2 spread)): the outlier mixture's weights.
     log_inlier: f64,
     log_outlier: f64,
-    /// ln(1 − q) and ln q − ln(2 spread): an unmodelled axis is free or
-    /// carries a constraint force.
+    /// ln(1 − q), and ln q − 2 ln(2 spread): an unmodelled axis is free, or
+    /// carries a constraint force (uniform over the spread) that costs the
+    /// submodel the same again, as a force it does not predict. Scored
+    /// with one spread only, the constraint is too cheap: a table then
+    /// explains free flight's noise, and its zone switches 13-17 times.
     log_unconstrained: f64,
     log_constrained: f64,
 }
@@ -159,11 +162,10 @@ impl Configure<PolicyFamily> for MultipleModel {
             sent_at: f64::NEG_INFINITY,
             log_normal: -(sigma * TAU.sqrt()).ln(),
             precision: 1.0 / (sigma * sigma),
-            log_constraint: -(2.0 * c.constraint_spread).ln(),
             log_inlier: (-c.outlier_probability).ln_1p(),
             log_outlier: c.outlier_probability.ln() - (2.0 * c.constraint_spread).ln(),
             log_unconstrained: (-c.constraint_probability).ln_1p(),
-            log_constrained: c.constraint_probability.ln() - (2.0 * c.constraint_spread).ln(),
+            log_constrained: c.constraint_probability.ln() - 2.0 * (2.0 * c.constraint_spread).ln(),
             c,
         })
     }
@@ -268,10 +270,7 @@ impl MultipleModel {
                 } else {
                     f64::NEG_INFINITY
                 };
-                let axis = Self::log_sum(
-                    self.log_unconstrained + free,
-                    self.log_constrained + self.log_constraint,
-                );
+                let axis = Self::log_sum(self.log_unconstrained + free, self.log_constrained);
                 self.log_likelihood[s] += unmodelled as f64 * axis;
             }
             self.log_likelihood[s] -=
@@ -358,9 +357,9 @@ impl MultipleModel {
             .map(|d| (d.submodel, d.object))
     }
 
-    /// With a zone memory: remembers where the wrench makes the selected
-    /// contact submodel the most likely one, and weighs each submodel whose
-    /// zone the robot is in.
+    /// With a zone memory: remembers where the wrench puts the selected
+    /// contact submodel ahead of every other by more than the memory's
+    /// weight, and weighs each submodel whose zone the robot is in.
     fn remember(&mut self, input: &PolicyInput<'_>) {
         // Where the sample of these estimates was taken: the robot's
         // position, not the virtual one, which leads it by the delay and
