@@ -1,6 +1,12 @@
 //! Geometry a submodel is placed on: the planar surface of the 3DOF submodel
 //! (§4.3.2, the bounded plane π of §5.3.2) and the cavity of the 1DOF submodel
 //! (§4.5.2). All positions are of the grasped object's centre, world frame.
+//!
+//! A plane may face any way (a table, a wall, a slope); a cavity's axis is
+//! world z, its pocket turned by a yaw about it. The grasped object keeps
+//! its orientation aligned with the world (§6.1), so on a tilted plane it
+//! rests on an edge: the plane of its centre lies `half · (|n_x| + |n_y| +
+//! |n_z|)` off the face ([`support_distance`]).
 
 use crate::signals::{Vec2, Vec3};
 use serde::{Deserialize, Serialize};
@@ -21,7 +27,39 @@ pub struct Plane {
     pub half_extents: Vec2,
 }
 
+/// How far the centre of a world-aligned cube of half edge `half` lies off
+/// a face of unit normal `normal` when the cube rests on it, m: the cube's
+/// support distance along the normal.
+pub fn support_distance(normal: &Vec3, half: f64) -> f64 {
+    half * (normal.x.abs() + normal.y.abs() + normal.z.abs())
+}
+
+/// The surface tangent (surface x) of a face of unit normal `normal` turned
+/// by `yaw` about it: the face's horizontal edge `ẑ × n` (world x for a
+/// horizontal face), rotated by `yaw`, rad, right-handed about the normal.
+pub fn face_tangent(normal: &Vec3, yaw: f64) -> Vec3 {
+    let level = Vec3::z().cross(normal);
+    let t = if level.norm() < 1e-9 {
+        // A horizontal face (or a ceiling): world x, as the thesis's table.
+        Vec3::x()
+    } else {
+        level.normalize()
+    };
+    t * yaw.cos() + normal.cross(&t) * yaw.sin()
+}
+
 impl Plane {
+    /// The plane of a face through `origin` with unit `normal`, its tangent
+    /// from [`face_tangent`] with `yaw`.
+    pub fn oriented(origin: Vec3, normal: Vec3, yaw: f64, half_extents: Vec2) -> Self {
+        Plane {
+            origin,
+            normal,
+            tangent: face_tangent(&normal, yaw),
+            half_extents,
+        }
+    }
+
     /// A horizontal plane (normal +z, tangent +x) at `origin`.
     pub fn horizontal(origin: Vec3, half_extents: Vec2) -> Self {
         Plane {
@@ -64,7 +102,9 @@ impl Plane {
 }
 
 /// A vertical cavity (§4.5.2: its axis is the world z axis), described by the
-/// space the grasped object's centre can occupy inside it.
+/// space the grasped object's centre can occupy inside it. The **pocket
+/// frame** is the world frame turned by `yaw` about z: its x and y are
+/// across the pocket's walls.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Cavity {
     /// Centre of the pocket in the horizontal plane, world x and y, m.
@@ -77,15 +117,41 @@ pub struct Cavity {
     pub top: f64,
     /// Height of the object's centre when the object touches the floor, m.
     pub floor: f64,
+    /// Rotation of the pocket about world z, rad (0: walls across world x
+    /// and y, as the thesis's block).
+    #[serde(default)]
+    pub yaw: f64,
 }
 
 impl Cavity {
+    /// A world vector in the pocket frame (rotated by −yaw about z).
+    pub fn to_pocket(&self, v: &Vec3) -> Vec3 {
+        let (s, c) = self.yaw.sin_cos();
+        Vec3::new(c * v.x + s * v.y, -s * v.x + c * v.y, v.z)
+    }
+
+    /// A pocket-frame vector in the world frame.
+    pub fn to_world(&self, v: &Vec3) -> Vec3 {
+        let (s, c) = self.yaw.sin_cos();
+        Vec3::new(c * v.x - s * v.y, s * v.x + c * v.y, v.z)
+    }
+
+    /// Where `p` is across the pocket from its axis, pocket frame, m.
+    pub fn offset(&self, p: &Vec3) -> Vec2 {
+        let d = self.to_pocket(&Vec3::new(p.x - self.centre.x, p.y - self.centre.y, 0.0));
+        Vec2::new(d.x, d.y)
+    }
+
+    /// True when `p` is over the pocket's column widened by `slack` on each
+    /// side, at any height.
+    pub fn in_column(&self, p: &Vec3, slack: f64) -> bool {
+        let d = self.offset(p);
+        d.x.abs() <= self.clearance.x + slack && d.y.abs() <= self.clearance.y + slack
+    }
+
     /// True when `p` is inside the cavity's column, between floor and upper limit.
     pub fn contains(&self, p: &Vec3) -> bool {
-        (p.x - self.centre.x).abs() <= self.clearance.x
-            && (p.y - self.centre.y).abs() <= self.clearance.y
-            && p.z < self.top
-            && p.z >= self.floor
+        self.in_column(p, 0.0) && p.z < self.top && p.z >= self.floor
     }
 }
 
@@ -182,10 +248,50 @@ mod tests {
             clearance: Vec2::new(0.001, 0.001),
             top: 0.14,
             floor: 0.11,
+            yaw: 0.0,
         };
         assert!(c.contains(&Vec3::new(0.5, 0.2, 0.12)));
         assert!(!c.contains(&Vec3::new(0.5, 0.2, 0.15)));
         assert!(!c.contains(&Vec3::new(0.52, 0.2, 0.12)));
         assert!(!c.contains(&Vec3::new(0.5, 0.2, 0.10)));
+    }
+
+    #[test]
+    fn a_turned_cavity_is_wide_along_its_own_axes() {
+        // 20 mm of clearance along the pocket's x, 1 mm along its y, the
+        // pocket turned 90°: wide along world y, narrow along world x.
+        let c = Cavity {
+            centre: Vec2::new(0.5, 0.2),
+            clearance: Vec2::new(0.02, 0.001),
+            top: 0.14,
+            floor: 0.11,
+            yaw: std::f64::consts::FRAC_PI_2,
+        };
+        assert!(c.contains(&Vec3::new(0.5, 0.215, 0.12)));
+        assert!(!c.contains(&Vec3::new(0.515, 0.2, 0.12)));
+        let v = Vec3::new(0.3, -0.7, 1.1);
+        assert!((c.to_world(&c.to_pocket(&v)) - v).norm() < 1e-12);
+    }
+
+    #[test]
+    fn face_frames_follow_the_normal() {
+        // A wall facing −y: its tangent runs along x and its y is up.
+        let wall = Plane::oriented(Vec3::zeros(), -Vec3::y(), 0.0, Vec2::new(0.1, 0.1));
+        assert!((wall.tangent - Vec3::x()).norm() < 1e-12);
+        assert!((wall.bitangent() - Vec3::z()).norm() < 1e-12);
+        // A table turned 90°: its x is world y.
+        let table = Plane::oriented(
+            Vec3::zeros(),
+            Vec3::z(),
+            std::f64::consts::FRAC_PI_2,
+            Vec2::new(0.1, 0.1),
+        );
+        assert!((table.tangent - Vec3::y()).norm() < 1e-12);
+        // A 15° slope rising along +x: the tangent is level.
+        let a = 15f64.to_radians();
+        let n = Vec3::new(-a.sin(), 0.0, a.cos());
+        let slope = Plane::oriented(Vec3::zeros(), n, 0.0, Vec2::new(0.1, 0.1));
+        assert!(slope.tangent.z.abs() < 1e-12 && slope.tangent.dot(&n).abs() < 1e-12);
+        assert!((support_distance(&n, 0.04) - 0.04 * (a.sin() + a.cos())).abs() < 1e-12);
     }
 }

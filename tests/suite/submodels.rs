@@ -6,7 +6,7 @@ use mmt_framework::plugin::{
     Estimator, EstimatorArgs, Regression, Submodel, SubmodelArgs, MAX_CHANNELS,
 };
 use mmt_framework::registry::{EstimatorFamily, Registry, SubmodelFamily};
-use mmt_framework::signals::{MasterMotion, RemoteSample, Vec2, Vec3, Wrench, G};
+use mmt_framework::signals::{MasterMotion, RemoteSample, Vec2, Vec3, Wrench, G, GRAVITY};
 use rand::{rngs::StdRng, Rng, SeedableRng};
 
 const GRIPPER: f64 = 0.7;
@@ -110,7 +110,7 @@ fn inertial_regression_recovers_the_object_mass() {
 }
 
 #[test]
-fn planar_regression_recovers_mass_and_friction_on_a_tilted_plane() {
+fn planar_regression_recovers_mass_and_friction_on_a_tilted_plane_with_the_weight_along_it() {
     let (m, mu, mut rng) = (0.35, 0.23, StdRng::seed_from_u64(2));
     let normal = Vec3::new(0.0, -0.3, 1.0).normalize();
     let tangent = Vec3::x();
@@ -129,9 +129,12 @@ fn planar_regression_recovers_mass_and_friction_on_a_tilted_plane() {
             );
             let v_s = Vec3::new(speed(&mut rng), speed(&mut rng), 0.0);
             let press = rng.random_range(2.0..8.0);
+            // The weight's share along the tilted plane is carried by the
+            // robot as part of m (a − g).
+            let g_s = plane.to_surface(&GRAVITY);
             let f_s = Vec3::new(
-                m * a_s.x + mu * press * v_s.x.signum() + GRIPPER * a_s.x,
-                m * a_s.y + mu * press * v_s.y.signum() + GRIPPER * a_s.y,
+                m * (a_s.x - g_s.x) + mu * press * v_s.x.signum() + GRIPPER * a_s.x,
+                m * (a_s.y - g_s.y) + mu * press * v_s.y.signum() + GRIPPER * a_s.y,
                 -press,
             );
             RemoteSample {
@@ -341,6 +344,7 @@ fn cavity_rendering_has_walls_floor_and_wall_friction() {
         clearance: Vec2::new(0.001, 0.001),
         top: 0.14,
         floor: 0.11,
+        yaw: 0.0,
     };
     let placement = Placement {
         geometry: Geometry::Cavity(cavity),

@@ -199,6 +199,21 @@ pub fn finite_vec3<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 3], D::Error
     }
 }
 
+/// A direction (a surface normal): finite and not zero, returned as a unit
+/// vector.
+pub fn direction<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 3], D::Error> {
+    let v = <[f64; 3]>::deserialize(d)?;
+    let norm = v.iter().map(|c| c * c).sum::<f64>().sqrt();
+    if v.iter().all(|c| c.is_finite()) && norm > 1e-6 {
+        Ok(v.map(|c| c / norm))
+    } else {
+        Err(D::Error::custom(format!(
+            "({}, {}, {}) is not a direction: its components must be finite and not all zero",
+            v[0], v[1], v[2]
+        )))
+    }
+}
+
 /// A 3-vector whose components are strictly positive (sizes).
 pub fn positive_vec3<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 3], D::Error> {
     let v = <[f64; 3]>::deserialize(d)?;

@@ -6,6 +6,7 @@
 use super::diagnostic::ConfigError;
 use super::environment::*;
 use super::overlay::{overlay_option, replace, Written};
+use super::solid::Solid;
 use super::span::{
     clean_path, take_inner_error, FileId, Location, RawParams, SourceGuard, Spanned,
 };
@@ -14,6 +15,7 @@ use crate::registry::{
     DetectorFamily, EstimatorFamily, Family, HapticFamily, LinkFamily, PolicyFamily, Registry,
     RobotFamily, SubmodelFamily,
 };
+use crate::signals::Vec3;
 use std::path::{Path, PathBuf};
 
 /// Loads an environment file and everything it includes, loads the plugins it
@@ -35,11 +37,8 @@ pub const MAX_OBJECTS: usize = 1000;
 /// on a surface or standing in a pocket is fine.
 fn starts_inside(shape: &Shape, p: [f64; 3], half: f64) -> bool {
     const SLACK: f64 = 1e-3;
-    let overlaps = |lo: [f64; 3], hi: [f64; 3]| {
-        (0..3).all(|k| (p[k] + half).min(hi[k]) - (p[k] - half).max(lo[k]) > SLACK)
-    };
-    let (lo, hi) = shape.bounds();
-    if !overlaps(lo, hi) {
+    let cube = Solid::aligned(Vec3::from(p), Vec3::repeat(half));
+    if shape.solid().penetration(&cube) <= SLACK {
         return false;
     }
     match *shape {
@@ -48,14 +47,48 @@ fn starts_inside(shape: &Shape, p: [f64; 3], half: f64) -> bool {
             base_centre,
             size,
             pocket,
+            yaw,
         } => {
             // Inside the pocket's column (open upwards) is not inside the block.
             let top = base_centre[2] + size[2];
-            let in_column = (0..2)
-                .all(|k| (p[k] - base_centre[k]).abs() + half <= pocket[k] / 2.0 + SLACK)
+            let (s, c) = yaw.sin_cos();
+            let (dx, dy) = (p[0] - base_centre[0], p[1] - base_centre[1]);
+            let across = [c * dx + s * dy, -s * dx + c * dy];
+            let width = half * (c.abs() + s.abs());
+            let in_column = (0..2).all(|k| across[k].abs() + width <= pocket[k] / 2.0 + SLACK)
                 && p[2] - half >= top - pocket[2] - SLACK;
             !in_column
         }
+    }
+}
+
+/// The distance from the robot base to the nearest place the grasped
+/// object's centre can touch `shape` at, m: the nearest point of a
+/// surface's contact rectangle, or of a pocket's column (rim to floor).
+fn nearest_contact(shape: &Shape, grasped: &super::world::Grasped) -> f64 {
+    match shape.geometry(grasped) {
+        crate::geometry::Geometry::Plane(plane) => {
+            // The rectangle's nearest point to the origin, in its own frame.
+            let l = plane.local_position(&Vec3::zeros());
+            let near = Vec3::new(
+                l.x.clamp(-plane.half_extents.x, plane.half_extents.x),
+                l.y.clamp(-plane.half_extents.y, plane.half_extents.y),
+                0.0,
+            );
+            (plane.origin + plane.to_world(&near)).norm()
+        }
+        crate::geometry::Geometry::Cavity(c) => {
+            let o = c.offset(&Vec3::zeros());
+            let near = Vec3::new(
+                o.x.clamp(-c.clearance.x, c.clearance.x),
+                o.y.clamp(-c.clearance.y, c.clearance.y),
+                0.0,
+            );
+            let lateral = c.to_world(&near);
+            let z = 0f64.clamp(c.floor, c.top);
+            Vec3::new(c.centre.x + lateral.x, c.centre.y + lateral.y, z).norm()
+        }
+        crate::geometry::Geometry::Free => 0.0,
     }
 }
 
@@ -554,15 +587,23 @@ impl Loader {
                     .help(format!("declared submodel ids: {}{}", ids.join(", "), suggestion(&o.submodel.value, &ids))));
             }
             if let Shape::CavityBlock { size, pocket, .. } = o.shape {
-                let cube = world_doc.grasped.size;
+                let cube = o
+                    .shape
+                    .object_width_in_pocket(world_doc.grasped.size)
+                    .unwrap_or(world_doc.grasped.size);
                 if pocket[0] < cube || pocket[1] < cube {
+                    let turned = if cube > world_doc.grasped.size + 1e-12 {
+                        format!(", as wide as {cube:.4} m across the turned pocket")
+                    } else {
+                        String::new()
+                    };
                     return Err(self
                         .error_at(&o.id.location, format!(
-                            "the pocket of `{}` ({} x {} m) is narrower than the grasped object ({cube} m): the object cannot enter it",
-                            o.id.value, pocket[0], pocket[1]
+                            "the pocket of `{}` ({} x {} m) is narrower than the grasped object ({} m{turned}): the object cannot enter it",
+                            o.id.value, pocket[0], pocket[1], world_doc.grasped.size
                         ))
                         .field(format!("{field}.shape.CavityBlock.pocket"))
-                        .help("a pocket must be at least as wide as world.grasped.size along x and y"));
+                        .help("a pocket must be at least as wide as the grasped object across it: world.grasped.size, or more in a block turned by a yaw, as the object keeps the world's orientation"));
                 }
                 if pocket[0] >= size[0] || pocket[1] >= size[1] || pocket[2] >= size[2] {
                     return Err(self
@@ -591,6 +632,20 @@ impl Loader {
                     .help(format!(
                         "fixed objects may touch but not share volume; see world.objects[{j}]"
                     )));
+            }
+            let near = nearest_contact(&o.shape, &world_doc.grasped);
+            if near > world_doc.robot_reach {
+                return Err(self
+                    .error_at(
+                        &o.id.location,
+                        format!(
+                            "object `{}` lies beyond the robot's reach: the nearest place the grasped object can touch it is {near:.3} m from the robot base, past its reach of {} m",
+                            o.id.value, world_doc.robot_reach
+                        ),
+                    )
+                    .field(format!("{field}.shape"))
+                    .label("out of reach")
+                    .help("positions are in the world frame, whose origin is the robot base; move the object closer or see world.robot_reach"));
             }
             objects.push(WorldObject {
                 id: o.id.value.clone(),
@@ -744,7 +799,7 @@ impl Loader {
                     ("Insert", vec![at])
                 }
                 Action::PressDown { .. } => {
-                    if world.support_height(at[0], at[1]).is_none() {
+                    if world.rest_height(at[0], at[1]).is_none() {
                         return Err(self
                             .error_at(
                                 &step.location,

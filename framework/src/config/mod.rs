@@ -14,6 +14,7 @@ pub mod loader;
 pub mod overlay;
 pub mod params;
 pub mod scenario;
+pub mod solid;
 pub mod span;
 pub mod world;
 

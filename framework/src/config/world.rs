@@ -3,7 +3,8 @@
 //! proactive system's map is derived from it (§5.3.5, §6.2).
 
 use super::check;
-use crate::geometry::{Cavity, Geometry, Plane};
+use super::solid::Solid;
+use crate::geometry::{face_tangent, support_distance, Cavity, Geometry, Plane};
 use crate::plugin::{MapObject, ObjectId, SubmodelId};
 use crate::signals::{Vec2, Vec3};
 use serde::{Deserialize, Serialize};
@@ -42,29 +43,50 @@ pub struct WorldObject {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub enum Shape {
-    /// A slab whose top face is a bounded horizontal surface (3DOF, §4.3).
+    /// A slab whose contact face is a bounded planar surface (3DOF, §4.3):
+    /// a table (the default normal, up), a wall (a horizontal normal) or a
+    /// slope (a tilted one).
     Surface {
-        /// Centre of the top face.
+        /// Centre of the contact face (`face_centre` is the same field).
+        #[serde(alias = "face_centre", deserialize_with = "check::finite_vec3")]
         top_centre: [f64; 3],
-        /// Extent of the top face along x and y.
+        /// Extent of the face along its edges: first along the face's
+        /// horizontal edge `ẑ × normal` (world x for a horizontal face),
+        /// turned by `yaw`, then across it (up a wall or a slope).
         #[serde(deserialize_with = "check::positive_vec2")]
         size: [f64; 2],
-        /// Thickness below the top face.
+        /// Thickness behind the face, along −normal.
         #[serde(deserialize_with = "check::positive")]
         thickness: f64,
+        /// Outward normal of the face, world frame (any length; stored as a
+        /// unit vector). Up by default.
+        #[serde(default = "up", deserialize_with = "check::direction")]
+        normal: [f64; 3],
+        /// Rotation of the face about its normal, rad (a table turned on
+        /// the floor).
+        #[serde(default, deserialize_with = "check::finite")]
+        yaw: f64,
     },
     /// A block with a vertical pocket open at its top face (1DOF, §4.5;
     /// thesis: a 100 mm cube with an 82x82x30 mm pocket).
     CavityBlock {
         /// Centre of the block's bottom face.
+        #[serde(deserialize_with = "check::finite_vec3")]
         base_centre: [f64; 3],
-        /// Block size along x, y, z.
+        /// Block size along its own x, y and z.
         #[serde(deserialize_with = "check::positive_vec3")]
         size: [f64; 3],
-        /// Pocket size along x, y and its depth, centred in the top face.
+        /// Pocket size along the block's x, y and its depth, centred in the top face.
         #[serde(deserialize_with = "check::positive_vec3")]
         pocket: [f64; 3],
+        /// Rotation of the block about world z, rad.
+        #[serde(default, deserialize_with = "check::finite")]
+        yaw: f64,
     },
+}
+
+fn up() -> [f64; 3] {
+    [0.0, 0.0, 1.0]
 }
 
 /// Coulomb friction with a static peak (μs ≥ μk).
@@ -114,32 +136,49 @@ impl Default for Grasped {
 }
 
 impl Shape {
-    /// Axis-aligned bounds `(min, max)`, world frame, m.
-    pub fn bounds(&self) -> ([f64; 3], [f64; 3]) {
+    /// The volume the object fills: the slab behind a surface's face, or
+    /// the whole block of a cavity (its pocket included).
+    pub fn solid(&self) -> Solid {
         match *self {
             Shape::Surface {
-                top_centre: [x, y, z],
+                top_centre,
                 size,
                 thickness,
-            } => (
-                [x - size[0] / 2.0, y - size[1] / 2.0, z - thickness],
-                [x + size[0] / 2.0, y + size[1] / 2.0, z],
-            ),
+                normal,
+                yaw,
+            } => {
+                let n = Vec3::from(normal);
+                let t = face_tangent(&n, yaw);
+                Solid {
+                    centre: Vec3::from(top_centre) - n * (thickness / 2.0),
+                    axes: [t, n.cross(&t), n],
+                    half: Vec3::new(size[0] / 2.0, size[1] / 2.0, thickness / 2.0),
+                }
+            }
             Shape::CavityBlock {
-                base_centre: [x, y, z],
+                base_centre,
                 size,
+                yaw,
                 ..
-            } => (
-                [x - size[0] / 2.0, y - size[1] / 2.0, z],
-                [x + size[0] / 2.0, y + size[1] / 2.0, z + size[2]],
-            ),
+            } => {
+                let (s, c) = yaw.sin_cos();
+                Solid {
+                    centre: Vec3::from(base_centre) + Vec3::z() * (size[2] / 2.0),
+                    axes: [Vec3::new(c, s, 0.0), Vec3::new(-s, c, 0.0), Vec3::z()],
+                    half: Vec3::from(size) / 2.0,
+                }
+            }
         }
+    }
+
+    /// Axis-aligned bounds `(min, max)`, world frame, m.
+    pub fn bounds(&self) -> ([f64; 3], [f64; 3]) {
+        self.solid().bounds()
     }
 
     /// True when two shapes share volume (touching faces do not count).
     pub fn overlaps(&self, other: &Shape) -> bool {
-        let ((a0, a1), (b0, b1)) = (self.bounds(), other.bounds());
-        (0..3).all(|i| a0[i].max(b0[i]) < a1[i].min(b1[i]) - 1e-9)
+        self.solid().penetration(&other.solid()) > 1e-9
     }
 
     /// The constraint geometry for the grasped object's centre.
@@ -147,11 +186,17 @@ impl Shape {
         let half = grasped.size / 2.0;
         match *self {
             Shape::Surface {
-                top_centre, size, ..
+                top_centre,
+                size,
+                normal,
+                yaw,
+                ..
             } => {
-                let [x, y, z] = top_centre;
-                Geometry::Plane(Plane::horizontal(
-                    Vec3::new(x, y, z + half),
+                let n = Vec3::from(normal);
+                Geometry::Plane(Plane::oriented(
+                    Vec3::from(top_centre) + n * support_distance(&n, half),
+                    n,
+                    yaw,
                     Vec2::new(size[0] / 2.0, size[1] / 2.0),
                 ))
             }
@@ -159,50 +204,84 @@ impl Shape {
                 base_centre,
                 size,
                 pocket,
+                yaw,
             } => {
                 let top = base_centre[2] + size[2];
+                // The object keeps the world's orientation: across a turned
+                // pocket it is as wide as its support along the pocket's axes.
+                let width = half * (yaw.cos().abs() + yaw.sin().abs());
                 Geometry::Cavity(Cavity {
                     centre: Vec2::new(base_centre[0], base_centre[1]),
                     clearance: Vec2::new(
-                        ((pocket[0] - grasped.size) / 2.0).max(0.0),
-                        ((pocket[1] - grasped.size) / 2.0).max(0.0),
+                        (pocket[0] / 2.0 - width).max(0.0),
+                        (pocket[1] / 2.0 - width).max(0.0),
                     ),
                     top: top + half,
                     floor: top - pocket[2] + half,
+                    yaw,
                 })
             }
         }
     }
+
+    /// Width of the grasped cube of edge `size` across the pocket's axes, m
+    /// (its edge when the block is not turned); None for a surface.
+    pub fn object_width_in_pocket(&self, size: f64) -> Option<f64> {
+        match *self {
+            Shape::CavityBlock { yaw, .. } => Some(size * (yaw.cos().abs() + yaw.sin().abs())),
+            Shape::Surface { .. } => None,
+        }
+    }
 }
 
+/// Steepest face, as the z of its unit normal, that an object pressed
+/// straight down rests on: about 78°, past which a face is a wall.
+const LEVEL_ENOUGH: f64 = 0.2;
+
 impl World {
-    /// The height of the highest face an object pressed down at `(x, y)`
-    /// rests on (a pocket's floor inside a pocket), world frame, m; None
-    /// where nothing lies below.
-    pub fn support_height(&self, x: f64, y: f64) -> Option<f64> {
+    /// The height of the grasped object's centre where it rests when
+    /// pressed straight down at `(x, y)`: on the highest face below (a
+    /// pocket's floor inside a pocket; a slope where it lies), world frame,
+    /// m; None where nothing lies below.
+    pub fn rest_height(&self, x: f64, y: f64) -> Option<f64> {
+        let half = self.grasped.size / 2.0;
         self.objects
             .iter()
-            .filter_map(|o| match o.shape {
-                Shape::Surface {
-                    top_centre: [cx, cy, z],
-                    size,
-                    ..
-                } => ((x - cx).abs() <= size[0] / 2.0 && (y - cy).abs() <= size[1] / 2.0)
-                    .then_some(z),
-                Shape::CavityBlock {
-                    base_centre: [cx, cy, z],
-                    size,
-                    pocket,
-                } => {
+            .filter_map(|o| match (o.shape, o.shape.geometry(&self.grasped)) {
+                (Shape::Surface { .. }, Geometry::Plane(plane)) => {
+                    let n = plane.normal;
+                    if n.z < LEVEL_ENOUGH {
+                        return None;
+                    }
+                    // The height at (x, y) of the plane the object's centre rests on.
+                    let z = plane.origin.z
+                        - (n.x * (x - plane.origin.x) + n.y * (y - plane.origin.y)) / n.z;
+                    let l = plane.local_position(&Vec3::new(x, y, z));
+                    (l.x.abs() <= plane.half_extents.x && l.y.abs() <= plane.half_extents.y)
+                        .then_some(z)
+                }
+                (
+                    Shape::CavityBlock {
+                        base_centre: [cx, cy, z],
+                        size,
+                        pocket,
+                        yaw,
+                    },
+                    _,
+                ) => {
                     let top = z + size[2];
-                    if (x - cx).abs() <= pocket[0] / 2.0 && (y - cy).abs() <= pocket[1] / 2.0 {
-                        Some(top - pocket[2])
-                    } else if (x - cx).abs() <= size[0] / 2.0 && (y - cy).abs() <= size[1] / 2.0 {
-                        Some(top)
+                    let (s, c) = yaw.sin_cos();
+                    let (dx, dy) = (x - cx, y - cy);
+                    let (u, v) = (c * dx + s * dy, -s * dx + c * dy);
+                    if u.abs() <= pocket[0] / 2.0 && v.abs() <= pocket[1] / 2.0 {
+                        Some(top - pocket[2] + half)
+                    } else if u.abs() <= size[0] / 2.0 && v.abs() <= size[1] / 2.0 {
+                        Some(top + half)
                     } else {
                         None
                     }
                 }
+                _ => None,
             })
             .max_by(f64::total_cmp)
     }
@@ -234,6 +313,7 @@ mod tests {
             base_centre: [0.5, 0.3, 0.0],
             size: [0.1, 0.1, 0.1],
             pocket: [0.082, 0.082, 0.03],
+            yaw: 0.0,
         };
         let Geometry::Cavity(c) = shape.geometry(&Grasped::default()) else {
             panic!("not a cavity")
@@ -241,5 +321,54 @@ mod tests {
         assert!((c.clearance.x - 0.001).abs() < 1e-12);
         assert!((c.top - 0.14).abs() < 1e-12);
         assert!((c.floor - 0.11).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_turned_block_beside_a_table_overlaps_it_only_when_its_corner_reaches() {
+        let table = Shape::Surface {
+            top_centre: [0.5, 0.0, 0.0],
+            size: [0.8, 0.6],
+            thickness: 0.04,
+            normal: [0.0, 0.0, 1.0],
+            yaw: 0.0,
+        };
+        let block = |y: f64, yaw: f64| Shape::Surface {
+            top_centre: [0.5, y, 0.1],
+            size: [0.2, 0.2],
+            thickness: 0.2,
+            normal: [0.0, 0.0, 1.0],
+            yaw,
+        };
+        assert!(!table.overlaps(&block(0.40, 0.0)), "touching faces");
+        assert!(table.overlaps(&block(0.42, std::f64::consts::FRAC_PI_4)));
+        assert!(!table.overlaps(&block(0.45, std::f64::consts::FRAC_PI_4)));
+    }
+
+    #[test]
+    fn pressed_down_the_object_rests_on_the_highest_face_below() {
+        let a = 15f64.to_radians();
+        let world = World {
+            objects: vec![WorldObject {
+                id: "slope".into(),
+                submodel: "table".into(),
+                shape: Shape::Surface {
+                    top_centre: [0.5, 0.0, 0.1],
+                    size: [0.3, 0.3],
+                    thickness: 0.03,
+                    normal: [-a.sin(), 0.0, a.cos()],
+                    yaw: 0.0,
+                },
+                friction: Friction::default(),
+            }],
+            grasped: Grasped::default(),
+            robot_reach: FRANKA_REACH,
+        };
+        // The slope rises along +x: 50 mm further up it, higher by tan 15°.
+        let (h0, h1) = (
+            world.rest_height(0.5, 0.0).unwrap(),
+            world.rest_height(0.55, 0.0).unwrap(),
+        );
+        assert!((h1 - h0 - 0.05 * a.tan()).abs() < 1e-12);
+        assert!(world.rest_height(0.8, 0.0).is_none(), "past its upper edge");
     }
 }

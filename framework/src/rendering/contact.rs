@@ -112,8 +112,10 @@ pub fn cavity(step: &ProxyStep, mass: f64, cavity: &Cavity, friction: Friction) 
     if p.z >= cavity.top {
         return Vec3::zeros();
     }
-    let free = step.free_velocity(mass);
-    let offset = [p.x - cavity.centre.x, p.y - cavity.centre.y];
+    // Walls are solved across the pocket's own axes (it may be turned).
+    let free = cavity.to_pocket(&step.free_velocity(mass));
+    let offset = cavity.offset(&p);
+    let offset = [offset.x, offset.y];
     let clearance = [cavity.clearance.x, cavity.clearance.y];
     let mut force = Vec3::zeros();
     let mut constrained = [false; 3];
@@ -141,7 +143,9 @@ pub fn cavity(step: &ProxyStep, mass: f64, cavity: &Cavity, friction: Friction) 
             vt[axis] = 0.0;
         }
     }
-    force + friction_force(step, mass, vt, load, friction)
+    // Friction is isotropic: solved in the world frame for the tangential
+    // free velocity.
+    cavity.to_world(&force) + friction_force(step, mass, cavity.to_world(&vt), load, friction)
 }
 
 #[cfg(test)]
@@ -235,6 +239,7 @@ mod tests {
             clearance: Vec2::new(0.001, 0.001),
             top: 0.09,
             floor: 0.06,
+            yaw: 0.0,
         };
         let (m, mu) = (0.35, 0.28);
         // Target pressed 3 N into the +x wall and 3 N into the +y wall and

@@ -57,11 +57,7 @@ fn within_grown(
                 && l.y.abs() < p.half_extents.y + margin
                 && l.z < band + margin
         }
-        Geometry::Cavity(c) => {
-            (position.x - c.centre.x).abs() <= c.clearance.x + band + margin
-                && (position.y - c.centre.y).abs() <= c.clearance.y + band + margin
-                && position.z < c.top + margin
-        }
+        Geometry::Cavity(c) => c.in_column(position, band + margin) && position.z < c.top + margin,
         Geometry::Free => false,
     }
 }
@@ -76,13 +72,9 @@ pub fn zone_of(
         let inside = match &o.geometry {
             Geometry::Plane(p) => p.within_bounds(position) && p.local_position(position).z < band,
             Geometry::Cavity(c) => {
-                c.contains(position) || {
-                    // The column includes the clearance; a position pushed past a
-                    // wall is still inside the cavity.
-                    (position.x - c.centre.x).abs() <= c.clearance.x + band
-                        && (position.y - c.centre.y).abs() <= c.clearance.y + band
-                        && position.z < c.top
-                }
+                // The column includes the clearance; a position pushed past a
+                // wall is still inside the cavity.
+                c.contains(position) || (c.in_column(position, band) && position.z < c.top)
             }
             Geometry::Free => false,
         };
@@ -213,6 +205,7 @@ mod tests {
                 clearance: Vec2::new(0.001, 0.001),
                 top: 0.14,
                 floor: 0.11,
+                yaw: 0.0,
             }),
         }];
         let mut d = LocalTransition::configure(

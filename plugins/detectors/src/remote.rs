@@ -260,7 +260,12 @@ impl RemoteTransition {
         for o in input.map {
             let i = o.object as usize;
             if let (Geometry::Plane(plane), Some(slot)) = (&o.geometry, self.carried.get_mut(i)) {
-                carried[i] = slot.update(f.dot(&plane.normal) > self.c.carried_force);
+                // Free, the robot's force along a face's normal is the weight's
+                // share m g n_z: the level test of a table (`carried_force`)
+                // becomes, on a wall, pressing into it past `wall_force`.
+                let level = plane.normal.z.clamp(0.0, 1.0);
+                let threshold = self.c.carried_force * level - self.c.wall_force * (1.0 - level);
+                carried[i] = slot.update(f.dot(&plane.normal) > threshold);
                 // The support takes load: less force along the normal than predicted.
                 pressed[i] = match (residual, self.c.departure) {
                     (Some(r), Some(test)) => {
@@ -295,9 +300,7 @@ impl RemoteTransition {
                         }
                         Geometry::Cavity(c) => {
                             let below = p.z < c.top;
-                            let in_column = (p.x - c.centre.x).abs()
-                                <= c.clearance.x + self.c.surface_band
-                                && (p.y - c.centre.y).abs() <= c.clearance.y + self.c.surface_band;
+                            let in_column = c.in_column(&p, self.c.surface_band);
                             let still = (v.x * v.x + v.y * v.y).sqrt() < self.c.still_speed;
                             if below && in_column && still && (touching_walls || departed) {
                                 self.regime = Regime::Cavity(o.object, o.submodel);

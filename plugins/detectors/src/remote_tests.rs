@@ -27,6 +27,7 @@ fn map() -> [MapObject; 2] {
                 clearance: Vec2::new(0.001, 0.001),
                 top: 0.14,
                 floor: 0.11,
+                yaw: 0.0,
             }),
         },
     ]

@@ -85,7 +85,6 @@ impl Plan {
             segments: Vec::new(),
             step: 0,
         };
-        let half = world.grasped.size / 2.0;
         for (i, action) in scenario.steps.iter().map(|s| &s.value).enumerate() {
             b.step = i;
             match action {
@@ -96,11 +95,10 @@ impl Plan {
                     b.to(Vec3::from(target.value), *speed);
                 }
                 Action::PressDown { force, duration } => {
-                    let top = b.world.support_height(b.cur.x, b.cur.y).ok_or_else(|| {
+                    let rest = b.world.rest_height(b.cur.x, b.cur.y).ok_or_else(|| {
                         // 1-based, as the loader's check and a reader count steps.
                         format!("scenario step {} (PressDown) presses down at ({:.3}, {:.3}), where nothing lies below", i + 1, b.cur.x, b.cur.y)
                     })?;
-                    let rest = top + half;
                     b.press = force / b.op.press_stiffness;
                     b.rest = Some(rest);
                     b.to(Vec3::new(b.cur.x, b.cur.y, rest - b.press), None);

@@ -4,6 +4,7 @@
 
 use crate::convert::{from_rapier, to_rapier};
 use crate::friction::StribeckHooks;
+use mmt_framework::config::solid::Solid;
 use mmt_framework::config::world::{Shape, World};
 use mmt_framework::geometry::Geometry;
 use mmt_framework::plugin::{ObjectId, TrueZone};
@@ -38,10 +39,34 @@ pub struct Scene {
     dt: f64,
 }
 
-/// Builds a cuboid collider from its centre and full size.
-fn cuboid(centre: [f64; 3], size: [f64; 3]) -> ColliderBuilder {
-    ColliderBuilder::cuboid(size[0] / 2.0, size[1] / 2.0, size[2] / 2.0)
-        .translation(Vector::new(centre[0], centre[1], centre[2]))
+/// Builds a cuboid collider from an oriented box.
+fn cuboid(solid: &Solid) -> ColliderBuilder {
+    ColliderBuilder::cuboid(solid.half.x, solid.half.y, solid.half.z)
+        .translation(to_rapier(&solid.centre))
+        .rotation(to_rapier(&solid.rotation_vector()))
+}
+
+/// The parts of a block with a pocket, in the block's frame (centre of the
+/// bottom face at the origin): the floor slab and four walls, each as its
+/// centre and full size.
+fn cavity_parts(size: [f64; 3], pocket: [f64; 3]) -> [([f64; 3], [f64; 3]); 5] {
+    let floor = size[2] - pocket[2];
+    let wx = (size[0] - pocket[0]) / 2.0;
+    let wy = (size[1] - pocket[1]) / 2.0;
+    let zw = floor + pocket[2] / 2.0;
+    [
+        ([0.0, 0.0, floor / 2.0], [size[0], size[1], floor]),
+        ([(pocket[0] + wx) / 2.0, 0.0, zw], [wx, size[1], pocket[2]]),
+        ([-(pocket[0] + wx) / 2.0, 0.0, zw], [wx, size[1], pocket[2]]),
+        (
+            [0.0, (pocket[1] + wy) / 2.0, zw],
+            [pocket[0], wy, pocket[2]],
+        ),
+        (
+            [0.0, -(pocket[1] + wy) / 2.0, zw],
+            [pocket[0], wy, pocket[2]],
+        ),
+    ]
 }
 
 impl Scene {
@@ -66,44 +91,30 @@ impl Scene {
         let mut geometry = Vec::new();
         for (i, object) in world.objects.iter().enumerate() {
             let parts: Vec<ColliderBuilder> = match object.shape {
-                Shape::Surface {
-                    top_centre: [x, y, z],
-                    size,
-                    thickness,
-                } => {
-                    vec![cuboid(
-                        [x, y, z - thickness / 2.0],
-                        [size[0], size[1], thickness],
-                    )]
-                }
+                Shape::Surface { .. } => vec![cuboid(&object.shape.solid())],
                 Shape::CavityBlock {
-                    base_centre: [x, y, z],
+                    base_centre,
                     size,
                     pocket,
+                    ..
                 } => {
-                    let floor = size[2] - pocket[2];
-                    let wx = (size[0] - pocket[0]) / 2.0;
-                    let wy = (size[1] - pocket[1]) / 2.0;
-                    let zw = z + floor + pocket[2] / 2.0;
-                    vec![
-                        cuboid([x, y, z + floor / 2.0], [size[0], size[1], floor]),
-                        cuboid(
-                            [x + (pocket[0] + wx) / 2.0, y, zw],
-                            [wx, size[1], pocket[2]],
-                        ),
-                        cuboid(
-                            [x - (pocket[0] + wx) / 2.0, y, zw],
-                            [wx, size[1], pocket[2]],
-                        ),
-                        cuboid(
-                            [x, y + (pocket[1] + wy) / 2.0, zw],
-                            [pocket[0], wy, pocket[2]],
-                        ),
-                        cuboid(
-                            [x, y - (pocket[1] + wy) / 2.0, zw],
-                            [pocket[0], wy, pocket[2]],
-                        ),
-                    ]
+                    let block = object.shape.solid();
+                    let base = Vec3::from(base_centre);
+                    cavity_parts(size, pocket)
+                        .iter()
+                        .map(|(centre, full)| {
+                            let local = Vec3::from(*centre);
+                            let at = base
+                                + block.axes[0] * local.x
+                                + block.axes[1] * local.y
+                                + block.axes[2] * local.z;
+                            cuboid(&Solid {
+                                centre: at,
+                                axes: block.axes,
+                                half: Vec3::from(*full) / 2.0,
+                            })
+                        })
+                        .collect()
                 }
             };
             for part in parts {
@@ -220,9 +231,7 @@ impl Scene {
         let p = self.position();
         for (i, g) in self.geometry.iter().enumerate() {
             if let Geometry::Cavity(c) = g {
-                let inside = (p.x - c.centre.x).abs() <= c.clearance.x + CAVITY_SLACK
-                    && (p.y - c.centre.y).abs() <= c.clearance.y + CAVITY_SLACK
-                    && p.z < c.top;
+                let inside = c.in_column(&p, CAVITY_SLACK) && p.z < c.top;
                 if inside {
                     return (TrueZone::Cavity, Some(i as ObjectId));
                 }

@@ -2,12 +2,13 @@
 //! friction at μk·N with a static peak near μs·N, wall friction in the
 //! cavity, and the sensor's weight reading and drift offset (A.2).
 
+use common::{quiet, Run};
 use mmt_framework::config::world::{Friction, Grasped, Shape, World, WorldObject, FRANKA_REACH};
-use mmt_framework::plugin::{RobotArgs, RobotCommand, RobotDriver, RobotState, TrueZone};
-use mmt_framework::registry::Configure;
+use mmt_framework::plugin::{RobotDriver, RobotState, TrueZone};
 use mmt_framework::signals::{Vec3, G};
 use mmt_sim::sensor::SensorConfig;
-use mmt_sim::{SimFranka, SimFrankaConfig};
+
+mod common;
 
 const TABLE: Friction = Friction {
     mu_s: 0.30,
@@ -29,6 +30,8 @@ fn world() -> World {
                     top_centre: [0.5, 0.0, 0.0],
                     size: [0.8, 0.6],
                     thickness: 0.04,
+                    normal: [0.0, 0.0, 1.0],
+                    yaw: 0.0,
                 },
                 friction: TABLE,
             },
@@ -39,6 +42,7 @@ fn world() -> World {
                     base_centre: [0.55, 0.2, 0.0],
                     size: [0.1, 0.1, 0.1],
                     pocket: [0.082, 0.082, 0.03],
+                    yaw: 0.0,
                 },
                 friction: WALL,
             },
@@ -48,86 +52,15 @@ fn world() -> World {
     }
 }
 
-fn robot(start: Vec3, sensor: SensorConfig) -> SimFranka {
-    let config = SimFrankaConfig {
-        sensor,
-        ..SimFrankaConfig::default()
-    };
-    SimFranka::configure(
-        config,
-        &RobotArgs {
-            rate_hz: 1000.0,
-            seed: 7,
-            world: world(),
-            start: Some(start),
-        },
-    )
-    .unwrap()
-}
-
-struct Run {
-    robot: SimFranka,
-    target: Vec3,
-    log: Vec<RobotState>,
-}
-
-impl Run {
-    fn new(start: Vec3, sensor: SensorConfig) -> Self {
-        Run {
-            robot: robot(start, sensor),
-            target: start,
-            log: Vec::new(),
-        }
-    }
-
-    /// Moves the target towards `to` at `speed` (m/s), then holds for `settle` s.
-    fn go(&mut self, to: Vec3, speed: f64, settle: f64) -> std::ops::Range<usize> {
-        let start = self.log.len();
-        let step = speed / 1000.0;
-        loop {
-            let d = to - self.target;
-            if d.norm() <= step {
-                self.target = to;
-                break;
-            }
-            self.target += d.normalize() * step;
-            self.tick();
-        }
-        for _ in 0..(settle * 1000.0) as usize {
-            self.tick();
-        }
-        start..self.log.len()
-    }
-
-    fn tick(&mut self) {
-        let s = self
-            .robot
-            .exchange(&RobotCommand {
-                target: self.target,
-                hold: false,
-            })
-            .unwrap();
-        self.log.push(s);
-    }
-
-    fn mean_force(&self, range: std::ops::Range<usize>) -> Vec3 {
-        let n = range.len() as f64;
-        self.log[range].iter().map(|s| s.wrench.force).sum::<Vec3>() / n
-    }
-}
-
-fn quiet() -> SensorConfig {
-    SensorConfig {
-        noise_std: [0.0; 3],
-        resolution: [0.0; 3],
-        ..SensorConfig::default()
-    }
+/// A run in the thesis lab.
+fn lab_run(start: Vec3, sensor: SensorConfig) -> Run {
+    Run::new(world(), start, sensor)
 }
 
 #[test]
 fn held_still_in_free_space_the_biased_sensor_reads_the_object_weight() {
     let start = Vec3::new(0.35, -0.15, 0.4);
-    let mut run = Run::new(start, SensorConfig::default());
+    let mut run = lab_run(start, SensorConfig::default());
     let r = run.go(start, 0.05, 3.0);
     let f = run.mean_force(r.start + 2000..r.end);
     // Noise 0.02/0.04 N averaged over 1000 samples, quantisation 0.04/0.08 N.
@@ -145,7 +78,7 @@ fn with_drift_the_gripper_weight_reappears_as_the_offset_a2_predicts() {
         bias: true,
         drift_rate: 0.01,
     };
-    let mut run = Run::new(start, sensor);
+    let mut run = lab_run(start, sensor);
     let r = run.go(start, 0.05, 10.0);
     let last = &run.log[r.end - 1];
     // A.2: F*(t) = R(t) R(0)^-1 F(0), applied to the whole pre-bias flange
@@ -170,7 +103,7 @@ fn with_drift_the_gripper_weight_reappears_as_the_offset_a2_predicts() {
 fn sliding_on_the_table_the_sensor_measures_kinetic_friction() {
     let rest = 0.04; // object centre when resting on the table top at z = 0
     let press = 5.0 / 400.0; // 5 N through the impedance spring
-    let mut run = Run::new(Vec3::new(0.3, -0.1, 0.08), SensorConfig::default());
+    let mut run = lab_run(Vec3::new(0.3, -0.1, 0.08), SensorConfig::default());
     run.go(Vec3::new(0.3, -0.1, rest - press), 0.05, 1.0);
     assert_eq!(run.robot.ground_truth().unwrap().zone, TrueZone::Surface);
     let slide = run.go(Vec3::new(0.5, -0.1, rest - press), 0.04, 0.0);
@@ -196,7 +129,7 @@ fn sliding_on_the_table_the_sensor_measures_kinetic_friction() {
 fn starting_to_slide_shows_a_static_peak_near_mu_s() {
     let rest = 0.04;
     let press = 5.0 / 400.0;
-    let mut run = Run::new(Vec3::new(0.3, 0.1, 0.08), quiet());
+    let mut run = lab_run(Vec3::new(0.3, 0.1, 0.08), quiet());
     run.go(Vec3::new(0.3, 0.1, rest - press), 0.05, 1.0);
     let normal = M * G + 5.0;
     let slide = run.go(Vec3::new(0.36, 0.1, rest - press), 0.005, 0.0);
@@ -222,7 +155,7 @@ fn a_vertical_stroke_against_a_cavity_wall_meets_wall_friction() {
     // The object's weight is not compensated: it hangs m g / K = 8.6 mm below
     // the target, so the targets stay high enough to keep off the floor.
     let (cx, cy) = (0.55, 0.2);
-    let mut run = Run::new(Vec3::new(cx, cy, 0.19), SensorConfig::default());
+    let mut run = lab_run(Vec3::new(cx, cy, 0.19), SensorConfig::default());
     run.go(Vec3::new(cx, cy, 0.145), 0.02, 0.5);
     assert_eq!(run.robot.ground_truth().unwrap().zone, TrueZone::Cavity);
     let push = 3.0 / 400.0;
@@ -253,7 +186,7 @@ fn a_vertical_stroke_against_a_cavity_wall_meets_wall_friction() {
 #[test]
 fn the_same_seed_gives_bit_identical_signals() {
     let go = || {
-        let mut run = Run::new(Vec3::new(0.3, -0.1, 0.08), SensorConfig::default());
+        let mut run = lab_run(Vec3::new(0.3, -0.1, 0.08), SensorConfig::default());
         run.go(Vec3::new(0.3, -0.1, 0.03), 0.05, 0.2);
         run.go(Vec3::new(0.35, -0.1, 0.03), 0.04, 0.0);
         run.log
@@ -267,7 +200,7 @@ fn the_same_seed_gives_bit_identical_signals() {
 fn the_truth_touches_the_table_when_it_carries_force_and_leaves_it_2_mm_above() {
     let rest = 0.04; // object centre when resting on the table top at z = 0
     let sag = M * G / 400.0; // the object hangs below the target in free space
-    let mut run = Run::new(Vec3::new(0.3, -0.1, 0.08), quiet());
+    let mut run = lab_run(Vec3::new(0.3, -0.1, 0.08), quiet());
     // Hover 1 cm above the table, inside rapier's 2 cm prediction distance.
     let hover = run.go(Vec3::new(0.3, -0.1, rest + 0.01 + sag), 0.05, 1.0);
     let zone = |run: &mut Run| run.robot.ground_truth().unwrap().zone;

@@ -151,7 +151,11 @@ impl Submodel for CavityFriction {
                 return;
             }
         }
-        let f = &s.wrench.force;
+        // The walls are across the pocket's own axes (it may be turned).
+        let f = &match placement.geometry {
+            Geometry::Cavity(c) => c.to_pocket(&s.wrench.force),
+            _ => s.wrench.force,
+        };
         let lateral = match self.c.wall_load {
             WallLoad::Combined => (f.x * f.x + f.y * f.y).sqrt(),
             WallLoad::PerWall => {
@@ -186,20 +190,22 @@ impl Submodel for CavityFriction {
         let mut force = (motion.acceleration - GRAVITY) * m;
         if let Geometry::Cavity(c) = placement.geometry {
             if p.z < c.top {
-                let dx = p.x - c.centre.x;
-                let dy = p.y - c.centre.y;
+                // Across the pocket's own axes (it may be turned).
+                let d = c.offset(&p);
+                let (dx, dy) = (d.x, d.y);
+                let vp = c.to_pocket(&v);
                 // Walls at ±clearance: penetration measured outward on each side.
                 let wx =
-                    wall(dx - c.clearance.x, v.x, k, b) - wall(-dx - c.clearance.x, -v.x, k, b);
+                    wall(dx - c.clearance.x, vp.x, k, b) - wall(-dx - c.clearance.x, -vp.x, k, b);
                 let wy =
-                    wall(dy - c.clearance.y, v.y, k, b) - wall(-dy - c.clearance.y, -v.y, k, b);
+                    wall(dy - c.clearance.y, vp.y, k, b) - wall(-dy - c.clearance.y, -vp.y, k, b);
                 let floor = -wall(c.floor - p.z, -v.z, k, b);
                 let lateral = (wx * wx + wy * wy).sqrt();
-                force += Vec3::new(
+                force += c.to_world(&Vec3::new(
                     wx,
                     wy,
                     floor + mu * sign_with_deadband(v.z, self.c.velocity_deadband) * lateral,
-                );
+                ));
             }
         }
         Wrench {
@@ -245,6 +251,7 @@ mod tests {
                 clearance: Vec2::new(0.01, 0.01),
                 top: 0.16,
                 floor: 0.10,
+                yaw: 0.0,
             }),
             anchor: Vec3::new(0.5, 0.2, 0.16),
         }

@@ -1,6 +1,7 @@
 //! The planar friction submodel (3DOF, §4.3): in the surface's x and y,
-//! `F = m a + μ F_n sign(v)` (eq. 4.1 with the measured normal force, B.2),
-//! θ = [m, μ]. Rendering: eq. 5.2-5.4 inside the plane's bounds, and the
+//! `F = m (a − g) + μ F_n sign(v)` (eq. 4.1 with the measured normal force,
+//! B.2; on the thesis's level table the weight has no share in x and y, on a
+//! wall it is all there and the normal load is the push alone), θ = [m, μ]. Rendering: eq. 5.2-5.4 inside the plane's bounds, and the
 //! constraint forces of eq. 5.5-5.7 against the plane.
 
 use crate::common::*;
@@ -147,7 +148,9 @@ impl Submodel for PlanarFriction {
         self.known_mass = restarted_mass(theta0, self.known_mass);
     }
 
-    /// B.2 in the surface frame: φ = [a_t, d_t F_n], y = F_t − m_g a_t, with
+    /// B.2 in the surface frame: φ = [(a − g)_t, d_t F_n], y = F_t − m_g a_t,
+    /// with the weight's tangential share in the mass term (zero on a level
+    /// table, as B.2 has it; the whole weight on a wall), with
     /// d_t = sign(v_t) per axis (`PerAxis`) or v_t / |v_t| (`Velocity`),
     /// with F_n = max(0, −F·n) the measured force pressing into the surface
     /// (`Measured`) or max(0, −(F + m g)·n), the push and the weight
@@ -155,6 +158,7 @@ impl Submodel for PlanarFriction {
     fn regress(&mut self, s: &RemoteSample, placement: &Placement, rows: &mut [Regression]) {
         let plane = placement.plane();
         let a = plane.to_surface(&s.acceleration);
+        let a_minus_g = plane.to_surface(&(s.acceleration - GRAVITY));
         let v = plane.to_surface(&s.velocity);
         let f = plane.to_surface(&s.wrench.force);
         let normal_load = match self.c.normal_load {
@@ -172,7 +176,8 @@ impl Submodel for PlanarFriction {
         );
         for (axis, row) in rows.iter_mut().enumerate().take(2) {
             let y = without_gripper_inertia(f[axis], a[axis], self.gripper_mass);
-            (row.y, row.phi[0]) = contact_mass_term(self.c.mass, y, a[axis], self.known_mass);
+            (row.y, row.phi[0]) =
+                contact_mass_term(self.c.mass, y, a_minus_g[axis], self.known_mass);
             row.phi[1] = direction[axis] * normal_load;
         }
     }
@@ -184,9 +189,13 @@ impl Submodel for PlanarFriction {
         let plane = placement.plane();
         let p = plane.local_position(&motion.position);
         let v = plane.to_surface(&motion.velocity);
-        let a = plane.to_surface(&motion.acceleration);
+        // The weight splits along and across the surface: its normal share
+        // loads friction, its tangential share (all of it on a wall) is
+        // carried by the hand like inertia.
+        let a = plane.to_surface(&(motion.acceleration - GRAVITY));
         let db = self.c.velocity_deadband;
-        let friction = mu * m * G;
+        let level = plane.normal.z.max(0.0);
+        let friction = mu * m * G * level;
         // Eq. 5.2-5.3: friction only within the plane's bounds.
         let fx = m * a.x
             + if p.x.abs() < plane.half_extents.x {
@@ -205,7 +214,7 @@ impl Submodel for PlanarFriction {
         let fz = if p.z <= 0.0 {
             -(self.c.stiffness * (-p.z) - self.c.damping * v.z)
         } else {
-            m * G
+            m * G * level
         };
         let force = plane.to_world(&Vec3::new(fx, fy, fz));
         // Eq. 5.4, 5.6-5.7 in the surface frame.
