@@ -59,3 +59,33 @@ pub fn exported_stop(out: &Path) -> String {
     );
     std::fs::read_to_string(csv.join("stop.csv")).unwrap()
 }
+
+/// The shipped environment `name` (a path under `environments/`) run with
+/// `seed` by the testkit: its records and its report, scored as `mmt run`
+/// scores it. Panics when the run stops early.
+pub fn scored_run(
+    name: &str,
+    seed: u64,
+) -> (
+    Vec<mmt_framework::runtime::TickRecord>,
+    mmt_framework::report::RunReport,
+) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("environments")
+        .join(name);
+    let mut registry = mmt_all::registry().unwrap();
+    let (summary, records) = mmt_testkit::Trial::new(path.clone())
+        .seed(seed)
+        .run_records(&mut registry)
+        .unwrap();
+    assert!(summary.stop.is_none(), "{name}: {:?}", summary.stop);
+    let e = mmt_framework::config::load(&path, &mut registry).unwrap();
+    let names = mmt_framework::runtime::report_names(&e, &registry).unwrap();
+    let r = mmt_framework::report::report(
+        name,
+        &names,
+        |z, o| mmt_framework::runtime::true_submodel(&e, z, o),
+        &records,
+    );
+    (records, r)
+}

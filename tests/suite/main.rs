@@ -28,3 +28,4 @@ mod sweep;
 mod thesis_systems;
 mod transparency;
 mod watchdog;
+mod worlds;

@@ -6,30 +6,10 @@
 //! known in contact, updates on excitation, refinement) μ and the mass are
 //! learned, and no rendered parameter leaves its physical range.
 
-use mmt_framework::report::{report, RunReport};
-use mmt_framework::runtime::{true_submodel, TickRecord};
-use mmt_testkit::Trial;
-use std::path::{Path, PathBuf};
+use mmt_framework::report::RunReport;
+use mmt_framework::runtime::TickRecord;
 
-fn env(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("environments")
-        .join(name)
-}
-
-/// Runs `name` with `seed`: its records and report.
-fn run(name: &str, seed: u64) -> (Vec<TickRecord>, RunReport) {
-    let mut registry = mmt_all::registry().unwrap();
-    let (summary, records) = Trial::new(env(name))
-        .seed(seed)
-        .run_records(&mut registry)
-        .unwrap();
-    assert!(summary.stop.is_none(), "{name}: {:?}", summary.stop);
-    let e = mmt_framework::config::load(&env(name), &mut registry).unwrap();
-    let names = mmt_framework::runtime::report_names(&e, &registry).unwrap();
-    let r = report(name, &names, |z, o| true_submodel(&e, z, o), &records);
-    (records, r)
-}
+use crate::common::scored_run as run;
 
 /// The largest one-tick change of the device force over the whole run, N.
 fn largest_step(records: &[TickRecord]) -> f64 {

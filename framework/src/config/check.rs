@@ -202,15 +202,33 @@ pub fn finite_vec3<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 3], D::Error
 /// A direction (a surface normal): finite and not zero, returned as a unit
 /// vector.
 pub fn direction<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 3], D::Error> {
-    let v = <[f64; 3]>::deserialize(d)?;
+    unit(<[f64; 3]>::deserialize(d)?).map_err(D::Error::custom)
+}
+
+/// An optional [`direction`].
+pub fn optional_direction<'de, D: Deserializer<'de>>(d: D) -> Result<Option<[f64; 3]>, D::Error> {
+    Option::<[f64; 3]>::deserialize(d)?
+        .map(|v| unit(v).map_err(D::Error::custom))
+        .transpose()
+}
+
+/// `v` as a unit vector, or why it is not a direction.
+fn unit(v: [f64; 3]) -> Result<[f64; 3], String> {
     let norm = v.iter().map(|c| c * c).sum::<f64>().sqrt();
     if v.iter().all(|c| c.is_finite()) && norm > 1e-6 {
-        Ok(v.map(|c| c / norm))
+        // A unit vector is kept as written, so that a printed environment
+        // loads back to the same value (dividing by a norm one ulp off 1
+        // would move its last digit).
+        if (norm - 1.0).abs() <= 4.0 * f64::EPSILON {
+            Ok(v)
+        } else {
+            Ok(v.map(|c| c / norm))
+        }
     } else {
-        Err(D::Error::custom(format!(
+        Err(format!(
             "({}, {}, {}) is not a direction: its components must be finite and not all zero",
             v[0], v[1], v[2]
-        )))
+        ))
     }
 }
 

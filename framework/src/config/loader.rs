@@ -768,6 +768,7 @@ impl Loader {
             eventful |= match &step.value {
                 Action::MoveTo { target, .. } => target.value != at,
                 Action::Slide { distance, .. } => *distance != 0.0,
+                Action::PushAgainst { .. } => true,
                 Action::PushSide { force, .. } => *force != 0.0,
                 Action::PressDown { force, duration } => *force > 0.0 || *duration > 0.0,
                 Action::Hold { duration } | Action::Wait { duration } => *duration > 0.0,
@@ -786,9 +787,58 @@ impl Loader {
                     }
                     continue;
                 }
-                Action::Slide { axis, distance, .. } => {
-                    at[axis.index()] += distance;
+                Action::Slide {
+                    axis,
+                    direction,
+                    distance,
+                    ..
+                } => {
+                    let Some(d) = super::scenario::slide_offset(*axis, *direction, *distance)
+                    else {
+                        return Err(self
+                            .error_at(
+                                &step.location,
+                                format!(
+                                    "step {n} (Slide) gives {}: it slides along one of them",
+                                    if axis.is_some() {
+                                        "both an axis and a direction"
+                                    } else {
+                                        "neither an axis nor a direction"
+                                    }
+                                ),
+                            )
+                            .field(format!("scenario.steps[{i}].Slide"))
+                            .help("write Slide(axis: X, distance: 0.1) or Slide(direction: (1.0, 0.0, 0.27), distance: 0.1)"));
+                    };
+                    (0..3).for_each(|k| at[k] += d[k]);
                     ("Slide", vec![at])
+                }
+                Action::PushAgainst { object, force, .. } => {
+                    match world.approach(&object.value, Vec3::from(at)) {
+                        Ok((touch, normal)) => {
+                            let end = touch - normal * (force / scenario.operator.press_stiffness);
+                            at = [end.x, end.y, end.z];
+                            ("PushAgainst", vec![at])
+                        }
+                        Err(why) => {
+                            let ids: Vec<&str> =
+                                world.objects.iter().map(|o| o.id.as_str()).collect();
+                            return Err(self
+                                .error_at(
+                                    &object.location,
+                                    format!(
+                                        "step {n} (PushAgainst) pushes against `{}` from ({:.3}, {:.3}, {:.3}): {why}",
+                                        object.value, at[0], at[1], at[2]
+                                    ),
+                                )
+                                .field(format!("scenario.steps[{i}].PushAgainst.object"))
+                                .label("nothing to push on")
+                                .help(format!(
+                                    "push against a Surface from in front of its face (MoveTo there first); objects: {}",
+                                    ids.join(", ")
+                                )));
+                        }
+                    }
                 }
                 Action::Lift { height, .. } => {
                     at[2] += height;

@@ -81,6 +81,24 @@ impl Axis {
     }
 }
 
+/// The displacement of a `Slide` of `distance` along `axis` or `direction`
+/// (a unit vector), m; None when neither is given.
+pub fn slide_offset(
+    axis: Option<Axis>,
+    direction: Option<[f64; 3]>,
+    distance: f64,
+) -> Option<[f64; 3]> {
+    match (axis, direction) {
+        (Some(a), None) => {
+            let mut d = [0.0; 3];
+            d[a.index()] = distance;
+            Some(d)
+        }
+        (None, Some(u)) => Some(u.map(|c| c * distance)),
+        _ => None,
+    }
+}
+
 /// One action of the operator. Speeds default to the operator's.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -102,10 +120,15 @@ pub enum Action {
         #[serde(deserialize_with = "check::duration")]
         duration: f64,
     },
-    /// Slide along an axis by a signed distance, keeping the press.
+    /// Slide by a signed distance along a world axis or a direction (along
+    /// a wall, up a slope), keeping the press. Give `axis` or `direction`.
     Slide {
-        /// Axis.
-        axis: Axis,
+        /// World axis.
+        #[serde(default)]
+        axis: Option<Axis>,
+        /// Direction, world frame (any length; stored as a unit vector).
+        #[serde(default, deserialize_with = "check::optional_direction")]
+        direction: Option<[f64; 3]>,
         /// Signed distance, m.
         #[serde(deserialize_with = "check::finite")]
         distance: f64,
@@ -152,6 +175,19 @@ pub enum Action {
         /// Signed intended force, N.
         #[serde(deserialize_with = "check::intended_force")]
         force: f64,
+    },
+    /// Approach the face of a surface `object` (a wall, a slope, a table)
+    /// along its normal and push into it with `force`, kept until a `Wait`
+    /// (as a side push).
+    PushAgainst {
+        /// Id of the surface in `world.objects`.
+        object: Spanned<String>,
+        /// Intended pushing force, N.
+        #[serde(deserialize_with = "check::pressing_force")]
+        force: f64,
+        /// Approach speed, m/s.
+        #[serde(default, deserialize_with = "check::optional_speed")]
+        speed: Option<f64>,
     },
     /// Keep the current target (and any press) for `duration`.
     Hold {

@@ -25,13 +25,6 @@ impl Solid {
         }
     }
 
-    /// The box's rotation from the world frame as a rotation vector (axis
-    /// times angle, rad), as physics engines take it.
-    pub fn rotation_vector(&self) -> Vec3 {
-        nalgebra::Rotation3::from_matrix_unchecked(nalgebra::Matrix3::from_columns(&self.axes))
-            .scaled_axis()
-    }
-
     /// Half the box's extent along unit direction `d`.
     fn radius_along(&self, d: &Vec3) -> f64 {
         (0..3)

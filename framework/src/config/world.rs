@@ -234,6 +234,27 @@ impl Shape {
     }
 }
 
+/// Why a push against an object has nothing to push on ([`World::approach`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ApproachError {
+    /// No object has that id.
+    NoSuchObject,
+    /// The object is not a surface (a cavity block).
+    NotASurface,
+    /// Moved along the normal, the object would miss the face.
+    OffTheFace,
+}
+
+impl std::fmt::Display for ApproachError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            ApproachError::NoSuchObject => "no object of world.objects has that id",
+            ApproachError::NotASurface => "it is not a Surface",
+            ApproachError::OffTheFace => "moved straight toward it, the object would miss its face",
+        })
+    }
+}
+
 /// Steepest face, as the z of its unit normal, that an object pressed
 /// straight down rests on: about 78°, past which a face is a wall.
 const LEVEL_ENOUGH: f64 = 0.2;
@@ -284,6 +305,27 @@ impl World {
                 _ => None,
             })
             .max_by(f64::total_cmp)
+    }
+
+    /// Where a push against surface `object` from `from` touches it: the
+    /// object's centre moved along the face's normal onto the plane it
+    /// rests against, and the outward normal (world frame, m).
+    pub fn approach(&self, object: &str, from: Vec3) -> Result<(Vec3, Vec3), ApproachError> {
+        let o = self
+            .objects
+            .iter()
+            .find(|o| o.id == object)
+            .ok_or(ApproachError::NoSuchObject)?;
+        let Geometry::Plane(plane) = o.shape.geometry(&self.grasped) else {
+            return Err(ApproachError::NotASurface);
+        };
+        let n = plane.normal;
+        let touch = from - n * plane.local_position(&from).z;
+        let l = plane.local_position(&touch);
+        if l.x.abs() > plane.half_extents.x || l.y.abs() > plane.half_extents.y {
+            return Err(ApproachError::OffTheFace);
+        }
+        Ok((touch, n))
     }
 
     /// The map of §5.3.5: each object with its submodel (resolved by

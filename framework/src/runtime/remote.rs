@@ -84,7 +84,8 @@ impl RemoteSite {
         start: Vec3,
         settle: usize,
     ) -> Self {
-        // Each submodel regresses in the frame of the map object it is assigned to.
+        // Each submodel regresses in the frame of the map object it is
+        // assigned to (the first; a detection places it on the one detected).
         let placements = (0..models.len() as SubmodelId)
             .map(|s| {
                 map.iter()
@@ -286,8 +287,18 @@ impl RemoteSite {
                 detection.get_or_insert(found);
             }
         }
-        if let (Some(d), Gating::Detected) = (detection, self.gating) {
-            self.hand_over(d.submodel);
+        if let Some(d) = detection {
+            // Several objects may share a submodel (a table and a wall): it
+            // regresses in the frame of the one detected.
+            let placed = d
+                .object
+                .and_then(|o| self.map.iter().find(|m| m.object == o));
+            if let (Some(m), Some(p)) = (placed, self.placements.get_mut(d.submodel as usize)) {
+                p.geometry = m.geometry;
+            }
+            if self.gating == Gating::Detected {
+                self.hand_over(d.submodel);
+            }
         }
         let mut estimates = [None; MAX_ESTIMATES];
         let mut k = 0;

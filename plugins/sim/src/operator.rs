@@ -6,7 +6,7 @@
 //! `force / press_stiffness` past the resting height; it cannot feel how hard
 //! it really presses unless forces are rendered on the master.
 
-use mmt_framework::config::scenario::{Action, Operator, Scenario};
+use mmt_framework::config::scenario::{slide_offset, Action, Operator, Scenario};
 use mmt_framework::config::world::World;
 use mmt_framework::signals::Vec3;
 
@@ -106,12 +106,36 @@ impl Plan {
                 }
                 Action::Slide {
                     axis,
+                    direction,
                     distance,
                     speed,
                 } => {
-                    let mut to = b.cur;
-                    to[axis.index()] += distance;
-                    b.to(to, *speed);
+                    let d = slide_offset(*axis, *direction, *distance).ok_or_else(|| {
+                        format!(
+                            "scenario step {} (Slide) needs an axis or a direction, not both",
+                            i + 1
+                        )
+                    })?;
+                    b.to(b.cur + Vec3::from(d), *speed);
+                }
+                Action::PushAgainst {
+                    object,
+                    force,
+                    speed,
+                } => {
+                    let (touch, normal) =
+                        b.world.approach(&object.value, b.cur).map_err(|why| {
+                            format!(
+                                "scenario step {} (PushAgainst) pushes against `{}`: {why}",
+                                i + 1,
+                                object.value
+                            )
+                        })?;
+                    b.to(touch, *speed);
+                    // Held as a side push: a Wait releases it.
+                    let offset = -normal * (force / b.op.press_stiffness);
+                    b.side += offset;
+                    b.timed(b.cur + offset, EASE);
                 }
                 Action::Rub {
                     axis,

@@ -41,9 +41,12 @@ pub struct Scene {
 
 /// Builds a cuboid collider from an oriented box.
 fn cuboid(solid: &Solid) -> ColliderBuilder {
+    let [a, b, c] = solid.axes.map(|v| to_rapier(&v));
+    // From the rotation matrix to a quaternion directly: through a rotation
+    // vector, a wall turned by 180° about a diagonal lay flat as a shelf.
+    let rotation = Rotation::from_mat3(&Mat3::from_cols(a, b, c));
     ColliderBuilder::cuboid(solid.half.x, solid.half.y, solid.half.z)
-        .translation(to_rapier(&solid.centre))
-        .rotation(to_rapier(&solid.rotation_vector()))
+        .position(Pose::from_parts(to_rapier(&solid.centre), rotation))
 }
 
 /// The parts of a block with a pocket, in the block's frame (centre of the

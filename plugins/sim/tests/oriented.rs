@@ -32,48 +32,61 @@ fn world_of(objects: Vec<(&str, Shape)>) -> World {
     }
 }
 
-/// A wall facing −y, its face at y = 0.3, from z = 0.05 to 0.35.
-fn wall() -> Shape {
+/// A wall 300 mm high from z = 0.05, its face `side` of the origin along
+/// y (at y = 0.3 side), facing back toward it.
+fn wall(side: f64) -> Shape {
     Shape::Surface {
-        top_centre: [0.5, 0.3, 0.2],
+        top_centre: [0.5, 0.3 * side, 0.2],
         size: [0.4, 0.3],
         thickness: 0.02,
-        normal: [0.0, -1.0, 0.0],
+        normal: [0.0, -side, 0.0],
         yaw: 0.0,
     }
 }
 
 #[test]
 fn pressed_against_a_wall_and_slid_along_it_the_sensor_measures_mu_times_the_push() {
-    let world = world_of(vec![("wall", wall())]);
-    let Geometry::Plane(plane) = world.objects[0].shape.geometry(&world.grasped) else {
-        panic!("a wall is a plane")
-    };
-    // The object's centre touches the wall 40 mm in front of its face.
-    assert!((plane.origin.y - 0.26).abs() < 1e-12, "{:?}", plane.origin);
-    let push = 4.0 / 400.0;
-    let mut run = Run::new(world, Vec3::new(0.4, 0.2, 0.2), quiet());
-    run.go(Vec3::new(0.4, 0.26 + push, 0.2), 0.05, 1.0);
-    assert_eq!(
-        run.robot.ground_truth().unwrap().zone,
-        TrueZone::Surface,
-        "pressed against the wall"
-    );
-    let slide = run.go(Vec3::new(0.6, 0.26 + push, 0.2), 0.04, 0.0);
-    let window = slide.start + 1500..slide.end - 500;
-    let f = run.mean_force(window.clone());
-    // The robot pushes into the wall (+y) and carries the whole weight;
-    // friction along the wall is μk times the push alone.
-    assert!((f.y - 4.0).abs() < 0.3, "{f:?}");
-    assert!((f.z - M * G).abs() < 0.05, "{f:?}");
-    assert!((f.x - FRICTION.mu_k * f.y).abs() < 0.05 * f.x, "{f:?}");
-    // The contact is where the map puts it.
-    let y = run.log[window.clone()]
-        .iter()
-        .map(|s| s.position.y)
-        .sum::<f64>()
-        / window.len() as f64;
-    assert!((y - 0.26).abs() < 5e-4, "{y}");
+    // Facing −y and facing +y: the second is the first turned by 180°
+    // about a diagonal, which once lay flat as a shelf.
+    for side in [1.0, -1.0] {
+        let world = world_of(vec![("wall", wall(side))]);
+        let Geometry::Plane(plane) = world.objects[0].shape.geometry(&world.grasped) else {
+            panic!("a wall is a plane")
+        };
+        // The object's centre touches the wall 40 mm in front of its face.
+        let contact = 0.26 * side;
+        assert!(
+            (plane.origin.y - contact).abs() < 1e-12,
+            "{:?}",
+            plane.origin
+        );
+        let push = 4.0 / 400.0 * side;
+        let mut run = Run::new(world, Vec3::new(0.4, 0.2 * side, 0.2), quiet());
+        run.go(Vec3::new(0.4, contact + push, 0.2), 0.05, 1.0);
+        assert_eq!(
+            run.robot.ground_truth().unwrap().zone,
+            TrueZone::Surface,
+            "pressed against the wall on side {side}"
+        );
+        let slide = run.go(Vec3::new(0.6, contact + push, 0.2), 0.04, 0.0);
+        let window = slide.start + 1500..slide.end - 500;
+        let f = run.mean_force(window.clone());
+        // The robot pushes into the wall and carries the whole weight;
+        // friction along the wall is μk times the push alone.
+        assert!((f.y * side - 4.0).abs() < 0.3, "{side}: {f:?}");
+        assert!((f.z - M * G).abs() < 0.05, "{side}: {f:?}");
+        assert!(
+            (f.x - FRICTION.mu_k * f.y.abs()).abs() < 0.05 * f.x,
+            "{side}: {f:?}"
+        );
+        // The contact is where the map puts it.
+        let y = run.log[window.clone()]
+            .iter()
+            .map(|s| s.position.y)
+            .sum::<f64>()
+            / window.len() as f64;
+        assert!((y - contact).abs() < 5e-4, "{side}: {y}");
+    }
 }
 
 #[test]
