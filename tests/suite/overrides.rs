@@ -147,3 +147,41 @@ fn origins_name_the_file_each_value_came_from() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn a_later_file_that_changes_only_the_operator_keeps_the_start_and_the_steps() {
+    let base = load(r#"Environment(include: ["proactive.ron"])"#).unwrap();
+    let faster =
+        load(r#"Environment(include: ["proactive.ron"], scenario: (operator: (speed: 0.08)))"#)
+            .unwrap();
+    let (b, f) = (base.scenario.unwrap(), faster.scenario.unwrap());
+    assert_eq!(f.operator.speed, 0.08);
+    assert_eq!(f.operator.press_stiffness, b.operator.press_stiffness);
+    assert_eq!(f.start.value, b.start.value);
+    assert_eq!(f.steps.len(), b.steps.len());
+    // Steps are a list: written, they replace the included ones whole.
+    let held = load(
+        r#"Environment(include: ["proactive.ron"], scenario: (steps: [Hold(duration: 1.0)]))"#,
+    )
+    .unwrap()
+    .scenario
+    .unwrap();
+    assert_eq!(held.steps.len(), 1);
+    assert_eq!(held.start.value, b.start.value);
+    // With no start anywhere, the scenario section is named.
+    let err = load(
+        r#"Environment(include: ["../thesis/lab.ron", "system.ron"], scenario: (steps: [Hold(duration: 1.0)]))"#,
+    )
+    .unwrap_err();
+    assert!(
+        err.message.contains("the scenario has no `start`"),
+        "{}",
+        err.render()
+    );
+    assert_eq!(
+        err.field.as_deref(),
+        Some("scenario.start"),
+        "{}",
+        err.render()
+    );
+}

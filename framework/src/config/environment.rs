@@ -213,8 +213,19 @@ pub(crate) struct EnvironmentDoc {
     pub system: Option<SystemDoc>,
     pub rig: Option<RigDoc>,
     pub link: Option<EntryDoc>,
-    pub scenario: Option<Scenario>,
+    pub scenario: Option<ScenarioDoc>,
     pub run: Option<RunSettings>,
+}
+
+/// A scenario as one file writes it: any of its fields, merged over the
+/// included file's (`start`, the `operator` field by field, `steps` whole).
+#[derive(Deserialize)]
+#[serde(rename = "Scenario", deny_unknown_fields)]
+pub(crate) struct ScenarioDoc {
+    pub start: Option<Spanned<[f64; 3]>>,
+    #[serde(default)]
+    pub operator: super::scenario::Operator,
+    pub steps: Option<Vec<Spanned<super::scenario::Action>>>,
 }
 
 #[derive(Deserialize)]
@@ -353,6 +364,39 @@ impl Overlay for RigDoc {
         overlay_option(&mut self.haptic, later.haptic, w.get("haptic"), o, &at);
         let at = format!("{path}.robot");
         overlay_option(&mut self.robot, later.robot, w.get("robot"), o, &at);
+    }
+}
+
+impl Overlay for ScenarioDoc {
+    fn overlay(&mut self, later: Self, w: Written<'_>, _: &mut Origins, _: &str) {
+        take(&mut self.start, later.start, w, "start");
+        // Destructured, so that a field added to `Operator` must be merged.
+        let super::scenario::Operator {
+            speed,
+            hand_stiffness,
+            hand_damping,
+            press_stiffness,
+            clutch_at,
+            clutch_time,
+        } = later.operator;
+        let (op, w_op) = (&mut self.operator, w.get("operator"));
+        take(&mut op.speed, speed, w_op, "speed");
+        take(
+            &mut op.hand_stiffness,
+            hand_stiffness,
+            w_op,
+            "hand_stiffness",
+        );
+        take(&mut op.hand_damping, hand_damping, w_op, "hand_damping");
+        take(
+            &mut op.press_stiffness,
+            press_stiffness,
+            w_op,
+            "press_stiffness",
+        );
+        take(&mut op.clutch_at, clutch_at, w_op, "clutch_at");
+        take(&mut op.clutch_time, clutch_time, w_op, "clutch_time");
+        take(&mut self.steps, later.steps, w, "steps");
     }
 }
 

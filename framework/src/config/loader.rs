@@ -5,7 +5,7 @@
 
 use super::diagnostic::ConfigError;
 use super::environment::*;
-use super::overlay::{overlay_option, replace, Written};
+use super::overlay::{overlay_option, Written};
 use super::solid::Solid;
 use super::span::{
     clean_path, take_inner_error, FileId, Location, RawParams, SourceGuard, Spanned,
@@ -215,7 +215,7 @@ struct Merged {
     system: Option<SystemDoc>,
     rig: Option<RigDoc>,
     link: Option<EntryDoc>,
-    scenario: Option<super::scenario::Scenario>,
+    scenario: Option<ScenarioDoc>,
     run: Option<RunSettings>,
     origins: super::overlay::Origins,
     /// The last file that wrote each section: where a diagnostic about
@@ -233,7 +233,13 @@ impl Merged {
         overlay_option(&mut self.system, doc.system, w.get("system"), o, "system");
         overlay_option(&mut self.rig, doc.rig, w.get("rig"), o, "rig");
         overlay_option(&mut self.link, doc.link, w.get("link"), o, "link");
-        replace(&mut self.scenario, doc.scenario, o, "scenario");
+        overlay_option(
+            &mut self.scenario,
+            doc.scenario,
+            w.get("scenario"),
+            o,
+            "scenario",
+        );
         overlay_option(&mut self.run, doc.run, w.get("run"), o, "run");
         for section in ["world", "system", "rig", "link", "scenario", "run"] {
             o.record(section, w.get(section), file);
@@ -660,9 +666,30 @@ impl Loader {
             grasped: world_doc.grasped,
             robot_reach: world_doc.robot_reach,
         };
-        if let Some(scenario) = &merged.scenario {
-            self.check_scenario(scenario, &world)?;
-        }
+        let scenario = match merged.scenario {
+            Some(doc) => {
+                let at = self
+                    .section_at(merged.written_in.get("scenario"), "scenario")
+                    .or(top.clone());
+                let missing = |field: &str, help: &str| {
+                    self.error_at(&at, format!("the scenario has no `{field}`"))
+                        .field(format!("scenario.{field}"))
+                        .help(help.to_string())
+                };
+                let scenario = super::scenario::Scenario {
+                    start: doc.start.ok_or_else(|| {
+                        missing("start", "give the object's centre at the start, e.g. `start: (0.35, -0.15, 0.44)`, here or in an included file")
+                    })?,
+                    operator: doc.operator,
+                    steps: doc.steps.ok_or_else(|| {
+                        missing("steps", "give the operator's steps, e.g. `steps: [Hold(duration: 1.0)]`, here or in an included file")
+                    })?,
+                };
+                self.check_scenario(&scenario, &world)?;
+                Some(scenario)
+            }
+            None => None,
+        };
         Ok(Environment {
             plugins,
             world,
@@ -676,7 +703,7 @@ impl Loader {
             },
             rig,
             link,
-            scenario: merged.scenario,
+            scenario,
             run: merged.run.unwrap_or_default(),
         })
     }

@@ -11,7 +11,8 @@
 //! - a plugin entry (`system.estimator`, `system.policy`, `rig.haptic`, …)
 //!   of the same `kind` merges its `params` field by field; of another kind
 //!   it is replaced whole (another plugin's parameters mean nothing to it);
-//! - `scenario` and `system.rendering` are replaced whole.
+//! - `system.rendering` is replaced whole (its model's fields mean nothing
+//!   to another model).
 //!
 //! Which fields a file wrote is read from its text parsed as a
 //! [`ron::Value`], so that a default filled in by serde is never mistaken
@@ -128,19 +129,6 @@ pub(crate) fn overlay_option<T: Overlay>(
 /// Replaces `earlier` with `later` when `key` was written.
 pub(crate) fn take<T>(earlier: &mut T, later: T, written: Written<'_>, key: &str) {
     if written.has(key) {
-        *earlier = later;
-    }
-}
-
-/// A section replaced whole when it is written.
-pub(crate) fn replace<T>(
-    earlier: &mut Option<T>,
-    later: Option<T>,
-    origins: &mut Origins,
-    path: &str,
-) {
-    if later.is_some() {
-        origins.clear(path);
         *earlier = later;
     }
 }
