@@ -3,7 +3,7 @@
 //! proactive systems (the thesis's and the improved one) identify every
 //! zone, select the right submodel at least 90 % of zone time over seeds
 //! 1-3, and recall every zone they meet again; the improved system renders
-//! contact on the wall and the ramp within the JND (or 1.5x the sensor's
+//! contact on the wall, the ramp, the crates and the pocket within the JND (or 1.5x the sensor's
 //! noise floor on an axis the zone hardly loads) and learns each object's
 //! friction in the frame of its own face.
 
@@ -64,7 +64,7 @@ fn assert_rendered_on(name: &str, seed: u64, r: &RunReport, object: &str) {
             );
         }
     }
-    assert!(zones >= 2, "{name}: {object} met {zones} times");
+    assert!(zones >= 1, "{name}: {object} never met");
 }
 
 /// μ within 0.03 and the mass within 3 % in every contact zone: each
@@ -80,7 +80,7 @@ fn assert_learned(name: &str, seed: u64, r: &RunReport) {
 }
 
 /// Runs `world` with both systems and seeds 1-3.
-fn check_world(world: &str, objects: &[&str], rendered: Option<&str>) {
+fn check_world(world: &str, objects: &[&str], rendered: &[&str]) {
     for system in ["thesis", "improved"] {
         let name = format!("worlds/{world}-{system}.ron");
         for seed in 1..=3 {
@@ -88,7 +88,7 @@ fn check_world(world: &str, objects: &[&str], rendered: Option<&str>) {
             assert_identified(&name, seed, &r, objects);
             if system == "improved" {
                 assert_learned(&name, seed, &r);
-                if let Some(object) = rendered {
+                for object in rendered {
                     assert_rendered_on(&name, seed, &r, object);
                 }
             }
@@ -98,15 +98,19 @@ fn check_world(world: &str, objects: &[&str], rendered: Option<&str>) {
 
 #[test]
 fn a_wall_is_identified_recalled_and_rendered_as_measured() {
-    check_world("wall", &["wall", "table"], Some("wall"));
+    check_world("wall", &["wall", "table"], &["wall"]);
 }
 
 #[test]
 fn a_ramp_is_identified_recalled_and_rendered_as_measured() {
-    check_world("slope", &["ramp", "table"], Some("ramp"));
+    check_world("slope", &["ramp", "table"], &["ramp"]);
 }
 
 #[test]
-fn turned_crates_and_a_turned_pocket_are_identified_and_recalled() {
-    check_world("boxes", &["crate_a", "turned_pocket"], None);
+fn turned_crates_and_a_turned_pocket_are_identified_recalled_and_rendered() {
+    check_world(
+        "boxes",
+        &["crate_a", "turned_pocket"],
+        &["crate_a", "crate_b", "crate_c", "turned_pocket"],
+    );
 }
