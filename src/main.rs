@@ -111,7 +111,7 @@ enum Command {
     /// stability against delay.
     Sweep {
         /// The environment files (systems), one or more.
-        #[arg(required = true)]
+        #[arg(required_unless_present = "merge")]
         envs: Vec<PathBuf>,
         /// One-way delays, ms, comma-separated.
         #[arg(long, value_delimiter = ',', default_value = "0,50,100,250,500,1000")]
@@ -125,6 +125,16 @@ enum Command {
         /// Stop each run after this much simulated time, s.
         #[arg(long, default_value_t = 600.0)]
         max_seconds: f64,
+        /// Run only shard K of N of the grid (K/N, 1-based): every N-th run
+        /// from the K-th, for a job array or GNU parallel; join the shards
+        /// with --merge.
+        #[arg(long, value_name = "K/N", conflicts_with = "merge")]
+        shard: Option<commands::sweep_shard::Shard>,
+        /// Merge the folders of a sweep's shards into the whole grid's
+        /// tables and figures (written to --out, default: the first
+        /// folder's name with -merged).
+        #[arg(long, value_name = "DIR", num_args = 1.., conflicts_with_all = ["envs", "delay", "seeds", "max_seconds"])]
+        merge: Vec<PathBuf>,
     },
     /// Feed a recorded run (log.mcap) through another system configuration,
     /// open loop, and write the same run folder as `run`.
@@ -193,12 +203,16 @@ fn main() -> ExitCode {
             seeds,
             out,
             max_seconds,
+            shard,
+            merge,
         } => commands::sweep::run(&commands::sweep::SweepOptions {
             envs,
             delays_ms: delay,
             seeds,
             out,
             max_seconds,
+            shard,
+            merge,
         }),
         Command::Replay {
             recording,

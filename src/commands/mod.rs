@@ -10,6 +10,7 @@ pub mod replay;
 pub mod run;
 pub mod session;
 pub mod sweep;
+pub mod sweep_shard;
 
 use mmt_framework::config::diagnostic::{ConfigError, ErrorKind};
 use mmt_framework::registry::Registry;

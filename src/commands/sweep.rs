@@ -4,15 +4,18 @@
 //! Writes `sweep.md` (means over seeds), `sweep.json` (every run) and
 //! `sweep.png`/`.svg`: identification accuracy, C_t, NRMSE and the
 //! rendered force's stability against delay, one line per system.
+//! `--shard K/N` runs one shard of the grid and `--merge` joins shards
+//! ([`super::sweep_shard`]).
 
-use super::session::{io, name_of};
+use super::session::io;
+use super::sweep_shard::{Grid, Shard, SweepFile};
 use super::{builtin_registry, Failure};
 use indicatif::{ProgressBar, ProgressStyle};
 use mmt_framework::registry::LinkFamily;
 use mmt_framework::report::report;
 use mmt_framework::runtime::{build, report_names, true_submodel};
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -23,10 +26,14 @@ pub struct SweepOptions {
     pub seeds: u64,
     pub out: Option<PathBuf>,
     pub max_seconds: f64,
+    /// Run only this shard of the grid.
+    pub shard: Option<Shard>,
+    /// Merge these shards' folders instead of running.
+    pub merge: Vec<PathBuf>,
 }
 
 /// One run of the grid.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SweepRun {
     pub system: String,
     pub delay_ms: f64,
@@ -46,7 +53,13 @@ pub struct SweepRun {
     pub stopped: Option<String>,
 }
 
-fn one(env: &Path, delay_ms: f64, seed: u64, max_seconds: f64) -> Result<SweepRun, Failure> {
+fn one(
+    env: &Path,
+    system: &str,
+    delay_ms: f64,
+    seed: u64,
+    max_seconds: f64,
+) -> Result<SweepRun, Failure> {
     let mut registry = builtin_registry()?;
     let mut e = mmt_framework::config::load(env, &mut registry)?;
     e.run.seed = seed;
@@ -79,7 +92,7 @@ fn one(env: &Path, delay_ms: f64, seed: u64, max_seconds: f64) -> Result<SweepRu
         message: format!("error: {}: {b}", env.display()),
         code: 2,
     })?;
-    let system = name_of(env);
+    let system = system.to_string();
     let rep = report(&system, &names, |z, o| true_submodel(&e, z, o), &records);
     let first = |zone: &str| rep.zones.iter().find(|z| z.zone == zone);
     let rate = e.run.rate_hz;
@@ -116,7 +129,7 @@ fn mean(values: impl Iterator<Item = Option<f64>>) -> (Option<f64>, usize, usize
 }
 
 /// Means over seeds of one system at one delay.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SweepRow {
     pub system: String,
     pub delay_ms: f64,
@@ -226,6 +239,14 @@ pub fn table(rows: &[SweepRow], seeds: u64) -> String {
 }
 
 pub fn run(o: &SweepOptions) -> Result<(), Failure> {
+    if !o.merge.is_empty() {
+        let (grid, runs) = super::sweep_shard::merge(&o.merge)?;
+        let out = o
+            .out
+            .clone()
+            .unwrap_or_else(|| super::sweep_shard::merged_folder(&o.merge));
+        return write(&out, grid, runs);
+    }
     if o.delays_ms.iter().any(|d| !d.is_finite() || *d < 0.0) {
         return Err(Failure {
             message: "error: --delay takes non-negative milliseconds, e.g. 0,50,100".into(),
@@ -243,14 +264,20 @@ pub fn run(o: &SweepOptions) -> Result<(), Failure> {
         let mut registry = builtin_registry()?;
         mmt_framework::config::load(env, &mut registry)?;
     }
-    let grid: Vec<(&PathBuf, f64, u64)> = o
+    let systems: Vec<String> = super::session::distinct_names(&o.envs);
+    // Grid order: system, delay, seed. A shard takes every N-th from its K-th.
+    let grid: Vec<(&PathBuf, &String, f64, u64)> = o
         .envs
         .iter()
-        .flat_map(|e| {
+        .zip(&systems)
+        .flat_map(|(e, name)| {
             o.delays_ms
                 .iter()
-                .flat_map(move |d| (1..=o.seeds).map(move |s| (e, *d, s)))
+                .flat_map(move |d| (1..=o.seeds).map(move |s| (e, name, *d, s)))
         })
+        .enumerate()
+        .filter(|(i, _)| o.shard.is_none_or(|s| s.takes(*i)))
+        .map(|(_, run)| run)
         .collect();
     let bar = ProgressBar::new(grid.len() as u64);
     bar.set_style(
@@ -259,38 +286,63 @@ pub fn run(o: &SweepOptions) -> Result<(), Failure> {
     );
     let runs: Vec<SweepRun> = grid
         .par_iter()
-        .map(|(e, d, s)| {
-            let r = one(e, *d, *s, o.max_seconds);
+        .map(|(e, name, d, s)| {
+            let r = one(e, name, *d, *s, o.max_seconds);
             bar.inc(1);
             r
         })
         .collect::<Result<_, _>>()?;
     bar.finish_and_clear();
-    let systems: Vec<String> = super::session::distinct_names(&o.envs);
-    let rows = rows(&runs, &systems, &o.delays_ms);
-    let out = o
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("runs").join(format!("sweep-{}", systems.join("-"))));
-    std::fs::create_dir_all(&out).map_err(io("create", &out))?;
+    let out = o.out.clone().unwrap_or_else(|| {
+        let mut name = format!("sweep-{}", systems.join("-"));
+        if let Some(s) = o.shard {
+            name += &format!("-shard-{}-of-{}", s.index, s.count);
+        }
+        PathBuf::from("runs").join(name)
+    });
+    let grid = Grid {
+        systems,
+        delays_ms: o.delays_ms.clone(),
+        seeds: o.seeds,
+        max_seconds: o.max_seconds,
+        shard: o.shard,
+    };
+    write(&out, grid, runs)
+}
+
+/// Writes the table, the JSON and the figures of `runs` over `grid` to `out`.
+fn write(out: &Path, grid: Grid, runs: Vec<SweepRun>) -> Result<(), Failure> {
+    let rows = rows(&runs, &grid.systems, &grid.delays_ms);
+    std::fs::create_dir_all(out).map_err(io("create", out))?;
+    let part = grid.shard.map_or(String::new(), |s| {
+        format!(
+            " (shard {}/{}: {} of {} runs)",
+            s.index,
+            s.count,
+            runs.len(),
+            grid.size()
+        )
+    });
     let md = format!(
-        "# mmt sweep: {} over one-way delays {:?} ms\n\n{}",
-        systems.join(", "),
-        o.delays_ms,
-        table(&rows, o.seeds)
+        "# mmt sweep: {} over one-way delays {:?} ms{part}\n\n{}",
+        grid.systems.join(", "),
+        grid.delays_ms,
+        table(&rows, grid.seeds)
     );
     std::fs::write(out.join("sweep.md"), &md).map_err(io("write", &out.join("sweep.md")))?;
-    let json = serde_json::to_string_pretty(&serde_json::json!({"rows": rows, "runs": runs}))
-        .map_err(|e| Failure {
-            message: format!("error: {e}"),
-            code: 1,
-        })?;
+    let systems = grid.systems.clone();
+    let count = runs.len();
+    let file = SweepFile { grid, rows, runs };
+    let json = serde_json::to_string_pretty(&file).map_err(|e| Failure {
+        message: format!("error: {e}"),
+        code: 1,
+    })?;
     std::fs::write(out.join("sweep.json"), json).map_err(io("write", &out.join("sweep.json")))?;
-    crate::plots::write_sweep(&out, &rows, &systems).map_err(|e| Failure {
+    crate::plots::write_sweep(out, &file.rows, &systems).map_err(|e| Failure {
         message: format!("error: drawing the sweep: {e}"),
         code: 1,
     })?;
     print!("{md}");
-    println!("\n{} runs; folder {}", runs.len(), out.display());
+    println!("\n{count} runs; folder {}", out.display());
     Ok(())
 }

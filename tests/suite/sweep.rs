@@ -89,3 +89,81 @@ fn bad_sweep_arguments_are_refused() {
     let o = run(&["sweep", "no/such.ron"]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+/// `mmt sweep` from the repository's root with `args`, writing to `out`.
+fn sweep_into(out: &Path, args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_mmt"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .arg("sweep")
+        .args(args)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn a_grid_run_in_three_shards_and_merged_equals_the_grid_run_whole() {
+    let root = Path::new(env!("CARGO_TARGET_TMPDIR")).join("sweep-shards");
+    let _ = std::fs::remove_dir_all(&root);
+    let grid = [
+        "tests/environments/short_reactive.ron",
+        "tests/environments/short_proactive.ron",
+        "--delay",
+        "0,100",
+        "--seeds",
+        "2",
+    ];
+    let whole = root.join("whole");
+    let o = sweep_into(&whole, &grid);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mut shards = Vec::new();
+    for k in 1..=3 {
+        let dir = root.join(format!("shard-{k}"));
+        let shard = format!("{k}/3");
+        let mut args = grid.to_vec();
+        args.extend(["--shard", &shard]);
+        let o = sweep_into(&dir, &args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let md = std::fs::read_to_string(dir.join("sweep.md")).unwrap();
+        assert!(md.contains(&format!("(shard {k}/3: ")), "{md}");
+        shards.push(dir);
+    }
+    let merged = root.join("merged");
+    let o = Command::new(env!("CARGO_BIN_EXE_mmt"))
+        .arg("sweep")
+        .arg("--merge")
+        .args(&shards)
+        .arg("--out")
+        .arg(&merged)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // The same runs in the same order, the same means: the same files.
+    for f in ["sweep.json", "sweep.md"] {
+        let read = |d: &Path| std::fs::read_to_string(d.join(f)).unwrap();
+        assert_eq!(read(&merged), read(&whole), "{f}");
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(merged.join("sweep.json")).unwrap()).unwrap();
+    assert_eq!(json["runs"].as_array().unwrap().len(), 8);
+    // A shard missing, or given twice, is refused and named.
+    let refused = |dirs: &[&Path]| {
+        let o = Command::new(env!("CARGO_BIN_EXE_mmt"))
+            .arg("sweep")
+            .arg("--merge")
+            .args(dirs)
+            .arg("--out")
+            .arg(root.join("refused"))
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(2));
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    let e = refused(&[&shards[0], &shards[2]]);
+    assert!(e.contains("shard 2/3 missing"), "{e}");
+    let e = refused(&[&shards[0], &shards[0], &shards[1], &shards[2]]);
+    assert!(e.contains("shard 1/3 is given twice"), "{e}");
+    let e = refused(&[&whole]);
+    assert!(e.contains("holds a whole grid, not a shard"), "{e}");
+}
