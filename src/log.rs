@@ -1,7 +1,8 @@
 //! The run log as MCAP (kept in the CLI so that plugin builds, which
 //! compile the framework, do not compile the log's compressor), the container Foxglove and ROS 2 read: one channel
 //! per signal group, JSON messages described by JSON Schemas stored in the
-//! file. Each message's `t` is the run's time, s from its start. The
+//! file, both generated from the types in [`crate::log_messages`] (every
+//! field required, vectors of exactly three, units in the descriptions). Each message's `t` is the run's time, s from its start. The
 //! records' `log_time` is the same in ns for a run in virtual time, and the
 //! wall clock (ns since the UNIX epoch: the run's start plus `t`) for a run
 //! paced in real time, split across processes or on hardware, so that the
@@ -42,49 +43,6 @@ use std::path::Path;
 fn vec3(v: &mmt_framework::signals::Vec3) -> [f64; 3] {
     [v.x, v.y, v.z]
 }
-
-const TOPICS: [(&str, &str); 10] = [
-    (
-        "/master",
-        r#"{"type":"object","properties":{"t":{"type":"number"},"position":{"type":"array"},"velocity":{"type":"array"},"clutch":{"type":"boolean"}}}"#,
-    ),
-    (
-        "/slave",
-        r#"{"type":"object","properties":{"t":{"type":"number"},"robot_t":{"type":"number"},"position":{"type":"array"},"velocity":{"type":"array"},"virtual_position":{"type":"array"}}}"#,
-    ),
-    (
-        "/force/measured",
-        r#"{"type":"object","properties":{"t":{"type":"number"},"force":{"type":"array"},"torque":{"type":"array"}}}"#,
-    ),
-    (
-        "/force/rendered",
-        r#"{"type":"object","properties":{"t":{"type":"number"},"force":{"type":"array"},"torque":{"type":"array"}}}"#,
-    ),
-    (
-        "/force/device",
-        r#"{"type":"object","properties":{"t":{"type":"number"},"force":{"type":"array"},"torque":{"type":"array"}}}"#,
-    ),
-    (
-        "/estimates",
-        r#"{"type":"object","properties":{"t":{"type":"number"},"estimates":{"type":"array","items":{"type":"object","properties":{"submodel":{"type":"integer"},"channel":{"type":"integer"},"theta":{"type":"array"},"error":{"type":"number"}}}}}}"#,
-    ),
-    (
-        "/detections",
-        r#"{"type":"object","properties":{"t":{"type":"number"},"site":{"type":"string"},"submodel":{"type":"integer"},"object":{"type":["integer","null"]},"transition":{"type":"string"},"position":{"type":"array"}}}"#,
-    ),
-    (
-        "/switches",
-        r#"{"type":"object","properties":{"t":{"type":"number"},"mode":{"type":"string"},"submodel":{"type":"integer"},"theta":{"type":"array"}}}"#,
-    ),
-    (
-        "/truth",
-        r#"{"type":"object","properties":{"t":{"type":"number"},"zone":{"type":"string"},"object":{"type":["integer","null"]},"mass":{"type":"number"},"mu_k":{"type":"number"},"mu_s":{"type":"number"}}}"#,
-    ),
-    (
-        "/stop",
-        r#"{"type":"object","properties":{"t":{"type":"number"},"tick":{"type":"integer"},"plugin":{"type":"string"},"cause":{"type":"string"},"message":{"type":"string"},"detail":{"type":["string","null"]},"master_zeroed":{"type":"boolean"},"robot_held":{"type":["array","null"]}}}"#,
-    ),
-];
 
 /// What a log says about the run it holds, besides its ticks.
 pub struct LogHeader<'a> {
@@ -140,7 +98,7 @@ impl McapLog {
             .collect();
         metadata.insert("parameters".to_string(), json!(parameters).to_string());
         let mut channels = BTreeMap::new();
-        for (topic, schema) in TOPICS {
+        for (topic, schema) in crate::log_messages::topics() {
             let name = format!("mmt{}", topic.replace('/', "."));
             let schema_id = writer
                 .add_schema(&name, "jsonschema", schema.as_bytes())
@@ -199,7 +157,8 @@ impl McapLog {
         })
     }
 
-    fn put(&mut self, topic: &str, t: f64, value: serde_json::Value) -> Result<(), String> {
+    fn put(&mut self, topic: &str, t: f64, value: &impl serde::Serialize) -> Result<(), String> {
+        let bytes = serde_json::to_vec(value).map_err(|e| e.to_string())?;
         self.sequence = self.sequence.wrapping_add(1);
         let time = self.time_origin + (t.max(0.0) * 1e9).round() as u64;
         let header = mcap::records::MessageHeader {
@@ -209,59 +168,85 @@ impl McapLog {
             publish_time: time,
         };
         self.writer
-            .write_to_known_channel(&header, value.to_string().as_bytes())
+            .write_to_known_channel(&header, &bytes)
             .map_err(|e| e.to_string())
     }
 
     /// Writes one tick.
     pub fn write(&mut self, r: &TickRecord) -> Result<(), String> {
+        use crate::log_messages as m;
         let t = r.t;
-        self.put(
-            "/master",
+        let master = m::Master {
             t,
-            json!({"t": t, "position": vec3(&r.master), "velocity": vec3(&r.master_velocity), "clutch": r.clutch}),
-        )?;
-        self.put(
-            "/slave",
+            position: vec3(&r.master),
+            velocity: vec3(&r.master_velocity),
+            clutch: r.clutch,
+        };
+        self.put("/master", t, &master)?;
+        let slave = m::Slave {
             t,
-            json!({"t": t, "robot_t": r.slave_t, "position": vec3(&r.slave_position), "velocity": vec3(&r.slave_velocity), "virtual_position": vec3(&r.virtual_position)}),
-        )?;
+            robot_t: r.slave_t,
+            position: vec3(&r.slave_position),
+            velocity: vec3(&r.slave_velocity),
+            virtual_position: vec3(&r.virtual_position),
+        };
+        self.put("/slave", t, &slave)?;
         for (topic, wr) in [
             ("/force/measured", &r.measured),
             ("/force/rendered", &r.rendered),
             ("/force/device", &r.device),
         ] {
-            self.put(
-                topic,
+            let force = m::Force {
                 t,
-                json!({"t": t, "force": vec3(&wr.force), "torque": vec3(&wr.torque)}),
-            )?;
+                force: vec3(&wr.force),
+                torque: vec3(&wr.torque),
+            };
+            self.put(topic, t, &force)?;
         }
-        let estimates: Vec<serde_json::Value> = r
+        let estimates: Vec<m::Estimate<'_>> = r
             .estimates
             .iter()
             .flatten()
-            .map(|e| json!({"submodel": e.submodel, "channel": e.channel, "theta": &e.theta[..e.parameters as usize], "error": e.error}))
+            .map(|e| m::Estimate {
+                submodel: e.submodel,
+                channel: e.channel as u16,
+                theta: &e.theta[..e.parameters as usize],
+                error: e.error,
+            })
             .collect();
         if !estimates.is_empty() {
-            self.put("/estimates", t, json!({"t": t, "estimates": estimates}))?;
+            self.put("/estimates", t, &m::Estimates { t, estimates })?;
         }
         for d in [r.local_detection, r.remote_detection].iter().flatten() {
-            self.put(
-                "/detections",
+            let detection = m::Detection {
                 t,
-                json!({"t": t, "site": format!("{:?}", d.site), "submodel": d.submodel, "object": d.object, "transition": format!("{:?}", d.transition), "position": vec3(&d.position)}),
-            )?;
+                site: format!("{:?}", d.site),
+                submodel: d.submodel,
+                object: d.object,
+                transition: format!("{:?}", d.transition),
+                position: vec3(&d.position),
+            };
+            self.put("/detections", t, &detection)?;
         }
         if let (true, Some(s)) = (r.switched, r.selection) {
-            self.put("/switches", t, json!({"t": t, "mode": format!("{:?}", s.mode), "submodel": s.submodel, "theta": s.theta}))?;
+            let switch = m::Switch {
+                t,
+                mode: format!("{:?}", s.mode),
+                submodel: s.submodel,
+                theta: s.theta,
+            };
+            self.put("/switches", t, &switch)?;
         }
         if let Some(g) = r.truth {
-            self.put(
-                "/truth",
+            let truth = m::Truth {
                 t,
-                json!({"t": t, "zone": format!("{:?}", g.zone), "object": g.object, "mass": g.mass, "mu_k": g.kinetic_friction, "mu_s": g.static_friction}),
-            )?;
+                zone: format!("{:?}", g.zone),
+                object: g.object,
+                mass: g.mass,
+                mu_k: g.kinetic_friction,
+                mu_s: g.static_friction,
+            };
+            self.put("/truth", t, &truth)?;
         }
         Ok(())
     }
@@ -273,11 +258,17 @@ impl McapLog {
             StopCause::Fault(fault) => ("fault", fault.what),
             StopCause::Interrupted => ("interrupted", "Ctrl-C or SIGTERM"),
         };
-        self.put(
-            "/stop",
-            stop.t,
-            json!({"t": stop.t, "tick": stop.tick, "plugin": stop.plugin, "cause": cause, "message": message, "detail": stop.detail, "master_zeroed": stop.master_zeroed, "robot_held": stop.robot_held.map(|p| vec3(&p))}),
-        )
+        let record = crate::log_messages::Stop {
+            t: stop.t,
+            tick: stop.tick,
+            plugin: &stop.plugin,
+            cause,
+            message,
+            detail: stop.detail.as_deref(),
+            master_zeroed: stop.master_zeroed,
+            robot_held: stop.robot_held.map(|p| vec3(&p)),
+        };
+        self.put("/stop", stop.t, &record)
     }
 
     /// Writes the summary and closes the file.

@@ -5,6 +5,7 @@
 
 mod commands;
 mod log;
+mod log_messages;
 mod plots;
 mod recording;
 

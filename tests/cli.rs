@@ -190,7 +190,13 @@ fn run_writes_both_reports_for_the_proactive_system() {
     let mut per_topic = std::collections::BTreeMap::<String, usize>::new();
     for m in mcap::MessageStream::new(&bytes).unwrap() {
         let m = m.unwrap();
-        let _: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+        let message: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+        let schema = m.channel.schema.as_ref().unwrap();
+        assert_eq!(schema.encoding, "jsonschema");
+        let schema: serde_json::Value = serde_json::from_slice(&schema.data).unwrap();
+        if !per_topic.contains_key(&m.channel.topic) {
+            assert_conforms(&m.channel.topic, &message, &schema, &schema);
+        }
         *per_topic.entry(m.channel.topic.clone()).or_default() += 1;
     }
     for topic in [
@@ -418,4 +424,63 @@ fn check_finds_what_a_run_would_meet_before_its_first_tick() {
         err.contains("link: the environment has no link section"),
         "{err}"
     );
+}
+
+/// `message` has exactly the properties `schema` requires (so `{}` is not a
+/// valid message), each described, every fixed-length array as long as its
+/// schema says, nested objects alike (`$ref`s resolved in `root`).
+fn assert_conforms(
+    topic: &str,
+    message: &serde_json::Value,
+    schema: &serde_json::Value,
+    root: &serde_json::Value,
+) {
+    let schema = match schema["$ref"].as_str() {
+        Some(r) => &root["$defs"][r.trim_start_matches("#/$defs/")],
+        None => schema,
+    };
+    if let Some(props) = schema["properties"].as_object() {
+        let required: Vec<&str> = schema["required"]
+            .as_array()
+            .unwrap_or_else(|| panic!("{topic}: no required list in {schema}"))
+            .iter()
+            .map(|r| r.as_str().unwrap())
+            .collect();
+        let mut keys: Vec<&str> = message
+            .as_object()
+            .unwrap()
+            .keys()
+            .map(|k| k.as_str())
+            .collect();
+        let mut names: Vec<&str> = props.keys().map(|k| k.as_str()).collect();
+        keys.sort();
+        names.sort();
+        assert_eq!(
+            keys, names,
+            "{topic}: message keys against schema properties"
+        );
+        let mut req = required.clone();
+        req.sort();
+        assert_eq!(req, names, "{topic}: every property required");
+        for (name, p) in props {
+            assert!(
+                p["description"].as_str().is_some_and(|d| !d.is_empty()),
+                "{topic}.{name}: no description in {p}"
+            );
+            assert_conforms(&format!("{topic}.{name}"), &message[name], p, root);
+        }
+    }
+    if let (Some(n), Some(a)) = (schema["maxItems"].as_u64(), message.as_array()) {
+        assert_eq!(
+            schema["minItems"].as_u64(),
+            Some(n),
+            "{topic}: fixed length"
+        );
+        assert_eq!(a.len() as u64, n, "{topic}: {message}");
+    }
+    if let (Some(items), Some(a)) = (schema.get("items"), message.as_array()) {
+        for item in a {
+            assert_conforms(topic, item, items, root);
+        }
+    }
 }
