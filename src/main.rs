@@ -71,6 +71,9 @@ enum Command {
         /// The key file to create (it must not exist).
         file: PathBuf,
     },
+    /// Print the JSON Schema of environment files: every section and field
+    /// with its documentation and units (`mmt schema > mmt-environment.schema.json`).
+    Schema,
     /// Print a shell completion script, e.g.
     /// `mmt completions bash > ~/.local/share/bash-completion/completions/mmt`.
     Completions {
@@ -272,6 +275,19 @@ fn main() -> ExitCode {
                 SiteArg::Remote => commands::session::Site::Remote,
             }),
         }),
+        Command::Schema => {
+            let schema = mmt_framework::config::environment::environment_schema().to_value();
+            match serde_json::to_string_pretty(&schema) {
+                Ok(text) => {
+                    println!("{text}");
+                    Ok(())
+                }
+                Err(e) => Err(commands::Failure {
+                    message: format!("internal error: {e}"),
+                    code: 1,
+                }),
+            }
+        }
         Command::Completions { shell } => {
             clap_complete::generate(shell, &mut Cli::command(), "mmt", &mut std::io::stdout());
             Ok(())

@@ -484,3 +484,57 @@ fn assert_conforms(
         }
     }
 }
+
+#[test]
+fn schema_documents_every_field_of_an_environment_file() {
+    let o = mmt(&["schema"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let schema: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let sections: Vec<&str> = schema["properties"]
+        .as_object()
+        .unwrap()
+        .keys()
+        .map(|k| k.as_str())
+        .collect();
+    for s in [
+        "include", "plugins", "world", "system", "rig", "link", "scenario", "run",
+    ] {
+        assert!(sections.contains(&s), "{s} in {sections:?}");
+    }
+    let defs = &schema["$defs"];
+    // Oriented geometry is in it, with its units; positions are 3-vectors.
+    let shape = defs["Shape"].to_string();
+    for field in ["normal", "yaw", "top_centre", "pocket"] {
+        assert!(shape.contains(&format!("\"{field}\"")), "{field}: {shape}");
+    }
+    assert!(shape.contains("rad"), "{shape}");
+    let rate = &defs["RunSettings"]["properties"]["rate_hz"];
+    assert!(
+        rate["description"].as_str().unwrap().contains("Hz"),
+        "{rate}"
+    );
+    let start = &defs["Scenario"]["properties"]["start"];
+    assert_eq!(start["maxItems"], 3, "{start}");
+    // Every field of every struct says what it is; an enum variant's
+    // wrapper ({"Surface": {...}}) is described by the variant itself.
+    fn undocumented(v: &serde_json::Value, path: &str, out: &mut Vec<String>) {
+        if let Some(o) = v.as_object() {
+            if let Some(props) = o.get("properties").and_then(|p| p.as_object()) {
+                let wrapper = props.len() == 1 && o.contains_key("description");
+                for (name, p) in props {
+                    if !wrapper && p.get("description").is_none() {
+                        out.push(format!("{path}.{name}"));
+                    }
+                }
+            }
+            for (k, c) in o {
+                undocumented(c, &format!("{path}/{k}"), out);
+            }
+        } else if let Some(a) = v.as_array() {
+            a.iter().for_each(|c| undocumented(c, path, out));
+        }
+    }
+    let mut missing = Vec::new();
+    undocumented(&schema, "", &mut missing);
+    assert!(missing.is_empty(), "undocumented: {missing:?}");
+}

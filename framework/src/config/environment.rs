@@ -77,7 +77,9 @@ pub struct Rig {
 }
 
 /// Estimator gating, a remote-site setting (DESIGN §3).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
 pub enum Gating {
     /// Every estimator always runs (the reactive system, §5.2.3).
     #[default]
@@ -88,7 +90,7 @@ pub enum Gating {
 }
 
 /// Run settings.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct RunSettings {
     /// Tick rate of both sites, Hz.
@@ -202,39 +204,57 @@ impl Environment {
 
 // ---- The document types: one file as written, with locations. ----
 
-#[derive(Deserialize)]
+/// An environment file: its sections, each optional in one file and merged
+/// over the files it includes, field by field (lists whole).
+#[derive(Deserialize, schemars::JsonSchema)]
 #[serde(rename = "Environment", deny_unknown_fields)]
 pub(crate) struct EnvironmentDoc {
+    /// Files applied first, in order, paths relative to this file.
     #[serde(default)]
     pub include: Vec<Spanned<String>>,
+    /// Plugin shared objects (or cargo library crates) to load, paths
+    /// relative to this file.
     #[serde(default)]
     pub plugins: Vec<Spanned<String>>,
+    /// The remote environment: fixed objects, the grasped object.
     pub world: Option<WorldDoc>,
+    /// Submodels, estimator, detectors, switching policy and rendering.
     pub system: Option<SystemDoc>,
+    /// The haptic and robot drivers.
     pub rig: Option<RigDoc>,
+    /// The link between the sites (a plugin entry, e.g. `delay`, `zenoh`).
     pub link: Option<EntryDoc>,
+    /// The scripted operator's task (the simulated rig).
     pub scenario: Option<ScenarioDoc>,
+    /// Rate, seed and the run's other settings.
     pub run: Option<RunSettings>,
 }
 
 /// A scenario as one file writes it: any of its fields, merged over the
 /// included file's (`start`, the `operator` field by field, `steps` whole).
-#[derive(Deserialize)]
+#[derive(Deserialize, schemars::JsonSchema)]
 #[serde(rename = "Scenario", deny_unknown_fields)]
 pub(crate) struct ScenarioDoc {
+    /// The grasped object's centre at the start, m, world frame.
     pub start: Option<Spanned<[f64; 3]>>,
+    /// How the operator's hand behaves.
     #[serde(default)]
     pub operator: super::scenario::Operator,
+    /// The actions, in order.
     pub steps: Option<Vec<Spanned<super::scenario::Action>>>,
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, schemars::JsonSchema)]
 #[serde(rename = "World", deny_unknown_fields)]
+/// The remote world (DESIGN §6-§7).
 pub(crate) struct WorldDoc {
+    /// Fixed objects: surfaces (tables, walls, slopes) and blocks with a pocket.
     #[serde(default)]
     pub objects: Vec<ObjectDoc>,
+    /// The object held by the gripper.
     #[serde(default)]
     pub grasped: Grasped,
+    /// Radius around the robot base the object's centre can reach, m.
     #[serde(default = "default_reach", deserialize_with = "check::positive")]
     pub robot_reach: f64,
 }
@@ -243,46 +263,65 @@ fn default_reach() -> f64 {
     super::world::FRANKA_REACH
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, schemars::JsonSchema)]
 #[serde(rename = "Object", deny_unknown_fields)]
+/// A fixed object of the world.
 pub(crate) struct ObjectDoc {
+    /// Unique name.
     pub id: Spanned<String>,
+    /// Id of the submodel (in `system.submodels`) assigned to it.
     pub submodel: Spanned<String>,
+    /// Geometry, world frame, m.
     pub shape: Shape,
+    /// True contact friction (for the simulator and for scoring).
     #[serde(default)]
     pub friction: Friction,
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, schemars::JsonSchema)]
 #[serde(rename = "System", deny_unknown_fields)]
+/// The MMT system: what the runtime identifies and renders with.
 pub(crate) struct SystemDoc {
     // Optional in one file, so that a later file can override part of a
     // system; the merged system must have both (the loader says so).
+    /// The submodels, the first free space (`mmt plugins` lists the kinds).
     #[serde(default)]
     pub submodels: Option<Vec<SubmodelDoc>>,
+    /// The estimator run per submodel channel (e.g. `rls`).
     #[serde(default)]
     pub estimator: Option<EntryDoc>,
+    /// Which estimators run on the remote site.
     #[serde(default)]
     pub gating: Gating,
+    /// Transition detectors (local and remote).
     #[serde(default)]
     pub detectors: Vec<EntryDoc>,
+    /// The switching policy (e.g. `model_manager`, `ree_selector`).
     pub policy: Option<EntryDoc>,
+    /// How the selection is rendered on the master.
     #[serde(default)]
     pub rendering: crate::rendering::Rendering,
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, schemars::JsonSchema)]
 #[serde(rename = "Submodel", deny_unknown_fields)]
+/// A submodel of the system.
 pub(crate) struct SubmodelDoc {
+    /// Its id, which world objects name.
     pub id: Spanned<String>,
+    /// The submodel kind (a registered plugin, `mmt plugins`).
     pub kind: Spanned<String>,
+    /// The kind's parameters (`mmt plugins` lists them with units and defaults).
     pub params: Option<RawParams>,
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, schemars::JsonSchema)]
 #[serde(rename = "Plugin", deny_unknown_fields)]
+/// A plugin of a family: its kind and parameters.
 pub(crate) struct EntryDoc {
+    /// The plugin kind (`mmt plugins` lists them).
     pub kind: Spanned<String>,
+    /// The kind's parameters (`mmt plugins` lists them with units and defaults).
     pub params: Option<RawParams>,
     /// The `params` of the same kind in earlier files, which `params`
     /// overrides field by field (earliest first).
@@ -290,11 +329,14 @@ pub(crate) struct EntryDoc {
     pub earlier: Vec<RawParams>,
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, schemars::JsonSchema)]
 #[serde(rename = "Rig", deny_unknown_fields)]
+/// The rig's drivers.
 pub(crate) struct RigDoc {
+    /// The haptic master's driver (e.g. `sim_omega6`, `omega6`).
     #[serde(default)]
     pub haptic: Option<EntryDoc>,
+    /// The robot's driver (e.g. `sim_franka`, `franka`).
     #[serde(default)]
     pub robot: Option<EntryDoc>,
 }
@@ -424,4 +466,14 @@ impl Overlay for RunSettings {
         let startup = &mut self.startup_timeout_s;
         take(startup, startup_timeout_s, w, "startup_timeout_s");
     }
+}
+
+/// The JSON Schema of an environment file (`mmt schema`): every section and
+/// field with its documentation and units, generated from the types the
+/// loader reads. An environment file is RON, whose structs, tuples and
+/// enum variants (`Surface(…)`) have no JSON form of their own; the schema
+/// documents the fields and is what an editor's RON support or a
+/// generator of environment files can check names and types against.
+pub fn environment_schema() -> schemars::Schema {
+    schemars::schema_for!(EnvironmentDoc)
 }

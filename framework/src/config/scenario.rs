@@ -20,7 +20,7 @@ pub struct Scenario {
 }
 
 /// The scripted operator's hand and habits.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct Operator {
     /// Travel speed when an action gives none, m/s.
@@ -60,7 +60,7 @@ impl Default for Operator {
 }
 
 /// An axis of the world frame.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 pub enum Axis {
     /// World x.
     X,
@@ -100,7 +100,7 @@ pub fn slide_offset(
 }
 
 /// One action of the operator. Speeds default to the operator's.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub enum Action {
     /// Move in a straight line to a point (free motion), releasing any press.

@@ -81,6 +81,19 @@ pub struct Spanned<T> {
     pub location: Option<Location>,
 }
 
+/// The schema of the value: where it was written is not written.
+impl<T: schemars::JsonSchema> schemars::JsonSchema for Spanned<T> {
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        T::schema_name()
+    }
+    fn json_schema(generator: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        T::json_schema(generator)
+    }
+    fn inline_schema() -> bool {
+        T::inline_schema()
+    }
+}
+
 impl<T> Spanned<T> {
     /// A value with no location.
     pub fn unlocated(value: T) -> Self {
@@ -121,6 +134,19 @@ impl<'de, T: DeserializeOwned> Deserialize<'de> for Spanned<T> {
                 Err(D::Error::custom(message))
             }
         }
+    }
+}
+
+/// Any struct: its fields are the plugin kind's (`mmt plugins --json`).
+impl schemars::JsonSchema for RawParams {
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        "PluginParams".into()
+    }
+    fn json_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        schemars::json_schema!({
+            "type": "object",
+            "description": "The plugin kind's parameters, each optional (its default otherwise); `mmt plugins` lists them with their units, ranges and defaults."
+        })
     }
 }
 

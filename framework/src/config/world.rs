@@ -40,7 +40,7 @@ pub struct WorldObject {
 }
 
 /// Geometry of a fixed object, world frame, metres.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub enum Shape {
     /// A slab whose contact face is a bounded planar surface (3DOF, §4.3):
@@ -90,7 +90,7 @@ fn up() -> [f64; 3] {
 }
 
 /// Coulomb friction with a static peak (μs ≥ μk).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct Friction {
     /// Static coefficient μs.
@@ -111,7 +111,7 @@ impl Default for Friction {
 }
 
 /// The grasped object and the gripper below the F/T sensor.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct Grasped {
     /// Edge of the cube, m.

@@ -26,7 +26,7 @@ use serde::de::Error as _;
 use serde::{Deserialize, Deserializer, Serialize};
 
 /// Where the proxy's coupling (the remote impedance K, D) comes from.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub enum CouplingSource {
     /// The robot driver's own configuration (its
     /// [`crate::config::PluginConfig::impedance`]): one source of truth.
@@ -37,7 +37,7 @@ pub enum CouplingSource {
 }
 
 /// The model that turns the selection into a rendered force.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub enum RenderModel {
     /// The submodel renders the master motion itself (eq. 5.2-5.7, the thesis).
     Direct,
@@ -58,7 +58,7 @@ impl Default for RenderModel {
 }
 
 /// The local site's rendering settings (`system.rendering`).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct Rendering {
     /// The rendering model.

@@ -29,7 +29,7 @@ pub const MIN_PROXY_MASS: f64 = 0.01;
 
 /// The remote robot's translational Cartesian impedance, the proxy's
 /// coupling to the virtual position.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Coupling {
     /// Stiffness K, N/m.
