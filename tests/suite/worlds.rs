@@ -81,7 +81,7 @@ fn assert_learned(name: &str, seed: u64, r: &RunReport) {
 
 /// Runs `world` with both systems and seeds 1-3.
 fn check_world(world: &str, objects: &[&str], rendered: &[&str]) {
-    for system in ["thesis", "improved"] {
+    for system in ["thesis-proactive", "improved"] {
         let name = format!("worlds/{world}-{system}.ron");
         for seed in 1..=3 {
             let (_, r) = scored_run(&name, seed);
@@ -113,4 +113,24 @@ fn turned_crates_and_a_turned_pocket_are_identified_recalled_and_rendered() {
         &["crate_a", "turned_pocket"],
         &["crate_a", "crate_b", "crate_c", "turned_pocket"],
     );
+}
+
+#[test]
+fn the_thesis_reactive_system_runs_on_every_world_within_the_masters_limit() {
+    for world in ["wall", "slope", "boxes"] {
+        let name = format!("worlds/{world}-thesis-reactive.ron");
+        let (records, r) = scored_run(&name, 1);
+        // With no map it confuses the submodels, as on the thesis lab, but
+        // every force it sends is finite and within the omega.6's 12 N.
+        assert!(!r.zones.is_empty(), "{name}");
+        for rec in &records {
+            let f = rec.device.force;
+            assert!(
+                f.iter().all(|c| c.is_finite()),
+                "{name} at {}: {f:?}",
+                rec.t
+            );
+            assert!(f.norm() <= 12.0 + 1e-9, "{name} at {}: {}", rec.t, f.norm());
+        }
+    }
 }
