@@ -8,6 +8,7 @@ mod log;
 mod log_messages;
 mod plots;
 mod recording;
+mod ros2;
 
 use clap::{CommandFactory, Parser, Subcommand};
 use std::path::PathBuf;
@@ -157,8 +158,12 @@ enum Command {
         /// The recorded run's log.mcap.
         recording: PathBuf,
         /// The folder to write the CSV files into.
+        #[arg(long, required_unless_present = "ros2")]
+        csv: Option<PathBuf>,
+        /// The folder to write a ROS 2 bag into (rosbag2's MCAP storage:
+        /// WrenchStamped, PoseStamped, TwistStamped, /tf).
         #[arg(long)]
-        csv: PathBuf,
+        ros2: Option<PathBuf>,
     },
     /// List every registered plugin kind with its parameters, units and defaults.
     Plugins {
@@ -227,9 +232,15 @@ fn main() -> ExitCode {
             env,
             out,
         }),
-        Command::Export { recording, csv } => {
-            commands::export::run(&commands::export::ExportOptions { recording, csv })
-        }
+        Command::Export {
+            recording,
+            csv,
+            ros2,
+        } => commands::export::run(&commands::export::ExportOptions {
+            recording,
+            csv,
+            ros2,
+        }),
         Command::NewPlugin {
             name,
             family,

@@ -538,3 +538,53 @@ fn schema_documents_every_field_of_an_environment_file() {
     undocumented(&schema, "", &mut missing);
     assert!(missing.is_empty(), "undocumented: {missing:?}");
 }
+
+#[test]
+fn export_ros2_writes_a_rosbag2_folder_of_cdr_messages() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("export-ros2");
+    let _ = std::fs::remove_dir_all(&dir);
+    let run = dir.join("run");
+    let o = mmt(&[
+        "run",
+        "tests/environments/short_proactive.ron",
+        "--out",
+        run.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let bag = dir.join("bag");
+    let o = mmt(&[
+        "export",
+        run.join("log.mcap").to_str().unwrap(),
+        "--ros2",
+        bag.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let metadata = std::fs::read_to_string(bag.join("metadata.yaml")).unwrap();
+    assert!(metadata.contains("storage_identifier: mcap"), "{metadata}");
+    assert!(metadata.contains("- bag_0.mcap"), "{metadata}");
+    assert_eq!(metadata.matches("serialization_format: cdr").count(), 11);
+    let bytes = std::fs::read(bag.join("bag_0.mcap")).unwrap();
+    let mut wrenches = 0;
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        assert_eq!(m.channel.message_encoding, "cdr");
+        let schema = m.channel.schema.as_ref().unwrap();
+        assert_eq!(schema.encoding, "ros2msg");
+        // Little-endian CDR's encapsulation header.
+        assert_eq!(&m.data[..4], &[0, 1, 0, 0]);
+        if schema.name == "geometry_msgs/msg/WrenchStamped" {
+            // Header (8 + string) then six float64s, 8-aligned.
+            wrenches += 1;
+            assert!(m.data.len() >= 4 + 8 + 4 + 6 * 8, "{}", m.data.len());
+        }
+    }
+    assert!(wrenches > 0);
+    // The header's profile says what the file is (rosbags refused "mmt").
+    let profile = mcap::read::LinearReader::new(&bytes)
+        .unwrap()
+        .find_map(|r| match r.unwrap() {
+            mcap::records::Record::Header(h) => Some(h.profile),
+            _ => None,
+        });
+    assert_eq!(profile.as_deref(), Some("ros2"));
+}

@@ -19,7 +19,9 @@ use std::path::{Path, PathBuf};
 /// Options of `mmt export`.
 pub struct ExportOptions {
     pub recording: PathBuf,
-    pub csv: PathBuf,
+    pub csv: Option<PathBuf>,
+    /// Also (or only) a ROS 2 bag, in this folder ([`crate::ros2`]).
+    pub ros2: Option<PathBuf>,
 }
 
 /// A cell: numbers as written (shortest round trip), strings quoted when needed.
@@ -190,6 +192,18 @@ pub fn run(o: &ExportOptions) -> Result<(), Failure> {
         message: format!("error: {message}"),
         code,
     };
+    if let Some(out) = &o.ros2 {
+        let exported = crate::ros2::export(&o.recording, out).map_err(|e| fail(e, 2))?;
+        let total: u64 = exported.counts.values().sum();
+        println!(
+            "wrote a ROS 2 bag of {total} messages on {} topics to {}",
+            exported.counts.len(),
+            out.display()
+        );
+    }
+    let Some(csv) = &o.csv else {
+        return Ok(());
+    };
     // Two passes over the log as a stream: the headers, then the rows, so
     // that memory does not grow with the log's length.
     let mut tables: BTreeMap<String, Table> = BTreeMap::new();
@@ -209,12 +223,12 @@ pub fn run(o: &ExportOptions) -> Result<(), Failure> {
         Ok(())
     })
     .map_err(|e| fail(e, 2))?;
-    std::fs::create_dir_all(&o.csv)
-        .map_err(|e| fail(format!("cannot create {}: {e}", o.csv.display()), 1))?;
+    std::fs::create_dir_all(csv)
+        .map_err(|e| fail(format!("cannot create {}: {e}", csv.display()), 1))?;
     let write_error =
         |path: &Path, e: std::io::Error| format!("cannot write {}: {e}", path.display());
     for (topic, table) in tables.iter_mut().filter(|(_, t)| t.rows > 0) {
-        let path = o.csv.join(file_of(topic));
+        let path = csv.join(file_of(topic));
         let file = File::create(&path).map_err(|e| fail(write_error(&path, e), 1))?;
         let mut out = BufWriter::with_capacity(1 << 16, file);
         writeln!(out, "{}", table.header.join(",")).map_err(|e| fail(write_error(&path, e), 1))?;
@@ -262,11 +276,11 @@ pub fn run(o: &ExportOptions) -> Result<(), Failure> {
             .enumerate()
             .map(|(i, s)| format!("{i},{s}\n"))
             .collect();
-        std::fs::write(o.csv.join("submodels.csv"), format!("submodel,id\n{ids}"))
+        std::fs::write(csv.join("submodels.csv"), format!("submodel,id\n{ids}"))
             .map_err(|e| fail(format!("cannot write submodels.csv: {e}"), 1))?;
         summary.push(format!("submodels.csv: {} rows", meta.submodels.len()));
     }
-    println!("wrote {}:\n  {}", o.csv.display(), summary.join("\n  "));
+    println!("wrote {}:\n  {}", csv.display(), summary.join("\n  "));
     Ok(())
 }
 
