@@ -22,11 +22,15 @@ enum Object {
         at: [f64; 3],
         size: [f64; 2],
         thickness: f64,
+        /// None: the default, up (most tables).
+        normal: Option<[f64; 3]>,
+        yaw: f64,
     },
     Block {
         at: [f64; 3],
         size: [f64; 3],
         pocket: [f64; 3],
+        yaw: f64,
     },
 }
 
@@ -59,10 +63,19 @@ fn object(band: usize) -> impl Strategy<Value = (Object, f64, f64, u8)> {
         0.05..0.5f64,
         0.005..0.08f64,
     )
-        .prop_map(|(x, y, z, sx, sy, t)| Object::Surface {
-            at: [x, y, z],
-            size: [sx, sy],
-            thickness: t,
+        .prop_flat_map(|(x, y, z, sx, sy, t)| {
+            // Half the surfaces face another way: walls, slopes, ceilings,
+            // and now and then a normal too short to be one.
+            let normal = prop::option::of((-1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64));
+            (normal, prop_oneof![Just(0.0), -3.2..3.2f64]).prop_map(move |(n, yaw)| {
+                Object::Surface {
+                    at: [x, y, z],
+                    size: [sx, sy],
+                    thickness: t,
+                    normal: n.map(|(a, b, c)| [a, b, c]),
+                    yaw,
+                }
+            })
         });
     let block = (
         x0..x0 + 0.1,
@@ -72,13 +85,15 @@ fn object(band: usize) -> impl Strategy<Value = (Object, f64, f64, u8)> {
         0.05..0.2f64,
         0.0..1.0f64,
         0.1..0.9f64,
+        prop_oneof![Just(0.0), -3.2..3.2f64],
     )
-        .prop_map(|(x, y, z, s, h, w, d)| {
+        .prop_map(|(x, y, z, s, h, w, d, yaw)| {
             let pocket = 0.08 + w * (s - 0.09);
             Object::Block {
                 at: [x, y, z],
                 size: [s, s, h],
                 pocket: [pocket, pocket, d * h],
+                yaw,
             }
         });
     (
@@ -108,6 +123,14 @@ fn step() -> impl Strategy<Value = String> {
         (axis.clone(), 0.001..0.05f64, 1usize..4)
             .prop_map(|(a, m, c)| format!("Rub(axis: {a}, amplitude: {m:.3}, cycles: {c})")),
         (axis, -8.0..8.0f64).prop_map(|(a, f)| format!("PushSide(axis: {a}, force: {f:.2})")),
+        (0usize..4, 0.0..25.0f64)
+            .prop_map(|(o, f)| format!("PushAgainst(object: \"object{o}\", force: {f:.2})")),
+        (point(), -0.15..0.15f64).prop_map(|(d, l)| format!(
+            "Slide(direction: ({:.3}, {:.3}, {:.3}), distance: {l:.3})",
+            d[0] - 0.5,
+            d[1],
+            d[2] - 0.25
+        )),
         (0.0..0.8f64).prop_map(|d| format!("Hold(duration: {d:.2})")),
     ]
 }
@@ -147,12 +170,13 @@ fn text(g: &Generated, root: &Path) -> String {
     let mut objects = String::new();
     for (i, (o, mu_k, extra, die)) in g.objects.iter().enumerate() {
         let (mut submodel, shape) = match o {
-            Object::Surface { at, size, thickness } => ("table", format!(
-                "Surface(top_centre: ({:.4}, {:.4}, {:.4}), size: ({:.4}, {:.4}), thickness: {thickness:.4})",
-                at[0], at[1], at[2], size[0], size[1]
+            Object::Surface { at, size, thickness, normal, yaw } => ("table", format!(
+                "Surface(top_centre: ({:.4}, {:.4}, {:.4}), size: ({:.4}, {:.4}), thickness: {thickness:.4}{}, yaw: {yaw:.4})",
+                at[0], at[1], at[2], size[0], size[1],
+                normal.map_or(String::new(), |n| format!(", normal: ({:.4}, {:.4}, {:.4})", n[0], n[1], n[2]))
             )),
-            Object::Block { at, size, pocket } => ("cavity", format!(
-                "CavityBlock(base_centre: ({:.4}, {:.4}, {:.4}), size: ({:.4}, {:.4}, {:.4}), pocket: ({:.4}, {:.4}, {:.4}))",
+            Object::Block { at, size, pocket, yaw } => ("cavity", format!(
+                "CavityBlock(base_centre: ({:.4}, {:.4}, {:.4}), size: ({:.4}, {:.4}, {:.4}), pocket: ({:.4}, {:.4}, {:.4}), yaw: {yaw:.4})",
                 at[0], at[1], at[2], size[0], size[1], size[2], pocket[0], pocket[1], pocket[2]
             )),
         };

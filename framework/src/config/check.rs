@@ -214,15 +214,20 @@ pub fn optional_direction<'de, D: Deserializer<'de>>(d: D) -> Result<Option<[f64
 
 /// `v` as a unit vector, or why it is not a direction.
 fn unit(v: [f64; 3]) -> Result<[f64; 3], String> {
-    let norm = v.iter().map(|c| c * c).sum::<f64>().sqrt();
-    if v.iter().all(|c| c.is_finite()) && norm > 1e-6 {
+    // Scaled by its largest component first: (1e300, 0, 0) squared
+    // overflowed to an infinite norm and divided into a zero vector.
+    let largest = v.iter().fold(0.0f64, |m, c| m.max(c.abs()));
+    let scaled = v.map(|c| c / largest);
+    let norm = largest * scaled.iter().map(|c| c * c).sum::<f64>().sqrt();
+    if v.iter().all(|c| c.is_finite()) && largest.is_finite() && norm > 1e-6 {
         // A unit vector is kept as written, so that a printed environment
         // loads back to the same value (dividing by a norm one ulp off 1
         // would move its last digit).
         if (norm - 1.0).abs() <= 4.0 * f64::EPSILON {
             Ok(v)
         } else {
-            Ok(v.map(|c| c / norm))
+            let n = norm / largest;
+            Ok(scaled.map(|c| c / n))
         }
     } else {
         Err(format!(
