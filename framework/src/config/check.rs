@@ -219,7 +219,7 @@ fn unit(v: [f64; 3]) -> Result<[f64; 3], String> {
     let largest = v.iter().fold(0.0f64, |m, c| m.max(c.abs()));
     let scaled = v.map(|c| c / largest);
     let norm = largest * scaled.iter().map(|c| c * c).sum::<f64>().sqrt();
-    if v.iter().all(|c| c.is_finite()) && largest.is_finite() && norm > 1e-6 {
+    if v.iter().all(|c| c.is_finite()) && largest.is_finite() && largest > 0.0 {
         // A unit vector is kept as written, so that a printed environment
         // loads back to the same value (dividing by a norm one ulp off 1
         // would move its last digit).
@@ -260,5 +260,23 @@ pub fn positive_vec2<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 2], D::Err
             "({}, {}) is out of range: every component must be in (0, inf)",
             v[0], v[1]
         )))
+    }
+}
+
+#[cfg(test)]
+mod direction_tests {
+    use super::unit;
+
+    #[test]
+    fn a_direction_is_made_unit_whatever_its_scale_and_a_null_one_is_refused() {
+        assert_eq!(unit([1e300, 0.0, 0.0]).unwrap(), [1.0, 0.0, 0.0]);
+        let tiny = unit([0.0, 3e-5, 4e-5]).unwrap();
+        assert!((tiny[1] - 0.6).abs() < 1e-12 && (tiny[2] - 0.8).abs() < 1e-12);
+        assert!(unit([0.0, 0.0, 0.0]).is_err());
+        assert_eq!(unit([1e-200, 0.0, 0.0]).unwrap(), [1.0, 0.0, 0.0]);
+        assert!(unit([f64::NAN, 0.0, 1.0]).is_err());
+        // A unit vector is kept bit for bit, so a printed file loads back equal.
+        let n = [-0.2588190451025208, 0.0, 0.9659258262890683];
+        assert_eq!(unit(n).unwrap(), n);
     }
 }
