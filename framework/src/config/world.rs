@@ -224,6 +224,37 @@ impl Shape {
         }
     }
 
+    /// The distance from the robot base (the world origin) to the nearest
+    /// place the grasped object's centre can touch this shape at, m: the
+    /// nearest point of a surface's contact rectangle, or of a pocket's
+    /// column (rim to floor).
+    pub fn nearest_contact(&self, grasped: &Grasped) -> f64 {
+        match self.geometry(grasped) {
+            Geometry::Plane(plane) => {
+                // The rectangle's nearest point to the origin, in its own frame.
+                let l = plane.local_position(&Vec3::zeros());
+                let near = Vec3::new(
+                    l.x.clamp(-plane.half_extents.x, plane.half_extents.x),
+                    l.y.clamp(-plane.half_extents.y, plane.half_extents.y),
+                    0.0,
+                );
+                (plane.origin + plane.to_world(&near)).norm()
+            }
+            Geometry::Cavity(c) => {
+                let o = c.offset(&Vec3::zeros());
+                let near = Vec3::new(
+                    o.x.clamp(-c.clearance.x, c.clearance.x),
+                    o.y.clamp(-c.clearance.y, c.clearance.y),
+                    0.0,
+                );
+                let lateral = c.to_world(&near);
+                let z = 0f64.clamp(c.floor, c.top);
+                Vec3::new(c.centre.x + lateral.x, c.centre.y + lateral.y, z).norm()
+            }
+            Geometry::Free => 0.0,
+        }
+    }
+
     /// Width of the grasped cube of edge `size` across the pocket's axes, m
     /// (its edge when the block is not turned); None for a surface.
     pub fn object_width_in_pocket(&self, size: f64) -> Option<f64> {

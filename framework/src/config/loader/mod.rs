@@ -3,10 +3,11 @@
 //! the cross-checks (unique ids, references), each failure a located
 //! [`ConfigError`].
 
+mod scenario_check;
+
 use super::diagnostic::ConfigError;
 use super::environment::*;
 use super::overlay::{overlay_option, Written};
-use super::solid::Solid;
 use super::span::{
     clean_path, take_inner_error, FileId, Location, RawParams, SourceGuard, Spanned,
 };
@@ -15,7 +16,6 @@ use crate::registry::{
     DetectorFamily, EstimatorFamily, Family, HapticFamily, LinkFamily, PolicyFamily, Registry,
     RobotFamily, SubmodelFamily,
 };
-use crate::signals::Vec3;
 use std::path::{Path, PathBuf};
 
 /// Loads an environment file and everything it includes, loads the plugins it
@@ -31,66 +31,6 @@ pub fn load(path: &Path, registry: &mut Registry) -> Result<Environment, ConfigE
 /// rig and an entry of the map, and 60 000 made the pairwise checks take
 /// minutes.
 pub const MAX_OBJECTS: usize = 1000;
-
-/// True when a grasped cube of half-size `half` centred at `p` shares more
-/// than a millimetre of volume with `shape` (outside its pocket): resting
-/// on a surface or standing in a pocket is fine.
-fn starts_inside(shape: &Shape, p: [f64; 3], half: f64) -> bool {
-    const SLACK: f64 = 1e-3;
-    let cube = Solid::aligned(Vec3::from(p), Vec3::repeat(half));
-    if shape.solid().penetration(&cube) <= SLACK {
-        return false;
-    }
-    match *shape {
-        Shape::Surface { .. } => true,
-        Shape::CavityBlock {
-            base_centre,
-            size,
-            pocket,
-            yaw,
-        } => {
-            // Inside the pocket's column (open upwards) is not inside the block.
-            let top = base_centre[2] + size[2];
-            let (s, c) = yaw.sin_cos();
-            let (dx, dy) = (p[0] - base_centre[0], p[1] - base_centre[1]);
-            let across = [c * dx + s * dy, -s * dx + c * dy];
-            let width = half * (c.abs() + s.abs());
-            let in_column = (0..2).all(|k| across[k].abs() + width <= pocket[k] / 2.0 + SLACK)
-                && p[2] - half >= top - pocket[2] - SLACK;
-            !in_column
-        }
-    }
-}
-
-/// The distance from the robot base to the nearest place the grasped
-/// object's centre can touch `shape` at, m: the nearest point of a
-/// surface's contact rectangle, or of a pocket's column (rim to floor).
-fn nearest_contact(shape: &Shape, grasped: &super::world::Grasped) -> f64 {
-    match shape.geometry(grasped) {
-        crate::geometry::Geometry::Plane(plane) => {
-            // The rectangle's nearest point to the origin, in its own frame.
-            let l = plane.local_position(&Vec3::zeros());
-            let near = Vec3::new(
-                l.x.clamp(-plane.half_extents.x, plane.half_extents.x),
-                l.y.clamp(-plane.half_extents.y, plane.half_extents.y),
-                0.0,
-            );
-            (plane.origin + plane.to_world(&near)).norm()
-        }
-        crate::geometry::Geometry::Cavity(c) => {
-            let o = c.offset(&Vec3::zeros());
-            let near = Vec3::new(
-                o.x.clamp(-c.clearance.x, c.clearance.x),
-                o.y.clamp(-c.clearance.y, c.clearance.y),
-                0.0,
-            );
-            let lateral = c.to_world(&near);
-            let z = 0f64.clamp(c.floor, c.top);
-            Vec3::new(c.centre.x + lateral.x, c.centre.y + lateral.y, z).norm()
-        }
-        crate::geometry::Geometry::Free => 0.0,
-    }
-}
 
 /// How deep includes may nest: a 2 200-deep chain overflowed the stack.
 pub const MAX_INCLUDE_DEPTH: usize = 32;
@@ -639,7 +579,7 @@ impl Loader {
                         "fixed objects may touch but not share volume; see world.objects[{j}]"
                     )));
             }
-            let near = nearest_contact(&o.shape, &world_doc.grasped);
+            let near = o.shape.nearest_contact(&world_doc.grasped);
             if near > world_doc.robot_reach {
                 return Err(self
                     .error_at(
@@ -723,216 +663,6 @@ impl Loader {
                 .field(field.to_string())
                 .label("not a printable id")
                 .help("ids are names people read in reports and on the terminal: letters, digits, `_`, `-`, spaces"));
-        }
-        Ok(())
-    }
-
-    /// The scenario's nominal path: the start outside every object, and
-    /// the start and where each step ends within reach (the operator's own
-    /// plan knows the contact heights; this follows the steps as written,
-    /// which is what a user can fix).
-    fn check_scenario(
-        &self,
-        scenario: &super::scenario::Scenario,
-        world: &World,
-    ) -> Result<(), ConfigError> {
-        use super::scenario::Action;
-        let reach = world.robot_reach;
-        let located = |location: &Option<Location>, field: String, what: &str, p: [f64; 3]| {
-            if p.iter().any(|c| !c.is_finite()) {
-                // A NaN compares false with the reach, and passed.
-                return Some(
-                    self.error_at(
-                        location,
-                        format!(
-                            "{what} ({}, {}, {}), which is not a position: every component must be finite",
-                            p[0], p[1], p[2]
-                        ),
-                    )
-                    .field(field)
-                    .label("not a position"),
-                );
-            }
-            let d = p.iter().map(|c| c * c).sum::<f64>().sqrt();
-            (d > reach).then(|| {
-                self.error_at(location, format!("{what} ({:.3}, {:.3}, {:.3}), {d:.3} m from the robot base, beyond its reach of {reach} m", p[0], p[1], p[2]))
-                    .field(field)
-                    .label("out of reach")
-                    .help("positions are the object centre in the world frame, whose origin is the robot base; see world.robot_reach")
-            })
-        };
-        let start = scenario.start.value;
-        if let Some(e) = located(
-            &scenario.start.location,
-            "scenario.start".into(),
-            "the start is at",
-            start,
-        ) {
-            return Err(e);
-        }
-        let half = world.grasped.size / 2.0;
-        for o in &world.objects {
-            if starts_inside(&o.shape, start, half) {
-                return Err(self
-                    .error_at(
-                        &scenario.start.location,
-                        format!(
-                            "the start ({}, {}, {}) puts the grasped object inside `{}`",
-                            start[0], start[1], start[2], o.id
-                        ),
-                    )
-                    .field("scenario.start")
-                    .label("inside an object")
-                    .help(format!("the object centre must be at least half the object's size ({half} m) outside every object; resting on a surface is fine")));
-            }
-        }
-        let mut at = start;
-        // Whether any step moves or takes time: one that neither would
-        // run no tick at all and write an empty report.
-        let mut eventful = false;
-        for (i, step) in scenario.steps.iter().enumerate() {
-            let n = i + 1;
-            eventful |= match &step.value {
-                Action::MoveTo { target, .. } => target.value != at,
-                Action::Slide { distance, .. } => *distance != 0.0,
-                Action::PushAgainst { .. } => true,
-                Action::PushSide { force, .. } => *force != 0.0,
-                Action::PressDown { force, duration } => *force > 0.0 || *duration > 0.0,
-                Action::Hold { duration } | Action::Wait { duration } => *duration > 0.0,
-                Action::Lift { .. } | Action::Insert { .. } | Action::Rub { .. } => true,
-            };
-            let (name, ends) = match &step.value {
-                Action::MoveTo { target, .. } => {
-                    at = target.value;
-                    if let Some(e) = located(
-                        &target.location,
-                        format!("scenario.steps[{i}].MoveTo.target"),
-                        &format!("step {n} (MoveTo) goes to"),
-                        at,
-                    ) {
-                        return Err(e);
-                    }
-                    continue;
-                }
-                Action::Slide {
-                    axis,
-                    direction,
-                    distance,
-                    ..
-                } => {
-                    let Some(d) = super::scenario::slide_offset(*axis, *direction, *distance)
-                    else {
-                        return Err(self
-                            .error_at(
-                                &step.location,
-                                format!(
-                                    "step {n} (Slide) gives {}: it slides along one of them",
-                                    if axis.is_some() {
-                                        "both an axis and a direction"
-                                    } else {
-                                        "neither an axis nor a direction"
-                                    }
-                                ),
-                            )
-                            .field(format!("scenario.steps[{i}].Slide"))
-                            .help("write Slide(axis: X, distance: 0.1) or Slide(direction: (1.0, 0.0, 0.27), distance: 0.1)"));
-                    };
-                    (0..3).for_each(|k| at[k] += d[k]);
-                    ("Slide", vec![at])
-                }
-                Action::PushAgainst { object, force, .. } => {
-                    match world.approach(&object.value, Vec3::from(at)) {
-                        Ok((touch, normal)) => {
-                            let end = touch - normal * (force / scenario.operator.press_stiffness);
-                            at = [end.x, end.y, end.z];
-                            ("PushAgainst", vec![at])
-                        }
-                        Err(why) => {
-                            let ids: Vec<&str> =
-                                world.objects.iter().map(|o| o.id.as_str()).collect();
-                            return Err(self
-                                .error_at(
-                                    &object.location,
-                                    format!(
-                                        "step {n} (PushAgainst) pushes against `{}` from ({:.3}, {:.3}, {:.3}): {why}",
-                                        object.value, at[0], at[1], at[2]
-                                    ),
-                                )
-                                .field(format!("scenario.steps[{i}].PushAgainst.object"))
-                                .label("nothing to push on")
-                                .help(format!(
-                                    "push against a Surface from in front of its face (MoveTo there first); objects: {}",
-                                    ids.join(", ")
-                                )));
-                        }
-                    }
-                }
-                Action::Lift { height, .. } => {
-                    at[2] += height;
-                    ("Lift", vec![at])
-                }
-                Action::Insert { depth, .. } => {
-                    at[2] -= depth;
-                    ("Insert", vec![at])
-                }
-                Action::PressDown { .. } => {
-                    if world.rest_height(at[0], at[1]).is_none() {
-                        return Err(self
-                            .error_at(
-                                &step.location,
-                                format!(
-                                    "step {n} (PressDown) presses down at ({:.3}, {:.3}), where nothing lies below",
-                                    at[0], at[1]
-                                ),
-                            )
-                            .field(format!("scenario.steps[{i}].PressDown"))
-                            .label("nothing below")
-                            .help("move over a surface or into a pocket first (MoveTo), or press where an object is"));
-                    }
-                    continue;
-                }
-                Action::PushSide { axis, force } => {
-                    // The scripted hand gives way by the push over its
-                    // stiffness, as the operator plans it.
-                    at[axis.index()] += force / scenario.operator.press_stiffness;
-                    ("PushSide", vec![at])
-                }
-                Action::Rub {
-                    axis, amplitude, ..
-                } => {
-                    let (mut plus, mut minus) = (at, at);
-                    plus[axis.index()] += amplitude;
-                    minus[axis.index()] -= amplitude;
-                    ("Rub", vec![plus, minus])
-                }
-                _ => continue,
-            };
-            for p in ends {
-                if let Some(e) = located(
-                    &step.location,
-                    format!("scenario.steps[{i}].{name}"),
-                    &format!(
-                        "step {n} ({name}) {}",
-                        if name == "Rub" {
-                            "swings to"
-                        } else {
-                            "ends at"
-                        }
-                    ),
-                    p,
-                ) {
-                    return Err(e);
-                }
-            }
-        }
-        if !eventful {
-            return Err(self
-                .error_at(
-                    &scenario.start.location,
-                    "the scenario's steps neither move nor take time: the run would have no tick",
-                )
-                .field("scenario.steps")
-                .help("give it a step that moves the object or a Hold with a duration"));
         }
         Ok(())
     }
