@@ -67,11 +67,11 @@ mod tests {
 
     #[test]
     fn primitives_align_to_their_size_after_the_header() {
-        // A Time (int32, uint32), a string "w" and a float64: the float is
-        // aligned to 8 from the end of the header.
+        // A Time (int32, uint32), a string "w" and a float64: the string
+        // ends at offset 14 from the header, the float is aligned to 16.
         let bytes = Cdr::new().i32(1).u32(2).string("w").f64(1.5).finish();
         let mut want = vec![0, 1, 0, 0, 1, 0, 0, 0, 2, 0, 0, 0, 2, 0, 0, 0, b'w', 0];
-        want.extend([0; 6]);
+        want.extend([0; 2]);
         want.extend(1.5f64.to_le_bytes());
         assert_eq!(bytes, want);
     }
