@@ -26,6 +26,8 @@
 //! | `/detections` | `t`, `site`, `submodel`, `object`, `transition`, `position` |
 //! | `/switches` | `t`, `mode`, `submodel`, `theta` |
 //! | `/truth` | `t`, `zone`, `object`, `mass` (kg), `mu_k`, `mu_s` |
+//! | `/foxglove/tf` | `foxglove.FrameTransforms`: frames `object` (the grasped object's centre) and `proxy` (the virtual position) in `world`, at 50 Hz |
+//! | `/foxglove/scene` | `foxglove.SceneUpdate`: the world's objects (once a second), the grasped object, the virtual position, the measured (red) and rendered (blue) forces as arrows, 0.01 m/N |
 //! | `/stop` | `t`, `tick`, `plugin`, `cause`, `message`, `detail` (the driver's own words, e.g. the robot's error, or null), `master_zeroed`, `robot_held` (m or null): why a run ended in its safe state |
 //!
 //! Submodel ids in messages are indices into the environment's
@@ -39,6 +41,17 @@ use serde_json::json;
 use std::collections::BTreeMap;
 use std::io::BufWriter;
 use std::path::Path;
+
+/// The topics with a message every tick (thinned on the live view).
+const CONTINUOUS: &[&str] = &[
+    "/master",
+    "/slave",
+    "/force/measured",
+    "/force/rendered",
+    "/force/device",
+    "/estimates",
+    "/truth",
+];
 
 fn vec3(v: &mmt_framework::signals::Vec3) -> [f64; 3] {
     [v.x, v.y, v.z]
@@ -55,6 +68,8 @@ pub struct LogHeader<'a> {
     /// Whether the run keeps the wall clock (real time, two processes,
     /// hardware): `log_time` is then UNIX time.
     pub wall_clock: bool,
+    /// The world the 3D view draws.
+    pub world: &'a mmt_framework::config::world::World,
 }
 
 /// An MCAP log being written, one tick record at a time.
@@ -64,6 +79,12 @@ pub struct McapLog {
     sequence: u32,
     /// `log_time` of the run's t = 0, ns.
     time_origin: u64,
+    /// The 3D view's messages.
+    scene: crate::foxglove::scene::Scene,
+    /// The live view every message is also offered to.
+    live: Option<crate::foxglove::live::LiveView>,
+    /// The log's channels as the live view advertises them.
+    advertised: Vec<crate::foxglove::live::Channel>,
 }
 
 impl McapLog {
@@ -98,8 +119,14 @@ impl McapLog {
             .collect();
         metadata.insert("parameters".to_string(), json!(parameters).to_string());
         let mut channels = BTreeMap::new();
-        for (topic, schema) in crate::log_messages::topics() {
-            let name = format!("mmt{}", topic.replace('/', "."));
+        let mut advertised = Vec::new();
+        let own = crate::log_messages::topics()
+            .into_iter()
+            .map(|(topic, schema)| (topic, format!("mmt{}", topic.replace('/', ".")), schema));
+        let foxglove = crate::foxglove::topics()
+            .into_iter()
+            .map(|(topic, name, schema)| (topic, name.to_string(), schema));
+        for (topic, name, schema) in own.chain(foxglove) {
             let schema_id = writer
                 .add_schema(&name, "jsonschema", schema.as_bytes())
                 .map_err(|e| e.to_string())?;
@@ -107,6 +134,13 @@ impl McapLog {
                 .add_channel(schema_id, topic, "json", &metadata)
                 .map_err(|e| e.to_string())?;
             channels.insert(topic, id);
+            advertised.push(crate::foxglove::live::Channel {
+                id,
+                topic: topic.to_string(),
+                schema_name: name,
+                schema,
+                continuous: CONTINUOUS.contains(&topic),
+            });
         }
         let p = header.provenance;
         let json = |v: serde_json::Value| v.to_string();
@@ -154,7 +188,23 @@ impl McapLog {
             channels,
             sequence: 0,
             time_origin,
+            scene: crate::foxglove::scene::Scene::new(header.world),
+            live: None,
+            advertised,
         })
+    }
+
+    /// Serves the log's messages live, as they are written, to Foxglove
+    /// clients on `address`; returns the address they connect to.
+    pub fn serve_live(
+        &mut self,
+        address: &str,
+        name: &str,
+    ) -> Result<std::net::SocketAddr, String> {
+        let live = crate::foxglove::live::LiveView::start(address, name, &self.advertised)?;
+        let at = live.address();
+        self.live = Some(live);
+        Ok(at)
     }
 
     fn put(&mut self, topic: &str, t: f64, value: &impl serde::Serialize) -> Result<(), String> {
@@ -167,6 +217,9 @@ impl McapLog {
             log_time: time,
             publish_time: time,
         };
+        if let Some(live) = self.live.as_mut() {
+            live.publish(header.channel_id, t, time, &bytes);
+        }
         self.writer
             .write_to_known_channel(&header, &bytes)
             .map_err(|e| e.to_string())
@@ -248,6 +301,11 @@ impl McapLog {
             };
             self.put("/truth", t, &truth)?;
         }
+        let stamp = self.time_origin + (t.max(0.0) * 1e9).round() as u64;
+        if let Some((transforms, scene)) = self.scene.due(r, stamp) {
+            self.put(crate::foxglove::scene::TRANSFORMS, t, &transforms)?;
+            self.put(crate::foxglove::scene::SCENE, t, &scene)?;
+        }
         Ok(())
     }
 
@@ -271,8 +329,16 @@ impl McapLog {
         self.put("/stop", stop.t, &record)
     }
 
-    /// Writes the summary and closes the file.
-    pub fn finish(mut self) -> Result<(), String> {
-        self.writer.finish().map(|_| ()).map_err(|e| e.to_string())
+    /// Writes the summary and closes the file (and the live view, once
+    /// its clients have what was written). Returns the messages the live
+    /// view dropped for clients that fell behind.
+    pub fn finish(mut self) -> Result<u64, String> {
+        let dropped = self.live.take().map_or(0, |live| {
+            let n = live.dropped();
+            live.finish();
+            n
+        });
+        self.writer.finish().map_err(|e| e.to_string())?;
+        Ok(dropped)
     }
 }

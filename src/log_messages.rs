@@ -153,7 +153,7 @@ pub struct Stop<'a> {
 
 /// The JSON Schema of `T`, as stored in the log: schemars' generated schema
 /// with every property required (an `Option` is `null`, never absent).
-fn schema<T: JsonSchema>() -> String {
+pub(crate) fn schema<T: JsonSchema>() -> String {
     let mut v = schemars::schema_for!(T).to_value();
     require_all(&mut v);
     v.to_string()

@@ -4,6 +4,7 @@
 //! unknown kind, a plugin that cannot load), 1 internal error.
 
 mod commands;
+mod foxglove;
 mod log;
 mod log_messages;
 mod plots;
@@ -64,6 +65,11 @@ enum Command {
         /// on the operator's machine, `remote` on the robot's.
         #[arg(long, value_enum)]
         site: Option<SiteArg>,
+        /// Serve the run live to Foxglove over its WebSocket protocol on
+        /// ADDRESS (host:port; default 127.0.0.1:8765; port 0 picks one),
+        /// e.g. with --realtime or on hardware.
+        #[arg(long, value_name = "ADDRESS", num_args = 0..=1, default_missing_value = "127.0.0.1:8765")]
+        foxglove: Option<String>,
     },
     /// Write a new random key for the link between two machines (hex, mode
     /// 0600) into FILE; copy it to both machines and name it in the link's
@@ -272,6 +278,7 @@ fn main() -> ExitCode {
             sched_fifo,
             lock_memory,
             site,
+            foxglove,
         } => commands::run::run(&commands::session::RunOptions {
             env,
             out,
@@ -285,6 +292,7 @@ fn main() -> ExitCode {
                 SiteArg::Local => commands::session::Site::Local,
                 SiteArg::Remote => commands::session::Site::Remote,
             }),
+            foxglove,
         }),
         Command::Schema => {
             let schema = mmt_framework::config::environment::environment_schema().to_value();

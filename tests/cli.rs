@@ -188,6 +188,9 @@ fn run_writes_both_reports_for_the_proactive_system() {
     // The log: every channel is present and every switch of the report is in it.
     let bytes = std::fs::read(out.join("log.mcap")).unwrap();
     let mut per_topic = std::collections::BTreeMap::<String, usize>::new();
+    let mut slaves = std::collections::BTreeMap::new();
+    let mut firsts = std::collections::BTreeMap::new();
+    let mut world = None;
     for m in mcap::MessageStream::new(&bytes).unwrap() {
         let m = m.unwrap();
         let message: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
@@ -196,9 +199,46 @@ fn run_writes_both_reports_for_the_proactive_system() {
         let schema: serde_json::Value = serde_json::from_slice(&schema.data).unwrap();
         if !per_topic.contains_key(&m.channel.topic) {
             assert_conforms(&m.channel.topic, &message, &schema, &schema);
+            firsts.insert(m.channel.topic.clone(), message.clone());
         }
         *per_topic.entry(m.channel.topic.clone()).or_default() += 1;
+        // The 3D view's object frame is where the robot holds the object.
+        match m.channel.topic.as_str() {
+            "/slave" => {
+                slaves.insert(m.log_time, message["position"].clone());
+            }
+            "/foxglove/tf" => {
+                let object = &message["transforms"][0];
+                assert_eq!(object["child_frame_id"], "object");
+                let p = &object["translation"];
+                assert_eq!(
+                    serde_json::json!([p["x"], p["y"], p["z"]]),
+                    slaves[&m.log_time]
+                );
+            }
+            "/foxglove/scene" if world.is_none() => world = Some(message),
+            _ => {}
+        }
     }
+    assert_layout_reads(&firsts);
+    // The first scene draws every object of the lab, with its id.
+    let world = world.unwrap();
+    let ids: Vec<&str> = world["entities"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["id"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        ids,
+        [
+            "world/table",
+            "world/cavity_block",
+            "grasped",
+            "proxy",
+            "forces"
+        ]
+    );
     for topic in [
         "/master",
         "/slave",
@@ -209,6 +249,8 @@ fn run_writes_both_reports_for_the_proactive_system() {
         "/detections",
         "/switches",
         "/truth",
+        "/foxglove/tf",
+        "/foxglove/scene",
     ] {
         assert!(
             per_topic.get(topic).is_some_and(|n| *n > 0),
@@ -217,6 +259,14 @@ fn run_writes_both_reports_for_the_proactive_system() {
     }
     let ticks = json["ticks"].as_u64().unwrap() as usize;
     assert_eq!(per_topic["/master"], ticks);
+    // The 3D view at 50 Hz of run time, one transform message per frame.
+    let frames = (json["duration"].as_f64().unwrap() * 50.0).round() as usize;
+    assert!(
+        per_topic["/foxglove/scene"].abs_diff(frames) <= 1,
+        "{} scene messages for {frames} frames",
+        per_topic["/foxglove/scene"]
+    );
+    assert_eq!(per_topic["/foxglove/tf"], per_topic["/foxglove/scene"]);
     assert_eq!(
         per_topic["/switches"], 8,
         "detection, update x3 and two recalls"
@@ -424,6 +474,68 @@ fn check_finds_what_a_run_would_meet_before_its_first_tick() {
         err.contains("link: the environment has no link section"),
         "{err}"
     );
+}
+
+/// The shipped Foxglove layout is whole (every panel it places is
+/// configured) and every message path its panels plot names a topic of the
+/// log and a field the topic's messages have (`/force/measured.force[2]`).
+fn assert_layout_reads(firsts: &std::collections::BTreeMap<String, serde_json::Value>) {
+    let text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/foxglove-layout.json"),
+    )
+    .unwrap();
+    let layout: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let configs = layout["configById"].as_object().unwrap();
+    fn placed(node: &serde_json::Value, out: &mut Vec<String>) {
+        match node {
+            serde_json::Value::String(id) => out.push(id.clone()),
+            node => {
+                placed(&node["first"], out);
+                placed(&node["second"], out);
+            }
+        }
+    }
+    let mut panels = Vec::new();
+    placed(&layout["layout"], &mut panels);
+    let mut configured: Vec<&String> = configs.keys().collect();
+    configured.sort();
+    let mut shown: Vec<&String> = panels.iter().collect();
+    shown.sort();
+    assert_eq!(shown, configured, "panels placed against panels configured");
+    let mut paths: Vec<String> = Vec::new();
+    for config in configs.values() {
+        for p in config["paths"].as_array().into_iter().flatten() {
+            paths.push(p["value"].as_str().unwrap().to_string());
+        }
+        if let Some(t) = config["topicPath"].as_str() {
+            paths.push(t.to_string());
+        }
+        if let Some(topics) = config["topics"].as_object() {
+            paths.extend(topics.keys().cloned());
+        }
+    }
+    assert!(paths.len() >= 10, "{paths:?}");
+    for path in paths {
+        let (topic, fields) = path.split_once('.').unwrap_or((&path, ""));
+        let mut value = firsts
+            .get(topic)
+            .unwrap_or_else(|| panic!("{path}: the log has no topic {topic}"));
+        for field in fields.split('.').filter(|f| !f.is_empty()) {
+            let (name, index) = match field.split_once('[') {
+                Some((n, i)) => (n, Some(i.trim_end_matches(']').parse::<usize>().unwrap())),
+                None => (field, None),
+            };
+            value = &value[name];
+            if let Some(i) = index {
+                value = &value[i];
+            }
+        }
+        assert!(
+            !value.is_null(),
+            "{path}: no such field in {}",
+            firsts[topic]
+        );
+    }
 }
 
 /// `message` has exactly the properties `schema` requires (so `{}` is not a

@@ -116,7 +116,7 @@ fn a_control_box_that_dies_mid_run_ends_it_in_the_safe_state_with_the_cause_repo
     let work = dir("killed");
     let env = environment(&work, &sim, "Hold(duration: 30.0)");
     let out = work.join("run");
-    let child = Command::new(env!("CARGO_BIN_EXE_mmt"))
+    let mut child = Command::new(env!("CARGO_BIN_EXE_mmt"))
         .arg("run")
         .arg(&env)
         .arg("--realtime")
@@ -128,7 +128,16 @@ fn a_control_box_that_dies_mid_run_ends_it_in_the_safe_state_with_the_cause_repo
         .unwrap();
     let started = Instant::now();
     while !out.join("log.mcap").exists() {
-        assert!(started.elapsed() < Duration::from_secs(30), "never started");
+        // A run that ended before its log says why; one that is slow to
+        // connect on a loaded machine is given a minute.
+        if child.try_wait().unwrap().is_some() {
+            let output = child.wait_with_output().unwrap();
+            panic!(
+                "mmt ended before its run started: {}",
+                String::from_utf8_lossy(&output.stderr)
+            );
+        }
+        assert!(started.elapsed() < Duration::from_secs(60), "never started");
         std::thread::sleep(Duration::from_millis(50));
     }
     // The approach (about 2 s) and a second of the run.

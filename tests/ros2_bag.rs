@@ -2,7 +2,7 @@
 //! bag reader in Python: every message of every topic deserialises with
 //! the definitions the bag carries, and the first of each says what mmt's
 //! own log says. Built with `--features rosbags-check`; the test installs
-//! rosbags itself (`.ci/ros2-venv`, pinned) when it is missing.
+//! rosbags itself (`.ci/python-venv ros2`, pinned) when it is missing.
 #![cfg(feature = "rosbags-check")]
 
 mod common;
@@ -32,7 +32,8 @@ fn every_topic_of_the_exported_bag_deserialises_with_rosbags() {
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let venv = Command::new("bash")
-        .arg(root.join(".ci/ros2-venv"))
+        .arg(root.join(".ci/python-venv"))
+        .arg("ros2")
         .output()
         .expect("bash");
     assert!(

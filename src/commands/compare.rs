@@ -2,7 +2,7 @@
 //! parallel, one thread each) and writes a side-by-side report, with each
 //! run's own folder inside.
 
-use super::session::{execute, io, spinner, write_folder, Drivers};
+use super::session::{execute, io, spinner, write_folder, Drivers, Pacing};
 use super::Failure;
 use mmt_framework::report::RunReport;
 use std::fmt::Write;
@@ -153,7 +153,7 @@ pub fn run(o: &CompareOptions) -> Result<(), Failure> {
                         o.seed,
                         o.max_seconds,
                         Some(dir),
-                        None,
+                        Pacing::default(),
                         Drivers::Rig,
                         &bar,
                     )

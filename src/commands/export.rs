@@ -148,6 +148,10 @@ fn rows_of(
     object: &serde_json::Map<String, Value>,
     parameters: &[Vec<(String, String)>],
 ) -> Vec<(Vec<String>, Vec<String>)> {
+    // The 3D view's scenes are drawings, not a table.
+    if topic.starts_with("/foxglove/") {
+        return Vec::new();
+    }
     if topic == "/estimates" {
         return object
             .get("estimates")

@@ -37,7 +37,7 @@ pub fn run(o: &ReplayOptions) -> Result<(), Failure> {
         None,
         f64::INFINITY,
         Some(out),
-        None,
+        super::session::Pacing::default(),
         super::session::Drivers::Replay(ticks),
         &bar,
     )?;

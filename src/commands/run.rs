@@ -1,7 +1,7 @@
 //! `mmt run ENV.ron [--out DIR] [--seed N] [--site local|remote]`: run an
 //! environment and write its run folder (see [`super::session`]).
 
-use super::session::{conclude, execute, spinner, Drivers, RunOptions, Site};
+use super::session::{conclude, execute, spinner, Drivers, Pacing, RunOptions, Site};
 use super::Failure;
 
 /// `mmt run`: both sites in this process, or one of them (`--site`) with
@@ -16,7 +16,10 @@ pub fn run(o: &RunOptions) -> Result<(), Failure> {
         o.seed,
         o.max_seconds,
         o.out.clone(),
-        o.realtime,
+        Pacing {
+            realtime: o.realtime,
+            live: o.foxglove.as_deref(),
+        },
         if o.site == Some(Site::Local) {
             Drivers::LocalSite
         } else {

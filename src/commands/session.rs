@@ -28,6 +28,8 @@ pub struct RunOptions {
     pub realtime: Option<RealTime>,
     /// Run one site only, the other being another process (`--site`).
     pub site: Option<Site>,
+    /// Serve the log live to Foxglove on this address (`--foxglove`).
+    pub foxglove: Option<String>,
 }
 
 pub use mmt_framework::plugin::Site;
@@ -112,6 +114,16 @@ enum Built {
     Local(Box<LocalOnly>),
 }
 
+/// How a run is paced and watched.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Pacing<'a> {
+    /// Pace in real time with these options (None: as fast as possible,
+    /// unless the link needs the wall clock).
+    pub realtime: Option<RealTime>,
+    /// Serve the log live to Foxglove on this address.
+    pub live: Option<&'a str>,
+}
+
 /// What the run hands the log writer.
 enum LogItem {
     Tick(TickRecord),
@@ -126,10 +138,11 @@ pub(crate) fn execute(
     seed: Option<u64>,
     max_seconds: f64,
     out: Option<PathBuf>,
-    realtime: Option<RealTime>,
+    pacing: Pacing<'_>,
     drivers: Drivers,
     bar: &ProgressBar,
 ) -> Result<Finished, Failure> {
+    let Pacing { realtime, live } = pacing;
     let mut registry = builtin_registry()?;
     let (mut env, sources) = mmt_framework::config::load_with_sources(env_path, &mut registry)?;
     if let Some(seed) = seed {
@@ -224,9 +237,19 @@ pub(crate) fn execute(
         resolved: &env.to_ron(),
         files: &files,
         wall_clock: realtime.is_some(),
+        world: &env.world,
     };
-    let log =
+    let mut log =
         McapLog::create(&dir.join("log.mcap"), &names, &header).map_err(internal("the log"))?;
+    if let Some(address) = live {
+        let at = log.serve_live(address, &name).map_err(|e| Failure {
+            message: format!("error: {e}"),
+            code: 1,
+        })?;
+        bar.suspend(|| {
+            eprintln!("live view: ws://{at} (in Foxglove: Open connection, Foxglove WebSocket)")
+        });
+    }
     let max_ticks = (max_seconds * env.run.rate_hz) as usize;
     let (queue, incoming) = std::sync::mpsc::sync_channel::<LogItem>(LOG_QUEUE);
     // A test hook: a writer that stalls this long at its first record falls
@@ -259,7 +282,10 @@ pub(crate) fn execute(
                 LogItem::Stop(stop) => log.write_stop(&stop)?,
             }
         }
-        log.finish()?;
+        let dropped = log.finish()?;
+        if dropped > 0 {
+            eprintln!("live view: {dropped} messages dropped for clients that fell behind");
+        }
         Ok(kept)
     });
     let started = std::time::Instant::now();

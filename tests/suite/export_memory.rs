@@ -65,6 +65,8 @@ fn export_peak(log: &Path) -> u64 {
         "{status}"
     );
     assert!(csv.join("master.csv").exists());
+    // The 3D view's drawings are not tables.
+    assert!(!csv.join("foxglove_scene.csv").exists());
     // Linux reports ru_maxrss in KiB.
     usage.ru_maxrss as u64 * 1024
 }

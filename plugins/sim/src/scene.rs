@@ -5,7 +5,7 @@
 use crate::convert::{from_rapier, to_rapier};
 use crate::friction::StribeckHooks;
 use mmt_framework::config::solid::Solid;
-use mmt_framework::config::world::{Shape, World};
+use mmt_framework::config::world::World;
 use mmt_framework::geometry::Geometry;
 use mmt_framework::plugin::{ObjectId, TrueZone};
 use mmt_framework::signals::{Vec3, GRAVITY};
@@ -49,29 +49,6 @@ fn cuboid(solid: &Solid) -> ColliderBuilder {
         .position(Pose::from_parts(to_rapier(&solid.centre), rotation))
 }
 
-/// The parts of a block with a pocket, in the block's frame (centre of the
-/// bottom face at the origin): the floor slab and four walls, each as its
-/// centre and full size.
-fn cavity_parts(size: [f64; 3], pocket: [f64; 3]) -> [([f64; 3], [f64; 3]); 5] {
-    let floor = size[2] - pocket[2];
-    let wx = (size[0] - pocket[0]) / 2.0;
-    let wy = (size[1] - pocket[1]) / 2.0;
-    let zw = floor + pocket[2] / 2.0;
-    [
-        ([0.0, 0.0, floor / 2.0], [size[0], size[1], floor]),
-        ([(pocket[0] + wx) / 2.0, 0.0, zw], [wx, size[1], pocket[2]]),
-        ([-(pocket[0] + wx) / 2.0, 0.0, zw], [wx, size[1], pocket[2]]),
-        (
-            [0.0, (pocket[1] + wy) / 2.0, zw],
-            [pocket[0], wy, pocket[2]],
-        ),
-        (
-            [0.0, -(pocket[1] + wy) / 2.0, zw],
-            [pocket[0], wy, pocket[2]],
-        ),
-    ]
-}
-
 impl Scene {
     /// The scene of `world` with the grasped object's centre at `start`,
     /// stepped at `rate_hz`.
@@ -93,33 +70,7 @@ impl Scene {
         let mut laws = Vec::new();
         let mut geometry = Vec::new();
         for (i, object) in world.objects.iter().enumerate() {
-            let parts: Vec<ColliderBuilder> = match object.shape {
-                Shape::Surface { .. } => vec![cuboid(&object.shape.solid())],
-                Shape::CavityBlock {
-                    base_centre,
-                    size,
-                    pocket,
-                    ..
-                } => {
-                    let block = object.shape.solid();
-                    let base = Vec3::from(base_centre);
-                    cavity_parts(size, pocket)
-                        .iter()
-                        .map(|(centre, full)| {
-                            let local = Vec3::from(*centre);
-                            let at = base
-                                + block.axes[0] * local.x
-                                + block.axes[1] * local.y
-                                + block.axes[2] * local.z;
-                            cuboid(&Solid {
-                                centre: at,
-                                axes: block.axes,
-                                half: Vec3::from(*full) / 2.0,
-                            })
-                        })
-                        .collect()
-                }
-            };
+            let parts = object.shape.parts().iter().map(cuboid).collect::<Vec<_>>();
             for part in parts {
                 let handle = pw.insert_collider(
                     part.friction(object.friction.mu_k)
