@@ -113,7 +113,9 @@ enum Command {
         /// Where to write it (default: ./NAME).
         #[arg(long)]
         dir: Option<PathBuf>,
-        /// The mmt-framework crate to depend on (default: this mmt's checkout).
+        /// The mmt-framework crate to depend on (default: that of the
+        /// checkout $MMT_SOURCE names, else of the checkout around the
+        /// current folder, else of the one this mmt was built from).
         #[arg(long)]
         framework: Option<PathBuf>,
     },

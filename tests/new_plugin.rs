@@ -152,3 +152,64 @@ fn new_plugin_refuses_bad_names_unknown_families_and_used_folders() {
         "{stderr}"
     );
 }
+
+#[test]
+fn an_installed_mmt_finds_its_source_or_says_how_to_point_it_there() {
+    // An installed binary, run from a folder in no checkout, after the
+    // checkout it was built from has gone (MMT_TEST_BUILT_FROM stands in).
+    let root = std::fs::canonicalize(env!("CARGO_MANIFEST_DIR")).unwrap();
+    let away = std::env::temp_dir().join(format!("mmt-installed-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&away);
+    std::fs::create_dir_all(away.join("bin")).unwrap();
+    let installed = away.join("bin/mmt");
+    std::fs::copy(env!("CARGO_BIN_EXE_mmt"), &installed).unwrap();
+    let new_plugin = |cwd: &Path, source: Option<&Path>, dir: &str| {
+        let mut c = Command::new(&installed);
+        c.current_dir(cwd)
+            .env("MMT_TEST_BUILT_FROM", away.join("deleted-checkout"))
+            .env_remove("MMT_SOURCE")
+            .args(["new-plugin", "spring_two", "--dir", dir]);
+        if let Some(s) = source {
+            c.env("MMT_SOURCE", s);
+        }
+        c.output().unwrap()
+    };
+    let framework_of = |dir: &Path| {
+        let toml = std::fs::read_to_string(dir.join("Cargo.toml")).unwrap();
+        toml.lines()
+            .find(|l| l.starts_with("mmt-framework"))
+            .unwrap()
+            .to_string()
+    };
+    // Nowhere to find it: a clear refusal that writes nothing.
+    let o = new_plugin(&away, None, "lost");
+    assert_eq!(o.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains("cannot find the mmt source")
+            && stderr.contains("MMT_SOURCE")
+            && stderr.contains("--framework"),
+        "{stderr}"
+    );
+    assert!(!away.join("lost").exists());
+    // MMT_SOURCE that is not a checkout is named as such.
+    let o = new_plugin(&away, Some(&away), "wrong");
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("is not an mmt checkout"));
+    // MMT_SOURCE names the checkout: the crate depends on its framework.
+    let o = new_plugin(&away, Some(&root), "by_source");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let expected = format!(
+        "mmt-framework = {{ path = \"{}/framework\" }}",
+        root.display()
+    );
+    assert_eq!(framework_of(&away.join("by_source")), expected);
+    assert!(away.join("by_source/Cargo.lock").is_file());
+    // Run from inside a checkout, it is that checkout's framework.
+    let inside = root.join("plugins");
+    let target = away.join("from_inside");
+    let o = new_plugin(&inside, None, target.to_str().unwrap());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(framework_of(&target), expected);
+    let _ = std::fs::remove_dir_all(&away);
+}

@@ -1,7 +1,10 @@
 //! `mmt new-plugin NAME --family FAMILY [--dir DIR]`: writes a plugin
 //! crate that builds as generated (a shared object depending only on
 //! mmt-framework), with its own tests, an environment file that loads it on
-//! the simulated rig, and a README. The templates are `templates/<family>/`.
+//! the simulated rig, and a README. The templates (`templates/<family>/`)
+//! are compiled into the binary; the framework and test kit the crate
+//! depends on are found at run time ([`find_checkout`]), so that an
+//! installed `mmt` works wherever its source is.
 
 use super::Failure;
 use std::path::{Path, PathBuf};
@@ -15,7 +18,65 @@ pub struct NewPluginOptions {
 }
 
 /// The mmt checkout this binary was built from.
-const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+const BUILT_FROM: &str = env!("CARGO_MANIFEST_DIR");
+
+/// Whether `dir` is an mmt checkout a plugin can be generated against:
+/// the framework the plugin depends on and the test kit its trial runs on.
+fn is_checkout(dir: &Path) -> bool {
+    dir.join("framework/Cargo.toml").is_file() && dir.join("testkit/Cargo.toml").is_file()
+}
+
+/// The mmt checkout a generated plugin depends on, for a binary that may
+/// have been installed (`cargo install --path .`) and its checkout moved:
+/// `$MMT_SOURCE`, else the nearest checkout above the current folder, else
+/// the checkout this binary was built from if it is still there.
+fn find_checkout() -> Result<PathBuf, Failure> {
+    if let Some(source) = std::env::var_os("MMT_SOURCE") {
+        let source = PathBuf::from(source);
+        return if is_checkout(&source) {
+            absolute(&source)
+        } else {
+            Err(invalid(format!(
+                "error: MMT_SOURCE is {}, which is not an mmt checkout (no framework/ and testkit/ there)",
+                source.display()
+            )))
+        };
+    }
+    let here = std::env::current_dir().ok();
+    if let Some(found) = here
+        .iter()
+        .flat_map(|d| d.ancestors())
+        .find(|d| is_checkout(d))
+    {
+        return absolute(found);
+    }
+    // A test stands in for a checkout that was moved or deleted.
+    let built_from = std::env::var_os("MMT_TEST_BUILT_FROM")
+        .map_or_else(|| PathBuf::from(BUILT_FROM), PathBuf::from);
+    if is_checkout(&built_from) {
+        return absolute(&built_from);
+    }
+    Err(invalid(format!(
+        "error: cannot find the mmt source a plugin builds against: this mmt was built from {} ({}), which is no longer there, no folder above this one is an mmt checkout, and MMT_SOURCE is not set.\n  A plugin must be built from the same framework as the mmt that loads it (docs/writing-a-plugin.md §6): set MMT_SOURCE to that checkout (git commit {}), run from inside it, or pass --framework PATH/framework",
+        built_from.display(),
+        env!("CARGO_PKG_VERSION"),
+        env!("MMT_GIT_COMMIT"),
+    )))
+}
+
+/// The commit of the checkout at `dir`, if git can tell.
+fn commit_of(dir: &Path) -> Option<String> {
+    let out = std::process::Command::new("git")
+        .arg("-C")
+        .arg(dir)
+        .args(["rev-parse", "--short=12", "HEAD"])
+        .output()
+        .ok()?;
+    out.status
+        .success()
+        .then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())
+        .filter(|c| !c.is_empty())
+}
 
 /// Files every generated crate has (path, template).
 const COMMON: &[(&str, &str)] = &[
@@ -121,11 +182,10 @@ pub fn run(o: &NewPluginOptions) -> Result<(), Failure> {
             known.join(", ")
         )));
     };
-    let framework = absolute(
-        &o.framework
-            .clone()
-            .unwrap_or_else(|| Path::new(ROOT).join("framework")),
-    )?;
+    let framework = match &o.framework {
+        Some(f) => absolute(f)?,
+        None => find_checkout()?.join("framework"),
+    };
     if !framework.join("Cargo.toml").is_file() {
         return Err(invalid(format!(
             "error: {} has no Cargo.toml; pass --framework PATH to the mmt checkout's framework/ folder",
@@ -133,6 +193,18 @@ pub fn run(o: &NewPluginOptions) -> Result<(), Failure> {
         )));
     }
     let checkout = framework.parent().unwrap_or(&framework).to_path_buf();
+    // The ABI rule: say so when the source found is not the one this mmt
+    // was built from (the host would refuse the plugin at load).
+    let built = env!("MMT_GIT_COMMIT");
+    if let Some(found) = commit_of(&checkout) {
+        let same = found.starts_with(built) || built.starts_with(&found);
+        if !same && built != "unknown" {
+            eprintln!(
+                "warning: {} is at commit {found}, and this mmt was built from {built}: build the plugin and the mmt that loads it from the same framework (docs/writing-a-plugin.md §6)",
+                checkout.display()
+            );
+        }
+    }
     let environments = checkout.join("environments");
     let dir = o.dir.clone().unwrap_or_else(|| PathBuf::from(&o.name));
     if dir.exists() && dir.read_dir().map_or(true, |mut d| d.next().is_some()) {
