@@ -113,3 +113,46 @@ fn ten_seconds_in_real_time_report_their_deadlines() {
     let start = json["provenance"]["started_unix_ns"].as_u64().unwrap();
     assert!(first.log_time >= start && first.log_time - start < 10_000_000);
 }
+
+/// The last `t = X s, N late ticks` of the live line in a terminal's output.
+fn last_live_line(output: &str) -> Option<(f64, u64)> {
+    let at = output.rfind("real time, t = ")?;
+    let rest = &output[at + "real time, t = ".len()..];
+    let (t, rest) = rest.split_once(" s, ")?;
+    let (late, _) = rest.split_once(" late ticks")?;
+    Some((t.parse().ok()?, late.parse().ok()?))
+}
+
+#[test]
+fn a_real_time_run_in_a_terminal_shows_simulated_time_and_late_ticks_as_it_goes() {
+    // A terminal (script(1) gives the run a pseudo-terminal, where the
+    // progress line is drawn; in a pipe it is not).
+    let root = env!("CARGO_MANIFEST_DIR");
+    let out = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("realtime-live-line");
+    let _ = std::fs::remove_dir_all(&out);
+    let command = format!(
+        "{} run tests/environments/short_proactive.ron --realtime --max-seconds 3 --out {}",
+        env!("CARGO_BIN_EXE_mmt"),
+        out.display()
+    );
+    let o = Command::new("script")
+        .current_dir(root)
+        .args(["-qfec", &command, "/dev/null"])
+        .output()
+        .expect("script(1), from util-linux");
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{text}");
+    let (t, late) = last_live_line(&text).unwrap_or_else(|| panic!("no live line in {text}"));
+    // It moved with the run, and counts no more late ticks than the report.
+    assert!((2.0..=3.0).contains(&t), "{t}");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let reported: u64 = report["deadlines"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|d| d["late"].as_u64().unwrap())
+        .sum();
+    assert!(late <= reported, "{late} > {reported}");
+    assert!(text.contains('%'), "no fraction done in {text}");
+}

@@ -13,7 +13,7 @@ use crate::recording;
 use serde_json::Value;
 use std::collections::BTreeMap;
 use std::fs::File;
-use std::io::{BufWriter, Write as _};
+use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
 /// Options of `mmt export`.
@@ -24,15 +24,13 @@ pub struct ExportOptions {
     pub ros2: Option<PathBuf>,
 }
 
-/// A cell: numbers as written (shortest round trip), strings quoted when needed.
+/// A cell: numbers as written (shortest round trip); the csv writer quotes
+/// what needs quoting (RFC 4180).
 fn cell(v: &Value) -> String {
     match v {
         Value::Null => String::new(),
         Value::Bool(b) => (*b as u8).to_string(),
         Value::Number(n) => n.to_string(),
-        Value::String(s) if s.contains([',', '"', '\n', '\r']) => {
-            format!("\"{}\"", s.replace('"', "\"\""))
-        }
         Value::String(s) => s.clone(),
         other => other.to_string(),
     }
@@ -188,7 +186,7 @@ fn file_of(topic: &str) -> String {
 struct Table {
     header: Vec<String>,
     rows: usize,
-    out: Option<BufWriter<File>>,
+    out: Option<csv::Writer<BufWriter<File>>>,
 }
 
 pub fn run(o: &ExportOptions) -> Result<(), Failure> {
@@ -234,8 +232,9 @@ pub fn run(o: &ExportOptions) -> Result<(), Failure> {
     for (topic, table) in tables.iter_mut().filter(|(_, t)| t.rows > 0) {
         let path = csv.join(file_of(topic));
         let file = File::create(&path).map_err(|e| fail(write_error(&path, e), 1))?;
-        let mut out = BufWriter::with_capacity(1 << 16, file);
-        writeln!(out, "{}", table.header.join(",")).map_err(|e| fail(write_error(&path, e), 1))?;
+        let mut out = csv::Writer::from_writer(BufWriter::with_capacity(1 << 16, file));
+        out.write_record(&table.header)
+            .map_err(|e| fail(write_error(&path, e.into()), 1))?;
         table.out = Some(out);
     }
     recording::stream(&o.recording, |meta, topic, _, v| {
@@ -259,7 +258,7 @@ pub fn run(o: &ExportOptions) -> Result<(), Failure> {
                         .map_or("", |i| values[i].as_str())
                 })
                 .collect();
-            writeln!(out, "{}", line.join(","))
+            out.write_record(&line)
                 .map_err(|e| format!("cannot write {}: {e}", file_of(topic)))?;
         }
         Ok(())
@@ -274,14 +273,14 @@ pub fn run(o: &ExportOptions) -> Result<(), Failure> {
         }
     }
     if !meta.submodels.is_empty() {
-        let ids: String = meta
-            .submodels
-            .iter()
-            .enumerate()
-            .map(|(i, s)| format!("{i},{s}\n"))
-            .collect();
-        std::fs::write(csv.join("submodels.csv"), format!("submodel,id\n{ids}"))
-            .map_err(|e| fail(format!("cannot write submodels.csv: {e}"), 1))?;
+        let failed = |e: csv::Error| fail(format!("cannot write submodels.csv: {e}"), 1);
+        let mut ids = csv::Writer::from_path(csv.join("submodels.csv")).map_err(failed)?;
+        ids.write_record(["submodel", "id"]).map_err(failed)?;
+        for (i, s) in meta.submodels.iter().enumerate() {
+            ids.write_record([i.to_string().as_str(), s])
+                .map_err(failed)?;
+        }
+        ids.flush().map_err(|e| failed(e.into()))?;
         summary.push(format!("submodels.csv: {} rows", meta.submodels.len()));
     }
     println!("wrote {}:\n  {}", csv.display(), summary.join("\n  "));
@@ -291,6 +290,27 @@ pub fn run(o: &ExportOptions) -> Result<(), Failure> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn text_with_separators_quotes_and_line_ends_round_trips_through_a_csv_reader() {
+        let awkward = ["a,b", "say \"hi\"", "two\nlines", "cr\r", ""];
+        let mut w = csv::Writer::from_writer(Vec::new());
+        let cells: Vec<String> = awkward.iter().map(|s| cell(&Value::from(*s))).collect();
+        w.write_record(&cells).unwrap();
+        let bytes = w.into_inner().unwrap();
+        let mut r = csv::ReaderBuilder::new()
+            .has_headers(false)
+            .from_reader(bytes.as_slice());
+        let back: Vec<String> = r
+            .records()
+            .next()
+            .unwrap()
+            .unwrap()
+            .iter()
+            .map(String::from)
+            .collect();
+        assert_eq!(back, awkward);
+    }
 
     #[test]
     fn parameter_columns_carry_their_unit_as_an_identifier() {

@@ -261,7 +261,8 @@ pub(crate) fn execute(
         .map(std::time::Duration::from_millis);
     // Under real time the writer moves the bar; in virtual time the run's
     // loop does (the writer lags it).
-    let writer_progress = progress.clone().filter(|_| realtime.is_some());
+    let writer_bar = realtime.map(|_| (bar.clone(), progress.is_some(), name.clone()));
+    let late_before = mmt_framework::runtime::late_ticks_so_far();
     let writer = std::thread::spawn(move || -> Result<Vec<TickRecord>, String> {
         let mut log = log;
         let mut kept = Vec::new();
@@ -270,8 +271,21 @@ pub(crate) fn execute(
                 LogItem::Tick(r) => {
                     // The writer, not the tick, moves the bar: under real
                     // time the tick must not touch the terminal.
-                    if let Some(bar) = writer_progress.as_ref().filter(|_| kept.len() % 100 == 0) {
-                        bar.set_position((r.t * 1000.0) as u64);
+                    // The live line: simulated time and the ticks that
+                    // ended past their slot so far.
+                    if let Some((bar, measured, name)) =
+                        writer_bar.as_ref().filter(|_| kept.len() % 100 == 0)
+                    {
+                        let late = mmt_framework::runtime::late_ticks_so_far() - late_before;
+                        bar.set_message(format!(
+                            "{name}: real time, t = {:.1} s, {late} late ticks",
+                            r.t
+                        ));
+                        if *measured {
+                            bar.set_position((r.t * 1000.0) as u64);
+                        } else {
+                            bar.tick();
+                        }
                     }
                     log.write(&r)?;
                     kept.push(r);
@@ -302,7 +316,7 @@ pub(crate) fn execute(
             sched_fifo: rt.sched_fifo,
             lock_memory: rt.lock_memory,
         };
-        bar.set_message(format!("{name}: running in real time"));
+        bar.set_message(format!("{name}: real time, starting"));
         let mut sink = |r| match queue.try_send(LogItem::Tick(r)) {
             Ok(()) => drops.kept(),
             Err(

@@ -38,7 +38,7 @@ pub use ends::{Watchdog, LINK_SILENT, LOCAL_SILENT};
 pub use executor::Lockstep;
 pub use local::{LocalRendering, LocalSite};
 pub use one_site::{run_local_site, run_remote_site, LocalOnly, RemoteOnly, SiteRun};
-pub use realtime::{Deadlines, RealTimeOptions, LATENESS_EDGES_S};
+pub use realtime::{late_ticks_so_far, Deadlines, RealTimeOptions, LATENESS_EDGES_S};
 pub use record::{TickRecord, MAX_ESTIMATES};
 pub use remote::RemoteSite;
 pub use replay::{replay_drivers, RecordedTick, ReplayHaptic, ReplayRobot};

@@ -84,6 +84,17 @@ impl Deadlines {
     ];
 }
 
+/// Ticks that ended after their slot, over every wall-paced real-time
+/// thread of this process since it started: a live figure for a progress
+/// line, read while the run goes (the run's [`Deadlines`] are the record).
+/// An atomic add, so the tick path stays free of locks and allocation.
+static LATE_TICKS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
+/// The late ticks so far (see [`LATE_TICKS`]).
+pub fn late_ticks_so_far() -> u64 {
+    LATE_TICKS.load(std::sync::atomic::Ordering::Relaxed)
+}
+
 /// Accumulates one thread's deadline figures; allocated before the first tick.
 pub(crate) struct DeadlineMeter {
     d: Deadlines,
@@ -140,6 +151,7 @@ impl DeadlineMeter {
         d.ticks += 1;
         if late {
             d.late += 1;
+            LATE_TICKS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         }
         d.worst_lateness_s = d.worst_lateness_s.max(lateness);
         d.worst_tick_s = d.worst_tick_s.max(tick_s);
