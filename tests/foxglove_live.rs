@@ -6,6 +6,8 @@
 //! with `--features foxglove-check`.
 #![cfg(feature = "foxglove-check")]
 
+mod common;
+
 use std::io::{BufRead, BufReader};
 use std::path::Path;
 use std::process::{Command, Stdio};
@@ -13,16 +15,7 @@ use std::process::{Command, Stdio};
 #[test]
 fn a_foxglove_client_sees_the_run_live_on_every_channel() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let venv = Command::new("bash")
-        .arg(root.join(".ci/python-venv"))
-        .arg("foxglove")
-        .output()
-        .expect("bash");
-    assert!(
-        venv.status.success(),
-        "installing websockets failed (needs python3 with venv and PyPI): {}",
-        String::from_utf8_lossy(&venv.stderr)
-    );
+    let python = common::python_venv("foxglove");
     let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("foxglove-live");
     let _ = std::fs::remove_dir_all(&out);
     let started = std::time::SystemTime::now()
@@ -59,7 +52,7 @@ fn a_foxglove_client_sees_the_run_live_on_every_channel() {
             break line[at..].split_whitespace().next().unwrap().to_string();
         }
     };
-    let client = Command::new(root.join("target/foxglove/venv/bin/python"))
+    let client = Command::new(python)
         .arg(root.join("tests/foxglove/client.py"))
         .arg(&url)
         .output()

@@ -31,17 +31,7 @@ fn every_topic_of_the_exported_bag_deserialises_with_rosbags() {
         bag.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let venv = Command::new("bash")
-        .arg(root.join(".ci/python-venv"))
-        .arg("ros2")
-        .output()
-        .expect("bash");
-    assert!(
-        venv.status.success(),
-        "installing rosbags failed (needs python3 with venv and PyPI): {}",
-        String::from_utf8_lossy(&venv.stderr)
-    );
-    let read = Command::new(root.join("target/ros2/venv/bin/python"))
+    let read = Command::new(common::python_venv("ros2"))
         .arg(root.join("tests/ros2/read_bag.py"))
         .arg(&bag)
         .output()

@@ -16,6 +16,24 @@ pub fn mmt(args: &[&str]) -> Output {
         .expect("mmt runs")
 }
 
+/// The Python of the pinned virtual environment `name` (tests/NAME/
+/// requirements.txt), installed by `.ci/python-venv` when missing or
+/// changed: an independent reference tool a test checks mmt with.
+pub fn python_venv(name: &str) -> PathBuf {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let venv = Command::new("bash")
+        .arg(root.join(".ci/python-venv"))
+        .arg(name)
+        .output()
+        .expect("bash");
+    assert!(
+        venv.status.success(),
+        "installing tests/{name}/requirements.txt failed (needs python3 with venv and PyPI): {}",
+        String::from_utf8_lossy(&venv.stderr)
+    );
+    root.join("target").join(name).join("venv/bin/python")
+}
+
 /// Builds the example plugin `mmt-example-stribeck` into
 /// `<root>/target/release`, the path `environments/thesis/proactive-stiction.ron`
 /// names (whatever CARGO_TARGET_DIR says), and returns the library's path.
