@@ -11,6 +11,7 @@ pub mod run;
 pub mod session;
 pub mod sweep;
 pub mod sweep_shard;
+pub mod sweep_table;
 
 use mmt_framework::config::diagnostic::{ConfigError, ErrorKind};
 use mmt_framework::registry::Registry;

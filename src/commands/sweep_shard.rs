@@ -6,7 +6,7 @@
 //! shards of one grid and that none is missing, and writes the same
 //! tables and figures as the grid run whole.
 
-use super::sweep::SweepRun;
+use super::sweep_table::{SweepRow, SweepRun};
 use super::Failure;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -77,7 +77,7 @@ impl Grid {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct SweepFile {
     pub grid: Grid,
-    pub rows: Vec<super::sweep::SweepRow>,
+    pub rows: Vec<SweepRow>,
     pub runs: Vec<SweepRun>,
 }
 

@@ -18,6 +18,7 @@ mod common;
 
 mod containment;
 mod export_memory;
+mod import_cycles;
 mod loader_fuzz;
 mod multiple_model;
 mod overrides;

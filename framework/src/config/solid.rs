@@ -2,7 +2,6 @@
 //! (objects that share volume, a start inside an object) and the simulated
 //! rig's colliders.
 
-use crate::config::world::Shape;
 use crate::signals::Vec3;
 
 /// A box of any orientation, world frame, m.
@@ -76,82 +75,9 @@ impl Solid {
     }
 }
 
-impl Shape {
-    /// The solid boxes the object is built of, world frame: the slab of a
-    /// surface, or a cavity block's floor and four walls around its pocket.
-    /// The simulated rig makes one collider of each, and the log draws
-    /// them.
-    pub fn parts(&self) -> Vec<Solid> {
-        let block = self.solid();
-        match *self {
-            Shape::Surface { .. } => vec![block],
-            Shape::CavityBlock {
-                base_centre,
-                size,
-                pocket,
-                ..
-            } => {
-                let floor = size[2] - pocket[2];
-                let wx = (size[0] - pocket[0]) / 2.0;
-                let wy = (size[1] - pocket[1]) / 2.0;
-                let zw = floor + pocket[2] / 2.0;
-                // Centre and full size of each part, in the block's frame
-                // (the centre of its bottom face at the origin).
-                let parts = [
-                    ([0.0, 0.0, floor / 2.0], [size[0], size[1], floor]),
-                    ([(pocket[0] + wx) / 2.0, 0.0, zw], [wx, size[1], pocket[2]]),
-                    ([-(pocket[0] + wx) / 2.0, 0.0, zw], [wx, size[1], pocket[2]]),
-                    (
-                        [0.0, (pocket[1] + wy) / 2.0, zw],
-                        [pocket[0], wy, pocket[2]],
-                    ),
-                    (
-                        [0.0, -(pocket[1] + wy) / 2.0, zw],
-                        [pocket[0], wy, pocket[2]],
-                    ),
-                ];
-                let base = Vec3::from(base_centre);
-                parts
-                    .iter()
-                    .map(|(centre, full)| Solid {
-                        centre: base
-                            + block.axes[0] * centre[0]
-                            + block.axes[1] * centre[1]
-                            + block.axes[2] * centre[2],
-                        axes: block.axes,
-                        half: Vec3::from(*full) / 2.0,
-                    })
-                    .collect()
-            }
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn a_cavity_block_is_a_floor_and_four_walls_that_fill_it_but_the_pocket() {
-        let shape = Shape::CavityBlock {
-            base_centre: [0.5, 0.1, 0.2],
-            size: [0.1, 0.12, 0.1],
-            pocket: [0.082, 0.09, 0.03],
-            yaw: 0.3,
-        };
-        let parts = shape.parts();
-        assert_eq!(parts.len(), 5);
-        let volume: f64 = parts.iter().map(|p| 8.0 * p.half.product()).sum();
-        let expected = 0.1 * 0.12 * 0.1 - 0.082 * 0.09 * 0.03;
-        assert!((volume - expected).abs() < 1e-12, "{volume} vs {expected}");
-        // The floor's top is the pocket's bottom, and no part sticks out of
-        // the block.
-        let block = shape.solid();
-        assert!((parts[0].centre.z + parts[0].half.z - (0.2 + 0.07)).abs() < 1e-12);
-        for p in &parts {
-            assert!(block.penetration(p) >= p.half.min() * 2.0 - 1e-12);
-        }
-    }
 
     fn turned(centre: Vec3, half: Vec3, yaw: f64) -> Solid {
         let (s, c) = yaw.sin_cos();

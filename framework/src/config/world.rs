@@ -3,10 +3,11 @@
 //! proactive system's map is derived from it (§5.3.5, §6.2).
 
 use super::check;
-use super::solid::Solid;
-use crate::geometry::{face_tangent, support_distance, Cavity, Geometry, Plane};
+pub use super::grasped::Grasped;
+pub use super::shape::Shape;
+use crate::geometry::Geometry;
 use crate::plugin::{MapObject, ObjectId, SubmodelId};
-use crate::signals::{Vec2, Vec3};
+use crate::signals::Vec3;
 use serde::{Deserialize, Serialize};
 
 /// The remote world.
@@ -39,56 +40,6 @@ pub struct WorldObject {
     pub friction: Friction,
 }
 
-/// Geometry of a fixed object, world frame, metres.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub enum Shape {
-    /// A slab whose contact face is a bounded planar surface (3DOF, §4.3):
-    /// a table (the default normal, up), a wall (a horizontal normal) or a
-    /// slope (a tilted one).
-    Surface {
-        /// Centre of the contact face (`face_centre` is the same field).
-        #[serde(alias = "face_centre", deserialize_with = "check::finite_vec3")]
-        top_centre: [f64; 3],
-        /// Extent of the face along its edges: first along the face's
-        /// horizontal edge `ẑ × normal` (world x for a horizontal face),
-        /// turned by `yaw`, then across it (up a wall or a slope).
-        #[serde(deserialize_with = "check::positive_vec2")]
-        size: [f64; 2],
-        /// Thickness behind the face, along −normal.
-        #[serde(deserialize_with = "check::positive")]
-        thickness: f64,
-        /// Outward normal of the face, world frame (any length; stored as a
-        /// unit vector). Up by default.
-        #[serde(default = "up", deserialize_with = "check::direction")]
-        normal: [f64; 3],
-        /// Rotation of the face about its normal, rad (a table turned on
-        /// the floor).
-        #[serde(default, deserialize_with = "check::finite")]
-        yaw: f64,
-    },
-    /// A block with a vertical pocket open at its top face (1DOF, §4.5;
-    /// thesis: a 100 mm cube with an 82x82x30 mm pocket).
-    CavityBlock {
-        /// Centre of the block's bottom face.
-        #[serde(deserialize_with = "check::finite_vec3")]
-        base_centre: [f64; 3],
-        /// Block size along its own x, y and z.
-        #[serde(deserialize_with = "check::positive_vec3")]
-        size: [f64; 3],
-        /// Pocket size along the block's x, y and its depth, centred in the top face.
-        #[serde(deserialize_with = "check::positive_vec3")]
-        pocket: [f64; 3],
-        /// Rotation of the block about world z, rad.
-        #[serde(default, deserialize_with = "check::finite")]
-        yaw: f64,
-    },
-}
-
-fn up() -> [f64; 3] {
-    [0.0, 0.0, 1.0]
-}
-
 /// Coulomb friction with a static peak (μs ≥ μk).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
@@ -106,161 +57,6 @@ impl Default for Friction {
         Friction {
             mu_s: 0.30,
             mu_k: 0.23,
-        }
-    }
-}
-
-/// The grasped object and the gripper below the F/T sensor.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields, default)]
-pub struct Grasped {
-    /// Edge of the cube, m.
-    #[serde(deserialize_with = "check::positive")]
-    pub size: f64,
-    /// Object mass, kg.
-    #[serde(deserialize_with = "check::positive")]
-    pub mass: f64,
-    /// Gripper mass below the sensor, kg (B.1).
-    #[serde(deserialize_with = "check::non_negative")]
-    pub gripper_mass: f64,
-}
-
-impl Default for Grasped {
-    fn default() -> Self {
-        Grasped {
-            size: 0.08,
-            mass: 0.35,
-            gripper_mass: 0.7,
-        }
-    }
-}
-
-impl Shape {
-    /// The volume the object fills: the slab behind a surface's face, or
-    /// the whole block of a cavity (its pocket included).
-    pub fn solid(&self) -> Solid {
-        match *self {
-            Shape::Surface {
-                top_centre,
-                size,
-                thickness,
-                normal,
-                yaw,
-            } => {
-                let n = Vec3::from(normal);
-                let t = face_tangent(&n, yaw);
-                Solid {
-                    centre: Vec3::from(top_centre) - n * (thickness / 2.0),
-                    axes: [t, n.cross(&t), n],
-                    half: Vec3::new(size[0] / 2.0, size[1] / 2.0, thickness / 2.0),
-                }
-            }
-            Shape::CavityBlock {
-                base_centre,
-                size,
-                yaw,
-                ..
-            } => {
-                let (s, c) = yaw.sin_cos();
-                Solid {
-                    centre: Vec3::from(base_centre) + Vec3::z() * (size[2] / 2.0),
-                    axes: [Vec3::new(c, s, 0.0), Vec3::new(-s, c, 0.0), Vec3::z()],
-                    half: Vec3::from(size) / 2.0,
-                }
-            }
-        }
-    }
-
-    /// Axis-aligned bounds `(min, max)`, world frame, m.
-    pub fn bounds(&self) -> ([f64; 3], [f64; 3]) {
-        self.solid().bounds()
-    }
-
-    /// True when two shapes share volume (touching faces do not count).
-    pub fn overlaps(&self, other: &Shape) -> bool {
-        self.solid().penetration(&other.solid()) > 1e-9
-    }
-
-    /// The constraint geometry for the grasped object's centre.
-    pub fn geometry(&self, grasped: &Grasped) -> Geometry {
-        let half = grasped.size / 2.0;
-        match *self {
-            Shape::Surface {
-                top_centre,
-                size,
-                normal,
-                yaw,
-                ..
-            } => {
-                let n = Vec3::from(normal);
-                Geometry::Plane(Plane::oriented(
-                    Vec3::from(top_centre) + n * support_distance(&n, half),
-                    n,
-                    yaw,
-                    Vec2::new(size[0] / 2.0, size[1] / 2.0),
-                ))
-            }
-            Shape::CavityBlock {
-                base_centre,
-                size,
-                pocket,
-                yaw,
-            } => {
-                let top = base_centre[2] + size[2];
-                // The object keeps the world's orientation: across a turned
-                // pocket it is as wide as its support along the pocket's axes.
-                let width = half * (yaw.cos().abs() + yaw.sin().abs());
-                Geometry::Cavity(Cavity {
-                    centre: Vec2::new(base_centre[0], base_centre[1]),
-                    clearance: Vec2::new(
-                        (pocket[0] / 2.0 - width).max(0.0),
-                        (pocket[1] / 2.0 - width).max(0.0),
-                    ),
-                    top: top + half,
-                    floor: top - pocket[2] + half,
-                    yaw,
-                })
-            }
-        }
-    }
-
-    /// The distance from the robot base (the world origin) to the nearest
-    /// place the grasped object's centre can touch this shape at, m: the
-    /// nearest point of a surface's contact rectangle, or of a pocket's
-    /// column (rim to floor).
-    pub fn nearest_contact(&self, grasped: &Grasped) -> f64 {
-        match self.geometry(grasped) {
-            Geometry::Plane(plane) => {
-                // The rectangle's nearest point to the origin, in its own frame.
-                let l = plane.local_position(&Vec3::zeros());
-                let near = Vec3::new(
-                    l.x.clamp(-plane.half_extents.x, plane.half_extents.x),
-                    l.y.clamp(-plane.half_extents.y, plane.half_extents.y),
-                    0.0,
-                );
-                (plane.origin + plane.to_world(&near)).norm()
-            }
-            Geometry::Cavity(c) => {
-                let o = c.offset(&Vec3::zeros());
-                let near = Vec3::new(
-                    o.x.clamp(-c.clearance.x, c.clearance.x),
-                    o.y.clamp(-c.clearance.y, c.clearance.y),
-                    0.0,
-                );
-                let lateral = c.to_world(&near);
-                let z = 0f64.clamp(c.floor, c.top);
-                Vec3::new(c.centre.x + lateral.x, c.centre.y + lateral.y, z).norm()
-            }
-            Geometry::Free => 0.0,
-        }
-    }
-
-    /// Width of the grasped cube of edge `size` across the pocket's axes, m
-    /// (its edge when the block is not turned); None for a surface.
-    pub fn object_width_in_pocket(&self, size: f64) -> Option<f64> {
-        match *self {
-            Shape::CavityBlock { yaw, .. } => Some(size * (yaw.cos().abs() + yaw.sin().abs())),
-            Shape::Surface { .. } => None,
         }
     }
 }

@@ -23,6 +23,7 @@
 //! I/O thread and on Zenoh's receiving thread; the tick never sees it.
 
 use crate::wire::Codec;
+pub use crate::wire::{Nonce, NONCE};
 use hmac::{Hmac, Mac};
 use rand::TryRngCore;
 use sha2::Sha256;
@@ -30,10 +31,6 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Mutex, OnceLock};
 use std::time::{Duration, Instant};
 
-/// Length of a session nonce, bytes.
-pub const NONCE: usize = 16;
-/// A session nonce; all zeros means "none heard yet".
-pub type Nonce = [u8; NONCE];
 /// How often an end repeats its Hello until the peer is confirmed.
 pub const HELLO_PERIOD: Duration = Duration::from_millis(20);
 

@@ -37,7 +37,6 @@
 //! replayed as a command). Every f64 is IEEE 754 little-endian; every
 //! `Option` is a presence byte (0 or 1) followed by its value, or zeros.
 
-use crate::handshake::{Nonce, NONCE};
 use chacha20poly1305::aead::AeadInPlace;
 use chacha20poly1305::ChaCha20Poly1305;
 use hmac::{Hmac, Mac};
@@ -47,6 +46,11 @@ use mmt_framework::plugin::{
 };
 use mmt_framework::signals::{Vec3, Wrench};
 use sha2::Sha256;
+
+/// Length of a session nonce, bytes (the handshake's Hello carries two).
+pub const NONCE: usize = 16;
+/// A session nonce; all zeros means "none heard yet".
+pub type Nonce = [u8; NONCE];
 
 /// The layout version this build speaks; a frame of another is refused.
 pub const SCHEMA_VERSION: u16 = 4;
