@@ -27,12 +27,12 @@ fn main() {
                 clutch: r.clutch,
             },
             robot: RobotState {
-                t: r.slave_t,
-                position: r.slave_position,
-                velocity: r.slave_velocity,
-                wrench: r.measured,
+                t: r.remote.state.t,
+                position: r.remote.state.position,
+                velocity: r.remote.state.velocity,
+                wrench: r.remote.state.wrench,
             },
-            truth: r.truth,
+            truth: r.remote.truth,
         });
     }
     let simulated = ticks.len() as f64 / env.run.rate_hz;

@@ -238,14 +238,14 @@ impl McapLog {
         self.put("/master", t, &master)?;
         let slave = m::Slave {
             t,
-            robot_t: r.slave_t,
-            position: vec3(&r.slave_position),
-            velocity: vec3(&r.slave_velocity),
+            robot_t: r.remote.state.t,
+            position: vec3(&r.remote.state.position),
+            velocity: vec3(&r.remote.state.velocity),
             virtual_position: vec3(&r.virtual_position),
         };
         self.put("/slave", t, &slave)?;
         for (topic, wr) in [
-            ("/force/measured", &r.measured),
+            ("/force/measured", &r.remote.state.wrench),
             ("/force/rendered", &r.rendered),
             ("/force/device", &r.device),
         ] {
@@ -257,6 +257,7 @@ impl McapLog {
             self.put(topic, t, &force)?;
         }
         let estimates: Vec<m::Estimate<'_>> = r
+            .remote
             .estimates
             .iter()
             .flatten()
@@ -270,7 +271,7 @@ impl McapLog {
         if !estimates.is_empty() {
             self.put("/estimates", t, &m::Estimates { t, estimates })?;
         }
-        for d in [r.local_detection, r.remote_detection].iter().flatten() {
+        for d in [r.local_detection, r.remote.detection].iter().flatten() {
             let detection = m::Detection {
                 t,
                 site: format!("{:?}", d.site),
@@ -290,7 +291,7 @@ impl McapLog {
             };
             self.put("/switches", t, &switch)?;
         }
-        if let Some(g) = r.truth {
+        if let Some(g) = r.remote.truth {
             let truth = m::Truth {
                 t,
                 zone: format!("{:?}", g.zone),

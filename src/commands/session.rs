@@ -395,7 +395,11 @@ pub(crate) fn execute(
     rep.provenance = Some(provenance);
     let truth = records
         .iter()
-        .map(|r| r.truth.and_then(|g| true_submodel(&env, g.zone, g.object)))
+        .map(|r| {
+            r.remote
+                .truth
+                .and_then(|g| true_submodel(&env, g.zone, g.object))
+        })
         .collect();
     Ok(Finished {
         report: rep,

@@ -187,7 +187,7 @@ impl Scene {
         let finite = |v: &Vec3| v.iter().all(|c| c.is_finite());
         let mut transforms = Vec::with_capacity(2);
         for (child, p) in [
-            ("object", &r.slave_position),
+            ("object", &r.remote.state.position),
             ("proxy", &r.virtual_position),
         ] {
             if finite(p) {
@@ -242,7 +242,9 @@ impl Scene {
             color: PROXY,
         });
         let mut forces = entity(time, "object", "forces".into());
-        forces.arrows.extend(arrow(&r.measured.force, MEASURED));
+        forces
+            .arrows
+            .extend(arrow(&r.remote.state.wrench.force, MEASURED));
         forces.arrows.extend(arrow(&r.rendered.force, RENDERED));
         entities.extend([grasped, proxy, forces]);
         Some((

@@ -313,7 +313,8 @@ fn parameters<DB: DrawingBackend>(
             .iter()
             .step_by(STRIDE)
             .filter_map(|r| {
-                r.truth
+                r.remote
+                    .truth
                     .map(|g| (r.t, if k == 0 { g.mass } else { g.kinetic_friction }))
             })
             .collect();
@@ -382,7 +383,7 @@ fn forces<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, d: &PlotData) -> Re
             .records
             .iter()
             .step_by(STRIDE)
-            .map(|r| (r.t, r.measured.force[axis]))
+            .map(|r| (r.t, r.remote.state.wrench.force[axis]))
             .collect();
         let rendered: Vec<(f64, f64)> = d
             .records

@@ -266,8 +266,8 @@ fn exercise(
         let values = [
             r.master.norm(),
             r.virtual_position.norm(),
-            r.slave_position.norm(),
-            r.measured.force.norm(),
+            r.remote.state.position.norm(),
+            r.remote.state.wrench.force.norm(),
             r.rendered.force.norm(),
             r.device.force.norm(),
         ];

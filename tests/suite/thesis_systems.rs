@@ -59,7 +59,7 @@ fn proactive_identifies_every_zone_with_detection_update_and_recall() {
     // detectors need to agree; the virtual position leads the object).
     let mut segments: Vec<(TrueZone, f64, f64)> = Vec::new();
     for r in &records {
-        let z = r.truth.unwrap().zone;
+        let z = r.remote.truth.unwrap().zone;
         match segments.last_mut() {
             Some((zone, _, end)) if *zone == z => *end = r.t,
             _ => segments.push((z, r.t, r.t)),
@@ -153,7 +153,7 @@ fn at_250_ms_delay_both_systems_finish_and_recall_stays_immediate() {
         .unwrap();
     let remote = proactive
         .iter()
-        .find(|r| r.remote_detection.is_some_and(|d| d.submodel == 1))
+        .find(|r| r.remote.detection.is_some_and(|d| d.submodel == 1))
         .unwrap();
     assert!(
         first_remote_switch.t - remote.t >= 0.25 - 1e-9,

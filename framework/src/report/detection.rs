@@ -62,6 +62,7 @@ pub(super) fn force_departure(
     let mut from: Option<(f64, usize)> = None;
     for r in records.iter().filter(|r| r.t >= start && r.t <= end) {
         let mut errors = r
+            .remote
             .estimates
             .iter()
             .flatten()
@@ -97,7 +98,7 @@ pub(super) fn remote_detection(
     records
         .iter()
         .filter(|r| r.t >= start - LEAD && r.t <= end)
-        .find(|r| r.remote_detection.is_some_and(|d| d.submodel == submodel))
+        .find(|r| r.remote.detection.is_some_and(|d| d.submodel == submodel))
         .map(|r| r.t)
 }
 
@@ -112,11 +113,11 @@ pub(super) fn false_detections(
 ) -> Vec<FalseDetection> {
     let mut out = Vec::new();
     for (i, r) in records.iter().enumerate() {
-        let Some(d) = r.remote_detection else {
+        let Some(d) = r.remote.detection else {
             continue;
         };
         let from = records[..=i].partition_point(|q| q.t < r.t - LAG);
-        let right = records[from..=i].iter().any(|q| match q.truth {
+        let right = records[from..=i].iter().any(|q| match q.remote.truth {
             None => true,
             Some(t) => truth_submodel(t.zone, t.object).is_none_or(|s| s == d.submodel),
         });
@@ -124,7 +125,7 @@ pub(super) fn false_detections(
             out.push(FalseDetection {
                 t: r.t,
                 submodel: name(d.submodel),
-                truth: r.truth.map_or("-", |t| zone_name(t.zone)).into(),
+                truth: r.remote.truth.map_or("-", |t| zone_name(t.zone)).into(),
             });
         }
     }

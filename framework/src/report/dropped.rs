@@ -94,11 +94,11 @@ impl DropMeter {
         if let Some(g) = self.gaps.last_mut() {
             g.1 = r.t;
             g.2 += 1;
-            if let Some(truth) = r.truth {
+            if let Some(truth) = r.remote.truth {
                 g.3[zone_index(truth.zone)] = true;
             }
             g.4 += u64::from(r.switched);
-            g.5 += u64::from(r.local_detection.is_some() || r.remote_detection.is_some());
+            g.5 += u64::from(r.local_detection.is_some() || r.remote.detection.is_some());
         }
     }
 

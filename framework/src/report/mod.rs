@@ -253,7 +253,9 @@ pub fn report(
 ) -> RunReport {
     let mut segments: Vec<(TrueZone, Option<u16>, usize, usize)> = Vec::new();
     for (i, r) in records.iter().enumerate() {
-        let Some(truth) = r.truth else { continue };
+        let Some(truth) = r.remote.truth else {
+            continue;
+        };
         match segments.last_mut() {
             Some((z, o, _, end)) if *z == truth.zone && *o == truth.object => *end = i,
             _ => segments.push((truth.zone, truth.object, i, i)),
@@ -342,23 +344,29 @@ pub fn report(
         counted += ticks.len();
         let engaged: Vec<&TickRecord> = ticks.iter().filter(|r| !r.clutch).collect();
         let axis = |i: usize| {
-            let m: Vec<f64> = engaged.iter().map(|r| r.measured.force[i]).collect();
+            let m: Vec<f64> = engaged
+                .iter()
+                .map(|r| r.remote.state.wrench.force[i])
+                .collect();
             let f: Vec<f64> = engaged.iter().map(|r| r.rendered.force[i]).collect();
             nrmse(&m, &f)
         };
         let floor = |i: usize| {
-            let m: Vec<f64> = engaged.iter().map(|r| r.measured.force[i]).collect();
+            let m: Vec<f64> = engaged
+                .iter()
+                .map(|r| r.remote.state.wrench.force[i])
+                .collect();
             crate::metrics::noise_floor(&m)
         };
         let device: Vec<_> = ticks.iter().map(|r| r.device.force).collect();
-        let measured: Vec<_> = ticks.iter().map(|r| r.measured.force).collect();
+        let measured: Vec<_> = ticks.iter().map(|r| r.remote.state.wrench.force).collect();
         // From the tick before the zone, so that a step at entry counts.
         let device_from = &records[a.saturating_sub(1)..=b];
         let device_steps: Vec<_> = device_from.iter().map(|r| r.device.force).collect();
         let (max_device_step, _) = crate::metrics::rate(&device_steps, dt).unwrap_or((0.0, 0.0));
         let (_, device_rate_rms) = crate::metrics::rate(&device, dt).unwrap_or((0.0, 0.0));
         let (_, measured_rate_rms) = crate::metrics::rate(&measured, dt).unwrap_or((0.0, 0.0));
-        let truth = records[b].truth.expect("zone ticks have truth");
+        let truth = records[b].remote.truth.expect("zone ticks have truth");
         // The parameters last rendered for this zone's submodel while in it.
         let rendered = ticks
             .iter()

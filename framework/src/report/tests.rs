@@ -1,6 +1,6 @@
 use super::*;
 use crate::geometry::Placement;
-use crate::plugin::{GroundTruth, Selection, MAX_PARAMETERS};
+use crate::plugin::{GroundTruth, ReportMsg, RobotState, Selection, MAX_PARAMETERS};
 use crate::signals::{Vec3, Wrench};
 
 /// A tick at `t` in `zone` with the selection `selected`, `switched` if it
@@ -17,13 +17,6 @@ fn tick(
         master_velocity: Vec3::zeros(),
         clutch: false,
         virtual_position: Vec3::zeros(),
-        slave_t: t,
-        slave_position: Vec3::zeros(),
-        slave_velocity: Vec3::zeros(),
-        measured: Wrench {
-            force: Vec3::new(t.sin(), t.cos(), 1.0 + t),
-            torque: Vec3::zeros(),
-        },
         rendered: Wrench::ZERO,
         device: Wrench::ZERO,
         selection: selected.map(|(submodel, mode)| Selection {
@@ -34,16 +27,29 @@ fn tick(
         }),
         switched,
         local_detection: None,
-        remote_detection: None,
-        estimates: [None; crate::runtime::MAX_ESTIMATES],
         belief: crate::plugin::Belief::default(),
-        truth: Some(GroundTruth {
-            zone,
-            object: (zone != TrueZone::Free).then_some(1),
-            mass: 0.35,
-            kinetic_friction: 0.28,
-            static_friction: 0.35,
-        }),
+        remote: ReportMsg {
+            seq: 0,
+            sent: t,
+            state: RobotState {
+                t,
+                position: Vec3::zeros(),
+                velocity: Vec3::zeros(),
+                wrench: Wrench {
+                    force: Vec3::new(t.sin(), t.cos(), 1.0 + t),
+                    torque: Vec3::zeros(),
+                },
+            },
+            detection: None,
+            estimates: [None; crate::runtime::MAX_ESTIMATES],
+            truth: Some(GroundTruth {
+                zone,
+                object: (zone != TrueZone::Free).then_some(1),
+                mass: 0.35,
+                kinetic_friction: 0.28,
+                static_friction: 0.35,
+            }),
+        },
     }
 }
 
@@ -271,11 +277,11 @@ fn remote_detection_is_timed_from_the_forces_departure_and_false_ones_are_listed
                 t if t < 1.7 => 0.3 * (t * 37.0).sin(),
                 _ => -2.0,
             };
-            r.estimates[0] = free_estimate(0, 0.0);
-            r.estimates[1] = free_estimate(2, z);
+            r.remote.estimates[0] = free_estimate(0, 0.0);
+            r.remote.estimates[1] = free_estimate(2, z);
         }
         if k == 800 || k == 1730 {
-            r.remote_detection = remote(t, 2);
+            r.remote.detection = remote(t, 2);
         }
     });
     let cavity = r.zones.iter().find(|z| z.zone == "Cavity").unwrap();
@@ -305,7 +311,7 @@ fn a_departure_cut_short_by_the_detection_still_counts_and_a_spike_does_not() {
             } else {
                 0.1
             };
-            r.estimates[0] = free_estimate(2, z);
+            r.remote.estimates[0] = free_estimate(2, z);
         }
     });
     let cavity = r.zones.iter().find(|z| z.zone == "Cavity").unwrap();
@@ -318,7 +324,7 @@ fn a_run_without_zones_says_so_instead_of_scoring_zero_and_a_stop_comes_first() 
     let records: Vec<TickRecord> = (0..100)
         .map(|k| {
             let mut r = tick(k as f64 * 1e-3, TrueZone::Free, None, false);
-            r.truth = None;
+            r.remote.truth = None;
             r
         })
         .collect();

@@ -4,8 +4,8 @@
 //! own, a one-site process only its own.
 
 use super::local::{LocalSite, LocalTick};
-use super::record::{TickRecord, MAX_ESTIMATES};
-use super::remote::{RemoteSite, RemoteTick};
+use super::record::TickRecord;
+use super::remote::RemoteSite;
 use super::safe_stop::{Culprit, Labels, SafeStop, StopCause};
 use crate::plugin::{
     CommandMsg, Detection, EstimateReport, Fault, FaultKind, LinkStats, LocalLink, PeerStatus,
@@ -107,7 +107,7 @@ pub(crate) struct LocalEnd {
     /// The remote site's newest state and truth, with this tick's estimates
     /// and detection, as the reports delivered them (what a local site in
     /// its own process records for the remote half of a tick).
-    latest: Option<RemoteTick>,
+    latest: Option<ReportMsg>,
 }
 
 impl LocalEnd {
@@ -132,7 +132,7 @@ impl LocalEnd {
         let (mut ne, mut nd) = (0, 0);
         let mut robot = None;
         if let Some(latest) = &mut self.latest {
-            latest.estimates = [None; MAX_ESTIMATES];
+            latest.estimates = [None; MAX_REPORTS];
             latest.detection = None;
         }
         for _ in 0..MAX_DELIVERED {
@@ -179,17 +179,18 @@ impl LocalEnd {
 
     /// The remote half of this tick as the reports delivered it; None
     /// before the first report.
-    pub fn latest_remote(&self) -> Option<&RemoteTick> {
+    pub fn latest_remote(&self) -> Option<&ReportMsg> {
         self.latest.as_ref()
     }
 
     fn keep_latest(&mut self, report: &ReportMsg) {
-        let latest = self.latest.get_or_insert(RemoteTick {
-            state: report.state,
+        let latest = self.latest.get_or_insert(ReportMsg {
             detection: None,
-            estimates: [None; MAX_ESTIMATES],
-            truth: None,
+            estimates: [None; MAX_REPORTS],
+            ..*report
         });
+        latest.seq = report.seq;
+        latest.sent = report.sent;
         latest.state = report.state;
         latest.truth = report.truth;
         latest.detection = latest.detection.or(report.detection);
@@ -247,7 +248,7 @@ impl RemoteEnd {
 
     /// One remote tick at `now`: the newest command that arrived, the
     /// site's tick, the report out.
-    pub fn step(&mut self, now: f64) -> Result<RemoteTick, (Culprit, Fault)> {
+    pub fn step(&mut self, now: f64) -> Result<ReportMsg, (Culprit, Fault)> {
         if let Some(w) = &self.watchdog {
             self.heard = self.link.read(PeerStatus::default(), |l| l.peer()).heard;
             if w.silent(self.heard, now) {
@@ -263,20 +264,14 @@ impl RemoteEnd {
             self.last_command = cmd.seq;
             target = Some(cmd.target);
         }
-        let remote = self.site.tick(target).map_err(|f| (Culprit::Robot, f))?;
+        let mut msg = self.site.tick(target).map_err(|f| (Culprit::Robot, f))?;
         self.report_seq += 1;
-        let msg = ReportMsg {
-            seq: self.report_seq,
-            sent: now,
-            state: remote.state,
-            estimates: remote.estimates,
-            detection: remote.detection,
-            truth: remote.truth,
-        };
+        msg.seq = self.report_seq;
+        msg.sent = now;
         self.link
             .call(Err(PANICKED), |l| l.send_report(now, &msg))
             .map_err(|f| (Culprit::Link, f))?;
-        Ok(remote)
+        Ok(msg)
     }
 
     /// Details of a fault of this end at `t`.
@@ -332,26 +327,20 @@ impl LocalEnd {
 }
 
 /// The record of one tick from both sites' products.
-pub(crate) fn record(t: f64, local: &LocalTick, remote: &RemoteTick) -> TickRecord {
+pub(crate) fn record(t: f64, local: &LocalTick, remote: &ReportMsg) -> TickRecord {
     TickRecord {
         t,
         master: local.master.position,
         master_velocity: local.master.velocity,
         clutch: local.master.clutch,
         virtual_position: local.virtual_position,
-        slave_t: remote.state.t,
-        slave_position: remote.state.position,
-        slave_velocity: remote.state.velocity,
-        measured: remote.state.wrench,
         rendered: local.rendered,
         device: local.device,
         selection: local.selection,
         switched: local.switched,
         local_detection: local.detection,
-        remote_detection: remote.detection,
-        estimates: remote.estimates,
-        truth: remote.truth,
         belief: local.belief,
+        remote: *remote,
     }
 }
 

@@ -13,12 +13,11 @@
 use super::ends::{record, Cause, LocalEnd, RemoteEnd, LINK_SILENT};
 use super::local::LocalTick;
 use super::realtime::{pacing, privileges, DeadlineMeter};
-use super::remote::RemoteTick;
 use super::safe_stop::{Culprit, Labels, StopCause};
 use super::site_loop::{self, Pacing, Side};
 use super::threaded::owned_panic;
 use super::{Deadlines, LocalSite, RealTimeOptions, RemoteSite, SafeStop, TickRecord, Watchdog};
-use crate::plugin::{Fault, LinkStats, LocalLink, RemoteLink, Site};
+use crate::plugin::{Fault, LinkStats, LocalLink, RemoteLink, ReportMsg, Site};
 use crate::registry::Contained;
 use std::time::{Duration, Instant};
 
@@ -280,21 +279,21 @@ struct RemoteProcess<'a> {
 }
 
 impl Side for RemoteProcess<'_> {
-    type Tick = RemoteTick;
+    type Tick = ReportMsg;
     fn proceed(&mut self) -> bool {
         self.peer_finished = self.run.end.peer().finished;
         !self.peer_finished
     }
-    fn step(&mut self, now: f64) -> Result<RemoteTick, (Culprit, Fault)> {
+    fn step(&mut self, now: f64) -> Result<ReportMsg, (Culprit, Fault)> {
         super::interrupt::check().and_then(|()| self.run.end.step(now))
     }
     fn panic(&self) -> Option<(Culprit, String)> {
         owned_panic(self.run.end.contained_panic())
     }
-    fn deliver(&mut self, _now: f64, _tick: RemoteTick) -> bool {
+    fn deliver(&mut self, _now: f64, _tick: ReportMsg) -> bool {
         true
     }
-    fn stop(&mut self, mut cause: Cause, _: Option<RemoteTick>) {
+    fn stop(&mut self, mut cause: Cause, _: Option<ReportMsg>) {
         let run = &mut *self.run;
         let (c, t) = (cause.culprit, cause.t);
         let detail = run.end.detail(c, &cause.cause, t);

@@ -1,12 +1,13 @@
 //! What one tick leaves for the log and the report: a fixed-size value.
 
-use crate::plugin::{Detection, EstimateReport, GroundTruth, Selection};
+use crate::plugin::{Detection, ReportMsg, Selection};
 use crate::signals::{Vec3, Wrench};
 
 /// Most estimate reports kept per tick (all channels of all submodels).
 pub const MAX_ESTIMATES: usize = crate::plugin::MAX_REPORTS;
 
-/// One tick of both sites.
+/// One tick of both sites: the local site's half field by field, the
+/// remote site's as the one report message type the link carries.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TickRecord {
     /// Virtual time, s.
@@ -19,14 +20,6 @@ pub struct TickRecord {
     pub clutch: bool,
     /// Virtual position (slave-space target), m.
     pub virtual_position: Vec3,
-    /// The robot's own time stamp of its state, s.
-    pub slave_t: f64,
-    /// Slave object position, m.
-    pub slave_position: Vec3,
-    /// Slave velocity, m/s.
-    pub slave_velocity: Vec3,
-    /// Measured interaction force (F/T), N.
-    pub measured: Wrench,
     /// Rendered interaction force (the local model's), N; rendered while
     /// clutched too (at the frozen virtual position), when the device gets zero.
     pub rendered: Wrench,
@@ -38,14 +31,15 @@ pub struct TickRecord {
     pub switched: bool,
     /// Local detection this tick.
     pub local_detection: Option<Detection>,
-    /// Remote detection this tick.
-    pub remote_detection: Option<Detection>,
-    /// Estimates made on the remote site this tick.
-    pub estimates: [Option<EstimateReport>; MAX_ESTIMATES],
-    /// Ground truth, when the rig knows it.
-    pub truth: Option<GroundTruth>,
     /// Each submodel's probability as the policy held it after this tick
     /// (none for a policy that keeps none:
     /// [`crate::plugin::SwitchingPolicy::belief`]).
     pub belief: crate::plugin::Belief,
+    /// The remote half of the tick: the robot's state (its own time stamp,
+    /// the object's position and velocity, the measured F/T wrench), the
+    /// remote detection, the estimates and the ground truth. In lockstep it
+    /// is the report the remote site made this tick; for a local site in a
+    /// process of its own, the newest state and truth the link delivered,
+    /// with the estimates and detection of the reports delivered this tick.
+    pub remote: ReportMsg,
 }

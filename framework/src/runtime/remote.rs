@@ -7,26 +7,12 @@ use crate::config::Gating;
 use crate::estimation::AccelerationEstimator;
 use crate::geometry::Placement;
 use crate::plugin::{
-    Detection, Detector, DetectorInput, EstimateReport, Estimator, Fault, GroundTruth, MapObject,
-    Regression, RobotCommand, RobotDriver, RobotState, Submodel, SubmodelId, MAX_CHANNELS,
-    MAX_PARAMETERS,
+    Detector, DetectorInput, EstimateReport, Estimator, Fault, MapObject, Regression, ReportMsg,
+    RobotCommand, RobotDriver, Submodel, SubmodelId, MAX_CHANNELS, MAX_PARAMETERS,
 };
 use crate::registry::containment::PANICKED;
 use crate::registry::Contained;
 use crate::signals::{RemoteSample, Vec3};
-
-/// What one remote tick produced.
-#[derive(Clone, Copy, Debug)]
-pub struct RemoteTick {
-    /// Robot state.
-    pub state: RobotState,
-    /// Remote detection, if any.
-    pub detection: Option<Detection>,
-    /// Estimates of this tick.
-    pub estimates: [Option<EstimateReport>; MAX_ESTIMATES],
-    /// Ground truth, if the rig knows it.
-    pub truth: Option<GroundTruth>,
-}
 
 /// A submodel's declarations, read once when the site is built.
 struct Declared {
@@ -253,8 +239,10 @@ impl RemoteSite {
         fusion.theta()
     }
 
-    /// One tick: the latest target (if one arrived) in, the tick's products out.
-    pub fn tick(&mut self, command: Option<Vec3>) -> Result<RemoteTick, Fault> {
+    /// One tick: the latest target (if one arrived) in, the tick's report
+    /// out. Its `seq` and `sent` are 0: the site's link end
+    /// ([`super::ends::RemoteEnd`]) stamps them when it sends it.
+    pub fn tick(&mut self, command: Option<Vec3>) -> Result<ReportMsg, Fault> {
         if let Some(target) = command {
             self.target = target;
         }
@@ -371,7 +359,9 @@ impl RemoteSite {
                 self.history.snapshot(theta);
             }
         }
-        Ok(RemoteTick {
+        Ok(ReportMsg {
+            seq: 0,
+            sent: 0.0,
             state,
             detection,
             estimates,

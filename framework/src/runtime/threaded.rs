@@ -14,11 +14,10 @@
 use super::ends::{record, Cause, LocalEnd, RemoteEnd};
 use super::local::LocalTick;
 use super::realtime::{pacing, privileges, DeadlineMeter};
-use super::remote::RemoteTick;
 use super::safe_stop::Culprit;
 use super::site_loop::{self, Pacing, Side};
 use super::{Deadlines, Lockstep, RealTimeOptions, SafeStop, TickRecord};
-use crate::plugin::Fault;
+use crate::plugin::{Fault, ReportMsg};
 use crate::signals::Vec3;
 use crossbeam_queue::ArrayQueue;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -33,7 +32,7 @@ struct Shared {
     done: AtomicBool,
     /// A site is stopping in its safe state: the other takes its own.
     stopping: AtomicBool,
-    remote_ticks: ArrayQueue<RemoteTick>,
+    remote_ticks: ArrayQueue<ReportMsg>,
     /// The stop's cause, from the site that stopped first (fault path only).
     cause: Mutex<Option<Cause>>,
 }
@@ -153,7 +152,7 @@ struct RemoteThread<'a> {
 }
 
 impl Side for RemoteThread<'_> {
-    type Tick = RemoteTick;
+    type Tick = ReportMsg;
     fn proceed(&mut self) -> bool {
         if self.shared.stopping.load(Ordering::Acquire) {
             self.held = self.end.site.hold();
@@ -161,13 +160,13 @@ impl Side for RemoteThread<'_> {
         }
         !self.shared.done.load(Ordering::Acquire)
     }
-    fn step(&mut self, now: f64) -> Result<RemoteTick, (Culprit, Fault)> {
+    fn step(&mut self, now: f64) -> Result<ReportMsg, (Culprit, Fault)> {
         self.end.step(now)
     }
     fn panic(&self) -> Option<(Culprit, String)> {
         owned_panic(self.end.contained_panic())
     }
-    fn deliver(&mut self, _now: f64, tick: RemoteTick) -> bool {
+    fn deliver(&mut self, _now: f64, tick: ReportMsg) -> bool {
         // Keep the newest: when the queue is full, the oldest goes.
         if let Err(tick) = self.shared.remote_ticks.push(tick) {
             let _ = self.shared.remote_ticks.pop();
@@ -175,7 +174,7 @@ impl Side for RemoteThread<'_> {
         }
         true
     }
-    fn stop(&mut self, mut cause: Cause, _: Option<RemoteTick>) {
+    fn stop(&mut self, mut cause: Cause, _: Option<ReportMsg>) {
         cause.detail = self.end.detail(cause.culprit, &cause.cause, cause.t);
         // The cause first, the hold after: holding a robot whose driver
         // just failed may take its own timeout, and the local site must
@@ -191,7 +190,7 @@ struct LocalThread<'a, F> {
     end: &'a mut LocalEnd,
     shared: &'a Shared,
     sink: &'a mut F,
-    latest: Option<RemoteTick>,
+    latest: Option<ReportMsg>,
     /// Whether zeroing the master worked (true until it was needed).
     master_zeroed: bool,
 }
