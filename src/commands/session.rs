@@ -11,7 +11,8 @@ use mmt_framework::report::{
     plugins_used, report, to_markdown, DropMeter, Provenance, RunReport, StopSummary,
 };
 use mmt_framework::runtime::{
-    build, build_local_site, report_names, true_submodel, LocalOnly, Lockstep, SafeStop, TickRecord,
+    build, build_local_site, report_names, true_submodel, BothSites, LocalOnly, SafeStop,
+    TickRecord,
 };
 use std::path::{Path, PathBuf};
 
@@ -110,7 +111,7 @@ pub(crate) enum Drivers {
 
 /// What was built: both sites, or the local one of a two-process run.
 enum Built {
-    Both(Box<Lockstep>),
+    Both(Box<BothSites>),
     Local(Box<LocalOnly>),
 }
 

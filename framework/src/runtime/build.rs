@@ -1,7 +1,7 @@
 //! Building both sites from a resolved environment through the registry.
 
 use super::one_site::{LocalOnly, RemoteOnly};
-use super::{Labels, LocalRendering, LocalSite, Lockstep, RemoteSite};
+use super::{BothSites, Labels, LocalRendering, LocalSite, RemoteSite};
 use crate::config::{Environment, Gating};
 use crate::plugin::{
     DetectorArgs, EstimatorArgs, HapticDriver, LinkArgs, LinkEnds, MapObject, PolicyArgs,
@@ -128,7 +128,7 @@ fn label<F: crate::registry::Family>(registry: &Registry, id: Option<&str>, kind
 }
 
 /// Builds a lockstep run of `env`.
-pub fn build(env: &Environment, registry: &Registry) -> Result<Lockstep, BuildError> {
+pub fn build(env: &Environment, registry: &Registry) -> Result<BothSites, BuildError> {
     build_with(env, registry, &mut |haptic| haptic, &mut |robot| robot)
 }
 
@@ -140,7 +140,7 @@ pub fn build_with(
     registry: &Registry,
     wrap_haptic: &mut dyn FnMut(Box<dyn HapticDriver>) -> Box<dyn HapticDriver>,
     wrap_robot: &mut dyn FnMut(Box<dyn RobotDriver>) -> Box<dyn RobotDriver>,
-) -> Result<Lockstep, BuildError> {
+) -> Result<BothSites, BuildError> {
     let rig = rig_of(env, registry)?;
     let (haptic, haptic_name) = haptic_of(env, registry, rig)?;
     let (robot, robot_name) = robot_of(env, registry, rig)?;
@@ -157,7 +157,7 @@ pub fn build_given(
     haptic: Box<dyn HapticDriver>,
     robot: Box<dyn RobotDriver>,
     names: (String, String),
-) -> Result<Lockstep, BuildError> {
+) -> Result<BothSites, BuildError> {
     // Made by the host: caught by the host's own std.
     let haptic = Contained::new(haptic, containment::catch)
         .native()
@@ -174,7 +174,7 @@ fn build_both(
     haptic: Contained<dyn HapticDriver>,
     robot: Contained<dyn RobotDriver>,
     names: (String, String),
-) -> Result<Lockstep, BuildError> {
+) -> Result<BothSites, BuildError> {
     let plan = Plan::of(env, registry)?;
     let remote = plan.remote(env, registry, robot)?;
     let local = plan.local(env, registry, haptic)?;
@@ -182,7 +182,7 @@ fn build_both(
     let (Some(local_link), Some(remote_link)) = (ends.local, ends.remote) else {
         return Err(missing_end(env, "both ends"));
     };
-    Ok(Lockstep::new(
+    Ok(BothSites::new(
         (local, local_link),
         (remote, remote_link),
         ends.wall_clock,

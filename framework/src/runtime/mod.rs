@@ -15,9 +15,9 @@
 //!
 //! Everything a tick touches is allocated when the run is built.
 
+mod both_sites;
 mod build;
 mod ends;
-mod executor;
 mod hand_over;
 pub mod interrupt;
 mod local;
@@ -30,12 +30,12 @@ mod safe_stop;
 mod site_loop;
 mod threaded;
 
+pub use both_sites::BothSites;
 pub use build::{
     build, build_given, build_local_site, build_remote_site, build_with, free_submodel,
     local_rendering, report_names, true_submodel, BuildError,
 };
 pub use ends::{Watchdog, LINK_SILENT, LOCAL_SILENT};
-pub use executor::Lockstep;
 pub use local::{LocalRendering, LocalSite};
 pub use one_site::{run_local_site, run_remote_site, LocalOnly, RemoteOnly, SiteRun};
 pub use realtime::{late_ticks_so_far, Deadlines, RealTimeOptions, LATENESS_EDGES_S};

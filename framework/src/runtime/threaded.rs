@@ -16,7 +16,7 @@ use super::local::LocalTick;
 use super::realtime::{pacing, privileges, DeadlineMeter};
 use super::safe_stop::Culprit;
 use super::site_loop::{self, Pacing, Side};
-use super::{Deadlines, Lockstep, RealTimeOptions, SafeStop, TickRecord};
+use super::{BothSites, Deadlines, RealTimeOptions, SafeStop, TickRecord};
 use crate::plugin::{Fault, ReportMsg};
 use crate::signals::Vec3;
 use crossbeam_queue::ArrayQueue;
@@ -65,11 +65,11 @@ pub struct ThreadedRun {
 /// `max_seconds` pass, or it stops in its safe state. Each record goes to
 /// `sink` (called on the local site's thread; it must not block).
 pub fn run_threaded(
-    run: Lockstep,
+    run: BothSites,
     options: &RealTimeOptions,
     mut sink: impl FnMut(TickRecord),
 ) -> ThreadedRun {
-    let Lockstep {
+    let BothSites {
         mut local,
         mut remote,
         labels,
@@ -130,7 +130,7 @@ pub fn run_threaded(
                 .unwrap_or_else(|_| (Deadlines::default(), None));
             (master_zeroed, meter.finish(), remote)
         });
-    let link = super::executor::link_summary(&local, &remote, "both");
+    let link = super::both_sites::link_summary(&local, &remote, "both");
     let stop = shared
         .cause
         .into_inner()

@@ -1,5 +1,9 @@
-//! The lockstep executor for simulated rigs: both sites and the link advance
-//! together in virtual time, as fast as the CPU allows, deterministically.
+//! Both sites of a run in one process, joined by the two ends of a link:
+//! what [`super::build`] makes. Stepped in lockstep here (both sites and the
+//! link advance together in virtual time, as fast as the CPU allows,
+//! deterministically), or handed to [`super::run_threaded`], which runs each
+//! site on a thread of its own. A site alone in its process is a
+//! [`super::LocalOnly`] or [`super::RemoteOnly`].
 
 use super::ends::{record, Cause, LocalEnd, RemoteEnd, Watchdog};
 use super::local::LocalSite;
@@ -11,8 +15,8 @@ use crate::plugin::{Fault, LinkStats, LocalLink, RemoteLink};
 use crate::registry::Contained;
 use std::time::Instant;
 
-/// A lockstep run.
-pub struct Lockstep {
+/// Both sites of a run and the ends of their link.
+pub struct BothSites {
     pub(crate) local: LocalEnd,
     pub(crate) remote: RemoteEnd,
     /// The link runs on the wall clock.
@@ -23,7 +27,7 @@ pub struct Lockstep {
     stopped: Option<Box<SafeStop>>,
 }
 
-impl Lockstep {
+impl BothSites {
     /// Joins two sites by the two ends of a link (`wall_clock`: it runs on
     /// the wall clock).
     pub fn new(
@@ -32,7 +36,7 @@ impl Lockstep {
         wall_clock: bool,
         rate_hz: f64,
     ) -> Self {
-        Lockstep {
+        BothSites {
             local: LocalEnd::new(local.0, local.1),
             remote: RemoteEnd::new(remote.0, remote.1),
             wall_clock,
@@ -205,14 +209,14 @@ pub(crate) fn link_summary(
 /// Both sites in lockstep as the site loop drives them, each record going
 /// to `sink`. Time is the run's virtual time at any pace.
 struct Stepping<'a, F> {
-    run: &'a mut Lockstep,
+    run: &'a mut BothSites,
     sink: F,
     /// The number and time of the tick being stepped.
     at: (u64, f64),
 }
 
 impl<'a, F: FnMut(TickRecord) -> bool> Stepping<'a, F> {
-    fn new(run: &'a mut Lockstep, sink: F) -> Self {
+    fn new(run: &'a mut BothSites, sink: F) -> Self {
         Stepping {
             run,
             sink,
