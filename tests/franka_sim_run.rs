@@ -11,7 +11,15 @@ mod sim_server;
 use sim_server::{Options, SimServer};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
+use std::sync::Mutex;
 use std::time::{Duration, Instant};
+
+/// One franka-sim session at a time: each is a 1 kHz simulator enforcing
+/// the FCI's communication constraints and a 1 kHz mmt, and two of them at
+/// once on a 2-core machine can miss the deadline the simulator enforces
+/// (its reflex "communication_constraints_violation"), which says nothing
+/// about mmt.
+static ONE_SESSION: Mutex<()> = Mutex::new(());
 
 fn dir(name: &str) -> PathBuf {
     let d = Path::new(env!("CARGO_TARGET_TMPDIR"))
@@ -54,6 +62,7 @@ fn report(out: &Path) -> serde_json::Value {
 
 #[test]
 fn a_rehearsal_against_franka_sim_runs_paced_by_the_robot() {
+    let _one = ONE_SESSION.lock().unwrap_or_else(|e| e.into_inner());
     let sim = SimServer::start(Options {
         enforce: true,
         ..Default::default()
@@ -109,6 +118,7 @@ fn a_rehearsal_against_franka_sim_runs_paced_by_the_robot() {
 
 #[test]
 fn a_control_box_that_dies_mid_run_ends_it_in_the_safe_state_with_the_cause_reported() {
+    let _one = ONE_SESSION.lock().unwrap_or_else(|e| e.into_inner());
     let mut sim = SimServer::start(Options {
         enforce: true,
         ..Default::default()

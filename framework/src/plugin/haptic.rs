@@ -102,11 +102,6 @@ pub trait HapticDriver: Send {
     fn session_length(&self) -> Option<f64> {
         None
     }
-    /// Details of the last fault `exchange` returned (e.g. the vendor
-    /// library's error text), for the run's error message.
-    fn fault_detail(&self) -> Option<&str> {
-        None
-    }
 }
 
 #[cfg(test)]

@@ -81,9 +81,4 @@ pub trait RobotDriver: Send {
     fn paces(&self) -> bool {
         false
     }
-    /// Details of the last fault `exchange` returned (e.g. the vendor
-    /// library's error text), for the run's error message.
-    fn fault_detail(&self) -> Option<&str> {
-        None
-    }
 }

@@ -24,8 +24,9 @@ use std::path::{Path, PathBuf};
 /// link is two typed ends, `LocalLink` and `RemoteLink`; 6: an estimate
 /// report carries its regression row; 7: a policy reports its belief; 8: a
 /// policy is told each submodel's channel names; 9: a haptic driver tells
-/// its session's length; 10: a cavity has a yaw, a world surface a normal).
-pub const PLUGIN_ABI_VERSION: u32 = 10;
+/// its session's length; 10: a cavity has a yaw, a world surface a normal;
+/// 11: a fault carries its detail inline, and drivers lose `fault_detail`).
+pub const PLUGIN_ABI_VERSION: u32 = 11;
 
 /// First bytes of every declaration.
 pub const PLUGIN_MAGIC: [u8; 8] = *b"MMTPLUG\0";

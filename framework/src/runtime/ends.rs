@@ -211,10 +211,10 @@ impl LocalEnd {
     /// Details of a fault of this end.
     pub fn detail(&self, culprit: Culprit, cause: &StopCause, t: f64) -> Option<String> {
         match (cause, culprit) {
-            (StopCause::Fault(_), Culprit::Haptic) => self.site.haptic_fault_detail(),
             (StopCause::Fault(f), Culprit::Link) if f.kind == FaultKind::ReportsSilent => {
                 Some(self.silence(t))
             }
+            (StopCause::Fault(f), _) => f.detail().map(str::to_string),
             _ => None,
         }
     }
@@ -277,12 +277,12 @@ impl RemoteEnd {
     /// Details of a fault of this end at `t`.
     pub fn detail(&self, culprit: Culprit, cause: &StopCause, t: f64) -> Option<String> {
         match (cause, culprit, &self.watchdog) {
-            (StopCause::Fault(_), Culprit::Robot, _) => self.site.robot_fault_detail(),
             (StopCause::Fault(f), Culprit::Link, Some(watchdog))
                 if f.kind == FaultKind::OperatorSilent =>
             {
                 Some(watchdog.explain(self.heard, t, "message heard"))
             }
+            (StopCause::Fault(f), _, _) => f.detail().map(str::to_string),
             _ => None,
         }
     }

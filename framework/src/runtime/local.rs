@@ -143,13 +143,6 @@ impl LocalSite {
             .or_else(|| first(Culprit::Policy, self.policy.panic()))
     }
 
-    /// The haptic driver's details of its last fault.
-    pub fn haptic_fault_detail(&self) -> Option<String> {
-        self.haptic
-            .read(None, |h| h.fault_detail())
-            .map(str::to_string)
-    }
-
     /// Safe state, master side: one exchange with zero force, and zero from
     /// then on. False if the driver could not take it (it is the one that failed).
     pub fn zero_master(&mut self) -> bool {

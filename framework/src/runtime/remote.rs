@@ -158,13 +158,6 @@ impl RemoteSite {
         self.robot.read(false, |r| r.paces())
     }
 
-    /// The robot driver's details of its last fault.
-    pub fn robot_fault_detail(&self) -> Option<String> {
-        self.robot
-            .read(None, |r| r.fault_detail())
-            .map(str::to_string)
-    }
-
     /// Safe state, robot side: hold the last measured position. Returns the
     /// position held, or None if the driver could not take the command.
     pub fn hold(&mut self) -> Option<Vec3> {

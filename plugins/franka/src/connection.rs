@@ -347,7 +347,6 @@ pub struct Connection {
     seen: u64,
     hold: Option<Vec3>,
     last_position: Vec3,
-    detail: String,
 }
 
 /// Waits for the control thread to get the arm to the start, naming the
@@ -421,7 +420,6 @@ impl Connection {
             seen: 0,
             hold: None,
             last_position: Vec3::zeros(),
-            detail: String::with_capacity(256),
         };
         if let Some(ft) = &config.ft_sensor {
             connection.netft = Some(NetFt::connect(ft)?);
@@ -429,14 +427,8 @@ impl Connection {
         Ok(connection)
     }
 
-    fn fault(&mut self, what: &'static str, detail: &str) -> Fault {
-        self.detail.clear();
-        let mut end = detail.len().min(self.detail.capacity());
-        while !detail.is_char_boundary(end) {
-            end -= 1;
-        }
-        self.detail.push_str(&detail[..end]);
-        Fault::device(what)
+    fn fault(&self, what: &'static str, detail: &str) -> Fault {
+        Fault::device(what).with_detail(detail)
     }
 
     /// The robot's own error, when its control loop has ended.
@@ -532,10 +524,6 @@ impl Connection {
             velocity,
             wrench,
         })
-    }
-
-    pub fn fault_detail(&self) -> Option<&str> {
-        (!self.detail.is_empty()).then_some(self.detail.as_str())
     }
 
     pub fn approach(&self) -> Option<Approach> {

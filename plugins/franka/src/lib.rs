@@ -317,16 +317,6 @@ impl RobotDriver for Franka {
     fn paces(&self) -> bool {
         true
     }
-    fn fault_detail(&self) -> Option<&str> {
-        #[cfg(feature = "franka")]
-        {
-            self.connection.fault_detail()
-        }
-        #[cfg(not(feature = "franka"))]
-        {
-            None
-        }
-    }
 }
 
 mmt_framework::register_plugin!(

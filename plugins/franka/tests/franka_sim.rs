@@ -73,7 +73,7 @@ fn stroke(robot: &mut Franka, from: Vec3) -> (f64, f64) {
                 target,
                 hold: false,
             })
-            .unwrap_or_else(|f| panic!("{}: {:?}", f.what, robot.fault_detail()));
+            .unwrap_or_else(|f| panic!("{}: {:?}", f.what, f.detail()));
         errors.push((state.position - target).norm());
     }
     errors.sort_by(f64::total_cmp);
@@ -147,7 +147,7 @@ fn a_jump_in_the_commanded_target_moves_the_arm_without_a_reflex() {
                 target: jump,
                 hold: false,
             })
-            .unwrap_or_else(|f| panic!("{}: {:?}", f.what, robot.fault_detail()))
+            .unwrap_or_else(|f| panic!("{}: {:?}", f.what, f.detail()))
             .position;
     }
     assert!((last - jump).norm() < 0.01, "{last:?}");
@@ -176,7 +176,7 @@ fn the_robots_own_error_ends_the_run_with_its_text() {
             Err(f) => break f,
         }
     };
-    let detail = robot.fault_detail().unwrap_or_default().to_string();
+    let detail = fault.detail().unwrap_or_default().to_string();
     eprintln!("{}: {detail}", fault.what);
     assert_eq!(fault.what, "franka: the robot ended the control loop");
     assert!(
@@ -232,7 +232,7 @@ fn a_control_box_that_dies_mid_run_is_a_fault_in_bounded_time() {
     eprintln!(
         "{} ({:?}) after {:?}",
         fault.what,
-        robot.fault_detail(),
+        fault.detail(),
         killed.elapsed()
     );
     assert!(killed.elapsed() < Duration::from_secs(1));

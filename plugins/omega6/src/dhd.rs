@@ -139,29 +139,17 @@ impl Dhd {
         })
     }
 
-    /// The text of the last DHD error, appended to `out` (no allocation when
-    /// `out` has room).
-    pub fn last_error_into(&self, out: &mut String) {
+    /// The text of the last DHD error (no allocation: the SDK's own static
+    /// string).
+    pub fn last_error(&self) -> &'static str {
         // SAFETY: dhdErrorGetLastStr returns a NUL-terminated static string
         // (or null).
         let ptr = unsafe { (self.error_get_last_str)() };
         if ptr.is_null() {
-            out.push_str("unknown error");
-            return;
+            return "unknown error";
         }
-        let text = unsafe { CStr::from_ptr(ptr) }.to_string_lossy();
-        let room = out.capacity() - out.len();
-        let mut end = text.len().min(room);
-        while !text.is_char_boundary(end) {
-            end -= 1;
-        }
-        out.push_str(&text[..end]);
-    }
-
-    /// The text of the last DHD error.
-    pub fn last_error(&self) -> String {
-        let mut s = String::with_capacity(256);
-        self.last_error_into(&mut s);
-        s
+        unsafe { CStr::from_ptr(ptr) }
+            .to_str()
+            .unwrap_or("an error text that is not UTF-8")
     }
 }

@@ -130,8 +130,6 @@ pub struct Omega6 {
     /// cos, sin of `yaw`.
     rotation: (f64, f64),
     started: Instant,
-    /// Text of the last failed DHD call (capacity reserved at configure).
-    detail: String,
     open: bool,
     /// `dhdSetWatchdog`'s value still to arm at the first exchange.
     watchdog: Option<std::ffi::c_uchar>,
@@ -202,7 +200,6 @@ impl Configure<HapticFamily> for Omega6 {
             clutch_button: c.clutch_button,
             rotation: (c.yaw.cos(), c.yaw.sin()),
             started: Instant::now(),
-            detail: String::with_capacity(256),
             open: true,
             watchdog,
             dhd,
@@ -233,13 +230,12 @@ impl Configure<HapticFamily> for Omega6 {
 }
 
 impl Omega6 {
-    /// Records the DHD's error text for `call` and returns the fault.
-    fn failed(&mut self, call: &'static str, what: &'static str) -> Fault {
-        self.detail.clear();
-        self.detail.push_str(call);
-        self.detail.push_str(": ");
-        self.dhd.last_error_into(&mut self.detail);
+    /// The fault of a failed `call`, with the DHD's error text as its detail.
+    fn failed(&self, call: &'static str, what: &'static str) -> Fault {
         Fault::device(what)
+            .with_detail(call)
+            .with_detail(": ")
+            .with_detail(self.dhd.last_error())
     }
 
     fn read(&self, f: dhd::GetVector) -> Result<Vec3, ()> {
@@ -302,10 +298,6 @@ impl HapticDriver for Omega6 {
             orientation: rotate(self.rotation, orientation),
             clutch: button != 0,
         })
-    }
-
-    fn fault_detail(&self) -> Option<&str> {
-        (!self.detail.is_empty()).then_some(self.detail.as_str())
     }
 }
 

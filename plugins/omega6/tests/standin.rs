@@ -237,16 +237,16 @@ fn every_dhd_failure_is_a_clear_error_and_the_device_is_released() {
     let fault = dev.exchange(&Wrench::ZERO).unwrap_err();
     assert_eq!(fault.what, "omega.6: dhdSetForce failed");
     assert_eq!(
-        dev.fault_detail(),
+        fault.detail(),
         Some("dhdSetForce: the device's power supply is off")
     );
     s.set(|st| {
         st.fail_set_force_at = 0;
         st.fail_get_position_at = st.get_position_calls + 1;
     });
-    dev.exchange(&Wrench::ZERO).unwrap_err();
+    let fault = dev.exchange(&Wrench::ZERO).unwrap_err();
     assert_eq!(
-        dev.fault_detail(),
+        fault.detail(),
         Some("dhdGetPosition: communication error between the host and the haptic device")
     );
     drop(dev);
@@ -333,12 +333,12 @@ fn a_device_failure_mid_run_stops_the_run_with_the_dhd_message() {
     s.set(|st| st.fail_get_position_at = 50);
     let stop = (0..100).find_map(|_| run.step().err()).unwrap();
     assert_eq!(stop.tick, 50);
-    assert_eq!(
-        stop.cause,
-        StopCause::Fault(mmt_framework::plugin::Fault::device(
-            "omega.6: dhdGetPosition failed"
-        ))
-    );
+    let StopCause::Fault(fault) = stop.cause else {
+        panic!("{:?}", stop.cause)
+    };
+    assert_eq!(fault.what, "omega.6: dhdGetPosition failed");
+    // The detail the fault carried is the one the stop shows.
+    assert_eq!(stop.detail.as_deref(), fault.detail());
     assert_eq!(
         stop.detail.as_deref(),
         Some("dhdGetPosition: communication error between the host and the haptic device")
