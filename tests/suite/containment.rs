@@ -41,6 +41,13 @@ struct PanicsOnTick {
 impl Configure<DetectorFamily> for PanicsOnTick {
     type Config = PanicsOnTickConfig;
     fn configure(c: PanicsOnTickConfig, _: &DetectorArgs) -> Result<Self, String> {
+        // Two ways of failing to build, for the registry's typed errors.
+        if c.tick > 1e9 {
+            return Err(format!("tick {} never comes", c.tick));
+        }
+        if c.tick == 7.0 {
+            panic!("seven is unlucky");
+        }
         Ok(PanicsOnTick {
             at: c.tick as u64,
             calls: 0,
@@ -67,6 +74,54 @@ mmt_framework::register_plugin!(
     PanicsOnTick,
     "test detector that panics on a given tick"
 );
+
+#[test]
+fn a_plugin_that_cannot_be_built_says_why_by_the_kind_of_failure() {
+    use mmt_framework::registry::PluginError;
+    let registry = mmt_all::registry().unwrap();
+    let args = DetectorArgs {
+        rate_hz: 1000.0,
+        free_submodel: 0,
+    };
+    let build = |kind: &str, params: &str| {
+        registry
+            .build::<DetectorFamily>(kind, params, &args)
+            .err()
+            .expect("not built")
+    };
+    assert_eq!(
+        build("no_such_detector", "()"),
+        PluginError::UnknownKind {
+            family: "detector",
+            kind: "no_such_detector".into()
+        }
+    );
+    assert!(matches!(
+        build("panics_on_tick", "(tick: \"x\")"),
+        PluginError::Params(_)
+    ));
+    let refused = build("panics_on_tick", "(tick: 2e9)");
+    assert_eq!(
+        refused,
+        PluginError::Refused("tick 2000000000 never comes".into())
+    );
+    let panicked = build("panics_on_tick", "(tick: 7.0)");
+    assert_eq!(
+        panicked,
+        PluginError::Panicked {
+            doing: "while being built",
+            message: "seven is unlucky".into()
+        }
+    );
+    // The message reads as before the errors were typed.
+    assert_eq!(
+        panicked.to_string(),
+        "it panicked while being built: seven is unlucky"
+    );
+    assert!(registry
+        .build::<DetectorFamily>("panics_on_tick", "(tick: 3.0)", &args)
+        .is_ok());
+}
 
 /// What reached the drivers, in order.
 #[derive(Default)]

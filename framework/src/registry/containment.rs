@@ -27,6 +27,7 @@
 use std::cell::OnceCell;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
+use super::PluginError;
 use crate::plugin::{Fault, FaultKind, Link, LocalLink, RemoteLink};
 
 /// The fault a driver or link reports once it has panicked.
@@ -184,7 +185,7 @@ pub struct ContainedEnds {
 
 impl Contained<dyn Link> {
     /// Takes the link's ends ([`Link::into_ends`]); an error if it panics.
-    pub fn into_ends(mut self) -> Result<ContainedEnds, String> {
+    pub fn into_ends(mut self) -> Result<ContainedEnds, PluginError> {
         let wall_clock = self.read(false, |l| l.wall_clock());
         let mut ends = None;
         if let Some(link) = self.inner.take() {
@@ -204,10 +205,10 @@ impl Contained<dyn Link> {
                 remote: ends.remote.map(|r| self.sibling(r)),
                 wall_clock,
             }),
-            (_, panic) => Err(format!(
-                "it panicked opening its ends: {}",
-                panic.unwrap_or("")
-            )),
+            (_, panic) => Err(PluginError::Panicked {
+                doing: "opening its ends",
+                message: panic.unwrap_or("").to_string(),
+            }),
         }
     }
 }
@@ -216,15 +217,15 @@ impl Contained<dyn Link> {
 /// error) and contains the result with this crate's [`catch`]. Called by
 /// every factory's `build`, so both are instantiated in the plugin's crate.
 pub fn build_contained<F: super::Family>(
-    build: impl FnOnce() -> Result<Box<F::Object>, String>,
-) -> Result<Contained<F::Object>, String> {
+    build: impl FnOnce() -> Result<Box<F::Object>, PluginError>,
+) -> Result<Contained<F::Object>, PluginError> {
     match catch_unwind(AssertUnwindSafe(build)) {
         Ok(Ok(plugin)) => F::contain(Contained::new(plugin, catch)),
         Ok(Err(e)) => Err(e),
-        Err(payload) => Err(format!(
-            "it panicked while being built: {}",
-            super::library::panic_text(payload.as_ref())
-        )),
+        Err(payload) => Err(PluginError::Panicked {
+            doing: "while being built",
+            message: super::library::panic_text(payload.as_ref()),
+        }),
     }
 }
 
@@ -317,6 +318,13 @@ mod tests {
     fn a_link_that_panics_opening_its_ends_is_an_error() {
         let link: Contained<dyn Link> = Contained::new(Box::new(Unopenable), catch);
         let e = link.into_ends().err().unwrap();
-        assert_eq!(e, "it panicked opening its ends: no socket");
+        assert_eq!(
+            e,
+            PluginError::Panicked {
+                doing: "opening its ends",
+                message: "no socket".into()
+            }
+        );
+        assert_eq!(e.to_string(), "it panicked opening its ends: no socket");
     }
 }

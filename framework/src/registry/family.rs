@@ -6,7 +6,7 @@
 //! shared object hands its own to the host (see [`super::library`]).
 
 use super::containment::Contained;
-use super::Registry;
+use super::{PluginError, Registry};
 use crate::config::params::ParamDoc;
 use crate::config::span::FragmentError;
 use crate::plugin::{
@@ -31,7 +31,7 @@ pub trait Family: Sized + 'static {
     fn any(factory: &'static Factory<Self>) -> AnyFactory;
     /// Checks a freshly built, contained plugin ([`super::containment`]):
     /// an error if it misdescribes itself or panics describing itself.
-    fn contain(plugin: Contained<Self::Object>) -> Result<Contained<Self::Object>, String>;
+    fn contain(plugin: Contained<Self::Object>) -> Result<Contained<Self::Object>, PluginError>;
 }
 
 /// How to make one kind of plugin.
@@ -59,7 +59,7 @@ pub struct Factory<F: Family> {
 
 /// A factory's constructor: resolved params and the family's args to a boxed plugin.
 pub type BuildFn<F> =
-    fn(&str, &<F as Family>::Args) -> Result<Contained<<F as Family>::Object>, String>;
+    fn(&str, &<F as Family>::Args) -> Result<Contained<<F as Family>::Object>, PluginError>;
 
 /// Where a registered kind comes from.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -155,8 +155,8 @@ macro_rules! families {
                 fn table(registry: &Registry) -> &Table<Self> { &registry.$field }
                 fn table_mut(registry: &mut Registry) -> &mut Table<Self> { &mut registry.$field }
                 fn any(factory: &'static Factory<Self>) -> AnyFactory { AnyFactory::$variant(factory) }
-                fn contain(plugin: Contained<$obj>) -> Result<Contained<$obj>, String> {
-                    let contain: fn(Contained<$obj>) -> Result<Contained<$obj>, String> = $contain;
+                fn contain(plugin: Contained<$obj>) -> Result<Contained<$obj>, PluginError> {
+                    let contain: fn(Contained<$obj>) -> Result<Contained<$obj>, PluginError> = $contain;
                     contain(plugin)
                 }
             }
@@ -202,21 +202,21 @@ families! {
 /// `plugin`, unless it panics answering `what` (a build error).
 fn describes<T: ?Sized, R>(
     plugin: Contained<T>,
-    what: &str,
+    doing: &'static str,
     answer: impl FnOnce(&T) -> R,
-) -> Result<Contained<T>, String> {
+) -> Result<Contained<T>, PluginError> {
     if plugin.read(None, |p| Some(answer(p))).is_none() {
-        return Err(format!(
-            "it panicked {what}: {}",
-            plugin.panic().unwrap_or("")
-        ));
+        return Err(PluginError::Panicked {
+            doing,
+            message: plugin.panic().unwrap_or("").to_string(),
+        });
     }
     Ok(plugin)
 }
 
 /// A submodel's declared parameters, θ₀ and channels must fit the
 /// runtime's fixed-size buffers and hold values.
-fn check_submodel(model: Contained<dyn Submodel>) -> Result<Contained<dyn Submodel>, String> {
+fn check_submodel(model: Contained<dyn Submodel>) -> Result<Contained<dyn Submodel>, PluginError> {
     let model = describes(model, "describing itself", |m| {
         (m.parameters().len(), m.initial_parameters().len())
     })?;
@@ -228,9 +228,9 @@ fn check_submodel(model: Contained<dyn Submodel>) -> Result<Contained<dyn Submod
         )
     });
     if parameters > MAX_PARAMETERS || initial != parameters {
-        return Err(format!(
+        return Err(PluginError::Misdeclared(format!(
             "it declares {parameters} parameters and {initial} initial values (at most {MAX_PARAMETERS}, and as many values as parameters)"
-        ));
+        )));
     }
     let empty = model.read(None, |m| {
         m.parameters()
@@ -239,14 +239,14 @@ fn check_submodel(model: Contained<dyn Submodel>) -> Result<Contained<dyn Submod
             .map(|p| (p.name, p.min, p.max))
     });
     if let Some((name, min, max)) = empty {
-        return Err(format!(
+        return Err(PluginError::Misdeclared(format!(
             "its parameter `{name}` declares the range [{min}, {max}], which holds no value"
-        ));
+        )));
     }
     if channels > MAX_CHANNELS {
-        return Err(format!(
+        return Err(PluginError::Misdeclared(format!(
             "it declares {channels} channels, at most {MAX_CHANNELS} are allowed"
-        ));
+        )));
     }
     Ok(model)
 }
@@ -285,8 +285,9 @@ macro_rules! register_plugin {
                     let config = $crate::config::params::parse::<
                         <$ty as $crate::registry::Configure<$crate::registry::$family>>::Config,
                     >(Some(raw))
-                    .map_err(|e| e.message)?;
-                    let plugin = <$ty as $crate::registry::Configure<$crate::registry::$family>>::configure(config, args)?;
+                    .map_err(|e| $crate::registry::PluginError::Params(e.message))?;
+                    let plugin = <$ty as $crate::registry::Configure<$crate::registry::$family>>::configure(config, args)
+                        .map_err($crate::registry::PluginError::Refused)?;
                     Ok(Box::new(plugin) as Box<<$crate::registry::$family as $crate::registry::Family>::Object>)
                 }),
             }

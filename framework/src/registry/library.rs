@@ -25,7 +25,8 @@ use std::path::{Path, PathBuf};
 /// report carries its regression row; 7: a policy reports its belief; 8: a
 /// policy is told each submodel's channel names; 9: a haptic driver tells
 /// its session's length; 10: a cavity has a yaw, a world surface a normal;
-/// 11: a fault carries its detail inline, and drivers lose `fault_detail`).
+/// 11: a fault carries its detail inline, and drivers lose `fault_detail`;
+/// a factory answers a typed `PluginError`).
 pub const PLUGIN_ABI_VERSION: u32 = 11;
 
 /// First bytes of every declaration.

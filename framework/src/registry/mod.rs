@@ -6,6 +6,7 @@ pub use containment::Contained;
 mod describe;
 mod family;
 pub mod library;
+mod plugin_error;
 mod preflight;
 
 pub use describe::{describe, descriptions, KindDescription, ParamDescription};
@@ -18,6 +19,7 @@ pub use library::{
     no_init, register_inventory_catching_panics, LibraryError, PluginDeclaration, PluginRegistrar,
     PLUGIN_ABI_VERSION,
 };
+pub use plugin_error::PluginError;
 
 use std::fmt;
 
@@ -95,10 +97,13 @@ impl Registry {
         kind: &str,
         params: &str,
         args: &F::Args,
-    ) -> Result<Contained<F::Object>, String> {
+    ) -> Result<Contained<F::Object>, PluginError> {
         let entry = self
             .get::<F>(kind)
-            .ok_or_else(|| format!("no {} kind `{kind}` is registered", F::NAME))?;
+            .ok_or_else(|| PluginError::UnknownKind {
+                family: F::NAME,
+                kind: kind.to_string(),
+            })?;
         let plugin = (entry.factory.build)(params, args)?;
         // A built-in kind unwinds with this binary's std: caught in line.
         Ok(match entry.source {
