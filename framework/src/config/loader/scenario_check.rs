@@ -8,35 +8,27 @@ use crate::config::diagnostic::ConfigError;
 use crate::config::scenario::{slide_offset, Action, Scenario};
 use crate::config::solid::Solid;
 use crate::config::span::Location;
-use crate::config::world::{Shape, World};
+use crate::config::world::{Grasped, Shape, World};
+use crate::geometry::Geometry;
 use crate::signals::Vec3;
 
-/// True when a grasped cube of half-size `half` centred at `p` shares more
-/// than a millimetre of volume with `shape` (outside its pocket): resting
-/// on a surface or standing in a pocket is fine.
-fn starts_inside(shape: &Shape, p: [f64; 3], half: f64) -> bool {
+/// True when the grasped cube centred at `p` shares more than a millimetre
+/// of volume with `shape` (outside its pocket): resting on a surface or
+/// standing in a pocket is fine.
+fn starts_inside(shape: &Shape, p: [f64; 3], grasped: &Grasped) -> bool {
     const SLACK: f64 = 1e-3;
+    let half = grasped.size / 2.0;
     let cube = Solid::aligned(Vec3::from(p), Vec3::repeat(half));
     if shape.solid().penetration(&cube) <= SLACK {
         return false;
     }
-    match *shape {
-        Shape::Surface { .. } => true,
-        Shape::CavityBlock {
-            base_centre,
-            size,
-            pocket,
-            yaw,
-        } => {
-            // Inside the pocket's column (open upwards) is not inside the block.
-            let top = base_centre[2] + size[2];
-            let (s, c) = yaw.sin_cos();
-            let (dx, dy) = (p[0] - base_centre[0], p[1] - base_centre[1]);
-            let across = [c * dx + s * dy, -s * dx + c * dy];
-            let width = half * (c.abs() + s.abs());
-            let in_column = (0..2).all(|k| across[k].abs() + width <= pocket[k] / 2.0 + SLACK)
-                && p[2] - half >= top - pocket[2] - SLACK;
-            !in_column
+    match shape.geometry(grasped) {
+        Geometry::Plane(_) | Geometry::Free => true,
+        // Inside the pocket's column (open upwards), above its floor, is not
+        // inside the block.
+        Geometry::Cavity(c) => {
+            let p = Vec3::from(p);
+            !(c.in_column(&p, SLACK) && p.z >= c.floor - SLACK)
         }
     }
 }
@@ -86,7 +78,7 @@ impl Loader {
         }
         let half = world.grasped.size / 2.0;
         for o in &world.objects {
-            if starts_inside(&o.shape, start, half) {
+            if starts_inside(&o.shape, start, &world.grasped) {
                 return Err(self
                     .error_at(
                         &scenario.start.location,
