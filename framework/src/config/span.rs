@@ -5,7 +5,7 @@
 //! at (a plugin `kind`, an `id`, an include path, a plugin's `params`) are read
 //! through [`Spanned`] and [`RawParams`], which borrow the value's raw text from
 //! the source and so know its byte range. The loader tells them which source is
-//! being read through a thread-local set by [`SourceGuard`].
+//! being read through a thread-local set by `SourceGuard`.
 
 use ron::value::RawValue;
 use serde::de::{DeserializeOwned, Error as _};

@@ -22,7 +22,7 @@
 //! tick path (the call is handed over as `&mut dyn FnMut()`).
 //!
 //! What a family must check of a plugin when it is built (a submodel's
-//! declared parameters, for instance) is in [`super::family`].
+//! declared parameters, for instance) is in `registry::family`.
 
 use std::cell::OnceCell;
 use std::panic::{catch_unwind, AssertUnwindSafe};

@@ -37,7 +37,7 @@ const LEAD: f64 = 0.2;
 const LAG: f64 = 0.2;
 
 /// A remote detection of a submodel the truth did not have at the time nor
-/// in the [`LAG`] before it.
+/// in the `LAG` before it.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct FalseDetection {
     /// When, s.

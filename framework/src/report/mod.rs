@@ -221,7 +221,7 @@ pub struct LinkSummary {
     /// Messages the sites dropped as out of order (sequence number not
     /// above the last one taken).
     pub out_of_order: u64,
-    /// The link's own figures, a line each ([`crate::plugin::Link::notes`]).
+    /// The link's own figures, a line each ([`crate::plugin::LocalLink::notes`]).
     pub notes: Vec<String>,
 }
 

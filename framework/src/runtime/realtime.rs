@@ -90,7 +90,7 @@ impl Deadlines {
 /// An atomic add, so the tick path stays free of locks and allocation.
 static LATE_TICKS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
 
-/// The late ticks so far (see [`LATE_TICKS`]).
+/// The late ticks so far (a process-wide counter the deadline meter adds to).
 pub fn late_ticks_so_far() -> u64 {
     LATE_TICKS.load(std::sync::atomic::Ordering::Relaxed)
 }

@@ -234,7 +234,7 @@ impl RemoteSite {
 
     /// One tick: the latest target (if one arrived) in, the tick's report
     /// out. Its `seq` and `sent` are 0: the site's link end
-    /// ([`super::ends::RemoteEnd`]) stamps them when it sends it.
+    /// (`RemoteEnd`) stamps them when it sends it.
     pub fn tick(&mut self, command: Option<Vec3>) -> Result<ReportMsg, Fault> {
         if let Some(target) = command {
             self.target = target;
