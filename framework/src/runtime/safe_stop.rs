@@ -98,9 +98,6 @@ impl Labels {
 }
 
 /// Why a run stopped.
-// One per run, made when it stops: the fault's inline detail is not worth a
-// box (an allocation in the stopping tick) to even out the variants.
-#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq)]
 pub enum StopCause {
     /// The plugin panicked; the panic's message.
