@@ -213,3 +213,47 @@ fn an_installed_mmt_finds_its_source_or_says_how_to_point_it_there() {
     assert_eq!(framework_of(&target), expected);
     let _ = std::fs::remove_dir_all(&away);
 }
+
+/// The `[profile.dev.package.NAME]` opt-levels of `manifest`, in order.
+fn opt_levels(manifest: &str) -> Vec<(String, String)> {
+    let lines: Vec<&str> = manifest.lines().map(str::trim).collect();
+    lines
+        .windows(2)
+        .filter_map(|w| {
+            let name = w[0]
+                .strip_prefix("[profile.dev.package.")?
+                .strip_suffix(']')?;
+            let level = w[1].strip_prefix("opt-level = ")?;
+            Some((name.trim_matches('"').to_string(), level.to_string()))
+        })
+        .collect()
+}
+
+#[test]
+fn a_generated_crate_optimises_what_the_workspace_optimises_for_its_tests() {
+    // A workspace's profile does not reach a crate outside it: the template
+    // repeats every setting that concerns a crate a generated plugin's
+    // trial builds (the physics, the framework, the simulation-side
+    // plugins), so its tests run as fast as the workspace's, and the two
+    // can share compiled dependencies.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let workspace = opt_levels(&std::fs::read_to_string(root.join("Cargo.toml")).unwrap());
+    let template = opt_levels(
+        &std::fs::read_to_string(root.join("templates/common/Cargo.toml.tmpl")).unwrap(),
+    );
+    let trial_builds = |name: &str| {
+        (name.starts_with("mmt-") && name != "mmt-zenoh")
+            || ["rapier3d-f64", "parry3d-f64", "glamx", "glam"].contains(&name)
+    };
+    let expected: Vec<_> = workspace
+        .into_iter()
+        .filter(|(name, _)| trial_builds(name))
+        .collect();
+    assert!(expected.len() >= 10, "{expected:?}");
+    for e in &expected {
+        assert!(
+            template.contains(e),
+            "the template lacks {e:?}: {template:?}"
+        );
+    }
+}
