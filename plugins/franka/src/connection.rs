@@ -443,7 +443,12 @@ impl Connection {
             .ok()
             .and_then(|e| e.clone())
             .unwrap_or_default();
-        Some(self.fault("franka: the robot ended the control loop", &why))
+        // The fault's own words say the loop ended; its detail has room for
+        // the robot's reason (the reflex), not for saying so twice.
+        let reason = why
+            .strip_prefix("the robot stopped the control loop: ")
+            .unwrap_or(&why);
+        Some(self.fault("franka: the robot ended the control loop", reason))
     }
 
     pub fn exchange(&mut self, command: &RobotCommand) -> Result<RobotState, Fault> {
