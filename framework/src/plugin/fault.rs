@@ -5,12 +5,13 @@
 use arrayvec::ArrayString;
 
 /// Room for a fault's detail, bytes: a DHD error string or a libfranka
-/// reflex message (~100 bytes) fits; a longer text is cut at a character
-/// boundary (a driver gives the whole of it where it is not on the tick
-/// path, as the franka driver's `finish` does). Every exchange's `Result`
-/// is as large as its fault, so this is kept small: at 240 bytes the tick
-/// was 2-3 % slower; at 96 the reflex's name was cut off.
-pub const FAULT_DETAIL_BYTES: usize = 128;
+/// reflex message without the words the fault's own description already
+/// says fits; a longer text is cut at a character boundary (a driver gives
+/// the whole of it where it is not on the tick path, as the franka driver's
+/// `finish` does). Every exchange's `Result` is as large as its fault, so
+/// this is kept small: at 240 bytes the tick was 2-3 % slower, at 128 the
+/// replay 3-5 %.
+pub const FAULT_DETAIL_BYTES: usize = 96;
 
 /// What kind of fault happened. The runtime tells faults apart by kind (a
 /// silent link's watchdog explains itself, a driver's own fault carries its

@@ -443,11 +443,13 @@ impl Connection {
             .ok()
             .and_then(|e| e.clone())
             .unwrap_or_default();
-        // The fault's own words say the loop ended; its detail has room for
-        // the robot's reason (the reflex), not for saying so twice.
+        // The fault's own words say the loop ended and that it is franka's;
+        // its detail has room for the robot's reason (the reflex), not for
+        // saying either twice.
         let reason = why
             .strip_prefix("the robot stopped the control loop: ")
             .unwrap_or(&why);
+        let reason = reason.strip_prefix("libfranka: ").unwrap_or(reason);
         Some(self.fault("franka: the robot ended the control loop", reason))
     }
 
