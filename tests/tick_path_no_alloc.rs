@@ -174,6 +174,9 @@ fn whole_ticks_of_both_thesis_systems_do_not_allocate_after_warm_up() {
         "improved/proactive.ron",
         "improved/multiple-model.ron",
         "improved/multiple-model-map.ron",
+        // Learning the map from touch: contacts, fits, merges, map updates.
+        "improved/proactive-learned-map.ron",
+        "improved/learned-map-corrects-table.ron",
     ] {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("environments")

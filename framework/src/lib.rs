@@ -19,6 +19,7 @@ pub mod estimation;
 pub mod geometry;
 pub mod handoff;
 pub mod link_key;
+pub mod mapping;
 pub mod metrics;
 pub mod plugin;
 pub mod registry;

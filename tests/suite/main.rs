@@ -19,6 +19,7 @@ mod common;
 mod containment;
 mod export_memory;
 mod import_cycles;
+mod learned_map;
 mod loader_fuzz;
 mod multiple_model;
 mod overrides;

@@ -43,6 +43,9 @@ pub struct System {
     pub policy: Option<PluginEntry>,
     /// How the local model renders the selection (DESIGN §10).
     pub rendering: crate::rendering::Rendering,
+    /// Where the map comes from, and whether the remote site learns it
+    /// ([`crate::mapping`]).
+    pub map: crate::mapping::MapConfig,
 }
 
 /// A submodel of the system.
@@ -301,6 +304,9 @@ pub(crate) struct SystemDoc {
     /// How the selection is rendered on the master.
     #[serde(default)]
     pub rendering: crate::rendering::Rendering,
+    /// The map: given (the world's), with errors, or learned from touch.
+    #[serde(default)]
+    pub map: crate::mapping::MapConfig,
 }
 
 #[derive(Deserialize, schemars::JsonSchema)]
@@ -396,6 +402,10 @@ impl Overlay for SystemDoc {
         if w.has("rendering") {
             o.clear(&format!("{path}.rendering"));
             self.rendering = later.rendering;
+        }
+        if w.has("map") {
+            o.clear(&format!("{path}.map"));
+            self.map = later.map;
         }
     }
 }

@@ -12,7 +12,7 @@
 //!   of the same `kind` merges its `params` field by field; of another kind
 //!   it is replaced whole (another plugin's parameters mean nothing to it);
 //! - `system.rendering` is replaced whole (its model's fields mean nothing
-//!   to another model).
+//!   to another model), and so is `system.map`.
 //!
 //! Which fields a file wrote is read from its text parsed as a
 //! [`ron::Value`], so that a default filled in by serde is never mistaken

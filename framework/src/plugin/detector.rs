@@ -27,7 +27,14 @@ pub enum Transition {
     FreeToCavity,
 }
 
+/// Most objects a learned map adds to its prior ([`crate::mapping`]): their
+/// ids follow the prior's, and the map's room for them is reserved at
+/// configuration, so that learning never allocates on the tick.
+pub const MAX_LEARNED_OBJECTS: usize = 16;
+
 /// An object of the map: its assigned submodel and its geometry (§5.3.5).
+/// In a map update (a learned map, [`crate::mapping`]), `Geometry::Free`
+/// removes the object of that id: it was merged into another.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MapObject {
     /// Index in `world.objects`.

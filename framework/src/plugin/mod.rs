@@ -15,7 +15,10 @@ pub mod policy;
 pub mod robot;
 pub mod submodel;
 
-pub use detector::{Detection, Detector, DetectorArgs, DetectorInput, MapObject, Site, Transition};
+pub use detector::{
+    Detection, Detector, DetectorArgs, DetectorInput, MapObject, Site, Transition,
+    MAX_LEARNED_OBJECTS,
+};
 pub use estimator::{Estimator, EstimatorArgs};
 pub use fault::{Fault, FaultKind};
 pub use haptic::{DeviceLimits, HapticArgs, HapticDriver, MasterState};

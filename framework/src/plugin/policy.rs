@@ -44,8 +44,13 @@ pub struct EstimateReport {
 pub struct PolicyArgs {
     /// Tick rate, Hz.
     pub rate_hz: f64,
-    /// The map of the environment.
+    /// The map of the environment as the run begins: the world's, or the
+    /// prior of a learned map (empty when it starts from nothing).
     pub map: Vec<super::MapObject>,
+    /// Every object id the map can hold is below this: `map.len()`, plus
+    /// [`super::MAX_LEARNED_OBJECTS`] when the map is learned. A policy that
+    /// keeps state per object sizes it by this at configuration.
+    pub map_capacity: usize,
     /// Initial parameters θ₀ of each submodel (§5.3.5: μ = 0.4).
     pub initial: Vec<Vec<f64>>,
     /// Channels of each submodel.
@@ -86,6 +91,10 @@ pub struct PolicyInput<'a> {
     /// newest remote report received: where the sample of the newest
     /// estimates was taken, one link delay ago. `None` before any report.
     pub robot: Option<crate::signals::Vec3>,
+    /// The map as the local site knows it this tick: [`PolicyArgs::map`],
+    /// or a learned map's objects as the remote site's reports delivered
+    /// them. A selection is placed on the geometry of this map's object.
+    pub map: &'a [super::MapObject],
 }
 
 /// The local model's submodel, parameters and placement.

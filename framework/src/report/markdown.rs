@@ -183,7 +183,39 @@ pub fn to_markdown(r: &RunReport) -> String {
     if let Some(l) = &r.link {
         link(&mut s, l);
     }
+    if let Some(m) = &r.map {
+        learned_map(&mut s, m);
+    }
     s
+}
+
+/// The map learned from touch against the world, as a report section.
+fn learned_map(s: &mut String, m: &crate::mapping::MapReport) {
+    let _ = writeln!(
+        s,
+        "\n## Map learned from touch\n\nEach object the remote site learned (or corrected) against the world object it stands for: a surface's offset along the true normal and the angle between the normals, a cavity's axis offset and its largest wall error. The map as world objects is in learned-map.ron.\n"
+    );
+    let _ = writeln!(
+        s,
+        "| object | kind | truth | position error (mm) | orientation error (°) | wall error (mm) |\n|---|---|---|---|---|---|"
+    );
+    for o in &m.objects {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {:.2} | {} | {} |",
+            o.object,
+            o.kind,
+            o.truth.as_deref().unwrap_or("-"),
+            o.position_error * 1e3,
+            o.orientation_error
+                .map_or("-".into(), |a| format!("{a:.2}")),
+            o.wall_error
+                .map_or("-".into(), |w| format!("{:.2}", w * 1e3)),
+        );
+    }
+    if m.objects.is_empty() {
+        let _ = writeln!(s, "| - | nothing was learned | | | | |");
+    }
 }
 
 /// The link's counts and figures, as a report section.

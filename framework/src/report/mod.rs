@@ -175,6 +175,10 @@ pub struct RunReport {
     /// What produced the run, when the command that ran it knows.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub provenance: Option<Provenance>,
+    /// The map learned from touch, scored against the world, when the map
+    /// was learned ([`crate::mapping`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub map: Option<crate::mapping::MapReport>,
 }
 
 fn is_zero(n: &u64) -> bool {
@@ -453,6 +457,7 @@ pub fn report(
         stop: None,
         dropped: None,
         provenance: None,
+        map: None,
     }
 }
 

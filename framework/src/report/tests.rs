@@ -49,6 +49,7 @@ fn tick(
                 kinetic_friction: 0.28,
                 static_friction: 0.35,
             }),
+            map: None,
         },
     }
 }

@@ -327,6 +327,10 @@ pub fn local_rendering(
 /// which site each detector watches and each submodel's channels.
 struct Plan {
     map: Vec<MapObject>,
+    /// Every object id the map can hold is below this.
+    map_capacity: usize,
+    /// The remote site's map learner, if the map is learned.
+    learner: Option<crate::mapping::LearnerArgs>,
     free_submodel: SubmodelId,
     start: Vec3,
     detector_sites: Vec<Site>,
@@ -338,7 +342,34 @@ impl Plan {
         if env.link.is_none() {
             return Err(BuildError::MissingSection("link"));
         }
-        let map: Vec<MapObject> = env.world.map(|id| env.submodel_index(id));
+        let map: Vec<MapObject> = env
+            .system
+            .map
+            .prior(&env.world, |id| env.submodel_index(id));
+        let learner = match &env.system.map.learn {
+            Some(l) => {
+                let index = |id: &str| {
+                    env.submodel_index(id).ok_or_else(|| {
+                        BuildError::Map(format!("system.map.learn: no submodel `{id}`"))
+                    })
+                };
+                Some(crate::mapping::LearnerArgs {
+                    prior: map.clone(),
+                    surface: index(&l.surface)?,
+                    cavity: l.cavity.as_deref().map(index).transpose()?,
+                    contact_force: l.contact_force,
+                    debounce: l.debounce,
+                    margin: l.margin,
+                    correction: l.correction,
+                    gripper_mass: env.world.grasped.gripper_mass,
+                })
+            }
+            None => None,
+        };
+        let map_capacity = map.len()
+            + learner
+                .as_ref()
+                .map_or(0, |_| crate::plugin::MAX_LEARNED_OBJECTS);
         let free_submodel = free_submodel(env).ok_or(BuildError::NoFreeSubmodel)?;
         let start = env
             .scenario
@@ -346,6 +377,8 @@ impl Plan {
             .map_or(Vec3::new(0.35, -0.15, 0.44), |s| Vec3::from(s.start.value));
         let mut plan = Plan {
             map,
+            map_capacity,
+            learner,
             free_submodel,
             start,
             detector_sites: Vec::new(),
@@ -460,6 +493,7 @@ impl Plan {
             estimators,
             self.detectors(env, registry, Site::Remote)?,
             self.map.clone(),
+            self.learner.clone().map(crate::mapping::MapLearner::new),
             env.system.gating,
             self.free_submodel,
             rate,
@@ -497,6 +531,7 @@ impl Plan {
         let policy_args = PolicyArgs {
             rate_hz: rate,
             map: self.map.clone(),
+            map_capacity: self.map_capacity,
             initial: specs
                 .iter()
                 .map(|s| s.iter().map(|p| p.1).collect())
@@ -525,6 +560,7 @@ impl Plan {
             detectors,
             policy,
             self.map.clone(),
+            self.map_capacity,
             env.run.scaling,
             rate,
             env.run.acceleration_cutoff_hz,

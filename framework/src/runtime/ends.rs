@@ -147,6 +147,9 @@ impl LocalEnd {
             self.last_report_at = Some(now);
             self.keep_latest(&report);
             robot = Some(report.state.position);
+            if let Some(m) = &report.map {
+                self.site.update_map(m);
+            }
             for e in report.estimates.iter().flatten() {
                 estimates[ne] = *e;
                 ne += 1;

@@ -64,6 +64,9 @@ pub struct LocalSite {
     detectors: Vec<Contained<dyn Detector>>,
     policy: Contained<dyn SwitchingPolicy>,
     map: Vec<MapObject>,
+    /// Every object id the map can hold is below this (a learned map's
+    /// room, reserved).
+    map_capacity: usize,
     teleop: TeleopMap,
     acceleration: AccelerationEstimator,
     selection: Option<Selection>,
@@ -84,6 +87,7 @@ impl LocalSite {
         detectors: Vec<Contained<dyn Detector>>,
         policy: Contained<dyn SwitchingPolicy>,
         map: Vec<MapObject>,
+        map_capacity: usize,
         scaling: f64,
         rate_hz: f64,
         acceleration_cutoff_hz: f64,
@@ -91,6 +95,8 @@ impl LocalSite {
         rendering: LocalRendering,
     ) -> Self {
         let dt = 1.0 / rate_hz;
+        let mut map = map;
+        map.reserve(map_capacity.saturating_sub(map.len()));
         LocalSite {
             limits: haptic.read(DeviceLimits::NONE, |h| h.limits()),
             haptic,
@@ -102,6 +108,7 @@ impl LocalSite {
             detectors,
             policy,
             map,
+            map_capacity,
             teleop: TeleopMap::new(scaling, Vec3::zeros(), start),
             acceleration: AccelerationEstimator::new(acceleration_cutoff_hz, dt),
             selection: None,
@@ -113,6 +120,17 @@ impl LocalSite {
                 .map(|c| Proxy::new(start, c, rendering.gripper_mass, dt)),
             limiter: ForceRateLimiter::new(rendering.max_force_rate, dt),
         }
+    }
+
+    /// One object of a learned map, as a report delivered it
+    /// ([`crate::mapping::apply_update`]).
+    pub fn update_map(&mut self, update: &MapObject) {
+        crate::mapping::apply_update(&mut self.map, update, self.map_capacity);
+    }
+
+    /// The map as this site knows it now.
+    pub fn map(&self) -> &[MapObject] {
+        &self.map
     }
 
     /// True when a scripted operator has finished.
@@ -262,6 +280,7 @@ impl LocalSite {
             estimates: &estimates[..n],
             position,
             robot: self.robot,
+            map: &self.map,
         };
         let decided = self.policy.call(None, |p| p.decide(&input));
         if let Some(s) = decided {

@@ -31,6 +31,11 @@ pub struct RemoteSite {
     placements: Vec<Placement>,
     detectors: Vec<Contained<dyn Detector>>,
     map: Vec<MapObject>,
+    /// Learns the map from contact, when the map is learned.
+    learner: Option<crate::mapping::MapLearner>,
+    /// Where the free submodel's mass `m` is among its parameters (what the
+    /// learner takes free space to weigh).
+    free_mass: Option<usize>,
     gating: Gating,
     active: SubmodelId,
     acceleration: AccelerationEstimator,
@@ -63,6 +68,7 @@ impl RemoteSite {
         estimators: Vec<Vec<Contained<dyn Estimator>>>,
         detectors: Vec<Contained<dyn Detector>>,
         map: Vec<MapObject>,
+        learner: Option<crate::mapping::MapLearner>,
         gating: Gating,
         free_submodel: SubmodelId,
         rate_hz: f64,
@@ -90,7 +96,7 @@ impl RemoteSite {
                 }
             });
         }
-        let declared = models
+        let declared: Vec<Declared> = models
             .iter()
             .map(|m| {
                 m.read(
@@ -107,12 +113,22 @@ impl RemoteSite {
                 )
             })
             .collect();
+        let free_mass = declared
+            .get(free_submodel as usize)
+            .and_then(|d| d.parameters.iter().position(|p| p.name == "m"));
+        // The learner's map grows; its room is reserved here.
+        let mut map = map;
+        if let Some(l) = &learner {
+            map.reserve(l.capacity().saturating_sub(map.len()));
+        }
         RemoteSite {
             robot,
             estimators,
             placements,
             detectors,
             map,
+            learner,
+            free_mass,
             gating,
             active: free_submodel,
             acceleration: AccelerationEstimator::new(acceleration_cutoff_hz, 1.0 / rate_hz),
@@ -169,6 +185,14 @@ impl RemoteSite {
             .call(Err(PANICKED), |r| r.exchange(&command))
             .ok()
             .map(|s| s.position)
+    }
+
+    /// The objects the learner learned or corrected (empty when the map is
+    /// not learned).
+    pub fn learned_map(&self) -> Vec<MapObject> {
+        self.learner
+            .as_ref()
+            .map_or_else(Vec::new, |l| l.taught().copied().collect())
     }
 
     /// The submodel whose estimator runs under `Detected` gating.
@@ -253,6 +277,18 @@ impl RemoteSite {
             acceleration,
             wrench: state.wrench,
         };
+        if self.learner.is_some() {
+            let mass = self
+                .free_mass
+                .map(|i| self.fused(self.free as usize)[i])
+                .filter(|m| m.is_finite() && *m > 0.0);
+            if let Some(l) = &mut self.learner {
+                if l.observe(&sample, mass) {
+                    self.map.clear();
+                    self.map.extend_from_slice(l.map());
+                }
+            }
+        }
         let mut detection = None;
         for d in self.detectors.iter_mut() {
             let input = DetectorInput {
@@ -359,6 +395,7 @@ impl RemoteSite {
             detection,
             estimates,
             truth: self.robot.read(None, |r| r.ground_truth()),
+            map: self.learner.as_mut().and_then(|l| l.next_update()),
         })
     }
 }

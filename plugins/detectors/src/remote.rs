@@ -159,7 +159,7 @@ enum Regime {
 }
 
 /// Map objects whose surfaces this detector tracks; more are ignored.
-pub const MAX_SURFACES: usize = 16;
+pub const MAX_SURFACES: usize = 32;
 
 /// The remote transition detector.
 pub struct RemoteTransition {

@@ -37,6 +37,7 @@ fn modes_with(
     error: fn(usize) -> f64,
 ) -> Vec<SwitchMode> {
     let mut policy = ModelManager::configure(config, &args()).unwrap();
+    let map = args().map;
     let mut out = Vec::new();
     for k in 0..ticks {
         let local = [detection(Site::Local)];
@@ -62,6 +63,7 @@ fn modes_with(
             estimates: if k >= 1 { &estimates } else { &[] },
             position: Vec3::new(0.5, 0.0, 0.05),
             robot: None,
+            map: &map,
         };
         if let Some(sel) = policy.decide(&input) {
             assert!(sel.theta.iter().all(|v| v.is_finite()));

@@ -70,6 +70,7 @@ fn detection(submodel: u16, site: Site) -> Detection {
 /// selections it made.
 fn drive(policy: &mut dyn SwitchingPolicy, ticks: &[Tick]) -> usize {
     let ranges = args().ranges;
+    let map = args().map;
     let mut selections = 0;
     for (k, &(s, c, th, e, var, local, remote)) in ticks.iter().enumerate() {
         let n = if s == 0 { 1 } else { 2 };
@@ -105,6 +106,7 @@ fn drive(policy: &mut dyn SwitchingPolicy, ticks: &[Tick]) -> usize {
             estimates: &[estimate],
             position: Vec3::new(0.5, 0.0, 0.04),
             robot: Some(Vec3::new(0.5, 0.0, 0.04)),
+            map: &map,
         });
         if let Some(sel) = out {
             selections += 1;

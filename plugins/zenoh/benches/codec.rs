@@ -39,6 +39,7 @@ fn main() {
             estimates: [None; MAX_REPORTS],
             detection: None,
             truth: None,
+            map: None,
         },
         Echo::default(),
     );

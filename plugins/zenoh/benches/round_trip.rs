@@ -52,6 +52,7 @@ fn main() {
                         estimates: [None; MAX_REPORTS],
                         detection: None,
                         truth: None,
+                        map: None,
                     };
                     remote.send_report(now, &report).unwrap();
                 }
@@ -95,6 +96,7 @@ fn main() {
         estimates: [None; MAX_REPORTS],
         detection: None,
         truth: None,
+        map: None,
     };
     let report = codec.seal(Unsealed::report(&report, Echo::default()), 1);
     println!(

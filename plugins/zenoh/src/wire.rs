@@ -10,7 +10,7 @@
 //! 5       3     zero
 //! 8       8     sequence number (u64), per sender and kind stream
 //! 16      8     send time on the sender's clock (f64, s)
-//! 24      ...   body (command 24 B, report 1125 B, heartbeat and goodbye 0 B,
+//! 24      ...   body (command 24 B, report 1219 B, heartbeat and goodbye 0 B,
 //!               hello 32 B: the sender's nonce, the nonce it echoes)
 //! end-32  32    HMAC-SHA256(key, key expression ‖ bytes 0..end-32)
 //! ```
@@ -40,11 +40,12 @@
 use chacha20poly1305::aead::AeadInPlace;
 use chacha20poly1305::ChaCha20Poly1305;
 use hmac::{Hmac, Mac};
+use mmt_framework::geometry::{Cavity, Geometry, Plane};
 use mmt_framework::plugin::{
-    CommandMsg, Detection, EstimateReport, GroundTruth, Regression, ReportMsg, RobotState, Site,
-    Transition, TrueZone, MAX_PARAMETERS, MAX_REPORTS,
+    CommandMsg, Detection, EstimateReport, GroundTruth, MapObject, Regression, ReportMsg,
+    RobotState, Site, Transition, TrueZone, MAX_PARAMETERS, MAX_REPORTS,
 };
-use mmt_framework::signals::{Vec3, Wrench};
+use mmt_framework::signals::{Vec2, Vec3, Wrench};
 use sha2::Sha256;
 
 /// Length of a session nonce, bytes (the handshake's Hello carries two).
@@ -53,7 +54,7 @@ pub const NONCE: usize = 16;
 pub type Nonce = [u8; NONCE];
 
 /// The layout version this build speaks; a frame of another is refused.
-pub const SCHEMA_VERSION: u16 = 4;
+pub const SCHEMA_VERSION: u16 = 5;
 /// Length of the authentication tag, bytes.
 pub const TAG: usize = 32;
 const HEADER: usize = 24;
@@ -69,7 +70,9 @@ const ESTIMATE: usize =
     1 + 2 + 1 + 1 + 8 * MAX_PARAMETERS + 8 + 8 * MAX_PARAMETERS + 8 * MAX_PARAMETERS + 8;
 const DETECTION: usize = 1 + 8 + 1 + 2 + 3 + 24 + 1;
 const TRUTH: usize = 1 + 1 + 3 + 24;
-const REPORT_BODY: usize = 16 + 13 * 8 + MAX_REPORTS * ESTIMATE + DETECTION + TRUTH;
+/// A learned map's object: presence, id, submodel, geometry kind, 11 f64.
+const MAP_OBJECT: usize = 1 + 2 + 2 + 1 + 11 * 8;
+const REPORT_BODY: usize = 16 + 13 * 8 + MAX_REPORTS * ESTIMATE + DETECTION + TRUTH + MAP_OBJECT;
 /// The longest frame, bytes.
 pub const MAX_FRAME: usize = HEADER + REPORT_BODY + TAG;
 
@@ -253,6 +256,7 @@ impl Unsealed {
             }
             write_detection(w, &msg.detection);
             write_truth(w, &msg.truth);
+            write_map_object(w, &msg.map);
         })
     }
 
@@ -464,6 +468,77 @@ fn read_detection(r: &mut Reader) -> Result<Option<Detection>, Rejection> {
     }))
 }
 
+fn write_map_object(w: &mut Writer, m: &Option<MapObject>) {
+    let Some(m) = m else {
+        return w.zeros(MAP_OBJECT);
+    };
+    w.u8(1);
+    w.u16(m.object);
+    w.u16(m.submodel);
+    let mut values = [0.0; 11];
+    let kind = match m.geometry {
+        Geometry::Free => 0,
+        Geometry::Plane(p) => {
+            values[..3].copy_from_slice(p.origin.as_slice());
+            values[3..6].copy_from_slice(p.normal.as_slice());
+            values[6..9].copy_from_slice(p.tangent.as_slice());
+            values[9..].copy_from_slice(p.half_extents.as_slice());
+            1
+        }
+        Geometry::Cavity(c) => {
+            values[..2].copy_from_slice(c.centre.as_slice());
+            values[2..4].copy_from_slice(c.clearance.as_slice());
+            values[4] = c.top;
+            values[5] = c.floor;
+            values[6] = c.yaw;
+            2
+        }
+    };
+    w.u8(kind);
+    for v in values {
+        w.f64(v);
+    }
+}
+
+fn read_map_object(r: &mut Reader) -> Result<Option<MapObject>, Rejection> {
+    if !r.present()? {
+        r.skip(MAP_OBJECT - 1);
+        return Ok(None);
+    }
+    let object = r.u16();
+    let submodel = r.u16();
+    let kind = r.u8();
+    let mut v = [0.0; 11];
+    for x in &mut v {
+        *x = r.f64();
+    }
+    if !v.iter().all(|x| x.is_finite()) {
+        return Err(Rejection::Malformed("non-finite map object"));
+    }
+    let geometry = match kind {
+        0 => Geometry::Free,
+        1 => Geometry::Plane(Plane {
+            origin: Vec3::new(v[0], v[1], v[2]),
+            normal: Vec3::new(v[3], v[4], v[5]),
+            tangent: Vec3::new(v[6], v[7], v[8]),
+            half_extents: Vec2::new(v[9], v[10]),
+        }),
+        2 => Geometry::Cavity(Cavity {
+            centre: Vec2::new(v[0], v[1]),
+            clearance: Vec2::new(v[2], v[3]),
+            top: v[4],
+            floor: v[5],
+            yaw: v[6],
+        }),
+        _ => return Err(Rejection::Malformed("unknown map geometry")),
+    };
+    Ok(Some(MapObject {
+        object,
+        submodel,
+        geometry,
+    }))
+}
+
 fn write_truth(w: &mut Writer, g: &Option<GroundTruth>) {
     let Some(g) = g else {
         return w.zeros(TRUTH);
@@ -624,6 +699,7 @@ fn decode(signed: &[u8]) -> Result<Payload, Rejection> {
             }
             let detection = read_detection(&mut r)?;
             let truth = read_truth(&mut r)?;
+            let map = read_map_object(&mut r)?;
             Ok(Payload::Report(
                 ReportMsg {
                     seq,
@@ -632,6 +708,7 @@ fn decode(signed: &[u8]) -> Result<Payload, Rejection> {
                     estimates,
                     detection,
                     truth,
+                    map,
                 },
                 echo,
             ))
@@ -790,6 +867,16 @@ mod tests {
                 kinetic_friction: 0.3,
                 static_friction: 0.45,
             }),
+            map: Some(MapObject {
+                object: 17,
+                submodel: 1,
+                geometry: Geometry::Plane(Plane::oriented(
+                    v(6.0),
+                    Vec3::new(0.6, 0.0, 0.8),
+                    0.3,
+                    Vec2::new(0.1, 0.2),
+                )),
+            }),
         }
     }
 
@@ -819,6 +906,17 @@ mod tests {
         quiet.detection = None;
         quiet.truth = None;
         quiet.estimates = [None; MAX_REPORTS];
+        quiet.map = Some(MapObject {
+            object: 2,
+            submodel: 2,
+            geometry: Geometry::Cavity(Cavity {
+                centre: Vec2::new(0.55, 0.2),
+                clearance: Vec2::new(0.001, 0.002),
+                top: 0.14,
+                floor: 0.11,
+                yaw: 0.2,
+            }),
+        });
         let f = c.report("mmt/test/report", &quiet, echo);
         assert_eq!(
             c.open("mmt/test/report", f.as_bytes()),

@@ -100,6 +100,7 @@ fn report(seq: u64, sent: f64) -> ReportMsg {
         estimates: [None; MAX_REPORTS],
         detection: None,
         truth: None,
+        map: None,
     }
 }
 

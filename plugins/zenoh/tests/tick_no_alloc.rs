@@ -107,6 +107,7 @@ fn a_tick_of_either_end_does_not_allocate() {
                 estimates: [None; MAX_REPORTS],
                 detection: None,
                 truth: None,
+                map: None,
             };
             remote.send_report(now, &report).unwrap();
             got

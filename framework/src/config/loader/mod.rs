@@ -630,6 +630,7 @@ impl Loader {
             }
             None => None,
         };
+        self.check_map(&system.map, &submodels, &world, &system_at)?;
         Ok(Environment {
             plugins,
             world,
@@ -640,12 +641,87 @@ impl Loader {
                 detectors,
                 policy,
                 rendering: system.rendering,
+                map: system.map.clone(),
             },
             rig,
             link,
             scenario,
             run: merged.run.unwrap_or_default(),
         })
+    }
+
+    /// `system.map` names world objects and submodels that exist, with
+    /// values in range.
+    fn check_map(
+        &self,
+        map: &crate::mapping::MapConfig,
+        submodels: &[SubmodelEntry],
+        world: &World,
+        at: &Option<Location>,
+    ) -> Result<(), ConfigError> {
+        let refuse = |message: String, field: String, help: String| {
+            Err(self.error_at(at, message).field(field).help(help))
+        };
+        for (i, e) in map.errors.iter().enumerate() {
+            if !world.objects.iter().any(|o| o.id == e.object) {
+                let ids: Vec<&str> = world.objects.iter().map(|o| o.id.as_str()).collect();
+                return refuse(
+                    format!(
+                        "the map's error {i} names object `{}`, which the world does not have",
+                        e.object
+                    ),
+                    format!("system.map.errors[{i}].object"),
+                    format!(
+                        "world object ids: {}{}",
+                        ids.join(", "),
+                        suggestion(&e.object, &ids)
+                    ),
+                );
+            }
+            let (x, y, z) = e.offset;
+            if ![x, y, z].iter().all(|v| v.is_finite() && v.abs() <= 1.0) {
+                return refuse(
+                    format!("the map's error {i} offset ({x}, {y}, {z}) m is out of range"),
+                    format!("system.map.errors[{i}].offset"),
+                    "each component within [-1, 1] m".into(),
+                );
+            }
+        }
+        if map.prior == crate::mapping::Prior::Empty && !map.errors.is_empty() {
+            return refuse(
+                "the map begins empty, so it has no entries to be wrong".into(),
+                "system.map.errors".into(),
+                "drop `errors`, or begin from the world's map (`prior: World`)".into(),
+            );
+        }
+        let Some(learn) = &map.learn else {
+            return Ok(());
+        };
+        if let Some(problem) = learn.problem() {
+            let (field, message) = problem
+                .split_once(": ")
+                .unwrap_or(("system.map.learn", &problem));
+            return refuse(
+                message.into(),
+                field.into(),
+                "see `mmt check --explain` for the defaults".into(),
+            );
+        }
+        let ids: Vec<&str> = submodels.iter().map(|s| s.id.as_str()).collect();
+        for (field, id) in [
+            ("surface", Some(&learn.surface)),
+            ("cavity", learn.cavity.as_ref()),
+        ] {
+            let Some(id) = id else { continue };
+            if !ids.contains(&id.as_str()) {
+                return refuse(
+                    format!("the learned map assigns its {field}s submodel `{id}`, which the system does not declare"),
+                    format!("system.map.learn.{field}"),
+                    format!("declared submodel ids: {}{}", ids.join(", "), suggestion(id, &ids)),
+                );
+            }
+        }
+        Ok(())
     }
 
     /// An id as the terminal and the report print it: no control

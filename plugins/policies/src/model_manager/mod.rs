@@ -37,7 +37,13 @@ pub struct ModelManager {
     excitation: Option<f64>,
     refine: Option<f64>,
     residual: Option<f64>,
-    map: Vec<MapObject>,
+    /// Object ids are below this; the last slot of `stored` is free space's.
+    capacity: usize,
+    /// The map is learned ([`PolicyArgs::map_capacity`] leaves room): an
+    /// object the remote site detects before anything was stored for it is
+    /// new to the local site too, whose map gets it with that report; its
+    /// detection does not wait for the local detector to agree.
+    remote_led: bool,
     initial: Vec<[f64; MAX_PARAMETERS]>,
     parameters: Vec<Vec<&'static str>>,
     free: SubmodelId,
@@ -87,18 +93,22 @@ impl Configure<PolicyFamily> for ModelManager {
             excitation: c.excitation,
             refine: c.refine,
             residual: c.residual,
-            map: args.map.clone(),
+            capacity: args.map_capacity.max(args.map.len()),
+            remote_led: args.map_capacity > args.map.len(),
             initial,
             parameters: args.parameters.clone(),
             free: args.free_submodel,
             tracker: EstimateTracker::new(&args.channels, args.ree_window, args.ree_threshold),
-            stored: vec![None; args.map.len() + 1],
+            stored: vec![None; args.map_capacity.max(args.map.len()) + 1],
             current: None,
             awaiting_update: false,
             known: [false; MAX_PARAMETERS],
             handed: [false; MAX_PARAMETERS],
             identified: [false; MAX_PARAMETERS],
-            stored_identified: vec![[false; MAX_PARAMETERS]; args.map.len() + 1],
+            stored_identified: vec![
+                [false; MAX_PARAMETERS];
+                args.map_capacity.max(args.map.len()) + 1
+            ],
             bounds: crate::Bounds::new(&args.ranges),
             local: None,
             remote: None,
@@ -109,14 +119,20 @@ impl Configure<PolicyFamily> for ModelManager {
 impl ModelManager {
     fn slot(&self, zone: &Zone) -> usize {
         zone.object
-            .map_or(self.map.len(), |o| o as usize)
-            .min(self.map.len())
+            .map_or(self.capacity, |o| o as usize)
+            .min(self.capacity)
     }
 
-    fn placement(&self, zone: &Zone, position: mmt_framework::signals::Vec3) -> Placement {
+    /// The zone's object in `map` (the map as the local site knows it now:
+    /// a learned map's object has its newest geometry).
+    fn placement(
+        zone: &Zone,
+        position: mmt_framework::signals::Vec3,
+        map: &[MapObject],
+    ) -> Placement {
         let geometry = zone
             .object
-            .and_then(|o| self.map.iter().find(|m| m.object == o))
+            .and_then(|o| map.iter().find(|m| m.object == o))
             .map_or(Geometry::Free, |m| m.geometry);
         Placement {
             geometry,
@@ -175,6 +191,7 @@ impl ModelManager {
         theta: [f64; MAX_PARAMETERS],
         mode: SwitchMode,
         position: mmt_framework::signals::Vec3,
+        map: &[MapObject],
     ) -> Selection {
         // Nothing outside the declared physical ranges is rendered.
         let theta = self.bounds.clamp(zone.submodel, theta);
@@ -182,7 +199,7 @@ impl ModelManager {
         Selection {
             submodel: zone.submodel,
             theta,
-            placement: self.placement(&zone, position),
+            placement: Self::placement(&zone, position, map),
             mode,
         }
     }
@@ -212,7 +229,13 @@ impl SwitchingPolicy for ModelManager {
             self.known = [false; MAX_PARAMETERS];
             self.handed = [false; MAX_PARAMETERS];
             let theta = self.handed_over(self.free);
-            Some(self.select(zone, theta, SwitchMode::Detection, input.position))
+            Some(self.select(
+                zone,
+                theta,
+                SwitchMode::Detection,
+                input.position,
+                input.map,
+            ))
         } else {
             None
         };
@@ -236,7 +259,13 @@ impl SwitchingPolicy for ModelManager {
                     }
                 }
                 self.identified = identified;
-                return Some(self.select(zone, theta, SwitchMode::Recall, input.position));
+                return Some(self.select(
+                    zone,
+                    theta,
+                    SwitchMode::Recall,
+                    input.position,
+                    input.map,
+                ));
             }
             self.local = Some(zone);
         }
@@ -249,6 +278,12 @@ impl SwitchingPolicy for ModelManager {
                 self.tracker.reset(zone.submodel);
             }
             self.remote = Some(zone);
+            // A first visit of a learned object: the local model rendered
+            // free space there (the map did not have it), so the local
+            // position need not be in its zone.
+            if self.remote_led && zone.object.is_some() && self.stored[self.slot(&zone)].is_none() {
+                self.local = Some(zone);
+            }
         }
         if let (Some(l), Some(r)) = (self.local, self.remote) {
             let agree = l.submodel == r.submodel
@@ -261,7 +296,13 @@ impl SwitchingPolicy for ModelManager {
                 (self.handed, self.known) = self.shared(l.submodel);
                 self.identified = self.known;
                 let theta = self.handed_over(l.submodel);
-                return Some(self.select(l, theta, SwitchMode::Detection, input.position));
+                return Some(self.select(
+                    l,
+                    theta,
+                    SwitchMode::Detection,
+                    input.position,
+                    input.map,
+                ));
             }
         }
         let (zone, _) = self.current?;
@@ -323,7 +364,7 @@ impl SwitchingPolicy for ModelManager {
             }
             self.stored[slot] = Some(theta);
             self.stored_identified[slot] = self.identified;
-            return Some(self.select(zone, theta, SwitchMode::Update, input.position));
+            return Some(self.select(zone, theta, SwitchMode::Update, input.position, input.map));
         }
         None
     }

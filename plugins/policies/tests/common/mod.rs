@@ -17,6 +17,7 @@ pub fn args() -> PolicyArgs {
                 Vec2::new(0.4, 0.3),
             )),
         }],
+        map_capacity: 1,
         initial: vec![vec![0.5], vec![0.5, 0.4]],
         channels: vec![3, 2],
         channel_names: vec![vec!["x", "y", "z"], vec!["x", "y"]],

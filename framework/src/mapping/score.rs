@@ -1,0 +1,289 @@
+//! A learned map against the world it was learned in, and as a `world`
+//! fragment a user can reuse.
+
+use crate::config::world::World;
+use crate::geometry::{support_distance, Cavity, Geometry, Plane};
+use crate::plugin::{MapObject, ObjectId};
+use crate::signals::Vec3;
+use serde::Serialize;
+use std::fmt::Write as _;
+
+/// One learned object scored against the world object it stands for.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ObjectScore {
+    /// The map's object id.
+    pub object: ObjectId,
+    /// `surface` or `cavity`.
+    pub kind: &'static str,
+    /// The world object it stands for (the nearest of its kind), if any.
+    pub truth: Option<String>,
+    /// A surface: how far its plane lies from the true one along the true
+    /// normal. A cavity: how far its axis lies from the true one. m.
+    pub position_error: f64,
+    /// A surface: the angle between its normal and the true one, degrees.
+    pub orientation_error: Option<f64>,
+    /// A cavity: the largest error of its four walls (the centre's travel
+    /// to each, pocket frame), m.
+    pub wall_error: Option<f64>,
+}
+
+/// Each object of `learned` against the nearest world object of its kind.
+pub fn score(learned: &[MapObject], world: &World) -> Vec<ObjectScore> {
+    let truths: Vec<(&str, Geometry)> = world
+        .objects
+        .iter()
+        .map(|o| (o.id.as_str(), o.shape.geometry(&world.grasped)))
+        .collect();
+    learned
+        .iter()
+        .filter_map(|m| match m.geometry {
+            Geometry::Plane(plane) => {
+                let best = truths
+                    .iter()
+                    .filter_map(|(id, g)| match g {
+                        Geometry::Plane(t) => Some((*id, plane_errors(&plane, t))),
+                        _ => None,
+                    })
+                    .min_by(|a, b| {
+                        let cost = |e: (f64, f64)| e.0 + e.1.to_radians() * 0.1;
+                        cost(a.1).total_cmp(&cost(b.1))
+                    });
+                Some(ObjectScore {
+                    object: m.object,
+                    kind: "surface",
+                    truth: best.map(|(id, _)| id.to_string()),
+                    position_error: best.map_or(f64::NAN, |(_, e)| e.0),
+                    orientation_error: best.map(|(_, e)| e.1),
+                    wall_error: None,
+                })
+            }
+            Geometry::Cavity(cavity) => {
+                let best = truths
+                    .iter()
+                    .filter_map(|(id, g)| match g {
+                        Geometry::Cavity(t) => Some((*id, t)),
+                        _ => None,
+                    })
+                    .min_by(|a, b| {
+                        let d = |t: &Cavity| (t.centre - cavity.centre).norm();
+                        d(a.1).total_cmp(&d(b.1))
+                    });
+                Some(ObjectScore {
+                    object: m.object,
+                    kind: "cavity",
+                    truth: best.map(|(id, _)| id.to_string()),
+                    position_error: best
+                        .map_or(f64::NAN, |(_, t)| (t.centre - cavity.centre).norm()),
+                    orientation_error: None,
+                    wall_error: best.map(|(_, t)| wall_error(&cavity, t)),
+                })
+            }
+            Geometry::Free => None,
+        })
+        .collect()
+}
+
+/// (offset along the true normal, m; angle between the normals, degrees).
+fn plane_errors(learned: &Plane, truth: &Plane) -> (f64, f64) {
+    let offset = truth.local_position(&learned.origin).z.abs();
+    let angle = learned.normal.angle(&truth.normal).to_degrees();
+    (offset, angle)
+}
+
+/// The largest error of a cavity's four walls, each the centre's
+/// coordinate at contact in the true pocket's frame, m.
+fn wall_error(learned: &Cavity, truth: &Cavity) -> f64 {
+    let walls = |c: &Cavity| {
+        let centre = truth.to_pocket(&Vec3::new(c.centre.x, c.centre.y, 0.0));
+        [
+            centre.x - c.clearance.x,
+            centre.x + c.clearance.x,
+            centre.y - c.clearance.y,
+            centre.y + c.clearance.y,
+        ]
+    };
+    walls(learned)
+        .iter()
+        .zip(walls(truth))
+        .map(|(l, t)| (l - t).abs())
+        .fold(0.0, f64::max)
+}
+
+/// The learned map a run's records end with: every map update its reports
+/// carried ([`crate::plugin::ReportMsg::map`]), applied in order, as the
+/// local site applied them.
+pub fn learned_from(records: &[crate::runtime::TickRecord]) -> Vec<MapObject> {
+    let mut map = Vec::new();
+    for update in records.iter().filter_map(|r| r.remote.map.as_ref()) {
+        super::apply_update(&mut map, update, usize::MAX);
+    }
+    map.sort_by_key(|m| m.object);
+    map
+}
+
+/// A learned map in a run's report.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct MapReport {
+    /// Each learned (or corrected) object against the truth.
+    pub objects: Vec<ObjectScore>,
+    /// The map as a `world` fragment (written to `learned-map.ron`).
+    #[serde(skip)]
+    pub fragment: String,
+}
+
+/// What touch does not see of an object, filled in for the fragment: a
+/// surface's thickness, a cavity block's walls and the block under its
+/// floor, m.
+const UNSEEN_THICKNESS: f64 = 0.02;
+
+/// The learned objects as a `world` section (RON) a user can paste into an
+/// environment file: each surface's face and each cavity's block, for a
+/// grasped cube of edge `size` m. Ids are `learned_<id>`; the submodel of
+/// each is named by `submodel_id`. Friction is the world's default: touch
+/// identifies it into the map's parameters, not into its geometry.
+pub fn world_fragment(
+    learned: &[MapObject],
+    size: f64,
+    submodel_id: impl Fn(u16) -> String,
+) -> String {
+    let half = size / 2.0;
+    let mut out = String::from(
+        "// The map learned from touch, as world objects (mmt run's learned-map.ron).\n// What touch does not see is filled in: surfaces 20 mm thick, pocket walls\n// and the block under the floor 20 mm.\nworld: (\n    objects: [\n",
+    );
+    for m in learned {
+        let id = format!("learned_{}", m.object);
+        let submodel = submodel_id(m.submodel);
+        let shape = match m.geometry {
+            Geometry::Plane(p) => {
+                let face = p.origin - p.normal * support_distance(&p.normal, half);
+                let level = crate::geometry::face_tangent(&p.normal, 0.0);
+                let yaw = p
+                    .normal
+                    .dot(&level.cross(&p.tangent))
+                    .atan2(level.dot(&p.tangent));
+                format!(
+                    "Surface(top_centre: ({:.4}, {:.4}, {:.4}), size: ({:.4}, {:.4}), thickness: {UNSEEN_THICKNESS}, normal: ({:.4}, {:.4}, {:.4}), yaw: {:.4})",
+                    face.x, face.y, face.z,
+                    2.0 * p.half_extents.x, 2.0 * p.half_extents.y,
+                    p.normal.x, p.normal.y, p.normal.z, yaw
+                )
+            }
+            Geometry::Cavity(c) => {
+                let pocket = (2.0 * (c.clearance.x + half), 2.0 * (c.clearance.y + half));
+                let depth = (c.top - c.floor).max(1e-3);
+                let block_top = c.top - half;
+                let height = depth + UNSEEN_THICKNESS;
+                format!(
+                    "CavityBlock(base_centre: ({:.4}, {:.4}, {:.4}), size: ({:.4}, {:.4}, {:.4}), pocket: ({:.4}, {:.4}, {:.4}), yaw: {:.4})",
+                    c.centre.x, c.centre.y, block_top - height,
+                    pocket.0 + 2.0 * UNSEEN_THICKNESS, pocket.1 + 2.0 * UNSEEN_THICKNESS, height,
+                    pocket.0, pocket.1, depth, c.yaw
+                )
+            }
+            Geometry::Free => continue,
+        };
+        let _ = writeln!(
+            out,
+            "        (id: \"{id}\", submodel: \"{submodel}\", shape: {shape}),"
+        );
+    }
+    out.push_str("    ],\n)\n");
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::world::{Grasped, Shape, WorldObject};
+    use crate::signals::Vec2;
+
+    fn world() -> World {
+        World {
+            objects: vec![
+                WorldObject {
+                    id: "table".into(),
+                    submodel: "table".into(),
+                    shape: Shape::Surface {
+                        top_centre: [0.5, 0.0, 0.0],
+                        size: [0.8, 0.6],
+                        thickness: 0.04,
+                        normal: [0.0, 0.0, 1.0],
+                        yaw: 0.0,
+                    },
+                    friction: Default::default(),
+                },
+                WorldObject {
+                    id: "block".into(),
+                    submodel: "cavity".into(),
+                    shape: Shape::CavityBlock {
+                        base_centre: [0.55, 0.2, 0.0],
+                        size: [0.1, 0.1, 0.1],
+                        pocket: [0.082, 0.082, 0.03],
+                        yaw: 0.0,
+                    },
+                    friction: Default::default(),
+                },
+            ],
+            grasped: Grasped::default(),
+            robot_reach: Default::default(),
+        }
+    }
+
+    #[test]
+    fn a_learned_table_a_millimetre_high_and_a_degree_off_scores_so() {
+        let tilt = 1f64.to_radians();
+        let normal = Vec3::new(tilt.sin(), 0.0, tilt.cos());
+        let learned = [
+            MapObject {
+                object: 0,
+                submodel: 1,
+                geometry: Geometry::Plane(Plane::oriented(
+                    Vec3::new(0.3, 0.0, 0.041),
+                    normal,
+                    0.0,
+                    Vec2::new(0.1, 0.1),
+                )),
+            },
+            MapObject {
+                object: 1,
+                submodel: 2,
+                geometry: Geometry::Cavity(Cavity {
+                    centre: Vec2::new(0.5505, 0.2),
+                    clearance: Vec2::new(0.001, 0.0015),
+                    top: 0.13,
+                    floor: 0.11,
+                    yaw: 0.0,
+                }),
+            },
+        ];
+        let s = score(&learned, &world());
+        assert_eq!(s[0].truth.as_deref(), Some("table"));
+        assert!((s[0].position_error - 0.001).abs() < 1e-9);
+        assert!((s[0].orientation_error.unwrap() - 1.0).abs() < 1e-9);
+        assert_eq!(s[1].truth.as_deref(), Some("block"));
+        assert!(
+            (s[1].wall_error.unwrap() - 0.0005).abs() < 1e-9,
+            "{:?}",
+            s[1]
+        );
+    }
+
+    #[test]
+    fn the_fragment_loads_back_as_the_shapes_it_was_learned_as() {
+        let cavity = Cavity {
+            centre: Vec2::new(0.55, 0.2),
+            clearance: Vec2::new(0.001, 0.001),
+            top: 0.14,
+            floor: 0.11,
+            yaw: 0.0,
+        };
+        let learned = [MapObject {
+            object: 3,
+            submodel: 2,
+            geometry: Geometry::Cavity(cavity),
+        }];
+        let text = world_fragment(&learned, 0.08, |_| "cavity".into());
+        assert!(text.contains("id: \"learned_3\""), "{text}");
+        assert!(text.contains("pocket: (0.0820, 0.0820, 0.0300)"), "{text}");
+    }
+}

@@ -1,0 +1,165 @@
+//! A map learned from touch (issue 19): the improved proactive system with
+//! its map begun empty identifies every zone, detects each object on its
+//! first visit and recalls it on every revisit, learns the surfaces within
+//! 2 mm and 2° and the cavity's walls within 2 mm, and selects the right
+//! submodel within 3 points of the same system given the map: on the thesis
+//! protocol (seeds 1-3), with 250 ms one-way delay, and on worlds and tours
+//! of this project's own. A given map that is wrong is corrected by touch.
+
+use crate::common::scored_run;
+use mmt_framework::mapping::{learned_from, score, ObjectScore};
+use mmt_framework::report::RunReport;
+use mmt_framework::runtime::TickRecord;
+use std::path::Path;
+
+/// The learned map of a run, scored against the run's world.
+fn learned(name: &str, records: &[TickRecord]) -> Vec<ObjectScore> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("environments")
+        .join(name);
+    let mut registry = mmt_all::registry().unwrap();
+    let env = mmt_framework::config::load(&path, &mut registry).unwrap();
+    score(&learned_from(records), &env.world)
+}
+
+/// Every zone identified; the first visit of each object a detection
+/// with its C_t reported, every revisit a recall at entry.
+fn assert_detected_then_recalled(at: &str, r: &RunReport) {
+    for z in &r.zones {
+        let zone = format!("{at}: {} on {:?} at {:.2} s", z.zone, z.object, z.start);
+        let ct = z
+            .convergence_from_entry
+            .unwrap_or_else(|| panic!("{zone}: never identified"));
+        if z.zone == "Free" {
+            continue;
+        }
+        if z.revisit {
+            assert_eq!(ct, 0.0, "{zone}: a revisit is a recall");
+            assert!(
+                z.switches.iter().any(|s| s.mode == "recall"),
+                "{zone}: {:?}",
+                z.switches
+            );
+        } else {
+            assert!(
+                z.switches.iter().any(|s| s.mode == "detection"),
+                "{zone}: the first visit is a detection: {:?}",
+                z.switches
+            );
+            assert!(z.convergence_from_detection.is_some(), "{zone}: no C_t");
+        }
+    }
+}
+
+/// Each object the run touched was learned, surfaces within 2 mm and 2°,
+/// cavities' walls within `walls` m.
+fn assert_learned(at: &str, r: &RunReport, map: &[ObjectScore], walls: f64) {
+    for z in r.zones.iter().filter(|z| z.zone != "Free") {
+        let object = z.object.as_deref().unwrap();
+        let learned: Vec<&ObjectScore> = map
+            .iter()
+            .filter(|o| o.truth.as_deref() == Some(object))
+            .collect();
+        assert_eq!(learned.len(), 1, "{at}: `{object}` learned as {map:?}");
+        let o = learned[0];
+        match o.kind {
+            "surface" => {
+                assert!(o.position_error < 0.002, "{at}: {o:?}");
+                assert!(o.orientation_error.unwrap() < 2.0, "{at}: {o:?}");
+            }
+            _ => assert!(o.wall_error.unwrap() < walls, "{at}: {o:?}"),
+        }
+    }
+}
+
+#[test]
+fn the_thesis_protocol_learns_its_map_and_scores_as_with_the_map_given() {
+    for seed in 1..=3 {
+        let at = format!("proactive-learned-map seed {seed}");
+        let (records, r) = scored_run("improved/proactive-learned-map.ron", seed);
+        let (_, given) = scored_run("improved/proactive.ron", seed);
+        assert_detected_then_recalled(&at, &r);
+        let map = learned("improved/proactive-learned-map.ron", &records);
+        assert_learned(&at, &r, &map, 0.002);
+        assert_eq!(map.len(), 2, "{at}: the table and the cavity: {map:?}");
+        assert!(
+            r.correct_fraction >= given.correct_fraction - 0.03,
+            "{at}: right {:.3} against {:.3} with the map given",
+            r.correct_fraction,
+            given.correct_fraction
+        );
+    }
+}
+
+#[test]
+fn a_map_learned_over_250_ms_of_delay_scores_as_with_the_map_given() {
+    let at = "proactive-learned-map-250ms";
+    let (records, r) = scored_run("improved/proactive-learned-map-250ms.ron", 1);
+    let (_, given) = scored_run("improved/proactive-250ms.ron", 1);
+    assert_detected_then_recalled(at, &r);
+    let map = learned("improved/proactive-learned-map-250ms.ron", &records);
+    assert_learned(at, &r, &map, 0.002);
+    assert!(
+        r.correct_fraction >= given.correct_fraction - 0.03,
+        "{at}: right {:.3} against {:.3}",
+        r.correct_fraction,
+        given.correct_fraction
+    );
+}
+
+#[test]
+fn worlds_of_our_own_are_learned_and_revisited_by_recall() {
+    // (file, the largest cavity wall error: the raised lab's pocket leaves
+    // 10 mm of play and its tour pushes one wall only, so three of its
+    // walls are inferred, not felt).
+    for (name, walls) in [
+        ("improved/learned-map-heavy-tour.ron", 0.002),
+        ("improved/learned-map-boxes.ron", 0.002),
+        ("improved/learned-map-raised-lab.ron", 0.025),
+    ] {
+        let (records, r) = scored_run(name, 1);
+        assert_detected_then_recalled(name, &r);
+        assert_learned(name, &r, &learned(name, &records), walls);
+        assert!(
+            r.correct_fraction >= 0.90,
+            "{name}: right {:.3}",
+            r.correct_fraction
+        );
+        assert!(
+            r.zones.iter().any(|z| z.revisit && z.zone != "Free"),
+            "{name}: no revisit"
+        );
+    }
+}
+
+#[test]
+fn a_table_given_20_mm_off_is_corrected_by_touch() {
+    let (_, wrong) = scored_run("improved/wrong-table-map.ron", 1);
+    let table = |r: &RunReport| {
+        r.zones
+            .iter()
+            .find(|z| z.object.as_deref() == Some("table"))
+            .map(|z| z.correct_fraction)
+            .unwrap()
+    };
+    assert!(
+        table(&wrong) < 0.1,
+        "the wrong map misses the table: {}",
+        table(&wrong)
+    );
+    let name = "improved/learned-map-corrects-table.ron";
+    let (records, r) = scored_run(name, 1);
+    assert!(table(&r) > 0.95, "corrected: {}", table(&r));
+    assert_detected_then_recalled(name, &r);
+    let map = learned(name, &records);
+    let t = map
+        .iter()
+        .find(|o| o.truth.as_deref() == Some("table"))
+        .unwrap();
+    assert_eq!(
+        t.object, 0,
+        "the given table's entry is corrected, not doubled: {map:?}"
+    );
+    assert!(t.position_error < 0.002, "{t:?}");
+    assert!(r.correct_fraction > wrong.correct_fraction + 0.2);
+}
