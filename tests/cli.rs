@@ -341,6 +341,47 @@ fn run_writes_both_reports_for_the_proactive_system() {
 }
 
 #[test]
+fn a_learned_map_run_writes_its_map_as_a_world_that_loads_and_draws_it() {
+    let out = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("run-learned-map");
+    let _ = std::fs::remove_dir_all(&out);
+    let o = mmt(&[
+        "run",
+        "tests/environments/short_learned_map.ron",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let objects = json["map"]["objects"].as_array().unwrap();
+    assert_eq!(objects.len(), 1, "{objects:?}");
+    assert_eq!(objects[0]["truth"], "table");
+    assert!(objects[0]["position_error"].as_f64().unwrap() < 0.002);
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(md.contains("## Map learned from touch"), "{md}");
+    for figure in ["learned-map.png", "learned-map.svg"] {
+        assert!(
+            std::fs::metadata(out.join(figure)).unwrap().len() > 1000,
+            "{figure}"
+        );
+    }
+    // The fragment is a world a user can put in an environment file.
+    let fragment = std::fs::read_to_string(out.join("learned-map.ron")).unwrap();
+    let root = env!("CARGO_MANIFEST_DIR");
+    let reuse = out.join("reuse.ron");
+    std::fs::write(
+        &reuse,
+        format!(
+            "Environment(include: [\"{root}/environments/scenarios/touch_table.ron\", \"{root}/environments/rigs/sim.ron\", \"{root}/environments/improved/system.ron\"],\n{fragment})\n"
+        ),
+    )
+    .unwrap();
+    let o = mmt(&["check", reuse.to_str().unwrap()]);
+    assert!(o.status.success(), "{}\n{fragment}", stderr(&o));
+    assert!(stdout(&o).contains("learned_0"), "{}", stdout(&o));
+}
+
+#[test]
 fn run_reports_an_invalid_environment_with_exit_2() {
     let o = mmt(&["run", "environments/thesis/lab.ron"]);
     assert_eq!(o.status.code(), Some(2));

@@ -408,6 +408,8 @@ pub(crate) fn execute(
         rep.map = Some(mmt_framework::mapping::MapReport {
             objects: mmt_framework::mapping::score(&learned, &env.world),
             fragment: mmt_framework::mapping::world_fragment(&learned, env.world.grasped.size, id),
+            truth: env.world.map(|id| env.submodel_index(id)),
+            learned,
         });
     }
     let truth = records
@@ -470,6 +472,13 @@ pub(crate) fn write_folder(run: &Finished) -> Result<String, Failure> {
     if let Some(m) = &rep.map {
         let path = dir.join("learned-map.ron");
         std::fs::write(&path, &m.fragment).map_err(io("write", &path))?;
+        let plot = crate::plots::MapPlot {
+            name: &rep.environment,
+            truth: &m.truth,
+            learned: &m.learned,
+            records: &run.records,
+        };
+        crate::plots::write_map(dir, &plot).map_err(internal("drawing the learned map"))?;
     }
     Ok(md)
 }

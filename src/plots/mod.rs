@@ -473,7 +473,9 @@ macro_rules! both {
     }};
 }
 
+mod map;
 mod sweep;
+pub use map::{write_map, MapPlot};
 pub use sweep::write_sweep;
 
 /// Writes `timeline`, `parameters` and `forces` as SVG and PNG into `dir`.

@@ -102,7 +102,15 @@ impl PlaneFit {
         } else {
             push
         };
-        let tangent = face_tangent(&normal, 0.0);
+        // A face close to level takes world x into it as its tangent: the
+        // level edge of a face tilted by a hundredth of a degree points
+        // anywhere, and the bounds (the points' box seen from the face)
+        // are tightest along the world axes.
+        let tangent = if normal.z.abs() > 0.9 {
+            (Vec3::x() - normal * normal.x).normalize()
+        } else {
+            face_tangent(&normal, 0.0)
+        };
         let bitangent = normal.cross(&tangent);
         // The box's corners seen from the plane bound the points in it.
         let (mut lo, mut hi) = (Vec2::repeat(f64::INFINITY), Vec2::repeat(f64::NEG_INFINITY));
@@ -197,6 +205,11 @@ impl CavityFit {
         self.lowest = self.lowest.min(p.z);
     }
 
+    /// True once the floor was felt.
+    pub fn floor_felt(&self) -> bool {
+        self.floor.1 > 0.0
+    }
+
     /// True once a wall was felt.
     pub fn walled(&self) -> bool {
         self.walls.iter().flatten().any(Option::is_some)
@@ -272,13 +285,9 @@ mod tests {
             plane.normal
         );
         assert!(plane.local_position(&origin).z.abs() < 1e-9);
-        // The slope's level edge is world y: the stroke runs across it.
-        assert!(plane.half_extents.x < 1e-9, "{:?}", plane.half_extents);
-        assert!(
-            (plane.half_extents.y - 0.05).abs() < 1e-3,
-            "{:?}",
-            plane.half_extents
-        );
+        // The tangent is world x laid into the slope: along the stroke.
+        let e = plane.half_extents;
+        assert!((e.x - 0.05).abs() < 1e-3 && e.y < 1e-9, "{e:?}");
     }
 
     #[test]

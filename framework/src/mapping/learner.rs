@@ -19,12 +19,14 @@
 //! learned.
 
 use super::fit::{CavityFit, PlaneFit};
-use crate::geometry::{Geometry, Plane};
+use crate::geometry::{Cavity, Geometry, Plane};
 use crate::plugin::{MapObject, ObjectId, SubmodelId, MAX_LEARNED_OBJECTS};
 use crate::signals::{RemoteSample, Vec3, GRAVITY};
 
-/// A support within this band of a learned plane is on it, m.
-const PLANE_BAND: f64 = 0.01;
+/// A support within this band of a learned plane is on it, m: the centre
+/// of an object resting on a face lies on its plane to a fraction of a
+/// millimetre, and crates 10 mm apart in height are two surfaces.
+const PLANE_BAND: f64 = 0.003;
 /// A support within this angle of a plane's normal may be on it, rad: a
 /// friction coefficient up to 0.36 tilts it this far.
 const FACING: f64 = 0.35;
@@ -355,7 +357,10 @@ impl MapLearner {
                 let Some(c) = fit.cavity() else {
                     return false;
                 };
-                Geometry::Cavity(c)
+                Geometry::Cavity(match e.given {
+                    Some(Geometry::Cavity(given)) => corrected_cavity(&given, &c, fit.floor_felt()),
+                    _ => c,
+                })
             }
             Fit::Given => return false,
         };
@@ -480,6 +485,24 @@ fn corrected(given: &Plane, fitted: &Plane) -> Plane {
         normal: n,
         tangent,
         half_extents: given.half_extents,
+    }
+}
+
+/// A given cavity moved onto the walls touched: the fitted column; its
+/// depth moved with the floor when the floor was felt, else the given one
+/// (touch does not find a rim, and a given map knows it).
+fn corrected_cavity(given: &Cavity, fitted: &Cavity, floor_felt: bool) -> Cavity {
+    let shift = if floor_felt {
+        fitted.floor - given.floor
+    } else {
+        0.0
+    };
+    Cavity {
+        centre: fitted.centre,
+        clearance: fitted.clearance,
+        top: given.top + shift,
+        floor: given.floor + shift,
+        yaw: given.yaw,
     }
 }
 

@@ -129,6 +129,12 @@ pub struct MapReport {
     /// The map as a `world` fragment (written to `learned-map.ron`).
     #[serde(skip)]
     pub fragment: String,
+    /// The map learned, for the figure.
+    #[serde(skip)]
+    pub learned: Vec<MapObject>,
+    /// The world's objects as a given map holds them, for the figure.
+    #[serde(skip)]
+    pub truth: Vec<MapObject>,
 }
 
 /// What touch does not see of an object, filled in for the fragment: a
@@ -156,7 +162,10 @@ pub fn world_fragment(
         let shape = match m.geometry {
             Geometry::Plane(p) => {
                 let face = p.origin - p.normal * support_distance(&p.normal, half);
-                let level = crate::geometry::face_tangent(&p.normal, 0.0);
+                // The yaw is taken from the normal as written (to 4
+                // decimals), as the loader will take it.
+                let written = p.normal.map(|v| (v * 1e4).round() / 1e4).normalize();
+                let level = crate::geometry::face_tangent(&written, 0.0);
                 let yaw = p
                     .normal
                     .dot(&level.cross(&p.tangent))
@@ -272,18 +281,74 @@ mod tests {
     fn the_fragment_loads_back_as_the_shapes_it_was_learned_as() {
         let cavity = Cavity {
             centre: Vec2::new(0.55, 0.2),
-            clearance: Vec2::new(0.001, 0.001),
+            clearance: Vec2::new(0.001, 0.002),
             top: 0.14,
             floor: 0.11,
             yaw: 0.0,
         };
-        let learned = [MapObject {
-            object: 3,
-            submodel: 2,
-            geometry: Geometry::Cavity(cavity),
-        }];
-        let text = world_fragment(&learned, 0.08, |_| "cavity".into());
-        assert!(text.contains("id: \"learned_3\""), "{text}");
-        assert!(text.contains("pocket: (0.0820, 0.0820, 0.0300)"), "{text}");
+        // A face a hundredth of a degree off level, turned, and a slope.
+        let tilt = 0.01f64.to_radians();
+        let level = Plane::oriented(
+            Vec3::new(0.3, -0.15, 0.1),
+            Vec3::new(tilt.sin(), 0.0, tilt.cos()),
+            0.4,
+            Vec2::new(0.07, 0.06),
+        );
+        let a = 20f64.to_radians();
+        let slope = Plane::oriented(
+            Vec3::new(0.5, 0.1, 0.2),
+            Vec3::new(0.0, -a.sin(), a.cos()),
+            0.0,
+            Vec2::new(0.1, 0.05),
+        );
+        let learned = [
+            MapObject {
+                object: 3,
+                submodel: 2,
+                geometry: Geometry::Cavity(cavity),
+            },
+            MapObject {
+                object: 4,
+                submodel: 1,
+                geometry: Geometry::Plane(level),
+            },
+            MapObject {
+                object: 5,
+                submodel: 1,
+                geometry: Geometry::Plane(slope),
+            },
+        ];
+        let text = world_fragment(&learned, 0.08, |s| {
+            ["free", "table", "cavity"][s as usize].into()
+        });
+        let shapes: Vec<Shape> = text
+            .lines()
+            .filter_map(|l| {
+                l.split_once("shape: ")
+                    .map(|(_, s)| s.trim_end_matches("),"))
+            })
+            .map(|s| ron::from_str(s).unwrap_or_else(|e| panic!("{s}: {e}")))
+            .collect();
+        assert!(
+            text.contains("id: \"learned_3\", submodel: \"cavity\""),
+            "{text}"
+        );
+        let grasped = Grasped::default();
+        for (shape, m) in shapes.iter().zip(&learned) {
+            match (shape.geometry(&grasped), m.geometry) {
+                (Geometry::Cavity(c), Geometry::Cavity(l)) => {
+                    assert!((c.centre - l.centre).norm() < 1e-4, "{c:?}");
+                    assert!((c.clearance - l.clearance).norm() < 1e-4, "{c:?}");
+                    assert!((c.top - l.top).abs() < 1e-4 && (c.floor - l.floor).abs() < 1e-4);
+                }
+                (Geometry::Plane(p), Geometry::Plane(l)) => {
+                    assert!(p.normal.angle(&l.normal) < 1e-3, "{p:?} against {l:?}");
+                    assert!((p.origin - l.origin).norm() < 2e-4, "{p:?} against {l:?}");
+                    assert!(p.tangent.angle(&l.tangent) < 1e-3, "{p:?} against {l:?}");
+                    assert!((p.half_extents - l.half_extents).norm() < 1e-4);
+                }
+                other => panic!("{other:?}"),
+            }
+        }
     }
 }
