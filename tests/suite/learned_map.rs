@@ -115,6 +115,8 @@ fn worlds_of_our_own_are_learned_and_revisited_by_recall() {
     for (name, walls) in [
         ("improved/learned-map-heavy-tour.ron", 0.002),
         ("improved/learned-map-boxes.ron", 0.002),
+        // The wall world's pocket is entered against its +x wall: 1.99 mm.
+        ("improved/learned-map-wall.ron", 0.0025),
         ("improved/learned-map-raised-lab.ron", 0.025),
     ] {
         let (records, r) = scored_run(name, 1);

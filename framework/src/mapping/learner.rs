@@ -40,6 +40,14 @@ const SIDEWAYS: f64 = std::f64::consts::FRAC_1_SQRT_2;
 const STILL: f64 = 0.02;
 /// A cavity's column is widened by this for matching, m.
 const COLUMN_SLACK: f64 = 0.01;
+/// How far the object must have gone down within its column (moving less
+/// than [`COLUMN_DRIFT`] across) before a sideways contact counts as a
+/// pocket's wall rather than a wall, m: an object is lowered into a
+/// pocket, and brought to a wall across.
+const DESCENT: f64 = 0.02;
+/// Horizontal travel that begins a new column, m (more than a pocket's
+/// play, less than a move to a wall).
+const COLUMN_DRIFT: f64 = 0.03;
 /// Ticks between two looks at the free mass estimate; it is trusted once
 /// two looks in a row agree within [`MASS_SETTLED`].
 const MASS_LOOK: usize = 100;
@@ -116,6 +124,9 @@ pub struct MapLearner {
     turned: usize,
     /// Where the object last was free of contact.
     last_free: Vec3,
+    /// The column the object is in: where it began (horizontally) and the
+    /// highest it has been since, m.
+    column: (Vec3, f64),
     /// The next entry a report carries.
     next: usize,
 }
@@ -145,6 +156,7 @@ impl MapLearner {
             episode: None,
             turned: 0,
             last_free: Vec3::zeros(),
+            column: (Vec3::repeat(f64::NAN), f64::NEG_INFINITY),
             next: 0,
         }
     }
@@ -174,6 +186,12 @@ impl MapLearner {
             return false;
         }
         let p = sample.position;
+        let drift = (p.xy() - self.column.0.xy()).norm();
+        if drift.is_nan() || drift > COLUMN_DRIFT {
+            self.column = (p, p.z);
+        } else {
+            self.column.1 = self.column.1.max(p.z);
+        }
         let force = crate::sensor::object_force(sample, self.args.gripper_mass);
         let support = self
             .mass
@@ -213,7 +231,10 @@ impl MapLearner {
             return false;
         };
         let push = s.normalize();
-        let sideways = self.args.cavity.is_some() && push.z.abs() < SIDEWAYS;
+        // A pocket's wall, when cavities are learned and the object went
+        // down into where it is; any other sideways push is a wall.
+        let sideways =
+            self.args.cavity.is_some() && push.z.abs() < SIDEWAYS && self.column.1 - p.z > DESCENT;
         match self.episode {
             Some((_, was)) if was != sideways => {
                 self.turned += 1;
@@ -694,6 +715,55 @@ mod tests {
             apply_update(&mut local, u, 4);
         }
         assert_eq!(local.len(), 1);
+    }
+
+    #[test]
+    fn a_sideways_push_is_a_pocket_wall_after_a_descent_and_a_wall_after_coming_across() {
+        let mut l = MapLearner::new(args(Vec::new()));
+        // Across to a wall at y = -0.18 (the object's centre), then pushed into it.
+        for k in 0..300 {
+            let p = Vec3::new(0.38, -0.10 - 0.08 * (k as f64 / 300.0), 0.16);
+            l.observe(&sample(p, 0.35, Vec3::zeros()), Some(0.35));
+        }
+        for k in 0..100 {
+            let p = Vec3::new(0.38 + k as f64 * 1e-3, -0.18, 0.16);
+            l.observe(&sample(p, 0.35, Vec3::new(0.0, 3.0, 0.0)), Some(0.35));
+        }
+        let [MapObject {
+            geometry: Geometry::Plane(wall),
+            submodel: 1,
+            ..
+        }] = l.map()
+        else {
+            panic!("a wall: {:?}", l.map())
+        };
+        assert!(wall.normal.angle(&Vec3::y()) < 1e-6, "{wall:?}");
+        // Lowered 60 mm into a pocket, then pushed into its +x wall.
+        for k in 0..300 {
+            let p = Vec3::new(0.55, 0.2, 0.18 - 0.06 * (k as f64 / 300.0));
+            l.observe(&sample(p, 0.35, Vec3::zeros()), Some(0.35));
+        }
+        for _ in 0..50 {
+            l.observe(
+                &sample(Vec3::new(0.551, 0.2, 0.12), 0.35, Vec3::new(-3.0, 0.0, 0.0)),
+                Some(0.35),
+            );
+        }
+        assert!(
+            matches!(
+                l.map(),
+                [
+                    _,
+                    MapObject {
+                        geometry: Geometry::Cavity(_),
+                        submodel: 2,
+                        ..
+                    }
+                ]
+            ),
+            "{:?}",
+            l.map()
+        );
     }
 
     #[test]
