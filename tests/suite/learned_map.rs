@@ -165,3 +165,27 @@ fn a_table_given_20_mm_off_is_corrected_by_touch() {
     assert!(t.position_error < 0.002, "{t:?}");
     assert!(r.correct_fraction > wrong.correct_fraction + 0.2);
 }
+
+#[test]
+fn a_learned_map_whose_submodels_do_not_model_its_shapes_is_refused_before_a_run() {
+    let path = Path::new(env!("CARGO_TARGET_TMPDIR")).join("learned-map-swapped.ron");
+    let root = env!("CARGO_MANIFEST_DIR");
+    std::fs::write(
+        &path,
+        format!(
+            "Environment(include: [\"{root}/environments/improved/proactive-learned-map.ron\"], system: (map: (prior: Empty, learn: Some((surface: \"cavity\", cavity: Some(\"table\"))))))"
+        ),
+    )
+    .unwrap();
+    let mut registry = mmt_all::registry().unwrap();
+    let env = mmt_framework::config::load(&path, &mut registry).unwrap();
+    let problems = registry.preflight(&env);
+    assert!(
+        problems
+            .iter()
+            .any(|p| p.starts_with("system.map.learn.surface:") && p.contains("cavity_friction")),
+        "{problems:?}"
+    );
+    let built = mmt_framework::runtime::build(&env, &registry);
+    assert!(built.is_err(), "a run of it must not begin");
+}

@@ -9,6 +9,7 @@ use super::{
 };
 use crate::config::world::Shape;
 use crate::config::Environment;
+use crate::geometry::Geometry;
 
 /// A factory's preflight.
 type Check = fn(&str) -> Result<(), String>;
@@ -106,6 +107,48 @@ impl Registry {
                     "world.objects[{i}].submodel: object `{}` is {shape}, but its submodel `{}` (kind `{}`) does not model that shape; assign it a submodel that does (the thesis: a Surface to planar_friction, a CavityBlock to cavity_friction)",
                     o.id, s.id, s.kind
                 ));
+            }
+        }
+        if let Some(learn) = &env.system.map.learn {
+            use crate::geometry::{Cavity, Plane};
+            use crate::signals::{Vec2, Vec3};
+            let plane = Geometry::Plane(Plane::horizontal(Vec3::zeros(), Vec2::repeat(0.1)));
+            let cavity = Geometry::Cavity(Cavity {
+                centre: Vec2::zeros(),
+                clearance: Vec2::repeat(0.001),
+                top: 0.1,
+                floor: 0.07,
+                yaw: 0.0,
+            });
+            let learned = [(
+                "surface",
+                Some(&learn.surface),
+                plane,
+                "planar surfaces",
+                "planar_friction",
+            )]
+            .into_iter()
+            .chain([(
+                "cavity",
+                learn.cavity.as_ref(),
+                cavity,
+                "cavities",
+                "cavity_friction",
+            )]);
+            for (field, id, shape, what, example) in learned {
+                let Some(s) = id.and_then(|id| env.system.submodels.iter().find(|s| &s.id == id))
+                else {
+                    continue; // the loader refuses an unknown id
+                };
+                let Ok(model) = self.build::<SubmodelFamily>(&s.kind, &s.params, &args) else {
+                    continue;
+                };
+                if !model.read(true, |m| m.fits(&shape)) {
+                    return Err(format!(
+                        "system.map.learn.{field}: the learned map assigns its {what} submodel `{}` (kind `{}`), which does not model them; assign one that does (the thesis: {example})",
+                        s.id, s.kind
+                    ));
+                }
             }
         }
         Ok(())

@@ -704,7 +704,7 @@ impl Loader {
             return refuse(
                 message.into(),
                 field.into(),
-                "see `mmt check --explain` for the defaults".into(),
+                "give a value in the allowed range, or leave the field out for its default".into(),
             );
         }
         let ids: Vec<&str> = submodels.iter().map(|s| s.id.as_str()).collect();
