@@ -8,6 +8,7 @@
 
 use crate::common::scored_run;
 use mmt_framework::mapping::{learned_from, score, ObjectScore};
+use mmt_framework::plugin::SwitchMode;
 use mmt_framework::report::RunReport;
 use mmt_framework::runtime::TickRecord;
 use std::path::Path;
@@ -117,6 +118,7 @@ fn worlds_of_our_own_are_learned_and_revisited_by_recall() {
         ("improved/learned-map-boxes.ron", 0.002),
         // The wall world's pocket is entered against its +x wall: 1.99 mm.
         ("improved/learned-map-wall.ron", 0.0025),
+        ("improved/learned-map-slope.ron", 0.002),
         ("improved/learned-map-raised-lab.ron", 0.025),
     ] {
         let (records, r) = scored_run(name, 1);
@@ -132,6 +134,46 @@ fn worlds_of_our_own_are_learned_and_revisited_by_recall() {
             "{name}: no revisit"
         );
     }
+}
+
+/// Two pockets: each is learned as its own object and recalled when met
+/// again. Not yet as good as the map given (README): pocket A's rim is
+/// learned 10 mm high (a wall dragged on the way out), so its revisit is
+/// recalled 1.1 s before the object is in it, and pocket B's walls not felt
+/// are off by its 2 mm of play.
+#[test]
+fn two_pockets_are_learned_apart_and_each_recalled() {
+    let name = "improved/learned-map-two-pockets.ron";
+    let (records, r) = scored_run(name, 1);
+    let map = learned(name, &records);
+    for pocket in ["pocket_a", "pocket_b"] {
+        let learned: Vec<_> = map
+            .iter()
+            .filter(|o| o.truth.as_deref() == Some(pocket))
+            .collect();
+        assert_eq!(learned.len(), 1, "{pocket}: {map:?}");
+        assert!(learned[0].wall_error.unwrap() < 0.005, "{:?}", learned[0]);
+        let revisit = r
+            .zones
+            .iter()
+            .find(|z| z.revisit && z.object.as_deref() == Some(pocket))
+            .unwrap();
+        // The recall may come before the zone's own lead of 1 s.
+        let recalled = records.iter().any(|k| {
+            k.switched
+                && k.t >= revisit.start - 2.0
+                && k.t <= revisit.end
+                && k.selection
+                    .is_some_and(|s| s.mode == SwitchMode::Recall && s.submodel == 2)
+        });
+        assert!(recalled, "{pocket}: no recall of the cavity on its revisit");
+        assert!(
+            revisit.correct_fraction > 0.95,
+            "{pocket}: {}",
+            revisit.correct_fraction
+        );
+    }
+    assert!(r.correct_fraction >= 0.90, "{}", r.correct_fraction);
 }
 
 #[test]
