@@ -46,6 +46,7 @@ fn main() {
         "improved/proactive.ron",
         "improved/multiple-model.ron",
         "improved/multiple-model-map.ron",
+        "improved/proactive-learned-map.ron",
     ] {
         let path = Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("environments")

@@ -196,6 +196,9 @@ impl LocalEnd {
         latest.sent = report.sent;
         latest.state = report.state;
         latest.truth = report.truth;
+        // The newest report's map object: each report carries one in turn,
+        // so the record holds every object of a learned map as it changes.
+        latest.map = report.map.or(latest.map);
         latest.detection = latest.detection.or(report.detection);
         let mut free = latest.estimates.iter_mut().filter(|e| e.is_none());
         for e in report.estimates.iter().flatten() {
