@@ -17,7 +17,6 @@
 mod common;
 
 mod containment;
-mod export_memory;
 mod import_cycles;
 mod learned_map;
 mod loader_fuzz;

@@ -1,5 +1,11 @@
 //! `mmt export` streams the log (issue 15): its peak memory does not grow
 //! with the log's length (a 600 s log needed 7.3 GB when it was read whole).
+//!
+//! A binary of its own: a child's peak memory as `wait4` reports it
+//! includes the spawning process's at the moment of the spawn (Linux takes
+//! the old address space's high-water mark at `exec`), so the exporter must
+//! be spawned from a small process, not from the suite while its other
+//! tests hold whole runs in memory (368 MB measured that way).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
