@@ -119,6 +119,9 @@ fn worlds_of_our_own_are_learned_and_revisited_by_recall() {
         // The wall world's pocket is entered against its +x wall: 1.99 mm.
         ("improved/learned-map-wall.ron", 0.0025),
         ("improved/learned-map-slope.ron", 0.002),
+        // Pocket B leaves 2 mm of play and was entered against the wall
+        // then felt: its walls not felt are 4 mm off.
+        ("improved/learned-map-two-pockets.ron", 0.0045),
         ("improved/learned-map-raised-lab.ron", 0.025),
     ] {
         let (records, r) = scored_run(name, 1);

@@ -166,6 +166,10 @@ pub struct CavityFit {
     lowest: f64,
     /// Floor contacts: sum of heights and count.
     floor: (f64, f64),
+    /// The last wall contact's height and whether the object was rising.
+    last_wall: Option<(f64, bool)>,
+    /// Where a wall ended under an object rising along it, m: the rim.
+    rim: Option<f64>,
 }
 
 impl CavityFit {
@@ -178,12 +182,20 @@ impl CavityFit {
             highest: f64::NEG_INFINITY,
             lowest: f64::INFINITY,
             floor: (0.0, 0.0),
+            last_wall: None,
+            rim: None,
         }
     }
 
     /// A wall pushing the object at `p` along the horizontal unit direction
     /// `push`.
     pub fn wall(&mut self, p: &Vec3, push: &Vec3) {
+        self.wall_rising(p, push, false);
+    }
+
+    /// [`Self::wall`] with whether the object was rising along the wall.
+    pub fn wall_rising(&mut self, p: &Vec3, push: &Vec3, rising: bool) {
+        self.last_wall = Some((p.z, rising));
         for axis in 0..2 {
             // A corner pushes along both axes; a wall mostly along one.
             if push[axis] < -0.5 {
@@ -196,6 +208,14 @@ impl CavityFit {
         }
         self.highest = self.highest.max(p.z);
         self.lowest = self.lowest.min(p.z);
+    }
+
+    /// The contact ended. If the object was rising along a wall until then,
+    /// the wall ended there: that was the rim.
+    pub fn released(&mut self) {
+        if let Some((z, true)) = self.last_wall.take() {
+            self.rim = Some(self.rim.map_or(z, |r| r.max(z)));
+        }
     }
 
     /// The floor holding the object up at `p`.
@@ -244,7 +264,7 @@ impl CavityFit {
             [None, None] => (self.entry[axis], travel),
         };
         let (x, y) = (across(0), across(1));
-        let top = self.highest + RIM_ABOVE_WALL_CONTACT;
+        let top = self.rim.unwrap_or(self.highest + RIM_ABOVE_WALL_CONTACT);
         let floor = if self.floor.1 > 0.0 {
             self.floor.0 / self.floor.1
         } else {
@@ -320,6 +340,11 @@ mod tests {
         assert!((c.clearance - Vec2::new(0.001, 0.001)).norm() < 1e-12);
         assert!((c.top - 0.135).abs() < 1e-12);
         assert!((c.floor - 0.115).abs() < 1e-12);
+        // Dragged up along a wall until it ended: that height is the rim.
+        let mut dragged = fit;
+        dragged.wall_rising(&Vec3::new(0.551, 0.2, 0.14), &-Vec3::x(), true);
+        dragged.released();
+        assert!((dragged.cavity().unwrap().top - 0.14).abs() < 1e-12);
         fit.floor(&Vec3::new(0.551, 0.201, 0.11));
         assert!((fit.cavity().unwrap().floor - 0.11).abs() < 1e-12);
     }

@@ -373,7 +373,8 @@ impl MapLearner {
                 if push.z > SIDEWAYS {
                     fit.floor(p);
                 } else if push.z.abs() < SIDEWAYS {
-                    fit.wall(p, &Vec3::new(push.x, push.y, 0.0).normalize());
+                    let rising = v.z > STILL;
+                    fit.wall_rising(p, &Vec3::new(push.x, push.y, 0.0).normalize(), rising);
                 }
                 let Some(c) = fit.cavity() else {
                     return false;
@@ -418,6 +419,20 @@ impl MapLearner {
             return false;
         };
         self.turned = 0;
+        if let Fit::Cavity(mut fit) = self.entries[i].fit {
+            fit.released();
+            let e = &mut self.entries[i];
+            e.fit = Fit::Cavity(fit);
+            let (Some(c), State::Live) = (fit.cavity(), e.state) else {
+                return false;
+            };
+            e.object.geometry = Geometry::Cavity(match e.given {
+                Some(Geometry::Cavity(given)) => corrected_cavity(&given, &c, fit.floor_felt()),
+                _ => c,
+            });
+            self.rebuild();
+            return true;
+        }
         let (Fit::Plane(fit), Geometry::Plane(plane), State::Live) = (
             self.entries[i].fit,
             self.entries[i].object.geometry,
