@@ -139,11 +139,9 @@ fn worlds_of_our_own_are_learned_and_revisited_by_recall() {
     }
 }
 
-/// Two pockets: each is learned as its own object and recalled when met
-/// again. Not yet as good as the map given (README): pocket A's rim is
-/// learned 10 mm high (a wall dragged on the way out), so its revisit is
-/// recalled 1.1 s before the object is in it, and pocket B's walls not felt
-/// are off by its 2 mm of play.
+/// Two pockets: each is learned as its own object, not one merged with
+/// the other, and recalled when met again (the recall may come a little
+/// before the zone's own lead of 1 s).
 #[test]
 fn two_pockets_are_learned_apart_and_each_recalled() {
     let name = "improved/learned-map-two-pockets.ron";
