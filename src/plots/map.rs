@@ -39,6 +39,15 @@ impl View {
     }
 }
 
+/// A rectangle's corners in its own axes, closed.
+const CORNERS: [(f64, f64); 5] = [
+    (-1.0, -1.0),
+    (1.0, -1.0),
+    (1.0, 1.0),
+    (-1.0, 1.0),
+    (-1.0, -1.0),
+];
+
 /// The outline of a map object in `view`, as closed polylines, m.
 fn outline(g: &Geometry, view: View) -> Vec<Vec<(f64, f64)>> {
     let (a, b) = view.axes();
@@ -52,14 +61,7 @@ fn outline(g: &Geometry, view: View) -> Vec<Vec<(f64, f64)>> {
 fn plane_outline(p: &Plane, a: usize, b: usize) -> Vec<(f64, f64)> {
     let (t, s) = (p.tangent, p.bitangent());
     let (hx, hy) = (p.half_extents.x, p.half_extents.y);
-    let corners = [
-        (-1.0, -1.0),
-        (1.0, -1.0),
-        (1.0, 1.0),
-        (-1.0, 1.0),
-        (-1.0, -1.0),
-    ];
-    corners
+    CORNERS
         .iter()
         .map(|(u, v)| {
             let c = p.origin + t * (u * hx) + s * (v * hy);
@@ -71,15 +73,8 @@ fn plane_outline(p: &Plane, a: usize, b: usize) -> Vec<(f64, f64)> {
 /// The space the object's centre can occupy in the pocket: its column
 /// seen from above, its depth from the side.
 fn cavity_outline(c: &Cavity, view: View) -> Vec<(f64, f64)> {
-    let corners = [
-        (-1.0, -1.0),
-        (1.0, -1.0),
-        (1.0, 1.0),
-        (-1.0, 1.0),
-        (-1.0, -1.0),
-    ];
     match view {
-        View::Top => corners
+        View::Top => CORNERS
             .iter()
             .map(|(u, v)| {
                 let d = c.to_world(&mmt_framework::signals::Vec3::new(

@@ -171,14 +171,6 @@ impl MapLearner {
         &self.map
     }
 
-    /// The objects learned or corrected so far (for the run's output).
-    pub fn taught(&self) -> impl Iterator<Item = &MapObject> {
-        self.entries
-            .iter()
-            .filter(|e| e.taught && e.state == State::Live)
-            .map(|e| &e.object)
-    }
-
     /// One tick's sample, with the free submodel's mass estimate (kg) if
     /// it has one. Returns true when the map changed. Allocates nothing.
     pub fn observe(&mut self, sample: &RemoteSample, free_mass: Option<f64>) -> bool {

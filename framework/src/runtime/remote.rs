@@ -187,14 +187,6 @@ impl RemoteSite {
             .map(|s| s.position)
     }
 
-    /// The objects the learner learned or corrected (empty when the map is
-    /// not learned).
-    pub fn learned_map(&self) -> Vec<MapObject> {
-        self.learner
-            .as_ref()
-            .map_or_else(Vec::new, |l| l.taught().copied().collect())
-    }
-
     /// The submodel whose estimator runs under `Detected` gating.
     pub fn active(&self) -> SubmodelId {
         self.active
