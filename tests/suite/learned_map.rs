@@ -53,8 +53,8 @@ fn assert_detected_then_recalled(at: &str, r: &RunReport) {
 }
 
 /// Each object the run touched was learned, surfaces within 2 mm and 2°,
-/// cavities' walls within `walls` m.
-fn assert_learned(at: &str, r: &RunReport, map: &[ObjectScore], walls: f64) {
+/// cavities' walls within 2 mm.
+fn assert_learned(at: &str, r: &RunReport, map: &[ObjectScore]) {
     for z in r.zones.iter().filter(|z| z.zone != "Free") {
         let object = z.object.as_deref().unwrap();
         let learned: Vec<&ObjectScore> = map
@@ -68,7 +68,7 @@ fn assert_learned(at: &str, r: &RunReport, map: &[ObjectScore], walls: f64) {
                 assert!(o.position_error < 0.002, "{at}: {o:?}");
                 assert!(o.orientation_error.unwrap() < 2.0, "{at}: {o:?}");
             }
-            _ => assert!(o.wall_error.unwrap() < walls, "{at}: {o:?}"),
+            _ => assert!(o.wall_error.unwrap() < 0.002, "{at}: {o:?}"),
         }
     }
 }
@@ -81,7 +81,7 @@ fn the_thesis_protocol_learns_its_map_and_scores_as_with_the_map_given() {
         let (_, given) = scored_run("improved/proactive.ron", seed);
         assert_detected_then_recalled(&at, &r);
         let map = learned("improved/proactive-learned-map.ron", &records);
-        assert_learned(&at, &r, &map, 0.002);
+        assert_learned(&at, &r, &map);
         assert_eq!(map.len(), 2, "{at}: the table and the cavity: {map:?}");
         assert!(
             r.correct_fraction >= given.correct_fraction - 0.03,
@@ -99,7 +99,7 @@ fn a_map_learned_over_250_ms_of_delay_scores_as_with_the_map_given() {
     let (_, given) = scored_run("improved/proactive-250ms.ron", 1);
     assert_detected_then_recalled(at, &r);
     let map = learned("improved/proactive-learned-map-250ms.ron", &records);
-    assert_learned(at, &r, &map, 0.002);
+    assert_learned(at, &r, &map);
     assert!(
         r.correct_fraction >= given.correct_fraction - 0.03,
         "{at}: right {:.3} against {:.3}",
@@ -110,27 +110,43 @@ fn a_map_learned_over_250_ms_of_delay_scores_as_with_the_map_given() {
 
 #[test]
 fn worlds_of_our_own_are_learned_and_revisited_by_recall() {
-    // (file, the largest cavity wall error: the raised lab's pocket leaves
-    // 10 mm of play and its tour pushes one wall only, so three of its
-    // walls are inferred, not felt).
-    for (name, walls) in [
-        ("improved/learned-map-heavy-tour.ron", 0.002),
-        ("improved/learned-map-boxes.ron", 0.002),
-        // The wall world's pocket is entered against its +x wall: 1.99 mm.
-        ("improved/learned-map-wall.ron", 0.0025),
-        ("improved/learned-map-slope.ron", 0.002),
-        // Pocket B leaves 2 mm of play and was entered against the wall
-        // then felt: its walls not felt are 4 mm off.
-        ("improved/learned-map-two-pockets.ron", 0.0045),
-        ("improved/learned-map-raised-lab.ron", 0.025),
+    // Every pocket's walls within 2 mm, those not felt too: they are
+    // mirrored about where the object went down into the pocket (the raised
+    // lab's pocket leaves 10 mm of play a side and its tour pushes one wall
+    // only; two pockets' B leaves 2 mm and is entered at its centre).
+    // Each against the same world and tour with the map given.
+    for (name, given) in [
+        (
+            "improved/learned-map-heavy-tour.ron",
+            "improved/heavy-lab-tour.ron",
+        ),
+        (
+            "improved/learned-map-boxes.ron",
+            "worlds/boxes-improved.ron",
+        ),
+        ("improved/learned-map-wall.ron", "worlds/wall-improved.ron"),
+        (
+            "improved/learned-map-slope.ron",
+            "worlds/slope-improved.ron",
+        ),
+        (
+            "improved/learned-map-two-pockets.ron",
+            "improved/two-pockets.ron",
+        ),
+        (
+            "improved/learned-map-raised-lab.ron",
+            "improved/raised-lab.ron",
+        ),
     ] {
         let (records, r) = scored_run(name, 1);
+        let (_, given) = scored_run(given, 1);
         assert_detected_then_recalled(name, &r);
-        assert_learned(name, &r, &learned(name, &records), walls);
+        assert_learned(name, &r, &learned(name, &records));
         assert!(
-            r.correct_fraction >= 0.90,
-            "{name}: right {:.3}",
-            r.correct_fraction
+            r.correct_fraction >= given.correct_fraction - 0.03,
+            "{name}: right {:.3} against {:.3} with the map given",
+            r.correct_fraction,
+            given.correct_fraction
         );
         assert!(
             r.zones.iter().any(|z| z.revisit && z.zone != "Free"),
@@ -153,7 +169,7 @@ fn two_pockets_are_learned_apart_and_each_recalled() {
             .filter(|o| o.truth.as_deref() == Some(pocket))
             .collect();
         assert_eq!(learned.len(), 1, "{pocket}: {map:?}");
-        assert!(learned[0].wall_error.unwrap() < 0.005, "{:?}", learned[0]);
+        assert!(learned[0].wall_error.unwrap() < 0.002, "{:?}", learned[0]);
         let revisit = r
             .zones
             .iter()

@@ -78,8 +78,12 @@ pub struct Learning {
     pub correction: f64,
 }
 
+/// Free-space support reads below 0.3 N on the simulated rig (the mass
+/// estimate's error under the stroke's acceleration); a pocket's wall the
+/// map already holds is met by about 1 N, since the local model stops the
+/// operator's push where the wall is.
 fn default_contact_force() -> f64 {
-    1.5
+    0.8
 }
 fn default_debounce() -> usize {
     20

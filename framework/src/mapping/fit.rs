@@ -155,7 +155,7 @@ pub const FLOOR_BELOW_REACH: f64 = 0.005;
 /// one felt across the pocket ([`CavityFit::cavity`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CavityFit {
-    /// Where the object was, horizontally, before it first met a wall, m.
+    /// Where the object went down into the pocket, horizontally, m.
     entry: Vec2,
     /// Per axis (x, y): the wall on the negative side and on the positive
     /// side, as the centre's coordinate at contact, m.

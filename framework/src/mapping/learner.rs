@@ -122,8 +122,10 @@ pub struct MapLearner {
     episode: Option<(usize, bool)>,
     /// Ticks the contact's direction has disagreed with its episode's.
     turned: usize,
-    /// Where the object last was free of contact.
-    last_free: Vec3,
+    /// Where the object last went down in its column (faster than
+    /// [`STILL`], and more down than across): where it went into a pocket,
+    /// not where it was when it met a wall after moving across to it.
+    descent_end: Vec3,
     /// The column the object is in: where it began (horizontally) and the
     /// highest it has been since, m.
     column: (Vec3, f64),
@@ -155,7 +157,7 @@ impl MapLearner {
             run: 0,
             episode: None,
             turned: 0,
-            last_free: Vec3::zeros(),
+            descent_end: Vec3::zeros(),
             column: (Vec3::repeat(f64::NAN), f64::NEG_INFINITY),
             next: 0,
         }
@@ -179,7 +181,9 @@ impl MapLearner {
         }
         let p = sample.position;
         let drift = (p.xy() - self.column.0.xy()).norm();
-        if drift.is_nan() || drift > COLUMN_DRIFT {
+        let moved_across = drift.is_nan() || drift > COLUMN_DRIFT;
+        let rose = moved_across || p.z >= self.column.1;
+        if moved_across {
             self.column = (p, p.z);
         } else {
             self.column.1 = self.column.1.max(p.z);
@@ -192,7 +196,7 @@ impl MapLearner {
         if raw.is_none() && !self.touching {
             // Free: the mass is the free estimate's once it has settled (an
             // initial guess off by 0.3 kg reads as a 3 N contact), and this
-            // is where the object last was before any contact.
+            // is where the object may have gone down into a pocket.
             self.look.1 += 1;
             if self.look.1 >= MASS_LOOK {
                 let now = free_mass.filter(|m| m.is_finite()).unwrap_or(f64::NAN);
@@ -205,7 +209,10 @@ impl MapLearner {
                     self.mass = Some(now);
                 }
             }
-            self.last_free = p;
+            let v = sample.velocity;
+            if rose || -v.z > STILL.max(v.xy().norm()) {
+                self.descent_end = p;
+            }
         }
         if raw.is_some() == self.touching {
             self.run = 0;
@@ -315,7 +322,7 @@ impl MapLearner {
             return None;
         }
         let (submodel, fit) = match (sideways, self.args.cavity) {
-            (true, Some(c)) => (c, Fit::Cavity(CavityFit::new(self.last_free.xy()))),
+            (true, Some(c)) => (c, Fit::Cavity(CavityFit::new(self.descent_end.xy()))),
             _ => (self.args.surface, Fit::Plane(PlaneFit::default())),
         };
         self.entries.push(Entry {
@@ -338,7 +345,7 @@ impl MapLearner {
         let e = &mut self.entries[i];
         if e.fit == Fit::Given {
             e.fit = match e.object.geometry {
-                Geometry::Cavity(_) => Fit::Cavity(CavityFit::new(self.last_free.xy())),
+                Geometry::Cavity(_) => Fit::Cavity(CavityFit::new(self.descent_end.xy())),
                 _ => Fit::Plane(PlaneFit::default()),
             };
         }
@@ -771,6 +778,50 @@ mod tests {
             "{:?}",
             l.map()
         );
+    }
+
+    #[test]
+    fn a_pocket_is_mirrored_about_where_the_object_went_down_not_where_it_met_a_wall() {
+        let mut l = MapLearner::new(args(Vec::new()));
+        let free = |p: Vec3, v: Vec3| RemoteSample {
+            velocity: v,
+            ..sample(p, 0.35, Vec3::zeros())
+        };
+        // Lowered at 30 mm/s into a pocket centred on x = 0.55 with 2 mm
+        // of play a side ...
+        for k in 0..3000 {
+            let p = Vec3::new(0.55, 0.2, 0.2 - 0.03 * k as f64 * 1e-3);
+            l.observe(&free(p, Vec3::new(0.0, 0.0, -0.03)), Some(0.35));
+        }
+        // ... then moved across to its +x wall at 10 mm/s, sagging 1.5 mm
+        // on the way, and pushed into it.
+        for k in 0..200 {
+            let s = k as f64 / 200.0;
+            let p = Vec3::new(0.55 + 0.002 * s, 0.2, 0.11 - 0.0015 * s);
+            l.observe(&free(p, Vec3::new(0.01, 0.0, -0.0075)), Some(0.35));
+        }
+        for _ in 0..50 {
+            l.observe(
+                &sample(
+                    Vec3::new(0.552, 0.2, 0.1085),
+                    0.35,
+                    Vec3::new(-3.0, 0.0, 0.0),
+                ),
+                Some(0.35),
+            );
+        }
+        let [MapObject {
+            geometry: Geometry::Cavity(c),
+            ..
+        }] = l.map()
+        else {
+            panic!("{:?}", l.map())
+        };
+        // The wall not felt (-x) is mirrored about x = 0.55: at 0.548, not
+        // at 0.552 as it would be about where the wall was met.
+        assert!((c.centre.x - 0.55).abs() < 1e-6, "{c:?}");
+        assert!((c.clearance.x - 0.002).abs() < 1e-6, "{c:?}");
+        assert!((c.centre.y - 0.2).abs() < 1e-6, "{c:?}");
     }
 
     #[test]
