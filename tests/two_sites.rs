@@ -1,5 +1,6 @@
 //! The two sites as two processes joined by the `zenoh` link on loopback
-//! (issue 7): the protocol identifies the same zones as in one process; a
+//! (issue 7): the protocol, its map learned from touch and sent over the
+//! wire (issue 19), identifies the same zones as in one process; a
 //! third process publishing on the same keys cannot move the robot and its
 //! attempts are counted; bad input (no peer, wrong key, missing key file)
 //! ends in a clear error within its timeout.
@@ -10,6 +11,8 @@ use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+/// The thesis's proactive system, the one the short runs use.
+const THESIS: &str = "thesis/proactive";
 
 fn tmp(name: &str) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
@@ -36,8 +39,9 @@ fn keygen(path: &Path) {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
-/// An environment: the thesis system `system` (proactive or reactive),
-/// optionally the short scenario, and a zenoh link on `port` with `key`.
+/// An environment: the system `system` (a file under `environments/`,
+/// without `.ron`), optionally the short scenario, and a zenoh link on
+/// `port` with `key`.
 fn environment(
     dir: &Path,
     name: &str,
@@ -47,7 +51,7 @@ fn environment(
     key: &Path,
     run: &str,
 ) -> PathBuf {
-    let mut includes = vec![format!("{ROOT}/environments/thesis/{system}.ron")];
+    let mut includes = vec![format!("{ROOT}/environments/{system}.ron")];
     if short {
         includes.push(format!("{ROOT}/environments/scenarios/touch_table.ron"));
     }
@@ -146,19 +150,23 @@ fn switch_times(report: &serde_json::Value) -> Vec<f64> {
         .collect()
 }
 
+/// The thesis protocol with the map learned from touch (issue 19): the map
+/// the remote site learns reaches the local site over the wire, so the
+/// revisits are recalls there, as in one process.
 #[test]
 fn the_protocol_over_two_processes_identifies_the_same_zones_as_in_one() {
     let dir = tmp("two-sites-protocol");
     let key = dir.join("link.key");
     keygen(&key);
-    let env = environment(&dir, "proactive", "proactive", false, free_port(), &key, "");
+    let system = "improved/proactive-learned-map";
+    let env = environment(&dir, "proactive", system, false, free_port(), &key, "");
     // Either may start first: the local end retries within connect_timeout_s.
     let local = site(&env, "local", &dir.join("local"));
     let remote = site(&env, "remote", &dir.join("remote"));
     // The in-process reference, lockstep in virtual time, meanwhile.
     let reference = Command::new(env!("CARGO_BIN_EXE_mmt"))
         .current_dir(ROOT)
-        .args(["run", "environments/thesis/proactive.ron", "--out"])
+        .args(["run", &format!("environments/{system}.ron"), "--out"])
         .arg(dir.join("in-process"))
         .output()
         .unwrap();
@@ -185,6 +193,19 @@ fn the_protocol_over_two_processes_identifies_the_same_zones_as_in_one() {
     assert_eq!(identification(&two), identification(&one));
     let zones: Vec<String> = identification(&two).into_iter().map(|z| z.0).collect();
     assert_eq!(zones, ["Free", "Surface", "Free", "Cavity", "Free"]);
+    // Free space met again after each object is a recall on the local site,
+    // and each object was learned within 2 mm (walls) of the truth.
+    for z in two["zones"].as_array().unwrap() {
+        if z["revisit"] == true {
+            assert_eq!(z["switches"][0]["mode"], "recall", "{z}");
+        }
+    }
+    let map = two["map"]["objects"].as_array().unwrap();
+    assert_eq!(map.len(), 2, "the table and the cavity: {map:?}");
+    for o in map {
+        let error = o["wall_error"].as_f64().or(o["position_error"].as_f64());
+        assert!(error.unwrap() < 0.002, "{o}");
+    }
     let (t2, t1) = (switch_times(&two), switch_times(&one));
     let worst = t2
         .iter()
@@ -293,7 +314,7 @@ fn a_third_process_without_the_key_cannot_move_the_robot_and_is_counted() {
     let key = dir.join("link.key");
     keygen(&key);
     let port = free_port();
-    let env = environment(&dir, "short", "proactive", true, port, &key, "");
+    let env = environment(&dir, "short", THESIS, true, port, &key, "");
     let remote = site(&env, "remote", &dir.join("remote"));
     std::thread::sleep(Duration::from_millis(300));
     let stop = std::sync::atomic::AtomicBool::new(false);
@@ -387,7 +408,7 @@ fn no_peer_is_a_clear_error_within_the_connect_timeout() {
     let dir = tmp("two-sites-no-peer");
     let key = dir.join("link.key");
     keygen(&key);
-    let env = environment(&dir, "alone", "proactive", true, free_port(), &key, "");
+    let env = environment(&dir, "alone", THESIS, true, free_port(), &key, "");
     let text = std::fs::read_to_string(&env).unwrap();
     std::fs::write(
         &env,
@@ -416,7 +437,7 @@ fn a_missing_key_file_says_how_to_make_one() {
     let env = environment(
         &dir,
         "nokey",
-        "proactive",
+        THESIS,
         true,
         free_port(),
         &dir.join("absent.key"),
@@ -442,8 +463,8 @@ fn sites_with_different_keys_stop_in_their_safe_states_within_their_timeouts() {
     keygen(&key_b);
     let port = free_port();
     let run = "run: (startup_timeout_s: 2.0),";
-    let remote_env = environment(&dir, "remote", "proactive", true, port, &key_a, run);
-    let local_env = environment(&dir, "local", "proactive", true, port, &key_b, run);
+    let remote_env = environment(&dir, "remote", THESIS, true, port, &key_a, run);
+    let local_env = environment(&dir, "local", THESIS, true, port, &key_b, run);
     let started = Instant::now();
     let remote = site(&remote_env, "remote", &dir.join("remote"));
     std::thread::sleep(Duration::from_millis(300));
@@ -487,7 +508,7 @@ fn the_robot_holds_when_the_operators_process_dies() {
     let key = dir.join("link.key");
     keygen(&key);
     let run = "run: (watchdog_s: 0.2),";
-    let env = environment(&dir, "killed", "proactive", true, free_port(), &key, run);
+    let env = environment(&dir, "killed", THESIS, true, free_port(), &key, run);
     let remote = site(&env, "remote", &dir.join("remote"));
     std::thread::sleep(Duration::from_millis(300));
     let mut local = site(&env, "local", &dir.join("local"));
