@@ -53,7 +53,7 @@ fn assert_detected_then_recalled(at: &str, r: &RunReport) {
 }
 
 /// Each object the run touched was learned, surfaces within 2 mm and 2°,
-/// cavities' walls within 2 mm.
+/// cavities' walls within 2 mm and 2°.
 fn assert_learned(at: &str, r: &RunReport, map: &[ObjectScore]) {
     for z in r.zones.iter().filter(|z| z.zone != "Free") {
         let object = z.object.as_deref().unwrap();
@@ -68,7 +68,10 @@ fn assert_learned(at: &str, r: &RunReport, map: &[ObjectScore]) {
                 assert!(o.position_error < 0.002, "{at}: {o:?}");
                 assert!(o.orientation_error.unwrap() < 2.0, "{at}: {o:?}");
             }
-            _ => assert!(o.wall_error.unwrap() < 0.002, "{at}: {o:?}"),
+            _ => {
+                assert!(o.wall_error.unwrap() < 0.002, "{at}: {o:?}");
+                assert!(o.orientation_error.unwrap() < 2.0, "{at}: {o:?}");
+            }
         }
     }
 }

@@ -149,17 +149,27 @@ pub const RIM_ABOVE_WALL_CONTACT: f64 = 0.01;
 /// while the floor was not felt, m.
 pub const FLOOR_BELOW_REACH: f64 = 0.005;
 
+/// An object that went in this close to the wall it then felt (m) went in
+/// against it: its mirror shows no travel.
+const ENTERED_AGAINST: f64 = 1e-4;
+
 /// A cavity fitted to wall contacts below its rim (its axis world z, its
-/// walls across world x and y): each wall felt is where the object's centre
-/// was when the wall pushed it back; a wall not felt is inferred from the
-/// one felt across the pocket ([`CavityFit::cavity`]).
+/// walls across the pocket's own x and y, turned by a yaw learned from the
+/// object sliding along them): each wall felt is where the object's centre was when
+/// the wall pushed it back; a wall not felt is inferred from the one felt
+/// across the pocket ([`CavityFit::cavity`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CavityFit {
-    /// Where the object went down into the pocket, horizontally, m.
+    /// Where the object went down into the pocket, horizontally, world, m.
     entry: Vec2,
-    /// Per axis (x, y): the wall on the negative side and on the positive
-    /// side, as the centre's coordinate at contact, m.
-    walls: [[Option<f64>; 2]; 2],
+    /// The pocket's yaw when it is given, not learned, rad.
+    given_yaw: Option<f64>,
+    /// Sum of `(cos 4φ, sin 4φ)` over the directions `φ` the object slid
+    /// in along a wall: the four walls, 90° apart, agree on it.
+    facing: Vec2,
+    /// Per pocket axis (x, y): the contact farthest out on the wall on the
+    /// negative side and on the positive side, world xy of the centre, m.
+    walls: [[Option<Vec2>; 2]; 2],
     /// Highest centre height at a wall contact, m.
     highest: f64,
     /// Lowest centre height reached in the pocket, m.
@@ -174,10 +184,12 @@ pub struct CavityFit {
 
 impl CavityFit {
     /// A fit that begins with the object at `entry` (horizontally) above the
-    /// pocket.
+    /// pocket, its yaw to be learned.
     pub fn new(entry: Vec2) -> Self {
         CavityFit {
             entry,
+            given_yaw: None,
+            facing: Vec2::zeros(),
             walls: [[None; 2]; 2],
             highest: f64::NEG_INFINITY,
             lowest: f64::INFINITY,
@@ -187,23 +199,63 @@ impl CavityFit {
         }
     }
 
+    /// [`Self::new`] for a pocket whose yaw is known (a given map's).
+    pub fn with_yaw(entry: Vec2, yaw: f64) -> Self {
+        CavityFit {
+            given_yaw: Some(yaw),
+            ..Self::new(entry)
+        }
+    }
+
+    /// The pocket's yaw as known so far, in (−45°, 45°], rad (0, the world's
+    /// axes, before the object slid along a wall).
+    pub fn yaw(&self) -> f64 {
+        match self.given_yaw {
+            Some(yaw) => yaw,
+            None if self.facing.norm() > 0.0 => self.facing.y.atan2(self.facing.x) / 4.0,
+            None => 0.0,
+        }
+    }
+
+    /// A world point in the pocket's frame (turned by −yaw), m.
+    fn in_pocket_frame(&self, p: &Vec2) -> Vec2 {
+        let (s, c) = self.yaw().sin_cos();
+        Vec2::new(c * p.x + s * p.y, -s * p.x + c * p.y)
+    }
+
     /// A wall pushing the object at `p` along the horizontal unit direction
     /// `push`.
     pub fn wall(&mut self, p: &Vec3, push: &Vec3) {
-        self.wall_rising(p, push, false);
+        self.wall_rising(p, push, false, None);
     }
 
-    /// [`Self::wall`] with whether the object was rising along the wall.
-    pub fn wall_rising(&mut self, p: &Vec3, push: &Vec3, rising: bool) {
+    /// [`Self::wall`] with whether the object was rising along the wall and,
+    /// when it was sliding along the wall, its horizontal velocity. The
+    /// direction it slides in is the wall's, whatever the friction; a push
+    /// does not tell a wall of a turned pocket from a corner of a square one.
+    pub fn wall_rising(&mut self, p: &Vec3, push: &Vec3, rising: bool, sliding: Option<Vec3>) {
         self.last_wall = Some((p.z, rising));
+        if let (None, Some(v)) = (self.given_yaw, sliding) {
+            let phi = v.y.atan2(v.x);
+            self.facing += Vec2::new((4.0 * phi).cos(), (4.0 * phi).sin());
+        }
+        let push = self.in_pocket_frame(&push.xy());
+        let at = self.in_pocket_frame(&p.xy());
         for axis in 0..2 {
             // A corner pushes along both axes; a wall mostly along one.
-            if push[axis] < -0.5 {
-                let w = &mut self.walls[axis][1];
-                *w = Some(w.map_or(p[axis], |w| w.max(p[axis])));
+            let side = if push[axis] < -0.5 {
+                1
             } else if push[axis] > 0.5 {
-                let w = &mut self.walls[axis][0];
-                *w = Some(w.map_or(p[axis], |w| w.min(p[axis])));
+                0
+            } else {
+                continue;
+            };
+            let farther = self.walls[axis][side].is_none_or(|q| {
+                let q = self.in_pocket_frame(&q)[axis];
+                (side == 1 && at[axis] > q) || (side == 0 && at[axis] < q)
+            });
+            if farther {
+                self.walls[axis][side] = Some(p.xy());
             }
         }
         self.highest = self.highest.max(p.z);
@@ -240,28 +292,39 @@ impl CavityFit {
         if !self.walled() {
             return None;
         }
+        // Everything across the pocket is in its own frame.
+        let entry = self.in_pocket_frame(&self.entry);
+        let walls = self
+            .walls
+            .map(|pair| pair.map(|w| w.map(|w| self.in_pocket_frame(&w))));
+        let wall = |axis: usize, side: usize| walls[axis][side].map(|w| w[axis]);
         // A wall felt on one side only: the pocket's free travel is taken
-        // as mirrored about where the object went in, or as the largest
-        // such travel of either axis (a pocket cut for a cube; an object
-        // that went in against the wall it then felt tells nothing).
-        let mirrored = |axis: usize| match self.walls[axis] {
-            [None, Some(hi)] => Some((hi - self.entry[axis]).max(0.0)),
-            [Some(lo), None] => Some((self.entry[axis] - lo).max(0.0)),
+        // as mirrored about where the object went in; where it went in
+        // against the wall it then felt, which tells nothing, as the
+        // largest travel of either axis (a pocket cut for a cube).
+        let mirrored = |axis: usize| match (wall(axis, 0), wall(axis, 1)) {
+            (None, Some(hi)) => Some((hi - entry[axis]).max(0.0)),
+            (Some(lo), None) => Some((entry[axis] - lo).max(0.0)),
             _ => None,
         };
-        let both = |axis: usize| match self.walls[axis] {
-            [Some(lo), Some(hi)] => Some(((hi - lo) / 2.0).max(0.0)),
+        let both = |axis: usize| match (wall(axis, 0), wall(axis, 1)) {
+            (Some(lo), Some(hi)) => Some(((hi - lo) / 2.0).max(0.0)),
             _ => None,
         };
         let travel = [0, 1]
             .iter()
             .filter_map(|&a| both(a).or(mirrored(a)))
             .fold(0.0, f64::max);
-        let across = |axis: usize| match self.walls[axis] {
-            [Some(lo), Some(hi)] => ((lo + hi) / 2.0, ((hi - lo) / 2.0).max(0.0)),
-            [None, Some(hi)] => (hi - travel, travel),
-            [Some(lo), None] => (lo + travel, travel),
-            [None, None] => (self.entry[axis], travel),
+        let own = |axis: usize| {
+            mirrored(axis)
+                .filter(|&t| t > ENTERED_AGAINST)
+                .unwrap_or(travel)
+        };
+        let across = |axis: usize| match (wall(axis, 0), wall(axis, 1)) {
+            (Some(lo), Some(hi)) => ((lo + hi) / 2.0, ((hi - lo) / 2.0).max(0.0)),
+            (None, Some(hi)) => (hi - own(axis), own(axis)),
+            (Some(lo), None) => (lo + own(axis), own(axis)),
+            (None, None) => (entry[axis], travel),
         };
         let (x, y) = (across(0), across(1));
         let top = self.rim.unwrap_or(self.highest + RIM_ABOVE_WALL_CONTACT);
@@ -270,12 +333,14 @@ impl CavityFit {
         } else {
             self.lowest - FLOOR_BELOW_REACH
         };
+        let yaw = self.yaw();
+        let (s, c) = yaw.sin_cos();
         Some(Cavity {
-            centre: Vec2::new(x.0, y.0),
+            centre: Vec2::new(c * x.0 - s * y.0, s * x.0 + c * y.0),
             clearance: Vec2::new(x.1, y.1),
             top: top.max(floor),
             floor: floor.min(top),
-            yaw: 0.0,
+            yaw,
         })
     }
 }
@@ -342,10 +407,55 @@ mod tests {
         assert!((c.floor - 0.115).abs() < 1e-12);
         // Dragged up along a wall until it ended: that height is the rim.
         let mut dragged = fit;
-        dragged.wall_rising(&Vec3::new(0.551, 0.2, 0.14), &-Vec3::x(), true);
+        dragged.wall_rising(&Vec3::new(0.551, 0.2, 0.14), &-Vec3::x(), true, None);
         dragged.released();
         assert!((dragged.cavity().unwrap().top - 0.14).abs() < 1e-12);
         fit.floor(&Vec3::new(0.551, 0.201, 0.11));
         assert!((fit.cavity().unwrap().floor - 0.11).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_turned_pocket_is_learned_turned_from_a_slide_along_its_wall() {
+        // A pocket turned 23° about (0.62, 0.16), 3 mm of play along its x
+        // and 2 mm along its y; the object lowered in at its centre.
+        let yaw = 23f64.to_radians();
+        let truth = Cavity {
+            centre: Vec2::new(0.62, 0.16),
+            clearance: Vec2::new(0.003, 0.002),
+            top: 0.14,
+            floor: 0.11,
+            yaw,
+        };
+        let at = |x: f64, y: f64| {
+            let w = truth.to_world(&Vec3::new(x, y, 0.0));
+            Vec3::new(truth.centre.x + w.x, truth.centre.y + w.y, 0.12)
+        };
+        let pocket = |x: f64, y: f64| truth.to_world(&Vec3::new(x, y, 0.0));
+        let mut fit = CavityFit::new(truth.centre);
+        // Pushed into a corner first: the world's axes still.
+        fit.wall(&at(0.003, 0.002), &pocket(-1.0, -1.0).normalize());
+        assert_eq!(fit.yaw(), 0.0);
+        // Slid along its +x wall (friction tilting the push), then its +y.
+        let tilted = pocket(-1.0, -0.3).normalize();
+        fit.wall_rising(&at(0.003, 0.0), &tilted, false, Some(pocket(0.0, 0.01)));
+        fit.wall_rising(
+            &at(0.0, 0.002),
+            &pocket(0.0, -1.0),
+            false,
+            Some(pocket(-0.01, 0.0)),
+        );
+        let c = fit.cavity().unwrap();
+        assert!((c.yaw - yaw).abs() < 1e-9, "{}", c.yaw.to_degrees());
+        assert!((c.centre - truth.centre).norm() < 1e-9, "{c:?}");
+        assert!((c.clearance - truth.clearance).norm() < 1e-9, "{c:?}");
+        // A given pocket's yaw is kept.
+        let mut given = CavityFit::with_yaw(truth.centre, 0.0);
+        given.wall_rising(
+            &at(0.003, 0.0),
+            &pocket(-1.0, 0.0),
+            false,
+            Some(pocket(0.0, 0.01)),
+        );
+        assert_eq!(given.cavity().unwrap().yaw, 0.0);
     }
 }

@@ -38,6 +38,13 @@ const SIDEWAYS: f64 = std::f64::consts::FRAC_1_SQRT_2;
 /// The object counts as still along the support below this speed, m/s: a
 /// sample taken while it moves onto or off the surface is not one of it.
 const STILL: f64 = 0.02;
+/// An object in contact with a pocket's wall moving across faster than
+/// this (m/s) ...
+const SLIDING: f64 = 0.005;
+/// ... within this of square to the wall's push (the cosine; friction up
+/// to μ 0.3 tilts the push by 17°) slides along the wall: its direction is
+/// the wall's.
+const ALONG_WALL: f64 = 0.3;
 /// A cavity's column is widened by this for matching, m.
 const COLUMN_SLACK: f64 = 0.01;
 /// How far the object must have gone down within its column (moving less
@@ -345,7 +352,9 @@ impl MapLearner {
         let e = &mut self.entries[i];
         if e.fit == Fit::Given {
             e.fit = match e.object.geometry {
-                Geometry::Cavity(_) => Fit::Cavity(CavityFit::new(self.descent_end.xy())),
+                Geometry::Cavity(c) => {
+                    Fit::Cavity(CavityFit::with_yaw(self.descent_end.xy(), c.yaw))
+                }
                 _ => Fit::Plane(PlaneFit::default()),
             };
         }
@@ -372,8 +381,12 @@ impl MapLearner {
                 if push.z > SIDEWAYS {
                     fit.floor(p);
                 } else if push.z.abs() < SIDEWAYS {
-                    let rising = v.z > STILL;
-                    fit.wall_rising(p, &Vec3::new(push.x, push.y, 0.0).normalize(), rising);
+                    let across = Vec3::new(push.x, push.y, 0.0).normalize();
+                    let slide = Vec3::new(v.x, v.y, 0.0);
+                    let sliding = (slide.norm() > SLIDING
+                        && slide.normalize().dot(&across).abs() < ALONG_WALL)
+                        .then_some(slide);
+                    fit.wall_rising(p, &across, v.z > STILL, sliding);
                 }
                 let Some(c) = fit.cavity() else {
                     return false;

@@ -20,7 +20,9 @@ pub struct ObjectScore {
     /// A surface: how far its plane lies from the true one along the true
     /// normal. A cavity: how far its axis lies from the true one. m.
     pub position_error: f64,
-    /// A surface: the angle between its normal and the true one, degrees.
+    /// A surface: the angle between its normal and the true one. A cavity:
+    /// the angle between its walls and the true ones (yaw, modulo 90°).
+    /// Degrees.
     pub orientation_error: Option<f64>,
     /// A cavity: the largest error of its four walls (the centre's travel
     /// to each, pocket frame), m.
@@ -74,7 +76,7 @@ pub fn score(learned: &[MapObject], world: &World) -> Vec<ObjectScore> {
                     truth: best.map(|(id, _)| id.to_string()),
                     position_error: best
                         .map_or(f64::NAN, |(_, t)| (t.centre - cavity.centre).norm()),
-                    orientation_error: None,
+                    orientation_error: best.map(|(_, t)| yaw_error(&cavity, t)),
                     wall_error: best.map(|(_, t)| wall_error(&cavity, t)),
                 })
             }
@@ -88,6 +90,14 @@ fn plane_errors(learned: &Plane, truth: &Plane) -> (f64, f64) {
     let offset = truth.local_position(&learned.origin).z.abs();
     let angle = learned.normal.angle(&truth.normal).to_degrees();
     (offset, angle)
+}
+
+/// The angle between two pockets' walls, degrees: their yaws apart,
+/// modulo the quarter turn that maps a rectangle's walls onto each other's.
+fn yaw_error(learned: &Cavity, truth: &Cavity) -> f64 {
+    let quarter = std::f64::consts::FRAC_PI_2;
+    let d = (learned.yaw - truth.yaw).rem_euclid(quarter);
+    d.min(quarter - d).to_degrees()
 }
 
 /// The largest error of a cavity's four walls, each the centre's
