@@ -118,29 +118,17 @@ fn worlds_of_our_own_are_learned_and_revisited_by_recall() {
     // lab's pocket leaves 10 mm of play a side and its tour pushes one wall
     // only; two pockets' B leaves 2 mm and is entered at its centre).
     // Each against the same world and tour with the map given.
-    for (name, given) in [
-        (
-            "improved/learned-map-heavy-tour.ron",
-            "improved/heavy-lab-tour.ron",
-        ),
-        (
-            "improved/learned-map-boxes.ron",
-            "worlds/boxes-improved.ron",
-        ),
-        ("improved/learned-map-wall.ron", "worlds/wall-improved.ron"),
-        (
-            "improved/learned-map-slope.ron",
-            "worlds/slope-improved.ron",
-        ),
-        (
-            "improved/learned-map-two-pockets.ron",
-            "improved/two-pockets.ron",
-        ),
-        (
-            "improved/learned-map-raised-lab.ron",
-            "improved/raised-lab.ron",
-        ),
+    for (world, given) in [
+        ("heavy-tour", "improved/heavy-lab-tour.ron"),
+        ("boxes", "worlds/boxes-improved.ron"),
+        ("wall", "worlds/wall-improved.ron"),
+        ("slope", "worlds/slope-improved.ron"),
+        ("two-pockets", "improved/two-pockets.ron"),
+        ("raised-lab", "improved/raised-lab.ron"),
+        // The cavity first, approached on a slant.
+        ("long-session", "improved/long-session.ron"),
     ] {
+        let name = &format!("improved/learned-map-{world}.ron");
         let (records, r) = scored_run(name, 1);
         let (_, given) = scored_run(given, 1);
         assert_detected_then_recalled(name, &r);

@@ -133,8 +133,9 @@ pub struct MapLearner {
     /// [`STILL`], and more down than across): where it went into a pocket,
     /// not where it was when it met a wall after moving across to it.
     descent_end: Vec3,
-    /// The column the object is in: where it began (horizontally) and the
-    /// highest it has been since, m.
+    /// The column the object is in: where it began or the object last went
+    /// down in it (horizontally), and the highest it has been since it
+    /// began, m.
     column: (Vec3, f64),
     /// The next entry a report carries.
     next: usize,
@@ -190,10 +191,18 @@ impl MapLearner {
         let drift = (p.xy() - self.column.0.xy()).norm();
         let moved_across = drift.is_nan() || drift > COLUMN_DRIFT;
         let rose = moved_across || p.z >= self.column.1;
+        // Going down (faster than STILL, more down than across) anchors the
+        // column where the object goes down: a move across to a pocket's
+        // wall after it stays in the column, wherever the approach began it.
+        let v = sample.velocity;
+        let descending = -v.z > STILL.max(v.xy().norm());
         if moved_across {
             self.column = (p, p.z);
         } else {
             self.column.1 = self.column.1.max(p.z);
+            if descending {
+                self.column.0 = p;
+            }
         }
         let force = crate::sensor::object_force(sample, self.args.gripper_mass);
         let support = self
@@ -216,8 +225,7 @@ impl MapLearner {
                     self.mass = Some(now);
                 }
             }
-            let v = sample.velocity;
-            if rose || -v.z > STILL.max(v.xy().norm()) {
+            if rose || descending {
                 self.descent_end = p;
             }
         }
@@ -835,6 +843,54 @@ mod tests {
         assert!((c.centre.x - 0.55).abs() < 1e-6, "{c:?}");
         assert!((c.clearance.x - 0.002).abs() < 1e-6, "{c:?}");
         assert!((c.centre.y - 0.2).abs() < 1e-6, "{c:?}");
+    }
+
+    #[test]
+    fn a_pocket_approached_on_a_slant_is_a_pocket_when_its_wall_is_met_across() {
+        let mut l = MapLearner::new(args(Vec::new()));
+        let free = |p: Vec3, v: Vec3| RemoteSample {
+            velocity: v,
+            ..sample(p, 0.35, Vec3::zeros())
+        };
+        // Down a slant onto the pocket's axis (x = 0.55): columns begin
+        // every 30 mm across it, the last at x = 0.52 ...
+        for k in 0..=1000 {
+            let s = k as f64 / 1000.0;
+            let p = Vec3::new(0.46 + 0.09 * s, 0.2, 0.3 - 0.08 * s);
+            l.observe(&free(p, Vec3::new(0.05, 0.0, -0.04)), Some(0.35));
+        }
+        // ... straight down into it, then 1.5 mm across to its +x wall,
+        // more than 30 mm from where the slant's last column began.
+        for k in 0..3000 {
+            let p = Vec3::new(0.55, 0.2, 0.22 - 0.03 * k as f64 * 1e-3);
+            l.observe(&free(p, Vec3::new(0.0, 0.0, -0.03)), Some(0.35));
+        }
+        for k in 0..150 {
+            let p = Vec3::new(0.55 + 1e-5 * k as f64, 0.2, 0.13);
+            l.observe(&free(p, Vec3::new(0.01, 0.0, 0.0)), Some(0.35));
+        }
+        for _ in 0..50 {
+            l.observe(
+                &sample(
+                    Vec3::new(0.5515, 0.2, 0.13),
+                    0.35,
+                    Vec3::new(-3.0, 0.0, 0.0),
+                ),
+                Some(0.35),
+            );
+        }
+        assert!(
+            matches!(
+                l.map(),
+                [MapObject {
+                    geometry: Geometry::Cavity(_),
+                    submodel: 2,
+                    ..
+                }]
+            ),
+            "a pocket, not a wall: {:?}",
+            l.map()
+        );
     }
 
     #[test]
