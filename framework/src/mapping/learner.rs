@@ -623,6 +623,21 @@ mod tests {
         }
     }
 
+    /// A free 0.35 kg object at `p` moving at `v`.
+    fn moving(p: Vec3, v: Vec3) -> RemoteSample {
+        RemoteSample {
+            velocity: v,
+            ..sample(p, 0.35, Vec3::zeros())
+        }
+    }
+
+    /// Holds a still 0.35 kg object at `p` against `support` for 50 ticks.
+    fn press(l: &mut MapLearner, p: Vec3, support: Vec3) {
+        for _ in 0..50 {
+            l.observe(&sample(p, 0.35, support), Some(0.35));
+        }
+    }
+
     #[test]
     fn a_stroke_on_a_table_becomes_a_plane_at_its_height_and_a_revisit_matches_it() {
         let mut l = MapLearner::new(args(Vec::new()));
@@ -653,16 +668,11 @@ mod tests {
                 Some(0.35),
             );
         }
-        for _ in 0..50 {
-            l.observe(
-                &sample(
-                    Vec3::new(0.51, 0.01, 0.0401),
-                    0.35,
-                    Vec3::new(0.0, 0.0, 3.0),
-                ),
-                Some(0.35),
-            );
-        }
+        press(
+            &mut l,
+            Vec3::new(0.51, 0.01, 0.0401),
+            Vec3::new(0.0, 0.0, 3.0),
+        );
         assert_eq!(l.map().len(), 1, "{:?}", l.map());
         assert_eq!(l.next_update().map(|m| m.object), Some(0));
     }
@@ -712,12 +722,7 @@ mod tests {
         for _ in 0..250 {
             l.observe(&sample(at(0.55, 0.2, 0.2), 0.35, Vec3::zeros()), Some(0.35));
         }
-        for _ in 0..50 {
-            l.observe(
-                &sample(at(0.55, 0.2, 0.11), 0.35, Vec3::new(0.0, 0.0, 3.4)),
-                Some(0.35),
-            );
-        }
+        press(&mut l, at(0.55, 0.2, 0.11), Vec3::new(0.0, 0.0, 3.4));
         assert!(matches!(
             l.map(),
             [MapObject {
@@ -725,12 +730,7 @@ mod tests {
                 ..
             }]
         ));
-        for _ in 0..50 {
-            l.observe(
-                &sample(at(0.551, 0.2, 0.115), 0.35, Vec3::new(-3.0, 0.0, 0.0)),
-                Some(0.35),
-            );
-        }
+        press(&mut l, at(0.551, 0.2, 0.115), Vec3::new(-3.0, 0.0, 0.0));
         let [MapObject {
             geometry: Geometry::Cavity(c),
             submodel: 2,
@@ -778,12 +778,11 @@ mod tests {
             let p = Vec3::new(0.55, 0.2, 0.18 - 0.06 * (k as f64 / 300.0));
             l.observe(&sample(p, 0.35, Vec3::zeros()), Some(0.35));
         }
-        for _ in 0..50 {
-            l.observe(
-                &sample(Vec3::new(0.551, 0.2, 0.12), 0.35, Vec3::new(-3.0, 0.0, 0.0)),
-                Some(0.35),
-            );
-        }
+        press(
+            &mut l,
+            Vec3::new(0.551, 0.2, 0.12),
+            Vec3::new(-3.0, 0.0, 0.0),
+        );
         assert!(
             matches!(
                 l.map(),
@@ -804,33 +803,24 @@ mod tests {
     #[test]
     fn a_pocket_is_mirrored_about_where_the_object_went_down_not_where_it_met_a_wall() {
         let mut l = MapLearner::new(args(Vec::new()));
-        let free = |p: Vec3, v: Vec3| RemoteSample {
-            velocity: v,
-            ..sample(p, 0.35, Vec3::zeros())
-        };
         // Lowered at 30 mm/s into a pocket centred on x = 0.55 with 2 mm
         // of play a side ...
         for k in 0..3000 {
             let p = Vec3::new(0.55, 0.2, 0.2 - 0.03 * k as f64 * 1e-3);
-            l.observe(&free(p, Vec3::new(0.0, 0.0, -0.03)), Some(0.35));
+            l.observe(&moving(p, Vec3::new(0.0, 0.0, -0.03)), Some(0.35));
         }
         // ... then moved across to its +x wall at 10 mm/s, sagging 1.5 mm
         // on the way, and pushed into it.
         for k in 0..200 {
             let s = k as f64 / 200.0;
             let p = Vec3::new(0.55 + 0.002 * s, 0.2, 0.11 - 0.0015 * s);
-            l.observe(&free(p, Vec3::new(0.01, 0.0, -0.0075)), Some(0.35));
+            l.observe(&moving(p, Vec3::new(0.01, 0.0, -0.0075)), Some(0.35));
         }
-        for _ in 0..50 {
-            l.observe(
-                &sample(
-                    Vec3::new(0.552, 0.2, 0.1085),
-                    0.35,
-                    Vec3::new(-3.0, 0.0, 0.0),
-                ),
-                Some(0.35),
-            );
-        }
+        press(
+            &mut l,
+            Vec3::new(0.552, 0.2, 0.1085),
+            Vec3::new(-3.0, 0.0, 0.0),
+        );
         let [MapObject {
             geometry: Geometry::Cavity(c),
             ..
@@ -848,37 +838,28 @@ mod tests {
     #[test]
     fn a_pocket_approached_on_a_slant_is_a_pocket_when_its_wall_is_met_across() {
         let mut l = MapLearner::new(args(Vec::new()));
-        let free = |p: Vec3, v: Vec3| RemoteSample {
-            velocity: v,
-            ..sample(p, 0.35, Vec3::zeros())
-        };
         // Down a slant onto the pocket's axis (x = 0.55): columns begin
         // every 30 mm across it, the last at x = 0.52 ...
         for k in 0..=1000 {
             let s = k as f64 / 1000.0;
             let p = Vec3::new(0.46 + 0.09 * s, 0.2, 0.3 - 0.08 * s);
-            l.observe(&free(p, Vec3::new(0.05, 0.0, -0.04)), Some(0.35));
+            l.observe(&moving(p, Vec3::new(0.05, 0.0, -0.04)), Some(0.35));
         }
         // ... straight down into it, then 1.5 mm across to its +x wall,
         // more than 30 mm from where the slant's last column began.
         for k in 0..3000 {
             let p = Vec3::new(0.55, 0.2, 0.22 - 0.03 * k as f64 * 1e-3);
-            l.observe(&free(p, Vec3::new(0.0, 0.0, -0.03)), Some(0.35));
+            l.observe(&moving(p, Vec3::new(0.0, 0.0, -0.03)), Some(0.35));
         }
         for k in 0..150 {
             let p = Vec3::new(0.55 + 1e-5 * k as f64, 0.2, 0.13);
-            l.observe(&free(p, Vec3::new(0.01, 0.0, 0.0)), Some(0.35));
+            l.observe(&moving(p, Vec3::new(0.01, 0.0, 0.0)), Some(0.35));
         }
-        for _ in 0..50 {
-            l.observe(
-                &sample(
-                    Vec3::new(0.5515, 0.2, 0.13),
-                    0.35,
-                    Vec3::new(-3.0, 0.0, 0.0),
-                ),
-                Some(0.35),
-            );
-        }
+        press(
+            &mut l,
+            Vec3::new(0.5515, 0.2, 0.13),
+            Vec3::new(-3.0, 0.0, 0.0),
+        );
         assert!(
             matches!(
                 l.map(),
