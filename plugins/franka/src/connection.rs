@@ -349,6 +349,10 @@ pub struct Connection {
     last_position: Vec3,
 }
 
+/// How many times its planned duration the approach to the start may take
+/// on the wall clock before it counts as stalled.
+const APPROACH_WALL_SLACK: f64 = 3.0;
+
 /// Waits for the control thread to get the arm to the start, naming the
 /// step that stalled if it does not within its bound.
 fn await_ready(progress: &Receiver<Progress>, config: &FrankaConfig) -> Result<(), String> {
@@ -362,8 +366,11 @@ fn await_ready(progress: &Receiver<Progress>, config: &FrankaConfig) -> Result<(
             Ok(Progress::Approaching(seconds)) => {
                 approaching = true;
                 step = "approaching the start";
-                deadline =
-                    Instant::now() + Duration::from_secs_f64(seconds + APPROACH_SETTLE_S + 1.0);
+                // The approach runs on the robot's clock; a simulated arm on
+                // a loaded machine runs slower than the wall (CI saw
+                // franka-sim miss a 1 s margin), so the wall bound is wide.
+                let wall = APPROACH_WALL_SLACK * (seconds + APPROACH_SETTLE_S) + 1.0;
+                deadline = Instant::now() + Duration::from_secs_f64(wall);
             }
             Ok(Progress::Ready) => return Ok(()),
             Ok(Progress::Failed(e)) => return Err(e),
