@@ -119,8 +119,12 @@ fn a_rehearsal_against_franka_sim_runs_paced_by_the_robot() {
 #[test]
 fn a_control_box_that_dies_mid_run_ends_it_in_the_safe_state_with_the_cause_reported() {
     let _one = ONE_SESSION.lock().unwrap_or_else(|e| e.into_inner());
+    // The simulator's own checks off: this test's subject is the stop when
+    // the control box dies, and under I/O load on CI the enforcing
+    // simulator aborted the approach with its communication-constraints
+    // reflex first, in 3 of 5 runs (the rehearsal above keeps them on).
     let mut sim = SimServer::start(Options {
-        enforce: true,
+        enforce: false,
         ..Default::default()
     });
     let work = dir("killed");
