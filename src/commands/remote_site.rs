@@ -74,7 +74,7 @@ pub fn run(o: &RunOptions) -> Result<(), Failure> {
         ticks: done.deadlines.ticks,
         local_finished: done.peer_finished,
         deadlines: done.deadlines,
-        link: run.link_summary(),
+        link: run.link_summary("remote"),
         stop: done.stop.as_ref().map(|s| s.to_string()),
     };
     let json = serde_json::to_string_pretty(&summary).map_err(|e| Failure {

@@ -11,8 +11,7 @@ use mmt_framework::report::{
     plugins_used, report, to_markdown, DropMeter, Provenance, RunReport, StopSummary,
 };
 use mmt_framework::runtime::{
-    build, build_local_site, report_names, true_submodel, BothSites, LocalOnly, SafeStop,
-    TickRecord,
+    build, build_local_site, report_names, true_submodel, BothSites, LocalEnd, SafeStop, TickRecord,
 };
 use std::path::{Path, PathBuf};
 
@@ -112,7 +111,7 @@ pub(crate) enum Drivers {
 /// What was built: both sites, or the local one of a two-process run.
 enum Built {
     Both(Box<BothSites>),
-    Local(Box<LocalOnly>),
+    Local(Box<LocalEnd>),
 }
 
 /// How a run is paced and watched.
@@ -332,7 +331,7 @@ pub(crate) fn execute(
         let (mut ds, safe) = match built {
             Built::Local(mut site) => {
                 let run = mmt_framework::runtime::run_local_site(&mut site, &options, &mut sink);
-                link = Some(site.link_summary());
+                link = Some(site.link_summary("local"));
                 (vec![run.deadlines], run.stop)
             }
             Built::Both(lockstep) => {

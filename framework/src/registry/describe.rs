@@ -1,10 +1,7 @@
 //! Every registered kind with its parameters (`mmt plugins`): as a
 //! human-readable listing, and as data for tools (`mmt plugins --json`).
 
-use super::{
-    DetectorFamily, EstimatorFamily, Family, HapticFamily, LinkFamily, PolicyFamily, Registry,
-    RobotFamily, Source, SubmodelFamily,
-};
+use super::{for_each_family, Family, FamilyVisitor, Registry, Source};
 use serde::Serialize;
 use std::fmt::Write;
 use std::path::PathBuf;
@@ -42,67 +39,71 @@ pub struct ParamDescription {
     pub default: Option<String>,
 }
 
-fn family<F: Family>(registry: &Registry, out: &mut Vec<KindDescription>) {
-    for entry in registry.table::<F>().iter() {
-        let f = entry.factory;
-        let (origin, library) = match &entry.source {
-            Source::Builtin(origin) => (*origin, None),
-            Source::Library { path, origin } => (*origin, Some(path.clone())),
-        };
-        let defaults = (f.defaults)();
-        out.push(KindDescription {
-            family: F::NAME,
-            kind: f.kind,
-            summary: f.summary,
-            origin,
-            library,
-            params: f
-                .params
-                .iter()
-                .map(|p| ParamDescription {
-                    name: p.name,
-                    unit: p.unit,
-                    range: p.range,
-                    doc: p.doc,
-                    default: defaults
-                        .iter()
-                        .find(|(n, _)| *n == p.name)
-                        .map(|(_, v)| v.clone()),
-                })
-                .collect(),
-        });
+/// Collects each family's kinds, and the families' names in order.
+struct Collect<'a> {
+    registry: &'a Registry,
+    kinds: Vec<KindDescription>,
+    families: Vec<&'static str>,
+}
+
+impl FamilyVisitor for Collect<'_> {
+    fn visit<F: Family>(&mut self) {
+        self.families.push(F::NAME);
+        for entry in self.registry.table::<F>().iter() {
+            let f = entry.factory;
+            let (origin, library) = match &entry.source {
+                Source::Builtin(origin) => (*origin, None),
+                Source::Library { path, origin } => (*origin, Some(path.clone())),
+            };
+            let defaults = (f.defaults)();
+            let default = |name| {
+                defaults
+                    .iter()
+                    .find(|(n, _)| *n == name)
+                    .map(|d| d.1.clone())
+            };
+            self.kinds.push(KindDescription {
+                family: F::NAME,
+                kind: f.kind,
+                summary: f.summary,
+                origin,
+                library,
+                params: (f.params.iter())
+                    .map(|p| ParamDescription {
+                        name: p.name,
+                        unit: p.unit,
+                        range: p.range,
+                        doc: p.doc,
+                        default: default(p.name),
+                    })
+                    .collect(),
+            });
+        }
     }
 }
 
-/// The family names in the order they are listed.
-const FAMILIES: [&str; 7] = [
-    SubmodelFamily::NAME,
-    EstimatorFamily::NAME,
-    DetectorFamily::NAME,
-    PolicyFamily::NAME,
-    HapticFamily::NAME,
-    RobotFamily::NAME,
-    LinkFamily::NAME,
-];
+fn collect(registry: &Registry) -> Collect<'_> {
+    let mut c = Collect {
+        registry,
+        kinds: Vec::new(),
+        families: Vec::new(),
+    };
+    for_each_family(&mut c);
+    c
+}
 
 /// Every registered kind, family by family.
 pub fn descriptions(registry: &Registry) -> Vec<KindDescription> {
-    let mut out = Vec::new();
-    family::<SubmodelFamily>(registry, &mut out);
-    family::<EstimatorFamily>(registry, &mut out);
-    family::<DetectorFamily>(registry, &mut out);
-    family::<PolicyFamily>(registry, &mut out);
-    family::<HapticFamily>(registry, &mut out);
-    family::<RobotFamily>(registry, &mut out);
-    family::<LinkFamily>(registry, &mut out);
-    out
+    collect(registry).kinds
 }
 
 /// Every family's kinds with their parameters, units, ranges and defaults.
 pub fn describe(registry: &Registry) -> String {
-    let kinds = descriptions(registry);
+    let Collect {
+        kinds, families, ..
+    } = collect(registry);
     let mut out = String::new();
-    for name in FAMILIES {
+    for name in families {
         let _ = writeln!(out, "{name} kinds:");
         let mut any = false;
         for k in kinds.iter().filter(|k| k.family == name) {

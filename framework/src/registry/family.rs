@@ -124,25 +124,6 @@ impl<F: Family> Table<F> {
     }
 }
 
-/// A factory of any family, as a shared object hands it to the host.
-#[derive(Clone, Copy)]
-pub enum AnyFactory {
-    /// A submodel.
-    Submodel(&'static Factory<SubmodelFamily>),
-    /// An estimator.
-    Estimator(&'static Factory<EstimatorFamily>),
-    /// A detector.
-    Detector(&'static Factory<DetectorFamily>),
-    /// A switching policy.
-    Policy(&'static Factory<PolicyFamily>),
-    /// A haptic driver.
-    Haptic(&'static Factory<HapticFamily>),
-    /// A robot driver.
-    Robot(&'static Factory<RobotFamily>),
-    /// A link.
-    Link(&'static Factory<LinkFamily>),
-}
-
 macro_rules! families {
     ($($(#[$doc:meta])* $fam:ident, $obj:ty, $args:ty, $name:literal, $field:ident, $variant:ident, $contain:expr;)*) => {
         $(
@@ -162,6 +143,29 @@ macro_rules! families {
             }
             inventory::collect!(Factory<$fam>);
         )*
+
+        /// A factory of any family, as a shared object hands it to the host.
+        #[derive(Clone, Copy)]
+        pub enum AnyFactory {
+            $($(#[$doc])* $variant(&'static Factory<$fam>),)*
+        }
+
+        impl AnyFactory {
+            /// The crate that registered it (its `CARGO_PKG_NAME`).
+            pub fn origin(&self) -> &'static str {
+                match self { $(AnyFactory::$variant(f) => f.origin,)* }
+            }
+
+            /// Adds it to its family's table in `registry`.
+            pub(crate) fn add_to(self, registry: &mut Registry, source: Source) -> Result<(), super::DuplicateKind> {
+                match self { $(AnyFactory::$variant(f) => registry.insert(f, source),)* }
+            }
+        }
+
+        /// Calls `visit` with each family, in the order `mmt plugins` lists them.
+        pub(crate) fn for_each_family(visit: &mut impl FamilyVisitor) {
+            $(visit.visit::<$fam>();)*
+        }
 
         /// Hands every factory this binary's inventory holds to `sink`, in a
         /// stable order (family, then kind).
@@ -197,6 +201,12 @@ families! {
     /// Links between the sites.
     LinkFamily, dyn Link, LinkArgs, "link", links, Link,
         Ok;
+}
+
+/// What visits every family in turn ([`for_each_family`]).
+pub(crate) trait FamilyVisitor {
+    /// Called once with family `F`.
+    fn visit<F: Family>(&mut self);
 }
 
 /// `plugin`, unless it panics answering `what` (a build error).

@@ -15,7 +15,7 @@
 //! host's copy could not be caught: it would be a foreign exception). The
 //! host never unloads a library, since the factories' code lives in it.
 
-use super::{any_origin, AnyFactory, Registry, Source};
+use super::{AnyFactory, Registry, Source};
 use std::fmt;
 use std::path::{Path, PathBuf};
 
@@ -148,17 +148,22 @@ impl fmt::Display for Versions {
 }
 
 /// Why a shared object could not be loaded.
-#[derive(Debug)]
+#[derive(Debug, thiserror::Error)]
 pub enum LibraryError {
     /// No file at the path.
+    #[error("plugin library {} does not exist", .0.display())]
     Missing(PathBuf),
     /// Something at the path, but not a regular file.
+    #[error("plugin library {} is not a regular file (a directory or a device?)", .0.display())]
     NotAFile(PathBuf),
     /// The dynamic loader refused the file.
+    #[error("cannot load plugin library {}: {}", .0.display(), .1)]
     Load(PathBuf, String),
     /// The file is a library but not an mmt plugin.
+    #[error("{} is not an mmt plugin: {}", .0.display(), .1)]
     NotAPlugin(PathBuf, &'static str),
     /// The plugin was built for another host.
+    #[error("plugin library {} was built for {found}, but this host needs {expected}; rebuild the plugin with this host's toolchain and mmt-framework version", path.display())]
     VersionMismatch {
         /// The file.
         path: PathBuf,
@@ -168,30 +173,12 @@ pub enum LibraryError {
         found: Box<Versions>,
     },
     /// The plugin's register function failed or panicked.
+    #[error("plugin library {} failed to register: {}", .0.display(), .1)]
     Register(PathBuf, String),
     /// The plugin registered a kind that is already registered.
+    #[error(transparent)]
     Duplicate(super::DuplicateKind),
 }
-
-impl fmt::Display for LibraryError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            LibraryError::Missing(p) => write!(f, "plugin library {} does not exist", p.display()),
-            LibraryError::NotAFile(p) => write!(f, "plugin library {} is not a regular file (a directory or a device?)", p.display()),
-            LibraryError::Load(p, why) => write!(f, "cannot load plugin library {}: {why}", p.display()),
-            LibraryError::NotAPlugin(p, why) => write!(f, "{} is not an mmt plugin: {why}", p.display()),
-            LibraryError::VersionMismatch { path, expected, found } => write!(
-                f,
-                "plugin library {} was built for {found}, but this host needs {expected}; rebuild the plugin with this host's toolchain and mmt-framework version",
-                path.display()
-            ),
-            LibraryError::Register(p, why) => write!(f, "plugin library {} failed to register: {why}", p.display()),
-            LibraryError::Duplicate(d) => d.fmt(f),
-        }
-    }
-}
-
-impl std::error::Error for LibraryError {}
 
 /// The host side of registration: a plugin hands each of its factories here.
 pub trait PluginRegistrar {
@@ -312,7 +299,7 @@ impl Registry {
         for any in offered {
             let source = Source::Library {
                 path: canonical.clone(),
-                origin: any_origin(&any),
+                origin: any.origin(),
             };
             self.add(any, source).map_err(LibraryError::Duplicate)?;
         }

@@ -10,6 +10,7 @@ mod plugin_error;
 mod preflight;
 
 pub use describe::{describe, descriptions, KindDescription, ParamDescription};
+use family::{for_each_family, FamilyVisitor};
 pub use family::{
     for_each_inventory_factory, AnyFactory, Configure, DetectorFamily, EstimatorFamily, Factory,
     Family, HapticFamily, LinkFamily, PolicyFamily, Registered, RobotFamily, Source,
@@ -20,8 +21,6 @@ pub use library::{
     PLUGIN_ABI_VERSION,
 };
 pub use plugin_error::PluginError;
-
-use std::fmt;
 
 /// Every registered kind, by family.
 #[derive(Default)]
@@ -37,7 +36,8 @@ pub struct Registry {
 }
 
 /// A kind registered twice.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{family} kind `{kind}` is registered twice: by {first} and by {second}")]
 pub struct DuplicateKind {
     /// Family name.
     pub family: &'static str,
@@ -48,18 +48,6 @@ pub struct DuplicateKind {
     /// Where the second came from.
     pub second: Source,
 }
-
-impl fmt::Display for DuplicateKind {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "{} kind `{}` is registered twice: by {} and by {}",
-            self.family, self.kind, self.first, self.second
-        )
-    }
-}
-
-impl std::error::Error for DuplicateKind {}
 
 impl Registry {
     /// An empty registry.
@@ -74,7 +62,7 @@ impl Registry {
         let mut result = Ok(());
         for_each_inventory_factory(|any| {
             if result.is_ok() {
-                let origin = any_origin(&any);
+                let origin = any.origin();
                 result = registry.add(any, Source::Builtin(origin));
             }
         });
@@ -131,18 +119,10 @@ impl Registry {
 
     /// Registers one factory; a kind already present is an error naming both sources.
     pub fn add(&mut self, any: AnyFactory, source: Source) -> Result<(), DuplicateKind> {
-        match any {
-            AnyFactory::Submodel(f) => self.insert(f, source),
-            AnyFactory::Estimator(f) => self.insert(f, source),
-            AnyFactory::Detector(f) => self.insert(f, source),
-            AnyFactory::Policy(f) => self.insert(f, source),
-            AnyFactory::Haptic(f) => self.insert(f, source),
-            AnyFactory::Robot(f) => self.insert(f, source),
-            AnyFactory::Link(f) => self.insert(f, source),
-        }
+        any.add_to(self, source)
     }
 
-    fn insert<F: Family>(
+    pub(crate) fn insert<F: Family>(
         &mut self,
         factory: &'static Factory<F>,
         source: Source,
@@ -160,17 +140,5 @@ impl Registry {
             .entries
             .insert(factory.kind, Registered { factory, source });
         Ok(())
-    }
-}
-
-pub(crate) fn any_origin(any: &AnyFactory) -> &'static str {
-    match any {
-        AnyFactory::Submodel(f) => f.origin,
-        AnyFactory::Estimator(f) => f.origin,
-        AnyFactory::Detector(f) => f.origin,
-        AnyFactory::Policy(f) => f.origin,
-        AnyFactory::Haptic(f) => f.origin,
-        AnyFactory::Robot(f) => f.origin,
-        AnyFactory::Link(f) => f.origin,
     }
 }

@@ -3,7 +3,7 @@
 //! link advance together in virtual time, as fast as the CPU allows,
 //! deterministically), or handed to [`super::run_threaded`], which runs each
 //! site on a thread of its own. A site alone in its process is a
-//! [`super::LocalOnly`] or [`super::RemoteOnly`].
+//! [`super::LocalEnd`] or [`super::RemoteEnd`].
 
 use super::ends::{record, Cause, LocalEnd, RemoteEnd, Watchdog};
 use super::local::LocalSite;
@@ -19,11 +19,8 @@ use std::time::Instant;
 pub struct BothSites {
     pub(crate) local: LocalEnd,
     pub(crate) remote: RemoteEnd,
-    /// The link runs on the wall clock.
-    wall_clock: bool,
     pub(crate) dt: f64,
     tick: u64,
-    pub(crate) labels: Labels,
     stopped: Option<Box<SafeStop>>,
 }
 
@@ -36,20 +33,21 @@ impl BothSites {
         wall_clock: bool,
         rate_hz: f64,
     ) -> Self {
+        let mut local = LocalEnd::new(local.0, local.1);
+        local.wall_clock = wall_clock;
         BothSites {
-            local: LocalEnd::new(local.0, local.1),
+            local,
             remote: RemoteEnd::new(remote.0, remote.1),
-            wall_clock,
             dt: 1.0 / rate_hz,
             tick: 0,
-            labels: Labels::default(),
             stopped: None,
         }
     }
 
     /// Names the run's plugins in its errors.
     pub fn with_labels(mut self, labels: Labels) -> Self {
-        self.labels = labels;
+        self.remote.labels = labels.clone();
+        self.local.labels = labels;
         self
     }
 
@@ -86,7 +84,7 @@ impl BothSites {
 
     /// True if the link runs on the wall clock, so the run must too.
     pub fn link_needs_wall_clock(&self) -> bool {
-        self.wall_clock
+        self.local.wall_clock
     }
 
     /// True when the local site's scripted operator has finished, or the
@@ -97,7 +95,7 @@ impl BothSites {
 
     /// How long the scripted operator's session lasts, s, if it knows.
     pub fn session_length(&self) -> Option<f64> {
-        self.local.site.session_length()
+        self.local.session_length()
     }
 
     /// True when the robot driver paces the run with its own clock.
@@ -170,7 +168,7 @@ impl BothSites {
             .or_else(|| self.remote.detail(c, &cause.cause, t));
         let master_zeroed = self.local.site.zero_master();
         let robot_held = self.remote.site.hold();
-        let stop = cause.into_stop(&self.labels, master_zeroed, robot_held);
+        let stop = cause.into_stop(&self.local.labels, master_zeroed, robot_held, None);
         self.stopped.insert(stop)
     }
 
@@ -194,16 +192,14 @@ pub(crate) fn link_summary(
     remote: &RemoteEnd,
     ends: &str,
 ) -> crate::report::LinkSummary {
-    let (commands, reports) = merged(local.link_stats(), remote.link_stats());
-    let mut notes = local.link_notes();
-    notes.extend(remote.link_notes());
-    crate::report::LinkSummary {
-        ends: ends.into(),
-        commands,
-        reports,
-        out_of_order: local.stale + remote.stale,
-        notes,
-    }
+    let (mut summary, other) = (local.link_summary(ends), remote.link_summary(ends));
+    (summary.commands, summary.reports) = merged(
+        (summary.commands, summary.reports),
+        (other.commands, other.reports),
+    );
+    summary.out_of_order += other.out_of_order;
+    summary.notes.extend(other.notes);
+    summary
 }
 
 /// Both sites in lockstep as the site loop drives them, each record going

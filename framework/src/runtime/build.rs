@@ -1,11 +1,10 @@
 //! Building both sites from a resolved environment through the registry.
 
-use super::one_site::{LocalOnly, RemoteOnly};
-use super::{BothSites, Labels, LocalRendering, LocalSite, RemoteSite};
+use super::{BothSites, Labels, LocalEnd, LocalRendering, LocalSite, RemoteEnd, RemoteSite};
 use crate::config::{Environment, Gating};
 use crate::plugin::{
-    DetectorArgs, EstimatorArgs, HapticDriver, LinkArgs, LinkEnds, MapObject, PolicyArgs,
-    RobotDriver, Site, Submodel, SubmodelId,
+    DetectorArgs, EstimatorArgs, HapticDriver, LinkArgs, LinkEnds, MapObject, ParameterSpec,
+    PolicyArgs, RobotDriver, Site, Submodel, SubmodelId,
 };
 use crate::registry::containment::{self, ContainedEnds};
 use crate::registry::{
@@ -95,23 +94,14 @@ pub fn report_names(
     env: &Environment,
     registry: &Registry,
 ) -> Result<crate::report::Names, BuildError> {
-    let args = env.submodel_args();
-    let submodels = env
-        .system
-        .submodels
-        .iter()
-        .map(|s| {
-            let model = registry
-                .build::<SubmodelFamily>(&s.kind, &s.params, &args)
-                .map_err(err(&s.id))?;
-            Ok(crate::report::SubmodelNames {
-                id: s.id.clone(),
-                parameters: model.read(Vec::new(), |m| m.parameters().to_vec()),
-            })
-        })
-        .collect::<Result<_, BuildError>>()?;
+    let submodels = env.system.submodels.iter().zip(declared(env, registry)?);
     Ok(crate::report::Names {
-        submodels,
+        submodels: submodels
+            .map(|(s, d)| crate::report::SubmodelNames {
+                id: s.id.clone(),
+                parameters: d.parameters,
+            })
+            .collect(),
         objects: env.world.objects.iter().map(|o| o.id.clone()).collect(),
     })
 }
@@ -142,8 +132,8 @@ pub fn build_with(
     wrap_robot: &mut dyn FnMut(Box<dyn RobotDriver>) -> Box<dyn RobotDriver>,
 ) -> Result<BothSites, BuildError> {
     let rig = rig_of(env, registry)?;
-    let (haptic, haptic_name) = haptic_of(env, registry, rig)?;
-    let (robot, robot_name) = robot_of(env, registry, rig)?;
+    let (haptic, haptic_name) = driver::<HapticFamily>(registry, &rig.haptic, &env.haptic_args())?;
+    let (robot, robot_name) = driver::<RobotFamily>(registry, &rig.robot, &env.robot_args())?;
     let (haptic, robot) = (haptic.wrap(wrap_haptic), robot.wrap(wrap_robot));
     build_both(env, registry, haptic, robot, (haptic_name, robot_name))
 }
@@ -159,13 +149,12 @@ pub fn build_given(
     names: (String, String),
 ) -> Result<BothSites, BuildError> {
     // Made by the host: caught by the host's own std.
-    let haptic = Contained::new(haptic, containment::catch)
-        .native()
-        .releasing();
-    let robot = Contained::new(robot, containment::catch)
-        .native()
-        .releasing();
-    build_both(env, registry, haptic, robot, names)
+    fn host<T: ?Sized>(driver: Box<T>) -> Contained<T> {
+        Contained::new(driver, containment::catch)
+            .native()
+            .releasing()
+    }
+    build_both(env, registry, host(haptic), host(robot), names)
 }
 
 fn build_both(
@@ -199,43 +188,33 @@ const ELSEWHERE: &str = "runs in the other process";
 /// --site local`): the haptic driver, the local model and policy, and the
 /// link's local end; the robot's site is another process's. Run it with
 /// [`super::run_local_site`].
-pub fn build_local_site(env: &Environment, registry: &Registry) -> Result<LocalOnly, BuildError> {
-    let (haptic, haptic_name) = haptic_of(env, registry, rig_of(env, registry)?)?;
-    let names = (haptic_name, ELSEWHERE.to_string());
+pub fn build_local_site(env: &Environment, registry: &Registry) -> Result<LocalEnd, BuildError> {
+    let rig = rig_of(env, registry)?;
+    let (haptic, name) = driver::<HapticFamily>(registry, &rig.haptic, &env.haptic_args())?;
     let plan = Plan::of(env, registry)?;
     let site = plan.local(env, registry, haptic)?;
     let ends = plan.link(env, registry, LinkEnds::Local)?;
-    let wall_clock = ends.wall_clock;
-    let link = ends
-        .local
-        .ok_or_else(|| missing_end(env, "the local end"))?;
-    Ok(LocalOnly::new(
-        site,
-        link,
-        wall_clock,
-        plan.labels(env, registry, names),
-        plan.watchdog(env),
-    ))
+    let link = (ends.local).ok_or_else(|| missing_end(env, "the local end"))?;
+    let mut end = LocalEnd::new(site, link);
+    end.labels = plan.labels(env, registry, (name, ELSEWHERE.to_string()));
+    (end.wall_clock, end.watchdog) = (ends.wall_clock, plan.watchdog(env));
+    Ok(end)
 }
 
 /// Builds the remote site of `env` for a process of its own (`mmt run
 /// --site remote`): the robot driver, the estimators and remote detectors,
 /// and the link's remote end. Run it with [`super::run_remote_site`].
-pub fn build_remote_site(env: &Environment, registry: &Registry) -> Result<RemoteOnly, BuildError> {
-    let (robot, robot_name) = robot_of(env, registry, rig_of(env, registry)?)?;
-    let names = (ELSEWHERE.to_string(), robot_name);
+pub fn build_remote_site(env: &Environment, registry: &Registry) -> Result<RemoteEnd, BuildError> {
+    let rig = rig_of(env, registry)?;
+    let (robot, name) = driver::<RobotFamily>(registry, &rig.robot, &env.robot_args())?;
     let plan = Plan::of(env, registry)?;
     let site = plan.remote(env, registry, robot)?;
     let ends = plan.link(env, registry, LinkEnds::Remote)?;
-    let link = ends
-        .remote
-        .ok_or_else(|| missing_end(env, "the remote end"))?;
-    Ok(RemoteOnly::new(
-        site,
-        link,
-        plan.labels(env, registry, names),
-        plan.watchdog(env),
-    ))
+    let link = (ends.remote).ok_or_else(|| missing_end(env, "the remote end"))?;
+    let mut end = RemoteEnd::new(site, link);
+    end.labels = plan.labels(env, registry, (ELSEWHERE.to_string(), name));
+    end.watchdog = Some(plan.watchdog(env));
+    Ok(end)
 }
 
 /// A link plugin that did not open an end it was asked for.
@@ -257,30 +236,16 @@ fn rig_of<'a>(
     env.rig.as_ref().ok_or(BuildError::MissingSection("rig"))
 }
 
-/// The rig's haptic driver, built, and its name for errors.
-fn haptic_of(
-    env: &Environment,
+/// A rig driver of family `F`, built, and its name for errors.
+fn driver<F: crate::registry::Family>(
     registry: &Registry,
-    rig: &crate::config::Rig,
-) -> Result<(Contained<dyn HapticDriver>, String), BuildError> {
-    let h = &rig.haptic;
+    entry: &crate::config::PluginEntry,
+    args: &F::Args,
+) -> Result<(Contained<F::Object>, String), BuildError> {
     let driver = registry
-        .build::<HapticFamily>(&h.kind, &h.params, &env.haptic_args())
-        .map_err(err(&h.kind))?;
-    Ok((driver, label::<HapticFamily>(registry, None, &h.kind)))
-}
-
-/// The rig's robot driver, built, and its name for errors.
-fn robot_of(
-    env: &Environment,
-    registry: &Registry,
-    rig: &crate::config::Rig,
-) -> Result<(Contained<dyn RobotDriver>, String), BuildError> {
-    let r = &rig.robot;
-    let driver = registry
-        .build::<RobotFamily>(&r.kind, &r.params, &env.robot_args())
-        .map_err(err(&r.kind))?;
-    Ok((driver, label::<RobotFamily>(registry, None, &r.kind)))
+        .build::<F>(&entry.kind, &entry.params, args)
+        .map_err(err(&entry.kind))?;
+    Ok((driver, label::<F>(registry, None, &entry.kind)))
 }
 
 /// The local site's rendering for `env`: the proxy's coupling resolved from
@@ -303,16 +268,13 @@ pub fn local_rendering(
             let robot = env.rig.as_ref().map(|rig| &rig.robot);
             let found = robot.and_then(|r| registry.impedance::<RobotFamily>(&r.kind, &r.params));
             Some(found.ok_or_else(|| {
-                let which = robot.map_or_else(
+                BuildError::NoImpedance(robot.map_or_else(
                     || "the environment has no rig section".to_string(),
                     |r| {
-                        format!(
-                            "{} declares no impedance",
-                            label::<RobotFamily>(registry, None, &r.kind)
-                        )
+                        let robot = label::<RobotFamily>(registry, None, &r.kind);
+                        format!("{robot} declares no impedance")
                     },
-                );
-                BuildError::NoImpedance(which)
+                ))
             })?)
         }
     };
@@ -323,8 +285,44 @@ pub fn local_rendering(
     })
 }
 
+/// What a submodel declares of itself, read once when a run is built.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Declared {
+    /// Its parameters, in θ's order.
+    pub parameters: Vec<ParameterSpec>,
+    /// θ₀.
+    pub initial: Vec<f64>,
+    /// Its channels' names.
+    pub channels: Vec<&'static str>,
+}
+
+/// Each submodel of `env` built and read once for what it declares.
+fn declared(env: &Environment, registry: &Registry) -> Result<Vec<Declared>, BuildError> {
+    Ok(submodels(env, registry)?
+        .iter()
+        .map(|m| {
+            m.read(Declared::default(), |m| Declared {
+                parameters: m.parameters().to_vec(),
+                initial: m.initial_parameters().to_vec(),
+                channels: m.channels().to_vec(),
+            })
+        })
+        .collect())
+}
+
+/// Each submodel of `env`, built.
+fn submodels(
+    env: &Environment,
+    registry: &Registry,
+) -> Result<Vec<Contained<dyn Submodel>>, BuildError> {
+    let args = env.submodel_args();
+    (env.system.submodels.iter())
+        .map(|s| (registry.build::<SubmodelFamily>(&s.kind, &s.params, &args)).map_err(err(&s.id)))
+        .collect()
+}
+
 /// What both sites' builds share: the map, the free submodel, the start,
-/// which site each detector watches and each submodel's channels.
+/// which site each detector watches and what each submodel declares.
 struct Plan {
     map: Vec<MapObject>,
     /// Every object id the map can hold is below this.
@@ -334,7 +332,7 @@ struct Plan {
     free_submodel: SubmodelId,
     start: Vec3,
     detector_sites: Vec<Site>,
-    channels: Vec<Vec<&'static str>>,
+    declared: Vec<Declared>,
 }
 
 impl Plan {
@@ -342,53 +340,37 @@ impl Plan {
         if env.link.is_none() {
             return Err(BuildError::MissingSection("link"));
         }
-        let map: Vec<MapObject> = env
-            .system
-            .map
-            .prior(&env.world, |id| env.submodel_index(id));
+        let map: Vec<MapObject> = (env.system.map).prior(&env.world, |id| env.submodel_index(id));
+        let index = |id: &str| {
+            env.submodel_index(id)
+                .ok_or_else(|| BuildError::Map(format!("system.map.learn: no submodel `{id}`")))
+        };
         let learner = match &env.system.map.learn {
-            Some(l) => {
-                let index = |id: &str| {
-                    env.submodel_index(id).ok_or_else(|| {
-                        BuildError::Map(format!("system.map.learn: no submodel `{id}`"))
-                    })
-                };
-                Some(crate::mapping::LearnerArgs {
-                    prior: map.clone(),
-                    surface: index(&l.surface)?,
-                    cavity: l.cavity.as_deref().map(index).transpose()?,
-                    contact_force: l.contact_force,
-                    debounce: l.debounce,
-                    margin: l.margin,
-                    correction: l.correction,
-                    gripper_mass: env.world.grasped.gripper_mass,
-                })
-            }
+            Some(l) => Some(crate::mapping::LearnerArgs {
+                prior: map.clone(),
+                surface: index(&l.surface)?,
+                cavity: l.cavity.as_deref().map(index).transpose()?,
+                contact_force: l.contact_force,
+                debounce: l.debounce,
+                margin: l.margin,
+                correction: l.correction,
+                gripper_mass: env.world.grasped.gripper_mass,
+            }),
             None => None,
         };
-        let map_capacity = map.len()
-            + learner
-                .as_ref()
-                .map_or(0, |_| crate::plugin::MAX_LEARNED_OBJECTS);
-        let free_submodel = free_submodel(env).ok_or(BuildError::NoFreeSubmodel)?;
-        let start = env
-            .scenario
+        let learned_room = learner
             .as_ref()
-            .map_or(Vec3::new(0.35, -0.15, 0.44), |s| Vec3::from(s.start.value));
+            .map_or(0, |_| crate::plugin::MAX_LEARNED_OBJECTS);
         let mut plan = Plan {
+            map_capacity: map.len() + learned_room,
             map,
-            map_capacity,
             learner,
-            free_submodel,
-            start,
+            free_submodel: free_submodel(env).ok_or(BuildError::NoFreeSubmodel)?,
+            start: (env.scenario.as_ref())
+                .map_or(Vec3::new(0.35, -0.15, 0.44), |s| Vec3::from(s.start.value)),
             detector_sites: Vec::new(),
-            channels: Vec::new(),
+            declared: declared(env, registry)?,
         };
-        plan.channels = plan
-            .submodels(env, registry)?
-            .iter()
-            .map(|m| m.read(Vec::new(), |m| m.channels().to_vec()))
-            .collect();
         for d in &env.system.detectors {
             let det = registry
                 .build::<DetectorFamily>(&d.kind, &d.params, &plan.detector_args(env))
@@ -409,6 +391,19 @@ impl Plan {
         }
     }
 
+    /// The detectors of `env` that watch `site`, as given to `each`.
+    fn on<'a, T>(
+        &'a self,
+        env: &'a Environment,
+        site: Site,
+        each: impl FnMut(&'a crate::config::PluginEntry) -> T + 'a,
+    ) -> impl Iterator<Item = T> + 'a {
+        (env.system.detectors.iter().zip(&self.detector_sites))
+            .filter(move |(_, s)| **s == site)
+            .map(|(d, _)| d)
+            .map(each)
+    }
+
     /// The detectors that watch `site`, built.
     fn detectors(
         &self,
@@ -416,38 +411,11 @@ impl Plan {
         registry: &Registry,
         site: Site,
     ) -> Result<Vec<Contained<dyn crate::plugin::Detector>>, BuildError> {
-        env.system
-            .detectors
-            .iter()
-            .zip(&self.detector_sites)
-            .filter(|(_, s)| **s == site)
-            .map(|(d, _)| {
-                registry
-                    .build::<DetectorFamily>(&d.kind, &d.params, &self.detector_args(env))
-                    .map_err(err(&d.kind))
-            })
-            .collect()
-    }
-
-    fn count(&self, site: Site) -> usize {
-        self.detector_sites.iter().filter(|s| **s == site).count()
-    }
-
-    fn submodels(
-        &self,
-        env: &Environment,
-        registry: &Registry,
-    ) -> Result<Vec<Contained<dyn Submodel>>, BuildError> {
-        let args = env.submodel_args();
-        env.system
-            .submodels
-            .iter()
-            .map(|s| {
-                registry
-                    .build::<SubmodelFamily>(&s.kind, &s.params, &args)
-                    .map_err(err(&s.id))
-            })
-            .collect()
+        let args = self.detector_args(env);
+        self.on(env, site, |d| {
+            (registry.build::<DetectorFamily>(&d.kind, &d.params, &args)).map_err(err(&d.kind))
+        })
+        .collect()
     }
 
     /// The remote site: robot, submodels with their estimators per channel,
@@ -458,38 +426,26 @@ impl Plan {
         registry: &Registry,
         robot: Contained<dyn RobotDriver>,
     ) -> Result<RemoteSite, BuildError> {
-        let rate = env.run.rate_hz;
-        let models = self.submodels(env, registry)?;
+        let (rate, estimator) = (env.run.rate_hz, &env.system.estimator);
         let mut estimators = Vec::new();
-        for (s, model) in env.system.submodels.iter().zip(&models) {
-            let (parameters, initial, channels) = model.read((0, Vec::new(), 0), |m| {
-                (
-                    m.parameters().len(),
-                    m.initial_parameters().to_vec(),
-                    m.channels().len(),
-                )
-            });
+        for (s, d) in env.system.submodels.iter().zip(&self.declared) {
             let args = EstimatorArgs {
-                parameters,
+                parameters: d.parameters.len(),
                 rate_hz: rate,
             };
-            let mut per_channel = Vec::new();
-            for _ in 0..channels {
+            let per_channel = d.channels.iter().map(|_| {
                 let mut e = registry
-                    .build::<EstimatorFamily>(
-                        &env.system.estimator.kind,
-                        &env.system.estimator.params,
-                        &args,
-                    )
+                    .build::<EstimatorFamily>(&estimator.kind, &estimator.params, &args)
                     .map_err(err(&format!("estimator of {}", s.id)))?;
-                e.call((), |e| e.reset(&initial));
-                per_channel.push(e);
-            }
-            estimators.push(per_channel);
+                e.call((), |e| e.reset(&d.initial));
+                Ok(e)
+            });
+            estimators.push(per_channel.collect::<Result<_, BuildError>>()?);
         }
         Ok(RemoteSite::new(
             robot,
-            models,
+            submodels(env, registry)?,
+            self.declared.clone(),
             estimators,
             self.detectors(env, registry, Site::Remote)?,
             self.map.clone(),
@@ -512,52 +468,37 @@ impl Plan {
         haptic: Contained<dyn HapticDriver>,
     ) -> Result<LocalSite, BuildError> {
         let rate = env.run.rate_hz;
-        let models = self.submodels(env, registry)?;
-        let detectors = self.detectors(env, registry, Site::Local)?;
         let policy_entry = env.system.policy.as_ref().ok_or(BuildError::NoPolicy)?;
-        // Per submodel and parameter: its name, θ₀ and range.
-        let specs: Vec<Vec<(&'static str, f64, f64, f64)>> = models
-            .iter()
-            .map(|m| {
-                m.read(Vec::new(), |m| {
-                    m.parameters()
-                        .iter()
-                        .zip(m.initial_parameters())
-                        .map(|(p, v)| (p.name, *v, p.min, p.max))
-                        .collect()
-                })
-            })
-            .collect();
+        fn each<T>(declared: &[Declared], f: fn(&ParameterSpec) -> T) -> Vec<Vec<T>> {
+            (declared.iter())
+                .map(|d| d.parameters.iter().map(f).collect())
+                .collect()
+        }
         let policy_args = PolicyArgs {
             rate_hz: rate,
             map: self.map.clone(),
             map_capacity: self.map_capacity,
-            initial: specs
-                .iter()
-                .map(|s| s.iter().map(|p| p.1).collect())
-                .collect(),
-            channels: self.channels.iter().map(Vec::len).collect(),
-            channel_names: self.channels.clone(),
-            parameters: specs
-                .iter()
-                .map(|s| s.iter().map(|p| p.0).collect())
-                .collect(),
-            ranges: specs
-                .iter()
-                .map(|s| s.iter().map(|p| (p.2, p.3)).collect())
-                .collect(),
+            initial: self.declared.iter().map(|d| d.initial.clone()).collect(),
+            channels: self.declared.iter().map(|d| d.channels.len()).collect(),
+            channel_names: self.declared.iter().map(|d| d.channels.clone()).collect(),
+            parameters: each(&self.declared, |p| p.name),
+            ranges: each(&self.declared, |p| (p.min, p.max)),
             free_submodel: self.free_submodel,
             ree_window: env.run.ree_window,
             ree_threshold: env.run.ree_threshold,
-            detectors: (self.count(Site::Local), self.count(Site::Remote)),
+            detectors: (
+                self.on(env, Site::Local, |_| ()).count(),
+                self.on(env, Site::Remote, |_| ()).count(),
+            ),
         };
         let policy = registry
             .build::<PolicyFamily>(&policy_entry.kind, &policy_entry.params, &policy_args)
             .map_err(err(&format!("policy {}", policy_entry.kind)))?;
         Ok(LocalSite::new(
             haptic,
-            models,
-            detectors,
+            submodels(env, registry)?,
+            self.declared.iter().map(|d| d.parameters.len()).collect(),
+            self.detectors(env, registry, Site::Local)?,
             policy,
             self.map.clone(),
             self.map_capacity,
@@ -577,20 +518,13 @@ impl Plan {
         registry: &Registry,
         ends: LinkEnds,
     ) -> Result<ContainedEnds, BuildError> {
-        let link = env
-            .link
-            .as_ref()
-            .ok_or(BuildError::MissingSection("link"))?;
-        registry
-            .build::<LinkFamily>(
-                &link.kind,
-                &link.params,
-                &LinkArgs {
-                    rate_hz: env.run.rate_hz,
-                    seed: env.run.seed,
-                    ends,
-                },
-            )
+        let link = (env.link.as_ref()).ok_or(BuildError::MissingSection("link"))?;
+        let args = LinkArgs {
+            rate_hz: env.run.rate_hz,
+            seed: env.run.seed,
+            ends,
+        };
+        (registry.build::<LinkFamily>(&link.kind, &link.params, &args))
             .and_then(Contained::into_ends)
             .map_err(err(&link.kind))
     }
@@ -604,43 +538,33 @@ impl Plan {
 
     /// The run's plugins named for its errors; `names` are the drivers'.
     fn labels(&self, env: &Environment, registry: &Registry, names: (String, String)) -> Labels {
-        let detector_labels = |site: Site| -> Vec<String> {
-            env.system
-                .detectors
-                .iter()
-                .zip(&self.detector_sites)
-                .filter(|(_, s)| **s == site)
-                .map(|(d, _)| label::<DetectorFamily>(registry, None, &d.kind))
-                .collect()
+        let detectors = |site| {
+            self.on(env, site, |d| {
+                label::<DetectorFamily>(registry, None, &d.kind)
+            })
+            .collect()
         };
         let link_kind = env.link.as_ref().map_or("", |l| l.kind.as_str());
         let policy_kind = env.system.policy.as_ref().map_or("", |p| p.kind.as_str());
+        let submodels = env.system.submodels.iter();
+        let estimator = label::<EstimatorFamily>(registry, None, &env.system.estimator.kind);
         Labels {
             haptic: names.0,
             robot: names.1,
             link: label::<LinkFamily>(registry, None, link_kind),
             policy: label::<PolicyFamily>(registry, None, policy_kind),
-            submodels: env
-                .system
-                .submodels
-                .iter()
+            submodels: (submodels.clone())
                 .map(|s| label::<SubmodelFamily>(registry, Some(&s.id), &s.kind))
                 .collect(),
-            estimators: env
-                .system
-                .submodels
-                .iter()
-                .zip(&self.channels)
-                .map(|(s, channels)| {
-                    let est = label::<EstimatorFamily>(registry, None, &env.system.estimator.kind);
-                    channels
-                        .iter()
-                        .map(|c| format!("{est} of submodel `{}`, channel `{c}`", s.id))
+            estimators: (submodels.zip(&self.declared))
+                .map(|(s, d)| {
+                    (d.channels.iter())
+                        .map(|c| format!("{estimator} of submodel `{}`, channel `{c}`", s.id))
                         .collect()
                 })
                 .collect(),
-            local_detectors: detector_labels(Site::Local),
-            remote_detectors: detector_labels(Site::Remote),
+            local_detectors: detectors(Site::Local),
+            remote_detectors: detectors(Site::Remote),
         }
     }
 }

@@ -95,15 +95,20 @@ pub const LOCAL_SILENT: Fault = Fault::new(
     "watchdog: the link went silent (nothing authentic from the local site)",
 );
 
-/// The local site with its end of the link and the bookkeeping of it.
-pub(crate) struct LocalEnd {
-    pub site: LocalSite,
+/// The local site with its end of the link and the bookkeeping of it: what
+/// [`super::build_local_site`] makes for a process of its own, and one half
+/// of [`super::BothSites`].
+pub struct LocalEnd {
+    pub(crate) site: LocalSite,
     link: Contained<dyn LocalLink>,
+    /// The link runs on the wall clock (every network link does).
+    pub(crate) wall_clock: bool,
+    pub(crate) labels: Labels,
     command_seq: u64,
     last_report: u64,
     last_report_at: Option<f64>,
-    pub stale: u64,
-    pub watchdog: Watchdog,
+    pub(crate) stale: u64,
+    pub(crate) watchdog: Watchdog,
     /// The remote site's newest state and truth, with this tick's estimates
     /// and detection, as the reports delivered them (what a local site in
     /// its own process records for the remote half of a tick).
@@ -111,10 +116,12 @@ pub(crate) struct LocalEnd {
 }
 
 impl LocalEnd {
-    pub fn new(site: LocalSite, link: Contained<dyn LocalLink>) -> Self {
+    pub(crate) fn new(site: LocalSite, link: Contained<dyn LocalLink>) -> Self {
         LocalEnd {
             site,
             link,
+            wall_clock: false,
+            labels: Labels::default(),
             command_seq: 0,
             last_report: 0,
             last_report_at: None,
@@ -126,7 +133,7 @@ impl LocalEnd {
 
     /// One local tick at `now`: the reports that arrived (in sequence, stale
     /// ones dropped), the watchdog, the site's tick, the command out.
-    pub fn step(&mut self, now: f64) -> Result<LocalTick, (Culprit, Fault)> {
+    pub(crate) fn step(&mut self, now: f64) -> Result<LocalTick, (Culprit, Fault)> {
         let mut estimates = [NO_ESTIMATE; MAX_REPORTS * MAX_DELIVERED];
         let mut detections = [NO_DETECTION; MAX_DELIVERED];
         let (mut ne, mut nd) = (0, 0);
@@ -182,7 +189,7 @@ impl LocalEnd {
 
     /// The remote half of this tick as the reports delivered it; None
     /// before the first report.
-    pub fn latest_remote(&self) -> Option<&ReportMsg> {
+    pub(crate) fn latest_remote(&self) -> Option<&ReportMsg> {
         self.latest.as_ref()
     }
 
@@ -210,12 +217,12 @@ impl LocalEnd {
     }
 
     /// Why the watchdog tripped at `t`.
-    pub fn silence(&self, t: f64) -> String {
+    pub(crate) fn silence(&self, t: f64) -> String {
         self.watchdog.explain(self.last_report_at, t, "report")
     }
 
     /// Details of a fault of this end.
-    pub fn detail(&self, culprit: Culprit, cause: &StopCause, t: f64) -> Option<String> {
+    pub(crate) fn detail(&self, culprit: Culprit, cause: &StopCause, t: f64) -> Option<String> {
         match (cause, culprit) {
             (StopCause::Fault(f), Culprit::Link) if f.kind == FaultKind::ReportsSilent => {
                 Some(self.silence(t))
@@ -226,24 +233,28 @@ impl LocalEnd {
     }
 }
 
-/// The remote site with its end of the link and the bookkeeping of it.
-pub(crate) struct RemoteEnd {
-    pub site: RemoteSite,
+/// The remote site with its end of the link and the bookkeeping of it: what
+/// [`super::build_remote_site`] makes for a process of its own, and one half
+/// of [`super::BothSites`].
+pub struct RemoteEnd {
+    pub(crate) site: RemoteSite,
     link: Contained<dyn RemoteLink>,
+    pub(crate) labels: Labels,
     last_command: u64,
     report_seq: u64,
-    pub stale: u64,
+    pub(crate) stale: u64,
     /// The watchdog on what the remote end hears from the local site
     /// ([`Link::peer`]); only a remote site in its own process has one.
-    pub watchdog: Option<Watchdog>,
+    pub(crate) watchdog: Option<Watchdog>,
     heard: Option<f64>,
 }
 
 impl RemoteEnd {
-    pub fn new(site: RemoteSite, link: Contained<dyn RemoteLink>) -> Self {
+    pub(crate) fn new(site: RemoteSite, link: Contained<dyn RemoteLink>) -> Self {
         RemoteEnd {
             site,
             link,
+            labels: Labels::default(),
             last_command: 0,
             report_seq: 0,
             stale: 0,
@@ -254,7 +265,7 @@ impl RemoteEnd {
 
     /// One remote tick at `now`: the newest command that arrived, the
     /// site's tick, the report out.
-    pub fn step(&mut self, now: f64) -> Result<ReportMsg, (Culprit, Fault)> {
+    pub(crate) fn step(&mut self, now: f64) -> Result<ReportMsg, (Culprit, Fault)> {
         if let Some(w) = &self.watchdog {
             self.heard = self.link.read(PeerStatus::default(), |l| l.peer()).heard;
             if w.silent(self.heard, now) {
@@ -281,7 +292,7 @@ impl RemoteEnd {
     }
 
     /// Details of a fault of this end at `t`.
-    pub fn detail(&self, culprit: Culprit, cause: &StopCause, t: f64) -> Option<String> {
+    pub(crate) fn detail(&self, culprit: Culprit, cause: &StopCause, t: f64) -> Option<String> {
         match (cause, culprit, &self.watchdog) {
             (StopCause::Fault(f), Culprit::Link, Some(watchdog))
                 if f.kind == FaultKind::OperatorSilent =>
@@ -299,11 +310,11 @@ macro_rules! link_end_queries {
     ($end:ty) => {
         impl $end {
             /// The first panic of this site's plugins, else of its link end.
-            pub fn contained_panic(&self) -> Option<(Culprit, &str)> {
+            pub(crate) fn contained_panic(&self) -> Option<(Culprit, &str)> {
                 self.site.contained_panic().or_else(|| self.link_panic())
             }
             /// The link end's panic, if it panicked.
-            pub fn link_panic(&self) -> Option<(Culprit, &str)> {
+            pub(crate) fn link_panic(&self) -> Option<(Culprit, &str)> {
                 self.link.panic().map(|m| (Culprit::Link, m))
             }
             /// What the link end counted (nothing, once it panicked).
@@ -311,12 +322,24 @@ macro_rules! link_end_queries {
                 self.link.read(Default::default(), |l| l.stats())
             }
             /// What the link end measured (off the tick path).
-            pub fn link_notes(&self) -> Vec<String> {
+            pub(crate) fn link_notes(&self) -> Vec<String> {
                 self.link.read(Vec::new(), |l| l.notes())
             }
             /// What the link end has heard from the other end.
-            pub fn peer(&self) -> PeerStatus {
+            pub(crate) fn peer(&self) -> PeerStatus {
                 self.link.read(PeerStatus::default(), |l| l.peer())
+            }
+            /// The link's summary for the report as this end saw it,
+            /// `ends` naming where the link's ends ran.
+            pub fn link_summary(&self, ends: &str) -> crate::report::LinkSummary {
+                let (commands, reports) = self.link_stats();
+                crate::report::LinkSummary {
+                    ends: ends.into(),
+                    commands,
+                    reports,
+                    out_of_order: self.stale,
+                    notes: self.link_notes(),
+                }
             }
         }
     };
@@ -327,8 +350,18 @@ link_end_queries!(RemoteEnd);
 
 impl LocalEnd {
     /// Tells the remote end the operator is done.
-    pub fn finish_link(&mut self, now: f64) {
+    pub(crate) fn finish_link(&mut self, now: f64) {
         self.link.call((), |l| l.finish(now));
+    }
+
+    /// True if the link runs on the wall clock, so the run must too.
+    pub fn link_needs_wall_clock(&self) -> bool {
+        self.wall_clock
+    }
+
+    /// How long the scripted operator's session lasts, s, if it knows.
+    pub fn session_length(&self) -> Option<f64> {
+        self.site.session_length()
     }
 }
 
@@ -361,12 +394,15 @@ pub(crate) struct Cause {
 }
 
 impl Cause {
-    /// The stop, named with `labels`, after the safe actions' outcomes.
+    /// The stop, named with `labels`, after the safe actions' outcomes; in
+    /// a one-site run, `elsewhere` is the site whose safe action is the
+    /// other process's.
     pub fn into_stop(
         self,
         labels: &Labels,
         master_zeroed: bool,
         robot_held: Option<crate::signals::Vec3>,
+        elsewhere: Option<crate::plugin::Site>,
     ) -> Box<SafeStop> {
         Box::new(SafeStop {
             tick: self.tick,
@@ -376,22 +412,8 @@ impl Cause {
             detail: self.detail,
             master_zeroed,
             robot_held,
-            elsewhere: None,
+            elsewhere,
             record: self.record,
         })
-    }
-
-    /// The stop of a one-site run, whose `elsewhere` site's safe action is
-    /// the other process's.
-    pub fn into_site_stop(
-        self,
-        labels: &Labels,
-        master_zeroed: bool,
-        robot_held: Option<crate::signals::Vec3>,
-        elsewhere: crate::plugin::Site,
-    ) -> Box<SafeStop> {
-        let mut stop = self.into_stop(labels, master_zeroed, robot_held);
-        stop.elsewhere = Some(elsewhere);
-        stop
     }
 }

@@ -2,7 +2,7 @@
 //! detectors, the policy, and the local model's rendering, clamped to the
 //! device (DESIGN §3, §5.3.2).
 
-use super::safe_stop::{first, Culprit};
+use super::safe_stop::{first, first_of, Culprit};
 use crate::estimation::AccelerationEstimator;
 use crate::plugin::{
     Belief, Detection, Detector, DetectorInput, DeviceLimits, EstimateReport, Fault, HapticDriver,
@@ -25,6 +25,18 @@ pub struct LocalRendering {
     pub gripper_mass: f64,
     /// Bound of the device force's rate, N/s (`None`: unbounded).
     pub max_force_rate: Option<f64>,
+}
+
+/// What `detectors` detect in `input`: each observes it, the first
+/// detection wins.
+pub(super) fn detect(
+    detectors: &mut [Contained<dyn Detector>],
+    input: &DetectorInput,
+) -> Option<Detection> {
+    (detectors.iter_mut()).fold(None, |first, d| {
+        let found = d.call(None, |d| d.observe(input));
+        first.or(found)
+    })
 }
 
 /// Most estimate reports one local tick hands the policy.
@@ -79,11 +91,13 @@ pub struct LocalSite {
 }
 
 impl LocalSite {
-    /// A local site whose slave starts at `start`.
+    /// A local site whose slave starts at `start`; submodel `s` declared
+    /// `parameters[s]` parameters.
     #[allow(clippy::too_many_arguments)]
-    pub fn new(
+    pub(crate) fn new(
         haptic: Contained<dyn HapticDriver>,
         models: Vec<Contained<dyn Submodel>>,
+        parameters: Vec<usize>,
         detectors: Vec<Contained<dyn Detector>>,
         policy: Contained<dyn SwitchingPolicy>,
         map: Vec<MapObject>,
@@ -100,10 +114,7 @@ impl LocalSite {
         LocalSite {
             limits: haptic.read(DeviceLimits::NONE, |h| h.limits()),
             haptic,
-            parameters: models
-                .iter()
-                .map(|m| m.read(0, |m| m.parameters().len()))
-                .collect(),
+            parameters,
             models,
             detectors,
             policy,
@@ -146,18 +157,8 @@ impl LocalSite {
     /// The first of this site's plugins that panicked, with the message.
     pub fn contained_panic(&self) -> Option<(Culprit, &str)> {
         first(Culprit::Haptic, self.haptic.panic())
-            .or_else(|| {
-                self.models
-                    .iter()
-                    .enumerate()
-                    .find_map(|(i, m)| first(Culprit::LocalSubmodel(i), m.panic()))
-            })
-            .or_else(|| {
-                self.detectors
-                    .iter()
-                    .enumerate()
-                    .find_map(|(i, d)| first(Culprit::LocalDetector(i), d.panic()))
-            })
+            .or_else(|| first_of(&self.models, Culprit::LocalSubmodel))
+            .or_else(|| first_of(&self.detectors, Culprit::LocalDetector))
             .or_else(|| first(Culprit::Policy, self.policy.panic()))
     }
 
@@ -256,21 +257,16 @@ impl LocalSite {
             Some(p) => (p.position(), p.velocity()),
             None => (position, velocity),
         };
-        let mut detection = None;
-        for d in self.detectors.iter_mut() {
-            let input = DetectorInput {
-                t,
-                position: watched,
-                velocity: watched_velocity,
-                wrench: Wrench::ZERO,
-                current: self.selection.map(|s| s.submodel),
-                map: &self.map,
-                free_residual: None,
-            };
-            if let Some(found) = d.call(None, |d| d.observe(&input)) {
-                detection.get_or_insert(found);
-            }
-        }
+        let input = DetectorInput {
+            t,
+            position: watched,
+            velocity: watched_velocity,
+            wrench: Wrench::ZERO,
+            current: self.selection.map(|s| s.submodel),
+            map: &self.map,
+            free_residual: None,
+        };
+        let detection = detect(&mut self.detectors, &input);
         let n = estimates.len().min(MAX_INCOMING);
         let local = detection.as_slice();
         let input = PolicyInput {

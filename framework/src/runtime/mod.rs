@@ -27,6 +27,7 @@ mod record;
 mod remote;
 mod replay;
 mod safe_stop;
+mod sides;
 mod site_loop;
 mod threaded;
 
@@ -35,9 +36,9 @@ pub use build::{
     build, build_given, build_local_site, build_remote_site, build_with, free_submodel,
     local_rendering, report_names, true_submodel, BuildError,
 };
-pub use ends::{Watchdog, LINK_SILENT, LOCAL_SILENT};
+pub use ends::{LocalEnd, RemoteEnd, Watchdog, LINK_SILENT, LOCAL_SILENT};
 pub use local::{LocalRendering, LocalSite};
-pub use one_site::{run_local_site, run_remote_site, LocalOnly, RemoteOnly, SiteRun};
+pub use one_site::{run_local_site, run_remote_site, SiteRun};
 pub use realtime::{late_ticks_so_far, Deadlines, RealTimeOptions, LATENESS_EDGES_S};
 pub use record::{TickRecord, MAX_ESTIMATES};
 pub use remote::RemoteSite;

@@ -1,8 +1,9 @@
 //! The remote site: robot exchange, acceleration estimate (A.1), remote
 //! detectors, and the estimation stage with its gating (DESIGN §3, §5.3.6).
 
+use super::build::Declared;
 use super::record::MAX_ESTIMATES;
-use super::safe_stop::{first, Culprit};
+use super::safe_stop::{first, first_of, Culprit};
 use crate::config::Gating;
 use crate::estimation::AccelerationEstimator;
 use crate::geometry::Placement;
@@ -13,13 +14,6 @@ use crate::plugin::{
 use crate::registry::containment::PANICKED;
 use crate::registry::Contained;
 use crate::signals::{RemoteSample, Vec3};
-
-/// A submodel's declarations, read once when the site is built.
-struct Declared {
-    parameters: Vec<crate::plugin::ParameterSpec>,
-    initial: Vec<f64>,
-    channels: usize,
-}
 
 /// The remote site.
 pub struct RemoteSite {
@@ -60,11 +54,13 @@ pub struct RemoteSite {
 }
 
 impl RemoteSite {
-    /// A remote site; `estimators[s]` has one estimator per channel of submodel `s`.
+    /// A remote site; `estimators[s]` has one estimator per channel of
+    /// submodel `s`, which declared `declared[s]`.
     #[allow(clippy::too_many_arguments)]
-    pub fn new(
+    pub(crate) fn new(
         robot: Contained<dyn RobotDriver>,
         models: Vec<Contained<dyn Submodel>>,
+        declared: Vec<Declared>,
         estimators: Vec<Vec<Contained<dyn Estimator>>>,
         detectors: Vec<Contained<dyn Detector>>,
         map: Vec<MapObject>,
@@ -89,30 +85,11 @@ impl RemoteSite {
             })
             .collect();
         let mut free_axes = [None; MAX_CHANNELS];
-        if let Some(m) = models.get(free_submodel as usize) {
-            m.read((), |m| {
-                for (axis, name) in free_axes.iter_mut().zip(m.channels()) {
-                    *axis = ["x", "y", "z"].iter().position(|a| a == name);
-                }
-            });
+        if let Some(d) = declared.get(free_submodel as usize) {
+            for (axis, name) in free_axes.iter_mut().zip(&d.channels) {
+                *axis = ["x", "y", "z"].iter().position(|a| a == name);
+            }
         }
-        let declared: Vec<Declared> = models
-            .iter()
-            .map(|m| {
-                m.read(
-                    Declared {
-                        parameters: Vec::new(),
-                        initial: Vec::new(),
-                        channels: 0,
-                    },
-                    |m| Declared {
-                        parameters: m.parameters().to_vec(),
-                        initial: m.initial_parameters().to_vec(),
-                        channels: m.channels().len(),
-                    },
-                )
-            })
-            .collect();
         let free_mass = declared
             .get(free_submodel as usize)
             .and_then(|d| d.parameters.iter().position(|p| p.name == "m"));
@@ -148,25 +125,12 @@ impl RemoteSite {
     /// The first of this site's plugins that panicked, with the message.
     pub fn contained_panic(&self) -> Option<(Culprit, &str)> {
         first(Culprit::Robot, self.robot.panic())
+            .or_else(|| first_of(&self.models, Culprit::RemoteSubmodel))
             .or_else(|| {
-                self.models
-                    .iter()
-                    .enumerate()
-                    .find_map(|(i, m)| first(Culprit::RemoteSubmodel(i), m.panic()))
+                (self.estimators.iter().enumerate())
+                    .find_map(|(s, per)| first_of(per, |c| Culprit::Estimator(s, c)))
             })
-            .or_else(|| {
-                self.estimators.iter().enumerate().find_map(|(s, per)| {
-                    per.iter()
-                        .enumerate()
-                        .find_map(|(c, e)| first(Culprit::Estimator(s, c), e.panic()))
-                })
-            })
-            .or_else(|| {
-                self.detectors
-                    .iter()
-                    .enumerate()
-                    .find_map(|(i, d)| first(Culprit::RemoteDetector(i), d.panic()))
-            })
+            .or_else(|| first_of(&self.detectors, Culprit::RemoteDetector))
     }
 
     /// True when the robot driver blocks on its own control clock.
@@ -281,21 +245,16 @@ impl RemoteSite {
                 }
             }
         }
-        let mut detection = None;
-        for d in self.detectors.iter_mut() {
-            let input = DetectorInput {
-                t: state.t,
-                position: state.position,
-                velocity: state.velocity,
-                wrench: state.wrench,
-                current: Some(self.active),
-                map: &self.map,
-                free_residual: self.free_residual,
-            };
-            if let Some(found) = d.call(None, |d| d.observe(&input)) {
-                detection.get_or_insert(found);
-            }
-        }
+        let input = DetectorInput {
+            t: state.t,
+            position: state.position,
+            velocity: state.velocity,
+            wrench: state.wrench,
+            current: Some(self.active),
+            map: &self.map,
+            free_residual: self.free_residual,
+        };
+        let detection = super::local::detect(&mut self.detectors, &input);
         if let Some(d) = detection {
             // Several objects may share a submodel (a table and a wall): it
             // regresses in the frame of the one detected.
@@ -321,7 +280,7 @@ impl RemoteSite {
                 if self.gating == Gating::Detected && s != self.active as usize {
                     continue;
                 }
-                let channels = self.declared[s].channels;
+                let channels = self.declared[s].channels.len();
                 let n = self.declared[s].parameters.len();
                 let rows = &mut rows[..channels];
                 let placement = &self.placements[s];

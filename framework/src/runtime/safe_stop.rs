@@ -36,6 +36,14 @@ pub(crate) fn first(culprit: Culprit, message: Option<&str>) -> Option<(Culprit,
     message.map(|m| (culprit, m))
 }
 
+/// The first of `plugins` that panicked, tagged `culprit(its index)`.
+pub(crate) fn first_of<'a, T: ?Sized + 'a>(
+    plugins: impl IntoIterator<Item = &'a crate::registry::Contained<T>>,
+    culprit: impl Fn(usize) -> Culprit,
+) -> Option<(Culprit, &'a str)> {
+    (plugins.into_iter().enumerate()).find_map(|(i, p)| first(culprit(i), p.panic()))
+}
+
 /// Human names of a run's plugins: family, id, kind and where it comes from.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Labels {
