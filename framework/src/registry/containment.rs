@@ -169,27 +169,21 @@ impl Contained<dyn Link> {
     /// Takes the link's ends ([`Link::into_ends`]); an error if it panics.
     pub fn into_ends(mut self) -> Result<ContainedEnds, PluginError> {
         let wall_clock = self.read(false, |l| l.wall_clock());
-        let mut ends = None;
-        if let Some(link) = self.inner.take() {
-            let mut link = Some(link);
-            let caught = (self.catch)(&mut || {
-                if let Some(link) = link.take() {
-                    ends = Some(link.into_ends());
-                }
-            });
-            if let Err(message) = caught {
-                let _ = self.panic.set(message);
+        let ends = match self.inner.take() {
+            Some(link) if self.panic.get().is_none() => {
+                guarded(self.native, self.catch, &self.panic, || link.into_ends())
             }
-        }
-        match (ends, self.panic()) {
-            (Some(ends), None) => Ok(ContainedEnds {
+            _ => None,
+        };
+        match ends {
+            Some(ends) => Ok(ContainedEnds {
                 local: ends.local.map(|l| self.sibling(l)),
                 remote: ends.remote.map(|r| self.sibling(r)),
                 wall_clock,
             }),
-            (_, panic) => Err(PluginError::Panicked {
+            None => Err(PluginError::Panicked {
                 doing: "opening its ends",
-                message: panic.unwrap_or("").to_string(),
+                message: self.panic().unwrap_or("").to_string(),
             }),
         }
     }

@@ -273,35 +273,29 @@ fn check_submodel(model: Contained<dyn Submodel>) -> Result<Contained<dyn Submod
 #[macro_export]
 macro_rules! register_plugin {
     ($family:ident, $kind:literal, $ty:ty, $summary:literal) => {
-        $crate::__private::inventory::submit! {
+        $crate::__private::inventory::submit! {{
+            type MmtPluginConfig = <$ty as $crate::registry::Configure<$crate::registry::$family>>::Config;
             $crate::registry::Factory::<$crate::registry::$family> {
                 kind: $kind,
                 origin: env!("CARGO_PKG_NAME"),
                 summary: $summary,
-                params: <<$ty as $crate::registry::Configure<$crate::registry::$family>>::Config
-                    as $crate::config::params::PluginConfig>::PARAMS,
-                defaults: $crate::config::params::default_values::<
-                    <$ty as $crate::registry::Configure<$crate::registry::$family>>::Config>,
-                resolve: $crate::config::params::resolve::<
-                    <$ty as $crate::registry::Configure<$crate::registry::$family>>::Config>,
-                impedance: $crate::config::params::impedance::<
-                    <$ty as $crate::registry::Configure<$crate::registry::$family>>::Config>,
-                preflight: $crate::config::params::preflight::<
-                    <$ty as $crate::registry::Configure<$crate::registry::$family>>::Config>,
+                params: <MmtPluginConfig as $crate::config::params::PluginConfig>::PARAMS,
+                defaults: $crate::config::params::default_values::<MmtPluginConfig>,
+                resolve: $crate::config::params::resolve::<MmtPluginConfig>,
+                impedance: $crate::config::params::impedance::<MmtPluginConfig>,
+                preflight: $crate::config::params::preflight::<MmtPluginConfig>,
                 // Built and contained by code instantiated here, in the
                 // plugin's crate: for a shared object its panics are caught by
                 // its own std (see `registry::containment`).
                 build: |raw, args| $crate::registry::containment::build_contained::<$crate::registry::$family>(|| {
-                    let config = $crate::config::params::parse::<
-                        <$ty as $crate::registry::Configure<$crate::registry::$family>>::Config,
-                    >(Some(raw))
-                    .map_err(|e| $crate::registry::PluginError::Params(e.message))?;
+                    let config = $crate::config::params::parse::<MmtPluginConfig>(Some(raw))
+                        .map_err(|e| $crate::registry::PluginError::Params(e.message))?;
                     let plugin = <$ty as $crate::registry::Configure<$crate::registry::$family>>::configure(config, args)
                         .map_err($crate::registry::PluginError::Refused)?;
                     Ok(Box::new(plugin) as Box<<$crate::registry::$family as $crate::registry::Family>::Object>)
                 }),
             }
-        }
+        }}
     };
 }
 

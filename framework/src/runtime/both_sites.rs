@@ -5,14 +5,11 @@
 //! site on a thread of its own. A site alone in its process is a
 //! [`super::LocalEnd`] or [`super::RemoteEnd`].
 
-use super::ends::{record, Cause, LocalEnd, RemoteEnd, Watchdog};
-use super::local::LocalSite;
+use super::ends::{record, Cause, LocalEnd, RemoteEnd};
 use super::record::TickRecord;
-use super::remote::RemoteSite;
-use super::safe_stop::{Culprit, Labels, SafeStop};
-use super::site_loop::{self, Concluded, Pacing, Side};
-use crate::plugin::{Fault, LinkStats, LocalLink, RemoteLink};
-use crate::registry::Contained;
+use super::safe_stop::{Culprit, SafeStop};
+use super::site_loop::{self, Pacing, Side};
+use crate::plugin::{Fault, LinkStats};
 use std::time::Instant;
 
 /// Both sites of a run and the ends of their link.
@@ -25,36 +22,15 @@ pub struct BothSites {
 }
 
 impl BothSites {
-    /// Joins two sites by the two ends of a link (`wall_clock`: it runs on
-    /// the wall clock).
-    pub fn new(
-        local: (LocalSite, Contained<dyn LocalLink>),
-        remote: (RemoteSite, Contained<dyn RemoteLink>),
-        wall_clock: bool,
-        rate_hz: f64,
-    ) -> Self {
-        let mut local = LocalEnd::new(local.0, local.1);
-        local.wall_clock = wall_clock;
+    /// Joins two sites, each with its end of the link, ticking at `rate_hz`.
+    pub(crate) fn new(local: LocalEnd, remote: RemoteEnd, rate_hz: f64) -> Self {
         BothSites {
             local,
-            remote: RemoteEnd::new(remote.0, remote.1),
+            remote,
             dt: 1.0 / rate_hz,
             tick: 0,
             stopped: None,
         }
-    }
-
-    /// Names the run's plugins in its errors.
-    pub fn with_labels(mut self, labels: Labels) -> Self {
-        self.remote.labels = labels.clone();
-        self.local.labels = labels;
-        self
-    }
-
-    /// Arms the watchdog.
-    pub fn with_watchdog(mut self, watchdog: Watchdog) -> Self {
-        self.local.watchdog = watchdog;
-        self
     }
 
     /// The safe stop the run ended in, if it did.
@@ -121,18 +97,22 @@ impl BothSites {
             return Err(stop.clone());
         }
         let mut delivered = None;
-        let mut side = Stepping::new(self, |record| {
+        let sink = |record| {
             delivered = Some(record);
             true
-        });
+        };
+        let mut side = Stepping {
+            run: self,
+            sink,
+            at: (0, 0.0),
+        };
         let outcome = side.step(0.0);
-        let concluded = site_loop::conclude(&mut side, 0, 0.0, outcome);
-        match (concluded, &self.stopped, delivered) {
-            (Concluded::Stopped, Some(stop), _) => Err(stop.clone()),
-            (_, _, Some(record)) => Ok(record),
-            // A tick that neither delivered nor stopped does not exist:
-            // `conclude` does one or the other.
-            _ => unreachable!("a lockstep tick either delivers its record or stops"),
+        site_loop::conclude(&mut side, 0, 0.0, outcome);
+        match (&self.stopped, delivered) {
+            (Some(stop), _) => Err(stop.clone()),
+            (None, Some(record)) => Ok(record),
+            // `conclude` delivers the record or stops.
+            (None, None) => unreachable!("a lockstep tick either delivers its record or stops"),
         }
     }
 
@@ -150,7 +130,11 @@ impl BothSites {
         if self.stopped.is_some() {
             return None;
         }
-        let mut side = Stepping::new(self, sink);
+        let mut side = Stepping {
+            run: self,
+            sink,
+            at: (0, 0.0),
+        };
         site_loop::run(
             &mut side,
             Pacing::Virtual,
@@ -209,16 +193,6 @@ struct Stepping<'a, F> {
     sink: F,
     /// The number and time of the tick being stepped.
     at: (u64, f64),
-}
-
-impl<'a, F: FnMut(TickRecord) -> bool> Stepping<'a, F> {
-    fn new(run: &'a mut BothSites, sink: F) -> Self {
-        Stepping {
-            run,
-            sink,
-            at: (0, 0.0),
-        }
-    }
 }
 
 impl<F: FnMut(TickRecord) -> bool> Side for Stepping<'_, F> {

@@ -1,6 +1,8 @@
 //! Building both sites from a resolved environment through the registry.
 
-use super::{BothSites, Labels, LocalEnd, LocalRendering, LocalSite, RemoteEnd, RemoteSite};
+use super::{
+    BothSites, Culprit, Labels, LocalEnd, LocalRendering, LocalSite, RemoteEnd, RemoteSite,
+};
 use crate::config::{Environment, Gating};
 use crate::plugin::{
     DetectorArgs, EstimatorArgs, HapticDriver, LinkArgs, LinkEnds, MapObject, ParameterSpec,
@@ -171,14 +173,10 @@ fn build_both(
     let (Some(local_link), Some(remote_link)) = (ends.local, ends.remote) else {
         return Err(missing_end(env, "both ends"));
     };
-    Ok(BothSites::new(
-        (local, local_link),
-        (remote, remote_link),
-        ends.wall_clock,
-        env.run.rate_hz,
-    )
-    .with_labels(plan.labels(env, registry, names))
-    .with_watchdog(plan.watchdog(env)))
+    let (labels, watchdog) = (plan.labels(env, registry, names), plan.watchdog(env));
+    let remote = RemoteEnd::new(remote, remote_link, labels.clone(), None);
+    let local = LocalEnd::new(local, local_link, ends.wall_clock, labels, watchdog);
+    Ok(BothSites::new(local, remote, env.run.rate_hz))
 }
 
 /// What names the driver of the site another process runs.
@@ -195,10 +193,9 @@ pub fn build_local_site(env: &Environment, registry: &Registry) -> Result<LocalE
     let site = plan.local(env, registry, haptic)?;
     let ends = plan.link(env, registry, LinkEnds::Local)?;
     let link = (ends.local).ok_or_else(|| missing_end(env, "the local end"))?;
-    let mut end = LocalEnd::new(site, link);
-    end.labels = plan.labels(env, registry, (name, ELSEWHERE.to_string()));
-    (end.wall_clock, end.watchdog) = (ends.wall_clock, plan.watchdog(env));
-    Ok(end)
+    let labels = plan.labels(env, registry, (name, ELSEWHERE.to_string()));
+    let watchdog = plan.watchdog(env);
+    Ok(LocalEnd::new(site, link, ends.wall_clock, labels, watchdog))
 }
 
 /// Builds the remote site of `env` for a process of its own (`mmt run
@@ -211,10 +208,8 @@ pub fn build_remote_site(env: &Environment, registry: &Registry) -> Result<Remot
     let site = plan.remote(env, registry, robot)?;
     let ends = plan.link(env, registry, LinkEnds::Remote)?;
     let link = (ends.remote).ok_or_else(|| missing_end(env, "the remote end"))?;
-    let mut end = RemoteEnd::new(site, link);
-    end.labels = plan.labels(env, registry, (ELSEWHERE.to_string(), name));
-    end.watchdog = Some(plan.watchdog(env));
-    Ok(end)
+    let labels = plan.labels(env, registry, (ELSEWHERE.to_string(), name));
+    Ok(RemoteEnd::new(site, link, labels, Some(plan.watchdog(env))))
 }
 
 /// A link plugin that did not open an end it was asked for.
@@ -323,16 +318,17 @@ fn submodels(
 
 /// What both sites' builds share: the map, the free submodel, the start,
 /// which site each detector watches and what each submodel declares.
-struct Plan {
-    map: Vec<MapObject>,
+pub(crate) struct Plan {
+    pub map: Vec<MapObject>,
     /// Every object id the map can hold is below this.
-    map_capacity: usize,
+    pub map_capacity: usize,
     /// The remote site's map learner, if the map is learned.
-    learner: Option<crate::mapping::LearnerArgs>,
-    free_submodel: SubmodelId,
-    start: Vec3,
+    pub learner: Option<crate::mapping::LearnerArgs>,
+    pub free_submodel: SubmodelId,
+    /// Where the robot starts, world frame, m.
+    pub start: Vec3,
     detector_sites: Vec<Site>,
-    declared: Vec<Declared>,
+    pub declared: Vec<Declared>,
 }
 
 impl Plan {
@@ -442,20 +438,10 @@ impl Plan {
             });
             estimators.push(per_channel.collect::<Result<_, BuildError>>()?);
         }
+        let models = submodels(env, registry)?;
+        let detectors = self.detectors(env, registry, Site::Remote)?;
         Ok(RemoteSite::new(
-            robot,
-            submodels(env, registry)?,
-            self.declared.clone(),
-            estimators,
-            self.detectors(env, registry, Site::Remote)?,
-            self.map.clone(),
-            self.learner.clone().map(crate::mapping::MapLearner::new),
-            env.system.gating,
-            self.free_submodel,
-            rate,
-            env.run.acceleration_cutoff_hz,
-            self.start,
-            env.run.ree_window,
+            robot, models, estimators, detectors, self, env,
         ))
     }
 
@@ -494,19 +480,10 @@ impl Plan {
         let policy = registry
             .build::<PolicyFamily>(&policy_entry.kind, &policy_entry.params, &policy_args)
             .map_err(err(&format!("policy {}", policy_entry.kind)))?;
+        let (models, rendering) = (submodels(env, registry)?, local_rendering(env, registry)?);
+        let detectors = self.detectors(env, registry, Site::Local)?;
         Ok(LocalSite::new(
-            haptic,
-            submodels(env, registry)?,
-            self.declared.iter().map(|d| d.parameters.len()).collect(),
-            self.detectors(env, registry, Site::Local)?,
-            policy,
-            self.map.clone(),
-            self.map_capacity,
-            env.run.scaling,
-            rate,
-            env.run.acceleration_cutoff_hz,
-            self.start,
-            local_rendering(env, registry)?,
+            haptic, models, detectors, policy, self, env, rendering,
         ))
     }
 
@@ -538,33 +515,45 @@ impl Plan {
 
     /// The run's plugins named for its errors; `names` are the drivers'.
     fn labels(&self, env: &Environment, registry: &Registry, names: (String, String)) -> Labels {
-        let detectors = |site| {
-            self.on(env, site, |d| {
-                label::<DetectorFamily>(registry, None, &d.kind)
-            })
-            .collect()
-        };
         let link_kind = env.link.as_ref().map_or("", |l| l.kind.as_str());
         let policy_kind = env.system.policy.as_ref().map_or("", |p| p.kind.as_str());
-        let submodels = env.system.submodels.iter();
+        let mut labels = vec![
+            (Culprit::Haptic, names.0),
+            (Culprit::Robot, names.1),
+            (
+                Culprit::Link,
+                label::<LinkFamily>(registry, None, link_kind),
+            ),
+            (
+                Culprit::Policy,
+                label::<PolicyFamily>(registry, None, policy_kind),
+            ),
+        ];
         let estimator = label::<EstimatorFamily>(registry, None, &env.system.estimator.kind);
-        Labels {
-            haptic: names.0,
-            robot: names.1,
-            link: label::<LinkFamily>(registry, None, link_kind),
-            policy: label::<PolicyFamily>(registry, None, policy_kind),
-            submodels: (submodels.clone())
-                .map(|s| label::<SubmodelFamily>(registry, Some(&s.id), &s.kind))
-                .collect(),
-            estimators: (submodels.zip(&self.declared))
-                .map(|(s, d)| {
-                    (d.channels.iter())
-                        .map(|c| format!("{estimator} of submodel `{}`, channel `{c}`", s.id))
-                        .collect()
-                })
-                .collect(),
-            local_detectors: detectors(Site::Local),
-            remote_detectors: detectors(Site::Remote),
+        for (i, (s, d)) in env.system.submodels.iter().zip(&self.declared).enumerate() {
+            let submodel = label::<SubmodelFamily>(registry, Some(&s.id), &s.kind);
+            labels.push((
+                Culprit::LocalSubmodel(i),
+                format!("{submodel} on the local site"),
+            ));
+            labels.push((
+                Culprit::RemoteSubmodel(i),
+                format!("{submodel} on the remote site"),
+            ));
+            for (c, channel) in d.channels.iter().enumerate() {
+                let name = format!("{estimator} of submodel `{}`, channel `{channel}`", s.id);
+                labels.push((Culprit::Estimator(i, c), name));
+            }
         }
+        for (site, culprit) in [
+            (Site::Local, Culprit::LocalDetector as fn(usize) -> Culprit),
+            (Site::Remote, Culprit::RemoteDetector),
+        ] {
+            let detectors = self.on(env, site, |d| {
+                label::<DetectorFamily>(registry, None, &d.kind)
+            });
+            labels.extend(detectors.enumerate().map(|(i, l)| (culprit(i), l)));
+        }
+        Labels(labels)
     }
 }

@@ -17,17 +17,8 @@ use crate::registry::Contained;
 /// Most remote messages delivered to the local site in one tick.
 const MAX_DELIVERED: usize = 8;
 
-/// Fillers for the fixed-size buffers of delivered messages; only the
+/// Filler for the fixed-size buffer of delivered detections; only the
 /// first `n` entries of a buffer are ever read.
-const NO_ESTIMATE: EstimateReport = EstimateReport {
-    submodel: 0,
-    channel: 0,
-    theta: [0.0; crate::plugin::MAX_PARAMETERS],
-    parameters: 0,
-    error: 0.0,
-    variance: [0.0; crate::plugin::MAX_PARAMETERS],
-    regression: crate::plugin::Regression::UNINFORMATIVE,
-};
 const NO_DETECTION: Detection = Detection {
     t: 0.0,
     site: crate::plugin::Site::Remote,
@@ -45,15 +36,6 @@ pub struct Watchdog {
     pub silence_s: f64,
     /// Longest wait for the first report, s.
     pub startup_s: f64,
-}
-
-impl Default for Watchdog {
-    fn default() -> Self {
-        Watchdog {
-            silence_s: f64::INFINITY,
-            startup_s: f64::INFINITY,
-        }
-    }
 }
 
 impl Watchdog {
@@ -116,17 +98,26 @@ pub struct LocalEnd {
 }
 
 impl LocalEnd {
-    pub(crate) fn new(site: LocalSite, link: Contained<dyn LocalLink>) -> Self {
+    /// `site` with its end of the link (which runs on the wall clock, if
+    /// `wall_clock`), its plugins named by `labels`, watching the reports
+    /// with `watchdog`.
+    pub(crate) fn new(
+        site: LocalSite,
+        link: Contained<dyn LocalLink>,
+        wall_clock: bool,
+        labels: Labels,
+        watchdog: Watchdog,
+    ) -> Self {
         LocalEnd {
             site,
             link,
-            wall_clock: false,
-            labels: Labels::default(),
+            wall_clock,
+            labels,
             command_seq: 0,
             last_report: 0,
             last_report_at: None,
             stale: 0,
-            watchdog: Watchdog::default(),
+            watchdog,
             latest: None,
         }
     }
@@ -134,7 +125,7 @@ impl LocalEnd {
     /// One local tick at `now`: the reports that arrived (in sequence, stale
     /// ones dropped), the watchdog, the site's tick, the command out.
     pub(crate) fn step(&mut self, now: f64) -> Result<LocalTick, (Culprit, Fault)> {
-        let mut estimates = [NO_ESTIMATE; MAX_REPORTS * MAX_DELIVERED];
+        let mut estimates = [EstimateReport::default(); MAX_REPORTS * MAX_DELIVERED];
         let mut detections = [NO_DETECTION; MAX_DELIVERED];
         let (mut ne, mut nd) = (0, 0);
         let mut robot = None;
@@ -250,15 +241,23 @@ pub struct RemoteEnd {
 }
 
 impl RemoteEnd {
-    pub(crate) fn new(site: RemoteSite, link: Contained<dyn RemoteLink>) -> Self {
+    /// `site` with its end of the link, its plugins named by `labels`,
+    /// watching the local site with `watchdog` when it runs in a process of
+    /// its own.
+    pub(crate) fn new(
+        site: RemoteSite,
+        link: Contained<dyn RemoteLink>,
+        labels: Labels,
+        watchdog: Option<Watchdog>,
+    ) -> Self {
         RemoteEnd {
             site,
             link,
-            labels: Labels::default(),
+            labels,
             last_command: 0,
             report_seq: 0,
             stale: 0,
-            watchdog: None,
+            watchdog,
             heard: None,
         }
     }

@@ -2,7 +2,9 @@
 //! detectors, the policy, and the local model's rendering, clamped to the
 //! device (DESIGN §3, §5.3.2).
 
+use super::build::Plan;
 use super::safe_stop::{first, first_of, Culprit};
+use crate::config::Environment;
 use crate::estimation::AccelerationEstimator;
 use crate::plugin::{
     Belief, Detection, Detector, DetectorInput, DeviceLimits, EstimateReport, Fault, HapticDriver,
@@ -91,37 +93,30 @@ pub struct LocalSite {
 }
 
 impl LocalSite {
-    /// A local site whose slave starts at `start`; submodel `s` declared
-    /// `parameters[s]` parameters.
-    #[allow(clippy::too_many_arguments)]
+    /// The local site of `env` as `plan` lays it out.
     pub(crate) fn new(
         haptic: Contained<dyn HapticDriver>,
         models: Vec<Contained<dyn Submodel>>,
-        parameters: Vec<usize>,
         detectors: Vec<Contained<dyn Detector>>,
         policy: Contained<dyn SwitchingPolicy>,
-        map: Vec<MapObject>,
-        map_capacity: usize,
-        scaling: f64,
-        rate_hz: f64,
-        acceleration_cutoff_hz: f64,
-        start: Vec3,
+        plan: &Plan,
+        env: &Environment,
         rendering: LocalRendering,
     ) -> Self {
-        let dt = 1.0 / rate_hz;
-        let mut map = map;
-        map.reserve(map_capacity.saturating_sub(map.len()));
+        let (dt, start, scaling) = (1.0 / env.run.rate_hz, plan.start, env.run.scaling);
+        let mut map = plan.map.clone();
+        map.reserve(plan.map_capacity.saturating_sub(map.len()));
         LocalSite {
             limits: haptic.read(DeviceLimits::NONE, |h| h.limits()),
             haptic,
-            parameters,
+            parameters: plan.declared.iter().map(|d| d.parameters.len()).collect(),
             models,
             detectors,
             policy,
             map,
-            map_capacity,
+            map_capacity: plan.map_capacity,
             teleop: TeleopMap::new(scaling, Vec3::zeros(), start),
-            acceleration: AccelerationEstimator::new(acceleration_cutoff_hz, dt),
+            acceleration: AccelerationEstimator::new(env.run.acceleration_cutoff_hz, dt),
             selection: None,
             robot: None,
             device: Wrench::ZERO,
@@ -183,48 +178,42 @@ impl LocalSite {
     fn render(&mut self, motion: &MasterMotion) -> Wrench {
         let selected = self.selection.and_then(|sel| {
             let model = self.models.get_mut(sel.submodel as usize)?;
-            let n = self.parameters[sel.submodel as usize];
-            Some((sel, model, n))
+            Some((sel, model, self.parameters[sel.submodel as usize]))
         });
-        let rendered = match (self.proxy.as_mut(), selected) {
-            (Some(proxy), selected) => {
-                let step = proxy.step(motion.position);
-                let load = match selected {
-                    Some((sel, model, n)) => {
-                        let theta = &sel.theta[..n];
-                        // After a panic: free space with the mass unknown,
-                        // so the proxy renders only the gripper's inertia
-                        // until the safe stop.
-                        let free = Some(ProxyLoad::free(0.0));
-                        match model.call(free, |m| m.environment(&step, &sel.placement, theta)) {
-                            Some(load) => load,
-                            // A submodel without a proxy model renders
-                            // directly; the proxy follows the hand meanwhile.
-                            None => {
-                                proxy.advance(&step, ProxyLoad::free(0.0));
-                                return model.call(Wrench::ZERO, |m| {
-                                    m.render(motion, &sel.placement, theta)
-                                });
-                            }
-                        }
+        let direct = |(sel, model, n): (Selection, &mut Contained<dyn Submodel>, usize)| {
+            model.call(Wrench::ZERO, |m| {
+                m.render(motion, &sel.placement, &sel.theta[..n])
+            })
+        };
+        let Some(proxy) = self.proxy.as_mut() else {
+            return selected.map_or(Wrench::ZERO, direct);
+        };
+        let step = proxy.step(motion.position);
+        // Also after a panic: free space with the mass unknown, so the
+        // proxy renders only the gripper's inertia until the safe stop.
+        let free = ProxyLoad::free(0.0);
+        let load = match selected {
+            Some((sel, model, n)) => {
+                let theta = &sel.theta[..n];
+                match model.call(Some(free), |m| m.environment(&step, &sel.placement, theta)) {
+                    Some(load) => load,
+                    // A submodel without a proxy model renders directly;
+                    // the proxy follows the hand meanwhile.
+                    None => {
+                        proxy.advance(&step, free);
+                        return direct((sel, model, n));
                     }
-                    None => ProxyLoad::free(0.0),
-                };
-                let force = proxy.advance(&step, load);
-                Wrench {
-                    force,
-                    torque: Vec3::zeros(),
                 }
             }
-            (None, Some((sel, model, n))) => model.call(Wrench::ZERO, |m| {
-                m.render(motion, &sel.placement, &sel.theta[..n])
-            }),
-            (None, _) => Wrench::ZERO,
+            None => free,
         };
-        if self.selection.is_none() {
-            Wrench::ZERO
-        } else {
-            rendered
+        let force = proxy.advance(&step, load);
+        match self.selection {
+            Some(_) => Wrench {
+                force,
+                torque: Vec3::zeros(),
+            },
+            None => Wrench::ZERO,
         }
     }
 

@@ -42,6 +42,6 @@ pub use one_site::{run_local_site, run_remote_site, SiteRun};
 pub use realtime::{late_ticks_so_far, Deadlines, RealTimeOptions, LATENESS_EDGES_S};
 pub use record::{TickRecord, MAX_ESTIMATES};
 pub use remote::RemoteSite;
-pub use replay::{replay_drivers, RecordedTick, ReplayHaptic, ReplayRobot};
+pub use replay::{replay_drivers, RecordedTick, ReplayDriver};
 pub use safe_stop::{Culprit, Labels, SafeStop, StopCause};
 pub use threaded::{run_threaded, ThreadedRun};

@@ -11,8 +11,9 @@
 //! sends no command. Either watchdog puts its own site in its safe state.
 
 use super::ends::{Cause, LocalEnd, RemoteEnd, LINK_SILENT};
+use super::realtime::DeadlineMeter;
 use super::safe_stop::{Culprit, StopCause};
-use super::sides::{max_ticks, meter, with_link_notes, LocalLoop, RemoteLoop};
+use super::sides::{with_link_notes, LocalLoop, RemoteLoop};
 use super::site_loop::{self, Pacing};
 use super::{Deadlines, RealTimeOptions, SafeStop, TickRecord};
 use crate::plugin::Site;
@@ -38,54 +39,49 @@ pub fn run_local_site(
     options: &RealTimeOptions,
     mut sink: impl FnMut(TickRecord),
 ) -> SiteRun {
-    let mut meter = meter("local", options, false);
+    let mut meter = DeadlineMeter::for_thread("local", options, false);
+    let mut side = LocalLoop::new(run, &mut sink, None);
     // Start when the remote site is heard, as an operator would: no tick
     // and no force before the robot reports.
-    let waiting = Instant::now();
-    while !run.peer().reachable {
-        let t = waiting.elapsed().as_secs_f64();
-        if t > run.watchdog.startup_s {
-            let notes = run.link_notes();
-            let cause = Cause {
-                tick: 0,
-                t,
-                culprit: Culprit::Link,
-                cause: StopCause::Fault(LINK_SILENT),
-                detail: with_link_notes(Some(run.silence(t)), Culprit::Link, notes),
-                record: None,
-            };
-            let master_zeroed = run.site.zero_master();
-            return SiteRun {
-                deadlines: meter.finish(),
-                stop: Some(cause.into_stop(&run.labels, master_zeroed, None, Some(Site::Remote))),
-                peer_finished: false,
-            };
+    match await_remote(side.end) {
+        Some(cause) => {
+            side.master_zeroed = side.end.site.zero_master();
+            side.cause = Some(cause);
         }
-        std::thread::sleep(Duration::from_millis(1));
+        None => {
+            let (start, max_ticks) = (Instant::now(), options.max_ticks());
+            site_loop::run(&mut side, Pacing::Wall, start, max_ticks, Some(&mut meter));
+        }
     }
-    let mut side = LocalLoop::new(run, &mut sink, None);
-    let max_ticks = max_ticks(options);
-    site_loop::run(
-        &mut side,
-        Pacing::Wall,
-        Instant::now(),
-        max_ticks,
-        Some(&mut meter),
-    );
-    let cause = side.cause.take();
-    let stop = cause.map(|c| {
-        c.into_stop(
-            &side.end.labels,
-            side.master_zeroed,
-            None,
-            Some(Site::Remote),
-        )
-    });
+    let (labels, zeroed) = (&side.end.labels, side.master_zeroed);
+    let stop = (side.cause).map(|c| c.into_stop(labels, zeroed, None, Some(Site::Remote)));
     SiteRun {
         deadlines: meter.finish(),
         stop,
         peer_finished: false,
     }
+}
+
+/// Waits until the link reports the remote site reachable; the stop, if
+/// that takes longer than `run.startup_timeout_s`.
+fn await_remote(end: &LocalEnd) -> Option<Cause> {
+    let waiting = Instant::now();
+    while !end.peer().reachable {
+        let t = waiting.elapsed().as_secs_f64();
+        if t > end.watchdog.startup_s {
+            let detail = with_link_notes(Some(end.silence(t)), Culprit::Link, end.link_notes());
+            return Some(Cause {
+                tick: 0,
+                t,
+                culprit: Culprit::Link,
+                cause: StopCause::Fault(LINK_SILENT),
+                detail,
+                record: None,
+            });
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    None
 }
 
 /// Runs a remote site built with [`super::build_remote_site`] in real
@@ -94,9 +90,9 @@ pub fn run_local_site(
 /// when it has a clock, else by the wall clock.
 pub fn run_remote_site(run: &mut RemoteEnd, options: &RealTimeOptions) -> SiteRun {
     let robot_paces = run.site.robot_paces();
-    let mut meter = meter("remote", options, robot_paces);
+    let mut meter = DeadlineMeter::for_thread("remote", options, robot_paces);
     let mut side = RemoteLoop::new(run, None);
-    let (pacing, max_ticks) = (Pacing::of(robot_paces), max_ticks(options));
+    let (pacing, max_ticks) = (Pacing::of(robot_paces), options.max_ticks());
     site_loop::run(
         &mut side,
         pacing,

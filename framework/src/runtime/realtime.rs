@@ -28,6 +28,13 @@ pub struct RealTimeOptions {
     pub lock_memory: bool,
 }
 
+impl RealTimeOptions {
+    /// The ticks `max_seconds` allows.
+    pub(crate) fn max_ticks(&self) -> u64 {
+        (self.max_seconds * self.rate_hz).round() as u64
+    }
+}
+
 /// The deadline figures of a real-time run, for one thread.
 ///
 /// A thread paced by the wall clock is judged against its schedule
@@ -133,53 +140,58 @@ impl DeadlineMeter {
         }
     }
 
+    /// The meter of a real-time thread of `site` run with `options`, noting
+    /// what it was granted (scheduler, memory lock) and how it is paced.
+    pub fn for_thread(site: &str, options: &RealTimeOptions, robot_paces: bool) -> Self {
+        let mut notes = Vec::new();
+        notes.extend(options.sched_fifo.map(request_fifo));
+        notes.extend(options.lock_memory.then(lock_memory));
+        notes.push(match robot_paces {
+            true => "paced by the robot driver's clock".into(),
+            false => format!("paced by the wall clock at {} Hz", options.rate_hz),
+        });
+        let max_ticks = options.max_ticks();
+        DeadlineMeter::new(site, options.rate_hz, max_ticks, notes, robot_paces)
+    }
+
     /// The start of tick `k`'s slot.
     pub fn slot(&self, start: Instant, k: u64) -> Instant {
         start + self.period.mul_f64(k as f64)
     }
 
-    /// Records a tick that had `slot` and ran from `began` to `ended`.
+    /// Records a tick that had `slot` and ran from `began` to `ended`. A
+    /// robot-paced tick has no slot of its own: the interval since the
+    /// previous one is the robot's period as this thread saw it.
     pub fn record(&mut self, slot: Instant, began: Instant, ended: Instant) {
-        if self.d.paced_by_robot {
-            return self.record_paced(began, ended);
-        }
         let d = &mut self.d;
         let tick_s = (ended - began).as_secs_f64();
+        d.ticks += 1;
+        d.worst_tick_s = d.worst_tick_s.max(tick_s);
+        if self.took.len() < self.took.capacity() {
+            self.took.push(tick_s);
+        }
+        if d.paced_by_robot {
+            d.lateness_histogram[0] += 1;
+            if let Some(previous) = self.previous {
+                let interval = (ended - previous).as_secs_f64();
+                let periods = (interval / self.period.as_secs_f64()).round() as u64;
+                d.missed_states += periods.saturating_sub(1);
+                if self.intervals.len() < self.intervals.capacity() {
+                    self.intervals.push(interval);
+                }
+            }
+            self.previous = Some(ended);
+            return;
+        }
         let end_of_slot = slot + self.period;
         let late = ended > end_of_slot;
         let lateness = ended.saturating_duration_since(end_of_slot).as_secs_f64();
-        d.ticks += 1;
         if late {
             d.late += 1;
             LATE_TICKS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         }
         d.worst_lateness_s = d.worst_lateness_s.max(lateness);
-        d.worst_tick_s = d.worst_tick_s.max(tick_s);
         d.lateness_histogram[if late { bucket(lateness).max(1) } else { 0 }] += 1;
-        if self.took.len() < self.took.capacity() {
-            self.took.push(tick_s);
-        }
-    }
-
-    /// A robot-paced tick: the interval since the previous one is the
-    /// robot's period as this thread saw it.
-    fn record_paced(&mut self, began: Instant, ended: Instant) {
-        let tick_s = (ended - began).as_secs_f64();
-        self.d.ticks += 1;
-        self.d.worst_tick_s = self.d.worst_tick_s.max(tick_s);
-        self.d.lateness_histogram[0] += 1;
-        if self.took.len() < self.took.capacity() {
-            self.took.push(tick_s);
-        }
-        if let Some(previous) = self.previous {
-            let interval = (ended - previous).as_secs_f64();
-            let periods = (interval / self.period.as_secs_f64()).round() as u64;
-            self.d.missed_states += periods.saturating_sub(1);
-            if self.intervals.len() < self.intervals.capacity() {
-                self.intervals.push(interval);
-            }
-        }
-        self.previous = Some(ended);
     }
 
     pub fn finish(mut self) -> Deadlines {
@@ -233,7 +245,7 @@ fn bucket(lateness: f64) -> usize {
 }
 
 /// Asks for SCHED_FIFO; a note either way.
-pub(crate) fn request_fifo(priority: i32) -> String {
+fn request_fifo(priority: i32) -> String {
     #[cfg(target_os = "linux")]
     {
         let param = libc::sched_param {
@@ -255,7 +267,7 @@ pub(crate) fn request_fifo(priority: i32) -> String {
 }
 
 /// Locks memory; a note either way.
-pub(crate) fn lock_memory() -> String {
+fn lock_memory() -> String {
     #[cfg(target_os = "linux")]
     {
         // SAFETY: plain syscall.
@@ -288,27 +300,6 @@ pub(crate) fn wait_until(deadline: Instant) {
         } else {
             std::hint::spin_loop();
         }
-    }
-}
-
-/// Asks for what `options` wants; a note for each.
-pub(crate) fn privileges(options: &RealTimeOptions) -> Vec<String> {
-    let mut notes = Vec::new();
-    if let Some(p) = options.sched_fifo {
-        notes.push(request_fifo(p));
-    }
-    if options.lock_memory {
-        notes.push(lock_memory());
-    }
-    notes
-}
-
-/// How a thread is paced.
-pub(crate) fn pacing(by_robot: bool, rate_hz: f64) -> String {
-    if by_robot {
-        "paced by the robot driver's clock".into()
-    } else {
-        format!("paced by the wall clock at {rate_hz} Hz")
     }
 }
 

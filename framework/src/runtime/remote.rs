@@ -1,9 +1,10 @@
 //! The remote site: robot exchange, acceleration estimate (A.1), remote
 //! detectors, and the estimation stage with its gating (DESIGN §3, §5.3.6).
 
-use super::build::Declared;
+use super::build::{Declared, Plan};
 use super::record::MAX_ESTIMATES;
 use super::safe_stop::{first, first_of, Culprit};
+use crate::config::Environment;
 use crate::config::Gating;
 use crate::estimation::AccelerationEstimator;
 use crate::geometry::Placement;
@@ -54,24 +55,19 @@ pub struct RemoteSite {
 }
 
 impl RemoteSite {
-    /// A remote site; `estimators[s]` has one estimator per channel of
-    /// submodel `s`, which declared `declared[s]`.
-    #[allow(clippy::too_many_arguments)]
+    /// The remote site of `env` as `plan` lays it out; `estimators[s]` has
+    /// one estimator per channel of submodel `s`.
     pub(crate) fn new(
         robot: Contained<dyn RobotDriver>,
         models: Vec<Contained<dyn Submodel>>,
-        declared: Vec<Declared>,
         estimators: Vec<Vec<Contained<dyn Estimator>>>,
         detectors: Vec<Contained<dyn Detector>>,
-        map: Vec<MapObject>,
-        learner: Option<crate::mapping::MapLearner>,
-        gating: Gating,
-        free_submodel: SubmodelId,
-        rate_hz: f64,
-        acceleration_cutoff_hz: f64,
-        start: Vec3,
-        settle: usize,
+        plan: &Plan,
+        env: &Environment,
     ) -> Self {
+        let (map, declared, start) = (&plan.map, plan.declared.clone(), plan.start);
+        let (free_submodel, rate_hz) = (plan.free_submodel, env.run.rate_hz);
+        let learner = plan.learner.clone().map(crate::mapping::MapLearner::new);
         // Each submodel regresses in the frame of the map object it is
         // assigned to (the first; a detection places it on the one detected).
         let placements = (0..models.len() as SubmodelId)
@@ -94,7 +90,7 @@ impl RemoteSite {
             .get(free_submodel as usize)
             .and_then(|d| d.parameters.iter().position(|p| p.name == "m"));
         // The learner's map grows; its room is reserved here.
-        let mut map = map;
+        let mut map = map.clone();
         if let Some(l) = &learner {
             map.reserve(l.capacity().saturating_sub(map.len()));
         }
@@ -106,14 +102,14 @@ impl RemoteSite {
             map,
             learner,
             free_mass,
-            gating,
+            gating: env.system.gating,
             active: free_submodel,
-            acceleration: AccelerationEstimator::new(acceleration_cutoff_hz, 1.0 / rate_hz),
+            acceleration: AccelerationEstimator::new(env.run.acceleration_cutoff_hz, 1.0 / rate_hz),
             target: start,
             last_position: start,
             samples: vec![0; models.len()],
             declared,
-            settle,
+            settle: env.run.ree_window,
             history: super::hand_over::EstimateHistory::new(rate_hz),
             models,
             free: free_submodel,
@@ -200,14 +196,9 @@ impl RemoteSite {
     /// the free-space x channel's mass, on a table-to-cavity hand-over).
     fn fused(&self, s: usize) -> [f64; MAX_PARAMETERS] {
         let mut fusion = crate::estimation::Fusion::new();
-        for e in &self.estimators[s] {
-            e.read((), |e| {
-                let mut variance = [f64::NAN; MAX_PARAMETERS];
-                for (i, v) in variance.iter_mut().enumerate().take(e.theta().len()) {
-                    *v = e.variance(i);
-                }
-                fusion.add(e.theta(), &variance);
-            });
+        let n = self.declared[s].parameters.len();
+        for (theta, variance) in self.estimators[s].iter().filter_map(|e| estimate(e, n)) {
+            fusion.add(&theta[..n], &variance);
         }
         fusion.theta()
     }
@@ -309,15 +300,7 @@ impl RemoteSite {
                             residual[axis] = error;
                         }
                     }
-                    let mut theta = [0.0; MAX_PARAMETERS];
-                    // Past θ's length 0, so that reports compare equal.
-                    let mut variance = [0.0; MAX_PARAMETERS];
-                    est.read((), |e| {
-                        theta[..n].copy_from_slice(e.theta());
-                        for (i, v) in variance.iter_mut().enumerate().take(n) {
-                            *v = e.variance(i);
-                        }
-                    });
+                    let (theta, variance) = estimate(est, n).unwrap_or_default();
                     if k < MAX_ESTIMATES {
                         estimates[k] = Some(EstimateReport {
                             submodel: s as SubmodelId,
@@ -349,4 +332,20 @@ impl RemoteSite {
             map: self.learner.as_mut().and_then(|l| l.next_update()),
         })
     }
+}
+
+/// An estimator's θ and variances, 0 past its `n` parameters (so that
+/// reports compare equal); None once it panicked.
+fn estimate(
+    estimator: &Contained<dyn Estimator>,
+    n: usize,
+) -> Option<([f64; MAX_PARAMETERS], [f64; MAX_PARAMETERS])> {
+    estimator.read(None, |e| {
+        let (mut theta, mut variance) = ([0.0; MAX_PARAMETERS], [0.0; MAX_PARAMETERS]);
+        theta[..n].copy_from_slice(e.theta());
+        for (i, v) in variance[..n].iter_mut().enumerate() {
+            *v = e.variance(i);
+        }
+        Some((theta, variance))
+    })
 }

@@ -23,38 +23,35 @@ pub struct RecordedTick {
 /// The fault after the last recorded tick.
 const ENDED: Fault = Fault::new(FaultKind::RecordingEnded, "replay: the recording has ended");
 
-/// The master's side of a recording.
-pub struct ReplayHaptic {
+/// One side of a recording, the master's or the robot's: each driver
+/// steps through the recording on its own.
+pub struct ReplayDriver {
     ticks: Arc<[RecordedTick]>,
     next: usize,
 }
 
-/// The robot's side of a recording.
-pub struct ReplayRobot {
-    ticks: Arc<[RecordedTick]>,
-    next: usize,
+impl ReplayDriver {
+    /// The next recorded tick, or the fault after the last one.
+    fn next(&mut self) -> Result<&RecordedTick, Fault> {
+        let tick = self.ticks.get(self.next).ok_or(ENDED)?;
+        self.next += 1;
+        Ok(tick)
+    }
 }
 
-/// Both drivers over one recording.
-pub fn replay_drivers(ticks: Vec<RecordedTick>) -> (ReplayHaptic, ReplayRobot) {
+/// Both drivers (master, robot) over one recording.
+pub fn replay_drivers(ticks: Vec<RecordedTick>) -> (ReplayDriver, ReplayDriver) {
     let ticks: Arc<[RecordedTick]> = ticks.into();
-    (
-        ReplayHaptic {
-            ticks: ticks.clone(),
-            next: 0,
-        },
-        ReplayRobot { ticks, next: 0 },
-    )
+    let driver = |ticks| ReplayDriver { ticks, next: 0 };
+    (driver(ticks.clone()), driver(ticks))
 }
 
-impl HapticDriver for ReplayHaptic {
+impl HapticDriver for ReplayDriver {
     fn limits(&self) -> DeviceLimits {
         DeviceLimits::OMEGA6
     }
     fn exchange(&mut self, _: &crate::signals::Wrench) -> Result<MasterState, Fault> {
-        let t = self.ticks.get(self.next).ok_or(ENDED)?;
-        self.next += 1;
-        Ok(t.master)
+        self.next().map(|t| t.master)
     }
     /// The recording is over: the run ends as a scripted one does.
     fn finished(&self) -> bool {
@@ -62,11 +59,9 @@ impl HapticDriver for ReplayHaptic {
     }
 }
 
-impl RobotDriver for ReplayRobot {
+impl RobotDriver for ReplayDriver {
     fn exchange(&mut self, _: &RobotCommand) -> Result<RobotState, Fault> {
-        let t = self.ticks.get(self.next).ok_or(ENDED)?;
-        self.next += 1;
-        Ok(t.robot)
+        self.next().map(|t| t.robot)
     }
     fn ground_truth(&self) -> Option<GroundTruth> {
         self.ticks.get(self.next.checked_sub(1)?)?.truth

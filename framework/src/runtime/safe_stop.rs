@@ -44,63 +44,18 @@ pub(crate) fn first_of<'a, T: ?Sized + 'a>(
     (plugins.into_iter().enumerate()).find_map(|(i, p)| first(culprit(i), p.panic()))
 }
 
-/// Human names of a run's plugins: family, id, kind and where it comes from.
+/// Human names of a run's plugins (family, id, kind and where it comes
+/// from), each by its place in the run.
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct Labels {
-    /// The haptic driver.
-    pub haptic: String,
-    /// The robot driver.
-    pub robot: String,
-    /// The link.
-    pub link: String,
-    /// The policy.
-    pub policy: String,
-    /// Each submodel.
-    pub submodels: Vec<String>,
-    /// Each submodel's estimators, per channel.
-    pub estimators: Vec<Vec<String>>,
-    /// Local detectors.
-    pub local_detectors: Vec<String>,
-    /// Remote detectors.
-    pub remote_detectors: Vec<String>,
-}
+pub struct Labels(pub Vec<(Culprit, String)>);
 
 impl Labels {
     /// The name of `culprit`.
     pub fn name(&self, culprit: Culprit) -> String {
-        let pick = |v: &[String], i: usize, what: &str| {
-            v.get(i).cloned().unwrap_or_else(|| format!("{what} #{i}"))
-        };
-        let or = |s: &String, what: &str| {
-            if s.is_empty() {
-                what.to_string()
-            } else {
-                s.clone()
-            }
-        };
-        match culprit {
-            Culprit::Haptic => or(&self.haptic, "the haptic driver"),
-            Culprit::Robot => or(&self.robot, "the robot driver"),
-            Culprit::Link => or(&self.link, "the link"),
-            Culprit::Policy => or(&self.policy, "the policy"),
-            Culprit::LocalSubmodel(i) => {
-                format!("{} on the local site", pick(&self.submodels, i, "submodel"))
-            }
-            Culprit::RemoteSubmodel(i) => {
-                format!(
-                    "{} on the remote site",
-                    pick(&self.submodels, i, "submodel")
-                )
-            }
-            Culprit::Estimator(s, c) => self
-                .estimators
-                .get(s)
-                .and_then(|v| v.get(c))
-                .cloned()
-                .unwrap_or_else(|| format!("estimator #{c} of submodel #{s}")),
-            Culprit::LocalDetector(i) => pick(&self.local_detectors, i, "local detector"),
-            Culprit::RemoteDetector(i) => pick(&self.remote_detectors, i, "remote detector"),
-            Culprit::Interrupt => "the operator".into(),
+        match self.0.iter().find(|(c, _)| *c == culprit) {
+            Some((_, name)) => name.clone(),
+            None if culprit == Culprit::Interrupt => "the operator".into(),
+            None => format!("{culprit:?}"),
         }
     }
 }
@@ -173,29 +128,21 @@ impl fmt::Display for SafeStop {
         if let Some(d) = &self.detail {
             write!(f, " ({d})")?;
         }
-        write!(f, "\nsafe state: ")?;
-        if self.elsewhere == Some(crate::plugin::Site::Local) {
-            write!(f, "the master is the other process's to zero")?;
-        } else if self.master_zeroed {
-            write!(f, "zero force on the master")?;
-        } else {
-            write!(
-                f,
-                "the master's driver could not take zero force (it failed)"
-            )?;
-        }
+        use crate::plugin::Site;
+        let master = match (self.elsewhere, self.master_zeroed) {
+            (Some(Site::Local), _) => "the master is the other process's to zero",
+            (_, true) => "zero force on the master",
+            (_, false) => "the master's driver could not take zero force (it failed)",
+        };
+        write!(f, "\nsafe state: {master}; ")?;
         match self.robot_held {
-            _ if self.elsewhere == Some(crate::plugin::Site::Remote) => {
-                write!(f, "; the robot is the other process's to hold")
+            _ if self.elsewhere == Some(Site::Remote) => {
+                write!(f, "the robot is the other process's to hold")
             }
-            Some(p) => write!(
-                f,
-                "; robot holding at ({:.4}, {:.4}, {:.4}) m",
-                p.x, p.y, p.z
-            ),
+            Some(p) => write!(f, "robot holding at ({:.4}, {:.4}, {:.4}) m", p.x, p.y, p.z),
             None => write!(
                 f,
-                "; the robot's driver could not take the hold command (it failed)"
+                "the robot's driver could not take the hold command (it failed)"
             ),
         }
     }

@@ -11,10 +11,9 @@
 
 use super::ends::{record, Cause, LocalEnd, RemoteEnd};
 use super::local::LocalTick;
-use super::realtime::{pacing, privileges, DeadlineMeter};
 use super::safe_stop::Culprit;
 use super::site_loop::Side;
-use super::{RealTimeOptions, TickRecord};
+use super::TickRecord;
 use crate::plugin::{Fault, ReportMsg};
 use crate::signals::Vec3;
 use crossbeam_queue::ArrayQueue;
@@ -54,20 +53,6 @@ impl Shared {
     fn stopping(shared: Option<&Self>) -> bool {
         shared.is_some_and(|s| s.stopping.load(Ordering::Acquire))
     }
-}
-
-/// A real-time thread's deadline meter, with what it was granted and how
-/// it is paced.
-pub(crate) fn meter(site: &str, options: &RealTimeOptions, robot_paces: bool) -> DeadlineMeter {
-    let mut notes = privileges(options);
-    notes.push(pacing(robot_paces, options.rate_hz));
-    let max_ticks = max_ticks(options);
-    DeadlineMeter::new(site, options.rate_hz, max_ticks, notes, robot_paces)
-}
-
-/// The ticks `options.max_seconds` allows.
-pub(crate) fn max_ticks(options: &RealTimeOptions) -> u64 {
-    (options.max_seconds * options.rate_hz).round() as u64
 }
 
 /// A site's (or its link end's) panic with the message copied (only on

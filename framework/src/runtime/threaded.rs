@@ -8,7 +8,8 @@
 //! holding), the other takes its own, and the run ends with one
 //! [`SafeStop`].
 
-use super::sides::{max_ticks, meter, LocalLoop, RemoteLoop, Shared};
+use super::realtime::DeadlineMeter;
+use super::sides::{LocalLoop, RemoteLoop, Shared};
 use super::site_loop::{self, Pacing};
 use super::{BothSites, Deadlines, RealTimeOptions, SafeStop, TickRecord};
 use crate::signals::Vec3;
@@ -38,19 +39,19 @@ pub fn run_threaded(
         ..
     } = run;
     let shared = Shared::new();
-    let max_ticks = max_ticks(options);
+    let max_ticks = options.max_ticks();
     let robot_paces = remote.site.robot_paces();
     let start = Instant::now();
     let (master_zeroed, local_deadlines, (remote_deadlines, robot_held)) =
         std::thread::scope(|scope| {
             let mut remote_side = RemoteLoop::new(&mut remote, Some(&shared));
             let remote_thread = scope.spawn(move || -> (Deadlines, Option<Vec3>) {
-                let mut meter = meter("remote", options, robot_paces);
+                let mut meter = DeadlineMeter::for_thread("remote", options, robot_paces);
                 let pacing = Pacing::of(robot_paces);
                 site_loop::run(&mut remote_side, pacing, start, max_ticks, Some(&mut meter));
                 (meter.finish(), remote_side.held)
             });
-            let mut meter = meter("local", options, false);
+            let mut meter = DeadlineMeter::for_thread("local", options, false);
             let mut local_side = LocalLoop::new(&mut local, &mut sink, Some(&shared));
             site_loop::run(
                 &mut local_side,
