@@ -207,8 +207,8 @@ impl<F: FnMut(TickRecord) -> bool> Side for Stepping<'_, F> {
         self.at = (self.run.tick + 1, self.run.time());
         super::interrupt::check().and_then(|()| self.run.advance())
     }
-    fn panic(&self) -> Option<(Culprit, String)> {
-        self.run.contained_panic().map(|(c, m)| (c, m.to_string()))
+    fn panic(&self) -> Option<(Culprit, &str)> {
+        self.run.contained_panic()
     }
     fn deliver(&mut self, _now: f64, record: TickRecord) -> bool {
         (self.sink)(record)

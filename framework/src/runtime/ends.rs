@@ -266,7 +266,7 @@ impl RemoteEnd {
     /// site's tick, the report out.
     pub(crate) fn step(&mut self, now: f64) -> Result<ReportMsg, (Culprit, Fault)> {
         if let Some(w) = &self.watchdog {
-            self.heard = self.link.read(PeerStatus::default(), |l| l.peer()).heard;
+            self.heard = self.peer().heard;
             if w.silent(self.heard, now) {
                 return Err((Culprit::Link, LOCAL_SILENT));
             }

@@ -55,12 +55,6 @@ impl Shared {
     }
 }
 
-/// A site's (or its link end's) panic with the message copied (only on
-/// the fault path: no panic, no allocation).
-fn owned_panic(panic: Option<(Culprit, &str)>) -> Option<(Culprit, String)> {
-    panic.map(|(c, m)| (c, m.to_string()))
-}
-
 /// A link's stop explained with what the link counted (refused frames say
 /// why a site heard nothing authentic). Fault path only.
 pub(crate) fn with_link_notes(
@@ -137,8 +131,8 @@ impl<F: FnMut(TickRecord)> Side for LocalLoop<'_, F> {
         }
         outcome
     }
-    fn panic(&self) -> Option<(Culprit, String)> {
-        owned_panic(self.end.contained_panic())
+    fn panic(&self) -> Option<(Culprit, &str)> {
+        self.end.contained_panic()
     }
     fn deliver(&mut self, now: f64, tick: LocalTick) -> bool {
         if let Some(r) = self.remote() {
@@ -205,8 +199,8 @@ impl Side for RemoteLoop<'_> {
             None => super::interrupt::check().and_then(|()| self.end.step(now)),
         }
     }
-    fn panic(&self) -> Option<(Culprit, String)> {
-        owned_panic(self.end.contained_panic())
+    fn panic(&self) -> Option<(Culprit, &str)> {
+        self.end.contained_panic()
     }
     fn deliver(&mut self, _now: f64, tick: ReportMsg) -> bool {
         // Keep the newest: when the queue is full, the oldest goes.

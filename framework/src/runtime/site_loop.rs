@@ -55,10 +55,8 @@ pub(crate) trait Side {
     fn finish(&mut self, _now: f64) {}
     /// One tick at `now`.
     fn step(&mut self, now: f64) -> Result<Self::Tick, (Culprit, Fault)>;
-    /// The first panic caught in the side's plugins or its link end, the
-    /// message copied (only when there is one: the tick path stays free of
-    /// allocation).
-    fn panic(&self) -> Option<(Culprit, String)>;
+    /// The first panic caught in the side's plugins or its link end.
+    fn panic(&self) -> Option<(Culprit, &str)>;
     /// A tick that went well; false ends the loop (a sink that has enough).
     fn deliver(&mut self, now: f64, tick: Self::Tick) -> bool;
     /// A tick that failed: the side explains `cause` (its tick number in
@@ -88,7 +86,10 @@ pub(crate) fn conclude<S: Side>(
     outcome: Result<S::Tick, (Culprit, Fault)>,
 ) -> Concluded {
     // A panic is the root cause of whatever fault it left behind.
-    let (culprit, cause, tick) = match (side.panic(), outcome) {
+    // The message is copied only when there is one: the tick path stays
+    // free of allocation.
+    let panic = side.panic().map(|(c, message)| (c, message.to_string()));
+    let (culprit, cause, tick) = match (panic, outcome) {
         (None, Ok(tick)) => {
             let enough = !side.deliver(now, tick);
             return if enough {
@@ -188,9 +189,8 @@ mod tests {
             }
             Ok(self.steps)
         }
-        fn panic(&self) -> Option<(Culprit, String)> {
-            (self.panic_after_step && self.steps > self.ok)
-                .then(|| (Culprit::Policy, "boom".to_string()))
+        fn panic(&self) -> Option<(Culprit, &str)> {
+            (self.panic_after_step && self.steps > self.ok).then_some((Culprit::Policy, "boom"))
         }
         fn deliver(&mut self, _now: f64, tick: u64) -> bool {
             self.log.push(format!("deliver {tick}"));
