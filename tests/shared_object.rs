@@ -18,8 +18,11 @@ struct Built {
     dir: PathBuf,
 }
 
-/// Builds the example plugin twice (correct and mismatched declaration) in
-/// a target folder of its own, once per test binary.
+/// Builds the example plugin in each of its variants (sound, mismatched
+/// declaration, panicking), once per test binary, in a target folder of its
+/// own: a variant is a build-time option, and built in the workspace's
+/// folder it would overwrite the example's library and test binary there
+/// (their file names carry no feature hash) before `cargo test` runs them.
 fn built() -> &'static Built {
     static BUILT: OnceLock<Built> = OnceLock::new();
     BUILT.get_or_init(|| {

@@ -34,28 +34,23 @@ pub fn python_venv(name: &str) -> PathBuf {
     root.join("target").join(name).join("venv/bin/python")
 }
 
-/// Builds the example plugin `mmt-example-stribeck` into
-/// `<root>/target/release`, the path `environments/thesis/proactive-stiction.ron`
-/// names (whatever CARGO_TARGET_DIR says), and returns the library's path.
+/// Makes sure the example plugin `mmt-example-stribeck` is built, and
+/// returns the library `environments/thesis/proactive-stiction.ron` loads
+/// (`cargo:` finds it in the workspace's target folder). It is built as
+/// `cargo test --workspace` builds it, with that command's features, so
+/// under `cargo test --workspace` nothing is compiled again (a `cargo build
+/// -p` would resolve other features and compile the framework and its
+/// dependencies anew).
 pub fn build_stribeck_plugin() -> PathBuf {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let status = Command::new(env!("CARGO"))
         .current_dir(root)
-        .args([
-            "build",
-            "--quiet",
-            "--release",
-            "-p",
-            "mmt-example-stribeck",
-        ])
-        .arg("--target-dir")
-        .arg(root.join("target"))
+        .args(["test", "--quiet", "--workspace", "--no-run"])
         .status()
         .expect("cargo runs");
-    assert!(status.success(), "building mmt-example-stribeck failed");
-    let lib = root.join("target/release/libmmt_example_stribeck.so");
-    assert!(lib.is_file());
-    lib
+    assert!(status.success(), "building the workspace's tests failed");
+    mmt_framework::config::cargo_library::locate(&root.join("plugins/examples/stribeck"))
+        .unwrap_or_else(|e| panic!("{}", e.message))
 }
 
 /// Exports the run folder `out`'s `log.mcap` to `out/csv` with `mmt export`

@@ -5,10 +5,11 @@
 //! The folder is relative to the file that lists it. The library's file
 //! name comes from the crate's manifest (`[lib] name`, or the package name
 //! with `-` written `_`, as cargo does), and it is looked for in
-//! `$CARGO_TARGET_DIR` (when set) and in the crate's own `target/`, under
-//! `debug/` and `release/` (and their `deps/`, where `cargo test` leaves
-//! it); of those that exist, the most recently built is loaded (the one a
-//! `cargo build` or `cargo test` just wrote). A target
+//! `$CARGO_TARGET_DIR` (when set), in the crate's own `target/` and, for a
+//! member of a workspace, in the workspace's `target/`, under `debug/` and
+//! `release/` (and their `deps/`, where `cargo test` leaves it); of those
+//! that exist, the most recently built is loaded (the one a `cargo build`
+//! or `cargo test` just wrote). A target
 //! folder set only in `.cargo/config.toml` is not seen: name the file
 //! itself then.
 
@@ -53,6 +54,7 @@ pub fn locate(crate_dir: &Path) -> Result<PathBuf, NotFound> {
         targets.push(PathBuf::from(dir));
     }
     targets.push(crate_dir.join("target"));
+    targets.extend(workspace_of(crate_dir).map(|w| w.join("target")));
     let candidates: Vec<PathBuf> = targets
         .iter()
         .flat_map(|t| {
@@ -81,6 +83,17 @@ pub fn locate(crate_dir: &Path) -> Result<PathBuf, NotFound> {
             ),
             build,
         })
+}
+
+/// The folder of the workspace `crate_dir` is a member of: the nearest
+/// folder above it whose manifest has a `[workspace]` section.
+fn workspace_of(crate_dir: &Path) -> Option<PathBuf> {
+    let crate_dir = crate_dir.canonicalize().ok()?;
+    crate_dir.ancestors().skip(1).find_map(|dir| {
+        let manifest = std::fs::read_to_string(dir.join("Cargo.toml")).ok()?;
+        let workspace = manifest.lines().any(|l| l.trim() == "[workspace]");
+        workspace.then(|| dir.to_path_buf())
+    })
 }
 
 fn modified(path: &Path) -> Option<SystemTime> {
@@ -167,6 +180,36 @@ mod tests {
         assert_eq!(
             locate(&dir).unwrap(),
             dir.join("target/debug/deps").join(&file)
+        );
+    }
+
+    #[test]
+    fn a_workspace_member_is_found_in_the_workspace_target_folder() {
+        let ws = crate_dir("workspace", "[workspace]\nmembers = [\"plugins/member\"]\n");
+        let member = ws.join("plugins/member");
+        std::fs::create_dir_all(&member).unwrap();
+        std::fs::write(
+            member.join("Cargo.toml"),
+            "[package]\nname = \"member\"\n[lib]\ncrate-type = [\"cdylib\"]\n",
+        )
+        .unwrap();
+        let file = format!(
+            "{}member{}",
+            std::env::consts::DLL_PREFIX,
+            std::env::consts::DLL_SUFFIX
+        );
+        let e = locate(&member).unwrap_err();
+        assert!(
+            e.message.contains(&ws.join("target").display().to_string()),
+            "{}",
+            e.message
+        );
+        // Where `cargo test --workspace` leaves it.
+        let built = ws.join("target/debug/deps").join(&file);
+        touch(&built);
+        assert_eq!(
+            locate(&member).unwrap().canonicalize().unwrap(),
+            built.canonicalize().unwrap()
         );
     }
 
