@@ -17,7 +17,7 @@ pub enum SwitchMode {
 }
 
 /// An estimator's latest report for one submodel channel.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EstimateReport {
     /// Submodel estimated.
     pub submodel: SubmodelId,

@@ -38,22 +38,20 @@ pub const PANICKED: Fault = Fault::new(FaultKind::Panicked, "the plugin panicked
 pub type Catch = fn(&mut dyn FnMut()) -> Result<(), String>;
 
 /// Runs `f` under `catch_unwind`: in line for a `native` plugin, else
-/// through `catch`, the plugin crate's own. A panic's message is kept in
-/// `panic`, and the answer is None.
-fn guarded<R>(
-    native: bool,
-    catch: Catch,
-    panic: &OnceCell<String>,
-    f: impl FnOnce() -> R,
-) -> Option<R> {
-    let caught = if native {
-        catch_unwind(AssertUnwindSafe(f)).map_err(|payload| super::library::panic_text(&*payload))
-    } else {
-        let (mut f, mut out) = (Some(f), None);
-        catch(&mut || out = f.take().map(|f| f()))
-            .and_then(|()| out.ok_or_else(|| "its catch did not run the call".to_string()))
-    };
-    caught.map_err(|message| panic.set(message)).ok()
+/// through `catch`, the plugin crate's own.
+fn guarded<R>(native: bool, catch: Catch, f: impl FnOnce() -> R) -> Result<R, String> {
+    if native {
+        return catch_unwind(AssertUnwindSafe(f))
+            .map_err(|payload| super::library::panic_text(&*payload));
+    }
+    let mut f = Some(f);
+    let mut out = None;
+    catch(&mut || {
+        if let Some(f) = f.take() {
+            out = Some(f());
+        }
+    })?;
+    out.ok_or_else(|| "its catch did not run the call".to_string())
 }
 
 /// The [`Catch`] of the crate this is compiled into.
@@ -112,25 +110,45 @@ impl<T: ?Sized> Contained<T> {
 
     /// Calls `f` on the plugin; `otherwise` if it panics now or did before.
     pub fn call<R>(&mut self, otherwise: R, f: impl FnOnce(&mut T) -> R) -> R {
-        let (Some(inner), None) = (self.inner.as_deref_mut(), self.panic.get()) else {
+        if self.panic.get().is_some() {
+            return otherwise;
+        }
+        let Some(inner) = self.inner.as_deref_mut() else {
             return otherwise;
         };
-        if let Some(out) = guarded(self.native, self.catch, &self.panic, || f(inner)) {
-            return out;
+        let caught = guarded(self.native, self.catch, || f(inner));
+        match caught {
+            Ok(out) => out,
+            Err(message) => {
+                let _ = self.panic.set(message);
+                if self.release {
+                    let catch = self.catch;
+                    if let Some(plugin) = self.inner.take() {
+                        let mut plugin = Some(plugin);
+                        let _ = catch(&mut || drop(plugin.take()));
+                    }
+                }
+                otherwise
+            }
         }
-        if let Some(plugin) = self.inner.take_if(|_| self.release) {
-            let mut plugin = Some(plugin);
-            let _ = (self.catch)(&mut || drop(plugin.take()));
-        }
-        otherwise
     }
 
     /// Like [`Self::call`], for what reads the plugin.
     pub fn read<'a, R>(&'a self, otherwise: R, f: impl FnOnce(&'a T) -> R) -> R {
-        let (Some(inner), None) = (self.inner.as_deref(), self.panic.get()) else {
+        if self.panic.get().is_some() {
+            return otherwise;
+        }
+        let Some(inner) = self.inner.as_deref() else {
             return otherwise;
         };
-        guarded(self.native, self.catch, &self.panic, || f(inner)).unwrap_or(otherwise)
+        let caught = guarded(self.native, self.catch, || f(inner));
+        match caught {
+            Ok(out) => out,
+            Err(message) => {
+                let _ = self.panic.set(message);
+                otherwise
+            }
+        }
     }
 
     /// The plugin itself, no longer contained (None once a driver that
@@ -171,7 +189,9 @@ impl Contained<dyn Link> {
         let wall_clock = self.read(false, |l| l.wall_clock());
         let ends = match self.inner.take() {
             Some(link) if self.panic.get().is_none() => {
-                guarded(self.native, self.catch, &self.panic, || link.into_ends())
+                guarded(self.native, self.catch, || link.into_ends())
+                    .map_err(|message| self.panic.set(message))
+                    .ok()
             }
             _ => None,
         };

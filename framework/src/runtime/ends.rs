@@ -17,8 +17,17 @@ use crate::registry::Contained;
 /// Most remote messages delivered to the local site in one tick.
 const MAX_DELIVERED: usize = 8;
 
-/// Filler for the fixed-size buffer of delivered detections; only the
+/// Fillers for the fixed-size buffers of delivered messages; only the
 /// first `n` entries of a buffer are ever read.
+const NO_ESTIMATE: EstimateReport = EstimateReport {
+    submodel: 0,
+    channel: 0,
+    theta: [0.0; crate::plugin::MAX_PARAMETERS],
+    parameters: 0,
+    error: 0.0,
+    variance: [0.0; crate::plugin::MAX_PARAMETERS],
+    regression: crate::plugin::Regression::UNINFORMATIVE,
+};
 const NO_DETECTION: Detection = Detection {
     t: 0.0,
     site: crate::plugin::Site::Remote,
@@ -125,7 +134,7 @@ impl LocalEnd {
     /// One local tick at `now`: the reports that arrived (in sequence, stale
     /// ones dropped), the watchdog, the site's tick, the command out.
     pub(crate) fn step(&mut self, now: f64) -> Result<LocalTick, (Culprit, Fault)> {
-        let mut estimates = [EstimateReport::default(); MAX_REPORTS * MAX_DELIVERED];
+        let mut estimates = [NO_ESTIMATE; MAX_REPORTS * MAX_DELIVERED];
         let mut detections = [NO_DETECTION; MAX_DELIVERED];
         let (mut ne, mut nd) = (0, 0);
         let mut robot = None;

@@ -196,9 +196,14 @@ impl RemoteSite {
     /// the free-space x channel's mass, on a table-to-cavity hand-over).
     fn fused(&self, s: usize) -> [f64; MAX_PARAMETERS] {
         let mut fusion = crate::estimation::Fusion::new();
-        let n = self.declared[s].parameters.len();
-        for (theta, variance) in self.estimators[s].iter().filter_map(|e| estimate(e, n)) {
-            fusion.add(&theta[..n], &variance);
+        for e in &self.estimators[s] {
+            e.read((), |e| {
+                let mut variance = [f64::NAN; MAX_PARAMETERS];
+                for (i, v) in variance.iter_mut().enumerate().take(e.theta().len()) {
+                    *v = e.variance(i);
+                }
+                fusion.add(e.theta(), &variance);
+            });
         }
         fusion.theta()
     }
@@ -300,7 +305,15 @@ impl RemoteSite {
                             residual[axis] = error;
                         }
                     }
-                    let (theta, variance) = estimate(est, n).unwrap_or_default();
+                    let mut theta = [0.0; MAX_PARAMETERS];
+                    // Past θ's length 0, so that reports compare equal.
+                    let mut variance = [0.0; MAX_PARAMETERS];
+                    est.read((), |e| {
+                        theta[..n].copy_from_slice(e.theta());
+                        for (i, v) in variance.iter_mut().enumerate().take(n) {
+                            *v = e.variance(i);
+                        }
+                    });
                     if k < MAX_ESTIMATES {
                         estimates[k] = Some(EstimateReport {
                             submodel: s as SubmodelId,
@@ -332,20 +345,4 @@ impl RemoteSite {
             map: self.learner.as_mut().and_then(|l| l.next_update()),
         })
     }
-}
-
-/// An estimator's θ and variances, 0 past its `n` parameters (so that
-/// reports compare equal); None once it panicked.
-fn estimate(
-    estimator: &Contained<dyn Estimator>,
-    n: usize,
-) -> Option<([f64; MAX_PARAMETERS], [f64; MAX_PARAMETERS])> {
-    estimator.read(None, |e| {
-        let (mut theta, mut variance) = ([0.0; MAX_PARAMETERS], [0.0; MAX_PARAMETERS]);
-        theta[..n].copy_from_slice(e.theta());
-        for (i, v) in variance[..n].iter_mut().enumerate() {
-            *v = e.variance(i);
-        }
-        Some((theta, variance))
-    })
 }
