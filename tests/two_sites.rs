@@ -120,10 +120,8 @@ fn identification(report: &serde_json::Value) -> Vec<ZoneIdentification> {
         .unwrap()
         .iter()
         .map(|z| {
-            let switches = z["switches"]
-                .as_array()
-                .unwrap()
-                .iter()
+            let switches = distinct(z["switches"].as_array().unwrap())
+                .into_iter()
                 .map(|s| {
                     (
                         s["mode"].as_str().unwrap().to_string(),
@@ -145,9 +143,24 @@ fn switch_times(report: &serde_json::Value) -> Vec<f64> {
         .as_array()
         .unwrap()
         .iter()
-        .flat_map(|z| z["switches"].as_array().unwrap().iter())
+        .flat_map(|z| distinct(z["switches"].as_array().unwrap()))
         .map(|s| s["t"].as_f64().unwrap())
         .collect()
+}
+
+/// A zone's switches with each run of repeats (same mode, same submodel)
+/// kept once, at its first. How many parameter updates the model manager
+/// makes in a zone depends on when the estimates arrive: over a real
+/// network a second update 0.9 s after the first may or may not come.
+fn distinct(switches: &[serde_json::Value]) -> Vec<&serde_json::Value> {
+    let key = |s: &serde_json::Value| (s["mode"].clone(), s["submodel"].clone());
+    let mut kept: Vec<&serde_json::Value> = Vec::new();
+    for s in switches {
+        if kept.last().is_none_or(|last| key(last) != key(s)) {
+            kept.push(s);
+        }
+    }
+    kept
 }
 
 /// The thesis protocol with the map learned from touch (issue 19): the map
