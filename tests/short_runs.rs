@@ -5,7 +5,7 @@
 
 use mmt_framework::config;
 use mmt_framework::report::{report, to_markdown};
-use mmt_framework::runtime::{build, true_submodel};
+use mmt_framework::runtime::build;
 use std::path::Path;
 
 fn short_report(system: &str) -> String {
@@ -23,7 +23,7 @@ fn short_report(system: &str) -> String {
     let r = report(
         &format!("short_{system}"),
         &names,
-        |z, o| true_submodel(&env, z, o),
+        |z, o| env.true_submodel(z, o),
         &records,
     );
     assert_eq!(r.zones.len(), 3, "free, table, free");

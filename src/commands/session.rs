@@ -11,7 +11,7 @@ use mmt_framework::report::{
     plugins_used, report, to_markdown, DropMeter, Provenance, RunReport, StopSummary,
 };
 use mmt_framework::runtime::{
-    build, build_local_site, report_names, true_submodel, BothSites, LocalEnd, SafeStop, TickRecord,
+    build, build_local_site, report_names, BothSites, LocalEnd, SafeStop, TickRecord,
 };
 use std::path::{Path, PathBuf};
 
@@ -385,12 +385,7 @@ pub(crate) fn execute(
         .map_err(|_| internal("the log writer")("panicked".into()))?
         .map_err(internal("writing the log"))?;
     let wall = started.elapsed().as_secs_f64();
-    let mut rep = report(
-        &name,
-        &names,
-        |z, obj| true_submodel(&env, z, obj),
-        &records,
-    );
+    let mut rep = report(&name, &names, |z, obj| env.true_submodel(z, obj), &records);
     rep.deadlines = deadlines;
     rep.link = link;
     rep.stop = stop.as_deref().map(StopSummary::of);
@@ -416,7 +411,7 @@ pub(crate) fn execute(
         .map(|r| {
             r.remote
                 .truth
-                .and_then(|g| true_submodel(&env, g.zone, g.object))
+                .and_then(|g| env.true_submodel(g.zone, g.object))
         })
         .collect();
     Ok(Finished {

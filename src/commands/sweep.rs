@@ -14,7 +14,7 @@ use super::{builtin_registry, Failure};
 use indicatif::{ProgressBar, ProgressStyle};
 use mmt_framework::registry::LinkFamily;
 use mmt_framework::report::report;
-use mmt_framework::runtime::{build, report_names, true_submodel};
+use mmt_framework::runtime::{build, report_names};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -71,7 +71,7 @@ fn one(
         code: 2,
     })?;
     let system = system.to_string();
-    let rep = report(&system, &names, |z, o| true_submodel(&e, z, o), &records);
+    let rep = report(&system, &names, |z, o| e.true_submodel(z, o), &records);
     let first = |zone: &str| rep.zones.iter().find(|z| z.zone == zone);
     let rate = e.run.rate_hz;
     let squares: f64 = records

@@ -3,7 +3,7 @@
 use mmt_framework::config::Environment;
 use mmt_framework::registry::Registry;
 use mmt_framework::report::{report, Names, SubmodelNames};
-use mmt_framework::runtime::{report_names, true_submodel, TickRecord};
+use mmt_framework::runtime::{report_names, TickRecord};
 use serde::{Deserialize, Serialize};
 
 /// A run in numbers a reviewer can read: what switched when, how fast the
@@ -114,7 +114,7 @@ impl Summary {
                 .collect(),
             objects: env.world.objects.iter().map(|o| o.id.clone()).collect(),
         });
-        let r = report(name, &names, |z, o| true_submodel(env, z, o), records);
+        let r = report(name, &names, |z, o| env.true_submodel(z, o), records);
         let mut switches = Vec::new();
         for rec in records.iter().filter(|r| r.switched) {
             if let Some(sel) = rec.selection {

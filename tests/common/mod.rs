@@ -94,11 +94,6 @@ pub fn scored_run(
     assert!(summary.stop.is_none(), "{name}: {:?}", summary.stop);
     let e = mmt_framework::config::load(&path, &mut registry).unwrap();
     let names = mmt_framework::runtime::report_names(&e, &registry).unwrap();
-    let r = mmt_framework::report::report(
-        name,
-        &names,
-        |z, o| mmt_framework::runtime::true_submodel(&e, z, o),
-        &records,
-    );
+    let r = mmt_framework::report::report(name, &names, |z, o| e.true_submodel(z, o), &records);
     (records, r)
 }

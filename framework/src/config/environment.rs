@@ -5,6 +5,7 @@ use super::check;
 use super::scenario::Scenario;
 use super::span::{RawParams, Spanned};
 use super::world::{Friction, Grasped, Shape, World};
+use crate::plugin::{SubmodelId, TrueZone};
 use serde::{Deserialize, Serialize, Serializer};
 use std::path::PathBuf;
 
@@ -193,6 +194,25 @@ impl Environment {
             .iter()
             .position(|s| s.id == id)
             .map(|i| i as u16)
+    }
+
+    /// The free-space submodel: the first one no map object is assigned.
+    pub fn free_submodel(&self) -> Option<SubmodelId> {
+        let map = self.world.map(|id| self.submodel_index(id));
+        let assigned: Vec<SubmodelId> = map.iter().map(|m| m.submodel).collect();
+        (0..self.system.submodels.len() as SubmodelId).find(|s| !assigned.contains(s))
+    }
+
+    /// The submodel that is right for a ground-truth zone on an object.
+    pub fn true_submodel(&self, zone: TrueZone, object: Option<u16>) -> Option<SubmodelId> {
+        match zone {
+            TrueZone::Free => self.free_submodel(),
+            TrueZone::Surface | TrueZone::Cavity => {
+                let o = self.world.objects.get(object? as usize)?;
+                self.submodel_index(&o.submodel)
+            }
+            TrueZone::Transition => None,
+        }
     }
 
     /// What every submodel of this environment is built with: the run's

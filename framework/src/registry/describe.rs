@@ -1,9 +1,8 @@
-//! Every registered kind with its parameters (`mmt plugins`): as a
-//! human-readable listing, and as data for tools (`mmt plugins --json`).
+//! Every registered kind with its parameters, as data: what `mmt plugins`
+//! lists, as text or as JSON for tools.
 
 use super::{for_each_family, Family, FamilyVisitor, Registry, Source};
 use serde::Serialize;
-use std::fmt::Write;
 use std::path::PathBuf;
 
 /// One registered kind: what `mmt plugins` lists for it.
@@ -39,16 +38,14 @@ pub struct ParamDescription {
     pub default: Option<String>,
 }
 
-/// Collects each family's kinds, and the families' names in order.
+/// Collects each family's kinds.
 struct Collect<'a> {
     registry: &'a Registry,
     kinds: Vec<KindDescription>,
-    families: Vec<&'static str>,
 }
 
 impl FamilyVisitor for Collect<'_> {
     fn visit<F: Family>(&mut self) {
-        self.families.push(F::NAME);
         for entry in self.registry.table::<F>().iter() {
             let f = entry.factory;
             let (origin, library) = match &entry.source {
@@ -82,63 +79,12 @@ impl FamilyVisitor for Collect<'_> {
     }
 }
 
-fn collect(registry: &Registry) -> Collect<'_> {
+/// Every registered kind, family by family in [`super::FAMILY_NAMES`]'s order.
+pub fn descriptions(registry: &Registry) -> Vec<KindDescription> {
     let mut c = Collect {
         registry,
         kinds: Vec::new(),
-        families: Vec::new(),
     };
     for_each_family(&mut c);
-    c
-}
-
-/// Every registered kind, family by family.
-pub fn descriptions(registry: &Registry) -> Vec<KindDescription> {
-    collect(registry).kinds
-}
-
-/// Every family's kinds with their parameters, units, ranges and defaults.
-pub fn describe(registry: &Registry) -> String {
-    let Collect {
-        kinds, families, ..
-    } = collect(registry);
-    let mut out = String::new();
-    for name in families {
-        let _ = writeln!(out, "{name} kinds:");
-        let mut any = false;
-        for k in kinds.iter().filter(|k| k.family == name) {
-            any = true;
-            let source = match &k.library {
-                None => format!("built-in, {}", k.origin),
-                Some(path) => format!(
-                    "{}, loaded from {}",
-                    k.origin,
-                    path.file_name().map_or_else(
-                        || path.display().to_string(),
-                        |n| n.to_string_lossy().into_owned()
-                    )
-                ),
-            };
-            let _ = writeln!(out, "  {} ({source})", k.kind);
-            let _ = writeln!(out, "    {}", k.summary);
-            for p in &k.params {
-                let _ = writeln!(
-                    out,
-                    "    {:<22} = {:<10} [{}] in {}: {}",
-                    p.name,
-                    p.default.as_deref().unwrap_or("-"),
-                    p.unit,
-                    p.range,
-                    p.doc
-                );
-            }
-        }
-        if !any {
-            let _ = writeln!(out, "  (none registered)");
-        }
-        out.push('\n');
-    }
-    out.truncate(out.trim_end().len());
-    out.push('\n');
-    out
+    c.kinds
 }

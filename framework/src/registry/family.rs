@@ -162,6 +162,9 @@ macro_rules! families {
             }
         }
 
+        /// Every family's name, in the order `mmt plugins` lists them.
+        pub const FAMILY_NAMES: &[&str] = &[$($name,)*];
+
         /// Calls `visit` with each family, in the order `mmt plugins` lists them.
         pub(crate) fn for_each_family(visit: &mut impl FamilyVisitor) {
             $(visit.visit::<$fam>();)*

@@ -9,12 +9,12 @@ pub mod library;
 mod plugin_error;
 mod preflight;
 
-pub use describe::{describe, descriptions, KindDescription, ParamDescription};
+pub use describe::{descriptions, KindDescription, ParamDescription};
 use family::{for_each_family, FamilyVisitor};
 pub use family::{
     for_each_inventory_factory, AnyFactory, Configure, DetectorFamily, EstimatorFamily, Factory,
     Family, HapticFamily, LinkFamily, PolicyFamily, Registered, RobotFamily, Source,
-    SubmodelFamily, Table,
+    SubmodelFamily, Table, FAMILY_NAMES,
 };
 pub use library::{
     no_init, register_inventory_catching_panics, LibraryError, PluginDeclaration, PluginRegistrar,

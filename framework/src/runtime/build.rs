@@ -61,34 +61,6 @@ fn err<E: std::fmt::Display>(what: &str) -> impl FnOnce(E) -> BuildError + '_ {
     }
 }
 
-/// The free-space submodel: the first one no map object is assigned.
-pub fn free_submodel(env: &Environment) -> Option<SubmodelId> {
-    let assigned: Vec<SubmodelId> = env
-        .world
-        .map(|id| env.submodel_index(id))
-        .iter()
-        .map(|m| m.submodel)
-        .collect();
-    (0..env.system.submodels.len() as SubmodelId).find(|s| !assigned.contains(s))
-}
-
-/// The submodel that is right for a ground-truth zone on an object.
-pub fn true_submodel(
-    env: &Environment,
-    zone: crate::plugin::TrueZone,
-    object: Option<u16>,
-) -> Option<SubmodelId> {
-    use crate::plugin::TrueZone;
-    match zone {
-        TrueZone::Free => free_submodel(env),
-        TrueZone::Surface | TrueZone::Cavity => {
-            let o = env.world.objects.get(object? as usize)?;
-            env.submodel_index(&o.submodel)
-        }
-        TrueZone::Transition => None,
-    }
-}
-
 /// What a run's report names ([`crate::report::Names`]): each submodel's id
 /// and declared parameters (the submodels are built to read them) and each
 /// map object's id.
@@ -361,7 +333,7 @@ impl Plan {
             map_capacity: map.len() + learned_room,
             map,
             learner,
-            free_submodel: free_submodel(env).ok_or(BuildError::NoFreeSubmodel)?,
+            free_submodel: env.free_submodel().ok_or(BuildError::NoFreeSubmodel)?,
             start: (env.scenario.as_ref())
                 .map_or(Vec3::new(0.35, -0.15, 0.44), |s| Vec3::from(s.start.value)),
             detector_sites: Vec::new(),

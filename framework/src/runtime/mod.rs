@@ -18,7 +18,6 @@
 mod both_sites;
 mod build;
 mod ends;
-mod hand_over;
 pub mod interrupt;
 mod local;
 mod one_site;
@@ -33,8 +32,8 @@ mod threaded;
 
 pub use both_sites::BothSites;
 pub use build::{
-    build, build_given, build_local_site, build_remote_site, build_with, free_submodel,
-    local_rendering, report_names, true_submodel, BuildError,
+    build, build_given, build_local_site, build_remote_site, build_with, local_rendering,
+    report_names, BuildError,
 };
 pub use ends::{LocalEnd, RemoteEnd, Watchdog, LINK_SILENT, LOCAL_SILENT};
 pub use local::{LocalRendering, LocalSite};

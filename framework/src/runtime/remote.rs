@@ -6,6 +6,7 @@ use super::record::MAX_ESTIMATES;
 use super::safe_stop::{first, first_of, Culprit};
 use crate::config::Environment;
 use crate::config::Gating;
+use crate::estimation::hand_over::EstimateHistory;
 use crate::estimation::AccelerationEstimator;
 use crate::geometry::Placement;
 use crate::plugin::{
@@ -45,7 +46,7 @@ pub struct RemoteSite {
     /// estimator has fitted the supported object's weight as about 0 kg.
     settle: usize,
     /// The active submodel's fused estimates of the last few hundred ms.
-    history: super::hand_over::EstimateHistory,
+    history: EstimateHistory,
     /// The free submodel.
     free: SubmodelId,
     /// The world axis of each of the free submodel's channels (`x`, `y`, `z`).
@@ -110,7 +111,7 @@ impl RemoteSite {
             samples: vec![0; models.len()],
             declared,
             settle: env.run.ree_window,
-            history: super::hand_over::EstimateHistory::new(rate_hz),
+            history: EstimateHistory::new(rate_hz),
             models,
             free: free_submodel,
             free_axes,
