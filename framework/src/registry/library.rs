@@ -82,13 +82,6 @@ impl PluginDeclaration {
         }
     }
 
-    /// The same declaration with another source fingerprint (for tests of
-    /// the refusal).
-    pub const fn with_fingerprint(mut self, fingerprint: &str) -> Self {
-        self.source_fingerprint = padded(fingerprint);
-        self
-    }
-
     /// The versions, as text.
     pub fn versions(&self) -> Versions {
         Versions {
@@ -233,7 +226,7 @@ fn loader_reason(e: &libloading::Error) -> String {
 }
 
 /// Reads and checks a declaration against this host's versions.
-pub fn check_declaration(path: &Path, declaration: &PluginDeclaration) -> Result<(), LibraryError> {
+fn check_declaration(path: &Path, declaration: &PluginDeclaration) -> Result<(), LibraryError> {
     if declaration.magic != PLUGIN_MAGIC {
         return Err(LibraryError::NotAPlugin(
             path.to_path_buf(),
@@ -379,12 +372,14 @@ mod tests {
         assert_eq!(crate::SOURCE_FINGERPRINT.len(), 16);
         assert_eq!(host.versions().fingerprint, crate::SOURCE_FINGERPRINT);
         // Same ABI, compiler and version; other types (a field swapped).
-        let other = PluginDeclaration::new(
-            PLUGIN_ABI_VERSION,
-            crate::RUSTC_VERSION,
-            crate::FRAMEWORK_VERSION,
-        )
-        .with_fingerprint("0123456789abcdef");
+        let other = PluginDeclaration {
+            source_fingerprint: padded("0123456789abcdef"),
+            ..PluginDeclaration::new(
+                PLUGIN_ABI_VERSION,
+                crate::RUSTC_VERSION,
+                crate::FRAMEWORK_VERSION,
+            )
+        };
         let err = check_declaration(Path::new("x.so"), &other)
             .unwrap_err()
             .to_string();

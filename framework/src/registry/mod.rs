@@ -112,11 +112,6 @@ impl Registry {
         (self.get::<F>(kind)?.factory.impedance)(params)
     }
 
-    /// Shared objects loaded so far.
-    pub fn libraries(&self) -> &[std::path::PathBuf] {
-        &self.libraries
-    }
-
     /// Registers one factory; a kind already present is an error naming both sources.
     pub fn add(&mut self, any: AnyFactory, source: Source) -> Result<(), DuplicateKind> {
         any.add_to(self, source)

@@ -8,11 +8,8 @@ use super::{
     RobotFamily, SubmodelFamily,
 };
 use crate::config::world::Shape;
-use crate::config::Environment;
+use crate::config::{Environment, PluginEntry, SubmodelEntry};
 use crate::geometry::Geometry;
-
-/// A factory's preflight.
-type Check = fn(&str) -> Result<(), String>;
 
 impl Registry {
     /// Every problem a run of `env` would meet before its first tick that
@@ -25,52 +22,21 @@ impl Registry {
         if env.link.is_none() {
             problems.push("link: the environment has no link section, and a run needs one (`link: (kind: \"delay\")` for both sites in one process)".into());
         }
-        let mut check = |check: Option<Check>, field: String, params: &str| {
-            if let Some(Err(e)) = check.map(|c| c(params)) {
-                problems.push(format!("{field}.params: {e}"));
-            }
-        };
-        for (i, s) in env.system.submodels.iter().enumerate() {
+        let system = &env.system;
+        for (i, m) in system.submodels.iter().enumerate() {
             let field = format!("system.submodels[{i}]");
-            check(self.check_of::<SubmodelFamily>(&s.kind), field, &s.params);
+            problems.extend(self.problem::<SubmodelFamily>(&m.kind, &m.params, &field));
         }
-        let e = &env.system.estimator;
-        check(
-            self.check_of::<EstimatorFamily>(&e.kind),
-            "system.estimator".into(),
-            &e.params,
-        );
-        for (i, d) in env.system.detectors.iter().enumerate() {
+        problems.extend(self.entry::<EstimatorFamily>(Some(&system.estimator), "system.estimator"));
+        for (i, d) in system.detectors.iter().enumerate() {
             let field = format!("system.detectors[{i}]");
-            check(self.check_of::<DetectorFamily>(&d.kind), field, &d.params);
+            problems.extend(self.entry::<DetectorFamily>(Some(d), &field));
         }
-        if let Some(p) = &env.system.policy {
-            check(
-                self.check_of::<PolicyFamily>(&p.kind),
-                "system.policy".into(),
-                &p.params,
-            );
-        }
-        if let Some(rig) = &env.rig {
-            let (h, r) = (&rig.haptic, &rig.robot);
-            check(
-                self.check_of::<HapticFamily>(&h.kind),
-                "rig.haptic".into(),
-                &h.params,
-            );
-            check(
-                self.check_of::<RobotFamily>(&r.kind),
-                "rig.robot".into(),
-                &r.params,
-            );
-        }
-        if let Some(link) = &env.link {
-            check(
-                self.check_of::<LinkFamily>(&link.kind),
-                "link".into(),
-                &link.params,
-            );
-        }
+        problems.extend(self.entry::<PolicyFamily>(system.policy.as_ref(), "system.policy"));
+        let rig = env.rig.as_ref();
+        problems.extend(self.entry::<HapticFamily>(rig.map(|r| &r.haptic), "rig.haptic"));
+        problems.extend(self.entry::<RobotFamily>(rig.map(|r| &r.robot), "rig.robot"));
+        problems.extend(self.entry::<LinkFamily>(env.link.as_ref(), "link"));
         if let Err(e) = self.map_fits(env) {
             problems.push(e);
         }
@@ -81,16 +47,9 @@ impl Registry {
     /// ([`crate::plugin::Submodel::fits`]), or the first that does not,
     /// named with its field.
     pub fn map_fits(&self, env: &Environment) -> Result<(), String> {
-        let args = env.submodel_args();
         for (i, o) in env.world.objects.iter().enumerate() {
-            let Some(s) = env.system.submodels.iter().find(|s| s.id == o.submodel) else {
-                continue; // the loader refuses an unknown id
-            };
-            let Ok(model) = self.build::<SubmodelFamily>(&s.kind, &s.params, &args) else {
-                continue; // the build says why
-            };
             let geometry = o.shape.geometry(&env.world.grasped);
-            if !model.read(true, |m| m.fits(&geometry)) {
+            if let Some(s) = self.misfit(env, &o.submodel, &geometry) {
                 let shape = match o.shape {
                     Shape::Surface { .. } => "a Surface",
                     Shape::CavityBlock { .. } => "a CavityBlock",
@@ -114,41 +73,54 @@ impl Registry {
             floor: 0.07,
             yaw: 0.0,
         });
-        let learned = [
-            (
-                "surface",
-                Some(&learn.surface),
-                plane,
-                "planar surfaces",
-                "planar_friction",
-            ),
-            (
-                "cavity",
-                learn.cavity.as_ref(),
-                cavity,
-                "cavities",
-                "cavity_friction",
-            ),
-        ];
-        for (field, id, shape, what, example) in learned {
-            let Some(s) = id.and_then(|id| env.system.submodels.iter().find(|s| &s.id == id))
-            else {
-                continue; // the loader refuses an unknown id
+        let learned = |field, id: Option<&String>, shape, what, example| {
+            let Some(s) = id.and_then(|id| self.misfit(env, id, &shape)) else {
+                return Ok(());
             };
-            let Ok(model) = self.build::<SubmodelFamily>(&s.kind, &s.params, &args) else {
-                continue;
-            };
-            if !model.read(true, |m| m.fits(&shape)) {
-                return Err(format!(
-                    "system.map.learn.{field}: the learned map assigns its {what} submodel `{}` (kind `{}`), which does not model them; assign one that does (the thesis: {example})",
-                    s.id, s.kind
-                ));
-            }
-        }
-        Ok(())
+            Err(format!(
+                "system.map.learn.{field}: the learned map assigns its {what} submodel `{}` (kind `{}`), which does not model them; assign one that does (the thesis: {example})",
+                s.id, s.kind
+            ))
+        };
+        learned(
+            "surface",
+            Some(&learn.surface),
+            plane,
+            "planar surfaces",
+            "planar_friction",
+        )?;
+        learned(
+            "cavity",
+            learn.cavity.as_ref(),
+            cavity,
+            "cavities",
+            "cavity_friction",
+        )
     }
 
-    fn check_of<F: Family>(&self, kind: &str) -> Option<Check> {
-        self.get::<F>(kind).map(|r| r.factory.preflight)
+    /// Submodel `id` of `env`, if it does not model `geometry`. An unknown
+    /// id is the loader's to refuse, a submodel that does not build the
+    /// build's to explain.
+    fn misfit<'a>(
+        &self,
+        env: &'a Environment,
+        id: &str,
+        geometry: &Geometry,
+    ) -> Option<&'a SubmodelEntry> {
+        let s = env.system.submodels.iter().find(|s| s.id == id)?;
+        let built = self.build::<SubmodelFamily>(&s.kind, &s.params, &env.submodel_args());
+        (!built.ok()?.read(true, |m| m.fits(geometry))).then_some(s)
+    }
+
+    /// What the preflight of kind `kind` of family `F` finds wrong with
+    /// `params`, named with `field` (an unknown kind is the loader's to name).
+    fn problem<F: Family>(&self, kind: &str, params: &str, field: &str) -> Option<String> {
+        let check = self.get::<F>(kind)?.factory.preflight;
+        check(params).err().map(|e| format!("{field}.params: {e}"))
+    }
+
+    /// [`Self::problem`] of an entry, if the environment has it.
+    fn entry<F: Family>(&self, entry: Option<&PluginEntry>, field: &str) -> Option<String> {
+        entry.and_then(|e| self.problem::<F>(&e.kind, &e.params, field))
     }
 }

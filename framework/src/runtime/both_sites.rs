@@ -50,7 +50,8 @@ impl BothSites {
 
     /// The link's counts (towards remote, towards local), both ends added.
     pub fn link_stats(&self) -> (LinkStats, LinkStats) {
-        merged(self.local.link_stats(), self.remote.link_stats())
+        let summary = self.link_summary();
+        (summary.commands, summary.reports)
     }
 
     /// The link's summary for the report (both ends run here).
@@ -135,13 +136,8 @@ impl BothSites {
             sink,
             at: (0, 0.0),
         };
-        site_loop::run(
-            &mut side,
-            Pacing::Virtual,
-            Instant::now(),
-            max_ticks as u64,
-            None,
-        );
+        let (start, max_ticks) = (Instant::now(), max_ticks as u64);
+        site_loop::run(&mut side, Pacing::Virtual, start, max_ticks, None);
         self.stopped.clone()
     }
 
@@ -165,11 +161,6 @@ impl BothSites {
     }
 }
 
-/// Counts of two ends, each direction added.
-fn merged(a: (LinkStats, LinkStats), b: (LinkStats, LinkStats)) -> (LinkStats, LinkStats) {
-    (a.0.merged(b.0), a.1.merged(b.1))
-}
-
 /// The summary of both ends of a link, `ends` naming where they ran.
 pub(crate) fn link_summary(
     local: &LocalEnd,
@@ -177,10 +168,8 @@ pub(crate) fn link_summary(
     ends: &str,
 ) -> crate::report::LinkSummary {
     let (mut summary, other) = (local.link_summary(ends), remote.link_summary(ends));
-    (summary.commands, summary.reports) = merged(
-        (summary.commands, summary.reports),
-        (other.commands, other.reports),
-    );
+    summary.commands = summary.commands.merged(other.commands);
+    summary.reports = summary.reports.merged(other.reports);
     summary.out_of_order += other.out_of_order;
     summary.notes.extend(other.notes);
     summary

@@ -6,7 +6,7 @@ use super::{
 use crate::config::{Environment, Gating};
 use crate::plugin::{
     DetectorArgs, EstimatorArgs, HapticDriver, LinkArgs, LinkEnds, MapObject, ParameterSpec,
-    PolicyArgs, RobotDriver, Site, Submodel, SubmodelId,
+    PolicyArgs, RobotDriver, Site, Submodel, SubmodelId, MAX_LEARNED_OBJECTS,
 };
 use crate::registry::containment::{self, ContainedEnds};
 use crate::registry::{
@@ -313,8 +313,8 @@ impl Plan {
             env.submodel_index(id)
                 .ok_or_else(|| BuildError::Map(format!("system.map.learn: no submodel `{id}`")))
         };
-        let learner = match &env.system.map.learn {
-            Some(l) => Some(crate::mapping::LearnerArgs {
+        let learner = (env.system.map.learn.as_ref()).map(|l| {
+            Ok(crate::mapping::LearnerArgs {
                 prior: map.clone(),
                 surface: index(&l.surface)?,
                 cavity: l.cavity.as_deref().map(index).transpose()?,
@@ -323,12 +323,10 @@ impl Plan {
                 margin: l.margin,
                 correction: l.correction,
                 gripper_mass: env.world.grasped.gripper_mass,
-            }),
-            None => None,
-        };
-        let learned_room = learner
-            .as_ref()
-            .map_or(0, |_| crate::plugin::MAX_LEARNED_OBJECTS);
+            })
+        });
+        let learner = learner.transpose()?;
+        let learned_room = learner.as_ref().map_or(0, |_| MAX_LEARNED_OBJECTS);
         let mut plan = Plan {
             map_capacity: map.len() + learned_room,
             map,
@@ -489,17 +487,13 @@ impl Plan {
     fn labels(&self, env: &Environment, registry: &Registry, names: (String, String)) -> Labels {
         let link_kind = env.link.as_ref().map_or("", |l| l.kind.as_str());
         let policy_kind = env.system.policy.as_ref().map_or("", |p| p.kind.as_str());
+        let link = label::<LinkFamily>(registry, None, link_kind);
+        let policy = label::<PolicyFamily>(registry, None, policy_kind);
         let mut labels = vec![
             (Culprit::Haptic, names.0),
             (Culprit::Robot, names.1),
-            (
-                Culprit::Link,
-                label::<LinkFamily>(registry, None, link_kind),
-            ),
-            (
-                Culprit::Policy,
-                label::<PolicyFamily>(registry, None, policy_kind),
-            ),
+            (Culprit::Link, link),
+            (Culprit::Policy, policy),
         ];
         let estimator = label::<EstimatorFamily>(registry, None, &env.system.estimator.kind);
         for (i, (s, d)) in env.system.submodels.iter().zip(&self.declared).enumerate() {

@@ -92,14 +92,8 @@ pub fn run_remote_site(run: &mut RemoteEnd, options: &RealTimeOptions) -> SiteRu
     let robot_paces = run.site.robot_paces();
     let mut meter = DeadlineMeter::for_thread("remote", options, robot_paces);
     let mut side = RemoteLoop::new(run, None);
-    let (pacing, max_ticks) = (Pacing::of(robot_paces), options.max_ticks());
-    site_loop::run(
-        &mut side,
-        pacing,
-        Instant::now(),
-        max_ticks,
-        Some(&mut meter),
-    );
+    let (pacing, start, max_ticks) = (Pacing::of(robot_paces), Instant::now(), options.max_ticks());
+    site_loop::run(&mut side, pacing, start, max_ticks, Some(&mut meter));
     let cause = side.cause.take();
     let stop = cause.map(|c| c.into_stop(&side.end.labels, false, side.held, Some(Site::Local)));
     SiteRun {

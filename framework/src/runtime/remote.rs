@@ -148,11 +148,6 @@ impl RemoteSite {
             .map(|s| s.position)
     }
 
-    /// The submodel whose estimator runs under `Detected` gating.
-    pub fn active(&self) -> SubmodelId {
-        self.active
-    }
-
     /// Hands shared parameters (same name) from the active estimator to `to`'s (§5.3.6).
     fn hand_over(&mut self, to: SubmodelId) {
         let from = self.active as usize;

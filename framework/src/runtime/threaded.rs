@@ -52,15 +52,9 @@ pub fn run_threaded(
                 (meter.finish(), remote_side.held)
             });
             let mut meter = DeadlineMeter::for_thread("local", options, false);
-            let mut local_side = LocalLoop::new(&mut local, &mut sink, Some(&shared));
-            site_loop::run(
-                &mut local_side,
-                Pacing::Wall,
-                start,
-                max_ticks,
-                Some(&mut meter),
-            );
-            let master_zeroed = local_side.master_zeroed;
+            let mut side = LocalLoop::new(&mut local, &mut sink, Some(&shared));
+            site_loop::run(&mut side, Pacing::Wall, start, max_ticks, Some(&mut meter));
+            let master_zeroed = side.master_zeroed;
             let remote = remote_thread
                 .join()
                 .unwrap_or_else(|_| (Deadlines::default(), None));
