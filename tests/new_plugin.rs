@@ -1,5 +1,5 @@
 //! `mmt new-plugin`: the generated crate builds out of tree, with its
-//! target folder outside it, passes its own tests and clippy, and its
+//! target folder outside it, passes its own tests and clippy's lints, and its
 //! generated trial loads it as a shared object through the environment file
 //! it came with and runs it on the simulated rig.
 
@@ -15,10 +15,41 @@ fn target_dir() -> PathBuf {
     Path::new(env!("CARGO_TARGET_TMPDIR")).join("shared-object-plugins/target")
 }
 
+/// A rustc wrapper that compiles with clippy's lints and every warning
+/// denied, as `cargo clippy --all-targets -- -D warnings` does. Cargo puts
+/// a workspace wrapper only around the workspace's own crates (here the
+/// generated one), so `cargo test` through it lints the crate in the build
+/// it makes anyway: a separate `cargo clippy` would check every dependency
+/// a second time, in check mode (43 s of the first crate's 180 on two
+/// cores).
+fn clippy_wrapper() -> &'static Path {
+    static WRAPPER: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    WRAPPER.get_or_init(|| {
+        let rustc = std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into());
+        let sysroot = Command::new(rustc)
+            .args(["--print", "sysroot"])
+            .output()
+            .expect("rustc runs");
+        let sysroot = String::from_utf8_lossy(&sysroot.stdout).trim().to_string();
+        let driver = Path::new(&sysroot).join("bin/clippy-driver");
+        assert!(
+            driver.is_file(),
+            "no clippy-driver in {sysroot}/bin: the test lints the generated crate (rustup component add clippy)"
+        );
+        let script = Path::new(env!("CARGO_TARGET_TMPDIR")).join("clippy-deny-warnings");
+        let text = format!("#!/bin/sh\nexec '{}' \"$@\" -D warnings\n", driver.display());
+        std::fs::write(&script, text).unwrap();
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(&script, std::fs::Permissions::from_mode(0o755)).unwrap();
+        script
+    })
+}
+
 fn cargo(dir: &Path, args: &[&str]) -> String {
     let out = Command::new(env!("CARGO"))
         .current_dir(dir)
         .env("CARGO_TARGET_DIR", target_dir())
+        .env("RUSTC_WORKSPACE_WRAPPER", clippy_wrapper())
         .args(args)
         .output()
         .expect("cargo runs");
@@ -55,18 +86,16 @@ fn generate_and_test(family: &str, name: &str, trial: &str) -> PathBuf {
     ] {
         assert!(dir.join(&f).is_file(), "{f} was not written");
     }
-    // Its own tests, the trial on the simulated rig among them, and its
-    // lints pass as generated. The trial finds the library that `cargo
-    // test` built under the target folder outside the crate.
+    // Its own tests, the trial on the simulated rig among them, pass as
+    // generated, built with clippy's lints denied (`clippy_wrapper`): the
+    // crate has no target that `cargo test` does not build. The trial
+    // finds the library that `cargo test` built under the target folder
+    // outside the crate.
     let tests = cargo(&dir, &["test", "--", "--test-threads", "2"]);
     assert!(tests.contains(&format!("{trial} ... ok")), "{tests}");
     assert!(
         !dir.join("target").exists(),
         "the build went inside the crate"
-    );
-    cargo(
-        &dir,
-        &["clippy", "--quiet", "--all-targets", "--", "-D", "warnings"],
     );
     dir
 }
@@ -124,6 +153,38 @@ fn a_generated_policy_plugin_builds_loads_and_switches_as_generated() {
         "policy",
         "ree_switch",
         "the_policy_loads_from_its_shared_object_and_renders_the_right_submodel_on_the_rig",
+    );
+}
+
+#[test]
+fn the_lint_wrapper_refuses_code_clippy_warns_about() {
+    // What makes a lint in a generated crate fail its build: clippy's
+    // `needless_return` is a warning, denied here.
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("lint-wrapper");
+    std::fs::create_dir_all(&dir).unwrap();
+    let source = dir.join("needless.rs");
+    std::fs::write(&source, "pub fn one() -> u32 {\n    return 1;\n}\n").unwrap();
+    let compile = |file: &Path| {
+        Command::new(clippy_wrapper())
+            .current_dir(&dir)
+            .args(["rustc", "--edition", "2021", "--crate-type", "lib"])
+            .arg("--emit=metadata")
+            .arg(file)
+            .output()
+            .expect("the wrapper runs")
+    };
+    let out = compile(&source);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{stderr}");
+    assert!(stderr.contains("clippy::needless_return"), "{stderr}");
+    // The same code without the lint compiles.
+    let clean = dir.join("clean.rs");
+    std::fs::write(&clean, "pub fn one() -> u32 {\n    1\n}\n").unwrap();
+    let out = compile(&clean);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
     );
 }
 
