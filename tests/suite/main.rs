@@ -17,6 +17,7 @@
 mod common;
 
 mod containment;
+mod feature_unification;
 mod import_cycles;
 mod learned_map;
 mod loader_fuzz;
