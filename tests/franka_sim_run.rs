@@ -95,8 +95,16 @@ fn a_rehearsal_against_franka_sim_runs_paced_by_the_robot() {
     assert_eq!(remote["late"], 0, "a robot-paced site is not judged late");
     let period = remote["period_median_s"].as_f64().unwrap();
     // About the robot's 1 ms; a debug build on a loaded machine misses
-    // some states, which lengthens the median a little.
-    assert!((0.0009..0.002).contains(&period), "{period}");
+    // some states, which lengthens the median a little. The simulator's
+    // physics may itself fall behind real time on a loaded 2-core machine
+    // (0.5x in one CI run, a 3.7 ms median): its states then come that
+    // much further apart, and the bound stretches with them.
+    let pace = sim.slowest_pace();
+    let longest = 0.002 / pace.clamp(0.25, 1.0);
+    assert!(
+        (0.0009..longest).contains(&period),
+        "median period {period} s, the simulator at {pace}x real time at its slowest"
+    );
     // The tick sleeps until the robot's next state: a spin would be a
     // whole core.
     let cpu = remote["cpu_fraction"].as_f64().unwrap();

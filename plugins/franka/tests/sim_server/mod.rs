@@ -23,6 +23,8 @@ pub struct SimServer {
     child: Child,
     /// `127.0.0.1:<port>`.
     pub address: String,
+    /// Its own log (see `sim_log`).
+    log: Option<PathBuf>,
     /// One simulator at a time: each steps its physics at 1 kHz on a core
     /// of its own, and two on a 2-core machine starve each other's state
     /// streams (a communication-constraint abort, not a driver fault).
@@ -67,13 +69,16 @@ impl SimServer {
     pub fn start(options: Options) -> SimServer {
         let guard = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
         let port = free_port();
+        let log = sim_log();
         let mut command = Command::new(python());
         command
             .arg(workspace().join("plugins/franka/sim/serve.py"))
             .args(["--port", &port.to_string()])
             .stdin(Stdio::null())
             .stdout(Stdio::piped())
-            .stderr(sim_log());
+            .stderr(log.as_ref().map_or_else(Stdio::null, |(_, file)| {
+                file.try_clone().map_or_else(|_| Stdio::null(), Stdio::from)
+            }));
         if options.enforce {
             command.arg("--enforce");
         }
@@ -97,8 +102,26 @@ impl SimServer {
         SimServer {
             child,
             address: format!("127.0.0.1:{port}"),
+            log: log.map(|(path, _)| path),
             _one_at_a_time: guard,
         }
+    }
+
+    /// The slowest pace the simulator reported, as a fraction of real time:
+    /// franka-sim warns every 5 s while its physics cannot keep 1 kHz (a
+    /// loaded 2-core machine), and then sends its states that much further
+    /// apart. 1.0 when it never warned.
+    #[allow(dead_code)] // The franka crate's own tests judge no pace.
+    pub fn slowest_pace(&self) -> f64 {
+        let text = (self.log.as_ref())
+            .and_then(|p| std::fs::read_to_string(p).ok())
+            .unwrap_or_default();
+        text.lines()
+            .filter_map(|l| {
+                let after = l.split("simulation running at ").nth(1)?;
+                after.split('x').next()?.trim().parse::<f64>().ok()
+            })
+            .fold(1.0, f64::min)
     }
 
     /// Kills the simulator (a control box that dies mid-run).
@@ -114,8 +137,9 @@ impl Drop for SimServer {
     }
 }
 
-/// The simulator's own log, kept for a failing test's reader.
-fn sim_log() -> Stdio {
+/// The simulator's own log, kept for a failing test's reader: its path
+/// and the open file.
+fn sim_log() -> Option<(PathBuf, std::fs::File)> {
     let dir = workspace().join("target/franka-sim/logs");
     let _ = std::fs::create_dir_all(&dir);
     let name = format!(
@@ -126,5 +150,7 @@ fn sim_log() -> Stdio {
             .replace("::", "-"),
         std::process::id()
     );
-    std::fs::File::create(dir.join(name)).map_or_else(|_| Stdio::null(), Stdio::from)
+    let path = dir.join(name);
+    let file = std::fs::File::create(&path).ok()?;
+    Some((path, file))
 }
