@@ -11,6 +11,7 @@
 //! the control box's `controller_torque_discontinuity`.
 
 use crate::approach::{step_towards, MinimumJerk};
+use crate::cycle_work::{self, CycleWork, WorkSummary};
 use crate::law::{self, Jacobian, WrenchCap};
 use crate::{
     FrankaConfig, Realtime, APPROACH_ACCELERATION, APPROACH_MIN_DURATION, APPROACH_SETTLE_S,
@@ -34,7 +35,7 @@ use std::time::{Duration, Instant};
 const STATE_WORDS: usize = 26;
 
 /// The robot's control period, s.
-const CYCLE_S: f64 = 1e-3;
+const CYCLE_S: f64 = cycle_work::FCI_CYCLE_S;
 
 /// Cycles the arm holds still at the end before its torques ramp down.
 const HOLD_CYCLES: u32 = 300;
@@ -54,6 +55,8 @@ struct Shared {
     waiter: OnceLock<Thread>,
     /// The fastest commanded torque change so far, N·m/s (f64 bits).
     peak_torque_rate: std::sync::atomic::AtomicU64,
+    /// The control loop's work per cycle, from a state read to its torques.
+    work: CycleWork,
     /// The approach made before the run.
     approach: OnceLock<Approach>,
 }
@@ -232,6 +235,7 @@ fn control(
             let (state, _) = loop_
                 .read_once()
                 .map_err(|e| format!("the robot stopped the control loop: {e}"))?;
+            let read = Instant::now();
             let j = Jacobian::from_column_slice(&model.zero_jacobian(Frame::EndEffector, &state));
             let velocity = law::linear_velocity(&j, &state.dq);
             publish(
@@ -324,6 +328,7 @@ fn control(
                     return Ok(());
                 }
             }
+            shared.work.record(read.elapsed());
             loop_
                 .write_once(&Torques::new(tau))
                 .map_err(|e| format!("cannot command the robot: {e}"))?;
@@ -457,7 +462,8 @@ impl Connection {
             .strip_prefix("the robot stopped the control loop: ")
             .unwrap_or(&why);
         let reason = reason.strip_prefix("libfranka: ").unwrap_or(reason);
-        Some(self.fault("franka: the robot ended the control loop", reason))
+        let reason = cycle_work::explain(reason, &self.cycle_work());
+        Some(self.fault("franka: the robot ended the control loop", &reason))
     }
 
     pub fn exchange(&mut self, command: &RobotCommand) -> Result<RobotState, Fault> {
@@ -546,6 +552,10 @@ impl Connection {
 
     pub fn peak_torque_rate(&self) -> f64 {
         f64::from_bits(self.shared.peak_torque_rate.load(Ordering::Relaxed))
+    }
+
+    pub fn cycle_work(&self) -> WorkSummary {
+        self.shared.work.summary()
     }
 
     /// Holds, ramps the torques down and finishes the motion; the robot's

@@ -19,6 +19,7 @@
 #![warn(missing_docs)]
 
 pub mod approach;
+pub mod cycle_work;
 pub mod law;
 
 #[cfg(feature = "franka")]
@@ -292,6 +293,12 @@ impl Franka {
     /// (against the torques the robot last received).
     pub fn peak_torque_rate(&self) -> f64 {
         self.connection.peak_torque_rate()
+    }
+
+    /// The control loop's own work per 1 ms cycle so far, from reading a
+    /// state to writing its torques (see [`cycle_work`]).
+    pub fn cycle_work(&self) -> cycle_work::WorkSummary {
+        self.connection.cycle_work()
     }
 
     /// Ends the run as dropping the driver does (hold, ramp the torques

@@ -128,6 +128,20 @@ fn a_start_away_from_the_arm_is_approached_without_a_reflex_then_tracked() {
         "{peak}"
     );
     assert!(peak < ROBOT_TORQUE_RATE_LIMIT);
+    // The robot drops a cycle whose answer is not back within its 1 ms,
+    // and stops after 20 in a row. Measured 8 us of work per cycle in the
+    // test build; unoptimised it was 0.59 ms, and a run on a loaded 2-core
+    // machine lost 20 cycles in a row. A quarter of the cycle leaves the
+    // network and the scheduler the rest.
+    let work = robot.cycle_work();
+    eprintln!(
+        "control loop work: {:.1} us mean, {:.1} us max over {} cycles",
+        work.mean_s * 1e6,
+        work.max_s * 1e6,
+        work.cycles
+    );
+    assert!(work.cycles >= 3000, "{work:?}");
+    assert!(work.mean_s < 0.25e-3, "{work:?}");
     // The end ramps down and finishes without the robot objecting.
     robot.finish().unwrap();
 }
