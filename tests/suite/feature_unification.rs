@@ -1,9 +1,12 @@
-//! The default build already has every feature that `--features franka`
-//! turns on in crates the workspace shares (plugins/franka/Cargo.toml asks
-//! for them, and says why): a build with all features then compiles
-//! franka-rs and what only it uses, not the physics engine and the Zenoh
-//! stack a second time. When franka-rs asks for more, this test names the
-//! crate and the features to add there.
+//! CI's steps share their compiled crates. The default build already has
+//! every feature that `--features franka` turns on in crates the workspace
+//! shares (plugins/franka/Cargo.toml asks for them, and says why): a build
+//! with all features then compiles franka-rs and what only it uses, not the
+//! physics engine and the Zenoh stack a second time. When franka-rs asks
+//! for more, this test names the crate and the features to add there. And
+//! the workspace's proc macros are compiled alike by `cargo build` and
+//! `cargo test`, so the final all-features build reuses the test build's
+//! workspace crates.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::process::Command;
@@ -70,4 +73,74 @@ fn the_franka_feature_changes_no_shared_crate_s_features() {
          all-features steps compile them again; ask for these in plugins/franka/Cargo.toml:\n{}",
         changed.join("\n")
     );
+}
+
+/// The workspace's own proc-macro crates, from `cargo metadata`.
+fn workspace_proc_macros() -> Vec<String> {
+    let out = Command::new(env!("CARGO"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(["metadata", "--no-deps", "--locked", "--format-version", "1"])
+        .output()
+        .expect("cargo metadata runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let metadata: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let packages = metadata["packages"].as_array().unwrap();
+    packages
+        .iter()
+        .filter(|p| {
+            p["targets"].as_array().unwrap().iter().any(|t| {
+                t["kind"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .any(|k| k == "proc-macro")
+            })
+        })
+        .map(|p| p["name"].as_str().unwrap().to_string())
+        .collect()
+}
+
+/// The settings of `[profile.dev.package.<name>]` in the workspace's
+/// manifest, one `key = value` per line.
+fn dev_profile_of(manifest: &str, name: &str) -> Vec<String> {
+    let header = format!("[profile.dev.package.{name}]");
+    let mut lines = manifest.lines().map(str::trim);
+    if !lines.any(|l| l == header) {
+        return Vec::new();
+    }
+    lines
+        .take_while(|l| !l.starts_with('['))
+        .filter(|l| !l.is_empty() && !l.starts_with('#'))
+        .map(|l| l.replace(' ', ""))
+        .collect()
+}
+
+#[test]
+fn the_workspace_s_proc_macros_are_compiled_alike_by_cargo_build_and_cargo_test() {
+    // `cargo test` compiles a proc macro for the host alone, without debug
+    // info (cargo's build-override default); `cargo build --workspace`
+    // compiles it as a member with the dev profile's line tables. Two
+    // builds of the macro give every crate that uses it (the framework,
+    // and so the whole workspace) a second hash: CI's all-features build
+    // compiled the workspace again (60-100 s). One explicit setting makes
+    // the two builds one.
+    let macros = workspace_proc_macros();
+    assert!(
+        macros.iter().any(|m| m == "mmt-derive"),
+        "no proc macro found: {macros:?}"
+    );
+    let manifest =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/Cargo.toml")).unwrap();
+    for name in &macros {
+        let settings = dev_profile_of(&manifest, name);
+        assert!(
+            settings.iter().any(|s| s == "debug=false"),
+            "the workspace's Cargo.toml lacks `[profile.dev.package.{name}]` with `debug = false` \
+             (it has {settings:?}), so `cargo build` and `cargo test` compile {name} differently"
+        );
+    }
 }
