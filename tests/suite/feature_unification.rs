@@ -11,12 +11,26 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::process::Command;
 
+/// What `cargo ARGS` prints, run in the workspace; a failure is the test's.
+fn cargo(args: &[&str]) -> Vec<u8> {
+    let out = Command::new(env!("CARGO"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(args)
+        .output()
+        .expect("cargo runs");
+    assert!(
+        out.status.success(),
+        "cargo {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out.stdout
+}
+
 /// Every registry package of the workspace's graph (normal, build and dev
 /// edges, as `cargo test` resolves it) with each feature set it is built
 /// with.
 fn graph(all_features: bool) -> BTreeMap<String, BTreeSet<String>> {
-    let mut cargo = Command::new(env!("CARGO"));
-    cargo.current_dir(env!("CARGO_MANIFEST_DIR")).args([
+    let mut args = vec![
         "tree",
         "--workspace",
         "--locked",
@@ -27,18 +41,13 @@ fn graph(all_features: bool) -> BTreeMap<String, BTreeSet<String>> {
         "--no-dedupe",
         "-f",
         "{p}|{f}",
-    ]);
+    ];
     if all_features {
-        cargo.arg("--all-features");
+        args.push("--all-features");
     }
-    let out = cargo.output().expect("cargo tree runs");
-    assert!(
-        out.status.success(),
-        "cargo tree failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = cargo(&args);
     let mut graph: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
-    for line in String::from_utf8_lossy(&out.stdout).lines() {
+    for line in String::from_utf8_lossy(&out).lines() {
         let line = line.replace(" (*)", "").replace(" (proc-macro)", "");
         let Some((package, features)) = line.split_once('|') else {
             continue;
@@ -77,17 +86,8 @@ fn the_franka_feature_changes_no_shared_crate_s_features() {
 
 /// The workspace's own proc-macro crates, from `cargo metadata`.
 fn workspace_proc_macros() -> Vec<String> {
-    let out = Command::new(env!("CARGO"))
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args(["metadata", "--no-deps", "--locked", "--format-version", "1"])
-        .output()
-        .expect("cargo metadata runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let metadata: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let out = cargo(&["metadata", "--no-deps", "--locked", "--format-version", "1"]);
+    let metadata: serde_json::Value = serde_json::from_slice(&out).unwrap();
     let packages = metadata["packages"].as_array().unwrap();
     packages
         .iter()
