@@ -19,6 +19,7 @@ pub mod omega6;
 pub mod operator;
 pub mod scene;
 pub mod sensor;
+pub mod truth;
 
 pub use franka::{SimFranka, SimFrankaConfig};
 pub use omega6::{SimOmega6, SimOmega6Config};

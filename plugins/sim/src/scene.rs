@@ -4,25 +4,16 @@
 
 use crate::convert::{from_rapier, to_rapier};
 use crate::friction::StribeckHooks;
+use crate::truth::ZoneJudge;
 use mmt_framework::config::solid::Solid;
 use mmt_framework::config::world::World;
-use mmt_framework::geometry::Geometry;
 use mmt_framework::plugin::{ObjectId, TrueZone};
 use mmt_framework::signals::{Vec3, GRAVITY};
 use rapier3d_f64::prelude::*;
 
-/// Lateral slack when deciding that the object is inside a cavity's column, m.
-const CAVITY_SLACK: f64 = 0.002;
-
 /// Impulse above which a contact pair carried force in a step, N·s: far
 /// below the sensor's resolution (0.04 N over 1 ms is 4e-5 N·s).
 const CARRIED_IMPULSE: f64 = 1e-9;
-
-/// How far the object must rise off a surface it rested on before the
-/// truth counts it as lifted, m: an object that hops 0.6 mm for 60 ms on
-/// landing (a heavy one set down under a spring-held hand) has not left
-/// the table.
-const SEPARATION: f64 = 0.002;
 
 /// The simulated remote world.
 pub struct Scene {
@@ -32,10 +23,8 @@ pub struct Scene {
     tool_collider: ColliderHandle,
     /// The world object each fixed collider belongs to.
     owners: Vec<(ColliderHandle, ObjectId)>,
-    /// Constraint geometry of each world object for the object's centre.
-    geometry: Vec<Geometry>,
-    /// The surface the object last rested on, until it rises [`SEPARATION`] off it.
-    resting: Option<ObjectId>,
+    /// The ground truth's rule, over each world object's constraint geometry.
+    judge: ZoneJudge,
     dt: f64,
 }
 
@@ -92,8 +81,7 @@ impl Scene {
             tool,
             tool_collider,
             owners,
-            geometry,
-            resting: None,
+            judge: ZoneJudge::new(geometry),
             dt: 1.0 / rate_hz,
         }
     }
@@ -173,45 +161,13 @@ impl Scene {
 
     /// The regime the grasped object is physically in, after the last step.
     pub fn zone(&mut self) -> (TrueZone, Option<ObjectId>) {
-        let zone = self.contact_zone();
-        self.resting = match zone {
-            (TrueZone::Surface, o) => o,
-            _ => None,
-        };
-        zone
-    }
-
-    fn contact_zone(&self) -> (TrueZone, Option<ObjectId>) {
-        let p = self.position();
-        for (i, g) in self.geometry.iter().enumerate() {
-            if let Geometry::Cavity(c) = g {
-                let inside = c.in_column(&p, CAVITY_SLACK) && p.z < c.top;
-                if inside {
-                    return (TrueZone::Cavity, Some(i as ObjectId));
-                }
-            }
-        }
         let mut touching = [(0 as ObjectId, Vec3::zeros()); 4];
         let n = self.contacts(&mut touching);
-        if n == 0 {
-            // A hop off the surface it rested on is still on it.
-            let hopping = self
-                .resting
-                .filter(|&o| match self.geometry.get(o as usize) {
-                    Some(Geometry::Plane(plane)) => {
-                        plane.within_bounds(&p) && plane.local_position(&p).z < SEPARATION
-                    }
-                    _ => false,
-                });
-            return match hopping {
-                Some(o) => (TrueZone::Surface, Some(o)),
-                None => (TrueZone::Free, None),
-            };
+        let mut objects = [0 as ObjectId; 4];
+        for (o, (t, _)) in objects.iter_mut().zip(&touching[..n]) {
+            *o = *t;
         }
-        let (object, _) = touching[0];
-        match self.geometry.get(object as usize) {
-            Some(Geometry::Plane(_)) if n == 1 => (TrueZone::Surface, Some(object)),
-            _ => (TrueZone::Transition, Some(object)),
-        }
+        let p = self.position();
+        self.judge.judge(&p, &objects[..n])
     }
 }
