@@ -302,10 +302,10 @@ fn a_generated_crate_optimises_what_the_workspace_optimises_for_its_tests() {
     let template = opt_levels(
         &std::fs::read_to_string(root.join("templates/common/Cargo.toml.tmpl")).unwrap(),
     );
-    // Zenoh and the hardware drivers are no part of a trial (the testkit
-    // leaves them out).
+    // Zenoh, the hardware drivers and the MuJoCo rig are no part of a trial
+    // (the testkit leaves them out).
     let trial_builds = |name: &str| {
-        (name.starts_with("mmt-") && !["mmt-zenoh", "mmt-franka"].contains(&name))
+        (name.starts_with("mmt-") && !["mmt-zenoh", "mmt-franka", "mmt-mujoco"].contains(&name))
             || ["rapier3d-f64", "parry3d-f64", "glamx", "glam"].contains(&name)
     };
     let expected: Vec<_> = workspace

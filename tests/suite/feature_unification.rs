@@ -1,8 +1,9 @@
 //! CI's steps share their compiled crates. The default build already has
-//! every feature that `--features franka` turns on in crates the workspace
-//! shares (plugins/franka/Cargo.toml asks for them, and says why): a build
-//! with all features then compiles franka-rs and what only it uses, not the
-//! physics engine and the Zenoh stack a second time. When franka-rs asks
+//! every feature that `--features franka` and `--features mujoco` turn on
+//! in crates the workspace shares (plugins/franka/Cargo.toml and
+//! plugins/mujoco/Cargo.toml ask for them, and say why): a build with all
+//! features then compiles franka-rs, mujoco-rs and what only they use, not
+//! the physics engine and the Zenoh stack a second time. When either asks
 //! for more, this test names the crate and the features to add there. And
 //! the workspace's proc macros are compiled alike by `cargo build` and
 //! `cargo test`, so the final all-features build reuses the test build's
@@ -79,7 +80,7 @@ fn the_franka_feature_changes_no_shared_crate_s_features() {
     assert!(
         changed.is_empty(),
         "--all-features changes the features of crates the default build shares, so CI's \
-         all-features steps compile them again; ask for these in plugins/franka/Cargo.toml:\n{}",
+         all-features steps compile them again; ask for these in the Cargo.toml of the plugin whose feature turns them on (plugins/franka, plugins/mujoco):\n{}",
         changed.join("\n")
     );
 }

@@ -20,6 +20,7 @@ pub fn link() {
     mmt_omega6::link();
     mmt_franka::link();
     mmt_zenoh::link();
+    mmt_mujoco::link();
 }
 
 /// A registry with every built-in kind.

@@ -1,0 +1,126 @@
+//! The `mujoco_franka` driver over [`crate::engine`]: the command in, the
+//! sensor model and the ground truth out, as `sim_franka` does over rapier.
+
+use crate::engine::{Engine, Law};
+use crate::MujocoFrankaConfig;
+use mmt_framework::plugin::{
+    Fault, GroundTruth, ObjectId, RobotArgs, RobotCommand, RobotDriver, RobotState, TrueZone,
+};
+use mmt_framework::registry::{Configure, RobotFamily};
+use mmt_framework::signals::{Vec3, Wrench, GRAVITY};
+use mmt_franka::law::WrenchCap;
+use mmt_sim::sensor::ForceSensor;
+use mmt_sim::truth::ZoneJudge;
+
+/// The MuJoCo rig's slave with its sensor.
+pub struct MujocoFranka {
+    engine: Engine,
+    sensor: ForceSensor,
+    judge: ZoneJudge,
+    hold: Option<Vec3>,
+    last: Vec3,
+    truth: GroundTruth,
+    /// Each world object's μ as MuJoCo applies it (its geoms' friction).
+    friction: Vec<f64>,
+}
+
+impl Configure<RobotFamily> for MujocoFranka {
+    type Config = MujocoFrankaConfig;
+    fn configure(config: MujocoFrankaConfig, args: &RobotArgs) -> Result<Self, String> {
+        let start = args.start.unwrap_or_else(|| Vec3::from(config.home));
+        let law = Law {
+            stiffness: (config.stiffness, config.rotational_stiffness),
+            damping_ratio: config.damping_ratio,
+            cap: WrenchCap {
+                force: config.max_force,
+                moment: config.max_moment,
+            },
+            max_torque_rate: config.max_torque_rate,
+        };
+        let engine = Engine::new(
+            &args.world,
+            &config.scene_settings(args.rate_hz),
+            law,
+            &start,
+        )?;
+        let gripper_weight = -GRAVITY * args.world.grasped.gripper_mass;
+        let geometry = args
+            .world
+            .objects
+            .iter()
+            .map(|o| o.shape.geometry(&args.world.grasped))
+            .collect();
+        Ok(MujocoFranka {
+            engine,
+            sensor: ForceSensor::new(config.sensor.clone(), args.seed, gripper_weight),
+            judge: ZoneJudge::new(geometry),
+            hold: None,
+            last: start,
+            truth: GroundTruth {
+                zone: TrueZone::Free,
+                object: None,
+                mass: args.world.grasped.mass,
+                kinetic_friction: 0.0,
+                static_friction: 0.0,
+            },
+            friction: args.world.objects.iter().map(|o| o.friction.mu_k).collect(),
+        })
+    }
+}
+
+impl MujocoFranka {
+    /// The engine, for tests.
+    pub fn engine(&self) -> &Engine {
+        &self.engine
+    }
+
+    fn update_truth(&mut self, position: &Vec3) {
+        let mut touching = [0 as ObjectId; 4];
+        let n = self.engine.touching(&mut touching);
+        let (zone, object) = self.judge.judge(position, &touching[..n]);
+        let mu = object
+            .and_then(|o| self.friction.get(o as usize).copied())
+            .unwrap_or(0.0);
+        self.truth = GroundTruth {
+            zone,
+            object,
+            mass: self.truth.mass,
+            kinetic_friction: mu,
+            static_friction: mu,
+        };
+    }
+}
+
+impl RobotDriver for MujocoFranka {
+    fn exchange(&mut self, command: &RobotCommand) -> Result<RobotState, Fault> {
+        let target = if command.hold {
+            *self.hold.get_or_insert(self.last)
+        } else {
+            self.hold = None;
+            command.target
+        };
+        if !target.iter().all(|c| c.is_finite()) {
+            return Err(Fault::device("non-finite target position"));
+        }
+        let sample = self
+            .engine
+            .step(&target)
+            .map_err(|what| Fault::device("MuJoCo stopped the simulation").with_detail(what))?;
+        self.last = sample.position;
+        let measured = self.sensor.measure(&sample.flange_force, sample.t);
+        self.update_truth(&sample.position);
+        Ok(RobotState {
+            t: sample.t,
+            position: sample.position,
+            velocity: sample.velocity,
+            wrench: Wrench {
+                force: measured,
+                torque: Vec3::zeros(),
+            },
+        })
+    }
+
+    fn ground_truth(&self) -> Option<GroundTruth> {
+        Some(self.truth)
+    }
+}

@@ -1,0 +1,95 @@
+//! The MuJoCo rig's exchange allocates nothing once configured: the law's
+//! Jacobians go into buffers made at configure time and MuJoCo works in
+//! its `mjData` arena. A counting global allocator proves it, over a press,
+//! a slide and a lift (contacts made and broken).
+#![cfg(feature = "mujoco")]
+
+use mmt_framework::config::world::{Friction, Grasped, Shape, World, WorldObject, FRANKA_REACH};
+use mmt_framework::plugin::{RobotArgs, RobotCommand, RobotDriver};
+use mmt_framework::registry::Configure;
+use mmt_framework::signals::Vec3;
+use mmt_mujoco::{MujocoFranka, MujocoFrankaConfig};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+struct Counting;
+static COUNTING: AtomicBool = AtomicBool::new(false);
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+// SAFETY: delegates to the system allocator; only counts.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        if COUNTING.load(Ordering::Relaxed) {
+            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        if COUNTING.load(Ordering::Relaxed) {
+            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn an_exchange_allocates_nothing() {
+    let table = WorldObject {
+        id: "table".into(),
+        submodel: "table".into(),
+        shape: Shape::Surface {
+            top_centre: [0.5, 0.0, 0.0],
+            size: [0.8, 0.6],
+            thickness: 0.04,
+            normal: [0.0, 0.0, 1.0],
+            yaw: 0.0,
+        },
+        friction: Friction::default(),
+    };
+    let start = Vec3::new(0.45, 0.0, 0.1);
+    let args = RobotArgs {
+        rate_hz: 1000.0,
+        seed: 1,
+        world: World {
+            objects: vec![table],
+            grasped: Grasped::default(),
+            robot_reach: FRANKA_REACH,
+        },
+        start: Some(start),
+    };
+    let mut rig = MujocoFranka::configure(MujocoFrankaConfig::default(), &args).unwrap();
+    let mut touched = 0;
+    let exchange = |rig: &mut MujocoFranka, target: Vec3, hold: bool| {
+        rig.exchange(&RobotCommand { target, hold }).unwrap()
+    };
+    // The counter works in this binary.
+    COUNTING.store(true, Ordering::Relaxed);
+    std::hint::black_box(vec![0u8; 8]);
+    COUNTING.store(false, Ordering::Relaxed);
+    assert!(ALLOCATIONS.swap(0, Ordering::Relaxed) >= 1);
+    COUNTING.store(true, Ordering::Relaxed);
+    for k in 0..6000 {
+        let target = match k {
+            0..=1999 => Vec3::new(0.45, 0.0, 0.02),
+            2000..=3999 => Vec3::new(0.45 + (k - 2000) as f64 * 5e-5, 0.0, 0.02),
+            _ => Vec3::new(0.55, 0.0, 0.2),
+        };
+        exchange(&mut rig, target, k % 1000 == 999);
+        if rig.ground_truth().unwrap().object.is_some() {
+            touched += 1;
+        }
+    }
+    COUNTING.store(false, Ordering::Relaxed);
+    assert!(
+        touched > 3000,
+        "the object touched the table {touched} ticks"
+    );
+    let n = ALLOCATIONS.load(Ordering::Relaxed);
+    assert_eq!(n, 0, "{n} allocations in 6000 exchanges");
+}

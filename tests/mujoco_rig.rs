@@ -1,0 +1,118 @@
+//! The shipped systems on the MuJoCo rig (`environments/mujoco/`): the
+//! whole FR3 arm under the Franka driver's impedance law, a physics engine
+//! this project did not write. Built with the `mujoco` feature only (CI
+//! unpacks the pinned wheel's library with `.ci/mujoco` first):
+//!     cargo test --features mujoco --test mujoco_rig
+#![cfg(feature = "mujoco")]
+
+#[path = "common/mod.rs"]
+mod common;
+
+use common::scored_run;
+use mmt_framework::report::RunReport;
+
+/// What holds of a run on either engine: it met every object and no
+/// remote detection fired without contact; for an improved system
+/// (`improved`: its device force's rate bounded at 200 N/s, the normal
+/// load with the weight) also no tick moved the device force by more than
+/// 0.2 N and the mass is within 3 % in every zone.
+fn assert_sane(name: &str, seed: u64, r: &RunReport, objects: &[&str], improved: bool) {
+    for o in objects {
+        assert!(
+            r.zones.iter().any(|z| z.object.as_deref() == Some(o)),
+            "{name} seed {seed}: `{o}` never touched"
+        );
+    }
+    assert!(
+        r.false_detections.is_empty(),
+        "{name} seed {seed}: {:?}",
+        r.false_detections
+    );
+    for z in &r.zones {
+        assert!(
+            !improved || z.max_device_step <= 0.2 + 1e-9,
+            "{name} seed {seed}, {} at {:.2} s: a {:.3} N step",
+            z.zone,
+            z.start,
+            z.max_device_step
+        );
+        if let Some(m) = z.mass_error.filter(|_| improved) {
+            assert!(
+                m.abs() <= 0.03 * 0.35,
+                "{name} seed {seed}, {} at {:.2} s: mass error {m}",
+                z.zone,
+                z.start
+            );
+        }
+    }
+}
+
+#[test]
+fn the_improved_system_renders_the_thesis_protocol_on_mujoco() {
+    let name = "mujoco/proactive.ron";
+    for seed in 1..=3 {
+        let (_, r) = scored_run(name, seed);
+        assert_sane(name, seed, &r, &["table", "cavity_block"], true);
+        assert!(
+            r.correct_fraction >= 0.95,
+            "seed {seed}: right submodel {:.3}",
+            r.correct_fraction
+        );
+        // Contact is rendered within the JND on every axis, on MuJoCo's
+        // soft contacts and the arm's dynamics as on the rapier rig.
+        for z in r.zones.iter().filter(|z| z.zone != "Free") {
+            for axis in 0..3 {
+                let n = z.nrmse[axis].unwrap();
+                assert!(
+                    n < 0.10,
+                    "seed {seed}, {} at {:.2} s, axis {axis}: NRMSE {n:.3}",
+                    z.zone,
+                    z.start
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn the_thesis_systems_run_on_mujoco_within_the_masters_limit() {
+    for name in ["mujoco/thesis-proactive.ron", "mujoco/thesis-reactive.ron"] {
+        let (records, r) = scored_run(name, 1);
+        assert!(r.zones.len() >= 3, "{name}: {} zones", r.zones.len());
+        for rec in &records {
+            let f = rec.device.force;
+            assert!(
+                f.iter().all(|c| c.is_finite()),
+                "{name} at {}: {f:?}",
+                rec.t
+            );
+            assert!(f.norm() <= 12.0 + 1e-9, "{name} at {}: {}", rec.t, f.norm());
+        }
+    }
+    let (_, r) = scored_run("mujoco/thesis-proactive.ron", 1);
+    assert_sane(
+        "mujoco/thesis-proactive.ron",
+        1,
+        &r,
+        &["table", "cavity_block"],
+        false,
+    );
+}
+
+#[test]
+fn the_improved_system_meets_every_object_of_the_oriented_worlds_on_mujoco() {
+    for (world, objects) in [
+        ("wall", &["wall", "table"][..]),
+        ("slope", &["ramp", "table"][..]),
+        ("boxes", &["crate_a", "turned_pocket"][..]),
+    ] {
+        let name = format!("mujoco/{world}-improved.ron");
+        let (_, r) = scored_run(&name, 1);
+        assert_sane(&name, 1, &r, objects, true);
+        assert!(
+            r.correct_fraction >= 0.90,
+            "{name}: right submodel {:.3}",
+            r.correct_fraction
+        );
+    }
+}
