@@ -10,7 +10,7 @@ use mmt_framework::registry::{Configure, RobotFamily};
 use mmt_framework::signals::{Vec3, Wrench, GRAVITY};
 use mmt_franka::law::WrenchCap;
 use mmt_sim::sensor::ForceSensor;
-use mmt_sim::truth::ZoneJudge;
+use mmt_sim::truth::{ground_truth, ZoneJudge};
 
 /// The MuJoCo rig's slave with its sensor.
 pub struct MujocoFranka {
@@ -20,8 +20,9 @@ pub struct MujocoFranka {
     hold: Option<Vec3>,
     last: Vec3,
     truth: GroundTruth,
-    /// Each world object's μ as MuJoCo applies it (its geoms' friction).
-    friction: Vec<f64>,
+    /// Each world object's friction as MuJoCo applies it: one coefficient,
+    /// its geoms' (the world's μk), static and kinetic alike.
+    friction: Vec<(f64, f64)>,
 }
 
 impl Configure<RobotFamily> for MujocoFranka {
@@ -63,7 +64,12 @@ impl Configure<RobotFamily> for MujocoFranka {
                 kinetic_friction: 0.0,
                 static_friction: 0.0,
             },
-            friction: args.world.objects.iter().map(|o| o.friction.mu_k).collect(),
+            friction: args
+                .world
+                .objects
+                .iter()
+                .map(|o| (o.friction.mu_k, o.friction.mu_k))
+                .collect(),
         })
     }
 }
@@ -77,17 +83,8 @@ impl MujocoFranka {
     fn update_truth(&mut self, position: &Vec3) {
         let mut touching = [0 as ObjectId; 4];
         let n = self.engine.touching(&mut touching);
-        let (zone, object) = self.judge.judge(position, &touching[..n]);
-        let mu = object
-            .and_then(|o| self.friction.get(o as usize).copied())
-            .unwrap_or(0.0);
-        self.truth = GroundTruth {
-            zone,
-            object,
-            mass: self.truth.mass,
-            kinetic_friction: mu,
-            static_friction: mu,
-        };
+        let judged = self.judge.judge(position, &touching[..n]);
+        self.truth = ground_truth(judged, self.truth.mass, &self.friction);
     }
 }
 

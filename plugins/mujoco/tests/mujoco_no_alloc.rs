@@ -4,9 +4,9 @@
 //! a slide and a lift (contacts made and broken).
 #![cfg(feature = "mujoco")]
 
-use mmt_framework::config::world::{Friction, Grasped, Shape, World, WorldObject, FRANKA_REACH};
-use mmt_framework::plugin::{RobotArgs, RobotCommand, RobotDriver};
-use mmt_framework::registry::Configure;
+mod common;
+
+use mmt_framework::plugin::{RobotCommand, RobotDriver};
 use mmt_framework::signals::Vec3;
 use mmt_mujoco::{MujocoFranka, MujocoFrankaConfig};
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -40,30 +40,11 @@ static GLOBAL: Counting = Counting;
 
 #[test]
 fn an_exchange_allocates_nothing() {
-    let table = WorldObject {
-        id: "table".into(),
-        submodel: "table".into(),
-        shape: Shape::Surface {
-            top_centre: [0.5, 0.0, 0.0],
-            size: [0.8, 0.6],
-            thickness: 0.04,
-            normal: [0.0, 0.0, 1.0],
-            yaw: 0.0,
-        },
-        friction: Friction::default(),
-    };
-    let start = Vec3::new(0.45, 0.0, 0.1);
-    let args = RobotArgs {
-        rate_hz: 1000.0,
-        seed: 1,
-        world: World {
-            objects: vec![table],
-            grasped: Grasped::default(),
-            robot_reach: FRANKA_REACH,
-        },
-        start: Some(start),
-    };
-    let mut rig = MujocoFranka::configure(MujocoFrankaConfig::default(), &args).unwrap();
+    let mut rig = common::rig(
+        vec![common::table(0.23)],
+        Vec3::new(0.45, 0.0, 0.1),
+        MujocoFrankaConfig::default(),
+    );
     let mut touched = 0;
     let exchange = |rig: &mut MujocoFranka, target: Vec3, hold: bool| {
         rig.exchange(&RobotCommand { target, hold }).unwrap()

@@ -4,33 +4,25 @@
 //! slide reads Coulomb friction at the geom's μ.
 #![cfg(feature = "mujoco")]
 
-use mmt_framework::config::world::{Friction, Grasped, Shape, World, WorldObject, FRANKA_REACH};
-use mmt_framework::plugin::{RobotArgs, RobotCommand, RobotDriver, RobotState, TrueZone};
-use mmt_framework::registry::Configure;
+mod common;
+
+use common::table;
+use mmt_framework::plugin::{RobotCommand, RobotDriver, RobotState, TrueZone};
 use mmt_framework::signals::{Vec3, G};
 use mmt_mujoco::{MujocoFranka, MujocoFrankaConfig};
 
-fn table(mu: f64) -> WorldObject {
-    WorldObject {
-        id: "table".into(),
-        submodel: "table".into(),
-        shape: Shape::Surface {
-            top_centre: [0.5, 0.0, 0.0],
-            size: [0.8, 0.6],
-            thickness: 0.04,
-            normal: [0.0, 0.0, 1.0],
-            yaw: 0.0,
-        },
-        friction: Friction { mu_s: mu, mu_k: mu },
-    }
-}
-
-fn rig(objects: Vec<WorldObject>, start: Vec3, quiet: bool) -> MujocoFranka {
+/// The rig with the default config, and the sensor's noise and
+/// quantisation off when `quiet`.
+fn rig(
+    objects: Vec<mmt_framework::config::world::WorldObject>,
+    start: Vec3,
+    quiet: bool,
+) -> MujocoFranka {
     rig_with(objects, start, quiet, MujocoFrankaConfig::default())
 }
 
 fn rig_with(
-    objects: Vec<WorldObject>,
+    objects: Vec<mmt_framework::config::world::WorldObject>,
     start: Vec3,
     quiet: bool,
     mut config: MujocoFrankaConfig,
@@ -39,17 +31,7 @@ fn rig_with(
         config.sensor.noise_std = [0.0; 3];
         config.sensor.resolution = [0.0; 3];
     }
-    let args = RobotArgs {
-        rate_hz: 1000.0,
-        seed: 1,
-        world: World {
-            objects,
-            grasped: Grasped::default(),
-            robot_reach: FRANKA_REACH,
-        },
-        start: Some(start),
-    };
-    MujocoFranka::configure(config, &args).unwrap()
+    common::rig(objects, start, config)
 }
 
 fn run(r: &mut MujocoFranka, target: Vec3, ticks: usize) -> RobotState {

@@ -10,7 +10,7 @@ use crate::scene::Scene;
 use crate::sensor::{ForceSensor, SensorConfig};
 use mmt_framework::config::{check, PluginConfig};
 use mmt_framework::plugin::{
-    Fault, GroundTruth, ObjectId, RobotArgs, RobotCommand, RobotDriver, RobotState, TrueZone,
+    Fault, GroundTruth, RobotArgs, RobotCommand, RobotDriver, RobotState, TrueZone,
 };
 use mmt_framework::registry::{Configure, RobotFamily};
 use mmt_framework::signals::{Vec3, Wrench, GRAVITY};
@@ -148,17 +148,7 @@ impl SimFranka {
     }
 
     fn update_truth(&mut self) {
-        let (zone, object) = self.scene.zone();
-        let (mu_k, mu_s) = object
-            .and_then(|o: ObjectId| self.friction.get(o as usize).copied())
-            .unwrap_or((0.0, 0.0));
-        self.truth = GroundTruth {
-            zone,
-            object,
-            mass: self.mass,
-            kinetic_friction: mu_k,
-            static_friction: mu_s,
-        };
+        self.truth = crate::truth::ground_truth(self.scene.zone(), self.mass, &self.friction);
     }
 }
 

@@ -4,7 +4,7 @@
 //! simulated rig, so that the rapier and the MuJoCo rigs are scored alike.
 
 use mmt_framework::geometry::Geometry;
-use mmt_framework::plugin::{ObjectId, TrueZone};
+use mmt_framework::plugin::{GroundTruth, ObjectId, TrueZone};
 use mmt_framework::signals::Vec3;
 
 /// Lateral slack when deciding that the object is inside a cavity's column, m.
@@ -77,5 +77,25 @@ impl ZoneJudge {
             Some(Geometry::Plane(_)) if touching.len() == 1 => (TrueZone::Surface, Some(object)),
             _ => (TrueZone::Transition, Some(object)),
         }
+    }
+}
+
+/// The ground truth of a judged regime: the grasped object's true `mass`
+/// and the touched object's `(μk, μs)` as the engine applies them
+/// (`friction`, by [`ObjectId`]; none in free space).
+pub fn ground_truth(
+    (zone, object): (TrueZone, Option<ObjectId>),
+    mass: f64,
+    friction: &[(f64, f64)],
+) -> GroundTruth {
+    let (mu_k, mu_s) = object
+        .and_then(|o| friction.get(o as usize).copied())
+        .unwrap_or((0.0, 0.0));
+    GroundTruth {
+        zone,
+        object,
+        mass,
+        kinetic_friction: mu_k,
+        static_friction: mu_s,
     }
 }
