@@ -184,6 +184,11 @@ impl Engine {
             warnings: [0; WATCHED.len()],
         };
         engine.place(start)?;
+        // What the placement's own forward passes counted is not the run's.
+        let warning = &engine.data.ffi().warning;
+        for (k, (which, _)) in WATCHED.iter().enumerate() {
+            engine.warnings[k] = warning[*which as usize].number;
+        }
         Ok(engine)
     }
 
@@ -394,6 +399,17 @@ impl Engine {
             }
         }
         n
+    }
+
+    /// Counts one bad acceleration as MuJoCo's `mj_checkAcc` does when the
+    /// solver diverges, which no scene of the shipped worlds makes it do:
+    /// for the test that such a warning ends the run.
+    #[doc(hidden)]
+    pub fn warn_as_mujoco_does_for_a_bad_acceleration(&mut self) {
+        // SAFETY: a counter in the data's own warning table.
+        unsafe {
+            self.data.ffi_mut().warning[ffi::mjtWarning::mjWARN_BADQACC as usize].number += 1;
+        }
     }
 
     /// The joint positions, rad (for tests).

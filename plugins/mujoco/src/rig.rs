@@ -80,6 +80,12 @@ impl MujocoFranka {
         &self.engine
     }
 
+    /// The engine, for tests that reach into it.
+    #[doc(hidden)]
+    pub fn engine_mut(&mut self) -> &mut Engine {
+        &mut self.engine
+    }
+
     fn update_truth(&mut self, position: &Vec3) {
         let mut touching = [0 as ObjectId; 4];
         let n = self.engine.touching(&mut touching);

@@ -176,3 +176,23 @@ fn slide(r: &mut MujocoFranka, from: Vec3, speed: f64) -> (f64, f64) {
     let std = (normals.iter().map(|v| (v - m).powi(2)).sum::<f64>() / n).sqrt();
     (mean, std)
 }
+
+#[test]
+fn a_warning_from_mujoco_ends_the_run_with_its_text_and_no_sample() {
+    let mut r = rig(vec![table(0.23)], Vec3::new(0.45, 0.0, 0.1), true);
+    let hold = RobotCommand {
+        target: Vec3::new(0.45, 0.0, 0.1),
+        hold: false,
+    };
+    r.exchange(&hold).unwrap();
+    // What MuJoCo does when the solver diverges: count a bad acceleration
+    // (and reset its state, which the rig must not report as physics).
+    r.engine_mut().warn_as_mujoco_does_for_a_bad_acceleration();
+    let fault = r.exchange(&hold).unwrap_err();
+    assert_eq!(fault.what, "MuJoCo stopped the simulation");
+    assert!(
+        fault.detail().unwrap().contains("solver instability"),
+        "{:?}",
+        fault.detail()
+    );
+}
