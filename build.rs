@@ -2,10 +2,6 @@
 //! provenance every run records (`report.json`, `log.mcap`'s metadata).
 //! Outside a git checkout (a source tarball, a crate download) the commit is
 //! `unknown`.
-//!
-//! With the `mujoco` feature it also records where the MuJoCo library is
-//! (the run path of the binary and of the tests), so that `mmt` finds the
-//! wheel's `libmujoco.so` wherever it is started from.
 
 use std::process::Command;
 
@@ -27,15 +23,4 @@ fn main() {
         }
     }
     println!("cargo:rerun-if-changed=build.rs");
-    mujoco_run_path();
-}
-
-/// The engine's folder as the binary's run path (see `.ci/mujoco`).
-fn mujoco_run_path() {
-    println!("cargo:rerun-if-env-changed=MUJOCO_DYNAMIC_LINK_DIR");
-    if std::env::var_os("CARGO_FEATURE_MUJOCO").is_some() {
-        if let Ok(dir) = std::env::var("MUJOCO_DYNAMIC_LINK_DIR") {
-            println!("cargo:rustc-link-arg=-Wl,-rpath,{dir}");
-        }
-    }
 }

@@ -1,6 +1,8 @@
 //! The simulated rig on the thesis protocol, open loop (physics, sensor and
 //! scripted operator; no estimation): wall time and real-time factor
-//! (`cargo bench --bench sim_rig`). Target: at least 100x real time.
+//! (`cargo bench --bench sim_rig`). Target: at least 100x real time. With
+//! the `mujoco` feature the MuJoCo rig too (`cargo bench --features mujoco
+//! --bench sim_rig`; target: at least 20x).
 
 use mmt_framework::config;
 use mmt_framework::plugin::RobotCommand;
@@ -11,8 +13,17 @@ use std::path::Path;
 use std::time::Instant;
 
 fn main() {
+    measure("simulated rig", "thesis/reactive.ron");
+    #[cfg(feature = "mujoco")]
+    measure("MuJoCo rig", "mujoco/thesis-reactive.ron");
+}
+
+/// Five open-loop runs of the rig of `file` (under `environments/`).
+fn measure(label: &str, file: &str) {
     let mut registry = mmt_all::registry().expect("built-in registry");
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("environments/thesis/reactive.ron");
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("environments")
+        .join(file);
     let env = config::load(&path, &mut registry).unwrap_or_else(|e| panic!("{}", e.render()));
     let rig = env.rig.as_ref().expect("a rig");
     let start = Vec3::from(env.scenario.as_ref().expect("a scenario").start.value);
@@ -54,7 +65,7 @@ fn main() {
     }
     factors.sort_by(f64::total_cmp);
     println!(
-        "simulated rig, thesis protocol ({sim_seconds:.0} s), open loop: real-time factor median {:.0}x (min {:.0}x, max {:.0}x)",
+        "{label}, thesis protocol ({sim_seconds:.0} s), open loop: real-time factor median {:.0}x (min {:.0}x, max {:.0}x)",
         factors[2], factors[0], factors[4]
     );
 }
