@@ -8,7 +8,7 @@
 #[path = "common/mod.rs"]
 mod common;
 
-use common::scored_run;
+use common::{assert_within_masters_limit, scored_run};
 use mmt_framework::report::RunReport;
 
 /// What holds of a run on either engine: it met every object and no
@@ -79,24 +79,11 @@ fn the_thesis_systems_run_on_mujoco_within_the_masters_limit() {
     for name in ["mujoco/thesis-proactive.ron", "mujoco/thesis-reactive.ron"] {
         let (records, r) = scored_run(name, 1);
         assert!(r.zones.len() >= 3, "{name}: {} zones", r.zones.len());
-        for rec in &records {
-            let f = rec.device.force;
-            assert!(
-                f.iter().all(|c| c.is_finite()),
-                "{name} at {}: {f:?}",
-                rec.t
-            );
-            assert!(f.norm() <= 12.0 + 1e-9, "{name} at {}: {}", rec.t, f.norm());
+        assert_within_masters_limit(name, &records);
+        if name == "mujoco/thesis-proactive.ron" {
+            assert_sane(name, 1, &r, &["table", "cavity_block"], false);
         }
     }
-    let (_, r) = scored_run("mujoco/thesis-proactive.ron", 1);
-    assert_sane(
-        "mujoco/thesis-proactive.ron",
-        1,
-        &r,
-        &["table", "cavity_block"],
-        false,
-    );
 }
 
 #[test]

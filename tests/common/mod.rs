@@ -97,3 +97,16 @@ pub fn scored_run(
     let r = mmt_framework::report::report(name, &names, |z, o| e.true_submodel(z, o), &records);
     (records, r)
 }
+
+/// Every device force of a run finite and within the omega.6's 12 N.
+pub fn assert_within_masters_limit(name: &str, records: &[mmt_framework::runtime::TickRecord]) {
+    for rec in records {
+        let f = rec.device.force;
+        assert!(
+            f.iter().all(|c| c.is_finite()),
+            "{name} at {}: {f:?}",
+            rec.t
+        );
+        assert!(f.norm() <= 12.0 + 1e-9, "{name} at {}: {}", rec.t, f.norm());
+    }
+}

@@ -7,7 +7,7 @@
 //! noise floor on an axis the zone hardly loads) and learns each object's
 //! friction in the frame of its own face.
 
-use crate::common::scored_run;
+use crate::common::{assert_within_masters_limit, scored_run};
 use mmt_framework::report::RunReport;
 
 /// Every zone identified (the right submodel rendered with estimated or
@@ -123,14 +123,6 @@ fn the_thesis_reactive_system_runs_on_every_world_within_the_masters_limit() {
         // With no map it confuses the submodels, as on the thesis lab, but
         // every force it sends is finite and within the omega.6's 12 N.
         assert!(!r.zones.is_empty(), "{name}");
-        for rec in &records {
-            let f = rec.device.force;
-            assert!(
-                f.iter().all(|c| c.is_finite()),
-                "{name} at {}: {f:?}",
-                rec.t
-            );
-            assert!(f.norm() <= 12.0 + 1e-9, "{name} at {}: {}", rec.t, f.norm());
-        }
+        assert_within_masters_limit(&name, &records);
     }
 }

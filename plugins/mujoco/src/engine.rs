@@ -148,7 +148,7 @@ impl Engine {
         let grasped = id(&model, MjtObjBase::mjOBJ_BODY, mjcf::GRASPED)?;
         let grasped_geom = id(&model, MjtObjBase::mjOBJ_GEOM, mjcf::GRASPED)?;
         let sensor = id(&model, MjtObjBase::mjOBJ_SENSOR, mjcf::FT_FORCE)?;
-        let site = id(&model, MjtObjBase::mjOBJ_SITE, "ft")?;
+        let site = id(&model, MjtObjBase::mjOBJ_SITE, mjcf::FT_SITE)?;
         let m = model.ffi();
         if m.nv != 7 {
             return Err(format!("the arm has {} degrees of freedom, not 7", m.nv));
@@ -204,8 +204,8 @@ impl Engine {
         (p, Matrix3::from_row_slice(&xmat[self.flange]))
     }
 
-    /// The 6x7 Jacobian of the flange origin into `self.jacp`/`jacr`, as
-    /// the law takes it.
+    /// The 6x7 Jacobian of `point` (the flange origin) moving with the
+    /// flange, through `self.jacp`/`jacr`, as the law takes it.
     fn jacobian(&mut self, point: &Vec3) -> Jacobian {
         let m = self.model.ffi();
         let d = self.data.ffi();
@@ -410,17 +410,5 @@ impl Engine {
         unsafe {
             self.data.ffi_mut().warning[ffi::mjtWarning::mjWARN_BADQACC as usize].number += 1;
         }
-    }
-
-    /// The joint positions, rad (for tests).
-    pub fn joints(&self) -> [f64; 7] {
-        let mut q = [0.0; 7];
-        q.copy_from_slice(&self.data.qpos()[..7]);
-        q
-    }
-
-    /// The flange's rotation, world frame (for tests).
-    pub fn flange_rotation(&self) -> Matrix3<f64> {
-        self.flange_pose().1
     }
 }

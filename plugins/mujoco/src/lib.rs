@@ -31,7 +31,6 @@
 pub mod engine;
 pub mod mjcf;
 
-use mmt_framework::config::world::World;
 use mmt_framework::config::{check, PluginConfig};
 #[cfg(not(feature = "mujoco"))]
 use mmt_framework::plugin::{Fault, RobotArgs, RobotCommand, RobotDriver, RobotState};
@@ -172,16 +171,6 @@ impl MujocoFrankaConfig {
             grasp_offset: self.grasp_offset,
         }
     }
-}
-
-/// The MJCF document the rig would load for `world`, for inspection
-/// (`mmt` prints it nowhere; tests and users may).
-pub fn scene_xml(
-    world: &World,
-    config: &MujocoFrankaConfig,
-    rate_hz: f64,
-) -> Result<String, String> {
-    mjcf::scene(world, &config.scene_settings(rate_hz)).map(|s| s.xml)
 }
 
 #[cfg(feature = "mujoco")]

@@ -34,18 +34,8 @@ pub const FLANGE_BODY: &str = "fr3v2_link8";
 pub const GRASPED: &str = "grasped";
 /// Name of the force sensor at the flange (3 values, site frame).
 pub const FT_FORCE: &str = "ft_force";
-/// Name of the torque sensor at the flange (3 values, site frame).
-pub const FT_TORQUE: &str = "ft_torque";
-/// The arm's joints in chain order.
-pub const JOINTS: [&str; 7] = [
-    "fr3v2_joint1",
-    "fr3v2_joint2",
-    "fr3v2_joint3",
-    "fr3v2_joint4",
-    "fr3v2_joint5",
-    "fr3v2_joint6",
-    "fr3v2_joint7",
-];
+/// Name of the sensor site, on the gripper body at the flange.
+pub const FT_SITE: &str = "ft";
 
 /// Where the gripper's centre of mass sits below the flange, m (a Franka
 /// Hand's is 4-6 cm along the flange axis).
@@ -125,10 +115,7 @@ fn box_geom(out: &mut String, name: &str, solid: &Solid, mu: f64) {
 fn flange(world: &World, settings: &SceneSettings) -> String {
     let g = &world.grasped;
     let mut s = String::new();
-    let _ = writeln!(
-        s,
-        r#"<body gravcomp="1" name="{FLANGE_BODY}" pos="0 0 0.107">"#
-    );
+    let _ = writeln!(s, r#"<body name="{FLANGE_BODY}" pos="0 0 0.107">"#);
     let _ = writeln!(s, r#"  <body name="gripper" gravcomp="1">"#);
     if g.gripper_mass > 0.0 {
         let [a, b, c] = GRIPPER_BOX;
@@ -141,7 +128,7 @@ fn flange(world: &World, settings: &SceneSettings) -> String {
             m / 12.0 * (a * a + b * b)
         );
     }
-    let _ = writeln!(s, r#"    <site name="ft" size="0.01"/>"#);
+    let _ = writeln!(s, r#"    <site name="{FT_SITE}" size="0.01"/>"#);
     let [ox, oy, oz] = settings.grasp_offset;
     let _ = writeln!(s, r#"    <body name="{GRASPED}" pos="{ox} {oy} {oz}">"#);
     let h = g.size / 2.0;
@@ -224,15 +211,12 @@ pub fn scene(world: &World, settings: &SceneSettings) -> Result<Scene, String> {
             "the arm model has no empty flange body `{FLANGE}` to hold the gripper"
         ));
     }
+    arm = arm.replace(FLANGE, &flange(world, settings));
     // The real arm compensates its links' weight (and the load it is told
     // of) itself; the law's torques then need no gravity term.
     arm = arm.replace(
         r#"<body name="fr3v2_link"#,
         r#"<body gravcomp="1" name="fr3v2_link"#,
-    );
-    arm = arm.replace(
-        &FLANGE.replace(r#"<body name="#, r#"<body gravcomp="1" name="#),
-        &flange(world, settings),
     );
     let cone = match settings.cone {
         Cone::Elliptic => "elliptic",
@@ -269,8 +253,7 @@ pub fn scene(world: &World, settings: &SceneSettings) -> Result<Scene, String> {
     let sensors = format!(
         r#"
   <sensor>
-    <force name="{FT_FORCE}" site="ft"/>
-    <torque name="{FT_TORQUE}" site="ft"/>
+    <force name="{FT_FORCE}" site="{FT_SITE}"/>
   </sensor>"#
     );
     let at = arm.rfind(end).expect("just found") + end.len();

@@ -75,11 +75,6 @@ impl Configure<RobotFamily> for MujocoFranka {
 }
 
 impl MujocoFranka {
-    /// The engine, for tests.
-    pub fn engine(&self) -> &Engine {
-        &self.engine
-    }
-
     /// The engine, for tests that reach into it.
     #[doc(hidden)]
     pub fn engine_mut(&mut self) -> &mut Engine {
