@@ -44,6 +44,11 @@ enum Command {
         /// The run folder (default: runs/<environment>-seed<seed>).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Replace an earlier result in the folder (without it, a default
+        /// folder that holds one gives way to the next free folder, and a
+        /// given one is refused).
+        #[arg(long)]
+        overwrite: bool,
         /// Override the environment's seed.
         #[arg(long)]
         seed: Option<u64>,
@@ -95,6 +100,11 @@ enum Command {
         /// The output folder (default: runs/compare-<names>).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Replace an earlier result in the folder (without it, a default
+        /// folder that holds one gives way to the next free folder, and a
+        /// given one is refused).
+        #[arg(long)]
+        overwrite: bool,
         /// Override every environment's seed.
         #[arg(long)]
         seed: Option<u64>,
@@ -135,6 +145,11 @@ enum Command {
         /// The output folder (default: runs/sweep-<names>).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Replace an earlier result in the folder (without it, a default
+        /// folder that holds one gives way to the next free folder, and a
+        /// given one is refused).
+        #[arg(long)]
+        overwrite: bool,
         /// Stop each run after this much simulated time, s.
         #[arg(long, default_value_t = 600.0)]
         max_seconds: f64,
@@ -160,6 +175,11 @@ enum Command {
         /// The run folder (default: runs/replay-<recording>-through-<env>).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Replace an earlier result in the folder (without it, a default
+        /// folder that holds one gives way to the next free folder, and a
+        /// given one is refused).
+        #[arg(long)]
+        overwrite: bool,
     },
     /// Write a recorded run (log.mcap) as one CSV file per topic.
     Export {
@@ -219,6 +239,7 @@ fn main() -> ExitCode {
             delay,
             seeds,
             out,
+            overwrite,
             max_seconds,
             shard,
             merge,
@@ -227,6 +248,7 @@ fn main() -> ExitCode {
             delays_ms: delay,
             seeds,
             out,
+            overwrite,
             max_seconds,
             shard,
             merge,
@@ -235,10 +257,12 @@ fn main() -> ExitCode {
             recording,
             env,
             out,
+            overwrite,
         } => commands::replay::run(&commands::replay::ReplayOptions {
             recording,
             env,
             out,
+            overwrite,
         }),
         Command::Export {
             recording,
@@ -263,17 +287,20 @@ fn main() -> ExitCode {
         Command::Compare {
             envs,
             out,
+            overwrite,
             seed,
             max_seconds,
         } => commands::compare::run(&commands::compare::CompareOptions {
             envs,
             out,
+            overwrite,
             seed,
             max_seconds,
         }),
         Command::Run {
             env,
             out,
+            overwrite,
             seed,
             max_seconds,
             realtime,
@@ -284,6 +311,7 @@ fn main() -> ExitCode {
         } => commands::run::run(&commands::session::RunOptions {
             env,
             out,
+            overwrite,
             seed,
             max_seconds,
             realtime: (realtime || site.is_some()).then_some(commands::session::RealTime {

@@ -741,3 +741,73 @@ fn export_ros2_writes_a_rosbag2_folder_of_cdr_messages() {
         });
     assert_eq!(profile.as_deref(), Some("ros2"));
 }
+
+/// An earlier run is never replaced without a word: into a folder the user
+/// names, a second run is refused (exit 2, the first run's report as it
+/// was) until `--overwrite`; into the default folder it goes to the next
+/// free one, and says so.
+#[test]
+fn a_second_run_into_a_folder_that_holds_one_is_refused_or_moved_never_silent() {
+    let root = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("run-twice");
+    let _ = std::fs::remove_dir_all(&root);
+    let env = "tests/environments/short_proactive.ron";
+    let named = root.join("named");
+    let named = named.to_str().unwrap();
+    let first = mmt(&["run", env, "--out", named, "--max-seconds", "1"]);
+    assert!(first.status.success(), "{}", stderr(&first));
+    let report = std::path::Path::new(named).join("report.json");
+    let earlier = std::fs::read_to_string(&report).unwrap();
+    let again = mmt(&["run", env, "--out", named, "--max-seconds", "0.5"]);
+    assert_eq!(again.status.code(), Some(2), "{}", stderr(&again));
+    assert!(
+        stderr(&again).contains("holds an earlier result")
+            && stderr(&again).contains("--overwrite"),
+        "{}",
+        stderr(&again)
+    );
+    assert_eq!(std::fs::read_to_string(&report).unwrap(), earlier);
+    let replaced = mmt(&[
+        "run",
+        env,
+        "--out",
+        named,
+        "--max-seconds",
+        "0.5",
+        "--overwrite",
+    ]);
+    assert!(replaced.status.success(), "{}", stderr(&replaced));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    assert!(json["duration"].as_f64().unwrap() < 0.6, "{json}");
+    // The default folder, from another working directory.
+    let absolute = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(env);
+    let default_run = || {
+        std::process::Command::new(env!("CARGO_BIN_EXE_mmt"))
+            .current_dir(&root)
+            .args(["run", absolute.to_str().unwrap(), "--max-seconds", "0.5"])
+            .output()
+            .unwrap()
+    };
+    let one = default_run();
+    assert!(one.status.success(), "{}", stderr(&one));
+    let two = default_run();
+    assert!(two.status.success(), "{}", stderr(&two));
+    let mut folders: Vec<String> = std::fs::read_dir(root.join("runs"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    folders.sort();
+    assert_eq!(folders.len(), 2, "{folders:?}");
+    assert_eq!(folders[1], format!("{}-2", folders[0]));
+    for f in &folders {
+        assert!(
+            root.join("runs").join(f).join("report.json").is_file(),
+            "{f}"
+        );
+    }
+    assert!(
+        stderr(&two).contains("kept") && stderr(&two).contains(&folders[1]),
+        "{}",
+        stderr(&two)
+    );
+}

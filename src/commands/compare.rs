@@ -12,6 +12,8 @@ use std::path::PathBuf;
 pub struct CompareOptions {
     pub envs: Vec<PathBuf>,
     pub out: Option<PathBuf>,
+    /// Replace an earlier comparison in the folder (`--overwrite`).
+    pub overwrite: bool,
     pub seed: Option<u64>,
     pub max_seconds: f64,
 }
@@ -134,10 +136,11 @@ pub fn run(o: &CompareOptions) -> Result<(), Failure> {
         });
     }
     let names: Vec<String> = super::session::distinct_names(&o.envs);
-    let out = o
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("runs").join(format!("compare-{}", names.join("-"))));
+    let default = PathBuf::from("runs").join(format!("compare-{}", names.join("-")));
+    let (out, moved) = super::run_folder::claim(o.out.clone(), default, o.overwrite)?;
+    if let Some(note) = moved {
+        eprintln!("{note}");
+    }
     let bar = spinner();
     let results: Vec<Result<super::session::Finished, Failure>> = std::thread::scope(|scope| {
         let handles: Vec<_> = o
@@ -152,7 +155,13 @@ pub fn run(o: &CompareOptions) -> Result<(), Failure> {
                         env,
                         o.seed,
                         o.max_seconds,
-                        Some(dir),
+                        // The comparison's folder is claimed: what its
+                        // runs' folders hold is an earlier comparison's.
+                        super::session::Out {
+                            given: Some(dir),
+                            default: None,
+                            overwrite: true,
+                        },
                         Pacing::default(),
                         Drivers::Rig,
                         &bar,

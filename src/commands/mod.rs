@@ -8,6 +8,7 @@ pub mod plugins;
 pub mod remote_site;
 pub mod replay;
 pub mod run;
+pub(crate) mod run_folder;
 pub mod session;
 pub mod sweep;
 pub mod sweep_shard;
@@ -17,6 +18,7 @@ use mmt_framework::config::diagnostic::{ConfigError, ErrorKind};
 use mmt_framework::registry::Registry;
 
 /// A failed command: what to print and the exit code.
+#[derive(Debug)]
 pub struct Failure {
     pub message: String,
     pub code: u8,

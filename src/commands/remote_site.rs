@@ -53,10 +53,11 @@ pub fn run(o: &RunOptions) -> Result<(), Failure> {
         code: 2,
     })?;
     let name = name_of(&o.env);
-    let dir = o.out.clone().unwrap_or_else(|| {
-        PathBuf::from("runs").join(format!("{name}-seed{}-remote", env.run.seed))
-    });
-    std::fs::create_dir_all(&dir).map_err(io("create", &dir))?;
+    let default = PathBuf::from("runs").join(format!("{name}-seed{}-remote", env.run.seed));
+    let (dir, moved) = super::run_folder::claim(o.out.clone(), default, o.overwrite)?;
+    if let Some(note) = moved {
+        eprintln!("{note}");
+    }
     let rt = o.realtime.unwrap_or_default();
     let options = RealTimeOptions {
         rate_hz: env.run.rate_hz,

@@ -14,6 +14,8 @@ pub struct ReplayOptions {
     pub recording: PathBuf,
     pub env: PathBuf,
     pub out: Option<PathBuf>,
+    /// Replace an earlier result in the folder (`--overwrite`).
+    pub overwrite: bool,
 }
 
 pub fn run(o: &ReplayOptions) -> Result<(), Failure> {
@@ -24,19 +26,21 @@ pub fn run(o: &ReplayOptions) -> Result<(), Failure> {
     let recording = Recording::read(&o.recording).map_err(invalid)?;
     let ticks = recording.ticks().map_err(invalid)?;
     let n = ticks.len();
-    let out = o.out.clone().unwrap_or_else(|| {
-        PathBuf::from("runs").join(format!(
+    let out = super::session::Out {
+        given: o.out.clone(),
+        default: Some(PathBuf::from("runs").join(format!(
             "replay-{}-through-{}",
             name_of(&o.recording.with_extension("")),
             name_of(&o.env)
-        ))
-    });
+        ))),
+        overwrite: o.overwrite,
+    };
     let bar = spinner();
     let finished = execute(
         &o.env,
         None,
         f64::INFINITY,
-        Some(out),
+        out,
         super::session::Pacing::default(),
         super::session::Drivers::Replay(ticks),
         &bar,

@@ -15,7 +15,11 @@ pub fn run(o: &RunOptions) -> Result<(), Failure> {
         &o.env,
         o.seed,
         o.max_seconds,
-        o.out.clone(),
+        super::session::Out {
+            given: o.out.clone(),
+            default: None,
+            overwrite: o.overwrite,
+        },
         Pacing {
             realtime: o.realtime,
             live: o.foxglove.as_deref(),

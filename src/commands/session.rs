@@ -22,6 +22,8 @@ const LOG_QUEUE: usize = 4096;
 pub struct RunOptions {
     pub env: PathBuf,
     pub out: Option<PathBuf>,
+    /// Replace an earlier result in the run folder (`--overwrite`).
+    pub overwrite: bool,
     pub seed: Option<u64>,
     pub max_seconds: f64,
     /// Pace in real time with these options (None: as fast as possible).
@@ -133,14 +135,26 @@ enum LogItem {
     Stop(SafeStop),
 }
 
+/// The folder a run writes into: the user's, or `default`, or when that is
+/// `None` too, `runs/<name>-seed<seed>`; claimed by [`run_folder::claim`]
+/// (`overwrite` replaces an earlier result there).
+///
+/// [`run_folder::claim`]: super::run_folder::claim
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Out {
+    pub given: Option<PathBuf>,
+    pub default: Option<PathBuf>,
+    pub overwrite: bool,
+}
+
 /// Runs one environment to the end of its scenario (or `max_seconds`) into
-/// `out` (default `runs/<name>-seed<seed>`). The log leaves the run through a
+/// the folder `out` claims. The log leaves the run through a
 /// bounded queue to a writer thread that writes `log.mcap` as the run goes.
 pub(crate) fn execute(
     env_path: &Path,
     seed: Option<u64>,
     max_seconds: f64,
-    out: Option<PathBuf>,
+    out: Out,
     pacing: Pacing<'_>,
     drivers: Drivers,
     bar: &ProgressBar,
@@ -211,9 +225,13 @@ pub(crate) fn execute(
         );
         bar.clone()
     });
-    let dir =
-        out.unwrap_or_else(|| PathBuf::from("runs").join(format!("{name}-seed{}", env.run.seed)));
-    std::fs::create_dir_all(&dir).map_err(io("create", &dir))?;
+    let default = out
+        .default
+        .unwrap_or_else(|| PathBuf::from("runs").join(format!("{name}-seed{}", env.run.seed)));
+    let (dir, moved) = super::run_folder::claim(out.given, default, out.overwrite)?;
+    if let Some(note) = moved {
+        bar.suspend(|| eprintln!("{note}"));
+    }
     let ids: Vec<String> = env.system.submodels.iter().map(|s| s.id.clone()).collect();
     let provenance = Provenance {
         mmt_version: env!("CARGO_PKG_VERSION").to_string(),

@@ -24,6 +24,8 @@ pub struct SweepOptions {
     pub delays_ms: Vec<f64>,
     pub seeds: u64,
     pub out: Option<PathBuf>,
+    /// Replace an earlier sweep in the folder (`--overwrite`).
+    pub overwrite: bool,
     pub max_seconds: f64,
     /// Run only this shard of the grid.
     pub shard: Option<Shard>,
@@ -96,10 +98,7 @@ fn one(
 pub fn run(o: &SweepOptions) -> Result<(), Failure> {
     if !o.merge.is_empty() {
         let (grid, runs) = super::sweep_shard::merge(&o.merge)?;
-        let out = o
-            .out
-            .clone()
-            .unwrap_or_else(|| super::sweep_shard::merged_folder(&o.merge));
+        let out = claim(o, super::sweep_shard::merged_folder(&o.merge))?;
         return write(&out, grid, runs);
     }
     if o.delays_ms.iter().any(|d| !d.is_finite() || *d < 0.0) {
@@ -120,6 +119,14 @@ pub fn run(o: &SweepOptions) -> Result<(), Failure> {
         mmt_framework::config::load(env, &mut registry)?;
     }
     let systems: Vec<String> = super::session::distinct_names(&o.envs);
+    // Claimed before the grid runs: a refusal comes at once, not after it.
+    let out = claim(o, {
+        let mut name = format!("sweep-{}", systems.join("-"));
+        if let Some(s) = o.shard {
+            name += &format!("-shard-{}-of-{}", s.index, s.count);
+        }
+        PathBuf::from("runs").join(name)
+    })?;
     // Grid order: system, delay, seed. A shard takes every N-th from its K-th.
     let grid: Vec<(&PathBuf, &String, f64, u64)> = o
         .envs
@@ -148,13 +155,6 @@ pub fn run(o: &SweepOptions) -> Result<(), Failure> {
         })
         .collect::<Result<_, _>>()?;
     bar.finish_and_clear();
-    let out = o.out.clone().unwrap_or_else(|| {
-        let mut name = format!("sweep-{}", systems.join("-"));
-        if let Some(s) = o.shard {
-            name += &format!("-shard-{}-of-{}", s.index, s.count);
-        }
-        PathBuf::from("runs").join(name)
-    });
     let grid = Grid {
         systems,
         delays_ms: o.delays_ms.clone(),
@@ -163,6 +163,15 @@ pub fn run(o: &SweepOptions) -> Result<(), Failure> {
         shard: o.shard,
     };
     write(&out, grid, runs)
+}
+
+/// The sweep's folder: `--out` or `default`, by [`super::run_folder::claim`].
+fn claim(o: &SweepOptions, default: PathBuf) -> Result<PathBuf, Failure> {
+    let (out, moved) = super::run_folder::claim(o.out.clone(), default, o.overwrite)?;
+    if let Some(note) = moved {
+        eprintln!("{note}");
+    }
+    Ok(out)
 }
 
 /// Writes the table, the JSON and the figures of `runs` over `grid` to `out`.
