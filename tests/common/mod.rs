@@ -110,3 +110,31 @@ pub fn assert_within_masters_limit(name: &str, records: &[mmt_framework::runtime
         assert!(f.norm() <= 12.0 + 1e-9, "{name} at {}: {}", rec.t, f.norm());
     }
 }
+
+/// The acceptance bound on rendering: every contact zone of `r` (every
+/// zone, with `free_too`), first visits included, within the JND (NRMSE
+/// below 10 % per axis) or, on an axis the zone hardly moves, where noise
+/// dominates its small range, within 1.5x its noise floor; and no one-tick
+/// device-force step above the improved systems' rate bound (200 N/s at
+/// 1 kHz: 0.2 N).
+pub fn assert_rendered(name: &str, r: &mmt_framework::report::RunReport, free_too: bool) {
+    for z in r.zones.iter().filter(|z| free_too || z.zone != "Free") {
+        for axis in 0..3 {
+            let (n, floor) = (z.nrmse[axis].unwrap(), z.noise_floor[axis].unwrap());
+            assert!(
+                n < 0.10 || n <= 1.5 * floor,
+                "{name}, {} on {:?} at {:.2} s, axis {axis}: NRMSE {n:.3}, noise floor {floor:.3}",
+                z.zone,
+                z.object,
+                z.start
+            );
+        }
+        assert!(
+            z.max_device_step <= 0.2 + 1e-9,
+            "{name}, {} at {:.2} s: a one-tick device-force step of {:.3} N",
+            z.zone,
+            z.start,
+            z.max_device_step
+        );
+    }
+}

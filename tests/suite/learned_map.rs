@@ -4,9 +4,11 @@
 //! 2 mm and 2° and the cavity's walls within 2 mm, and selects the right
 //! submodel within 3 points of the same system given the map: on the thesis
 //! protocol (seeds 1-3), with 250 ms one-way delay, and on worlds and tours
-//! of this project's own. A given map that is wrong is corrected by touch.
+//! of this project's own; and renders every contact zone, first visits
+//! included, within the JND (issue 39). A given map that is wrong is
+//! corrected by touch.
 
-use crate::common::scored_run;
+use crate::common::{assert_rendered, scored_run};
 use mmt_framework::mapping::{learned_from, score, ObjectScore};
 use mmt_framework::plugin::SwitchMode;
 use mmt_framework::report::RunReport;
@@ -85,6 +87,9 @@ fn the_thesis_protocol_learns_its_map_and_scores_as_with_the_map_given() {
         assert_detected_then_recalled(&at, &r);
         let map = learned("improved/proactive-learned-map.ron", &records);
         assert_learned(&at, &r, &map);
+        // The table slid on past the strokes that taught it, the pocket's
+        // walls from the first push on them: each rendered as it grows.
+        assert_rendered(&at, &r, false);
         assert_eq!(map.len(), 2, "{at}: the table and the cavity: {map:?}");
         assert!(
             r.correct_fraction >= given.correct_fraction - 0.03,
@@ -118,6 +123,10 @@ fn worlds_of_our_own_are_learned_and_revisited_by_recall() {
     // lab's pocket leaves 10 mm of play a side and its tour pushes one wall
     // only; two pockets' B leaves 2 mm and is entered at its centre).
     // Each against the same world and tour with the map given.
+    // Rendered within the JND in every contact zone, first visits
+    // included: the ramp's first visit, regressed in the frame of the
+    // ramp's first rough fit, rendered its friction 40-50 % high (NRMSE
+    // 19-26 % along the slide) until the remote placement followed the fit.
     for (world, given) in [
         ("heavy-tour", "improved/heavy-lab-tour.ron"),
         ("boxes", "worlds/boxes-improved.ron"),
@@ -133,6 +142,7 @@ fn worlds_of_our_own_are_learned_and_revisited_by_recall() {
         let (_, given) = scored_run(given, 1);
         assert_detected_then_recalled(name, &r);
         assert_learned(name, &r, &learned(name, &records));
+        assert_rendered(name, &r, false);
         assert!(
             r.correct_fraction >= given.correct_fraction - 0.03,
             "{name}: right {:.3} against {:.3} with the map given",

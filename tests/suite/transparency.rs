@@ -132,23 +132,8 @@ fn the_proxy_renders_contact_as_the_robot_measures_it_on_the_thesis_protocol() {
 /// moves, where noise dominates its small range) within 1.5x its noise floor;
 /// and μ and the mass identified in every contact zone.
 fn assert_transparent(name: &str, r: &RunReport, mass: f64) {
-    assert_rendered(name, r);
+    crate::common::assert_rendered(name, r, true);
     assert_identified(name, r, mass, 0);
-}
-
-/// Every zone's every axis within the JND or 1.5x its noise floor.
-fn assert_rendered(name: &str, r: &RunReport) {
-    for z in &r.zones {
-        for axis in 0..3 {
-            let (n, floor) = (z.nrmse[axis].unwrap(), z.noise_floor[axis].unwrap());
-            assert!(
-                n < 0.10 || n <= 1.5 * floor,
-                "{name}, {} at {:.2} s, axis {axis}: NRMSE {n:.3}, noise floor {floor:.3}",
-                z.zone,
-                z.start
-            );
-        }
-    }
 }
 
 /// μ within 0.03 and the mass within 3 % in every zone from the
@@ -240,7 +225,7 @@ fn the_bounds_hold_on_other_worlds_scenarios_and_with_delay() {
         zones: r.zones[1..].to_vec(),
         ..r.clone()
     };
-    assert_rendered("improved/rubber-lab.ron", &rest);
+    crate::common::assert_rendered("improved/rubber-lab.ron", &rest, true);
     // A run that starts resting on the table: the surface carries the
     // weight, so the mass is unobservable there and μ is identified under
     // the assumed 0.5 kg (its product with the load, what is rendered, is

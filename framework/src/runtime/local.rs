@@ -6,6 +6,7 @@ use super::build::Plan;
 use super::safe_stop::{first, first_of, Culprit};
 use crate::config::Environment;
 use crate::estimation::AccelerationEstimator;
+use crate::geometry::Geometry;
 use crate::plugin::{
     Belief, Detection, Detector, DetectorInput, DeviceLimits, EstimateReport, Fault, HapticDriver,
     MapObject, MasterState, PolicyInput, Selection, Submodel, SwitchingPolicy,
@@ -129,9 +130,24 @@ impl LocalSite {
     }
 
     /// One object of a learned map, as a report delivered it
-    /// ([`crate::mapping::apply_update`]).
+    /// ([`crate::mapping::apply_update`]). The selection on that object
+    /// renders it as it is now ([`follows`]): touch grows a learned surface
+    /// as the object slides on, and a placement kept from the switch would
+    /// end the surface where the first strokes did, under a proxy that
+    /// slides on past it (into free space while the robot still presses).
     pub fn update_map(&mut self, update: &MapObject) {
+        let before = self
+            .map
+            .iter()
+            .find(|m| m.object == update.object)
+            .map(|m| m.geometry);
         crate::mapping::apply_update(&mut self.map, update, self.map_capacity);
+        let at = self.teleop.target();
+        if let Some(sel) = self.selection.as_mut() {
+            if follows(sel, before, update, &at) {
+                sel.placement.geometry = update.geometry;
+            }
+        }
     }
 
     /// The map as this site knows it now.
@@ -302,5 +318,122 @@ impl LocalSite {
             selection: self.selection,
             belief,
         })
+    }
+}
+
+/// How far around a learned object the virtual position may be for a
+/// selection placed before the map held it to take it as its own, m: the
+/// object was learned where the robot touched it, a few millimetres from
+/// the local model's position (the impedance's lag).
+const ADOPT_SLACK: f64 = 0.01;
+
+/// True when `sel` should render `update` from now on: it was placed on
+/// that object as the map had it (`before`), or it was placed in free
+/// space because the map did not hold the object yet (the local site
+/// switched on the remote site's detection of a contact it is still
+/// learning) and the object, of the selected submodel, is where the local
+/// model is (`at`). An object removed (merged into another) is not
+/// followed: the selection keeps its last geometry.
+fn follows(sel: &Selection, before: Option<Geometry>, update: &MapObject, at: &Vec3) -> bool {
+    if sel.submodel != update.submodel || update.geometry == Geometry::Free {
+        return false;
+    }
+    match (before, sel.placement.geometry) {
+        (Some(b), placed) => placed == b,
+        (None, Geometry::Free) => match update.geometry {
+            Geometry::Plane(p) => p.within_bounds(at) && p.local_position(at).z.abs() < ADOPT_SLACK,
+            Geometry::Cavity(c) => c.in_column(at, ADOPT_SLACK) && at.z < c.top + ADOPT_SLACK,
+            Geometry::Free => false,
+        },
+        (None, _) => false,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::{Cavity, Placement, Plane};
+    use crate::plugin::{ObjectId, SubmodelId, SwitchMode};
+    use crate::signals::Vec2;
+
+    fn selection(submodel: SubmodelId, geometry: Geometry) -> Selection {
+        Selection {
+            submodel,
+            theta: [0.0; crate::plugin::MAX_PARAMETERS],
+            placement: Placement {
+                geometry,
+                anchor: Vec3::zeros(),
+            },
+            mode: SwitchMode::Detection,
+        }
+    }
+
+    fn table(half_x: f64) -> Geometry {
+        Geometry::Plane(Plane::horizontal(
+            Vec3::new(0.3, 0.0, 0.04),
+            Vec2::new(half_x, 0.1),
+        ))
+    }
+
+    fn pocket(centre: Vec2) -> Geometry {
+        Geometry::Cavity(Cavity {
+            centre,
+            clearance: Vec2::new(0.001, 0.001),
+            top: 0.13,
+            floor: 0.11,
+            yaw: 0.0,
+        })
+    }
+
+    fn update(object: ObjectId, submodel: SubmodelId, geometry: Geometry) -> MapObject {
+        MapObject {
+            object,
+            submodel,
+            geometry,
+        }
+    }
+
+    #[test]
+    fn a_selection_follows_the_object_it_was_placed_on_as_it_grows() {
+        let sel = selection(1, table(0.05));
+        let grown = update(0, 1, table(0.15));
+        let at = Vec3::new(0.3, 0.0, 0.035);
+        assert!(follows(&sel, Some(table(0.05)), &grown, &at));
+        // Another object of the same kind, or another submodel's: not its own.
+        assert!(!follows(&sel, Some(table(0.07)), &grown, &at));
+        assert!(!follows(
+            &selection(2, table(0.05)),
+            Some(table(0.05)),
+            &grown,
+            &at
+        ));
+        // Removed (merged into another): the last geometry stays.
+        assert!(!follows(
+            &sel,
+            Some(table(0.05)),
+            &update(0, 1, Geometry::Free),
+            &at
+        ));
+    }
+
+    #[test]
+    fn a_selection_placed_before_the_map_held_its_object_takes_the_one_where_it_is() {
+        let sel = selection(2, Geometry::Free);
+        let here = Vec2::new(0.55, 0.2);
+        let inside = Vec3::new(0.551, 0.2, 0.12);
+        assert!(follows(&sel, None, &update(1, 2, pocket(here)), &inside));
+        // A pocket learned elsewhere (another pocket's first touch).
+        let there = Vec2::new(0.35, 0.2);
+        assert!(!follows(&sel, None, &update(1, 2, pocket(there)), &inside));
+        // Above the pocket's upper limit: not in it.
+        let above = Vec3::new(0.551, 0.2, 0.2);
+        assert!(!follows(&sel, None, &update(1, 2, pocket(here)), &above));
+        // A free-space selection that is the free submodel's is never placed.
+        assert!(!follows(
+            &selection(0, Geometry::Free),
+            None,
+            &update(1, 2, pocket(here)),
+            &inside
+        ));
     }
 }

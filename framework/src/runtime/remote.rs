@@ -25,6 +25,9 @@ pub struct RemoteSite {
     declared: Vec<Declared>,
     estimators: Vec<Vec<Contained<dyn Estimator>>>,
     placements: Vec<Placement>,
+    /// The map object each submodel's placement was taken from at its last
+    /// detection: a learned object's fit is followed as touch refines it.
+    placed_on: Vec<Option<crate::plugin::ObjectId>>,
     detectors: Vec<Contained<dyn Detector>>,
     map: Vec<MapObject>,
     /// Learns the map from contact, when the map is learned.
@@ -99,6 +102,7 @@ impl RemoteSite {
             robot,
             estimators,
             placements,
+            placed_on: vec![None; models.len()],
             detectors,
             map,
             learner,
@@ -116,6 +120,21 @@ impl RemoteSite {
             free: free_submodel,
             free_axes,
             free_residual: None,
+        }
+    }
+
+    /// Each placement taken from a learned object takes its fit as it is
+    /// now: the first samples of a contact give a surface's normal only
+    /// roughly (the push, friction included), and a submodel regressing in
+    /// that frame for the rest of the contact splits the weight wrongly
+    /// between normal and tangent (a 15° ramp read μ 0.62 for 0.30). An
+    /// object merged away keeps its last fit.
+    fn follow_map(&mut self) {
+        for (p, placed) in self.placements.iter_mut().zip(&self.placed_on) {
+            let now = placed.and_then(|o| self.map.iter().find(|m| m.object == o));
+            if let Some(m) = now.filter(|m| m.geometry != crate::geometry::Geometry::Free) {
+                p.geometry = m.geometry;
+            }
         }
     }
 
@@ -234,6 +253,7 @@ impl RemoteSite {
                 if l.observe(&sample, mass) {
                     self.map.clear();
                     self.map.extend_from_slice(l.map());
+                    self.follow_map();
                 }
             }
         }
@@ -255,6 +275,9 @@ impl RemoteSite {
                 .and_then(|o| self.map.iter().find(|m| m.object == o));
             if let (Some(m), Some(p)) = (placed, self.placements.get_mut(d.submodel as usize)) {
                 p.geometry = m.geometry;
+            }
+            if let Some(o) = self.placed_on.get_mut(d.submodel as usize) {
+                *o = placed.map(|m| m.object);
             }
             if self.gating == Gating::Detected {
                 self.hand_over(d.submodel);
