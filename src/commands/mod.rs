@@ -17,6 +17,15 @@ pub mod sweep_table;
 use mmt_framework::config::diagnostic::{ConfigError, ErrorKind};
 use mmt_framework::registry::Registry;
 
+/// The failure of an I/O step (`what`: create, write, remove...) on `path`.
+pub(crate) fn io(what: &str, path: &std::path::Path) -> impl FnOnce(std::io::Error) -> Failure {
+    let (what, path) = (what.to_string(), path.display().to_string());
+    move |e| Failure {
+        message: format!("error: cannot {what} {path}: {e}"),
+        code: 1,
+    }
+}
+
 /// A failed command: what to print and the exit code.
 #[derive(Debug)]
 pub struct Failure {

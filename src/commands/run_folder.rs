@@ -5,8 +5,7 @@
 //! then the earlier run's files go first, so that none of them mixes with
 //! the new run's.
 
-use super::session::io;
-use super::Failure;
+use super::{io, Failure};
 use std::path::{Path, PathBuf};
 
 /// What a run, a comparison, a sweep or a remote site writes, by name.

@@ -43,13 +43,7 @@ pub struct RealTime {
     pub lock_memory: bool,
 }
 
-pub(crate) fn io(what: &str, path: &Path) -> impl FnOnce(std::io::Error) -> Failure {
-    let (what, path) = (what.to_string(), path.display().to_string());
-    move |e| Failure {
-        message: format!("error: cannot {what} {path}: {e}"),
-        code: 1,
-    }
-}
+pub(crate) use super::io;
 
 fn internal(what: &str) -> impl FnOnce(String) -> Failure + '_ {
     move |e| Failure {
