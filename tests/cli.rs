@@ -811,3 +811,37 @@ fn a_second_run_into_a_folder_that_holds_one_is_refused_or_moved_never_silent() 
         stderr(&two)
     );
 }
+
+/// `mmt check` says what `mmt run` would: a file whose robot driver this
+/// build does not have (MuJoCo, a real Franka) loads but is refused, with
+/// the feature that brings the driver in.
+#[test]
+fn check_refuses_a_driver_this_build_lacks_as_run_does() {
+    for (env, feature, built) in [
+        (
+            "environments/mujoco/proactive.ron",
+            "--features mujoco",
+            cfg!(feature = "mujoco"),
+        ),
+        (
+            "environments/hardware/franka-sim-rehearsal.ron",
+            "--features franka",
+            cfg!(feature = "franka"),
+        ),
+    ] {
+        let check = mmt(&["check", env]);
+        if built {
+            assert!(check.status.success(), "{env}: {}", stderr(&check));
+            continue;
+        }
+        assert_eq!(check.status.code(), Some(2), "{env}: {}", stderr(&check));
+        assert!(
+            stderr(&check).contains("rig.robot") && stderr(&check).contains(feature),
+            "{env}: {}",
+            stderr(&check)
+        );
+        let run = mmt(&["run", env, "--max-seconds", "0.01", "--out", "/dev/null/x"]);
+        assert_eq!(run.status.code(), Some(2), "{env}: {}", stderr(&run));
+        assert!(stderr(&run).contains(feature), "{env}: {}", stderr(&run));
+    }
+}

@@ -48,7 +48,7 @@ pub enum Realtime {
 
 /// Config of [`Franka`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, PluginConfig)]
-#[plugin_config(impedance = robot_impedance)]
+#[plugin_config(impedance = robot_impedance, preflight = check_preflight)]
 #[serde(default, deny_unknown_fields)]
 pub struct FrankaConfig {
     /// The control box (FCI enabled in Desk).
@@ -220,6 +220,15 @@ impl Default for FrankaConfig {
 }
 
 impl FrankaConfig {
+    /// `mmt check` says what `mmt run` would: a build without libfranka's
+    /// protocol cannot drive the arm.
+    fn check_preflight(&self) -> Result<(), String> {
+        #[cfg(not(feature = "franka"))]
+        return Err(NOT_BUILT.into());
+        #[cfg(feature = "franka")]
+        Ok(())
+    }
+
     /// The translational impedance the control thread applies, D = 2 ζ √K
     /// (as `law.rs` builds it): the local proxy's coupling.
     fn robot_impedance(&self) -> Option<mmt_framework::rendering::Coupling> {
@@ -255,6 +264,10 @@ pub fn probe(address: &str, timeout: Duration) -> Result<(), String> {
     ))
 }
 
+/// Why a build without the `franka` feature cannot drive the arm.
+#[cfg(not(feature = "franka"))]
+const NOT_BUILT: &str = "this mmt was built without the `franka` feature, so it cannot drive a Franka arm: rebuild with `cargo build --release --features franka`";
+
 /// A connected arm.
 pub struct Franka {
     #[cfg(feature = "franka")]
@@ -267,7 +280,7 @@ impl Configure<RobotFamily> for Franka {
         #[cfg(not(feature = "franka"))]
         {
             let _ = (c, args);
-            Err("this mmt was built without the `franka` feature, so it cannot drive a Franka arm: rebuild with `cargo build --release --features franka`".into())
+            Err(NOT_BUILT.into())
         }
         #[cfg(feature = "franka")]
         {

@@ -45,7 +45,7 @@ pub use mjcf::Cone;
 /// (same names, same defaults), the sensor model of the rapier rig, and
 /// the one contact setting of the scene.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, PluginConfig)]
-#[plugin_config(impedance = robot_impedance)]
+#[plugin_config(impedance = robot_impedance, preflight = check_preflight)]
 #[serde(default, deny_unknown_fields)]
 pub struct MujocoFrankaConfig {
     /// Impedance controller translational stiffness K.
@@ -150,7 +150,20 @@ impl Default for MujocoFrankaConfig {
     }
 }
 
+/// Why a build without the `mujoco` feature cannot run this rig.
+#[cfg(not(feature = "mujoco"))]
+const NOT_BUILT: &str = "this mmt was built without the `mujoco` feature, so it has no MuJoCo engine: run `bash .ci/mujoco` once, then build with `--features mujoco`";
+
 impl MujocoFrankaConfig {
+    /// `mmt check` says what `mmt run` would: a build without the engine
+    /// cannot run the rig, however well its scene is written.
+    fn check_preflight(&self) -> Result<(), String> {
+        #[cfg(not(feature = "mujoco"))]
+        return Err(NOT_BUILT.into());
+        #[cfg(feature = "mujoco")]
+        Ok(())
+    }
+
     /// The translational impedance of the law, D = 2 ζ √K: the local
     /// proxy's coupling.
     fn robot_impedance(&self) -> Option<mmt_framework::rendering::Coupling> {
@@ -187,7 +200,7 @@ impl Configure<RobotFamily> for MujocoFranka {
     type Config = MujocoFrankaConfig;
     fn configure(config: MujocoFrankaConfig, args: &RobotArgs) -> Result<Self, String> {
         mjcf::scene(&args.world, &config.scene_settings(args.rate_hz))?;
-        Err("this mmt was built without the `mujoco` feature, so it has no MuJoCo engine: run `bash .ci/mujoco` once, then build with `--features mujoco`".into())
+        Err(NOT_BUILT.into())
     }
 }
 
