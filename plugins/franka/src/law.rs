@@ -63,6 +63,12 @@ pub fn interaction_from_sensor(
     }
 }
 
+/// The damping of a stiffness `k` at ratio `zeta` of critical, D = 2 ζ √k:
+/// the law's, and the coupling the local proxy is given for it.
+pub fn damping(k: f64, zeta: f64) -> f64 {
+    2.0 * zeta * k.sqrt()
+}
+
 /// Stiffness and critically scaled damping (ratio `zeta`) as diagonal 6x6
 /// matrices.
 pub fn compliance(
@@ -75,8 +81,8 @@ pub fn compliance(
     for i in 0..3 {
         k[(i, i)] = translational;
         k[(i + 3, i + 3)] = rotational;
-        d[(i, i)] = 2.0 * zeta * translational.sqrt();
-        d[(i + 3, i + 3)] = 2.0 * zeta * rotational.sqrt();
+        d[(i, i)] = damping(translational, zeta);
+        d[(i + 3, i + 3)] = damping(rotational, zeta);
     }
     (k, d)
 }

@@ -234,7 +234,7 @@ impl FrankaConfig {
     fn robot_impedance(&self) -> Option<mmt_framework::rendering::Coupling> {
         Some(mmt_framework::rendering::Coupling {
             stiffness: self.stiffness,
-            damping: 2.0 * self.damping_ratio * self.stiffness.sqrt(),
+            damping: law::damping(self.stiffness, self.damping_ratio),
         })
     }
 }
