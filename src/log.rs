@@ -36,7 +36,9 @@
 //! JSON: one array per submodel of `{"name", "unit"}` (what
 //! `Submodel::parameters` declares), so that `theta` can be read by name.
 
-use mmt_framework::runtime::{SafeStop, StopCause, TickRecord};
+use mmt_framework::runtime::{SafeStop, StopCause};
+
+use mmt_framework::record::TickRecord;
 use serde_json::json;
 use std::collections::BTreeMap;
 use std::io::BufWriter;
@@ -69,7 +71,7 @@ pub struct LogHeader<'a> {
     /// hardware): `log_time` is then UNIX time.
     pub wall_clock: bool,
     /// The world the 3D view draws.
-    pub world: &'a mmt_framework::config::world::World,
+    pub world: &'a mmt_framework::world::World,
 }
 
 /// An MCAP log being written, one tick record at a time.
@@ -93,7 +95,7 @@ impl McapLog {
     /// and files from `header`.
     pub fn create(
         path: &Path,
-        names: &mmt_framework::report::Names,
+        names: &mmt_framework::record::Names,
         header: &LogHeader<'_>,
     ) -> Result<Self, String> {
         let file = std::fs::File::create(path)

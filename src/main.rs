@@ -10,6 +10,7 @@ mod log_messages;
 mod plots;
 mod recording;
 mod ros2;
+mod sweep_table;
 
 use clap::{CommandFactory, Parser, Subcommand};
 use std::path::PathBuf;

@@ -146,7 +146,7 @@ fn configured_tick_pieces_do_not_allocate() {
 }
 
 /// The robot driver with counting paused during its exchange: the simulated
-/// rig's physics step belongs to the driver, outside the tick (DESIGN §9).
+/// rig's physics step belongs to the driver, outside the tick (design §9).
 struct DriverBoundary(Box<dyn mmt_framework::plugin::RobotDriver>);
 
 impl mmt_framework::plugin::RobotDriver for DriverBoundary {

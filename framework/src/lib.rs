@@ -1,27 +1,37 @@
 //! # mmt-framework
 //!
 //! The framework of `mmt`, a model-mediated teleoperation (MMT) runtime for
-//! environments whose dynamics change. It knows no plugin: it defines the signal
-//! types and their sign convention ([`signals`]), the geometry submodels are
-//! placed on ([`geometry`]), the plugin traits of every family ([`plugin`]), the
-//! registry that compiled-in and shared-object plugins register with
-//! ([`registry`]), environment files and their diagnostics ([`config`]), signal
-//! conditioning ([`estimation`]), the F/T sensor model a regression removes ([`sensor`]), the local model's rendering ([`rendering`]) and the evaluation metrics of §6.4
-//! ([`metrics`]).
+//! environments whose dynamics change. It knows no plugin. Bottom up: the
+//! signal types and their sign convention ([`signals`]), the geometry
+//! submodels are placed on ([`geometry`]), the F/T sensor model a regression
+//! removes ([`sensor`]), the evaluation metrics of §6.4 ([`metrics`]); the
+//! plugin API: range checks ([`check`]), the map ([`map`]), the local model's
+//! rendering ([`rendering`]), typed plugin params ([`params`]), the
+//! simulated world and session plan ([`world`]) and the plugin traits of every
+//! family ([`plugin`]); signal conditioning ([`estimation`]), the teleop map
+//! ([`teleop`]), what a run records ([`record`]), the learned map
+//! ([`mapping`]); the registry that compiled-in and shared-object plugins
+//! register with ([`registry`]), environment files and their diagnostics
+//! ([`config`]), the runtime ([`runtime`]) and the report ([`report`]).
+//! `docs/architecture.md` gives the layers.
 //!
 //! Section numbers (§) refer to the thesis *Design of a MMT system for an
 //! environment with changeable dynamics* (Univ. of Twente, 2023).
 
 #![warn(missing_docs)]
 
+pub mod check;
 pub mod config;
 pub mod estimation;
 pub mod geometry;
 pub mod handoff;
 pub mod link_key;
+pub mod map;
 pub mod mapping;
 pub mod metrics;
+pub mod params;
 pub mod plugin;
+pub mod record;
 pub mod registry;
 pub mod rendering;
 pub mod report;
@@ -29,6 +39,7 @@ pub mod runtime;
 pub mod sensor;
 pub mod signals;
 pub mod teleop;
+pub mod world;
 
 /// The framework's version; a shared-object plugin must have been built against
 /// exactly this version.

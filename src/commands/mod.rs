@@ -12,7 +12,6 @@ pub(crate) mod run_folder;
 pub mod session;
 pub mod sweep;
 pub mod sweep_shard;
-pub mod sweep_table;
 
 use mmt_framework::config::diagnostic::{ConfigError, ErrorKind};
 use mmt_framework::registry::Registry;

@@ -6,7 +6,7 @@
 
 use super::session::{io, name_of, RunOptions};
 use super::{builtin_registry, Failure};
-use mmt_framework::report::LinkSummary;
+use mmt_framework::record::LinkSummary;
 use mmt_framework::runtime::{build_remote_site, run_remote_site, Deadlines, RealTimeOptions};
 use serde::Serialize;
 use std::fmt::Write;

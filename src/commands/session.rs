@@ -7,11 +7,12 @@
 use super::{builtin_registry, Failure};
 use crate::log::{LogHeader, McapLog};
 use indicatif::{ProgressBar, ProgressStyle};
+use mmt_framework::record::TickRecord;
 use mmt_framework::report::{
     plugins_used, report, to_markdown, DropMeter, Provenance, RunReport, StopSummary,
 };
 use mmt_framework::runtime::{
-    build, build_local_site, report_names, BothSites, LocalEnd, SafeStop, TickRecord,
+    build, build_local_site, report_names, BothSites, LocalEnd, SafeStop,
 };
 use std::path::{Path, PathBuf};
 
@@ -324,7 +325,7 @@ pub(crate) fn execute(
     let mut link = None;
     if let Some(rt) = realtime {
         // The tick must not wait for the writer: a full queue drops the
-        // record, and the meter says which (DESIGN §9).
+        // record, and the meter says which (design §9).
         let options = mmt_framework::runtime::RealTimeOptions {
             rate_hz: env.run.rate_hz,
             max_seconds,

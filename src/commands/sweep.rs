@@ -9,8 +9,8 @@
 
 use super::session::io;
 use super::sweep_shard::{Grid, Shard, SweepFile};
-use super::sweep_table::{rows, table, SweepRun};
 use super::{builtin_registry, Failure};
+use crate::sweep_table::{rows, table, SweepRun};
 use indicatif::{ProgressBar, ProgressStyle};
 use mmt_framework::registry::LinkFamily;
 use mmt_framework::report::report;

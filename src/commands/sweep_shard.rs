@@ -6,8 +6,8 @@
 //! shards of one grid and that none is missing, and writes the same
 //! tables and figures as the grid run whole.
 
-use super::sweep_table::{SweepRow, SweepRun};
 use super::Failure;
+use crate::sweep_table::{SweepRow, SweepRun};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 

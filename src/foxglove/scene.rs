@@ -9,10 +9,10 @@
 //! objects once a second (so a panel opened or seeked mid-run draws them).
 
 use super::schemas::*;
-use mmt_framework::config::solid::Solid;
-use mmt_framework::config::world::{Shape, World};
-use mmt_framework::runtime::TickRecord;
+use mmt_framework::record::TickRecord;
 use mmt_framework::signals::Vec3;
+use mmt_framework::world::solid::Solid;
+use mmt_framework::world::{Shape, World};
 use nalgebra::{Rotation3, UnitQuaternion};
 
 /// The topic of the frame transforms (`foxglove.FrameTransforms`).

@@ -6,7 +6,7 @@
 use super::{axis_style, err, legend, register_font};
 use mmt_framework::geometry::{Cavity, Geometry, Plane};
 use mmt_framework::plugin::MapObject;
-use mmt_framework::runtime::TickRecord;
+use mmt_framework::record::TickRecord;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};

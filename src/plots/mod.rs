@@ -6,7 +6,7 @@
 //! on any machine.
 
 use mmt_framework::plugin::SwitchMode;
-use mmt_framework::runtime::TickRecord;
+use mmt_framework::record::TickRecord;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};

@@ -3,7 +3,7 @@
 //! the lowest to the highest seed.
 
 use super::{axis_style, err, legend_at, register_font, MARKERS};
-use crate::commands::sweep_table::SweepRow;
+use crate::sweep_table::SweepRow;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};

@@ -1,9 +1,12 @@
 //! The serialisable summary of a run, made for snapshots.
 
 use mmt_framework::config::Environment;
+use mmt_framework::record::Names;
+use mmt_framework::record::SubmodelNames;
+use mmt_framework::record::TickRecord;
 use mmt_framework::registry::Registry;
-use mmt_framework::report::{report, Names, SubmodelNames};
-use mmt_framework::runtime::{report_names, TickRecord};
+use mmt_framework::report::report;
+use mmt_framework::runtime::report_names;
 use serde::{Deserialize, Serialize};
 
 /// A run in numbers a reviewer can read: what switched when, how fast the

@@ -2,8 +2,9 @@
 
 use crate::summary::Summary;
 use mmt_framework::config::{self, diagnostic::ConfigError};
+use mmt_framework::record::TickRecord;
 use mmt_framework::registry::Registry;
-use mmt_framework::runtime::{build, TickRecord};
+use mmt_framework::runtime::build;
 use std::path::{Path, PathBuf};
 
 /// Why a trial did not produce a summary.

@@ -80,7 +80,7 @@ pub fn scored_run(
     name: &str,
     seed: u64,
 ) -> (
-    Vec<mmt_framework::runtime::TickRecord>,
+    Vec<mmt_framework::record::TickRecord>,
     mmt_framework::report::RunReport,
 ) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -99,7 +99,7 @@ pub fn scored_run(
 }
 
 /// Every device force of a run finite and within the omega.6's 12 N.
-pub fn assert_within_masters_limit(name: &str, records: &[mmt_framework::runtime::TickRecord]) {
+pub fn assert_within_masters_limit(name: &str, records: &[mmt_framework::record::TickRecord]) {
     for rec in records {
         let f = rec.device.force;
         assert!(

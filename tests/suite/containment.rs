@@ -5,7 +5,6 @@
 //! case, where the panic must be caught inside the library, is in
 //! `shared_object.rs`.)
 
-use mmt_framework::config::{check, PluginConfig};
 use mmt_framework::plugin::{
     Detection, Detector, DetectorArgs, DetectorInput, Fault, GroundTruth, HapticDriver,
     MasterState, RobotCommand, RobotDriver, RobotState, Site,
@@ -13,6 +12,7 @@ use mmt_framework::plugin::{
 use mmt_framework::registry::{Configure, DetectorFamily};
 use mmt_framework::runtime::{build_with, StopCause};
 use mmt_framework::signals::Wrench;
+use mmt_framework::{check, params::PluginConfig};
 use serde::{Deserialize, Serialize};
 use std::sync::{Arc, Mutex};
 

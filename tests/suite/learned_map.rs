@@ -11,8 +11,8 @@
 use crate::common::{assert_rendered, scored_run};
 use mmt_framework::mapping::{learned_from, score, ObjectScore};
 use mmt_framework::plugin::SwitchMode;
+use mmt_framework::record::TickRecord;
 use mmt_framework::report::RunReport;
-use mmt_framework::runtime::TickRecord;
 use std::path::Path;
 
 /// The learned map of a run, scored against the run's world.

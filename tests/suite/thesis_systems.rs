@@ -1,7 +1,8 @@
 //! Both thesis systems on the simulated rig and the protocol.
 
 use mmt_framework::config;
-use mmt_framework::runtime::{build, TickRecord};
+use mmt_framework::record::TickRecord;
+use mmt_framework::runtime::build;
 use std::path::Path;
 
 fn run(name: &str) -> Vec<TickRecord> {

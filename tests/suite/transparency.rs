@@ -1,4 +1,4 @@
-//! Transparent rendering (DESIGN §10): the improved system's proxy renders
+//! Transparent rendering (design §10): the improved system's proxy renders
 //! what the remote F/T measures, and no switch, update or clutch release
 //! steps the device force, on the thesis protocol and on worlds and
 //! scenarios of this project's own; the thesis's direct rendering does not.
@@ -6,8 +6,8 @@
 //! known in contact, updates on excitation, refinement) μ and the mass are
 //! learned, and no rendered parameter leaves its physical range.
 
+use mmt_framework::record::TickRecord;
 use mmt_framework::report::RunReport;
-use mmt_framework::runtime::TickRecord;
 
 use crate::common::scored_run as run;
 

@@ -2,13 +2,13 @@
 //! the robot holds within `run.watchdog_s`; a link that never delivers trips
 //! `run.startup_timeout_s`.
 
-use mmt_framework::config::{check, PluginConfig};
 use mmt_framework::plugin::{
     CommandMsg, Fault, FaultKind, Link, LinkArgs, LinkStats, LocalLink, OpenEnds, RemoteLink,
     ReportMsg,
 };
 use mmt_framework::registry::{Configure, LinkFamily};
 use mmt_framework::runtime::{build, StopCause, LINK_SILENT};
+use mmt_framework::{check, params::PluginConfig};
 use serde::{Deserialize, Serialize};
 use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
 

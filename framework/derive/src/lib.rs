@@ -44,7 +44,7 @@ pub fn derive_plugin_config(input: TokenStream) -> TokenStream {
     }
 }
 
-/// The range a known `mmt_framework::config::check` function enforces,
+/// The range a known `mmt_framework::check` function enforces,
 /// as that function's own error message writes it.
 fn range_of_check(function: &str) -> Option<&'static str> {
     Some(match function {
@@ -105,7 +105,7 @@ fn expand(input: &DeriveInput) -> syn::Result<proc_macro2::TokenStream> {
     let entries = docs.iter().map(|d| {
         let (name, unit, range, doc) = (&d.name, &d.unit, &d.range, &d.doc);
         quote! {
-            ::mmt_framework::config::ParamDoc { name: #name, unit: #unit, range: #range, doc: #doc }
+            ::mmt_framework::params::ParamDoc { name: #name, unit: #unit, range: #range, doc: #doc }
         }
     });
     let preflight = preflight.map(|m| {
@@ -121,8 +121,8 @@ fn expand(input: &DeriveInput) -> syn::Result<proc_macro2::TokenStream> {
     let ty = &input.ident;
     let (impl_generics, ty_generics, where_clause) = input.generics.split_for_impl();
     Ok(quote! {
-        impl #impl_generics ::mmt_framework::config::PluginConfig for #ty #ty_generics #where_clause {
-            const PARAMS: &'static [::mmt_framework::config::ParamDoc] = &[#(#entries),*];
+        impl #impl_generics ::mmt_framework::params::PluginConfig for #ty #ty_generics #where_clause {
+            const PARAMS: &'static [::mmt_framework::params::ParamDoc] = &[#(#entries),*];
             #preflight
             #impedance
         }
@@ -181,7 +181,7 @@ fn field_doc(field: &syn::Field) -> syn::Result<Option<FieldDoc>> {
         None => {
             return Err(Error::new_spanned(
                 ident,
-                format!("parameter `{name}` needs its allowed values: #[param(range = \"...\")], or a range check from mmt_framework::config::check in #[serde(deserialize_with = ...)]"),
+                format!("parameter `{name}` needs its allowed values: #[param(range = \"...\")], or a range check from mmt_framework::check in #[serde(deserialize_with = ...)]"),
             ))
         }
     };

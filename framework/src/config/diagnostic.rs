@@ -81,7 +81,7 @@ impl ConfigError {
     pub fn at(mut self, file: &Path, text: &str, range: Range<usize>) -> Self {
         let start = range.start.min(text.len());
         let end = range.end.clamp(start, text.len());
-        self.0.position = Some(super::span::line_col(text, start));
+        self.0.position = Some(crate::params::span::line_col(text, start));
         self.0.file = Some(file.to_path_buf());
         let name = file.display().to_string();
         self.0.snippet = Some((NamedSource::new(name, printable(text)), start..end));

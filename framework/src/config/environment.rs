@@ -1,11 +1,11 @@
 //! The resolved environment: every section present, every plugin's params
 //! with defaults filled in. It prints back as RON that loads to the same value.
 
-use super::check;
-use super::scenario::Scenario;
-use super::span::{RawParams, Spanned};
-use super::world::{Friction, Grasped, Shape, World};
+use crate::check;
+use crate::params::span::{RawParams, Spanned};
 use crate::plugin::{SubmodelId, TrueZone};
+use crate::world::scenario::Scenario;
+use crate::world::{Friction, Grasped, Shape, World};
 use serde::{Deserialize, Serialize, Serializer};
 use std::path::PathBuf;
 
@@ -36,13 +36,13 @@ pub struct System {
     pub submodels: Vec<SubmodelEntry>,
     /// The estimator used for every submodel channel.
     pub estimator: PluginEntry,
-    /// Which estimators run (DESIGN §3).
+    /// Which estimators run (design §3).
     pub gating: Gating,
     /// Transition detectors.
     pub detectors: Vec<PluginEntry>,
     /// The switching policy.
     pub policy: Option<PluginEntry>,
-    /// How the local model renders the selection (DESIGN §10).
+    /// How the local model renders the selection (design §10).
     pub rendering: crate::rendering::Rendering,
     /// Where the map comes from, and whether the remote site learns it
     /// ([`crate::mapping`]).
@@ -80,7 +80,7 @@ pub struct Rig {
     pub robot: PluginEntry,
 }
 
-/// Estimator gating, a remote-site setting (DESIGN §3).
+/// Estimator gating, a remote-site setting (design §3).
 #[derive(
     Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
 )]
@@ -262,14 +262,14 @@ pub(crate) struct ScenarioDoc {
     pub start: Option<Spanned<[f64; 3]>>,
     /// How the operator's hand behaves.
     #[serde(default)]
-    pub operator: super::scenario::Operator,
+    pub operator: crate::world::scenario::Operator,
     /// The actions, in order.
-    pub steps: Option<Vec<Spanned<super::scenario::Action>>>,
+    pub steps: Option<Vec<Spanned<crate::world::scenario::Action>>>,
 }
 
 #[derive(Deserialize, schemars::JsonSchema)]
 #[serde(rename = "World", deny_unknown_fields)]
-/// The remote world (DESIGN §6-§7).
+/// The remote world (design §6-§7).
 pub(crate) struct WorldDoc {
     /// Fixed objects: surfaces (tables, walls, slopes) and blocks with a pocket.
     #[serde(default)]
@@ -283,7 +283,7 @@ pub(crate) struct WorldDoc {
 }
 
 fn default_reach() -> f64 {
-    super::world::FRANKA_REACH
+    crate::world::FRANKA_REACH
 }
 
 #[derive(Deserialize, schemars::JsonSchema)]
@@ -391,7 +391,7 @@ impl Overlay for WorldDoc {
     fn overlay(&mut self, later: Self, w: Written<'_>, _: &mut Origins, _: &str) {
         take(&mut self.objects, later.objects, w, "objects");
         // Destructured, so that a field added to `Grasped` must be merged.
-        let super::world::Grasped {
+        let crate::world::Grasped {
             size,
             mass,
             gripper_mass,
@@ -443,7 +443,7 @@ impl Overlay for ScenarioDoc {
     fn overlay(&mut self, later: Self, w: Written<'_>, _: &mut Origins, _: &str) {
         take(&mut self.start, later.start, w, "start");
         // Destructured, so that a field added to `Operator` must be merged.
-        let super::scenario::Operator {
+        let crate::world::scenario::Operator {
             speed,
             hand_stiffness,
             hand_damping,

@@ -19,7 +19,7 @@
 //! for a value written. [`Origins`] keeps, for every value written, the
 //! file it came from (`mmt check --explain`).
 
-use super::span::{FileId, RawParams, Spanned};
+use crate::params::span::{FileId, RawParams, Spanned};
 use ron::Value;
 use std::collections::BTreeMap;
 
@@ -169,7 +169,7 @@ mod tests {
     use super::*;
 
     fn value(text: &str) -> Value {
-        super::super::ron_options().from_str(text).unwrap()
+        crate::params::ron_options().from_str(text).unwrap()
     }
 
     #[test]

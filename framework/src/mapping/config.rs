@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-/// `system.map` (DESIGN §7): the map the run begins with, its errors, and
+/// `system.map` (design §7): the map the run begins with, its errors, and
 /// learning from touch. The default is the thesis's: the world's geometry,
 /// exact, never changed.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
@@ -12,7 +12,7 @@ pub struct MapConfig {
     pub prior: Prior,
     /// Errors of the given map: each shifts one world object's entry of the
     /// map (never the simulated world itself), so that a run can be tested
-    /// against an imperfect reconstruction (DESIGN §7).
+    /// against an imperfect reconstruction (design §7).
     pub errors: Vec<MapError>,
     /// Learning on the remote site; `None`: the map stays as it began.
     pub learn: Option<Learning>,
@@ -129,7 +129,7 @@ impl MapConfig {
     /// nothing.
     pub fn prior(
         &self,
-        world: &crate::config::world::World,
+        world: &crate::world::World,
         submodel_index: impl Fn(&str) -> Option<crate::plugin::SubmodelId>,
     ) -> Vec<crate::plugin::MapObject> {
         use crate::geometry::Geometry;

@@ -1,10 +1,10 @@
 //! A learned map against the world it was learned in, and as a `world`
 //! fragment a user can reuse.
 
-use crate::config::world::World;
 use crate::geometry::{support_distance, Cavity, Geometry, Plane};
 use crate::plugin::{MapObject, ObjectId};
 use crate::signals::Vec3;
+use crate::world::World;
 use serde::Serialize;
 use std::fmt::Write as _;
 
@@ -122,7 +122,7 @@ fn wall_error(learned: &Cavity, truth: &Cavity) -> f64 {
 /// The learned map a run's records end with: every map update its reports
 /// carried ([`crate::plugin::ReportMsg::map`]), applied in order, as the
 /// local site applied them.
-pub fn learned_from(records: &[crate::runtime::TickRecord]) -> Vec<MapObject> {
+pub fn learned_from(records: &[crate::record::TickRecord]) -> Vec<MapObject> {
     let mut map = Vec::new();
     for update in records.iter().filter_map(|r| r.remote.map.as_ref()) {
         super::apply_update(&mut map, update, usize::MAX);
@@ -213,8 +213,8 @@ pub fn world_fragment(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::world::{Grasped, Shape, WorldObject};
     use crate::signals::Vec2;
+    use crate::world::{Grasped, Shape, WorldObject};
 
     fn world() -> World {
         World {

@@ -1,8 +1,7 @@
 //! The detector family: transition detection from one site's signals and the
 //! map (§4.6, §5.3.3, §5.3.4).
 
-use super::{ObjectId, SubmodelId};
-use crate::geometry::Geometry;
+use crate::map::{MapObject, ObjectId, SubmodelId};
 use crate::signals::{Vec3, Wrench};
 
 /// Which site a detector watches.
@@ -25,24 +24,6 @@ pub enum Transition {
     FreeToSurface,
     /// Inserted into a cavity (6DOF → 1DOF, §4.6.4).
     FreeToCavity,
-}
-
-/// Most objects a learned map adds to its prior ([`crate::mapping`]): their
-/// ids follow the prior's, and the map's room for them is reserved at
-/// configuration, so that learning never allocates on the tick.
-pub const MAX_LEARNED_OBJECTS: usize = 16;
-
-/// An object of the map: its assigned submodel and its geometry (§5.3.5).
-/// In a map update (a learned map, [`crate::mapping`]), `Geometry::Free`
-/// removes the object of that id: it was merged into another.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct MapObject {
-    /// Index in `world.objects`.
-    pub object: ObjectId,
-    /// Assigned submodel.
-    pub submodel: SubmodelId,
-    /// Reconstructed geometry.
-    pub geometry: Geometry,
 }
 
 /// One tick of a site's signals as a detector sees them.

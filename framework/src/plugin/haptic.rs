@@ -11,9 +11,9 @@ pub struct HapticArgs {
     /// Seed of the driver's random processes.
     pub seed: u64,
     /// The world section (a scripted operator sees the scene).
-    pub world: crate::config::World,
+    pub world: crate::world::World,
     /// The scripted operator's task, if any.
-    pub scenario: Option<crate::config::Scenario>,
+    pub scenario: Option<crate::world::Scenario>,
     /// Teleoperation scaling, slave metres per master metre.
     pub scaling: f64,
 }

@@ -1,5 +1,5 @@
 //! The one model of a network's impairment that every link applies on its
-//! sending side (DESIGN §3): a fixed one-way delay, uniform jitter on top
+//! sending side (design §3): a fixed one-way delay, uniform jitter on top
 //! and independent random loss, seeded from the run's seed so that a run
 //! is reproducible. The in-process `delay` link, its split for two
 //! threads and the `zenoh` link between processes all draw from it, so

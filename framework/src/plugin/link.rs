@@ -1,5 +1,5 @@
-//! The link family: transport between the local and the remote site (§3 of
-//! DESIGN). Messages are fixed-size values so that sending does not allocate.
+//! The link family: transport between the local and the remote site
+//! (design §3). Messages are fixed-size values so that sending does not allocate.
 
 use super::{Detection, EstimateReport, Fault, GroundTruth, RobotState};
 use crate::signals::Vec3;
@@ -31,7 +31,7 @@ pub struct LinkArgs {
 }
 
 /// What one end of a link has heard from the other, for the watchdog of a
-/// site that runs in its own process (DESIGN §3).
+/// site that runs in its own process (design §3).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PeerStatus {
     /// Time on this end's clock of the last authentic message from the

@@ -1,7 +1,7 @@
-//! The plugin traits of every family (DESIGN §4).
+//! The plugin traits of every family (design §4).
 //!
 //! Every plugin is built once at configure time from its typed config (see
-//! [`crate::config::params`]) and then called once per tick. Per-tick methods
+//! [`crate::params`]) and then called once per tick. Per-tick methods
 //! take and return fixed-size values: they must not allocate, lock or do I/O.
 //! A plugin gets all the memory it needs in its constructor.
 
@@ -15,10 +15,8 @@ pub mod policy;
 pub mod robot;
 pub mod submodel;
 
-pub use detector::{
-    Detection, Detector, DetectorArgs, DetectorInput, MapObject, Site, Transition,
-    MAX_LEARNED_OBJECTS,
-};
+pub use crate::map::{MapObject, ObjectId, SubmodelId, MAX_LEARNED_OBJECTS};
+pub use detector::{Detection, Detector, DetectorArgs, DetectorInput, Site, Transition};
 pub use estimator::{Estimator, EstimatorArgs};
 pub use fault::{Fault, FaultKind};
 pub use haptic::{DeviceLimits, HapticArgs, HapticDriver, MasterState};
@@ -35,8 +33,3 @@ pub use robot::{GroundTruth, RobotArgs, RobotCommand, RobotDriver, RobotState, T
 pub use submodel::{
     ParameterSpec, Regression, Submodel, SubmodelArgs, MAX_CHANNELS, MAX_PARAMETERS,
 };
-
-/// Identifies a submodel by its index in the environment's `system.submodels`.
-pub type SubmodelId = u16;
-/// Identifies an object by its index in the environment's `world.objects`.
-pub type ObjectId = u16;

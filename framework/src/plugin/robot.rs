@@ -12,7 +12,7 @@ pub struct RobotArgs {
     /// Seed of the driver's random processes (sensor noise).
     pub seed: u64,
     /// The world section (a simulator builds its scene from it).
-    pub world: crate::config::World,
+    pub world: crate::world::World,
     /// Object centre at start (from the scenario), if the run sets one, m.
     pub start: Option<crate::signals::Vec3>,
 }

@@ -103,7 +103,7 @@ pub trait Submodel: Send {
     /// local and the remote site each have their own instance. Must not allocate.
     fn render(&mut self, motion: &MasterMotion, placement: &Placement, theta: &[f64]) -> Wrench;
     /// What the environment does to the grasped object under parameters
-    /// `theta`, for the local proxy (`rendering: (model: Proxy)`, DESIGN §10;
+    /// `theta`, for the local proxy (`rendering: (model: Proxy)`, design §10;
     /// [`crate::rendering`]): the object's mass and the force of the
     /// placement's geometry on it (contact, friction, drag), built from
     /// [`crate::rendering::contact`]. The runtime couples the proxy to the

@@ -41,8 +41,7 @@ pub type Catch = fn(&mut dyn FnMut()) -> Result<(), String>;
 /// through `catch`, the plugin crate's own.
 fn guarded<R>(native: bool, catch: Catch, f: impl FnOnce() -> R) -> Result<R, String> {
     if native {
-        return catch_unwind(AssertUnwindSafe(f))
-            .map_err(|payload| super::library::panic_text(&*payload));
+        return catch_unwind(AssertUnwindSafe(f)).map_err(|payload| panic_text(&*payload));
     }
     let mut f = Some(f);
     let mut out = None;
@@ -56,7 +55,16 @@ fn guarded<R>(native: bool, catch: Catch, f: impl FnOnce() -> R) -> Result<R, St
 
 /// The [`Catch`] of the crate this is compiled into.
 pub fn catch(call: &mut dyn FnMut()) -> Result<(), String> {
-    catch_unwind(AssertUnwindSafe(call)).map_err(|payload| super::library::panic_text(&*payload))
+    catch_unwind(AssertUnwindSafe(call)).map_err(|payload| panic_text(&*payload))
+}
+
+/// The message of a caught panic: its text, if it carried one.
+pub(crate) fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "a panic with a non-text payload".into())
 }
 
 /// A plugin as the host holds it: every call caught by the plugin's own
@@ -206,22 +214,6 @@ impl Contained<dyn Link> {
                 message: self.panic().unwrap_or("").to_string(),
             }),
         }
-    }
-}
-
-/// Builds a plugin under `catch_unwind` (a panicking constructor becomes an
-/// error) and contains the result with this crate's [`catch`]. Called by
-/// every factory's `build`, so both are instantiated in the plugin's crate.
-pub fn build_contained<F: super::Family>(
-    build: impl FnOnce() -> Result<Box<F::Object>, PluginError>,
-) -> Result<Contained<F::Object>, PluginError> {
-    match catch_unwind(AssertUnwindSafe(build)) {
-        Ok(Ok(plugin)) => F::contain(Contained::new(plugin, catch)),
-        Ok(Err(e)) => Err(e),
-        Err(payload) => Err(PluginError::Panicked {
-            doing: "while being built",
-            message: super::library::panic_text(payload.as_ref()),
-        }),
     }
 }
 

@@ -5,15 +5,16 @@
 //! and build it. Built-ins submit one with [`crate::register_plugin!`]; a
 //! shared object hands its own to the host (see [`super::library`]).
 
-use super::containment::Contained;
+use super::containment::{catch, panic_text, Contained};
 use super::{PluginError, Registry};
-use crate::config::params::ParamDoc;
-use crate::config::span::FragmentError;
+use crate::params::span::FragmentError;
+use crate::params::ParamDoc;
 use crate::plugin::{
     Detector, DetectorArgs, Estimator, EstimatorArgs, HapticArgs, HapticDriver, Link, LinkArgs,
     PolicyArgs, RobotArgs, RobotDriver, Submodel, SubmodelArgs, SwitchingPolicy, MAX_CHANNELS,
     MAX_PARAMETERS,
 };
+use std::panic::{catch_unwind, AssertUnwindSafe};
 
 /// A plugin family: the trait its plugins implement and what they are built with.
 pub trait Family: Sized + 'static {
@@ -51,9 +52,9 @@ pub struct Factory<F: Family> {
     /// Builds the plugin from resolved params.
     pub build: BuildFn<F>,
     /// The translational impedance resolved params declare, for a robot
-    /// driver ([`crate::config::PluginConfig::impedance`]).
+    /// driver ([`crate::params::PluginConfig::impedance`]).
     pub impedance: fn(&str) -> Option<crate::rendering::Coupling>,
-    /// The resolved params' [`crate::config::PluginConfig::preflight`].
+    /// The resolved params' [`crate::params::PluginConfig::preflight`].
     pub preflight: fn(&str) -> Result<(), String>,
 }
 
@@ -282,16 +283,16 @@ macro_rules! register_plugin {
                 kind: $kind,
                 origin: env!("CARGO_PKG_NAME"),
                 summary: $summary,
-                params: <MmtPluginConfig as $crate::config::params::PluginConfig>::PARAMS,
-                defaults: $crate::config::params::default_values::<MmtPluginConfig>,
-                resolve: $crate::config::params::resolve::<MmtPluginConfig>,
-                impedance: $crate::config::params::impedance::<MmtPluginConfig>,
-                preflight: $crate::config::params::preflight::<MmtPluginConfig>,
+                params: <MmtPluginConfig as $crate::params::PluginConfig>::PARAMS,
+                defaults: $crate::params::default_values::<MmtPluginConfig>,
+                resolve: $crate::params::resolve::<MmtPluginConfig>,
+                impedance: $crate::params::impedance::<MmtPluginConfig>,
+                preflight: $crate::params::preflight::<MmtPluginConfig>,
                 // Built and contained by code instantiated here, in the
                 // plugin's crate: for a shared object its panics are caught by
                 // its own std (see `registry::containment`).
-                build: |raw, args| $crate::registry::containment::build_contained::<$crate::registry::$family>(|| {
-                    let config = $crate::config::params::parse::<MmtPluginConfig>(Some(raw))
+                build: |raw, args| $crate::registry::build_contained::<$crate::registry::$family>(|| {
+                    let config = $crate::params::parse::<MmtPluginConfig>(Some(raw))
                         .map_err(|e| $crate::registry::PluginError::Params(e.message))?;
                     let plugin = <$ty as $crate::registry::Configure<$crate::registry::$family>>::configure(config, args)
                         .map_err($crate::registry::PluginError::Refused)?;
@@ -305,7 +306,23 @@ macro_rules! register_plugin {
 /// Configure-time construction of a plugin of family `F` from its typed config.
 pub trait Configure<F: Family>: Sized {
     /// The plugin's typed config.
-    type Config: crate::config::params::PluginConfig;
+    type Config: crate::params::PluginConfig;
     /// Builds the plugin; every allocation it needs happens here.
     fn configure(config: Self::Config, args: &F::Args) -> Result<Self, String>;
+}
+
+/// Builds a plugin under `catch_unwind` (a panicking constructor becomes an
+/// error) and contains the result with this crate's [`catch`]. Called by
+/// every factory's `build`, so both are instantiated in the plugin's crate.
+pub fn build_contained<F: Family>(
+    build: impl FnOnce() -> Result<Box<F::Object>, PluginError>,
+) -> Result<Contained<F::Object>, PluginError> {
+    match catch_unwind(AssertUnwindSafe(build)) {
+        Ok(Ok(plugin)) => F::contain(Contained::new(plugin, catch)),
+        Ok(Err(e)) => Err(e),
+        Err(payload) => Err(PluginError::Panicked {
+            doing: "while being built",
+            message: panic_text(payload.as_ref()),
+        }),
+    }
 }

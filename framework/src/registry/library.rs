@@ -197,15 +197,12 @@ pub fn register_inventory_catching_panics(
         super::for_each_inventory_factory(|f| registrar.register(f));
         Ok(())
     }))
-    .unwrap_or_else(|payload| Err(format!("it panicked: {}", panic_text(payload.as_ref()))))
-}
-
-pub(crate) fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
-    payload
-        .downcast_ref::<&str>()
-        .map(|s| s.to_string())
-        .or_else(|| payload.downcast_ref::<String>().cloned())
-        .unwrap_or_else(|| "a panic with a non-text payload".into())
+    .unwrap_or_else(|payload| {
+        Err(format!(
+            "it panicked: {}",
+            super::containment::panic_text(payload.as_ref())
+        ))
+    })
 }
 
 /// An `init` that does nothing, for plugins that need none.

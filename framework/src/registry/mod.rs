@@ -7,15 +7,14 @@ mod describe;
 mod family;
 pub mod library;
 mod plugin_error;
-mod preflight;
 
 pub use describe::{descriptions, KindDescription, ParamDescription};
-use family::{for_each_family, FamilyVisitor};
 pub use family::{
-    for_each_inventory_factory, AnyFactory, Configure, DetectorFamily, EstimatorFamily, Factory,
-    Family, HapticFamily, LinkFamily, PolicyFamily, Registered, RobotFamily, Source,
-    SubmodelFamily, Table, FAMILY_NAMES,
+    build_contained, for_each_inventory_factory, AnyFactory, Configure, DetectorFamily,
+    EstimatorFamily, Factory, Family, HapticFamily, LinkFamily, PolicyFamily, Registered,
+    RobotFamily, Source, SubmodelFamily, Table, FAMILY_NAMES,
 };
+use family::{for_each_family, FamilyVisitor};
 pub use library::{
     no_init, register_inventory_catching_panics, LibraryError, PluginDeclaration, PluginRegistrar,
     PLUGIN_ABI_VERSION,
@@ -101,7 +100,7 @@ impl Registry {
     }
 
     /// The translational impedance a `kind` with resolved `params` declares
-    /// ([`crate::config::PluginConfig::impedance`]), read from the config
+    /// ([`crate::params::PluginConfig::impedance`]), read from the config
     /// alone: the driver is not built, so a process that runs only the
     /// local site can still copy the remote robot's impedance.
     pub fn impedance<F: Family>(

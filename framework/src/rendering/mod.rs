@@ -1,5 +1,5 @@
 //! How the local model turns the selected submodel into the force on the
-//! operator's hand (DESIGN §10, "transparency first").
+//! operator's hand (design §10, "transparency first").
 //!
 //! Two models, chosen per system in the environment file (`system.rendering`):
 //!
@@ -29,7 +29,7 @@ use serde::{Deserialize, Deserializer, Serialize};
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub enum CouplingSource {
     /// The robot driver's own configuration (its
-    /// [`crate::config::PluginConfig::impedance`]): one source of truth.
+    /// [`crate::params::PluginConfig::impedance`]): one source of truth.
     #[default]
     FromRobot,
     /// Given here, for a rig whose robot driver declares no impedance.
@@ -41,7 +41,7 @@ pub enum CouplingSource {
 pub enum RenderModel {
     /// The submodel renders the master motion itself (eq. 5.2-5.7, the thesis).
     Direct,
-    /// A proxy of the grasped object under the remote impedance (DESIGN §10).
+    /// A proxy of the grasped object under the remote impedance (design §10).
     Proxy {
         /// Where K and D come from.
         #[serde(default)]

@@ -1,4 +1,4 @@
-//! The local proxy of the grasped object (DESIGN §10).
+//! The local proxy of the grasped object (design §10).
 //!
 //! On the remote site the object (mass `m`, held by a gripper of mass `m_g`)
 //! is driven by the robot's Cartesian impedance toward the commanded target
@@ -33,10 +33,10 @@ pub const MIN_PROXY_MASS: f64 = 0.01;
 #[serde(deny_unknown_fields)]
 pub struct Coupling {
     /// Stiffness K, N/m.
-    #[serde(deserialize_with = "crate::config::check::positive")]
+    #[serde(deserialize_with = "crate::check::positive")]
     pub stiffness: f64,
     /// Damping D, N·s/m.
-    #[serde(deserialize_with = "crate::config::check::non_negative")]
+    #[serde(deserialize_with = "crate::check::non_negative")]
     pub damping: f64,
 }
 

@@ -9,7 +9,7 @@
 //! hardware; only the zones and the false detections need the simulator.
 
 use crate::plugin::{SubmodelId, TrueZone};
-use crate::runtime::TickRecord;
+use crate::record::TickRecord;
 use serde::Serialize;
 
 /// How far the measured force must leave the free-space prediction on some

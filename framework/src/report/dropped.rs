@@ -1,4 +1,4 @@
-//! Tick records a real-time run could not log (DESIGN §9: the tick never
+//! Tick records a real-time run could not log (design §9: the tick never
 //! waits for the log writer; a full queue drops the record). Counted where
 //! they are dropped, on the tick's thread without allocating, so that the
 //! report says what is missing: when, in which ground-truth zones, and how
@@ -7,7 +7,7 @@
 
 use super::RunReport;
 use crate::plugin::TrueZone;
-use crate::runtime::TickRecord;
+use crate::record::TickRecord;
 use serde::Serialize;
 
 /// At most this many gaps are itemised; later ones are only counted.

@@ -219,7 +219,7 @@ fn learned_map(s: &mut String, m: &crate::mapping::MapReport) {
 }
 
 /// The link's counts and figures, as a report section.
-pub fn link(s: &mut String, l: &super::LinkSummary) {
+pub fn link(s: &mut String, l: &crate::record::LinkSummary) {
     let _ = writeln!(s, "\n## Link ({} ends in this process)\n", l.ends);
     let _ = writeln!(
         s,

@@ -1,4 +1,4 @@
-//! The run report (DESIGN §8): the thesis's tables computed from a run's
+//! The run report (design §8): the thesis's tables computed from a run's
 //! tick records, scored against the ground truth a simulated rig provides.
 //!
 //! - the switch timeline per ground-truth zone (the analogue of Fig. 7.1);
@@ -28,44 +28,12 @@ use parameters::{parameter_convergence, truth_of};
 pub use provenance::{plugins_used, PluginUse, Provenance};
 
 use crate::metrics::nrmse;
-use crate::plugin::{ParameterSpec, SubmodelId, SwitchMode, TrueZone};
-use crate::runtime::TickRecord;
+use crate::plugin::{SubmodelId, SwitchMode, TrueZone};
+use crate::record::{LinkSummary, Names, TickRecord};
 use serde::Serialize;
 
 /// Zones shorter than this are passing contacts, not zones, s.
 const MIN_ZONE_S: f64 = 0.05;
-
-/// What a report names: each submodel's id and declared parameters, and
-/// each map object's id (by index, as the ground truth refers to them).
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct Names {
-    /// Per submodel, in the environment's order.
-    pub submodels: Vec<SubmodelNames>,
-    /// Per map object, in the world's order.
-    pub objects: Vec<String>,
-}
-
-/// A submodel's id and its θ as declared ([`crate::plugin::Submodel::parameters`]).
-#[derive(Clone, Debug, PartialEq)]
-pub struct SubmodelNames {
-    /// The environment's id of the submodel.
-    pub id: String,
-    /// Its parameters, in θ's order.
-    pub parameters: Vec<ParameterSpec>,
-}
-
-impl Names {
-    fn submodel(&self, s: SubmodelId) -> String {
-        self.submodels
-            .get(s as usize)
-            .map_or_else(|| format!("#{s}"), |n| n.id.clone())
-    }
-    fn parameters(&self, s: SubmodelId) -> &[ParameterSpec] {
-        self.submodels
-            .get(s as usize)
-            .map_or(&[], |n| &n.parameters[..])
-    }
-}
 
 /// A switch of the local model.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -211,22 +179,6 @@ impl StopSummary {
             detail: stop.detail.clone(),
         }
     }
-}
-
-/// What a link counted and measured over a run (this process's ends).
-#[derive(Clone, Debug, Default, PartialEq, Serialize)]
-pub struct LinkSummary {
-    /// Which ends this process ran (`both`, `local`, `remote`).
-    pub ends: String,
-    /// Towards the remote site.
-    pub commands: crate::plugin::LinkStats,
-    /// Towards the local site.
-    pub reports: crate::plugin::LinkStats,
-    /// Messages the sites dropped as out of order (sequence number not
-    /// above the last one taken).
-    pub out_of_order: u64,
-    /// The link's own figures, a line each ([`crate::plugin::LocalLink::notes`]).
-    pub notes: Vec<String>,
 }
 
 fn zone_name(z: TrueZone) -> &'static str {

@@ -2,7 +2,7 @@
 //! names the submodel declares, and the parameter C_t.
 
 use crate::plugin::{GroundTruth, ParameterSpec, SubmodelId, TrueZone};
-use crate::runtime::TickRecord;
+use crate::record::TickRecord;
 use serde::Serialize;
 
 /// One rendered parameter of a zone's submodel, the last value rendered in

@@ -1,6 +1,7 @@
 use super::*;
 use crate::geometry::Placement;
-use crate::plugin::{GroundTruth, ReportMsg, RobotState, Selection, MAX_PARAMETERS};
+use crate::plugin::{GroundTruth, ParameterSpec, ReportMsg, RobotState, Selection, MAX_PARAMETERS};
+use crate::record::SubmodelNames;
 use crate::signals::{Vec3, Wrench};
 
 /// A tick at `t` in `zone` with the selection `selected`, `switched` if it
@@ -41,7 +42,7 @@ fn tick(
                 },
             },
             detection: None,
-            estimates: [None; crate::runtime::MAX_ESTIMATES],
+            estimates: [None; crate::record::MAX_ESTIMATES],
             truth: Some(GroundTruth {
                 zone,
                 object: (zone != TrueZone::Free).then_some(1),

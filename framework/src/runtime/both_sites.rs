@@ -6,10 +6,10 @@
 //! [`super::LocalEnd`] or [`super::RemoteEnd`].
 
 use super::ends::{record, Cause, LocalEnd, RemoteEnd};
-use super::record::TickRecord;
 use super::safe_stop::{Culprit, SafeStop};
 use super::site_loop::{self, Pacing, Side};
 use crate::plugin::{Fault, LinkStats};
+use crate::record::TickRecord;
 use std::time::Instant;
 
 /// Both sites of a run and the ends of their link.
@@ -55,7 +55,7 @@ impl BothSites {
     }
 
     /// The link's summary for the report (both ends run here).
-    pub fn link_summary(&self) -> crate::report::LinkSummary {
+    pub fn link_summary(&self) -> crate::record::LinkSummary {
         link_summary(&self.local, &self.remote, "both")
     }
 
@@ -166,7 +166,7 @@ pub(crate) fn link_summary(
     local: &LocalEnd,
     remote: &RemoteEnd,
     ends: &str,
-) -> crate::report::LinkSummary {
+) -> crate::record::LinkSummary {
     let (mut summary, other) = (local.link_summary(ends), remote.link_summary(ends));
     summary.commands = summary.commands.merged(other.commands);
     summary.reports = summary.reports.merged(other.reports);

@@ -1,94 +1,33 @@
 //! Building both sites from a resolved environment through the registry.
 
-use super::{
-    BothSites, Culprit, Labels, LocalEnd, LocalRendering, LocalSite, RemoteEnd, RemoteSite,
-};
-use crate::config::{Environment, Gating};
+use super::plan::{declared, err, label, submodels, BuildError, Declared, Plan};
+use super::{BothSites, LocalEnd, LocalRendering, LocalSite, RemoteEnd, RemoteSite};
+use crate::config::Environment;
 use crate::plugin::{
-    DetectorArgs, EstimatorArgs, HapticDriver, LinkArgs, LinkEnds, MapObject, ParameterSpec,
-    PolicyArgs, RobotDriver, Site, Submodel, SubmodelId, MAX_LEARNED_OBJECTS,
+    EstimatorArgs, HapticDriver, LinkEnds, ParameterSpec, PolicyArgs, RobotDriver, Site,
 };
-use crate::registry::containment::{self, ContainedEnds};
+use crate::registry::containment;
 use crate::registry::{
-    Contained, DetectorFamily, EstimatorFamily, HapticFamily, LinkFamily, PolicyFamily, Registry,
-    RobotFamily, SubmodelFamily,
+    Contained, EstimatorFamily, HapticFamily, PolicyFamily, Registry, RobotFamily,
 };
-use crate::signals::Vec3;
 
-/// Why a run could not be built.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum BuildError {
-    /// The environment lacks a section the run needs (`rig`, `link`).
-    #[error("the environment has no {0} section")]
-    MissingSection(&'static str),
-    /// The system names no switching policy.
-    #[error("the system has no policy")]
-    NoPolicy,
-    /// Every submodel is assigned to a map object.
-    #[error("every submodel is assigned to a map object: none is left for free space")]
-    NoFreeSubmodel,
-    /// `gating: Detected` without a remote detector to say what is detected.
-    #[error("gating Detected needs a remote detector to know which estimator to run")]
-    GatingWithoutRemoteDetector,
-    /// A map object no submodel fits ([`Registry::map_fits`]).
-    #[error("{0}")]
-    Map(String),
-    /// A plugin could not be built: which one, and its own reason.
-    #[error("{what}: {reason}")]
-    Plugin {
-        /// The plugin, as the environment names it.
-        what: String,
-        /// Its factory's reason.
-        reason: String,
-    },
-    /// A link plugin did not open an end it was asked for.
-    #[error("link `{kind}`: it was asked for {which} of the link and did not open it")]
-    MissingLinkEnd {
-        /// The link's kind.
-        kind: String,
-        /// Which end or ends.
-        which: &'static str,
-    },
-    /// The proxy copies an impedance the robot driver does not declare.
-    #[error("system.rendering: the proxy copies the robot driver's impedance (coupling: FromRobot), but {0}; give it as `model: Proxy(coupling: Given((stiffness: 400.0, damping: 40.0)))`, or render directly with `model: Direct`")]
-    NoImpedance(String),
-}
-
-fn err<E: std::fmt::Display>(what: &str) -> impl FnOnce(E) -> BuildError + '_ {
-    move |e| BuildError::Plugin {
-        what: what.to_string(),
-        reason: e.to_string(),
-    }
-}
-
-/// What a run's report names ([`crate::report::Names`]): each submodel's id
+/// What a run's report names ([`crate::record::Names`]): each submodel's id
 /// and declared parameters (the submodels are built to read them) and each
 /// map object's id.
 pub fn report_names(
     env: &Environment,
     registry: &Registry,
-) -> Result<crate::report::Names, BuildError> {
+) -> Result<crate::record::Names, BuildError> {
     let submodels = env.system.submodels.iter().zip(declared(env, registry)?);
-    Ok(crate::report::Names {
+    Ok(crate::record::Names {
         submodels: submodels
-            .map(|(s, d)| crate::report::SubmodelNames {
+            .map(|(s, d)| crate::record::SubmodelNames {
                 id: s.id.clone(),
                 parameters: d.parameters,
             })
             .collect(),
         objects: env.world.objects.iter().map(|o| o.id.clone()).collect(),
     })
-}
-
-/// "family `id` (kind `k`, <source>)": a plugin named in an error.
-fn label<F: crate::registry::Family>(registry: &Registry, id: Option<&str>, kind: &str) -> String {
-    let source = registry
-        .get::<F>(kind)
-        .map_or_else(|| "unregistered".to_string(), |r| r.source.to_string());
-    match id {
-        Some(id) => format!("{} `{id}` (kind `{kind}`, {source})", F::NAME),
-        None => format!("{} `{kind}` ({source})", F::NAME),
-    }
 }
 
 /// Builds a lockstep run of `env`.
@@ -145,7 +84,7 @@ fn build_both(
     let (Some(local_link), Some(remote_link)) = (ends.local, ends.remote) else {
         return Err(missing_end(env, "both ends"));
     };
-    let (labels, watchdog) = (plan.labels(env, registry, names), plan.watchdog(env));
+    let (labels, watchdog) = (plan.labels(env, registry, names), watchdog(env));
     let remote = RemoteEnd::new(remote, remote_link, labels.clone(), None);
     let local = LocalEnd::new(local, local_link, ends.wall_clock, labels, watchdog);
     Ok(BothSites::new(local, remote, env.run.rate_hz))
@@ -166,7 +105,7 @@ pub fn build_local_site(env: &Environment, registry: &Registry) -> Result<LocalE
     let ends = plan.link(env, registry, LinkEnds::Local)?;
     let link = (ends.local).ok_or_else(|| missing_end(env, "the local end"))?;
     let labels = plan.labels(env, registry, (name, ELSEWHERE.to_string()));
-    let watchdog = plan.watchdog(env);
+    let watchdog = watchdog(env);
     Ok(LocalEnd::new(site, link, ends.wall_clock, labels, watchdog))
 }
 
@@ -181,7 +120,15 @@ pub fn build_remote_site(env: &Environment, registry: &Registry) -> Result<Remot
     let ends = plan.link(env, registry, LinkEnds::Remote)?;
     let link = (ends.remote).ok_or_else(|| missing_end(env, "the remote end"))?;
     let labels = plan.labels(env, registry, (ELSEWHERE.to_string(), name));
-    Ok(RemoteEnd::new(site, link, labels, Some(plan.watchdog(env))))
+    Ok(RemoteEnd::new(site, link, labels, Some(watchdog(env))))
+}
+
+/// The local end's watchdog, as the run's settings give it.
+fn watchdog(env: &Environment) -> super::Watchdog {
+    super::Watchdog {
+        silence_s: env.run.watchdog_s,
+        startup_s: env.run.startup_timeout_s,
+    }
 }
 
 /// A link plugin that did not open an end it was asked for.
@@ -252,138 +199,8 @@ pub fn local_rendering(
     })
 }
 
-/// What a submodel declares of itself, read once when a run is built.
-#[derive(Clone, Debug, Default)]
-pub(crate) struct Declared {
-    /// Its parameters, in θ's order.
-    pub parameters: Vec<ParameterSpec>,
-    /// θ₀.
-    pub initial: Vec<f64>,
-    /// Its channels' names.
-    pub channels: Vec<&'static str>,
-}
-
-/// Each submodel of `env` built and read once for what it declares.
-fn declared(env: &Environment, registry: &Registry) -> Result<Vec<Declared>, BuildError> {
-    Ok(submodels(env, registry)?
-        .iter()
-        .map(|m| {
-            m.read(Declared::default(), |m| Declared {
-                parameters: m.parameters().to_vec(),
-                initial: m.initial_parameters().to_vec(),
-                channels: m.channels().to_vec(),
-            })
-        })
-        .collect())
-}
-
-/// Each submodel of `env`, built.
-fn submodels(
-    env: &Environment,
-    registry: &Registry,
-) -> Result<Vec<Contained<dyn Submodel>>, BuildError> {
-    let args = env.submodel_args();
-    (env.system.submodels.iter())
-        .map(|s| (registry.build::<SubmodelFamily>(&s.kind, &s.params, &args)).map_err(err(&s.id)))
-        .collect()
-}
-
-/// What both sites' builds share: the map, the free submodel, the start,
-/// which site each detector watches and what each submodel declares.
-pub(crate) struct Plan {
-    pub map: Vec<MapObject>,
-    /// Every object id the map can hold is below this.
-    pub map_capacity: usize,
-    /// The remote site's map learner, if the map is learned.
-    pub learner: Option<crate::mapping::LearnerArgs>,
-    pub free_submodel: SubmodelId,
-    /// Where the robot starts, world frame, m.
-    pub start: Vec3,
-    detector_sites: Vec<Site>,
-    pub declared: Vec<Declared>,
-}
-
+/// The two sites, each built from the plan.
 impl Plan {
-    fn of(env: &Environment, registry: &Registry) -> Result<Plan, BuildError> {
-        if env.link.is_none() {
-            return Err(BuildError::MissingSection("link"));
-        }
-        let map: Vec<MapObject> = (env.system.map).prior(&env.world, |id| env.submodel_index(id));
-        let index = |id: &str| {
-            env.submodel_index(id)
-                .ok_or_else(|| BuildError::Map(format!("system.map.learn: no submodel `{id}`")))
-        };
-        let learner = (env.system.map.learn.as_ref()).map(|l| {
-            Ok(crate::mapping::LearnerArgs {
-                prior: map.clone(),
-                surface: index(&l.surface)?,
-                cavity: l.cavity.as_deref().map(index).transpose()?,
-                contact_force: l.contact_force,
-                debounce: l.debounce,
-                margin: l.margin,
-                correction: l.correction,
-                gripper_mass: env.world.grasped.gripper_mass,
-            })
-        });
-        let learner = learner.transpose()?;
-        let learned_room = learner.as_ref().map_or(0, |_| MAX_LEARNED_OBJECTS);
-        let mut plan = Plan {
-            map_capacity: map.len() + learned_room,
-            map,
-            learner,
-            free_submodel: env.free_submodel().ok_or(BuildError::NoFreeSubmodel)?,
-            start: (env.scenario.as_ref())
-                .map_or(Vec3::new(0.35, -0.15, 0.44), |s| Vec3::from(s.start.value)),
-            detector_sites: Vec::new(),
-            declared: declared(env, registry)?,
-        };
-        for d in &env.system.detectors {
-            let det = registry
-                .build::<DetectorFamily>(&d.kind, &d.params, &plan.detector_args(env))
-                .map_err(err(&d.kind))?;
-            plan.detector_sites
-                .push(det.read(Site::Local, |d| d.site()));
-        }
-        if env.system.gating == Gating::Detected && !plan.detector_sites.contains(&Site::Remote) {
-            return Err(BuildError::GatingWithoutRemoteDetector);
-        }
-        Ok(plan)
-    }
-
-    fn detector_args(&self, env: &Environment) -> DetectorArgs {
-        DetectorArgs {
-            rate_hz: env.run.rate_hz,
-            free_submodel: self.free_submodel,
-        }
-    }
-
-    /// The detectors of `env` that watch `site`, as given to `each`.
-    fn on<'a, T>(
-        &'a self,
-        env: &'a Environment,
-        site: Site,
-        each: impl FnMut(&'a crate::config::PluginEntry) -> T + 'a,
-    ) -> impl Iterator<Item = T> + 'a {
-        (env.system.detectors.iter().zip(&self.detector_sites))
-            .filter(move |(_, s)| **s == site)
-            .map(|(d, _)| d)
-            .map(each)
-    }
-
-    /// The detectors that watch `site`, built.
-    fn detectors(
-        &self,
-        env: &Environment,
-        registry: &Registry,
-        site: Site,
-    ) -> Result<Vec<Contained<dyn crate::plugin::Detector>>, BuildError> {
-        let args = self.detector_args(env);
-        self.on(env, site, |d| {
-            (registry.build::<DetectorFamily>(&d.kind, &d.params, &args)).map_err(err(&d.kind))
-        })
-        .collect()
-    }
-
     /// The remote site: robot, submodels with their estimators per channel,
     /// remote detectors.
     fn remote(
@@ -455,71 +272,5 @@ impl Plan {
         Ok(LocalSite::new(
             haptic, models, detectors, policy, self, env, rendering,
         ))
-    }
-
-    /// The link's ends this process runs, and whether it runs on the wall
-    /// clock.
-    fn link(
-        &self,
-        env: &Environment,
-        registry: &Registry,
-        ends: LinkEnds,
-    ) -> Result<ContainedEnds, BuildError> {
-        let link = (env.link.as_ref()).ok_or(BuildError::MissingSection("link"))?;
-        let args = LinkArgs {
-            rate_hz: env.run.rate_hz,
-            seed: env.run.seed,
-            ends,
-        };
-        (registry.build::<LinkFamily>(&link.kind, &link.params, &args))
-            .and_then(Contained::into_ends)
-            .map_err(err(&link.kind))
-    }
-
-    fn watchdog(&self, env: &Environment) -> super::Watchdog {
-        super::Watchdog {
-            silence_s: env.run.watchdog_s,
-            startup_s: env.run.startup_timeout_s,
-        }
-    }
-
-    /// The run's plugins named for its errors; `names` are the drivers'.
-    fn labels(&self, env: &Environment, registry: &Registry, names: (String, String)) -> Labels {
-        let link_kind = env.link.as_ref().map_or("", |l| l.kind.as_str());
-        let policy_kind = env.system.policy.as_ref().map_or("", |p| p.kind.as_str());
-        let link = label::<LinkFamily>(registry, None, link_kind);
-        let policy = label::<PolicyFamily>(registry, None, policy_kind);
-        let mut labels = vec![
-            (Culprit::Haptic, names.0),
-            (Culprit::Robot, names.1),
-            (Culprit::Link, link),
-            (Culprit::Policy, policy),
-        ];
-        let estimator = label::<EstimatorFamily>(registry, None, &env.system.estimator.kind);
-        for (i, (s, d)) in env.system.submodels.iter().zip(&self.declared).enumerate() {
-            let submodel = label::<SubmodelFamily>(registry, Some(&s.id), &s.kind);
-            labels.push((
-                Culprit::LocalSubmodel(i),
-                format!("{submodel} on the local site"),
-            ));
-            labels.push((
-                Culprit::RemoteSubmodel(i),
-                format!("{submodel} on the remote site"),
-            ));
-            for (c, channel) in d.channels.iter().enumerate() {
-                let name = format!("{estimator} of submodel `{}`, channel `{channel}`", s.id);
-                labels.push((Culprit::Estimator(i, c), name));
-            }
-        }
-        for (site, culprit) in [
-            (Site::Local, Culprit::LocalDetector as fn(usize) -> Culprit),
-            (Site::Remote, Culprit::RemoteDetector),
-        ] {
-            let detectors = self.on(env, site, |d| {
-                label::<DetectorFamily>(registry, None, &d.kind)
-            });
-            labels.extend(detectors.enumerate().map(|(i, l)| (culprit(i), l)));
-        }
-        Labels(labels)
     }
 }

@@ -4,13 +4,13 @@
 //! own, a one-site process only its own.
 
 use super::local::{LocalSite, LocalTick};
-use super::record::TickRecord;
 use super::remote::RemoteSite;
 use super::safe_stop::{Culprit, Labels, SafeStop, StopCause};
 use crate::plugin::{
     CommandMsg, Detection, EstimateReport, Fault, FaultKind, LinkStats, LocalLink, PeerStatus,
     RemoteLink, ReportMsg, MAX_REPORTS,
 };
+use crate::record::TickRecord;
 use crate::registry::containment::PANICKED;
 use crate::registry::Contained;
 
@@ -38,7 +38,7 @@ const NO_DETECTION: Detection = Detection {
 };
 
 /// How long the local site waits for the remote site's reports before it
-/// declares the link silent (DESIGN §3).
+/// declares the link silent (design §3).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Watchdog {
     /// Longest gap between two reports once they flow, s.
@@ -339,9 +339,9 @@ macro_rules! link_end_queries {
             }
             /// The link's summary for the report as this end saw it,
             /// `ends` naming where the link's ends ran.
-            pub fn link_summary(&self, ends: &str) -> crate::report::LinkSummary {
+            pub fn link_summary(&self, ends: &str) -> crate::record::LinkSummary {
                 let (commands, reports) = self.link_stats();
-                crate::report::LinkSummary {
+                crate::record::LinkSummary {
                     ends: ends.into(),
                     commands,
                     reports,

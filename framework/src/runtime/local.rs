@@ -1,8 +1,8 @@
 //! The local site: master exchange, clutch and teleoperation map, local
 //! detectors, the policy, and the local model's rendering, clamped to the
-//! device (DESIGN §3, §5.3.2).
+//! device (design §3, §5.3.2).
 
-use super::build::Plan;
+use super::plan::Plan;
 use super::safe_stop::{first, first_of, Culprit};
 use crate::config::Environment;
 use crate::estimation::AccelerationEstimator;
@@ -18,7 +18,7 @@ use crate::signals::{device_force_from_interaction, MasterMotion, Vec3, Wrench};
 use crate::teleop::TeleopMap;
 
 /// How the local site renders, resolved at build time from
-/// `system.rendering` (DESIGN §10, [`crate::rendering`]).
+/// `system.rendering` (design §10, [`crate::rendering`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LocalRendering {
     /// The proxy's coupling (the remote impedance), or `None` to render

@@ -1,4 +1,4 @@
-//! The runtime (DESIGN §3): a local and a remote site built from an
+//! The runtime (design §3): a local and a remote site built from an
 //! environment, joined by a link, advanced in lockstep in virtual time for
 //! simulated rigs.
 //!
@@ -21,8 +21,8 @@ mod ends;
 pub mod interrupt;
 mod local;
 mod one_site;
+mod plan;
 mod realtime;
-mod record;
 mod remote;
 mod replay;
 mod safe_stop;
@@ -33,13 +33,13 @@ mod threaded;
 pub use both_sites::BothSites;
 pub use build::{
     build, build_given, build_local_site, build_remote_site, build_with, local_rendering,
-    report_names, BuildError,
+    report_names,
 };
 pub use ends::{LocalEnd, RemoteEnd, Watchdog, LINK_SILENT, LOCAL_SILENT};
 pub use local::{LocalRendering, LocalSite};
 pub use one_site::{run_local_site, run_remote_site, SiteRun};
+pub use plan::BuildError;
 pub use realtime::{late_ticks_so_far, Deadlines, RealTimeOptions, LATENESS_EDGES_S};
-pub use record::{TickRecord, MAX_ESTIMATES};
 pub use remote::RemoteSite;
 pub use replay::{replay_drivers, RecordedTick, ReplayDriver};
 pub use safe_stop::{Culprit, Labels, SafeStop, StopCause};

@@ -1,8 +1,7 @@
 //! The remote site: robot exchange, acceleration estimate (A.1), remote
-//! detectors, and the estimation stage with its gating (DESIGN §3, §5.3.6).
+//! detectors, and the estimation stage with its gating (design §3, §5.3.6).
 
-use super::build::{Declared, Plan};
-use super::record::MAX_ESTIMATES;
+use super::plan::{Declared, Plan};
 use super::safe_stop::{first, first_of, Culprit};
 use crate::config::Environment;
 use crate::config::Gating;
@@ -13,6 +12,7 @@ use crate::plugin::{
     Detector, DetectorInput, EstimateReport, Estimator, Fault, MapObject, Regression, ReportMsg,
     RobotCommand, RobotDriver, Submodel, SubmodelId, MAX_CHANNELS, MAX_PARAMETERS,
 };
+use crate::record::MAX_ESTIMATES;
 use crate::registry::containment::PANICKED;
 use crate::registry::Contained;
 use crate::signals::{RemoteSample, Vec3};

@@ -1,8 +1,8 @@
 //! The safe state a run ends in when a plugin panics or a driver or link
 //! faults: zero force on the master, the robot holding its last measured
-//! position (DESIGN §3), and an error that names the plugin.
+//! position (design §3), and an error that names the plugin.
 
-use crate::runtime::TickRecord;
+use crate::record::TickRecord;
 use crate::signals::Vec3;
 use std::fmt;
 

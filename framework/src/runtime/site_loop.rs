@@ -1,4 +1,4 @@
-//! The site loop: the one loop every executor runs (DESIGN §3). What varies
+//! The site loop: the one loop every executor runs (design §3). What varies
 //! between executors is how the loop is paced ([`Pacing`]: virtual time,
 //! the wall clock, the robot driver's clock) and how the sites meet (one
 //! process in lockstep, two threads, two processes): each arrangement is a

@@ -1,5 +1,5 @@
 //! The threaded real-time executor: each site on its own thread at the
-//! run's rate, each with its end of the link (DESIGN §3). The
+//! run's rate, each with its end of the link (design §3). The
 //! local site's thread is the calling one, paced by the wall clock; the
 //! remote site's is paced by the wall clock too, or by the robot driver
 //! when it blocks on its own control clock. Neither thread waits for the
@@ -11,7 +11,8 @@
 use super::realtime::DeadlineMeter;
 use super::sides::{LocalLoop, RemoteLoop, Shared};
 use super::site_loop::{self, Pacing};
-use super::{BothSites, Deadlines, RealTimeOptions, SafeStop, TickRecord};
+use super::{BothSites, Deadlines, RealTimeOptions, SafeStop};
+use crate::record::TickRecord;
 use crate::signals::Vec3;
 use std::time::Instant;
 
@@ -22,7 +23,7 @@ pub struct ThreadedRun {
     /// The safe stop, if the run ended in one.
     pub stop: Option<Box<SafeStop>>,
     /// What both ends of the link counted and measured.
-    pub link: crate::report::LinkSummary,
+    pub link: crate::record::LinkSummary,
 }
 
 /// Runs `run` with each site on its own thread until its scenario ends,

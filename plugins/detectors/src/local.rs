@@ -6,13 +6,13 @@
 //! a position that hovers at an edge (the proxy settling on a surface at Δ)
 //! is one entry, not a recall every few milliseconds.
 
-use mmt_framework::config::{check, PluginConfig};
 use mmt_framework::geometry::Geometry;
 use mmt_framework::plugin::{
     Detection, Detector, DetectorArgs, DetectorInput, MapObject, ObjectId, Site, SubmodelId,
     Transition,
 };
 use mmt_framework::registry::{Configure, DetectorFamily};
+use mmt_framework::{check, params::PluginConfig};
 use serde::{Deserialize, Serialize};
 
 /// Config of [`LocalTransition`].

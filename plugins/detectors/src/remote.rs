@@ -24,12 +24,12 @@
 //! asks for non-zero *perpendicular* velocity when leaving a cavity; a
 //! scripted operator lifts perfectly straight, so any motion counts here.
 
-use mmt_framework::config::{check, PluginConfig};
 use mmt_framework::geometry::Geometry;
 use mmt_framework::plugin::{
     Detection, Detector, DetectorArgs, DetectorInput, ObjectId, Site, SubmodelId, Transition,
 };
 use mmt_framework::registry::{Configure, DetectorFamily};
+use mmt_framework::{check, params::PluginConfig};
 use serde::{Deserialize, Serialize};
 
 /// Config of [`RemoteTransition`].

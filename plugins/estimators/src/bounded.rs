@@ -8,9 +8,9 @@
 //! the estimator is exactly [`crate::Rls`].
 
 use crate::core::RlsCore;
-use mmt_framework::config::{check, PluginConfig};
 use mmt_framework::plugin::{Estimator, EstimatorArgs};
 use mmt_framework::registry::{Configure, EstimatorFamily};
+use mmt_framework::{check, params::PluginConfig};
 use serde::{Deserialize, Serialize};
 
 /// Config of [`BoundedRls`].

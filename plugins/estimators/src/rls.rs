@@ -1,9 +1,9 @@
 //! The thesis's estimator: RLS with exponential forgetting (§5.2.3).
 
 use crate::core::RlsCore;
-use mmt_framework::config::{check, PluginConfig};
 use mmt_framework::plugin::{Estimator, EstimatorArgs};
 use mmt_framework::registry::{Configure, EstimatorFamily};
+use mmt_framework::{check, params::PluginConfig};
 use serde::{Deserialize, Serialize};
 
 /// Config of [`Rls`].

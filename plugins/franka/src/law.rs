@@ -36,7 +36,7 @@ pub fn ee_target(target: &Vec3, rotation: &Matrix3<f64>, grasp_offset: &Vec3) ->
     target - rotation * grasp_offset
 }
 
-/// The interaction wrench (on the object, DESIGN's convention) from the
+/// The interaction wrench (on the object, the convention of `signals.rs`) from the
 /// robot's estimate of the external wrench acting on it, `O_F_ext_hat_K`
 /// (the environment on the robot, base frame): its negation.
 pub fn interaction_from_external(o_f_ext_hat_k: &[f64; 6]) -> Wrench {

@@ -25,9 +25,9 @@ pub mod law;
 #[cfg(feature = "franka")]
 mod connection;
 
-use mmt_framework::config::{check, PluginConfig};
 use mmt_framework::plugin::{Fault, RobotArgs, RobotCommand, RobotDriver, RobotState};
 use mmt_framework::registry::{Configure, RobotFamily};
+use mmt_framework::{check, params::PluginConfig};
 use mmt_netft::NetFtConfig;
 use serde::{Deserialize, Serialize};
 use std::net::{TcpStream, ToSocketAddrs};

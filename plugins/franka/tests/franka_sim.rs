@@ -7,10 +7,10 @@
 
 mod sim_server;
 
-use mmt_framework::config::world::{Grasped, World, FRANKA_REACH};
 use mmt_framework::plugin::{RobotArgs, RobotCommand, RobotDriver};
 use mmt_framework::registry::Configure;
 use mmt_framework::signals::Vec3;
+use mmt_framework::world::{Grasped, World, FRANKA_REACH};
 use mmt_franka::{Franka, FrankaConfig, Realtime, ROBOT_TORQUE_RATE_LIMIT};
 use sim_server::{Options, SimServer};
 use std::time::{Duration, Instant};

@@ -1,9 +1,9 @@
 //! Without a robot: a clear connection error in bounded time, never a hang;
 //! without the `franka` feature: a clear error saying how to get it.
 
-use mmt_framework::config::world::{Grasped, World, FRANKA_REACH};
 use mmt_framework::plugin::RobotArgs;
 use mmt_framework::registry::Configure;
+use mmt_framework::world::{Grasped, World, FRANKA_REACH};
 use mmt_franka::{probe, Franka, FrankaConfig};
 use std::time::{Duration, Instant};
 

@@ -1,7 +1,7 @@
 //! The delay link's configuration: the impairment of both directions.
 
-use mmt_framework::config::{check, PluginConfig};
 use mmt_framework::plugin::Impairment;
+use mmt_framework::{check, params::PluginConfig};
 use serde::{Deserialize, Serialize};
 
 /// Config of [`DelayLink`].

@@ -1,4 +1,4 @@
-//! Built-in links between the local and the remote site (DESIGN §3).
+//! Built-in links between the local and the remote site (design §3).
 //!
 //! `config` holds the impairment both directions apply, `direction` one
 //! direction (a sending and a receiving half joined by a queue), `ends` the

@@ -13,9 +13,9 @@
 //! buffers made there, and MuJoCo works in the arena of its `mjData`.
 
 use crate::mjcf::{self, Scene, SceneSettings};
-use mmt_framework::config::world::World;
 use mmt_framework::plugin::ObjectId;
 use mmt_framework::signals::Vec3;
+use mmt_framework::world::World;
 use mmt_franka::law::{self, Jacobian, WrenchCap};
 use mujoco_rs::mujoco_c as ffi;
 use mujoco_rs::prelude::*;

@@ -1,5 +1,5 @@
 //! `mujoco_franka`: the MuJoCo rig, a second and independent physics
-//! engine beside the rapier rig of `mmt-sim` (DESIGN §11, "two engines").
+//! engine beside the rapier rig of `mmt-sim` (design §11, "two engines").
 //!
 //! - The whole FR3 arm (MuJoCo Menagerie's fr3v2 parameters, mesh-free:
 //!   joint damping, armature and friction included), gravity-compensated as
@@ -31,11 +31,11 @@
 pub mod engine;
 pub mod mjcf;
 
-use mmt_framework::config::{check, PluginConfig};
 #[cfg(not(feature = "mujoco"))]
 use mmt_framework::plugin::{Fault, RobotArgs, RobotCommand, RobotDriver, RobotState};
 #[cfg(not(feature = "mujoco"))]
 use mmt_framework::registry::{Configure, RobotFamily};
+use mmt_framework::{check, params::PluginConfig};
 use mmt_sim::sensor::SensorConfig;
 use serde::{Deserialize, Serialize};
 

@@ -12,9 +12,9 @@
 //! flange on the gripper body, so MuJoCo's force sensor reads the force
 //! between the flange and gripper plus object, as the Mini40 does (§6.1).
 
-use mmt_framework::config::solid::Solid;
-use mmt_framework::config::world::World;
 use mmt_framework::plugin::ObjectId;
+use mmt_framework::world::solid::Solid;
+use mmt_framework::world::World;
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion};
 use std::fmt::Write;
 
@@ -272,7 +272,7 @@ pub fn scene(world: &World, settings: &SceneSettings) -> Result<Scene, String> {
 mod tests {
     use super::*;
 
-    use mmt_framework::config::world::{Friction, Grasped, Shape, WorldObject, FRANKA_REACH};
+    use mmt_framework::world::{Friction, Grasped, Shape, WorldObject, FRANKA_REACH};
 
     /// The thesis lab (environments/thesis/lab.ron).
     fn lab() -> World {

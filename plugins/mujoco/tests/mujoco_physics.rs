@@ -13,16 +13,12 @@ use mmt_mujoco::{MujocoFranka, MujocoFrankaConfig};
 
 /// The rig with the default config, and the sensor's noise and
 /// quantisation off when `quiet`.
-fn rig(
-    objects: Vec<mmt_framework::config::world::WorldObject>,
-    start: Vec3,
-    quiet: bool,
-) -> MujocoFranka {
+fn rig(objects: Vec<mmt_framework::world::WorldObject>, start: Vec3, quiet: bool) -> MujocoFranka {
     rig_with(objects, start, quiet, MujocoFrankaConfig::default())
 }
 
 fn rig_with(
-    objects: Vec<mmt_framework::config::world::WorldObject>,
+    objects: Vec<mmt_framework::world::WorldObject>,
     start: Vec3,
     quiet: bool,
     mut config: MujocoFrankaConfig,

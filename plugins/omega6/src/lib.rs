@@ -5,7 +5,7 @@
 //! Frames: the DHD reports the handle in its device frame (x towards the
 //! operator, y to the right, z up, origin at the workspace centre). `yaw`
 //! rotates it about z into the world-aligned frame the teleoperation map
-//! expects (DESIGN §3); forces go back through the inverse rotation.
+//! expects (design §3); forces go back through the inverse rotation.
 //!
 //! Safety: every force is checked finite and clamped to `max_force` (at
 //! most the omega.6's 12 N) right before `dhdSetForce`, whatever the
@@ -19,10 +19,10 @@ mod dhd;
 
 pub use dhd::{Dhd, DEFAULT_NAMES, DHD_DEVICE_OMEGA33, DHD_DEVICE_OMEGA33_LEFT};
 
-use mmt_framework::config::{check, PluginConfig};
 use mmt_framework::plugin::{DeviceLimits, Fault, HapticArgs, HapticDriver, MasterState};
 use mmt_framework::registry::{Configure, HapticFamily};
 use mmt_framework::signals::{Vec3, Wrench};
+use mmt_framework::{check, params::PluginConfig};
 use serde::{Deserialize, Serialize};
 use std::ffi::{c_char, c_double, c_int};
 use std::path::PathBuf;

@@ -5,11 +5,11 @@
 //! DHD failure into a message, and releases the device on every exit path.
 
 use libloading::Library;
-use mmt_framework::config::world::{Grasped, World, FRANKA_REACH};
 use mmt_framework::plugin::{HapticArgs, HapticDriver};
 use mmt_framework::registry::Configure;
 use mmt_framework::runtime::{build, StopCause};
 use mmt_framework::signals::{Vec3, Wrench};
+use mmt_framework::world::{Grasped, World, FRANKA_REACH};
 use mmt_omega6::{Omega6, Omega6Config};
 use std::path::{Path, PathBuf};
 use std::sync::{Mutex, MutexGuard, OnceLock};

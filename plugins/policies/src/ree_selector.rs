@@ -7,8 +7,8 @@
 //! map, so the submodel is placed at the virtual position, unbounded.
 
 use crate::tracker::EstimateTracker;
-use mmt_framework::config::PluginConfig;
 use mmt_framework::geometry::{Geometry, Placement};
+use mmt_framework::params::PluginConfig;
 use mmt_framework::plugin::{
     PolicyArgs, PolicyInput, Selection, SubmodelId, SwitchMode, SwitchingPolicy,
 };

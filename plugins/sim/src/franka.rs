@@ -8,12 +8,12 @@
 
 use crate::scene::Scene;
 use crate::sensor::{ForceSensor, SensorConfig};
-use mmt_framework::config::{check, PluginConfig};
 use mmt_framework::plugin::{
     Fault, GroundTruth, RobotArgs, RobotCommand, RobotDriver, RobotState, TrueZone,
 };
 use mmt_framework::registry::{Configure, RobotFamily};
 use mmt_framework::signals::{Vec3, Wrench, GRAVITY};
+use mmt_framework::{check, params::PluginConfig};
 use serde::{Deserialize, Serialize};
 
 /// Config of [`SimFranka`].
@@ -188,5 +188,5 @@ mmt_framework::register_plugin!(
     RobotFamily,
     "sim_franka",
     SimFranka,
-    "simulated Franka: rapier3d-f64 world, Cartesian impedance control, F/T sensor model (DESIGN §6)"
+    "simulated Franka: rapier3d-f64 world, Cartesian impedance control, F/T sensor model (docs/design.md §6)"
 );

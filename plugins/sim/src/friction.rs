@@ -14,7 +14,7 @@
 //! contact sticks until the tangential force exceeds `μs N`, and once sliding
 //! faster than a few `v_s` it resists with `μk N`.
 
-use mmt_framework::config::world::Friction;
+use mmt_framework::world::Friction;
 use rapier3d_f64::prelude::*;
 
 /// The friction coefficient at tangential sliding speed `speed`, m/s.

@@ -1,4 +1,4 @@
-//! The simulated rig (DESIGN §6), the embedded default when no hardware is
+//! The simulated rig (design §6), the embedded default when no hardware is
 //! attached.
 //!
 //! - [`SimFranka`] (`sim_franka`): the remote world in rapier3d-f64, an

@@ -1,5 +1,5 @@
 //! `sim_omega6`: a simulated Force Dimension omega.6 held by a scripted
-//! operator (DESIGN §6).
+//! operator (design §6).
 //!
 //! The handle is a point mass pulled by the operator's hand, an
 //! impedance-coupled spring-damper towards where the operator means the
@@ -10,12 +10,12 @@
 //! omega.6 has no torque feedback.
 
 use crate::operator::Plan;
-use mmt_framework::config::scenario::Operator;
-use mmt_framework::config::{check, PluginConfig};
 use mmt_framework::plugin::{DeviceLimits, Fault, HapticArgs, HapticDriver, MasterState};
 use mmt_framework::registry::{Configure, HapticFamily};
 use mmt_framework::signals::{Vec3, Wrench};
 use mmt_framework::teleop::TeleopMap;
+use mmt_framework::world::scenario::Operator;
+use mmt_framework::{check, params::PluginConfig};
 use serde::{Deserialize, Serialize};
 
 /// Config of [`SimOmega6`].

@@ -6,9 +6,9 @@
 //! `force / press_stiffness` past the resting height; it cannot feel how hard
 //! it really presses unless forces are rendered on the master.
 
-use mmt_framework::config::scenario::{slide_offset, Action, Operator, Scenario};
-use mmt_framework::config::world::World;
 use mmt_framework::signals::Vec3;
+use mmt_framework::world::scenario::{slide_offset, Action, Operator, Scenario};
+use mmt_framework::world::World;
 
 /// Time over which a side push or a release is applied, s.
 const EASE: f64 = 0.3;

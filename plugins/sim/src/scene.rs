@@ -5,10 +5,10 @@
 use crate::convert::{from_rapier, to_rapier};
 use crate::friction::StribeckHooks;
 use crate::truth::ZoneJudge;
-use mmt_framework::config::solid::Solid;
-use mmt_framework::config::world::World;
 use mmt_framework::plugin::{ObjectId, TrueZone};
 use mmt_framework::signals::{Vec3, GRAVITY};
+use mmt_framework::world::solid::Solid;
+use mmt_framework::world::World;
 use rapier3d_f64::prelude::*;
 
 /// Impulse above which a contact pair carried force in a step, N·s: far

@@ -8,7 +8,7 @@
 //! as a DC offset, because the reading is still taken as world-aligned. Every
 //! effect can be switched off.
 
-use mmt_framework::config::check;
+use mmt_framework::check;
 use mmt_framework::signals::Vec3;
 use rand::rngs::StdRng;
 use rand::SeedableRng;

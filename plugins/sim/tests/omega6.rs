@@ -1,10 +1,10 @@
 //! The simulated omega.6: forces are limited and non-finite forces never
 //! reach the handle; the handle stays inside the workspace.
 
-use mmt_framework::config::world::{Grasped, World, FRANKA_REACH};
 use mmt_framework::plugin::{HapticArgs, HapticDriver};
 use mmt_framework::registry::Configure;
 use mmt_framework::signals::{Vec3, Wrench};
+use mmt_framework::world::{Grasped, World, FRANKA_REACH};
 use mmt_sim::{SimOmega6, SimOmega6Config};
 
 fn device() -> SimOmega6 {
@@ -75,7 +75,7 @@ fn a_scripted_session_knows_its_length_and_a_bare_device_does_not() {
         grasped: Grasped::default(),
         robot_reach: FRANKA_REACH,
     };
-    let scenario: mmt_framework::config::Scenario = ron::from_str(
+    let scenario: mmt_framework::world::Scenario = ron::from_str(
         "(start: (0.4, 0.0, 0.3), steps: [Hold(duration: 1.5), MoveTo(target: (0.4, 0.0, 0.2), speed: 0.05)])",
     )
     .unwrap();

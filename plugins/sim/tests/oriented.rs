@@ -2,10 +2,10 @@
 //! pocket are built in rapier where the map says they are, and contact on
 //! them measures what Coulomb friction predicts.
 
-use mmt_framework::config::world::{Friction, Grasped, Shape, World, WorldObject, FRANKA_REACH};
 use mmt_framework::geometry::Geometry;
 use mmt_framework::plugin::{RobotDriver, TrueZone};
 use mmt_framework::signals::{Vec3, G};
+use mmt_framework::world::{Friction, Grasped, Shape, World, WorldObject, FRANKA_REACH};
 
 mod common;
 use common::{quiet, Run};

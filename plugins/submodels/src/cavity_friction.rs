@@ -4,7 +4,6 @@
 //! spring-dampers like eq. 5.5.
 
 use crate::common::*;
-use mmt_framework::config::{check, PluginConfig};
 use mmt_framework::geometry::{Geometry, Placement};
 use mmt_framework::plugin::{ParameterSpec, Regression, Submodel, SubmodelArgs};
 use mmt_framework::registry::{Configure, SubmodelFamily};
@@ -13,6 +12,7 @@ use mmt_framework::rendering::{ProxyLoad, ProxyStep};
 use mmt_framework::signals::{
     sign_with_deadband, MasterMotion, RemoteSample, Vec3, Wrench, GRAVITY,
 };
+use mmt_framework::{check, params::PluginConfig};
 use serde::{Deserialize, Serialize};
 
 /// Config of [`CavityFriction`].

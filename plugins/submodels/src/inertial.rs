@@ -2,12 +2,12 @@
 //! channel per axis with φ = [a - g] (B.1).
 
 use crate::common::*;
-use mmt_framework::config::{check, PluginConfig};
 use mmt_framework::geometry::Placement;
 use mmt_framework::plugin::{ParameterSpec, Regression, Submodel, SubmodelArgs};
 use mmt_framework::registry::{Configure, SubmodelFamily};
 use mmt_framework::rendering::{ProxyLoad, ProxyStep};
 use mmt_framework::signals::{MasterMotion, RemoteSample, Vec3, Wrench, GRAVITY};
+use mmt_framework::{check, params::PluginConfig};
 use serde::{Deserialize, Serialize};
 
 /// Config of [`Inertial`].

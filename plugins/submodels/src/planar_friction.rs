@@ -5,7 +5,6 @@
 //! constraint forces of eq. 5.5-5.7 against the plane.
 
 use crate::common::*;
-use mmt_framework::config::{check, PluginConfig};
 use mmt_framework::geometry::Placement;
 use mmt_framework::plugin::{ParameterSpec, Regression, Submodel, SubmodelArgs};
 use mmt_framework::registry::{Configure, SubmodelFamily};
@@ -14,6 +13,7 @@ use mmt_framework::rendering::{ProxyLoad, ProxyStep};
 use mmt_framework::signals::{
     sign_with_deadband, MasterMotion, RemoteSample, Vec3, Wrench, G, GRAVITY,
 };
+use mmt_framework::{check, params::PluginConfig};
 use serde::{Deserialize, Serialize};
 
 /// Config of [`PlanarFriction`].

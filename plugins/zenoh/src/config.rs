@@ -1,6 +1,6 @@
 //! The zenoh link's configuration, as written in an environment file.
 
-use mmt_framework::config::{check, PluginConfig};
+use mmt_framework::{check, params::PluginConfig};
 use serde::{Deserialize, Serialize};
 
 /// How a site's Zenoh session joins the network.

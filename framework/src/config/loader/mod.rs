@@ -8,14 +8,14 @@ mod scenario_check;
 use super::diagnostic::ConfigError;
 use super::environment::*;
 use super::overlay::{overlay_option, Written};
-use super::span::{
+use crate::params::span::{
     clean_path, take_inner_error, FileId, Location, RawParams, SourceGuard, Spanned,
 };
-use super::world::{Shape, World, WorldObject};
 use crate::registry::{
     DetectorFamily, EstimatorFamily, Family, HapticFamily, LinkFamily, PolicyFamily, Registry,
     RobotFamily, SubmodelFamily,
 };
+use crate::world::{Shape, World, WorldObject};
 use std::path::{Path, PathBuf};
 
 /// Loads an environment file and everything it includes, loads the plugins it
@@ -251,7 +251,7 @@ impl Loader {
         });
         let doc = self.parse_file(id)?;
         // The document parsed, so the text is valid RON.
-        let written = super::ron_options()
+        let written = crate::params::ron_options()
             .from_str(&self.files[id].text)
             .unwrap_or(ron::Value::Unit);
         for include in &doc.include {
@@ -315,7 +315,7 @@ impl Loader {
     fn parse_file(&self, id: FileId) -> Result<EnvironmentDoc, ConfigError> {
         let file = &self.files[id];
         let _guard = SourceGuard::enter(&file.text, id);
-        let options = super::ron_options();
+        let options = crate::params::ron_options();
         let mut de = ron::Deserializer::from_str_with_options(&file.text, &options)
             .map_err(|e| self.ron_error(id, "", e))?;
         let result: Result<EnvironmentDoc, _> = serde_path_to_error::deserialize(&mut de);
@@ -342,7 +342,7 @@ impl Loader {
         self.error_at(
             &Some(Location {
                 file: id,
-                range: super::span::error_range(text, &e.span),
+                range: crate::params::span::error_range(text, &e.span),
             }),
             e.code.to_string(),
         )
@@ -403,7 +403,7 @@ impl Loader {
             let field = format!("system.submodels[{i}]");
             if let Some(first) = seen.iter().find(|f| f.value == s.id.value) {
                 let (l, c) = first.location.as_ref().map_or((0, 0), |l| {
-                    super::span::line_col(&self.files[l.file].text, l.range.start)
+                    crate::params::span::line_col(&self.files[l.file].text, l.range.start)
                 });
                 return Err(self
                     .error_at(
@@ -616,7 +616,7 @@ impl Loader {
                         .field(format!("scenario.{field}"))
                         .help(help.to_string())
                 };
-                let scenario = super::scenario::Scenario {
+                let scenario = crate::world::scenario::Scenario {
                     start: doc.start.ok_or_else(|| {
                         missing("start", "give the object's centre at the start, e.g. `start: (0.35, -0.15, 0.44)`, here or in an included file")
                     })?,
@@ -810,7 +810,7 @@ impl Loader {
         }
         let mut fields: Vec<(String, String)> = Vec::new();
         for layer in earlier.iter().chain(params) {
-            for (k, v) in super::span::raw_fields(&layer.text).unwrap_or_default() {
+            for (k, v) in crate::params::span::raw_fields(&layer.text).unwrap_or_default() {
                 match fields.iter_mut().find(|(name, _)| *name == k) {
                     Some(field) => field.1 = v,
                     None => fields.push((k, v)),
@@ -844,7 +844,7 @@ fn suggestion(word: &str, candidates: &[&str]) -> String {
         .unwrap_or_default()
 }
 
-fn param_help(params: &[super::params::ParamDoc], path: &str) -> String {
+fn param_help(params: &[crate::params::ParamDoc], path: &str) -> String {
     let head = path.split(['.', '[']).next().unwrap_or("");
     match params.iter().find(|p| p.name == head) {
         Some(p) => format!("`{}` [{}] allowed {}: {}", p.name, p.unit, p.range, p.doc),

@@ -5,12 +5,12 @@
 
 use super::Loader;
 use crate::config::diagnostic::ConfigError;
-use crate::config::scenario::{slide_offset, Action, Scenario};
-use crate::config::solid::Solid;
-use crate::config::span::Location;
-use crate::config::world::{Grasped, Shape, World};
 use crate::geometry::Geometry;
+use crate::params::span::Location;
 use crate::signals::Vec3;
+use crate::world::scenario::{slide_offset, Action, Scenario};
+use crate::world::solid::Solid;
+use crate::world::{Grasped, Shape, World};
 
 /// True when the grasped cube centred at `p` shares more than a millimetre
 /// of volume with `shape` (outside its pocket): resting on a surface or

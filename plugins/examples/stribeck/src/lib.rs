@@ -40,7 +40,6 @@
 
 #![warn(missing_docs)]
 
-use mmt_framework::config::{check, PluginConfig};
 use mmt_framework::geometry::Placement;
 use mmt_framework::plugin::{ParameterSpec, Regression, Submodel, SubmodelArgs};
 use mmt_framework::registry::{Configure, SubmodelFamily};
@@ -50,6 +49,7 @@ use mmt_framework::sensor::object_force;
 use mmt_framework::signals::{
     sign_with_deadband, MasterMotion, RemoteSample, Vec2, Vec3, Wrench, G,
 };
+use mmt_framework::{check, params::PluginConfig};
 use serde::{Deserialize, Serialize};
 
 /// Config of [`StribeckFriction`].

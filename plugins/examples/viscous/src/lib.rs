@@ -6,7 +6,6 @@
 //! it registers its kind with [`mmt_framework::register_plugin!`] and exports
 //! itself with [`mmt_framework::declare_plugin!`].
 
-use mmt_framework::config::{check, PluginConfig};
 use mmt_framework::geometry::Placement;
 use mmt_framework::plugin::{ParameterSpec, Regression, Submodel, SubmodelArgs};
 use mmt_framework::registry::{Configure, SubmodelFamily};
@@ -14,6 +13,7 @@ use mmt_framework::rendering::contact::{self, Friction};
 use mmt_framework::rendering::{ProxyLoad, ProxyStep};
 use mmt_framework::sensor::without_gripper_inertia;
 use mmt_framework::signals::{MasterMotion, RemoteSample, Vec3, Wrench};
+use mmt_framework::{check, params::PluginConfig};
 use serde::{Deserialize, Serialize};
 
 /// Config of [`ViscousFriction`].

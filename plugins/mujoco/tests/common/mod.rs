@@ -1,9 +1,9 @@
 //! What the MuJoCo rig's tests share: the thesis table and a configured rig.
 
-use mmt_framework::config::world::{Friction, Grasped, Shape, World, WorldObject, FRANKA_REACH};
 use mmt_framework::plugin::RobotArgs;
 use mmt_framework::registry::Configure;
 use mmt_framework::signals::Vec3;
+use mmt_framework::world::{Friction, Grasped, Shape, World, WorldObject, FRANKA_REACH};
 use mmt_mujoco::{MujocoFranka, MujocoFrankaConfig};
 
 /// The thesis table (top at z = 0, 0.8 x 0.6 m) with friction μ.

@@ -1,6 +1,6 @@
 //! The model manager's config: its switches and their ranges.
 
-use mmt_framework::config::PluginConfig;
+use mmt_framework::params::PluginConfig;
 use serde::{Deserialize, Serialize};
 
 /// Config of [`super::ModelManager`].

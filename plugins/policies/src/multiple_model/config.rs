@@ -1,6 +1,6 @@
 //! The multiple-model policy's config: its noise model, prior and hysteresis.
 
-use mmt_framework::config::{check, PluginConfig};
+use mmt_framework::{check, params::PluginConfig};
 use serde::{Deserialize, Serialize};
 
 /// Config of [`super::MultipleModel`].

@@ -2,10 +2,10 @@
 //! straight target moves.
 #![allow(dead_code)]
 
-use mmt_framework::config::world::World;
 use mmt_framework::plugin::{RobotArgs, RobotCommand, RobotDriver, RobotState};
 use mmt_framework::registry::Configure;
 use mmt_framework::signals::Vec3;
+use mmt_framework::world::World;
 use mmt_sim::sensor::SensorConfig;
 use mmt_sim::{SimFranka, SimFrankaConfig};
 

@@ -6,9 +6,14 @@
 //! documented defaults, validates ranges with the helpers in
 //! [`super::check`], and lists each field in [`PluginConfig::PARAMS`].
 
-use super::span::{parse_fragment, FragmentError};
+pub mod span;
+
+/// `#[derive(PluginConfig)]`: the parameter documentation from the fields (see `mmt_derive`).
+pub use mmt_derive::PluginConfig;
+
 use serde::de::DeserializeOwned;
 use serde::Serialize;
+use span::{parse_fragment, FragmentError};
 
 /// Documentation of one configuration parameter, shown by `mmt plugins`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -29,7 +34,7 @@ pub trait PluginConfig: Serialize + DeserializeOwned + Default + 'static {
     const PARAMS: &'static [ParamDoc];
     /// For a robot driver under Cartesian impedance control: the
     /// translational impedance this config sets, which the local proxy
-    /// copies (`rendering: (model: Proxy(coupling: FromRobot))`, DESIGN §10).
+    /// copies (`rendering: (model: Proxy(coupling: FromRobot))`, design §10).
     /// Every other plugin keeps the default, `None`.
     fn impedance(&self) -> Option<crate::rendering::Coupling> {
         None
@@ -139,6 +144,12 @@ fn top_level_fields(text: &str) -> Vec<(String, String)> {
             Some((name.trim().to_string(), value.trim().to_string()))
         })
         .collect()
+}
+
+/// The RON options every environment file is read with: `Some` may be left
+/// out (`policy: (kind: "x")` instead of `policy: Some((kind: "x"))`).
+pub fn ron_options() -> ron::Options {
+    ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
 }
 
 #[cfg(test)]

@@ -1,12 +1,19 @@
 //! The `world` section: the objects of the remote environment, their assigned
-//! submodels and true physics, and the grasped object (DESIGN §6-§7). The
+//! submodels and true physics, and the grasped object (design §6-§7). The
 //! proactive system's map is derived from it (§5.3.5, §6.2).
 
-use super::check;
-pub use super::grasped::Grasped;
-pub use super::shape::Shape;
+pub mod grasped;
+pub mod scenario;
+pub mod shape;
+pub mod solid;
+
+pub use grasped::Grasped;
+pub use scenario::Scenario;
+pub use shape::Shape;
+
+use crate::check;
 use crate::geometry::Geometry;
-use crate::plugin::{MapObject, ObjectId, SubmodelId};
+use crate::map::{MapObject, ObjectId, SubmodelId};
 use crate::signals::Vec3;
 use serde::{Deserialize, Serialize};
 

@@ -1,7 +1,7 @@
 //! The grasped object: the cube the robot holds and moves through the world
-//! (DESIGN §6; thesis §6.1).
+//! (design §6; thesis §6.1).
 
-use super::check;
+use crate::check;
 use serde::{Deserialize, Serialize};
 
 /// The grasped object and the gripper below the F/T sensor.

@@ -1,6 +1,6 @@
 //! What a sweep measures: one row per run of the grid, and the means over
 //! seeds that `sweep.md` tabulates (shared by a whole sweep and a merge of
-//! its shards, [`super::sweep_shard`]).
+//! its shards, [`crate::commands::sweep_shard`]).
 
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;

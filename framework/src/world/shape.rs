@@ -1,9 +1,9 @@
 //! The geometry of a fixed object of the world: its contact face or its
-//! pocket, the volume it fills, the boxes it is built of (DESIGN §6).
+//! pocket, the volume it fills, the boxes it is built of (design §6).
 
-use super::check;
 use super::grasped::Grasped;
 use super::solid::Solid;
+use crate::check;
 use crate::geometry::{face_tangent, support_distance, Cavity, Geometry, Plane};
 use crate::signals::{Vec2, Vec3};
 use serde::{Deserialize, Serialize};

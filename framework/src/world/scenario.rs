@@ -2,8 +2,8 @@
 //! (world frame) coordinates of the grasped object's centre. The thesis's
 //! protocol (§6.3) is `environments/thesis/protocol.ron`.
 
-use super::check;
-use super::span::Spanned;
+use crate::check;
+use crate::params::span::Spanned;
 use serde::{Deserialize, Serialize};
 
 /// A scripted operator's task.

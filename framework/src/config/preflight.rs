@@ -1,15 +1,15 @@
 //! What `mmt check` verifies of a loaded environment beyond its values:
 //! the sections a run needs, and each plugin's own
-//! [`crate::config::PluginConfig::preflight`] (a link key file that must
+//! [`crate::params::PluginConfig::preflight`] (a link key file that must
 //! exist, say), so that a run does not find them first.
 
-use super::{
+use super::{Environment, PluginEntry, SubmodelEntry};
+use crate::geometry::Geometry;
+use crate::registry::{
     DetectorFamily, EstimatorFamily, Family, HapticFamily, LinkFamily, PolicyFamily, Registry,
     RobotFamily, SubmodelFamily,
 };
-use crate::config::world::Shape;
-use crate::config::{Environment, PluginEntry, SubmodelEntry};
-use crate::geometry::Geometry;
+use crate::world::Shape;
 
 impl Registry {
     /// Every problem a run of `env` would meet before its first tick that
