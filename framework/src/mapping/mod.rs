@@ -14,8 +14,10 @@ mod config;
 mod fit;
 mod learner;
 mod score;
+mod update;
 
 pub use config::{Learning, MapConfig, MapError, Prior};
 pub use fit::{CavityFit, PlaneFit};
-pub use learner::{apply_update, LearnerArgs, MapLearner};
+pub use learner::{LearnerArgs, MapLearner};
 pub use score::{learned_from, score, world_fragment, MapReport, ObjectScore};
+pub use update::apply_update;
