@@ -21,6 +21,7 @@ mod design_citations;
 mod feature_unification;
 mod import_cycles;
 mod learned_map;
+mod lifecycle;
 mod loader_fuzz;
 mod multiple_model;
 mod overrides;

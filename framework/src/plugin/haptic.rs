@@ -102,6 +102,22 @@ pub trait HapticDriver: Send {
     fn session_length(&self) -> Option<f64> {
         None
     }
+    /// Called once by the host right before the first exchange, in every
+    /// executor (design §3): what must happen as late as possible (arming
+    /// the device's watchdog, enabling forces). An error ends the run in
+    /// its safe state before any tick.
+    fn activate(&mut self) -> Result<(), Fault> {
+        Ok(())
+    }
+    /// Called once by the host after the last exchange, however the run
+    /// ended (in order, or in its safe state): zero the force, disarm the
+    /// watchdog, and say how the device ended. An error of a run that
+    /// ended in order is the run's safe stop, named after this driver
+    /// (`report.md` and the log's `/stop`). Not on the tick path: it may
+    /// block and allocate.
+    fn deactivate(&mut self) -> Result<(), Fault> {
+        Ok(())
+    }
 }
 
 #[cfg(test)]

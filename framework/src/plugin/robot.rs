@@ -81,4 +81,19 @@ pub trait RobotDriver: Send {
     fn paces(&self) -> bool {
         false
     }
+    /// Called once by the host right before the first exchange, in every
+    /// executor (design §3). An error ends the run in its safe state before
+    /// any tick.
+    fn activate(&mut self) -> Result<(), Fault> {
+        Ok(())
+    }
+    /// Called once by the host after the last exchange, however the run
+    /// ended: hold, ramp down, and read the robot's end state, an error
+    /// (a reflex, a lost connection) as a fault. An error of a run that
+    /// ended in order is the run's safe stop, named after this driver
+    /// (`report.md` and the log's `/stop`). Not on the tick path: it may
+    /// block and allocate.
+    fn deactivate(&mut self) -> Result<(), Fault> {
+        Ok(())
+    }
 }

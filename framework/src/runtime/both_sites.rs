@@ -6,7 +6,7 @@
 //! [`super::LocalEnd`] or [`super::RemoteEnd`].
 
 use super::ends::{record, Cause, LocalEnd, RemoteEnd};
-use super::safe_stop::{Culprit, SafeStop};
+use super::safe_stop::{Culprit, SafeStop, StopCause};
 use super::site_loop::{self, Pacing, Side};
 use crate::plugin::{Fault, LinkStats};
 use crate::record::TickRecord;
@@ -19,6 +19,16 @@ pub struct BothSites {
     pub(crate) dt: f64,
     tick: u64,
     stopped: Option<Box<SafeStop>>,
+    drivers: Drivers,
+}
+
+/// Where the drivers are in their lifecycle: activated once, before the
+/// first tick, and deactivated once, when a loop over the run ends.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Drivers {
+    Idle,
+    Active,
+    Ended,
 }
 
 impl BothSites {
@@ -30,6 +40,7 @@ impl BothSites {
             dt: 1.0 / rate_hz,
             tick: 0,
             stopped: None,
+            drivers: Drivers::Idle,
         }
     }
 
@@ -90,9 +101,11 @@ impl BothSites {
             .or_else(|| self.remote.link_panic())
     }
 
-    /// Advances both sites by one tick. A plugin panic or a driver or link
-    /// fault puts the rig in its safe state and ends the run: this call and
-    /// every later one return the [`SafeStop`].
+    /// Advances both sites by one tick, the drivers activated at the first
+    /// (this call never deactivates them: [`Self::run_virtual`] does). A
+    /// plugin panic or a driver or link fault puts the rig in its safe
+    /// state and ends the run: this call and every later one return the
+    /// [`SafeStop`].
     pub fn step(&mut self) -> Result<TickRecord, Box<SafeStop>> {
         if let Some(stop) = &self.stopped {
             return Err(stop.clone());
@@ -107,6 +120,11 @@ impl BothSites {
             sink,
             at: (0, 0.0),
         };
+        if let Err((culprit, fault)) = side.activate() {
+            let cause = StopCause::of(culprit, fault);
+            side.stop(Cause::new(0, 0.0, culprit, cause), None);
+            return Err(self.stopped.clone().expect("the stop was just kept"));
+        }
         let outcome = side.step(0.0);
         site_loop::conclude(&mut side, 0, 0.0, outcome);
         match (&self.stopped, delivered) {
@@ -146,8 +164,12 @@ impl BothSites {
         let (c, t) = (cause.culprit, cause.t);
         cause.detail = (self.local.detail(c, &cause.cause, t))
             .or_else(|| self.remote.detail(c, &cause.cause, t));
-        let master_zeroed = self.local.site.zero_master();
-        let robot_held = self.remote.site.hold();
+        // Deactivated drivers are not called again: their deactivation was
+        // the safe action, and its fault is the stop.
+        let (master_zeroed, robot_held) = match cause.ended {
+            true => (c != Culprit::Haptic, None),
+            false => (self.local.site.zero_master(), self.remote.site.hold()),
+        };
         let stop = cause.into_stop(&self.local.labels, master_zeroed, robot_held, None);
         self.stopped.insert(stop)
     }
@@ -191,6 +213,27 @@ impl<F: FnMut(TickRecord) -> bool> Side for Stepping<'_, F> {
     }
     fn proceed(&mut self) -> bool {
         !self.run.finished()
+    }
+    /// The robot first (it may move to its start), then the master.
+    fn activate(&mut self) -> Result<(), (Culprit, Fault)> {
+        if self.run.drivers != Drivers::Idle {
+            return Ok(());
+        }
+        self.run.drivers = Drivers::Active;
+        let robot = self.run.remote.site.activate_driver();
+        robot.map_err(|f| (Culprit::Robot, f))?;
+        let haptic = self.run.local.site.activate_driver();
+        haptic.map_err(|f| (Culprit::Haptic, f))
+    }
+    /// The master first (the operator's hand is released), then the robot.
+    fn deactivate(&mut self) -> Option<(Culprit, Fault)> {
+        if self.run.drivers != Drivers::Active {
+            return None;
+        }
+        self.run.drivers = Drivers::Ended;
+        let haptic = self.run.local.site.deactivate_driver();
+        let robot = self.run.remote.site.deactivate_driver();
+        (haptic.err().map(|f| (Culprit::Haptic, f))).or(robot.err().map(|f| (Culprit::Robot, f)))
     }
     fn step(&mut self, _now: f64) -> Result<TickRecord, (Culprit, Fault)> {
         self.at = (self.run.tick + 1, self.run.time());

@@ -399,9 +399,25 @@ pub(crate) struct Cause {
     pub cause: StopCause,
     pub detail: Option<String>,
     pub record: Option<TickRecord>,
+    /// The drivers were deactivated already (the stop is a deactivation's
+    /// fault): no safe action calls them again.
+    pub ended: bool,
 }
 
 impl Cause {
+    /// A stop at tick `tick`, time `t`, with no detail or record yet.
+    pub fn new(tick: u64, t: f64, culprit: Culprit, cause: StopCause) -> Self {
+        Cause {
+            tick,
+            t,
+            culprit,
+            cause,
+            detail: None,
+            record: None,
+            ended: false,
+        }
+    }
+
     /// The stop, named with `labels`, after the safe actions' outcomes; in
     /// a one-site run, `elsewhere` is the site whose safe action is the
     /// other process's.

@@ -173,6 +173,20 @@ impl LocalSite {
             .or_else(|| first(Culprit::Policy, self.policy.panic()))
     }
 
+    /// The haptic driver's [`HapticDriver::activate`], before the first tick.
+    pub fn activate_driver(&mut self) -> Result<(), Fault> {
+        self.haptic.call(Err(PANICKED), |h| h.activate())
+    }
+
+    /// The haptic driver's [`HapticDriver::deactivate`], after the last tick;
+    /// a driver that panicked before is not called again.
+    pub fn deactivate_driver(&mut self) -> Result<(), Fault> {
+        if self.haptic.panic().is_some() {
+            return Ok(());
+        }
+        self.haptic.call(Err(PANICKED), |h| h.deactivate())
+    }
+
     /// Safe state, master side: one exchange with zero force, and zero from
     /// then on. False if the driver could not take it (it is the one that failed).
     pub fn zero_master(&mut self) -> bool {

@@ -78,6 +78,7 @@ fn await_remote(end: &LocalEnd) -> Option<Cause> {
                 cause: StopCause::Fault(LINK_SILENT),
                 detail,
                 record: None,
+                ended: false,
             });
         }
         std::thread::sleep(Duration::from_millis(1));

@@ -154,6 +154,20 @@ impl RemoteSite {
         self.robot.read(false, |r| r.paces())
     }
 
+    /// The robot driver's [`RobotDriver::activate`], before the first tick.
+    pub fn activate_driver(&mut self) -> Result<(), Fault> {
+        self.robot.call(Err(PANICKED), |r| r.activate())
+    }
+
+    /// The robot driver's [`RobotDriver::deactivate`], after the last tick;
+    /// a driver that panicked before is not called again.
+    pub fn deactivate_driver(&mut self) -> Result<(), Fault> {
+        if self.robot.panic().is_some() {
+            return Ok(());
+        }
+        self.robot.call(Err(PANICKED), |r| r.deactivate())
+    }
+
     /// Safe state, robot side: hold the last measured position. Returns the
     /// position held, or None if the driver could not take the command.
     pub fn hold(&mut self) -> Option<Vec3> {

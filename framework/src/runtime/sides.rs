@@ -108,6 +108,14 @@ impl<'a, F: FnMut(TickRecord)> LocalLoop<'a, F> {
 
 impl<F: FnMut(TickRecord)> Side for LocalLoop<'_, F> {
     type Tick = LocalTick;
+    fn activate(&mut self) -> Result<(), (Culprit, Fault)> {
+        let activated = self.end.site.activate_driver();
+        activated.map_err(|f| (Culprit::Haptic, f))
+    }
+    fn deactivate(&mut self) -> Option<(Culprit, Fault)> {
+        let deactivated = self.end.site.deactivate_driver();
+        deactivated.err().map(|f| (Culprit::Haptic, f))
+    }
     fn proceed(&mut self) -> bool {
         if Shared::stopping(self.shared) {
             self.master_zeroed = self.end.site.zero_master();
@@ -145,7 +153,10 @@ impl<F: FnMut(TickRecord)> Side for LocalLoop<'_, F> {
         let (c, t) = (cause.culprit, cause.t);
         let detail = self.end.detail(c, &cause.cause, t);
         cause.detail = with_link_notes(detail, c, self.end.link_notes());
-        self.master_zeroed = self.end.site.zero_master();
+        self.master_zeroed = match cause.ended {
+            true => c != Culprit::Haptic,
+            false => self.end.site.zero_master(),
+        };
         cause.record = tick.zip(self.remote()).map(|(l, r)| record(t, &l, r));
         match self.shared {
             Some(s) => s.stop(cause),
@@ -181,6 +192,14 @@ impl<'a> RemoteLoop<'a> {
 
 impl Side for RemoteLoop<'_> {
     type Tick = ReportMsg;
+    fn activate(&mut self) -> Result<(), (Culprit, Fault)> {
+        let activated = self.end.site.activate_driver();
+        activated.map_err(|f| (Culprit::Robot, f))
+    }
+    fn deactivate(&mut self) -> Option<(Culprit, Fault)> {
+        let deactivated = self.end.site.deactivate_driver();
+        deactivated.err().map(|f| (Culprit::Robot, f))
+    }
     fn proceed(&mut self) -> bool {
         if Shared::stopping(self.shared) {
             self.held = self.end.site.hold();
@@ -213,7 +232,7 @@ impl Side for RemoteLoop<'_> {
         true
     }
     fn stop(&mut self, mut cause: Cause, _: Option<ReportMsg>) {
-        let (c, t) = (cause.culprit, cause.t);
+        let (c, t, ended) = (cause.culprit, cause.t, cause.ended);
         let detail = self.end.detail(c, &cause.cause, t);
         cause.detail = with_link_notes(detail, c, self.end.link_notes());
         // The cause first, the hold after: holding a robot whose driver
@@ -223,6 +242,9 @@ impl Side for RemoteLoop<'_> {
             Some(s) => s.stop(cause),
             None => self.cause = Some(cause),
         }
-        self.held = self.end.site.hold();
+        // A deactivated robot held or ended on its own; it says which.
+        if !ended {
+            self.held = self.end.site.hold();
+        }
     }
 }

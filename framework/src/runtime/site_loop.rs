@@ -55,6 +55,17 @@ pub(crate) trait Side {
     fn finish(&mut self, _now: f64) {}
     /// One tick at `now`.
     fn step(&mut self, now: f64) -> Result<Self::Tick, (Culprit, Fault)>;
+    /// Before the first tick: the side's drivers' `activate`, the first
+    /// fault with its driver.
+    fn activate(&mut self) -> Result<(), (Culprit, Fault)> {
+        Ok(())
+    }
+    /// After the last tick, however the loop ended: the side's drivers'
+    /// `deactivate`, every one of them called; the first fault with its
+    /// driver.
+    fn deactivate(&mut self) -> Option<(Culprit, Fault)> {
+        None
+    }
     /// The first panic caught in the side's plugins or its link end.
     fn panic(&self) -> Option<(Culprit, &str)>;
     /// A tick that went well; false ends the loop (a sink that has enough).
@@ -108,29 +119,59 @@ pub(crate) fn conclude<S: Side>(
         cause,
         detail: None,
         record: None,
+        ended: false,
     };
     side.stop(cause, tick);
     Concluded::Stopped
 }
 
 /// Runs `side` until it declines to proceed, fails, or `max_ticks` ticks
-/// have run. Wall time is measured from `start` (shared by the threads of
-/// one run, so that their link time stamps agree); each tick's slot is
-/// `start + k / rate` on the `meter`, which a real-time loop has and a
-/// virtual one does not. Returns the ticks run.
+/// have run, between its drivers' activation and deactivation (design §3).
+/// Wall time is measured from `start` (shared by the threads of one run, so
+/// that their link time stamps agree); each tick's slot is `start + k /
+/// rate` on the `meter`, which a real-time loop has and a virtual one does
+/// not. A driver that fails to activate stops the side before any tick; one
+/// whose deactivation fails after a loop that ended in order (a robot that
+/// ended in a reflex) stops it then, named as the culprit. Returns the
+/// ticks run.
 pub(crate) fn run<S: Side>(
     side: &mut S,
     pacing: Pacing,
     start: Instant,
     max_ticks: u64,
-    mut meter: Option<&mut DeadlineMeter>,
+    meter: Option<&mut DeadlineMeter>,
 ) -> u64 {
+    let stop_now = |side: &mut S, tick: u64, (culprit, fault): (Culprit, Fault), ended: bool| {
+        let now = side.time(start.elapsed().as_secs_f64());
+        let cause = Cause::new(tick, now, culprit, StopCause::of(culprit, fault));
+        side.stop(Cause { ended, ..cause }, None);
+    };
+    if let Err(failed) = side.activate() {
+        stop_now(side, 0, failed, false);
+        let _ = side.deactivate();
+        return 0;
+    }
+    let (k, stopped) = ticks(side, pacing, start, max_ticks, meter);
+    if let (Some(failed), false) = (side.deactivate(), stopped) {
+        stop_now(side, k, failed, true);
+    }
+    k
+}
+
+/// The ticks of [`run`]: how many ran, and whether the side stopped.
+fn ticks<S: Side>(
+    side: &mut S,
+    pacing: Pacing,
+    start: Instant,
+    max_ticks: u64,
+    mut meter: Option<&mut DeadlineMeter>,
+) -> (u64, bool) {
     let mut k = 0u64;
     loop {
         if !side.proceed() || k >= max_ticks {
             let now = side.time(start.elapsed().as_secs_f64());
             side.finish(now);
-            return k;
+            return (k, false);
         }
         let slot = meter.as_ref().map(|m| m.slot(start, k));
         if let (Pacing::Wall, Some(slot)) = (pacing, slot) {
@@ -147,9 +188,9 @@ pub(crate) fn run<S: Side>(
             Concluded::Go => {}
             Concluded::Enough => {
                 side.finish(now);
-                return k;
+                return (k, false);
             }
-            Concluded::Stopped => return k,
+            Concluded::Stopped => return (k, true),
         }
     }
 }
@@ -169,10 +210,26 @@ mod tests {
         enough_after: Option<u64>,
         ends_after: Option<u64>,
         log: Vec<String>,
+        /// Its drivers' activation and deactivation, as the loop called them.
+        lifecycle: Vec<&'static str>,
+        activation_fails: bool,
+        deactivation_fails: bool,
     }
 
     impl Side for Script {
         type Tick = u64;
+        fn activate(&mut self) -> Result<(), (Culprit, Fault)> {
+            self.lifecycle.push("activate");
+            match self.activation_fails {
+                true => Err((Culprit::Haptic, Fault::device("no device"))),
+                false => Ok(()),
+            }
+        }
+        fn deactivate(&mut self) -> Option<(Culprit, Fault)> {
+            self.lifecycle.push("deactivate");
+            self.deactivation_fails
+                .then(|| (Culprit::Robot, Fault::device("reflex")))
+        }
         fn proceed(&mut self) -> bool {
             self.ends_after.is_none_or(|n| self.steps < n)
         }
@@ -197,8 +254,13 @@ mod tests {
             self.enough_after.is_none_or(|n| tick < n)
         }
         fn stop(&mut self, cause: Cause, tick: Option<u64>) {
+            let ended = if cause.ended {
+                " after deactivation"
+            } else {
+                ""
+            };
             self.log.push(format!(
-                "stop at {}: {:?} {:?} with {:?}",
+                "stop at {}: {:?} {:?} with {:?}{ended}",
                 cause.tick, cause.culprit, cause.cause, tick
             ));
         }
@@ -284,5 +346,120 @@ mod tests {
         // Tick 20's slot begins 19 ms after the start.
         assert!(start.elapsed() >= std::time::Duration::from_millis(19));
         assert_eq!(meter.finish().ticks, 20);
+    }
+
+    #[test]
+    fn the_drivers_are_activated_before_the_first_tick_and_deactivated_however_the_loop_ends() {
+        let ends = [
+            (
+                "in order",
+                Script {
+                    ok: u64::MAX,
+                    ends_after: Some(3),
+                    ..Default::default()
+                },
+                10,
+            ),
+            (
+                "at the tick limit",
+                Script {
+                    ok: u64::MAX,
+                    ..Default::default()
+                },
+                4,
+            ),
+            (
+                "enough",
+                Script {
+                    ok: u64::MAX,
+                    enough_after: Some(2),
+                    ..Default::default()
+                },
+                10,
+            ),
+            (
+                "a fault",
+                Script {
+                    ok: 2,
+                    ..Default::default()
+                },
+                10,
+            ),
+            (
+                "a panic",
+                Script {
+                    ok: 1,
+                    panic_after_step: true,
+                    ..Default::default()
+                },
+                10,
+            ),
+        ];
+        for (how, mut side, max) in ends {
+            run_virtual(&mut side, max);
+            assert_eq!(side.lifecycle, ["activate", "deactivate"], "{how}");
+            assert!(
+                side.log.iter().all(|l| !l.contains("deactivation")),
+                "{how}: {:?}",
+                side.log
+            );
+        }
+    }
+
+    #[test]
+    fn a_driver_that_cannot_activate_stops_the_side_before_any_tick() {
+        let mut side = Script {
+            ok: u64::MAX,
+            activation_fails: true,
+            ..Default::default()
+        };
+        assert_eq!(run_virtual(&mut side, 10), 0);
+        assert_eq!(side.steps, 0);
+        assert_eq!(side.lifecycle, ["activate", "deactivate"]);
+        assert_eq!(side.log.len(), 1, "{:?}", side.log);
+        assert!(
+            side.log[0].starts_with("stop at 0: Haptic"),
+            "{:?}",
+            side.log
+        );
+        assert!(!side.log[0].contains("deactivation"), "{:?}", side.log);
+    }
+
+    #[test]
+    fn a_deactivation_fault_after_an_orderly_end_is_the_stop_and_never_replaces_one() {
+        // In order: the robot's end state (a reflex) is how the run ended.
+        let mut side = Script {
+            ok: u64::MAX,
+            ends_after: Some(3),
+            deactivation_fails: true,
+            ..Default::default()
+        };
+        assert_eq!(run_virtual(&mut side, 10), 3);
+        assert_eq!(side.log[3], "finish after 3");
+        assert_eq!(side.log.len(), 5, "{:?}", side.log);
+        assert!(
+            side.log[4].starts_with("stop at 3: Robot")
+                && side.log[4].ends_with("after deactivation"),
+            "{:?}",
+            side.log
+        );
+        // After a stop, the first cause stays the stop.
+        let mut stopped = Script {
+            ok: 2,
+            deactivation_fails: true,
+            ..Default::default()
+        };
+        run_virtual(&mut stopped, 10);
+        assert_eq!(stopped.log.len(), 3, "{:?}", stopped.log);
+        assert!(
+            stopped.log[2].starts_with("stop at 3: Robot Fault"),
+            "{:?}",
+            stopped.log
+        );
+        assert!(
+            !stopped.log[2].contains("deactivation"),
+            "{:?}",
+            stopped.log
+        );
     }
 }

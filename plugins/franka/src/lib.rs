@@ -337,6 +337,20 @@ impl RobotDriver for Franka {
     fn paces(&self) -> bool {
         true
     }
+    /// Holds, ramps the torques down, finishes the motion and reads how
+    /// the robot ended: its error (a reflex, a lost connection) is the
+    /// fault, libfranka's own words as its detail.
+    fn deactivate(&mut self) -> Result<(), Fault> {
+        #[cfg(feature = "franka")]
+        {
+            (self.connection.finish())
+                .map_err(|e| Fault::device("franka: the robot ended in an error").with_detail(&e))
+        }
+        #[cfg(not(feature = "franka"))]
+        {
+            Ok(())
+        }
+    }
 }
 
 mmt_framework::register_plugin!(

@@ -133,6 +133,8 @@ pub struct Omega6 {
     open: bool,
     /// `dhdSetWatchdog`'s value still to arm at the first exchange.
     watchdog: Option<std::ffi::c_uchar>,
+    /// The device's watchdog is armed (to disarm at deactivation).
+    armed: bool,
 }
 
 fn rotate((c, s): (f64, f64), v: Vec3) -> Vec3 {
@@ -202,6 +204,7 @@ impl Configure<HapticFamily> for Omega6 {
             started: Instant::now(),
             open: true,
             watchdog,
+            armed: false,
             dhd,
         };
         // From here on, an error drops the driver, which closes the device.
@@ -269,6 +272,7 @@ impl HapticDriver for Omega6 {
                 return Err(self.failed("dhdSetWatchdog", "omega.6: dhdSetWatchdog failed"));
             }
             self.watchdog = None;
+            self.armed = true;
         }
         let position = self
             .read(self.dhd.get_position)
@@ -298,6 +302,33 @@ impl HapticDriver for Omega6 {
             orientation: rotate(self.rotation, orientation),
             clutch: button != 0,
         })
+    }
+
+    fn deactivate(&mut self) -> Result<(), Fault> {
+        self.release()
+    }
+}
+
+impl Omega6 {
+    /// Zero force, the watchdog disarmed (so that the device does not trip
+    /// it between runs), forces disabled; the device stays open until the
+    /// driver is dropped.
+    fn release(&mut self) -> Result<(), Fault> {
+        // SAFETY (each call): dhdc.h signatures, plain values; the device is open.
+        if unsafe { (self.dhd.set_force)(0.0, 0.0, 0.0, self.id) } < 0 {
+            return Err(self.failed("dhdSetForce", "omega.6: zeroing the force failed"));
+        }
+        if let (true, Some(arm)) = (self.armed, self.dhd.set_watchdog) {
+            // 0 disables the device's watchdog (dhdc.h).
+            if unsafe { arm(0, self.id) } < 0 {
+                return Err(self.failed("dhdSetWatchdog", "omega.6: disarming the watchdog failed"));
+            }
+            self.armed = false;
+        }
+        if unsafe { (self.dhd.enable_force)(dhd::DHD_OFF, self.id) } < 0 {
+            return Err(self.failed("dhdEnableForce", "omega.6: disabling forces failed"));
+        }
+        Ok(())
     }
 }
 

@@ -384,3 +384,42 @@ fn the_devices_watchdog_is_armed_at_the_first_exchange_not_before() {
     let err = ron::from_str::<Omega6Config>("(watchdog_s: 0.05)").unwrap_err();
     assert!(err.to_string().contains("[0, 0.031875] s"), "{err}");
 }
+
+#[test]
+fn deactivation_zeroes_the_force_and_disarms_the_watchdog_before_the_device_closes() {
+    let (s, _g) = standin();
+    let mut dev = Omega6::configure(s.config(), &args()).unwrap();
+    dev.exchange(&force(3.0, -1.0, 2.0)).unwrap();
+    let st = s.get();
+    assert_eq!(
+        (st.watchdog, st.force_enabled),
+        (160, 1),
+        "armed, forces on"
+    );
+    assert_eq!(st.last_force, [3.0, -1.0, 2.0]);
+    dev.deactivate().unwrap();
+    let st = s.get();
+    assert_eq!(st.last_force, [0.0, 0.0, 0.0], "zero force");
+    assert_eq!(st.watchdog, 0, "the watchdog disarmed");
+    assert_eq!(st.force_enabled, 0, "forces off");
+    assert_eq!(
+        (st.open, st.closed),
+        (1, 0),
+        "open until the driver is dropped"
+    );
+    drop(dev);
+    assert_eq!(s.get().closed, 1);
+
+    // A failing device says which call failed.
+    let mut dev = Omega6::configure(s.config(), &args()).unwrap();
+    dev.exchange(&force(1.0, 0.0, 0.0)).unwrap();
+    s.set(|st| st.fail_set_force_at = st.set_force_calls + 1);
+    let fault = dev.deactivate().unwrap_err();
+    assert!(
+        fault.to_string().contains("zeroing the force failed"),
+        "{fault}"
+    );
+    let detail = fault.detail().unwrap_or("");
+    assert!(detail.starts_with("dhdSetForce: "), "{detail}");
+    assert!(detail.contains("power supply is off"), "{detail}");
+}
