@@ -8,6 +8,7 @@
 //! are not skipped: the next one starts at once, so a transient overload
 //! shows as a run of late ticks rather than as lost ones.
 
+use hdrhistogram::Histogram;
 use serde::Serialize;
 use std::time::{Duration, Instant};
 
@@ -106,23 +107,17 @@ pub fn late_ticks_so_far() -> u64 {
 pub(crate) struct DeadlineMeter {
     d: Deadlines,
     period: Duration,
-    took: Vec<f64>,
-    /// Robot-paced: intervals between consecutive tick starts, s.
-    intervals: Vec<f64>,
+    /// Each tick's compute time, ns.
+    took: Histogram<u64>,
+    /// Robot-paced: intervals between consecutive tick ends, ns.
+    intervals: Histogram<u64>,
     previous: Option<Instant>,
     began: Instant,
     cpu_at_start: Option<f64>,
 }
 
 impl DeadlineMeter {
-    pub fn new(
-        site: &str,
-        rate_hz: f64,
-        max_ticks: u64,
-        notes: Vec<String>,
-        paced_by_robot: bool,
-    ) -> Self {
-        let room = max_ticks.min(10_000_000) as usize;
+    pub fn new(site: &str, rate_hz: f64, notes: Vec<String>, paced_by_robot: bool) -> Self {
         DeadlineMeter {
             d: Deadlines {
                 site: site.into(),
@@ -132,8 +127,8 @@ impl DeadlineMeter {
                 ..Default::default()
             },
             period: Duration::from_secs_f64(1.0 / rate_hz),
-            took: Vec::with_capacity(room),
-            intervals: Vec::with_capacity(if paced_by_robot { room } else { 0 }),
+            took: nanoseconds(),
+            intervals: nanoseconds(),
             previous: None,
             began: Instant::now(),
             cpu_at_start: thread_cpu_seconds(),
@@ -150,8 +145,7 @@ impl DeadlineMeter {
             true => "paced by the robot driver's clock".into(),
             false => format!("paced by the wall clock at {} Hz", options.rate_hz),
         });
-        let max_ticks = options.max_ticks();
-        DeadlineMeter::new(site, options.rate_hz, max_ticks, notes, robot_paces)
+        DeadlineMeter::new(site, options.rate_hz, notes, robot_paces)
     }
 
     /// The start of tick `k`'s slot.
@@ -167,18 +161,14 @@ impl DeadlineMeter {
         let tick_s = (ended - began).as_secs_f64();
         d.ticks += 1;
         d.worst_tick_s = d.worst_tick_s.max(tick_s);
-        if self.took.len() < self.took.capacity() {
-            self.took.push(tick_s);
-        }
+        self.took.saturating_record(ns(tick_s));
         if d.paced_by_robot {
             d.lateness_histogram[0] += 1;
             if let Some(previous) = self.previous {
                 let interval = (ended - previous).as_secs_f64();
                 let periods = (interval / self.period.as_secs_f64()).round() as u64;
                 d.missed_states += periods.saturating_sub(1);
-                if self.intervals.len() < self.intervals.capacity() {
-                    self.intervals.push(interval);
-                }
+                self.intervals.saturating_record(ns(interval));
             }
             self.previous = Some(ended);
             return;
@@ -196,16 +186,18 @@ impl DeadlineMeter {
 
     pub fn finish(mut self) -> Deadlines {
         if !self.took.is_empty() {
-            self.took.sort_by(f64::total_cmp);
-            self.d.median_tick_s = self.took[self.took.len() / 2];
+            self.d.median_tick_s = seconds(quantile(&self.took, 0.5));
         }
         if !self.intervals.is_empty() {
-            self.intervals.sort_by(f64::total_cmp);
-            let median = self.intervals[self.intervals.len() / 2];
-            let mut off: Vec<f64> = self.intervals.iter().map(|i| (i - median).abs()).collect();
-            off.sort_by(f64::total_cmp);
-            self.d.period_median_s = Some(median);
-            self.d.period_jitter_p99_s = Some(off[(off.len() * 99 / 100).min(off.len() - 1)]);
+            let median = quantile(&self.intervals, 0.5);
+            // |interval − median| from the histogram's own buckets.
+            let mut off = nanoseconds();
+            for v in self.intervals.iter_recorded() {
+                let value = self.intervals.median_equivalent(v.value_iterated_to());
+                off.saturating_record_n(value.abs_diff(median), v.count_at_value());
+            }
+            self.d.period_median_s = Some(seconds(median));
+            self.d.period_jitter_p99_s = Some(seconds(quantile(&off, 0.99)));
         }
         let wall = self.began.elapsed().as_secs_f64();
         if let (Some(a), Some(b)) = (self.cpu_at_start, thread_cpu_seconds()) {
@@ -215,6 +207,29 @@ impl DeadlineMeter {
         }
         self.d
     }
+}
+
+/// A histogram of durations from 1 ns to 100 s at 3 significant digits:
+/// what a tick or a robot period can take, in a fixed size.
+fn nanoseconds() -> Histogram<u64> {
+    let mut h = Histogram::new_with_bounds(1, 100_000_000_000, 3).expect("valid histogram bounds");
+    h.auto(false);
+    h
+}
+
+/// The value at quantile `q`: the middle of its bucket (within 0.05 %).
+fn quantile(h: &Histogram<u64>, q: f64) -> u64 {
+    h.median_equivalent(h.value_at_quantile(q))
+}
+
+/// `s` seconds in whole nanoseconds.
+fn ns(s: f64) -> u64 {
+    (s * 1e9).round().max(0.0) as u64
+}
+
+/// `n` nanoseconds in seconds.
+fn seconds(n: u64) -> f64 {
+    n as f64 * 1e-9
 }
 
 /// The calling thread's CPU time, s.
@@ -310,7 +325,7 @@ mod tests {
 
     #[test]
     fn a_robot_paced_thread_is_judged_by_the_robots_period_not_lateness() {
-        let mut meter = DeadlineMeter::new("remote", 1000.0, 100, vec![], true);
+        let mut meter = DeadlineMeter::new("remote", 1000.0, vec![], true);
         let t0 = Instant::now();
         let ms = |n: f64| t0 + Duration::from_secs_f64(n * 1e-3);
         // States every 1 ms, one 3 ms gap (two states missed), one 1.2 ms.
@@ -324,16 +339,17 @@ mod tests {
         assert_eq!(d.late, 0);
         assert_eq!(d.worst_lateness_s, 0.0);
         assert_eq!(d.missed_states, 2);
+        // To the histogram's 3 significant digits.
         let median = d.period_median_s.unwrap();
-        assert!((median - 1e-3).abs() < 1e-9, "{median}");
+        assert!((median - 1e-3).abs() < 1e-6, "{median}");
         let jitter = d.period_jitter_p99_s.unwrap();
-        assert!((jitter - 2e-3).abs() < 1e-9, "{jitter}");
+        assert!((jitter - 2e-3).abs() < 2e-6, "{jitter}");
         assert!(d.cpu_fraction.is_some());
     }
 
     #[test]
     fn a_wall_clock_thread_counts_lateness_against_its_slots() {
-        let mut meter = DeadlineMeter::new("local", 1000.0, 100, vec![], false);
+        let mut meter = DeadlineMeter::new("local", 1000.0, vec![], false);
         let t0 = Instant::now();
         let slot = meter.slot(t0, 0);
         meter.record(slot, slot, slot + Duration::from_micros(1500));
@@ -342,6 +358,28 @@ mod tests {
         assert!((d.worst_lateness_s - 5e-4).abs() < 1e-9);
         assert_eq!(d.period_median_s, None);
         assert_eq!(d.missed_states, 0);
+    }
+
+    #[test]
+    fn the_median_tick_time_is_the_sorted_samples_to_three_significant_digits() {
+        let mut meter = DeadlineMeter::new("local", 1000.0, vec![], false);
+        let t0 = Instant::now();
+        // Tick times spread from 2 µs to 900 µs, not in order.
+        let mut took: Vec<f64> = (0..10_001u64)
+            .map(|k| 2e-6 + ((k * 7919) % 10_001) as f64 * 9e-8)
+            .collect();
+        for (k, t) in took.iter().enumerate() {
+            let slot = meter.slot(t0, k as u64);
+            meter.record(slot, slot, slot + Duration::from_secs_f64(*t));
+        }
+        let d = meter.finish();
+        took.sort_by(f64::total_cmp);
+        let exact = took[took.len() / 2];
+        assert!(
+            (d.median_tick_s - exact).abs() < 1e-3 * exact,
+            "{} against {exact}",
+            d.median_tick_s
+        );
     }
 
     #[test]

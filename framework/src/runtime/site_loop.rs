@@ -337,7 +337,7 @@ mod tests {
             ok: u64::MAX,
             ..Default::default()
         };
-        let mut meter = DeadlineMeter::new("test", 1000.0, 20, vec![], false);
+        let mut meter = DeadlineMeter::new("test", 1000.0, vec![], false);
         let start = Instant::now();
         assert_eq!(
             run(&mut side, Pacing::Wall, start, 20, Some(&mut meter)),
