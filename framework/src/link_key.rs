@@ -20,17 +20,13 @@ pub fn read_key(path: &Path) -> Result<(Vec<u8>, Vec<String>), String> {
             path.display()
         )
     })?;
-    let hex: String = text.chars().filter(|c| !c.is_whitespace()).collect();
-    if hex.len() % 2 != 0 || !hex.chars().all(|c| c.is_ascii_hexdigit()) {
-        return Err(format!(
-            "the link key file `{}` is not hexadecimal (write one with `mmt keygen`)",
+    let digits: String = text.chars().filter(|c| !c.is_whitespace()).collect();
+    let key = hex::decode(&digits).map_err(|e| {
+        format!(
+            "the link key file `{}` is not hexadecimal ({e}; write one with `mmt keygen`)",
             path.display()
-        ));
-    }
-    let key: Vec<u8> = (0..hex.len())
-        .step_by(2)
-        .map(|i| u8::from_str_radix(&hex[i..i + 2], 16).expect("checked hex"))
-        .collect();
+        )
+    })?;
     if key.len() < MIN_KEY_BYTES {
         return Err(format!(
             "the link key in `{}` has {} bytes, at least {MIN_KEY_BYTES} are needed (write one with `mmt keygen`)",
@@ -63,9 +59,7 @@ pub fn new_key_hex() -> Result<String, String> {
     rand::rngs::OsRng
         .try_fill_bytes(&mut key)
         .map_err(|e| format!("the operating system's random generator failed: {e}"))?;
-    let mut hex: String = key.iter().map(|b| format!("{b:02x}")).collect();
-    hex.push('\n');
-    Ok(hex)
+    Ok(hex::encode(key) + "\n")
 }
 
 /// Writes a new key to `path` with mode 0600; refuses to overwrite.
@@ -107,6 +101,22 @@ mod tests {
             .contains("2 bytes, at least 32"));
         std::fs::write(&short, "xyz!").unwrap();
         assert!(read_key(&short).unwrap_err().contains("not hexadecimal"));
+        std::fs::write(&short, "abc").unwrap();
+        let odd = read_key(&short).unwrap_err();
+        assert!(
+            odd.contains("not hexadecimal (Odd number of digits"),
+            "{odd}"
+        );
+        // Whitespace and case do not matter: the key written reads back.
+        let text = std::fs::read_to_string(&path).unwrap();
+        let spaced: String = text
+            .trim()
+            .to_uppercase()
+            .chars()
+            .flat_map(|c| [c, ' '])
+            .collect();
+        std::fs::write(&short, spaced).unwrap();
+        assert_eq!(read_key(&short).unwrap().0, key);
         let e = read_key(&dir.join("missing.key")).unwrap_err();
         assert!(e.contains("mmt keygen"), "{e}");
         std::fs::remove_dir_all(&dir).unwrap();
