@@ -19,8 +19,8 @@ use crate::{
 use franka::{
     limit_rate_torques, motion_finished, Frame, FrankaError, RealtimeConfig, Robot, Torques,
 };
-use mmt_framework::handoff::LatestWords;
 use mmt_framework::plugin::{Fault, RobotCommand, RobotState};
+use mmt_framework::seqlock::LatestWords;
 use mmt_framework::signals::{Vec3, Wrench};
 use mmt_netft::NetFt;
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion};

@@ -8,7 +8,7 @@
 //! answers with the torques of the impedance law ([`law`]). The remote
 //! site's `exchange` hands the target over and waits for the next state,
 //! so the robot's clock paces the run ([`mmt_framework::plugin::RobotDriver::paces`]).
-//! Both directions go through lock-free slots ([`mmt_framework::handoff`]).
+//! Both directions go through lock-free slots ([`mmt_framework::seqlock`]).
 //! The wrench comes from an ATI Net F/T when one is configured
 //! ([`mmt_netft`]), else from the robot's own external wrench estimate.
 //!

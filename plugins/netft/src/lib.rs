@@ -4,7 +4,7 @@
 //! starts a receiver thread that decodes each record into newtons and
 //! newton-metres (counts per unit from the config, or read from the
 //! sensor's `netftapi2.xml`) and publishes it through a lock-free slot
-//! ([`mmt_framework::handoff`]); the tick reads the newest with
+//! ([`mmt_framework::seqlock`]); the tick reads the newest with
 //! [`NetFt::latest`], which never blocks. Gaps in the RDT sequence are
 //! counted as lost packets, a record a little older than the newest as
 //! reordered, and one far older as a restart of the stream (the box
@@ -22,7 +22,7 @@
 
 pub mod rdt;
 
-use mmt_framework::handoff::LatestWords;
+use mmt_framework::seqlock::LatestWords;
 use mmt_framework::signals::{Vec3, Wrench};
 use serde::{Deserialize, Serialize};
 use std::io::{Read, Write};
