@@ -3,7 +3,11 @@
 //! the cross-checks (unique ids, references), each failure a located
 //! [`ConfigError`].
 
+mod plugins;
+mod rig;
 mod scenario_check;
+mod system;
+mod world_check;
 
 use super::diagnostic::ConfigError;
 use super::environment::*;
@@ -11,11 +15,8 @@ use super::overlay::{overlay_option, Written};
 use crate::params::span::{
     clean_path, take_inner_error, FileId, Location, RawParams, SourceGuard, Spanned,
 };
-use crate::registry::{
-    DetectorFamily, EstimatorFamily, Family, HapticFamily, LinkFamily, PolicyFamily, Registry,
-    RobotFamily, SubmodelFamily,
-};
-use crate::world::{Shape, World, WorldObject};
+use crate::registry::{Family, LinkFamily, Registry};
+use crate::world::World;
 use std::path::{Path, PathBuf};
 
 /// Loads an environment file and everything it includes, loads the plugins it
@@ -350,286 +351,33 @@ impl Loader {
     }
 
     fn resolve(&self, merged: Merged, registry: &mut Registry) -> Result<Environment, ConfigError> {
-        let mut plugins = Vec::new();
-        for (i, p) in merged.plugins.iter().enumerate() {
-            let dir = p
-                .location
-                .as_ref()
-                .map(|l| self.dir_of(l.file))
-                .unwrap_or_default();
-            let path = match p.value.strip_prefix(super::cargo_library::PREFIX) {
-                Some(crate_dir) => {
-                    super::cargo_library::locate(&dir.join(crate_dir)).map_err(|e| {
-                        self.error_at(&p.location, e.message)
-                            .field(format!("plugins[{i}]"))
-                            .label("this plugin crate")
-                            .help(format!("build it first: {}", e.build))
-                    })?
-                }
-                None => dir.join(&p.value),
-            };
-            registry.load_library(&path).map_err(|e| {
-                let help = match (&e, super::build_hint::build_command(&path)) {
-                    (crate::registry::LibraryError::Missing(_), Some(command)) => format!(
-                        "plugin paths are relative to the file that lists them; if it is built from a crate, build it first: {command}"
-                    ),
-                    _ => "plugin paths are relative to the file that lists them".to_string(),
-                };
-                self.error_at(&p.location, e.to_string())
-                    .field(format!("plugins[{i}]"))
-                    .label("this plugin")
-                    .help(help)
-            })?;
-            plugins.push(path.canonicalize().unwrap_or(path));
-        }
+        let plugins = self.load_plugins(&merged.plugins, registry)?;
         let top = Some(Location {
             file: 0,
             range: 0..0,
         });
-        let system = merged.system.ok_or_else(|| {
+        let system = merged.system.as_ref().ok_or_else(|| {
             self.error_at(&top, "the environment has no `system` section")
                 .help("add `system: (submodels: [...], estimator: (kind: \"rls\"))` or include a file that has one")
         })?;
-        let world_doc = merged.world.ok_or_else(|| {
+        let world_doc = merged.world.as_ref().ok_or_else(|| {
             self.error_at(&top, "the environment has no `world` section")
                 .help("add `world: (objects: [...])` or include a file that has one")
         })?;
 
-        let mut submodels: Vec<SubmodelEntry> = Vec::new();
-        let mut seen: Vec<&Spanned<String>> = Vec::new();
-        let no_submodels = Vec::new();
-        let declared = system.submodels.as_ref().unwrap_or(&no_submodels);
-        for (i, s) in declared.iter().enumerate() {
-            let field = format!("system.submodels[{i}]");
-            if let Some(first) = seen.iter().find(|f| f.value == s.id.value) {
-                let (l, c) = first.location.as_ref().map_or((0, 0), |l| {
-                    crate::params::span::line_col(&self.files[l.file].text, l.range.start)
-                });
-                return Err(self
-                    .error_at(
-                        &s.id.location,
-                        format!("duplicate submodel id `{}`", s.id.value),
-                    )
-                    .field(format!("{field}.id"))
-                    .label("second use of this id")
-                    .help(format!(
-                        "the id is first used at line {l}, column {c}; submodel ids must be unique"
-                    )));
-            }
-            self.check_id(&s.id, &format!("{field}.id"))?;
-            seen.push(&s.id);
-            let (kind, params) =
-                self.resolve_entry::<SubmodelFamily>(registry, &s.kind, &s.params, &[], &field)?;
-            submodels.push(SubmodelEntry {
-                id: s.id.value.clone(),
-                kind,
-                params,
-            });
-        }
-        if submodels.is_empty() {
-            let system_at = self
-                .section_at(merged.written_in.get("system"), "system")
-                .or(top.clone());
-            return Err(self
-                .error_at(&system_at, "the system has no submodels")
-                .field("system.submodels")
-                .help("declare at least one submodel, e.g. `(id: \"free\", kind: \"inertial\")`"));
-        }
         let system_at = self
             .section_at(merged.written_in.get("system"), "system")
             .or(top.clone());
-        let estimator = system.estimator.as_ref().ok_or_else(|| {
-            self.error_at(&system_at, "the system has no estimator")
-                .field("system.estimator")
-                .help("add `estimator: (kind: \"rls\")` to the system section")
-        })?;
-        let estimator = self.entry::<EstimatorFamily>(registry, estimator, "system.estimator")?;
-        let mut detectors = Vec::new();
-        for (i, d) in system.detectors.iter().enumerate() {
-            detectors.push(self.entry::<DetectorFamily>(
-                registry,
-                d,
-                &format!("system.detectors[{i}]"),
-            )?);
-        }
-        let policy = match &system.policy {
-            Some(p) => Some(self.entry::<PolicyFamily>(registry, p, "system.policy")?),
-            None => None,
-        };
-        let rig = match &merged.rig {
-            Some(r) => {
-                let rig_at = self
-                    .section_at(merged.written_in.get("rig"), "rig")
-                    .or(top.clone());
-                let missing = |part: &str, example: &str| {
-                    self.error_at(&rig_at, format!("the rig has no {part} driver"))
-                        .field(format!("rig.{part}"))
-                        .help(format!(
-                            "add `{part}: (kind: \"{example}\")` to the rig section"
-                        ))
-                };
-                let haptic = r
-                    .haptic
-                    .as_ref()
-                    .ok_or_else(|| missing("haptic", "sim_omega6"))?;
-                let robot = r
-                    .robot
-                    .as_ref()
-                    .ok_or_else(|| missing("robot", "sim_franka"))?;
-                Some(Rig {
-                    haptic: self.entry::<HapticFamily>(registry, haptic, "rig.haptic")?,
-                    robot: self.entry::<RobotFamily>(registry, robot, "rig.robot")?,
-                })
-            }
-            None => None,
-        };
+        let submodels = self.resolve_submodels(system, registry, &system_at)?;
+        let (estimator, detectors, policy) =
+            self.resolve_estimation(system, registry, &system_at)?;
+        let rig = self.resolve_rig(&merged, registry, &top)?;
         let link = match &merged.link {
             Some(l) => Some(self.entry::<LinkFamily>(registry, l, "link")?),
             None => None,
         };
-
-        if let Some(o) = world_doc.objects.get(MAX_OBJECTS) {
-            return Err(self
-                .error_at(
-                    &o.id.location,
-                    format!(
-                        "the world has {} objects; at most {MAX_OBJECTS} are supported",
-                        world_doc.objects.len()
-                    ),
-                )
-                .field(format!("world.objects[{MAX_OBJECTS}]"))
-                .help("every object is a collider of the simulated rig and an entry of the map; split a large world into the part the run visits"));
-        }
-        let mut objects: Vec<WorldObject> = Vec::new();
-        for (i, o) in world_doc.objects.iter().enumerate() {
-            let field = format!("world.objects[{i}]");
-            self.check_id(&o.id, &format!("{field}.id"))?;
-            if o.friction.mu_k > o.friction.mu_s {
-                return Err(self
-                    .error_at(
-                        &o.id.location,
-                        format!(
-                            "object `{}` has a kinetic friction coefficient above its static one (mu_k {} > mu_s {})",
-                            o.id.value, o.friction.mu_k, o.friction.mu_s
-                        ),
-                    )
-                    .field(format!("{field}.friction"))
-                    .help("Coulomb friction has a static peak: mu_s >= mu_k (set them equal for no stiction)"));
-            }
-            if objects.iter().any(|x| x.id == o.id.value) {
-                return Err(self
-                    .error_at(
-                        &o.id.location,
-                        format!("duplicate object id `{}`", o.id.value),
-                    )
-                    .field(format!("{field}.id"))
-                    .help("object ids must be unique"));
-            }
-            if !submodels.iter().any(|s| s.id == o.submodel.value) {
-                let ids: Vec<&str> = submodels.iter().map(|s| s.id.as_str()).collect();
-                return Err(self
-                    .error_at(&o.submodel.location, format!("object `{}` is assigned submodel `{}`, which the system does not declare", o.id.value, o.submodel.value))
-                    .field(format!("{field}.submodel"))
-                    .help(format!("declared submodel ids: {}{}", ids.join(", "), suggestion(&o.submodel.value, &ids))));
-            }
-            if let Shape::CavityBlock { size, pocket, .. } = o.shape {
-                let cube = o
-                    .shape
-                    .object_width_in_pocket(world_doc.grasped.size)
-                    .unwrap_or(world_doc.grasped.size);
-                if pocket[0] < cube || pocket[1] < cube {
-                    let turned = if cube > world_doc.grasped.size + 1e-12 {
-                        format!(", as wide as {cube:.4} m across the turned pocket")
-                    } else {
-                        String::new()
-                    };
-                    return Err(self
-                        .error_at(&o.id.location, format!(
-                            "the pocket of `{}` ({} x {} m) is narrower than the grasped object ({} m{turned}): the object cannot enter it",
-                            o.id.value, pocket[0], pocket[1], world_doc.grasped.size
-                        ))
-                        .field(format!("{field}.shape.CavityBlock.pocket"))
-                        .help("a pocket must be at least as wide as the grasped object across it: world.grasped.size, or more in a block turned by a yaw, as the object keeps the world's orientation"));
-                }
-                if pocket[0] >= size[0] || pocket[1] >= size[1] || pocket[2] >= size[2] {
-                    return Err(self
-                        .error_at(&o.id.location, format!(
-                            "the pocket of `{}` ({} x {} x {} m) does not fit in its block ({} x {} x {} m)",
-                            o.id.value, pocket[0], pocket[1], pocket[2], size[0], size[1], size[2]
-                        ))
-                        .field(format!("{field}.shape.CavityBlock.pocket"))
-                        .help("a pocket must be smaller than its block along x and y, and shallower than its height"));
-                }
-            }
-            if let Some((j, other)) = world_doc.objects[..i]
-                .iter()
-                .enumerate()
-                .find(|(_, p)| p.shape.overlaps(&o.shape))
-            {
-                return Err(self
-                    .error_at(
-                        &o.id.location,
-                        format!(
-                            "object `{}` overlaps object `{}`",
-                            o.id.value, other.id.value
-                        ),
-                    )
-                    .field(format!("{field}.shape"))
-                    .help(format!(
-                        "fixed objects may touch but not share volume; see world.objects[{j}]"
-                    )));
-            }
-            let near = o.shape.nearest_contact(&world_doc.grasped);
-            if near > world_doc.robot_reach {
-                return Err(self
-                    .error_at(
-                        &o.id.location,
-                        format!(
-                            "object `{}` lies beyond the robot's reach: the nearest place the grasped object can touch it is {near:.3} m from the robot base, past its reach of {} m",
-                            o.id.value, world_doc.robot_reach
-                        ),
-                    )
-                    .field(format!("{field}.shape"))
-                    .label("out of reach")
-                    .help("positions are in the world frame, whose origin is the robot base; move the object closer or see world.robot_reach"));
-            }
-            objects.push(WorldObject {
-                id: o.id.value.clone(),
-                submodel: o.submodel.value.clone(),
-                shape: o.shape,
-                friction: o.friction,
-            });
-        }
-
-        let world = World {
-            objects,
-            grasped: world_doc.grasped,
-            robot_reach: world_doc.robot_reach,
-        };
-        let scenario = match merged.scenario {
-            Some(doc) => {
-                let at = self
-                    .section_at(merged.written_in.get("scenario"), "scenario")
-                    .or(top.clone());
-                let missing = |field: &str, help: &str| {
-                    self.error_at(&at, format!("the scenario has no `{field}`"))
-                        .field(format!("scenario.{field}"))
-                        .help(help.to_string())
-                };
-                let scenario = crate::world::scenario::Scenario {
-                    start: doc.start.ok_or_else(|| {
-                        missing("start", "give the object's centre at the start, e.g. `start: (0.35, -0.15, 0.44)`, here or in an included file")
-                    })?,
-                    operator: doc.operator,
-                    steps: doc.steps.ok_or_else(|| {
-                        missing("steps", "give the operator's steps, e.g. `steps: [Hold(duration: 1.0)]`, here or in an included file")
-                    })?,
-                };
-                self.check_scenario(&scenario, &world)?;
-                Some(scenario)
-            }
-            None => None,
-        };
+        let world = self.resolve_world(world_doc, &submodels)?;
+        let scenario = self.resolve_scenario(&merged, &world, &top)?;
         self.check_map(&system.map, &submodels, &world, &system_at)?;
         Ok(Environment {
             plugins,

@@ -3,7 +3,7 @@
 //! fix), with the steps' own refusals (a press with nothing below, a push
 //! with nothing to push on).
 
-use super::Loader;
+use super::{Loader, Merged};
 use crate::config::diagnostic::ConfigError;
 use crate::geometry::Geometry;
 use crate::params::span::Location;
@@ -240,5 +240,42 @@ impl Loader {
                 .help("give it a step that moves the object or a Hold with a duration"));
         }
         Ok(())
+    }
+}
+
+impl Loader {
+    /// The scenario, if the environment has one, complete and checked
+    /// against `world`; `top` is the file's start.
+    pub(super) fn resolve_scenario(
+        &self,
+        merged: &Merged,
+        world: &World,
+        top: &Option<Location>,
+    ) -> Result<Option<Scenario>, ConfigError> {
+        let scenario = match &merged.scenario {
+            Some(doc) => {
+                let at = self
+                    .section_at(merged.written_in.get("scenario"), "scenario")
+                    .or(top.clone());
+                let missing = |field: &str, help: &str| {
+                    self.error_at(&at, format!("the scenario has no `{field}`"))
+                        .field(format!("scenario.{field}"))
+                        .help(help.to_string())
+                };
+                let scenario = crate::world::scenario::Scenario {
+                    start: doc.start.clone().ok_or_else(|| {
+                        missing("start", "give the object's centre at the start, e.g. `start: (0.35, -0.15, 0.44)`, here or in an included file")
+                    })?,
+                    operator: doc.operator,
+                    steps: doc.steps.clone().ok_or_else(|| {
+                        missing("steps", "give the operator's steps, e.g. `steps: [Hold(duration: 1.0)]`, here or in an included file")
+                    })?,
+                };
+                self.check_scenario(&scenario, world)?;
+                Some(scenario)
+            }
+            None => None,
+        };
+        Ok(scenario)
     }
 }
