@@ -7,7 +7,7 @@
 use super::session::{io, name_of, RunOptions};
 use super::{builtin_registry, Failure};
 use mmt_framework::record::LinkSummary;
-use mmt_framework::runtime::{build_remote_site, run_remote_site, Deadlines, RealTimeOptions};
+use mmt_framework::runtime::{Deadlines, Execution, RealTimeOptions, Run, Sites};
 use serde::Serialize;
 use std::fmt::Write;
 use std::path::PathBuf;
@@ -48,7 +48,7 @@ pub fn run(o: &RunOptions) -> Result<(), Failure> {
     if let Some(seed) = o.seed {
         env.run.seed = seed;
     }
-    let mut run = build_remote_site(&env, &registry).map_err(|e| Failure {
+    let run = Run::build(&env, &registry, Sites::Remote).map_err(|e| Failure {
         message: format!("error: {e}"),
         code: 2,
     })?;
@@ -69,13 +69,15 @@ pub fn run(o: &RunOptions) -> Result<(), Failure> {
         "{name}: remote site up; waiting for the local site (run.startup_timeout_s = {} s)",
         env.run.startup_timeout_s
     );
-    let done = run_remote_site(&mut run, &options);
+    // A remote site records nothing: the local process logs the run.
+    let done = run.execute(Execution::RealTime(options), &mut |_| true);
+    let deadlines = done.deadlines.into_iter().next().unwrap_or_default();
     let summary = RemoteSummary {
         environment: name.clone(),
-        ticks: done.deadlines.ticks,
+        ticks: deadlines.ticks,
         local_finished: done.peer_finished,
-        deadlines: done.deadlines,
-        link: run.link_summary("remote"),
+        deadlines,
+        link: done.link,
         stop: done.stop.as_ref().map(|s| s.to_string()),
     };
     let json = serde_json::to_string_pretty(&summary).map_err(|e| Failure {

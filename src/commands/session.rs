@@ -11,9 +11,7 @@ use mmt_framework::record::TickRecord;
 use mmt_framework::report::{
     plugins_used, report, to_markdown, DropMeter, Provenance, RunReport, StopSummary,
 };
-use mmt_framework::runtime::{
-    build, build_local_site, report_names, BothSites, LocalEnd, SafeStop,
-};
+use mmt_framework::runtime::{report_names, Execution, RealTimeOptions, Run, SafeStop, Sites};
 use std::path::{Path, PathBuf};
 
 /// Records in flight between the run and the log writer.
@@ -105,12 +103,6 @@ pub(crate) enum Drivers {
     Replay(Vec<mmt_framework::runtime::RecordedTick>),
 }
 
-/// What was built: both sites, or the local one of a two-process run.
-enum Built {
-    Both(Box<BothSites>),
-    Local(Box<LocalEnd>),
-}
-
 /// How a run is paced and watched.
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct Pacing<'a> {
@@ -164,15 +156,14 @@ pub(crate) fn execute(
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_nanos() as u64);
     let replaying = matches!(drivers, Drivers::Replay(_));
-    let local_only = matches!(drivers, Drivers::LocalSite);
-    let built = match drivers {
-        Drivers::LocalSite => build_local_site(&env, &registry).map(|s| Built::Local(Box::new(s))),
-        Drivers::Rig => build(&env, &registry).map(|r| Built::Both(Box::new(r))),
+    let run = match drivers {
+        Drivers::LocalSite => Run::build(&env, &registry, Sites::Local),
+        Drivers::Rig => Run::build(&env, &registry, Sites::Both),
         Drivers::Replay(ticks) => {
             // Open loop: the system sees the recorded signals; what it
             // renders and commands goes nowhere.
             let (haptic, robot) = mmt_framework::runtime::replay_drivers(ticks);
-            mmt_framework::runtime::build_given(
+            Run::build_given(
                 &env,
                 &registry,
                 Box::new(haptic),
@@ -182,10 +173,9 @@ pub(crate) fn execute(
                     "the recording's robot".into(),
                 ),
             )
-            .map(|r| Built::Both(Box::new(r)))
         }
     };
-    let built = built.map_err(|e| Failure {
+    let run = run.map_err(|e| Failure {
         message: format!("error: {e}"),
         code: 2,
     })?;
@@ -193,25 +183,29 @@ pub(crate) fn execute(
         message: format!("error: {e}"),
         code: 2,
     })?;
-    // A network runs on the wall clock: virtual time would outrun it.
-    let needs_wall_clock = match &built {
-        Built::Both(run) => run.link_needs_wall_clock(),
-        Built::Local(site) => site.link_needs_wall_clock(),
+    let max_ticks = (max_seconds * env.run.rate_hz) as usize;
+    let options = |rt: RealTime| RealTimeOptions {
+        rate_hz: env.run.rate_hz,
+        max_seconds,
+        sched_fifo: rt.sched_fifo,
+        lock_memory: rt.lock_memory,
     };
-    let realtime = match realtime {
-        None if local_only || (!replaying && needs_wall_clock) => Some(RealTime::default()),
-        r => r,
-    };
+    // A network runs on the wall clock (virtual time would outrun it), and
+    // so does one site of a two-process run.
+    let execution = run.execution(
+        realtime.map(options),
+        max_ticks as u64,
+        options(RealTime::default()),
+        replaying,
+    );
+    let real_time = matches!(execution, Execution::RealTime(_));
     let name = name_of(env_path);
     // A scripted session's length is known: the bar shows the fraction done
     // and an estimate of the time left, in virtual and in real time. A bar
     // another run already measures (compare's) stays a spinner for this one.
-    let session = match &built {
-        Built::Both(run) => run.session_length(),
-        Built::Local(site) => site.session_length(),
-    }
-    .map(|s| s.min(max_seconds))
-    .filter(|s| *s > 0.0 && bar.length().is_none());
+    let session = (run.session_length())
+        .map(|s| s.min(max_seconds))
+        .filter(|s| *s > 0.0 && bar.length().is_none());
     let progress = session.map(|s| {
         bar.set_length((s * 1000.0).round() as u64);
         bar.set_style(
@@ -252,7 +246,7 @@ pub(crate) fn execute(
         provenance: &provenance,
         resolved: &env.to_ron(),
         files: &files,
-        wall_clock: realtime.is_some(),
+        wall_clock: real_time,
         world: &env.world,
     };
     let mut log =
@@ -266,7 +260,6 @@ pub(crate) fn execute(
             eprintln!("live view: ws://{at} (in Foxglove: Open connection, Foxglove WebSocket)")
         });
     }
-    let max_ticks = (max_seconds * env.run.rate_hz) as usize;
     let (queue, incoming) = std::sync::mpsc::sync_channel::<LogItem>(LOG_QUEUE);
     // A test hook: a writer that stalls this long at its first record falls
     // behind a real-time run, as one starved of CPU does
@@ -277,7 +270,7 @@ pub(crate) fn execute(
         .map(std::time::Duration::from_millis);
     // Under real time the writer moves the bar; in virtual time the run's
     // loop does (the writer lags it).
-    let writer_bar = realtime.map(|_| (bar.clone(), progress.is_some(), name.clone()));
+    let writer_bar = real_time.then(|| (bar.clone(), progress.is_some(), name.clone()));
     let late_before = mmt_framework::runtime::late_ticks_so_far();
     let writer = std::thread::spawn(move || -> Result<Vec<TickRecord>, String> {
         let mut log = log;
@@ -323,43 +316,43 @@ pub(crate) fn execute(
     let mut drops = DropMeter::default();
     let mut deadlines = Vec::new();
     let mut link = None;
-    if let Some(rt) = realtime {
-        // The tick must not wait for the writer: a full queue drops the
-        // record, and the meter says which (design §9).
-        let options = mmt_framework::runtime::RealTimeOptions {
-            rate_hz: env.run.rate_hz,
-            max_seconds,
-            sched_fifo: rt.sched_fifo,
-            lock_memory: rt.lock_memory,
-        };
+    if real_time {
         bar.set_message(format!("{name}: real time, starting"));
-        let mut sink = |r| match queue.try_send(LogItem::Tick(r)) {
-            Ok(()) => drops.kept(),
-            Err(
-                std::sync::mpsc::TrySendError::Full(LogItem::Tick(r))
-                | std::sync::mpsc::TrySendError::Disconnected(LogItem::Tick(r)),
-            ) => drops.dropped(&r),
-            Err(_) => {}
-        };
-        let (mut ds, safe) = match built {
-            Built::Local(mut site) => {
-                let run = mmt_framework::runtime::run_local_site(&mut site, &options, &mut sink);
-                link = Some(site.link_summary("local"));
-                (vec![run.deadlines], run.stop)
+    }
+    let mut ticks = 0usize;
+    let outcome = run.execute(execution, &mut |record| {
+        if real_time {
+            // The tick must not wait for the writer: a full queue drops the
+            // record, and the meter says which (design §9).
+            match queue.try_send(LogItem::Tick(record)) {
+                Ok(()) => drops.kept(),
+                Err(
+                    std::sync::mpsc::TrySendError::Full(LogItem::Tick(r))
+                    | std::sync::mpsc::TrySendError::Disconnected(LogItem::Tick(r)),
+                ) => drops.dropped(&r),
+                Err(_) => {}
             }
-            Built::Both(lockstep) => {
-                let run = mmt_framework::runtime::run_threaded(*lockstep, &options, &mut sink);
-                link = Some(run.link);
-                (run.deadlines, run.stop)
-            }
-        };
-        if let Some(safe) = safe {
-            if let Some(r) = safe.record {
-                let _ = queue.send(LogItem::Tick(r));
-            }
-            let _ = queue.send(LogItem::Stop((*safe).clone()));
-            stop = Some(safe);
+            return true;
         }
+        ticks += 1;
+        if ticks % 1000 == 0 {
+            bar.set_message(format!("{name}: t = {:.0} s simulated", record.t));
+            match &progress {
+                Some(p) => p.set_position((record.t * 1000.0) as u64),
+                None => bar.tick(),
+            }
+        }
+        // In virtual time a full queue just waits for the writer; a
+        // failed writer ends the run (its error is reported below).
+        queue.send(LogItem::Tick(record)).is_ok()
+    });
+    if real_time {
+        // In virtual time the failing tick's record went to the log with
+        // the others; in real time it is the stop's.
+        if let Some(r) = outcome.stop.as_ref().and_then(|s| s.record) {
+            let _ = queue.send(LogItem::Tick(r));
+        }
+        let mut ds = outcome.deadlines;
         if let Some(d) = ds.first_mut() {
             d.notes.push(format!(
                 "log: {} tick records dropped because the writer fell behind",
@@ -367,30 +360,13 @@ pub(crate) fn execute(
             ));
         }
         deadlines = ds;
-    } else {
-        let Built::Both(mut lockstep) = built else {
-            unreachable!("a one-site run is always real time");
-        };
-        let mut ticks = 0usize;
-        let safe = lockstep.run_virtual(max_ticks, |record| {
-            ticks += 1;
-            if ticks % 1000 == 0 {
-                bar.set_message(format!("{name}: t = {:.0} s simulated", record.t));
-                match &progress {
-                    Some(p) => p.set_position((record.t * 1000.0) as u64),
-                    None => bar.tick(),
-                }
-            }
-            // In virtual time a full queue just waits for the writer; a
-            // failed writer ends the run (its error is reported below).
-            queue.send(LogItem::Tick(record)).is_ok()
-        });
-        // Why the run ended, after its failing tick's record: the log is
-        // finished as usual, so it stays complete and readable.
-        if let Some(safe) = safe {
-            let _ = queue.send(LogItem::Stop((*safe).clone()));
-            stop = Some(safe);
-        }
+        link = Some(outcome.link);
+    }
+    // Why the run ended, after its failing tick's record: the log is
+    // finished as usual, so it stays complete and readable.
+    if let Some(safe) = outcome.stop {
+        let _ = queue.send(LogItem::Stop((*safe).clone()));
+        stop = Some(safe);
     }
     drop(queue);
     let records = writer

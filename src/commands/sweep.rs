@@ -14,7 +14,7 @@ use crate::sweep_table::{rows, table, SweepRun};
 use indicatif::{ProgressBar, ProgressStyle};
 use mmt_framework::registry::LinkFamily;
 use mmt_framework::report::report;
-use mmt_framework::runtime::{build, report_names};
+use mmt_framework::runtime::{report_names, Execution, Run, Sites};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -56,18 +56,20 @@ fn one(
         kind: "delay".into(),
         params,
     });
-    let mut run = build(&e, &registry).map_err(|b| Failure {
+    let run = Run::build(&e, &registry, Sites::Both).map_err(|b| Failure {
         message: format!("error: {}: {b}", env.display()),
         code: 2,
     })?;
     let max_ticks = (max_seconds * e.run.rate_hz) as usize;
     let mut records = Vec::with_capacity(max_ticks.min(200_000));
-    let stopped = run
-        .run_virtual(max_ticks, |r| {
-            records.push(r);
-            true
-        })
-        .map(|s| s.to_string());
+    let execution = Execution::Virtual {
+        max_ticks: max_ticks as u64,
+    };
+    let done = run.execute(execution, &mut |r| {
+        records.push(r);
+        true
+    });
+    let stopped = done.stop.map(|s| s.to_string());
     let names = report_names(&e, &registry).map_err(|b| Failure {
         message: format!("error: {}: {b}", env.display()),
         code: 2,

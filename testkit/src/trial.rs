@@ -4,7 +4,7 @@ use crate::summary::Summary;
 use mmt_framework::config::{self, diagnostic::ConfigError};
 use mmt_framework::record::TickRecord;
 use mmt_framework::registry::Registry;
-use mmt_framework::runtime::build;
+use mmt_framework::runtime::{Execution, Run, Sites};
 use std::path::{Path, PathBuf};
 
 /// Why a trial did not produce a summary.
@@ -99,16 +99,19 @@ impl Trial {
         if let Some(seed) = self.seed {
             env.run.seed = seed;
         }
-        let mut run = build(&env, registry).map_err(|e| TrialError::Build(e.to_string()))?;
+        let run = Run::build(&env, registry, Sites::Both)
+            .map_err(|e| TrialError::Build(e.to_string()))?;
         let max_ticks = (self.seconds.unwrap_or(600.0) * env.run.rate_hz).round() as usize;
         let mut records = Vec::with_capacity(max_ticks.min(1 << 20));
         let started = std::time::Instant::now();
-        let stop = run
-            .run_virtual(max_ticks, |r| {
-                records.push(r);
-                true
-            })
-            .map(|s| s.to_string());
+        let execution = Execution::Virtual {
+            max_ticks: max_ticks as u64,
+        };
+        let done = run.execute(execution, &mut |r| {
+            records.push(r);
+            true
+        });
+        let stop = done.stop.map(|s| s.to_string());
         let wall = started.elapsed().as_secs_f64();
         let name = self
             .env

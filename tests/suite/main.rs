@@ -24,6 +24,7 @@ mod learned_map;
 mod lifecycle;
 mod loader_fuzz;
 mod multiple_model;
+mod one_way_to_run;
 mod overrides;
 mod pipeline_fuzz;
 mod replay;

@@ -17,7 +17,7 @@ use std::time::{Duration, Instant};
 pub const LATENESS_EDGES_S: [f64; 5] = [0.0, 1e-4, 5e-4, 1e-3, 5e-3];
 
 /// How to run in real time.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RealTimeOptions {
     /// Tick rate, Hz.
     pub rate_hz: f64,
