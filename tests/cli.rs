@@ -271,7 +271,7 @@ fn run_writes_both_reports_for_the_proactive_system() {
         per_topic["/switches"], 8,
         "detection, update x3 and two recalls"
     );
-    // The log and the report say what produced them (issue 17): the same
+    // The log and the report say what produced them: the same
     // provenance in both, and every environment file attached, as read.
     let provenance = &json["provenance"];
     assert_eq!(provenance["seed"], 1);

@@ -1,4 +1,4 @@
-//! `mmt export` streams the log (issue 15): its peak memory does not grow
+//! `mmt export` streams the log: its peak memory does not grow
 //! with the log's length (a 600 s log needed 7.3 GB when it was read whole).
 //!
 //! A binary of its own: a child's peak memory as `wait4` reports it

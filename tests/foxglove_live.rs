@@ -1,4 +1,4 @@
-//! The live Foxglove view (issue 17) watched by an independent client: a
+//! The live Foxglove view watched by an independent client: a
 //! Python implementation of the Foxglove WebSocket protocol on the
 //! `websockets` package (tests/foxglove/client.py, pinned, installed by
 //! `.ci/python-venv foxglove`) connects to `mmt run --realtime --foxglove`,

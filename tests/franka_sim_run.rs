@@ -1,4 +1,4 @@
-//! `mmt run` with the real `franka` driver against franka-sim (issue 21):
+//! `mmt run` with the real `franka` driver against franka-sim:
 //! the rehearsal a hardware user makes before the real arm, end to end, and
 //! a control box that dies mid-run. Built with `--features franka`; `.ci/run`
 //! installs franka-sim.

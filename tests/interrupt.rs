@@ -1,6 +1,6 @@
 //! An interrupt (Ctrl-C, SIGTERM) ends a run in its safe state: zero force
 //! on the master, the robot holding, the log finished and readable, the
-//! report written, exit code 130 (issue 15).
+//! report written, exit code 130.
 
 mod common;
 

@@ -94,7 +94,7 @@ fn ten_seconds_in_real_time_report_their_deadlines() {
     );
     assert!(md.contains("10000 ticks, "), "{md}");
     // Under the wall clock the log's log_time is UNIX time: the run's start
-    // plus its time, within the test's own clock (issue 17); `t` stays the
+    // plus its time, within the test's own clock; `t` stays the
     // run's time.
     let bytes = std::fs::read(out.join("log.mcap")).unwrap();
     let first = mcap::MessageStream::new(&bytes)

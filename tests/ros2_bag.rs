@@ -1,4 +1,4 @@
-//! `mmt export --ros2` read back by rosbags (issue 17), an independent ROS 2
+//! `mmt export --ros2` read back by rosbags, an independent ROS 2
 //! bag reader in Python: every message of every topic deserialises with
 //! the definitions the bag carries, and the first of each says what mmt's
 //! own log says. Built with `--features rosbags-check`; the test installs

@@ -313,7 +313,7 @@ fn mmt_plugins_lists_a_loaded_kind() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("0.0.0-mismatch"));
 }
 
-/// Containment (issue 5): the plugin's submodel panics in its 100th
+/// Containment: the plugin's submodel panics in its 100th
 /// regression, inside the shared object. The run must end in the safe state
 /// with an error naming the plugin, and the log must be complete and readable.
 #[test]

@@ -1,4 +1,4 @@
-//! A real-time run whose log writer is starved (issue 15): the run goes
+//! A real-time run whose log writer is starved: the run goes
 //! on, and the report says what was not logged and which zones it touches,
 //! instead of silently reporting fewer zones.
 

@@ -1,6 +1,6 @@
-//! The two sites as two processes joined by the `zenoh` link on loopback
-//! (issue 7): the protocol, its map learned from touch and sent over the
-//! wire (issue 19), identifies the same zones as in one process; a
+//! The two sites as two processes joined by the `zenoh` link on loopback:
+//! the protocol, its map learned from touch and sent over the
+//! wire, identifies the same zones as in one process; a
 //! third process publishing on the same keys cannot move the robot and its
 //! attempts are counted; bad input (no peer, wrong key, missing key file)
 //! ends in a clear error within its timeout.
@@ -163,7 +163,7 @@ fn distinct(switches: &[serde_json::Value]) -> Vec<&serde_json::Value> {
     kept
 }
 
-/// The thesis protocol with the map learned from touch (issue 19): the map
+/// The thesis protocol with the map learned from touch: the map
 /// the remote site learns reaches the local site over the wire, so the
 /// revisits are recalls there, as in one process.
 #[test]

@@ -1,5 +1,5 @@
 //! The shared key that authenticates the local site to the remote one over
-//! a link between processes (issue 7): a file apart from the environment
+//! a link between processes: a file apart from the environment
 //! file (which is committed and shared), written by `mmt keygen` and copied
 //! to both machines by hand. Links that cross a network read it with
 //! [`read_key`] and tag every message with it.

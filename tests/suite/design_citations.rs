@@ -1,6 +1,6 @@
 //! The design document is the repository's (`docs/design.md`), and every
-//! `design §N` a comment, doc or environment file cites is a section of it
-//! (issue 41): a citation of a document a reader cannot open, or of a
+//! `design §N` a comment, doc or environment file cites is a section of it:
+//! a citation of a document a reader cannot open, or of a
 //! section it lacks, is caught here.
 
 use std::collections::BTreeSet;
@@ -97,4 +97,35 @@ fn every_design_citation_names_a_section_of_docs_design_md() {
 fn a_citation_of_a_missing_section_is_read_as_one() {
     let found = citations("see design §3, §5.3.6 and (design §6-§7)\n// design §x\n");
     assert_eq!(found, vec![(1, 3), (1, 6), (1, 7)]);
+}
+
+#[test]
+fn no_file_cites_an_internal_issue_number() {
+    // The tracker a number points into is not the reader's: say what the
+    // thing is instead. Spelled in two parts so that this file does not
+    // match itself.
+    let words = [["iss", "ue "].concat(), ["iss", "ues "].concat()];
+    let mut found = Vec::new();
+    for f in tracked_files() {
+        let Ok(text) = std::fs::read_to_string(root().join(&f)) else {
+            continue;
+        };
+        for (i, line) in text.lines().enumerate() {
+            let lower = line.to_lowercase();
+            let cites = words.iter().any(|word| {
+                lower.match_indices(word.as_str()).any(|(at, w)| {
+                    let rest = &lower[at + w.len()..];
+                    rest.starts_with(|c: char| c.is_ascii_digit())
+                })
+            });
+            if cites {
+                found.push(format!("{f}:{}: {}", i + 1, line.trim()));
+            }
+        }
+    }
+    assert!(
+        found.is_empty(),
+        "internal issue numbers:\n{}",
+        found.join("\n")
+    );
 }

@@ -1,4 +1,4 @@
-//! The import graph of every crate has no loop (issues 16 and 41), seen at
+//! The import graph of every crate has no loop, seen at
 //! two grains:
 //!
 //! - **files**: no two files import each other, directly or round a longer

@@ -1,11 +1,11 @@
-//! A map learned from touch (issue 19): the improved proactive system with
+//! A map learned from touch: the improved proactive system with
 //! its map begun empty identifies every zone, detects each object on its
 //! first visit and recalls it on every revisit, learns the surfaces within
 //! 2 mm and 2° and the cavity's walls within 2 mm, and selects the right
 //! submodel within 3 points of the same system given the map: on the thesis
 //! protocol (seeds 1-3), with 250 ms one-way delay, and on worlds and tours
 //! of this project's own; and renders every contact zone, first visits
-//! included, within the JND (issue 39). A given map that is wrong is
+//! included, within the JND. A given map that is wrong is
 //! corrected by touch.
 
 use crate::common::{assert_rendered, scored_run};

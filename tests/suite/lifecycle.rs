@@ -1,4 +1,4 @@
-//! The drivers' lifecycle as the host drives it (issue 41): `activate`
+//! The drivers' lifecycle as the host drives it: `activate`
 //! once before the first exchange, `deactivate` once after the last, in
 //! the lockstep and the threaded executors alike; a deactivation that
 //! fails (a robot that ended in a reflex) is how a run that ended in order

@@ -1,4 +1,4 @@
-//! The multiple-model policy (issue 14): with no map, the submodel in
+//! The multiple-model policy: with no map, the submodel in
 //! effect is told from the residual each leaves in the measured wrench,
 //! where the thesis's REE selector cannot tell free space from a surface.
 

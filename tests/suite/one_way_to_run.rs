@@ -1,4 +1,4 @@
-//! One entry point builds and executes a run (issue 41): `Run::build` for
+//! One entry point builds and executes a run: `Run::build` for
 //! the sites this process runs, `Run::execution` for the clock a run can
 //! take, `Run::execute` through the executor that needs, one `Outcome`.
 
@@ -89,6 +89,10 @@ fn one_site_of_a_two_process_run_needs_a_link_with_that_end() {
     let (env, registry) = environment();
     for sites in [Sites::Local, Sites::Remote] {
         let err = Run::build(&env, &registry, sites).err().expect("refused");
-        assert!(err.to_string().contains("`--site` needs a link between processes"), "{err}");
+        assert!(
+            err.to_string()
+                .contains("`--site` needs a link between processes"),
+            "{err}"
+        );
     }
 }

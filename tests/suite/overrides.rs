@@ -1,4 +1,4 @@
-//! Overrides that merge (issue 18): a later file's section is laid over the
+//! Overrides that merge: a later file's section is laid over the
 //! included one field by field, lists replaced whole, a plugin's params
 //! merged when the kind stays; `load_with_sources` says where each value
 //! came from.

@@ -1,4 +1,4 @@
-//! A structure-aware fuzz of the whole pipeline (issue 15): environment
+//! A structure-aware fuzz of the whole pipeline: environment
 //! files generated from the grammar of worlds, systems, scenarios and run
 //! settings. Whatever `check` (the loader) accepts must build and run a
 //! few simulated seconds sanely: no internal error, no panic, no safe stop,

@@ -1,4 +1,4 @@
-//! Worlds beyond the thesis lab (issue 18): a wall beside the table, a 15°
+//! Worlds beyond the thesis lab: a wall beside the table, a 15°
 //! ramp, crates turned on the table and a turned pocket. On each, both
 //! proactive systems (the thesis's and the improved one) identify every
 //! zone, select the right submodel at least 90 % of zone time over seeds

@@ -1,4 +1,4 @@
-//! Remote detection scored against the force (issue 13): when the measured
+//! Remote detection scored against the force: when the measured
 //! force first left the free-space prediction in a contact zone, when the
 //! remote site confirmed the zone, and the remote detections that named a
 //! submodel the truth did not have.

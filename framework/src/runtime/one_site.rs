@@ -1,6 +1,6 @@
 //! One site per process (`mmt run ENV --site local|remote`): the operator's
 //! machine runs the local site, the robot's machine the remote one, and the
-//! link joins them over the network (design §3, issue 7). Each process runs
+//! link joins them over the network (design §3). Each process runs
 //! its site at the run's rate, paced like a thread of the threaded executor.
 //!
 //! Ending: the local site ends when its scenario (or operator) does and

@@ -1,5 +1,5 @@
 //! `zenoh`: the link between two processes, the operator's machine and the
-//! robot's (design §3, issue 7), over Zenoh.
+//! robot's (design §3), over Zenoh.
 //!
 //! - Frames ([`wire`]) carry a schema version, a sequence number and the
 //!   send time. Each run makes a fresh session key from a shared key in a
