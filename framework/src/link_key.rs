@@ -62,9 +62,25 @@ pub fn new_key_hex() -> Result<String, String> {
     Ok(hex::encode(key) + "\n")
 }
 
-/// Writes a new key to `path` with mode 0600; refuses to overwrite.
+/// Writes a new key to `path` with mode 0600, creating its folder (mode
+/// 0700) if it has none; refuses to overwrite.
 pub fn write_new_key(path: &Path) -> Result<(), String> {
     use std::io::Write;
+    if let Some(dir) = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty() && !d.exists())
+    {
+        let mut builder = std::fs::DirBuilder::new();
+        builder.recursive(true);
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::DirBuilderExt;
+            builder.mode(0o700);
+        }
+        builder
+            .create(dir)
+            .map_err(|e| format!("cannot create the folder `{}`: {e}", dir.display()))?;
+    }
     let mut options = std::fs::OpenOptions::new();
     options.write(true).create_new(true);
     #[cfg(unix)]
@@ -117,6 +133,19 @@ mod tests {
             .collect();
         std::fs::write(&short, spaced).unwrap();
         assert_eq!(read_key(&short).unwrap().0, key);
+        // A key in a folder that does not exist yet: the folder is made.
+        let nested = dir.join("keys/lab/link.key");
+        write_new_key(&nested).unwrap();
+        assert_eq!(read_key(&nested).unwrap().0.len(), MIN_KEY_BYTES);
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            let mode = std::fs::metadata(dir.join("keys/lab"))
+                .unwrap()
+                .permissions()
+                .mode();
+            assert_eq!(mode & 0o777, 0o700, "{mode:o}");
+        }
         let e = read_key(&dir.join("missing.key")).unwrap_err();
         assert!(e.contains("mmt keygen"), "{e}");
         std::fs::remove_dir_all(&dir).unwrap();
