@@ -156,6 +156,10 @@ impl McapLog {
             ("files".to_string(), json(json!(p.files))),
             ("plugins".to_string(), json(json!(p.plugins))),
         ]);
+        let mut provenance = provenance;
+        if let Some(recording) = &p.recording {
+            provenance.insert("recording".to_string(), json(json!(recording)));
+        }
         let e = |e: mcap::McapError| e.to_string();
         writer
             .write_metadata(&mcap::records::Metadata {

@@ -26,6 +26,12 @@ pub fn run(o: &ReplayOptions) -> Result<(), Failure> {
     let recording = Recording::read(&o.recording).map_err(invalid)?;
     let ticks = recording.ticks().map_err(invalid)?;
     let n = ticks.len();
+    let bytes = std::fs::read(&o.recording).map_err(super::io("read", &o.recording))?;
+    let used = mmt_framework::report::RecordingUse {
+        path: o.recording.display().to_string(),
+        sha256: hex::encode(<sha2::Sha256 as sha2::Digest>::digest(&bytes)),
+        ticks: n,
+    };
     let out = super::session::Out {
         given: o.out.clone(),
         default: Some(PathBuf::from("runs").join(format!(
@@ -42,7 +48,7 @@ pub fn run(o: &ReplayOptions) -> Result<(), Failure> {
         f64::INFINITY,
         out,
         super::session::Pacing::default(),
-        super::session::Drivers::Replay(ticks),
+        super::session::Drivers::Replay(ticks, used),
         &bar,
     )?;
     bar.finish_and_clear();

@@ -99,8 +99,11 @@ pub(crate) enum Drivers {
     Rig,
     /// The rig's haptic device only: the remote site is another process.
     LocalSite,
-    /// A recording, open loop.
-    Replay(Vec<mmt_framework::runtime::RecordedTick>),
+    /// A recording, open loop, and what it is.
+    Replay(
+        Vec<mmt_framework::runtime::RecordedTick>,
+        mmt_framework::report::RecordingUse,
+    ),
 }
 
 /// How a run is paced and watched.
@@ -155,11 +158,15 @@ pub(crate) fn execute(
     let started_unix_ns = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_nanos() as u64);
-    let replaying = matches!(drivers, Drivers::Replay(_));
+    let replaying = matches!(drivers, Drivers::Replay(..));
+    let recording = match &drivers {
+        Drivers::Replay(_, used) => Some(used.clone()),
+        _ => None,
+    };
     let run = match drivers {
         Drivers::LocalSite => Run::build(&env, &registry, Sites::Local),
         Drivers::Rig => Run::build(&env, &registry, Sites::Both),
-        Drivers::Replay(ticks) => {
+        Drivers::Replay(ticks, _) => {
             // Open loop: the system sees the recorded signals; what it
             // renders and commands goes nowhere.
             let (haptic, robot) = mmt_framework::runtime::replay_drivers(ticks);
@@ -235,6 +242,7 @@ pub(crate) fn execute(
         rate_hz: env.run.rate_hz,
         started_unix_ns,
         plugins: plugins_used(&env, &registry),
+        recording,
     };
     // Each file as it was read, so the log can rebuild the run on its own.
     let files: Vec<(String, String)> = sources

@@ -55,6 +55,24 @@ fn replaying_through_its_own_configuration_reproduces_the_run_exactly() {
     // Switch timeline, C_t, NRMSE, parameter errors: bit for bit.
     assert_eq!(a["zones"], b["zones"]);
     assert!(String::from_utf8_lossy(&o.stdout).contains("recorded ticks of"));
+    // A replay says it is one, and of which file, by its content.
+    let used = &b["provenance"]["recording"];
+    assert_eq!(used["path"], log.to_str().unwrap());
+    assert_eq!(used["ticks"], a["ticks"]);
+    let bytes = std::fs::read(&log).unwrap();
+    let sha = <sha2::Sha256 as sha2::Digest>::digest(&bytes);
+    assert_eq!(used["sha256"], hex::encode(sha));
+    assert!(
+        a["provenance"].get("recording").is_none(),
+        "a run of the rig has none"
+    );
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let title = md.lines().next().unwrap();
+    assert_eq!(
+        title,
+        format!("# mmt replay: {} through short_proactive", log.display())
+    );
+    assert!(md.contains("A replay, open loop"), "{md}");
 }
 
 #[test]

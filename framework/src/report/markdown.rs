@@ -10,7 +10,20 @@ fn opt(v: Option<f64>, scale: f64, digits: usize) -> String {
 /// `report.md`: the switch timeline, C_t, NRMSE and truth scores per zone.
 pub fn to_markdown(r: &RunReport) -> String {
     let mut s = String::new();
-    let _ = writeln!(s, "# mmt run: {}\n", r.environment);
+    let recording = (r.provenance.as_ref()).and_then(|p| p.recording.as_ref());
+    match recording {
+        Some(rec) => {
+            let _ = writeln!(s, "# mmt replay: {} through {}\n", rec.path, r.environment);
+            let _ = writeln!(
+                s,
+                "A replay, open loop: the {} recorded ticks of `{}` (SHA-256 {}) fed through this system; what it rendered and commanded went nowhere.\n",
+                rec.ticks, rec.path, rec.sha256
+            );
+        }
+        None => {
+            let _ = writeln!(s, "# mmt run: {}\n", r.environment);
+        }
+    }
     if let Some(stop) = &r.stop {
         let _ = writeln!(
             s,

@@ -25,7 +25,7 @@ pub use detection::{FalseDetection, DEPARTURE_BOUND};
 pub use dropped::{DropMeter, Dropped, Gap, MAX_GAPS};
 pub use parameters::ParameterScore;
 use parameters::{parameter_convergence, truth_of};
-pub use provenance::{plugins_used, PluginUse, Provenance};
+pub use provenance::{plugins_used, PluginUse, Provenance, RecordingUse};
 
 use crate::metrics::nrmse;
 use crate::plugin::{SubmodelId, SwitchMode, TrueZone};

@@ -81,4 +81,19 @@ pub struct Provenance {
     pub started_unix_ns: u64,
     /// Every plugin the run used and its source.
     pub plugins: Vec<PluginUse>,
+    /// A replay's recording: what its drivers played back (none for a
+    /// run of a rig).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub recording: Option<RecordingUse>,
+}
+
+/// The recording a replay played back through the environment's system.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RecordingUse {
+    /// The log replayed, as given.
+    pub path: String,
+    /// Its SHA-256, hexadecimal: the same file, not only the same name.
+    pub sha256: String,
+    /// Its tick records.
+    pub ticks: usize,
 }
