@@ -185,3 +185,62 @@ fn a_later_file_that_changes_only_the_operator_keeps_the_start_and_the_steps() {
         err.render()
     );
 }
+
+#[test]
+fn a_path_parameter_is_relative_to_the_file_that_wrote_it_not_the_working_directory() {
+    // The two-machines link names its key "link.key": beside link.ron,
+    // whichever folder mmt runs in and whichever file includes it.
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = std::env::temp_dir().join(format!("mmt-path-rule-{}", std::process::id()));
+    let inner = dir.join("inner");
+    std::fs::create_dir_all(&inner).unwrap();
+    std::fs::write(
+        inner.join("link.ron"),
+        r#"Environment(link: (kind: "zenoh", params: (session: "p", key_file: "keys/link.key")))"#,
+    )
+    .unwrap();
+    let thesis = root.join("environments/thesis/proactive.ron");
+    std::fs::write(
+        dir.join("top.ron"),
+        format!(
+            "Environment(include: [{:?}, \"inner/link.ron\"])",
+            thesis.display().to_string()
+        ),
+    )
+    .unwrap();
+    let key = |env: &mmt_framework::config::Environment| -> String {
+        let params = &env.link.as_ref().unwrap().params;
+        let fields = mmt_framework::params::span::raw_fields(params).unwrap();
+        let (_, v) = fields.into_iter().find(|(k, _)| k == "key_file").unwrap();
+        ron::from_str(&v).unwrap()
+    };
+    let mut registry = mmt_all::registry().unwrap();
+    let env = mmt_framework::config::load(&dir.join("top.ron"), &mut registry).unwrap();
+    assert_eq!(key(&env), inner.join("keys/link.key").display().to_string());
+
+    // Written again in the including file, it is relative to that one.
+    std::fs::write(
+        dir.join("top.ron"),
+        format!(
+            "Environment(include: [{:?}, \"inner/link.ron\"], link: (kind: \"zenoh\", params: (key_file: \"mine.key\")))",
+            thesis.display().to_string()
+        ),
+    )
+    .unwrap();
+    let env = mmt_framework::config::load(&dir.join("top.ron"), &mut registry).unwrap();
+    assert_eq!(key(&env), dir.join("mine.key").display().to_string());
+
+    // An absolute path stays as written.
+    let absolute = dir.join("elsewhere/abs.key").display().to_string();
+    std::fs::write(
+        dir.join("top.ron"),
+        format!(
+            "Environment(include: [{:?}], link: (kind: \"zenoh\", params: (session: \"p\", key_file: {absolute:?})))",
+            thesis.display().to_string()
+        ),
+    )
+    .unwrap();
+    let env = mmt_framework::config::load(&dir.join("top.ron"), &mut registry).unwrap();
+    assert_eq!(key(&env), absolute);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -547,7 +547,9 @@ impl Loader {
             })
         };
         let resolved = resolve(params, params.as_ref().map(|p| p.text.as_str()))?;
+        let docs = entry.factory.params;
         if earlier.is_empty() {
+            let resolved = self.anchor_paths(docs, &resolved, params, earlier);
             return Ok((kind.value.clone(), resolved));
         }
         // Each layer on its own, so that an error names the file it is in;
@@ -578,7 +580,55 @@ impl Loader {
             .field(join_path(&format!("{field}.params"), &e.path))
             .help(param_help(entry.factory.params, &e.path))
         })?;
+        let resolved = self.anchor_paths(docs, &resolved, params, earlier);
         Ok((kind.value.clone(), resolved))
+    }
+
+    /// `resolved` with every parameter documented as a path (`range:
+    /// "path"`) that is given relative made relative to the folder of the
+    /// file that wrote it (the last of `earlier` and `params` to), the one
+    /// path rule of environment files: a run reads the same file from any
+    /// working directory.
+    fn anchor_paths(
+        &self,
+        docs: &[crate::params::ParamDoc],
+        resolved: &str,
+        params: &Option<RawParams>,
+        earlier: &[RawParams],
+    ) -> String {
+        let is_path = |name: &str| docs.iter().any(|d| d.name == name && d.range == "path");
+        let Ok(fields) = crate::params::span::raw_fields(resolved) else {
+            return resolved.to_string();
+        };
+        if !fields.iter().any(|(k, _)| is_path(k)) {
+            return resolved.to_string();
+        }
+        let writes = |layer: &RawParams, name: &str| {
+            crate::params::span::raw_fields(&layer.text)
+                .is_ok_and(|f| f.iter().any(|(k, _)| k == name))
+        };
+        let mut changed = false;
+        let text: Vec<String> = fields
+            .into_iter()
+            .map(|(k, v)| {
+                let writer = (earlier.iter().chain(params)).rfind(|l| writes(l, &k));
+                let dir = writer
+                    .and_then(|l| l.location.as_ref())
+                    .map(|l| self.dir_of(l.file));
+                match (is_path(&k), dir, ron::from_str::<String>(&v)) {
+                    (true, Some(dir), Ok(p)) if !p.is_empty() && Path::new(&p).is_relative() => {
+                        changed = true;
+                        let anchored = dir.join(&p).display().to_string();
+                        format!("{k}: {anchored:?}")
+                    }
+                    _ => format!("{k}: {v}"),
+                }
+            })
+            .collect();
+        match changed {
+            true => format!("({})", text.join(", ")),
+            false => resolved.to_string(),
+        }
     }
 }
 
