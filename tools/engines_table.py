@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The README's two-engine table: each shipped system run on the rapier rig
+"""The two-engine table of docs/guide/two-engines.md: each shipped system run on the rapier rig
 and on the MuJoCo rig, side by side, from the runs' report.json.
 
     bash .ci/mujoco && cargo build --release --features mujoco

@@ -129,3 +129,36 @@ fn no_file_cites_an_internal_issue_number() {
         found.join("\n")
     );
 }
+
+#[test]
+fn every_relative_link_of_the_readme_and_the_guide_points_at_a_file() {
+    let mut broken = Vec::new();
+    let mut checked = 0;
+    for f in tracked_files().iter().filter(|f| f.ends_with(".md")) {
+        if !(f == "README.md" || f.starts_with("docs/")) {
+            continue;
+        }
+        let text = std::fs::read_to_string(root().join(f)).unwrap();
+        let dir = root().join(f);
+        let dir = dir.parent().unwrap();
+        let mut rest = text.as_str();
+        while let Some(at) = rest.find("](") {
+            rest = &rest[at + 2..];
+            let Some(end) = rest.find(')') else { break };
+            let target = rest[..end].split('#').next().unwrap_or("");
+            if target.is_empty() || target.contains("://") || target.contains(' ') {
+                continue;
+            }
+            checked += 1;
+            if !dir.join(target).exists() {
+                broken.push(format!("{f}: {target}"));
+            }
+        }
+    }
+    assert!(checked >= 20, "only {checked} links checked");
+    assert!(
+        broken.is_empty(),
+        "links to nothing:\n{}",
+        broken.join("\n")
+    );
+}

@@ -218,7 +218,7 @@ fn the_bounds_hold_on_other_worlds_scenarios_and_with_delay() {
     // The grippy table and light object: identified everywhere, and
     // rendered within the JND in every zone but the first, quiet free one,
     // which scores the 0.19 s of θ0 (0.5 kg) before the 0.20 kg is
-    // identified (z 12.7 % against a 1.7 % floor; see the README).
+    // identified (z 12.7 % against a 1.7 % floor; see docs/guide/transparent-rendering.md).
     let r = &reports[1];
     assert_identified("improved/rubber-lab.ron", r, 0.20, 0);
     let rest = RunReport {

@@ -166,7 +166,7 @@ fn flange(world: &World, settings: &SceneSettings) -> String {
 /// stroke's reversal, below about 30 mm/s here) MuJoCo's friction holds
 /// the motion back from stopping, i.e. acts along it, up to μ F_n. Coulomb's
 /// law, which the friction submodels assume, holds on this rig only in
-/// gross sliding; the README measures what that does to identification.
+/// gross sliding; docs/guide/two-engines.md measures what that does to identification.
 fn pairs(world: &World, settings: &SceneSettings) -> String {
     let mut p = String::from("  <contact>\n");
     for (i, object) in world.objects.iter().enumerate() {

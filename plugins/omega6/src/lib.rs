@@ -173,7 +173,7 @@ impl Configure<HapticFamily> for Omega6 {
         }
         if count == 0 {
             return Err(format!(
-                "no Force Dimension device is connected ({at} found none); check the USB cable, the power supply and the udev rule (README, hardware)"
+                "no Force Dimension device is connected ({at} found none); check the USB cable, the power supply and the udev rule (docs/guide/real-hardware.md)"
             ));
         }
         let id = if c.device < 0 {
