@@ -536,3 +536,32 @@ fn a_loop_between_layers_is_seen_when_no_two_files_close_it() {
         every_loop_in(&src)
     );
 }
+
+#[test]
+fn the_cycle_check_sees_a_loop_through_a_group_and_super() {
+    // a uses b through a `{...}` group, b uses a through `super`: a loop;
+    // a path in a comment and the unit tests' imports are not edges.
+    let src = scratch_crate(
+        "group",
+        &[
+            ("lib.rs", "mod x;\nmod c;\n"),
+            ("c.rs", "pub struct C;\n"),
+            ("x/mod.rs", "mod a;\nmod b;\n"),
+            (
+                "x/a.rs",
+                "use crate::x::{b::Thing, Other};\n// crate::c is a comment\npub struct Item;\n",
+            ),
+            (
+                "x/b.rs",
+                "use super::a::Item;\npub struct Thing;\n#[cfg(test)]\nmod tests { use crate::c; }\n",
+            ),
+        ],
+    );
+    let g = graph(&src);
+    let (a, b): (Module, Module) = (vec!["x".into(), "a".into()], vec!["x".into(), "b".into()]);
+    assert_eq!(g[&a], BTreeSet::from([b.clone()]), "{g:?}");
+    assert_eq!(g[&b], BTreeSet::from([a.clone()]), "{g:?}");
+    assert_eq!(loops(&g), vec![vec![a, b.clone()]]);
+    std::fs::write(src.join("x/b.rs"), "pub struct Thing;\n").unwrap();
+    assert!(loops(&graph(&src)).is_empty());
+}

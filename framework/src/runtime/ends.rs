@@ -362,11 +362,6 @@ impl LocalEnd {
         self.link.call((), |l| l.finish(now));
     }
 
-    /// True if the link runs on the wall clock, so the run must too.
-    pub fn link_needs_wall_clock(&self) -> bool {
-        self.wall_clock
-    }
-
     /// How long the scripted operator's session lasts, s, if it knows.
     pub fn session_length(&self) -> Option<f64> {
         self.site.session_length()
