@@ -173,11 +173,14 @@ impl Cavity {
 ///   where the run started for the submodel active at the start, and where
 ///   the remote site handed over to it on its last detection otherwise
 ///   (`gating: Detected`); under `gating: All` every submodel regresses from
-///   the start, anchored there;
+///   the start, anchored there, and on the map object of its own where the
+///   robot is once it has been on one;
 /// - on the local site (what `environment` and `render` get): the position
 ///   the switching policy reports with its selection, the object's position
 ///   at the detection (the model manager) or at the switch (the REE
-///   selector).
+///   selector). A contact submodel a policy leaves in free space is placed
+///   by the local site on the map object of its own where the object is,
+///   when the map holds one (a policy with no map, over a learned one).
 ///
 /// A submodel whose force depends on a displacement from where it began (a
 /// spring, a stick anchor) measures it from `anchor`; a law that depends on
@@ -217,6 +220,21 @@ pub enum Geometry {
     Plane(Plane),
     /// A vertical cavity (§4.5.2).
     Cavity(Cavity),
+}
+
+impl Geometry {
+    /// True when an object whose centre is at `at` (world frame, m) is on
+    /// this geometry, within `slack` (m): on a plane's face (its centre's
+    /// plane, along the normal) inside its bounds, or in a cavity's column
+    /// below its upper limit. Free space holds nothing. This is how a site
+    /// tells which map object a contact is on when no detector named one.
+    pub fn holds(&self, at: &Vec3, slack: f64) -> bool {
+        match self {
+            Geometry::Plane(p) => p.within_bounds(at) && p.local_position(at).z.abs() < slack,
+            Geometry::Cavity(c) => c.in_column(at, slack) && at.z < c.top + slack,
+            Geometry::Free => false,
+        }
+    }
 }
 
 #[cfg(test)]

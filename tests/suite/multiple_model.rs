@@ -78,6 +78,47 @@ fn without_a_map_the_right_submodel_is_selected_nine_tenths_of_zone_time() {
     assert!(reactive.right_submodel_percent < 50.0);
 }
 
+/// With no map given, the geometry comes from touch: the map learned on
+/// the remote site places each contact submodel (the table's face, the
+/// pocket's walls) on both sites, and its free-space mass makes μ the
+/// coefficient the contact model renders. Every contact zone of the thesis
+/// protocol is rendered within the JND (before: the table's normal at
+/// 40.7 %, the pocket's walls at 69.7/67.7 %, μ 0.21 high), and a wall
+/// facing sideways or a slope is told as the table is (before: 73 % right
+/// on the wall world, its submodels regressing in world axes).
+#[test]
+fn without_a_map_every_contact_zone_is_rendered_from_touch() {
+    for seed in 1..=3 {
+        let name = "improved/multiple-model.ron";
+        let (_, r) = crate::common::scored_run(name, seed);
+        crate::common::assert_rendered(&format!("{name} seed {seed}"), &r, false);
+        assert!(r.correct_fraction >= 0.95, "{name} seed {seed}: {r:#?}");
+        for z in r.zones.iter().filter(|z| z.zone != "Free") {
+            let mu = z.friction_error.unwrap();
+            assert!(
+                mu.abs() < 0.03,
+                "{name} seed {seed}, {}: μ error {mu}",
+                z.zone
+            );
+        }
+        assert!(r.false_detections.is_empty(), "{:?}", r.false_detections);
+    }
+    for name in [
+        "improved/multiple-model-wall.ron",
+        "improved/multiple-model-slope.ron",
+    ] {
+        let (_, r) = crate::common::scored_run(name, 1);
+        assert!(
+            r.correct_fraction >= 0.95,
+            "{name}: right {:.1} %",
+            100.0 * r.correct_fraction
+        );
+        for z in r.zones.iter() {
+            assert!(z.max_device_step <= 0.2 + 1e-9, "{name}: {z:#?}");
+        }
+    }
+}
+
 /// The zone memory, learned from touch: on a tour that meets the cavity
 /// first and comes back to it, the revisit is recalled as it is entered
 /// (C_t 0), although nothing told the policy where the cavity is.

@@ -88,11 +88,14 @@ pub trait Submodel: Send {
     /// `rows.len() == channels().len()`. Called once per tick on the remote
     /// site while the submodel's estimators run. Must not allocate.
     fn regress(&mut self, sample: &RemoteSample, placement: &Placement, rows: &mut [Regression]);
-    /// The remote site's estimators of this submodel restart from `theta0`
-    /// (its detection, with the parameters it shares handed over, §5.3.6).
-    /// A regression that needs one parameter as a known value (the mass in a
-    /// surface's normal load, `m g − F·n`) takes it from here. The default
-    /// does nothing.
+    /// The parameters this submodel's regression may take as known are now
+    /// `theta0`: the remote site's estimators of it restart from there (its
+    /// detection, with the parameters it shares handed over, §5.3.6), or,
+    /// under `gating: All` with a learned map, where nothing detects, the
+    /// free-space mass settled again and is told it while its estimators
+    /// keep running. A regression that needs one parameter as a known value
+    /// (the mass in a surface's normal load, `m g − F·n`) takes it from
+    /// here. The default does nothing.
     fn restart(&mut self, theta0: &[f64]) {
         let _ = theta0;
     }

@@ -6,10 +6,10 @@ use super::plan::Plan;
 use super::safe_stop::{first, first_of, Culprit};
 use crate::config::Environment;
 use crate::estimation::AccelerationEstimator;
-use crate::geometry::Geometry;
+use crate::geometry::{Geometry, Placement};
 use crate::plugin::{
     Belief, Detection, Detector, DetectorInput, DeviceLimits, EstimateReport, Fault, HapticDriver,
-    MapObject, MasterState, PolicyInput, Selection, Submodel, SwitchingPolicy,
+    MapObject, MasterState, PolicyInput, Selection, Submodel, SwitchMode, SwitchingPolicy,
 };
 use crate::registry::containment::PANICKED;
 use crate::registry::Contained;
@@ -298,7 +298,13 @@ impl LocalSite {
             map: &self.map,
         };
         let decided = self.policy.call(None, |p| p.decide(&input));
-        if let Some(s) = decided {
+        if let Some(mut s) = decided {
+            s.placement = placed(
+                &s,
+                self.selection.as_ref(),
+                &self.map,
+                [Some(watched), self.robot],
+            );
             self.selection = Some(s);
         }
         let belief = self
@@ -335,11 +341,52 @@ impl LocalSite {
     }
 }
 
-/// How far around a learned object the virtual position may be for a
-/// selection placed before the map held it to take it as its own, m: the
-/// object was learned where the robot touched it, a few millimetres from
-/// the local model's position (the impedance's lag).
-const ADOPT_SLACK: f64 = 0.01;
+/// How far around a map object the object may be for a selection placed
+/// in free space to take it as its own, m: a learned object is where the
+/// robot touched it, a few millimetres from the local model's position
+/// (the impedance's lag).
+pub(super) const ADOPT_SLACK: f64 = 0.01;
+
+/// Where a selection its policy made is placed. A contact submodel the
+/// policy left in free space (`Geometry::Free`: a policy with no map of its
+/// own, or one that switched before the map held the object) is placed on
+/// the map object of its submodel where the object is (`at`: the local
+/// model's object, and the robot, where touch learned it). A refinement
+/// that finds none keeps the placement in force (`current`): it updates
+/// parameters, not geometry. Any other selection is placed as it says.
+fn placed(
+    sel: &Selection,
+    current: Option<&Selection>,
+    map: &[MapObject],
+    at: [Option<Vec3>; 2],
+) -> Placement {
+    if sel.placement.geometry != Geometry::Free {
+        return sel.placement;
+    }
+    let here = |m: &&MapObject| {
+        m.submodel == sel.submodel
+            && at
+                .iter()
+                .flatten()
+                .any(|p| m.geometry.holds(p, ADOPT_SLACK))
+    };
+    if let Some(m) = map.iter().find(here) {
+        return Placement {
+            geometry: m.geometry,
+            ..sel.placement
+        };
+    }
+    match current {
+        Some(c)
+            if sel.mode == SwitchMode::Update
+                && c.submodel == sel.submodel
+                && c.placement.geometry != Geometry::Free =>
+        {
+            c.placement
+        }
+        _ => sel.placement,
+    }
+}
 
 /// True when `sel` should render `update` from now on: it was placed on
 /// that object as the map had it (`before`), or it was placed in free
@@ -354,11 +401,7 @@ fn follows(sel: &Selection, before: Option<Geometry>, update: &MapObject, at: &V
     }
     match (before, sel.placement.geometry) {
         (Some(b), placed) => placed == b,
-        (None, Geometry::Free) => match update.geometry {
-            Geometry::Plane(p) => p.within_bounds(at) && p.local_position(at).z.abs() < ADOPT_SLACK,
-            Geometry::Cavity(c) => c.in_column(at, ADOPT_SLACK) && at.z < c.top + ADOPT_SLACK,
-            Geometry::Free => false,
-        },
+        (None, Geometry::Free) => update.geometry.holds(at, ADOPT_SLACK),
         (None, _) => false,
     }
 }
@@ -366,8 +409,8 @@ fn follows(sel: &Selection, before: Option<Geometry>, update: &MapObject, at: &V
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::{Cavity, Placement, Plane};
-    use crate::plugin::{ObjectId, SubmodelId, SwitchMode};
+    use crate::geometry::{Cavity, Plane};
+    use crate::plugin::{ObjectId, SubmodelId};
     use crate::signals::Vec2;
 
     fn selection(submodel: SubmodelId, geometry: Geometry) -> Selection {
@@ -428,6 +471,61 @@ mod tests {
             &update(0, 1, Geometry::Free),
             &at
         ));
+    }
+
+    #[test]
+    fn a_contact_selection_left_in_free_space_is_placed_on_the_object_where_it_is() {
+        let map = [
+            update(0, 1, table(0.1)),
+            update(1, 2, pocket(Vec2::new(0.55, 0.2))),
+        ];
+        let on_table = Some(Vec3::new(0.31, 0.0, 0.042));
+        let in_pocket = Some(Vec3::new(0.551, 0.2, 0.12));
+        let free_table = selection(1, Geometry::Free);
+        // On the table, by the local model or by the robot.
+        assert_eq!(
+            placed(&free_table, None, &map, [on_table, None]).geometry,
+            table(0.1)
+        );
+        assert_eq!(
+            placed(&free_table, None, &map, [None, on_table]).geometry,
+            table(0.1)
+        );
+        // The table submodel is not placed on the pocket, nor where no object is.
+        assert_eq!(
+            placed(&free_table, None, &map, [in_pocket, None]).geometry,
+            Geometry::Free
+        );
+        let above = Some(Vec3::new(0.31, 0.0, 0.08));
+        assert_eq!(
+            placed(&free_table, None, &map, [above, None]).geometry,
+            Geometry::Free
+        );
+        let free_cavity = selection(2, Geometry::Free);
+        assert_eq!(
+            placed(&free_cavity, None, &map, [in_pocket, None]).geometry,
+            pocket(Vec2::new(0.55, 0.2))
+        );
+        // A selection the policy placed is placed as it says.
+        let given = selection(1, table(0.05));
+        assert_eq!(
+            placed(&given, None, &map, [on_table, None]),
+            given.placement
+        );
+        // A refinement that finds no object keeps the placement in force;
+        // a switch there does not.
+        let mut refine = selection(1, Geometry::Free);
+        refine.mode = SwitchMode::Update;
+        let current = selection(1, table(0.05));
+        assert_eq!(
+            placed(&refine, Some(&current), &map, [above, None]),
+            current.placement
+        );
+        let switch = selection(1, Geometry::Free);
+        assert_eq!(
+            placed(&switch, Some(&current), &map, [above, None]).geometry,
+            Geometry::Free
+        );
     }
 
     #[test]

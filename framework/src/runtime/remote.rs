@@ -56,6 +56,9 @@ pub struct RemoteSite {
     free_axes: [Option<usize>; MAX_CHANNELS],
     /// The free submodel's a-priori error of the last tick ([`DetectorInput::free_residual`]).
     free_residual: Option<Vec3>,
+    /// Under `gating: All` with a learned map: the free-space mass last
+    /// told the contact submodels as known ([`Self::tell_free_mass`]).
+    told_mass: Option<f64>,
 }
 
 impl RemoteSite {
@@ -120,6 +123,7 @@ impl RemoteSite {
             free: free_submodel,
             free_axes,
             free_residual: None,
+            told_mass: None,
         }
     }
 
@@ -135,6 +139,62 @@ impl RemoteSite {
             if let Some(m) = now.filter(|m| m.geometry != crate::geometry::Geometry::Free) {
                 p.geometry = m.geometry;
             }
+        }
+    }
+
+    /// Under `gating: All` no detection engages a submodel, so none is
+    /// placed by one: each contact submodel regresses in the frame of the
+    /// map object of its own where the robot is (a learned wall, a turned
+    /// pocket), and keeps its last placement between objects. Allocates
+    /// nothing.
+    fn place_where_the_robot_is(&mut self) {
+        let at = self.last_position;
+        for (s, (p, placed)) in (self.placements.iter_mut())
+            .zip(self.placed_on.iter_mut())
+            .enumerate()
+        {
+            let here = self.map.iter().find(|m| {
+                m.submodel as usize == s && m.geometry.holds(&at, super::local::ADOPT_SLACK)
+            });
+            if let Some(m) = here {
+                p.geometry = m.geometry;
+                *placed = Some(m.object);
+            }
+        }
+    }
+
+    /// Under `gating: All` no detection hands the mass over (§5.3.6): a
+    /// contact submodel whose regression takes the mass as known (a
+    /// surface's normal load, `m g − F·n`) would keep its θ₀ guess. The
+    /// learner's free-space mass (settled in free space, held in contact)
+    /// is told each submodel that shares the parameter's name whenever it
+    /// moves by more than 0.5 %; the estimators keep running.
+    fn tell_free_mass(&mut self) {
+        let (Some(i), Some(m)) = (
+            self.free_mass,
+            self.learner.as_ref().and_then(|l| l.free_mass()),
+        ) else {
+            return;
+        };
+        if self
+            .told_mass
+            .is_some_and(|k| (m - k).abs() <= 0.005 * k.abs())
+        {
+            return;
+        }
+        self.told_mass = Some(m);
+        let free = self.free as usize;
+        let name = self.declared[free].parameters[i].name;
+        for s in (0..self.models.len()).filter(|&s| s != free) {
+            let d = &self.declared[s];
+            let Some(j) = d.parameters.iter().position(|p| p.name == name) else {
+                continue;
+            };
+            let mut theta = [0.0; MAX_PARAMETERS];
+            let n = d.parameters.len().min(MAX_PARAMETERS);
+            theta[..n].copy_from_slice(&d.initial[..n]);
+            theta[j] = m;
+            self.models[s].call((), |model| model.restart(&theta[..n]));
         }
     }
 
@@ -270,6 +330,12 @@ impl RemoteSite {
                     self.follow_map();
                 }
             }
+            if self.gating == Gating::All {
+                self.tell_free_mass();
+            }
+        }
+        if self.gating == Gating::All {
+            self.place_where_the_robot_is();
         }
         let input = DetectorInput {
             t: state.t,

@@ -67,6 +67,9 @@ const MASS_LOOK: usize = 100;
 /// Relative change of the free mass estimate over [`MASS_LOOK`] ticks
 /// below which it has settled.
 const MASS_SETTLED: f64 = 0.02;
+/// Looks after a contact within which the free estimate must come back to
+/// the mass held through it; past them it is taken as it settles again.
+const MASS_RETURN_LOOKS: usize = 50;
 
 /// What the learner is built with (resolved from [`super::Learning`]).
 #[derive(Clone, Debug, PartialEq)]
@@ -128,6 +131,9 @@ pub struct MapLearner {
     mass: Option<f64>,
     /// The free estimate at the last look, and ticks since it.
     look: (f64, usize),
+    /// Looks since a contact ended while the free estimate has not yet come
+    /// back to the mass held through it (`None`: it has).
+    returning: Option<usize>,
     touching: bool,
     /// Ticks the raw contact state has disagreed with `touching`.
     run: usize,
@@ -167,6 +173,7 @@ impl MapLearner {
             map,
             mass: None,
             look: (f64::NAN, 0),
+            returning: None,
             touching: false,
             run: 0,
             episode: None,
@@ -185,6 +192,14 @@ impl MapLearner {
     /// The map now: what the remote detectors see.
     pub fn map(&self) -> &[MapObject] {
         &self.map
+    }
+
+    /// The free-space mass the learner weighs supports with, kg: the free
+    /// submodel's estimate once it has settled in free space, held through
+    /// a contact (where that estimator fits the support as mass). `None`
+    /// until it has settled.
+    pub fn free_mass(&self) -> Option<f64> {
+        self.mass
     }
 
     /// One tick's sample, with the free submodel's mass estimate (kg) if
@@ -220,7 +235,21 @@ impl MapLearner {
             // initial guess off by 0.3 kg reads as a 3 N contact), and this
             // is where the object may have gone down into a pocket.
             self.look.1 += 1;
-            if self.look.1 >= MASS_LOOK {
+            // An estimator that ran on through the contact (`gating: All`)
+            // fitted the support as mass, and comes back slowly: a look
+            // pair within MASS_SETTLED while it does would take a mass
+            // 15 % light, and free flight for a contact. The object's mass
+            // did not change in the contact, so the held one stands until
+            // the estimate is back to it.
+            if let (Some(k), Some(m)) = (self.returning, self.mass) {
+                let now = free_mass.filter(|m| m.is_finite()).unwrap_or(f64::NAN);
+                if (now - m).abs() <= MASS_SETTLED * m.abs() {
+                    self.returning = None;
+                } else if self.look.1 >= MASS_LOOK {
+                    self.look = (now, 0);
+                    self.returning = (k + 1 < MASS_RETURN_LOOKS).then_some(k + 1);
+                }
+            } else if self.look.1 >= MASS_LOOK {
                 let now = free_mass.filter(|m| m.is_finite()).unwrap_or(f64::NAN);
                 let settled = (now - self.look.0).abs() <= MASS_SETTLED * now.abs();
                 self.mass = if settled { Some(now) } else { None };
@@ -243,6 +272,7 @@ impl MapLearner {
                 self.run = 0;
                 self.touching = raw.is_some();
                 if !self.touching {
+                    self.returning = self.mass.map(|_| 0);
                     return self.end_contact();
                 }
             }

@@ -307,3 +307,42 @@ fn no_mass_yet_no_contact() {
     }
     assert!(l.map().is_empty());
 }
+
+/// Under `gating: All` the free estimator runs on through a contact and
+/// comes back to the object's mass slowly afterwards; a look pair within
+/// MASS_SETTLED on its way (0.51 kg for 0.60) must not become the mass,
+/// or free flight reads as a support and is learned as a surface in the air.
+#[test]
+fn a_mass_held_through_a_contact_stands_until_the_free_estimate_is_back_to_it() {
+    let m = 0.6;
+    let mut l = MapLearner::new(args(Vec::new()));
+    let high = Vec3::new(0.3, 0.0, 0.3);
+    for _ in 0..250 {
+        l.observe(&sample(high, m, Vec3::zeros()), Some(m));
+    }
+    assert_eq!(l.free_mass(), Some(m));
+    // A table contact, through which the free estimate fits the support.
+    for k in 0..300 {
+        let p = Vec3::new(0.3 + k as f64 * 1e-4, 0.0, 0.04);
+        l.observe(&sample(p, m, Vec3::new(0.0, 0.0, 4.0)), Some(0.05));
+    }
+    assert_eq!(l.map().len(), 1, "{:?}", l.map());
+    // Free again: the estimate comes back at 1 % of its error per tick,
+    // so slowly that it crosses 0.51 kg with two looks within 2 %.
+    let mut estimate = 0.05;
+    for _ in 0..3000 {
+        estimate += (m - estimate) * 0.001;
+        l.observe(&sample(high, m, Vec3::zeros()), Some(estimate));
+        assert_eq!(
+            l.map().len(),
+            1,
+            "a surface learned in free flight: {:?}",
+            l.map()
+        );
+        let held = l.free_mass().unwrap();
+        assert!(
+            (held - m).abs() <= 0.02 * m,
+            "mass {held} while the estimate is {estimate}"
+        );
+    }
+}

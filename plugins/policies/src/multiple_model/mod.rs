@@ -95,6 +95,10 @@ pub struct MultipleModel {
     free: SubmodelId,
     map: Vec<MapObject>,
     memory: ZoneMemory,
+    /// True when the map grows from touch (its room exceeds what it began
+    /// with): outside every object it holds is then not evidence of free
+    /// space, only of a place not touched yet.
+    learned_map: bool,
     /// The zone (submodel, object) of the last local detection over the
     /// map, and of the last remote detection.
     detected: Option<(SubmodelId, Option<ObjectId>)>,
@@ -154,6 +158,7 @@ impl Configure<PolicyFamily> for MultipleModel {
             bounds: crate::Bounds::new(&args.ranges),
             free: args.free_submodel.min(n.saturating_sub(1) as SubmodelId),
             map: args.map.clone(),
+            learned_map: args.map_capacity > args.map.len(),
             memory: ZoneMemory::new(n, c.memory_radius, c.memory_depth),
             detected: None,
             sensed: None,
@@ -296,8 +301,15 @@ impl MultipleModel {
     /// submodel the map (the local detector) and the remote force state
     /// (the remote detector) put the object in gains their weight.
     fn add_evidence(&mut self) {
+        // Over a learned map the local model's object leaves every object
+        // the map holds wherever touch has not been yet (into a pocket
+        // whose walls are still being felt, with a whole delay's lead): a
+        // map prior for free space there outweighs the walls' wrench.
+        let detected = self
+            .detected
+            .filter(|&(s, _)| !(self.learned_map && s == self.free));
         for (zone, weight) in [
-            (self.detected, self.c.map_prior),
+            (detected, self.c.map_prior),
             (self.sensed, self.c.remote_evidence),
         ] {
             if let (Some((s, _)), Some(w)) = (zone, weight) {
