@@ -173,14 +173,14 @@ impl Cavity {
 ///   where the run started for the submodel active at the start, and where
 ///   the remote site handed over to it on its last detection otherwise
 ///   (`gating: Detected`); under `gating: All` every submodel regresses from
-///   the start, anchored there, and on the map object of its own where the
-///   robot is once it has been on one;
+///   the start, anchored there, and, when the map is learned, on the
+///   learned object of its own where the robot is once it has been on one;
 /// - on the local site (what `environment` and `render` get): the position
 ///   the switching policy reports with its selection, the object's position
 ///   at the detection (the model manager) or at the switch (the REE
 ///   selector). A contact submodel a policy leaves in free space is placed
-///   by the local site on the map object of its own where the object is,
-///   when the map holds one (a policy with no map, over a learned one).
+///   by the local site on the learned object of its own where the object
+///   is, when the map is learned and holds one (a policy with no map).
 ///
 /// A submodel whose force depends on a displacement from where it began (a
 /// spring, a stick anchor) measures it from `anchor`; a law that depends on

@@ -82,6 +82,9 @@ pub struct LocalSite {
     /// Every object id the map can hold is below this (a learned map's
     /// room, reserved).
     map_capacity: usize,
+    /// True when the map is learned from touch: a policy's selection left
+    /// in free space is then placed on it ([`placed`]).
+    learns_map: bool,
     teleop: TeleopMap,
     acceleration: AccelerationEstimator,
     selection: Option<Selection>,
@@ -116,6 +119,7 @@ impl LocalSite {
             policy,
             map,
             map_capacity: plan.map_capacity,
+            learns_map: plan.map_capacity > plan.map.len(),
             teleop: TeleopMap::new(scaling, Vec3::zeros(), start),
             acceleration: AccelerationEstimator::new(env.run.acceleration_cutoff_hz, dt),
             selection: None,
@@ -299,12 +303,12 @@ impl LocalSite {
         };
         let decided = self.policy.call(None, |p| p.decide(&input));
         if let Some(mut s) = decided {
-            s.placement = placed(
-                &s,
-                self.selection.as_ref(),
-                &self.map,
-                [Some(watched), self.robot],
-            );
+            // A given map is the policy's to use (the thesis's reactive
+            // system renders a table where it switched, map or not).
+            if self.learns_map {
+                let at = [Some(watched), self.robot];
+                s.placement = placed(&s, self.selection.as_ref(), &self.map, at);
+            }
             self.selection = Some(s);
         }
         let belief = self

@@ -143,10 +143,11 @@ impl RemoteSite {
     }
 
     /// Under `gating: All` no detection engages a submodel, so none is
-    /// placed by one: each contact submodel regresses in the frame of the
-    /// map object of its own where the robot is (a learned wall, a turned
-    /// pocket), and keeps its last placement between objects. Allocates
-    /// nothing.
+    /// placed by one: with a learned map each contact submodel regresses in
+    /// the frame of the learned object of its own where the robot is (a
+    /// wall, a turned pocket), and keeps its last placement between
+    /// objects. (With a given map it stays on the first object of its own,
+    /// as the thesis's reactive system regresses.) Allocates nothing.
     fn place_where_the_robot_is(&mut self) {
         let at = self.last_position;
         for (s, (p, placed)) in (self.placements.iter_mut())
@@ -334,7 +335,7 @@ impl RemoteSite {
                 self.tell_free_mass();
             }
         }
-        if self.gating == Gating::All {
+        if self.gating == Gating::All && self.learner.is_some() {
             self.place_where_the_robot_is();
         }
         let input = DetectorInput {
