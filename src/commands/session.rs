@@ -388,21 +388,7 @@ pub(crate) fn execute(
     rep.stop = stop.as_deref().map(StopSummary::of);
     rep.set_dropped(drops.finish());
     rep.provenance = Some(provenance);
-    if env.system.map.learned() {
-        let learned = mmt_framework::mapping::learned_from(&records);
-        let id = |s: u16| {
-            env.system
-                .submodels
-                .get(s as usize)
-                .map_or_else(|| s.to_string(), |e| e.id.clone())
-        };
-        rep.map = Some(mmt_framework::mapping::MapReport {
-            objects: mmt_framework::mapping::score(&learned, &env.world),
-            fragment: mmt_framework::mapping::world_fragment(&learned, env.world.grasped.size, id),
-            truth: env.world.map(|id| env.submodel_index(id)),
-            learned,
-        });
-    }
+    rep.map = mmt_framework::report::map_report(&env, &records);
     let truth = records
         .iter()
         .map(|r| {
@@ -460,7 +446,12 @@ pub(crate) fn write_folder(run: &Finished) -> Result<String, Failure> {
     std::fs::write(dir.join("report.json"), json).map_err(io("write", &dir.join("report.json")))?;
     let md = to_markdown(rep);
     std::fs::write(dir.join("report.md"), &md).map_err(io("write", &dir.join("report.md")))?;
-    if let Some(m) = &rep.map {
+    // A given map that touch did not change has no learned map to write.
+    if let Some(m) = rep
+        .map
+        .as_ref()
+        .filter(|m| m.given.is_empty() || !m.learned.is_empty())
+    {
         let path = dir.join("learned-map.ron");
         std::fs::write(&path, &m.fragment).map_err(io("write", &path))?;
         let plot = crate::plots::MapPlot {

@@ -26,6 +26,7 @@ mod loader_fuzz;
 mod multiple_model;
 mod one_way_to_run;
 mod overrides;
+mod perceived_map;
 mod pipeline_fuzz;
 mod replay;
 mod submodels;

@@ -14,6 +14,10 @@ pub struct MapConfig {
     /// map (never the simulated world itself), so that a run can be tested
     /// against an imperfect reconstruction (design §7).
     pub errors: Vec<MapError>,
+    /// A perceived map (`prior: World` only): each object's pose and size
+    /// drawn once per run, seeded by `run.seed`, with these σs
+    /// ([`super::Perception`]), before `errors` apply.
+    pub perception: Option<super::Perception>,
     /// Learning on the remote site; `None`: the map stays as it began.
     pub learn: Option<Learning>,
 }
@@ -124,19 +128,23 @@ impl Learning {
 }
 
 impl MapConfig {
-    /// The map the run begins with: the world's objects (each with its
-    /// submodel, resolved by `submodel_index`), each moved by its error, or
-    /// nothing.
+    /// The map the run of `seed` begins with: the world's objects (each
+    /// with its submodel, resolved by `submodel_index`) as its perception
+    /// draws them, each moved by its error; or nothing.
     pub fn prior(
         &self,
         world: &crate::world::World,
+        seed: u64,
         submodel_index: impl Fn(&str) -> Option<crate::plugin::SubmodelId>,
     ) -> Vec<crate::plugin::MapObject> {
         use crate::geometry::Geometry;
         if self.prior == Prior::Empty {
             return Vec::new();
         }
-        let mut map = world.map(submodel_index);
+        let mut map = match &self.perception {
+            Some(p) => p.perceived(world, seed).map(submodel_index),
+            None => world.map(submodel_index),
+        };
         for e in &self.errors {
             let Some(i) = world.objects.iter().position(|o| o.id == e.object) else {
                 continue; // the loader refuses an unknown id

@@ -13,11 +13,15 @@
 mod config;
 mod fit;
 mod learner;
+mod perception;
 mod score;
 mod update;
 
 pub use config::{Learning, MapConfig, MapError, Prior};
 pub use fit::{CavityFit, PlaneFit};
 pub use learner::{LearnerArgs, MapLearner};
-pub use score::{learned_from, score, world_fragment, MapReport, ObjectScore};
+pub use perception::Perception;
+pub use score::{
+    after_touch, faults, learned_from, score, world_fragment, MapFault, MapReport, ObjectScore,
+};
 pub use update::apply_update;

@@ -123,7 +123,13 @@ fn wall_error(learned: &Cavity, truth: &Cavity) -> f64 {
 /// carried ([`crate::plugin::ReportMsg::map`]), applied in order, as the
 /// local site applied them.
 pub fn learned_from(records: &[crate::record::TickRecord]) -> Vec<MapObject> {
-    let mut map = Vec::new();
+    after_touch(&[], records)
+}
+
+/// The map a run that began with `prior` ends with: the prior, with every
+/// map update its reports carried applied in order.
+pub fn after_touch(prior: &[MapObject], records: &[crate::record::TickRecord]) -> Vec<MapObject> {
+    let mut map = prior.to_vec();
     for update in records.iter().filter_map(|r| r.remote.map.as_ref()) {
         super::apply_update(&mut map, update, usize::MAX);
     }
@@ -131,9 +137,67 @@ pub fn learned_from(records: &[crate::record::TickRecord]) -> Vec<MapObject> {
     map
 }
 
+/// A world object the map given held farther off than touch corrects, and
+/// that touch found elsewhere: two map objects now stand for it, and the
+/// run renders the one touch found where the robot meets it.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct MapFault {
+    /// The world object.
+    pub truth: String,
+    /// The given map's object, and how far off it still is, m.
+    pub given: ObjectId,
+    /// Its error, m (a surface's along the true normal, a cavity's axis).
+    pub given_error: f64,
+    /// The object touch found, and its error, m.
+    pub found: ObjectId,
+    /// Its error, m.
+    pub found_error: f64,
+    /// How far from a given object touch corrects it
+    /// (`system.map.learn.correction`), m: what the system declares possible.
+    pub bound: f64,
+}
+
+/// The faults of a map that began with `given` objects (ids below
+/// `given`) and ended as `after` scores it: a world object that a given
+/// object still misses by more than `bound` while an object touch learned
+/// stands for it within `bound`.
+pub fn faults(after: &[ObjectScore], given: usize, bound: f64) -> Vec<MapFault> {
+    let found = |g: &ObjectScore| {
+        after.iter().find(|n| {
+            (n.object as usize) >= given
+                && n.kind == g.kind
+                && n.truth == g.truth
+                && n.position_error <= bound
+        })
+    };
+    after
+        .iter()
+        .filter(|g| (g.object as usize) < given && g.position_error > bound)
+        .filter_map(|g| {
+            let n = found(g)?;
+            Some(MapFault {
+                truth: g.truth.clone()?,
+                given: g.object,
+                given_error: g.position_error,
+                found: n.object,
+                found_error: n.position_error,
+                bound,
+            })
+        })
+        .collect()
+}
+
 /// A learned map in a run's report.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct MapReport {
+    /// The map the run began with (given, perceived or wrong) against the
+    /// truth; empty when it began empty.
+    pub given: Vec<ObjectScore>,
+    /// The map the run ended with against the truth: the given objects as
+    /// touch left them, and those it learned.
+    pub after: Vec<ObjectScore>,
+    /// World objects touch found away from where the given map held them.
+    pub faults: Vec<MapFault>,
     /// Each learned (or corrected) object against the truth.
     pub objects: Vec<ObjectScore>,
     /// The map as a `world` fragment (written to `learned-map.ron`).
@@ -214,38 +278,10 @@ pub fn world_fragment(
 mod tests {
     use super::*;
     use crate::signals::Vec2;
-    use crate::world::{Grasped, Shape, WorldObject};
+    use crate::world::{Grasped, Shape};
 
     fn world() -> World {
-        World {
-            objects: vec![
-                WorldObject {
-                    id: "table".into(),
-                    submodel: "table".into(),
-                    shape: Shape::Surface {
-                        top_centre: [0.5, 0.0, 0.0],
-                        size: [0.8, 0.6],
-                        thickness: 0.04,
-                        normal: [0.0, 0.0, 1.0],
-                        yaw: 0.0,
-                    },
-                    friction: Default::default(),
-                },
-                WorldObject {
-                    id: "block".into(),
-                    submodel: "cavity".into(),
-                    shape: Shape::CavityBlock {
-                        base_centre: [0.55, 0.2, 0.0],
-                        size: [0.1, 0.1, 0.1],
-                        pocket: [0.082, 0.082, 0.03],
-                        yaw: 0.0,
-                    },
-                    friction: Default::default(),
-                },
-            ],
-            grasped: Grasped::default(),
-            robot_reach: Default::default(),
-        }
+        crate::world::thesis_lab()
     }
 
     #[test]

@@ -197,9 +197,58 @@ pub fn to_markdown(r: &RunReport) -> String {
         link(&mut s, l);
     }
     if let Some(m) = &r.map {
-        learned_map(&mut s, m);
+        if !m.given.is_empty() {
+            given_map(&mut s, m);
+        }
+        if m.given.is_empty() || !m.objects.is_empty() {
+            learned_map(&mut s, m);
+        }
     }
     s
+}
+
+/// The map the run began with and the map touch left, against the world,
+/// and the faults touch found, as a report section.
+fn given_map(s: &mut String, m: &crate::mapping::MapReport) {
+    let _ = writeln!(
+        s,
+        "\n## Map before and after touch\n\nEach object of the map the run began with (perceived, or wrong by a declared error) against the world object it stands for, as the run began and as touch left it: a surface's offset along the true normal and the angle between the normals, a cavity's axis offset and the angle between its walls and the true ones.\n"
+    );
+    let _ = writeln!(
+        s,
+        "| object | kind | truth | before: position (mm) | before: orientation (°) | after: position (mm) | after: orientation (°) |\n|---|---|---|---|---|---|---|"
+    );
+    let angle = |a: Option<f64>| a.map_or("-".into(), |a| format!("{a:.2}"));
+    for g in &m.given {
+        let after = m.after.iter().find(|a| a.object == g.object);
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {:.2} | {} | {} | {} |",
+            g.object,
+            g.kind,
+            g.truth.as_deref().unwrap_or("-"),
+            g.position_error * 1e3,
+            angle(g.orientation_error),
+            after.map_or("-".into(), |a| format!("{:.2}", a.position_error * 1e3)),
+            angle(after.and_then(|a| a.orientation_error)),
+        );
+    }
+    if m.faults.is_empty() {
+        return;
+    }
+    let _ = writeln!(s, "\n### Map faults\n");
+    for f in &m.faults {
+        let _ = writeln!(
+            s,
+            "- **{}**: the map held it {:.1} mm off (object {}), beyond the {:.0} mm within which touch corrects a given object; touch found it as object {} ({:.1} mm off), which the run renders where the robot meets it.",
+            f.truth,
+            f.given_error * 1e3,
+            f.given,
+            f.bound * 1e3,
+            f.found,
+            f.found_error * 1e3
+        );
+    }
 }
 
 /// The map learned from touch against the world, as a report section.

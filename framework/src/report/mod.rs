@@ -17,12 +17,14 @@
 
 mod detection;
 mod dropped;
+mod map;
 mod markdown;
 mod parameters;
 mod provenance;
 
 pub use detection::{FalseDetection, DEPARTURE_BOUND};
 pub use dropped::{DropMeter, Dropped, Gap, MAX_GAPS};
+pub use map::map_report;
 pub use parameters::ParameterScore;
 use parameters::{parameter_convergence, truth_of};
 pub use provenance::{plugins_used, PluginUse, Provenance, RecordingUse};

@@ -133,7 +133,8 @@ impl Plan {
         if env.link.is_none() {
             return Err(BuildError::MissingSection("link"));
         }
-        let map: Vec<MapObject> = (env.system.map).prior(&env.world, |id| env.submodel_index(id));
+        let map: Vec<MapObject> =
+            (env.system.map).prior(&env.world, env.run.seed, |id| env.submodel_index(id));
         let index = |id: &str| {
             env.submodel_index(id)
                 .ok_or_else(|| BuildError::Map(format!("system.map.learn: no submodel `{id}`")))

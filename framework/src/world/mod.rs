@@ -179,6 +179,41 @@ impl World {
     }
 }
 
+/// The thesis lab's table and cavity block (`environments/thesis/lab.ron`),
+/// for the framework's own tests.
+#[cfg(test)]
+pub(crate) fn thesis_lab() -> World {
+    World {
+        objects: vec![
+            WorldObject {
+                id: "table".into(),
+                submodel: "table".into(),
+                shape: Shape::Surface {
+                    top_centre: [0.5, 0.0, 0.0],
+                    size: [0.8, 0.6],
+                    thickness: 0.04,
+                    normal: [0.0, 0.0, 1.0],
+                    yaw: 0.0,
+                },
+                friction: Default::default(),
+            },
+            WorldObject {
+                id: "block".into(),
+                submodel: "cavity".into(),
+                shape: Shape::CavityBlock {
+                    base_centre: [0.55, 0.2, 0.0],
+                    size: [0.1, 0.1, 0.1],
+                    pocket: [0.082, 0.082, 0.03],
+                    yaw: 0.0,
+                },
+                friction: Default::default(),
+            },
+        ],
+        grasped: Grasped::default(),
+        robot_reach: Default::default(),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -435,6 +435,22 @@ impl Loader {
                 );
             }
         }
+        if let Some(p) = &map.perception {
+            if map.prior == crate::mapping::Prior::Empty {
+                return refuse(
+                    "the map begins empty, so there is nothing perceived to be uncertain".into(),
+                    "system.map.perception".into(),
+                    "drop `perception`, or begin from the world's map (`prior: World`)".into(),
+                );
+            }
+            if let Some((field, message)) = p.problem() {
+                return refuse(
+                    message,
+                    format!("system.map.perception.{field}"),
+                    "give a standard deviation in the allowed range".into(),
+                );
+            }
+        }
         if map.prior == crate::mapping::Prior::Empty && !map.errors.is_empty() {
             return refuse(
                 "the map begins empty, so it has no entries to be wrong".into(),
