@@ -74,6 +74,34 @@ fn the_improved_system_renders_the_thesis_protocol_on_mujoco() {
     }
 }
 
+/// The map-free multiple-model system, its geometry learned from touch,
+/// renders the protocol's contact within the JND on MuJoCo too (before it
+/// learned the map: 93.1 % right, 12.9/11.9/12.7 %). Its μ carries
+/// MuJoCo's friction bias, as the improved proactive system's does
+/// (docs/guide/two-engines.md), so μ is not bounded here.
+#[test]
+fn the_map_free_system_renders_the_thesis_protocol_on_mujoco() {
+    let name = "mujoco/multiple-model.ron";
+    let (_, r) = scored_run(name, 1);
+    assert_sane(name, 1, &r, &["table", "cavity_block"], true);
+    assert!(
+        r.correct_fraction >= 0.95,
+        "right {:.3}",
+        r.correct_fraction
+    );
+    for z in r.zones.iter().filter(|z| z.zone != "Free") {
+        for axis in 0..3 {
+            let n = z.nrmse[axis].unwrap();
+            assert!(
+                n < 0.10,
+                "{} at {:.2} s, axis {axis}: NRMSE {n:.3}",
+                z.zone,
+                z.start
+            );
+        }
+    }
+}
+
 #[test]
 fn the_thesis_systems_run_on_mujoco_within_the_masters_limit() {
     for name in ["mujoco/thesis-proactive.ron", "mujoco/thesis-reactive.ron"] {
