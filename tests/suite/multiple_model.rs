@@ -85,7 +85,8 @@ fn without_a_map_the_right_submodel_is_selected_nine_tenths_of_zone_time() {
 /// protocol is rendered within the JND (before: the table's normal at
 /// 40.7 %, the pocket's walls at 69.7/67.7 %, μ 0.21 high), and a wall
 /// facing sideways or a slope is told as the table is (before: 73 % right
-/// on the wall world, its submodels regressing in world axes).
+/// on the wall world, its submodels regressing in world axes), the wall
+/// world's zones within the JND as well.
 #[test]
 fn without_a_map_every_contact_zone_is_rendered_from_touch() {
     for seed in 1..=3 {
@@ -102,6 +103,12 @@ fn without_a_map_every_contact_zone_is_rendered_from_touch() {
             );
         }
         assert!(r.false_detections.is_empty(), "{:?}", r.false_detections);
+    }
+    // The wall world: every contact zone within the JND too, on every seed.
+    for seed in 1..=3 {
+        let name = "improved/multiple-model-wall.ron";
+        let (_, r) = crate::common::scored_run(name, seed);
+        crate::common::assert_rendered(&format!("{name} seed {seed}"), &r, false);
     }
     for name in [
         "improved/multiple-model-wall.ron",
