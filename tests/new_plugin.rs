@@ -86,6 +86,18 @@ fn generate_and_test(family: &str, name: &str, trial: &str) -> PathBuf {
     ] {
         assert!(dir.join(&f).is_file(), "{f} was not written");
     }
+    // No absolute path of this machine: the framework, the testkit and
+    // the environments are named relative to the file that names them.
+    let checkout = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .canonicalize()
+        .unwrap();
+    for f in ["Cargo.toml".to_string(), format!("environments/{name}.ron")] {
+        let text = std::fs::read_to_string(dir.join(&f)).unwrap();
+        assert!(
+            !text.contains(&checkout.display().to_string()),
+            "{f} names the checkout's absolute path:\n{text}"
+        );
+    }
     // Its own tests, the trial on the simulated rig among them, pass as
     // generated, built with clippy's lints denied (`clippy_wrapper`): the
     // crate has no target that `cargo test` does not build. The trial
@@ -257,21 +269,28 @@ fn an_installed_mmt_finds_its_source_or_says_how_to_point_it_there() {
     let o = new_plugin(&away, Some(&away), "wrong");
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("is not an mmt checkout"));
-    // MMT_SOURCE names the checkout: the crate depends on its framework.
+    // MMT_SOURCE names the checkout: the crate depends on its framework,
+    // by a path relative to the crate (no absolute path of this machine).
+    let framework = root.join("framework").canonicalize().unwrap();
+    let depends_on = |krate: &Path| {
+        let line = framework_of(krate);
+        let path = line
+            .strip_prefix("mmt-framework = { path = \"")
+            .and_then(|l| l.strip_suffix("\" }"))
+            .unwrap_or_else(|| panic!("{line}"));
+        assert!(Path::new(path).is_relative(), "{line}");
+        krate.join(path).canonicalize().unwrap()
+    };
     let o = new_plugin(&away, Some(&root), "by_source");
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let expected = format!(
-        "mmt-framework = {{ path = \"{}/framework\" }}",
-        root.display()
-    );
-    assert_eq!(framework_of(&away.join("by_source")), expected);
+    assert_eq!(depends_on(&away.join("by_source")), framework);
     assert!(away.join("by_source/Cargo.lock").is_file());
     // Run from inside a checkout, it is that checkout's framework.
     let inside = root.join("plugins");
     let target = away.join("from_inside");
     let o = new_plugin(&inside, None, target.to_str().unwrap());
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert_eq!(framework_of(&target), expected);
+    assert_eq!(depends_on(&target), framework);
     let _ = std::fs::remove_dir_all(&away);
 }
 

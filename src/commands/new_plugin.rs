@@ -214,15 +214,31 @@ pub fn run(o: &NewPluginOptions) -> Result<(), Failure> {
         )));
     }
     let crate_name = o.name.replace('-', "_");
+    // Paths are written relative to the file that holds them, so that the
+    // crate carries no absolute path of the machine it was made on.
+    std::fs::create_dir_all(&dir).map_err(|e| Failure {
+        message: format!("error: cannot create {}: {e}", dir.display()),
+        code: 1,
+    })?;
+    let root = absolute(&dir)?;
+    let from = |base: &Path, to: &Path| {
+        let relative = pathdiff::diff_paths(to, base).unwrap_or_else(|| to.to_path_buf());
+        text_of(&relative)
+    };
+    let (framework_rel, testkit_rel) = (
+        from(&root, &framework),
+        from(&root, &checkout.join("testkit")),
+    );
+    let environments_rel = from(&root.join("environments"), &environments);
     let fill = |t: &str| {
         t.replace("{{name}}", &o.name)
             .replace("{{crate}}", &crate_name)
             .replace("{{kind}}", &crate_name)
             .replace("{{Type}}", &type_name(&crate_name))
             .replace("{{family}}", &o.family)
-            .replace("{{framework}}", &text_of(&framework))
-            .replace("{{environments}}", &text_of(&environments))
-            .replace("{{testkit}}", &text_of(&checkout.join("testkit")))
+            .replace("{{framework}}", &framework_rel)
+            .replace("{{environments}}", &environments_rel)
+            .replace("{{testkit}}", &testkit_rel)
     };
     let io = |what: &str, p: &Path| {
         let (what, p) = (what.to_string(), p.display().to_string());
