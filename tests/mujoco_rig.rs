@@ -60,16 +60,21 @@ fn the_improved_system_renders_the_thesis_protocol_on_mujoco() {
         );
         // Contact is rendered within the JND on every axis, on MuJoCo's
         // soft contacts and the arm's dynamics as on the rapier rig.
-        for z in r.zones.iter().filter(|z| z.zone != "Free") {
-            for axis in 0..3 {
-                let n = z.nrmse[axis].unwrap();
-                assert!(
-                    n < 0.10,
-                    "seed {seed}, {} at {:.2} s, axis {axis}: NRMSE {n:.3}",
-                    z.zone,
-                    z.start
-                );
-            }
+        assert_contact_within_jnd(&format!("seed {seed}"), &r);
+    }
+}
+
+/// Every contact zone of `r` rendered within the JND (10 %) on every axis.
+fn assert_contact_within_jnd(at: &str, r: &RunReport) {
+    for z in r.zones.iter().filter(|z| z.zone != "Free") {
+        for axis in 0..3 {
+            let n = z.nrmse[axis].unwrap();
+            assert!(
+                n < 0.10,
+                "{at}, {} at {:.2} s, axis {axis}: NRMSE {n:.3}",
+                z.zone,
+                z.start
+            );
         }
     }
 }
@@ -89,17 +94,7 @@ fn the_map_free_system_renders_the_thesis_protocol_on_mujoco() {
         "right {:.3}",
         r.correct_fraction
     );
-    for z in r.zones.iter().filter(|z| z.zone != "Free") {
-        for axis in 0..3 {
-            let n = z.nrmse[axis].unwrap();
-            assert!(
-                n < 0.10,
-                "{} at {:.2} s, axis {axis}: NRMSE {n:.3}",
-                z.zone,
-                z.start
-            );
-        }
-    }
+    assert_contact_within_jnd(name, &r);
 }
 
 #[test]
