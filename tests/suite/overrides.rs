@@ -58,7 +58,7 @@ fn a_plugin_of_the_same_kind_merges_its_params_and_another_kind_replaces_them() 
     let policy = |e: &Environment| e.system.policy.clone().unwrap();
     let p = policy(&base).params;
     assert!(
-        sets(&p, "zone_memory", "Some(8.0)") && sets(&p, "dwell", "0.2"),
+        sets(&p, "zone_memory", "Some(8.0)") && sets(&p, "dwell", "0.02"),
         "{p}"
     );
     let tuned = load(
