@@ -75,8 +75,7 @@ impl Perception {
     fn draw(&self, shape: &Shape, rng: &mut StdRng) -> Shape {
         let gauss =
             |rng: &mut StdRng, sigma: f64| Normal::new(0.0, sigma).map_or(0.0, |n| n.sample(rng));
-        let mut offset = || [0, 1, 2].map(|_| gauss(rng, self.position));
-        let shift = offset();
+        let shift = [0, 1, 2].map(|_| gauss(rng, self.position));
         match *shape {
             Shape::Surface {
                 top_centre,

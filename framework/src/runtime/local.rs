@@ -119,7 +119,7 @@ impl LocalSite {
             policy,
             map,
             map_capacity: plan.map_capacity,
-            learns_map: plan.map_capacity > plan.map.len(),
+            learns_map: plan.learner.is_some(),
             teleop: TeleopMap::new(scaling, Vec3::zeros(), start),
             acceleration: AccelerationEstimator::new(env.run.acceleration_cutoff_hz, dt),
             selection: None,
