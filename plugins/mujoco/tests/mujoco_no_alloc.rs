@@ -1,7 +1,9 @@
 //! The MuJoCo rig's exchange allocates nothing once configured: the law's
 //! Jacobians go into buffers made at configure time and MuJoCo works in
 //! its `mjData` arena. A counting global allocator proves it, over a press,
-//! a slide and a lift (contacts made and broken).
+//! a slide and a lift (contacts made and broken). It counts on the test's
+//! own thread only: the harness's other threads are not the tick path, and
+//! a global flag once counted four of their allocations on a CI machine.
 #![cfg(feature = "mujoco")]
 
 mod common;
@@ -10,27 +12,38 @@ use mmt_framework::plugin::{RobotCommand, RobotDriver};
 use mmt_framework::signals::Vec3;
 use mmt_mujoco::{MujocoFranka, MujocoFrankaConfig};
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::cell::Cell;
 
 struct Counting;
-static COUNTING: AtomicBool = AtomicBool::new(false);
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+thread_local! {
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count() {
+    let _ = COUNTING.try_with(|c| {
+        if c.get() {
+            let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
+        }
+    });
+}
+
+fn counting(on: bool) {
+    COUNTING.with(|c| c.set(on));
+}
 
 // SAFETY: delegates to the system allocator; only counts.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
+        count();
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
+        count();
         unsafe { System.realloc(ptr, layout, new_size) }
     }
 }
@@ -50,11 +63,11 @@ fn an_exchange_allocates_nothing() {
         rig.exchange(&RobotCommand { target, hold }).unwrap()
     };
     // The counter works in this binary.
-    COUNTING.store(true, Ordering::Relaxed);
+    counting(true);
     std::hint::black_box(vec![0u8; 8]);
-    COUNTING.store(false, Ordering::Relaxed);
-    assert!(ALLOCATIONS.swap(0, Ordering::Relaxed) >= 1);
-    COUNTING.store(true, Ordering::Relaxed);
+    counting(false);
+    assert!(ALLOCATIONS.with(|n| n.replace(0)) >= 1);
+    counting(true);
     for k in 0..6000 {
         let target = match k {
             0..=1999 => Vec3::new(0.45, 0.0, 0.02),
@@ -66,11 +79,11 @@ fn an_exchange_allocates_nothing() {
             touched += 1;
         }
     }
-    COUNTING.store(false, Ordering::Relaxed);
+    counting(false);
     assert!(
         touched > 3000,
         "the object touched the table {touched} ticks"
     );
-    let n = ALLOCATIONS.load(Ordering::Relaxed);
+    let n = ALLOCATIONS.with(|n| n.get());
     assert_eq!(n, 0, "{n} allocations in 6000 exchanges");
 }
