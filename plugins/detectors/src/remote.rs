@@ -278,45 +278,31 @@ impl RemoteTransition {
                 };
             }
         }
+        // A regime whose object left the map (merged into another, or a
+        // learned surface absorbed as a cavity's floor or rim) has nothing
+        // left to be left by: the object is free of it, and may be on
+        // another object this very tick.
+        let gone = match self.regime {
+            Regime::Free => None,
+            Regime::Surface(object, _) | Regime::Cavity(object, _) => (!input
+                .map
+                .iter()
+                .any(|o| o.object == object && o.geometry != Geometry::Free))
+            .then_some(self.regime),
+        };
+        if let Some(was) = gone {
+            self.regime = Regime::Free;
+            let entered = self.entry(input, &carried, &pressed, touching_walls, departed);
+            return entered.or_else(|| {
+                let transition = match was {
+                    Regime::Cavity(..) => Transition::CavityToFree,
+                    _ => Transition::SurfaceToFree,
+                };
+                Some(self.detection(input, self.free, None, transition))
+            });
+        }
         match self.regime {
-            Regime::Free => {
-                for o in input.map {
-                    match &o.geometry {
-                        Geometry::Plane(plane) => {
-                            let carried = carried.get(o.object as usize).copied().unwrap_or(true);
-                            let pressed = pressed.get(o.object as usize).copied().unwrap_or(false);
-                            let near = plane.within_bounds(&p)
-                                && plane.local_position(&p).z.abs() < self.c.surface_band;
-                            let still = v.dot(&plane.normal).abs() < self.c.still_speed;
-                            if near && still && (!carried || pressed) {
-                                self.regime = Regime::Surface(o.object, o.submodel);
-                                return Some(self.detection(
-                                    input,
-                                    o.submodel,
-                                    Some(o.object),
-                                    Transition::FreeToSurface,
-                                ));
-                            }
-                        }
-                        Geometry::Cavity(c) => {
-                            let below = p.z < c.top;
-                            let in_column = c.in_column(&p, self.c.surface_band);
-                            let still = (v.x * v.x + v.y * v.y).sqrt() < self.c.still_speed;
-                            if below && in_column && still && (touching_walls || departed) {
-                                self.regime = Regime::Cavity(o.object, o.submodel);
-                                return Some(self.detection(
-                                    input,
-                                    o.submodel,
-                                    Some(o.object),
-                                    Transition::FreeToCavity,
-                                ));
-                            }
-                        }
-                        Geometry::Free => {}
-                    }
-                }
-                None
-            }
+            Regime::Free => self.entry(input, &carried, &pressed, touching_walls, departed),
             Regime::Surface(object, _) => {
                 let plane = input
                     .map
@@ -327,8 +313,11 @@ impl RemoteTransition {
                         _ => None,
                     })?;
                 let carried = carried.get(object as usize).copied().unwrap_or(true);
-                let off =
-                    !plane.within_bounds(&p) || plane.local_position(&p).z > self.c.surface_band;
+                // Off the face: beyond its bounds, above its band, or below
+                // it by the band (over its edge, as off a pocket's rim
+                // into the pocket).
+                let off = !plane.within_bounds(&p)
+                    || plane.local_position(&p).z.abs() > self.c.surface_band;
                 let moving = v.dot(&plane.normal).abs() > self.c.moving_speed || off;
                 if off && moving && carried {
                     self.regime = Regime::Free;
@@ -353,6 +342,56 @@ impl RemoteTransition {
                 None
             }
         }
+    }
+
+    /// From free space, the first map object whose entry conditions of
+    /// Table 4.2 hold this tick, entered.
+    fn entry(
+        &mut self,
+        input: &DetectorInput<'_>,
+        carried: &[bool; MAX_SURFACES],
+        pressed: &[bool; MAX_SURFACES],
+        touching_walls: bool,
+        departed: bool,
+    ) -> Option<Detection> {
+        let p = input.position;
+        let v = input.velocity;
+        for o in input.map {
+            match &o.geometry {
+                Geometry::Plane(plane) => {
+                    let carried = carried.get(o.object as usize).copied().unwrap_or(true);
+                    let pressed = pressed.get(o.object as usize).copied().unwrap_or(false);
+                    let near = plane.within_bounds(&p)
+                        && plane.local_position(&p).z.abs() < self.c.surface_band;
+                    let still = v.dot(&plane.normal).abs() < self.c.still_speed;
+                    if near && still && (!carried || pressed) {
+                        self.regime = Regime::Surface(o.object, o.submodel);
+                        return Some(self.detection(
+                            input,
+                            o.submodel,
+                            Some(o.object),
+                            Transition::FreeToSurface,
+                        ));
+                    }
+                }
+                Geometry::Cavity(c) => {
+                    let below = p.z < c.top;
+                    let in_column = c.in_column(&p, self.c.surface_band);
+                    let still = (v.x * v.x + v.y * v.y).sqrt() < self.c.still_speed;
+                    if below && in_column && still && (touching_walls || departed) {
+                        self.regime = Regime::Cavity(o.object, o.submodel);
+                        return Some(self.detection(
+                            input,
+                            o.submodel,
+                            Some(o.object),
+                            Transition::FreeToCavity,
+                        ));
+                    }
+                }
+                Geometry::Free => {}
+            }
+        }
+        None
     }
 }
 

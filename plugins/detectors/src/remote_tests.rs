@@ -173,3 +173,107 @@ fn without_a_residual_the_departure_test_keeps_nothing() {
         first_detection(&mut detector(Some(TEST)), on_table, carried, residual, 200).unwrap();
     assert_eq!(k, 102);
 }
+
+/// One tick at `p` moving at `v`, measuring `force`, over `map`.
+fn tick(
+    d: &mut RemoteTransition,
+    map: &[MapObject],
+    p: Vec3,
+    v: Vec3,
+    force: Vec3,
+    residual: Option<Vec3>,
+) -> Option<Detection> {
+    d.observe(&DetectorInput {
+        t: 0.0,
+        position: p,
+        velocity: v,
+        wrench: Wrench {
+            force,
+            torque: Vec3::zeros(),
+        },
+        current: None,
+        map,
+        free_residual: residual,
+    })
+}
+
+/// The pocket's rim learned as a surface (object 2), and the pocket (object 1).
+fn rim_and_pocket() -> [MapObject; 2] {
+    let [_, pocket] = map();
+    let rim = MapObject {
+        object: 2,
+        submodel: TABLE,
+        geometry: Geometry::Plane(Plane::horizontal(
+            Vec3::new(0.548, 0.2, 0.1398),
+            Vec2::new(0.02, 0.02),
+        )),
+    };
+    [rim, pocket]
+}
+
+/// Lands on the rim of `rim_and_pocket` and returns the detector on it.
+fn on_the_rim() -> RemoteTransition {
+    let mut d = detector(Some(TEST));
+    let map = rim_and_pocket();
+    let rim = Vec3::new(0.548, 0.2, 0.1398);
+    let pressed = Some(Vec3::new(0.0, 0.0, -2.0));
+    let landed =
+        (0..50).find_map(|_| tick(&mut d, &map, rim, Vec3::zeros(), Vec3::z() * 1.4, pressed));
+    assert_eq!(
+        landed.map(|d| (d.transition, d.object)),
+        Some((Transition::FreeToSurface, Some(2)))
+    );
+    d
+}
+
+#[test]
+fn a_surface_that_leaves_the_map_hands_the_regime_to_what_is_there() {
+    // The rim's surface absorbed into the pocket the object then slid into
+    // (the learner's map, as on MuJoCo where an approach 1.6 mm off lands
+    // on the rim): the detector is not left on an object the map no longer
+    // has, it finds the pocket.
+    let mut d = on_the_rim();
+    let [_, pocket] = rim_and_pocket();
+    let in_pocket = Vec3::new(0.55, 0.2, 0.125);
+    let wall = Vec3::new(2.0, 0.0, 3.4);
+    let found: Vec<_> = (0..100)
+        .filter_map(|_| tick(&mut d, &[pocket], in_pocket, Vec3::zeros(), wall, None))
+        .map(|d| (d.transition, d.object))
+        .collect();
+    assert_eq!(
+        found.last(),
+        Some(&(Transition::FreeToCavity, Some(1))),
+        "{found:?}"
+    );
+    // With nothing else where the object is, it is free at once.
+    let mut d = on_the_rim();
+    let free = Vec3::new(0.3, 0.0, 0.3);
+    let found = tick(
+        &mut d,
+        &[pocket],
+        free,
+        Vec3::zeros(),
+        Vec3::z() * 3.4,
+        None,
+    );
+    assert_eq!(found.map(|d| d.transition), Some(Transition::SurfaceToFree));
+}
+
+#[test]
+fn going_below_a_surface_by_its_band_is_leaving_it() {
+    // Off the rim's edge into the pocket, weight carried, going down.
+    let mut d = on_the_rim();
+    let map = rim_and_pocket();
+    let below = Vec3::new(0.548, 0.2, 0.1398 - 0.015);
+    let found = (0..20).find_map(|_| {
+        tick(
+            &mut d,
+            &map,
+            below,
+            Vec3::new(0.0, 0.0, -0.05),
+            Vec3::z() * 3.4,
+            None,
+        )
+    });
+    assert_eq!(found.map(|d| d.transition), Some(Transition::SurfaceToFree));
+}
