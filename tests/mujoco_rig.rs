@@ -97,6 +97,42 @@ fn the_map_free_system_renders_the_thesis_protocol_on_mujoco() {
     assert_contact_within_jnd(name, &r);
 }
 
+/// The improved proactive system learning its map from touch, on MuJoCo.
+/// The arm lags its target by 1.6 mm as it comes down to the pocket, so
+/// the cube lands on the rim and slides in (on rapier's point mass it goes
+/// straight in): the rim, learned as a surface, is absorbed into the pocket
+/// once a wall says what it was, and both sites go on into the pocket
+/// (before: the remote detector stayed on the removed rim and the cavity
+/// was never rendered, 80.4 % right, the cavity 0 %).
+#[test]
+fn the_learned_map_system_goes_from_the_rim_into_the_pocket_on_mujoco() {
+    let name = "mujoco/proactive-learned-map.ron";
+    let (_, r) = scored_run(name, 1);
+    assert!(
+        r.correct_fraction >= 0.95,
+        "right {:.3}",
+        r.correct_fraction
+    );
+    let cavity = r.zones.iter().find(|z| z.zone == "Cavity").unwrap();
+    assert!(
+        cavity.correct_fraction >= 0.85,
+        "cavity right {:.3}",
+        cavity.correct_fraction
+    );
+    assert_contact_within_jnd(name, &r);
+    // The rim landing is the one remote detection without its truth: a
+    // surface where the rig scores the cavity's block (see two-engines.md).
+    assert!(r.false_detections.len() <= 1, "{:?}", r.false_detections);
+    for z in &r.zones {
+        assert!(
+            z.max_device_step <= 0.2 + 1e-9,
+            "{}: {}",
+            z.zone,
+            z.max_device_step
+        );
+    }
+}
+
 #[test]
 fn the_thesis_systems_run_on_mujoco_within_the_masters_limit() {
     for name in ["mujoco/thesis-proactive.ron", "mujoco/thesis-reactive.ron"] {

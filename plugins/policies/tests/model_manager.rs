@@ -117,3 +117,78 @@ fn a_residual_at_the_noise_level_is_ready_where_ree_never_is() {
     let m = modes_with(residual, 0.3, 1000, |_| 0.2);
     assert_eq!(count(&m, SwitchMode::Update), 0, "{m:?}");
 }
+
+/// The free space's estimate, m = 0.35 kg, settling.
+fn free_estimate(k: usize) -> EstimateReport {
+    let mut theta = [0.0; MAX_PARAMETERS];
+    theta[0] = 0.35;
+    let mut variance = [0.0; MAX_PARAMETERS];
+    variance[0] = 1.0 / (1.0 + k as f64);
+    EstimateReport {
+        submodel: 0,
+        channel: (k % 3) as u8,
+        theta,
+        parameters: 1,
+        error: if k % 2 == 0 { 0.01 } else { -0.01 },
+        variance,
+        regression: mmt_framework::plugin::Regression::UNINFORMATIVE,
+    }
+}
+
+#[test]
+fn a_remote_detection_holds_while_the_local_position_leaves_and_comes_back() {
+    // Free space identified and stored; then the remote site detects the
+    // table first (a learned map's first visit, or a local map that lost
+    // an object under the proxy), the local position leaves it for one
+    // tick (free space recalled) and comes back: the remote object is on
+    // the table all along, so the table is rendered again at once, not
+    // after a remote detection that will not come.
+    let mut policy = ModelManager::configure(ModelManagerConfig::default(), &args()).unwrap();
+    let map = args().map;
+    let on_table = detection(Site::Local);
+    let left = Detection {
+        submodel: 0,
+        object: None,
+        transition: Transition::SurfaceToFree,
+        ..on_table
+    };
+    let mut selections = Vec::new();
+    for k in 0..1000 {
+        let estimate = [free_estimate(k)];
+        let (local, remote): (&[Detection], &[Detection]) = match k {
+            500 => (&[], std::slice::from_ref(&on_table)),
+            501 => (std::slice::from_ref(&on_table), &[]),
+            502 => (std::slice::from_ref(&left), &[]),
+            503 => (std::slice::from_ref(&on_table), &[]),
+            _ => (&[], &[]),
+        };
+        let input = PolicyInput {
+            t: k as f64 * 1e-3,
+            local,
+            remote,
+            estimates: if k < 500 { &estimate } else { &[] },
+            position: Vec3::new(0.5, 0.0, 0.05),
+            robot: None,
+            map: &map,
+        };
+        if let Some(sel) = policy.decide(&input) {
+            selections.push((k, sel.mode, sel.submodel));
+        }
+    }
+    let after: Vec<_> = selections.iter().filter(|(k, ..)| *k >= 500).collect();
+    assert!(
+        selections
+            .iter()
+            .any(|(k, mode, s)| *k < 500 && *mode == SwitchMode::Update && *s == 0),
+        "free space never stored: {selections:?}"
+    );
+    assert_eq!(
+        after,
+        [
+            &(501, SwitchMode::Detection, 1),
+            &(502, SwitchMode::Recall, 0),
+            &(503, SwitchMode::Detection, 1)
+        ],
+        "{selections:?}"
+    );
+}

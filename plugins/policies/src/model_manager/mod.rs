@@ -72,6 +72,9 @@ pub struct ModelManager {
     bounds: crate::Bounds,
     local: Option<Zone>,
     remote: Option<Zone>,
+    /// The zone of the remote detector's last detection: its regime, which
+    /// holds until it detects another.
+    remote_regime: Option<Zone>,
 }
 
 impl Configure<PolicyFamily> for ModelManager {
@@ -112,6 +115,7 @@ impl Configure<PolicyFamily> for ModelManager {
             bounds: crate::Bounds::new(&args.ranges),
             local: None,
             remote: None,
+            remote_regime: None,
         })
     }
 }
@@ -268,9 +272,17 @@ impl SwitchingPolicy for ModelManager {
                 ));
             }
             self.local = Some(zone);
+            // The remote site may have detected this zone already (its
+            // detection came first and was agreed with a local position
+            // that has since left and come back, or the local map lost an
+            // object under it): its regime still holds, so it agrees now.
+            if self.remote.is_none() {
+                self.remote = self.remote_regime;
+            }
         }
         if let Some(d) = input.remote.last() {
             let zone = Self::zone_of(d);
+            self.remote_regime = Some(zone);
             // After a recall the remote estimator restarts on its own
             // detection: what it reports from then on is this visit's.
             if self.refine.is_some() && self.current.map(|(z, _)| z.submodel) == Some(zone.submodel)
