@@ -61,6 +61,19 @@ fn the_improved_system_renders_the_thesis_protocol_on_mujoco() {
         // Contact is rendered within the JND on every axis, on MuJoCo's
         // soft contacts and the arm's dynamics as on the rapier rig.
         assert_contact_within_jnd(&format!("seed {seed}"), &r);
+        // μ within 0.03 of the geom friction MuJoCo applies: the friction
+        // submodels leave out the slowing samples, where MuJoCo's
+        // velocity-level friction acts along the motion (every sample:
+        // 0.076 and 0.131 low).
+        for z in r.zones.iter().filter(|z| z.zone != "Free") {
+            let e = z.friction_error.unwrap();
+            assert!(
+                e.abs() <= 0.03,
+                "seed {seed}, {} at {:.2} s: μ error {e:.3}",
+                z.zone,
+                z.start
+            );
+        }
     }
 }
 

@@ -54,7 +54,12 @@ fn identify(
     let mut rows = [Regression::default(); MAX_CHANNELS];
     for s in samples {
         model.regress(s, placement, &mut rows[..channels]);
-        for (e, r) in estimators.iter_mut().zip(&rows) {
+        // As the runtime does: an uninformative row is not passed on.
+        for (e, r) in estimators
+            .iter_mut()
+            .zip(&rows)
+            .filter(|(_, r)| r.y.is_finite())
+        {
             e.update(&r.phi[..n], r.y);
         }
     }
@@ -214,6 +219,93 @@ fn friction_along_the_velocity_is_recovered_where_per_axis_signs_are_not() {
     let mut model = submodel("planar_friction", params);
     let y = &identify(model.as_mut(), &placement, &samples)[1];
     assert!(y[1] < 0.8 * mu, "{y:?}");
+}
+
+/// Friction as a velocity-level contact (MuJoCo's) gives it where the
+/// object slows down faster than its rows let the sliding velocity decay:
+/// along the motion. Speeding up or steady, it is Coulomb's.
+fn velocity_level_friction(v: &Vec3, a: &Vec3, mu: f64, load: f64) -> Vec3 {
+    let against = v / v.norm() * mu * load;
+    if v.dot(a) >= 0.0 {
+        against
+    } else {
+        -against
+    }
+}
+
+#[test]
+fn slowing_samples_where_a_contact_model_departs_from_coulomb_are_left_out() {
+    let (m, mu, mut rng) = (0.35, 0.23, StdRng::seed_from_u64(7));
+    let samples: Vec<RemoteSample> = (0..3000)
+        .map(|k| {
+            let a = Vec3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                0.0,
+            );
+            let v = Vec3::new(speed(&mut rng), 0.2 * speed(&mut rng), 0.0);
+            let press = rng.random_range(2.0..8.0);
+            let friction = velocity_level_friction(&v, &a, mu, press);
+            RemoteSample {
+                t: k as f64 * 1e-3,
+                velocity: v,
+                acceleration: a,
+                wrench: Wrench {
+                    force: Vec3::new(
+                        m * a.x + friction.x + GRIPPER * a.x,
+                        m * a.y + friction.y + GRIPPER * a.y,
+                        -press,
+                    ),
+                    torque: Vec3::zeros(),
+                },
+                ..Default::default()
+            }
+        })
+        .collect();
+    let placement = Placement {
+        geometry: Geometry::Plane(Plane::horizontal(
+            Vec3::new(0.5, 0.0, 0.04),
+            Vec2::new(0.4, 0.3),
+        )),
+        anchor: Vec3::new(0.5, 0.0, 0.04),
+    };
+    let params = "(normal_load: Measured, mass: Estimated)";
+    let mut model = submodel("planar_friction", params);
+    for theta in identify(model.as_mut(), &placement, &samples) {
+        assert_close(&theta, &[m, mu], 1e-6);
+    }
+    // Every sample (the thesis): the slowing ones pull μ toward zero.
+    let params = "(normal_load: Measured, mass: Estimated, friction_samples: All)";
+    let mut model = submodel("planar_friction", params);
+    let x = &identify(model.as_mut(), &placement, &samples)[0];
+    assert!(x[1] < 0.5 * mu, "{x:?}");
+    // The cavity's walls, rubbed up and down.
+    let walls: Vec<RemoteSample> = samples
+        .iter()
+        .map(|s| {
+            let (vz, az) = (s.velocity.x, s.acceleration.x);
+            let load = 3.0;
+            let friction =
+                velocity_level_friction(&Vec3::z().scale(vz), &Vec3::z().scale(az), 0.28, load);
+            RemoteSample {
+                velocity: Vec3::new(0.0, 0.0, vz),
+                acceleration: Vec3::new(0.0, 0.0, az),
+                wrench: Wrench {
+                    force: Vec3::new(load, 0.0, m * (az + G) + friction.z + GRIPPER * az),
+                    torque: Vec3::zeros(),
+                },
+                ..*s
+            }
+        })
+        .collect();
+    for (params, right) in [
+        ("(mass: Estimated)", true),
+        ("(mass: Estimated, friction_samples: All)", false),
+    ] {
+        let mut model = submodel("cavity_friction", params);
+        let z = &identify(model.as_mut(), &Placement::FREE, &walls)[0];
+        assert_eq!((z[1] - 0.28).abs() < 1e-6, right, "{params}: {z:?}");
+    }
 }
 
 #[test]

@@ -66,6 +66,10 @@ pub struct CavityFrictionConfig {
     /// the handed-over mass taken as known.
     #[param(unit = "-", range = "Estimated or Known")]
     pub mass: ContactMass,
+    /// Which samples inform μ: every one (the thesis) or those where the
+    /// object is not slowing down along its sliding direction.
+    #[param(unit = "-", range = "All or NotDecelerating")]
+    pub friction_samples: FrictionSamples,
 }
 
 impl Default for CavityFrictionConfig {
@@ -79,6 +83,7 @@ impl Default for CavityFrictionConfig {
             wall_load: WallLoad::PerWall,
             wall_noise: 0.2,
             mass: ContactMass::Known,
+            friction_samples: FrictionSamples::NotDecelerating,
         }
     }
 }
@@ -174,6 +179,14 @@ impl Submodel for CavityFriction {
                 load
             }
         };
+        if !self
+            .c
+            .friction_samples
+            .informs(&[s.velocity.z], &[s.acceleration.z])
+        {
+            rows.iter_mut().for_each(|r| *r = Regression::UNINFORMATIVE);
+            return;
+        }
         if let Some(row) = rows.first_mut() {
             let y = without_gripper_inertia(f.z, s.acceleration.z, self.gripper_mass);
             let phi_m = s.acceleration.z - GRAVITY.z;

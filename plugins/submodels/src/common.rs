@@ -104,6 +104,41 @@ pub fn friction_direction(mode: FrictionDirection, vx: f64, vy: f64, deadband: f
     }
 }
 
+/// Which samples inform the friction coefficient.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum FrictionSamples {
+    /// Every sample (B.2, B.3, the thesis).
+    All,
+    /// Only where the object is not slowing down along its sliding
+    /// direction (v·a ≥ 0); a slowing sample is uninformative (its mass term
+    /// too). Speeding up or sliding steadily, the friction is μ F_n against
+    /// the motion under Coulomb's law and on a velocity-level contact model
+    /// alike. Slowing down, the two part: MuJoCo's friction rows resist the
+    /// change of the sliding velocity, so where the robot decelerates the
+    /// object faster than their time constant allows (every stroke's
+    /// reversal) the friction acts along the motion, and a real surface's
+    /// pre-sliding friction lags the reversal too. A rub with reversals
+    /// fitted on every sample identifies μ 0.155 for MuJoCo's 0.23 at
+    /// 40 mm/s; on the samples kept, 0.230 at any stroke speed and friction
+    /// time constant (docs/guide/two-engines.md). On a Coulomb contact (the
+    /// rapier rig) it keeps about half the samples and changes nothing else.
+    #[default]
+    NotDecelerating,
+}
+
+impl FrictionSamples {
+    /// True when a sample sliding at `v` with acceleration `a` (the same
+    /// frame, along the sliding directions only) informs μ.
+    pub fn informs(self, v: &[f64], a: &[f64]) -> bool {
+        match self {
+            FrictionSamples::All => true,
+            FrictionSamples::NotDecelerating => {
+                v.iter().zip(a).map(|(v, a)| v * a).sum::<f64>() >= 0.0
+            }
+        }
+    }
+}
+
 /// What the cavity's friction regressor takes as the walls' load.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub enum WallLoad {

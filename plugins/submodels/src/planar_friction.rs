@@ -86,6 +86,10 @@ pub struct PlanarFrictionConfig {
     /// The direction of the friction term in the regression.
     #[param(unit = "-", range = "PerAxis or Velocity")]
     pub friction_direction: FrictionDirection,
+    /// Which samples inform μ: every one (the thesis) or those where the
+    /// object is not slowing down along its sliding direction.
+    #[param(unit = "-", range = "All or NotDecelerating")]
+    pub friction_samples: FrictionSamples,
 }
 
 impl Default for PlanarFrictionConfig {
@@ -103,6 +107,7 @@ impl Default for PlanarFrictionConfig {
             normal_load: NormalLoad::WithWeight,
             mass: ContactMass::Known,
             friction_direction: FrictionDirection::Velocity,
+            friction_samples: FrictionSamples::NotDecelerating,
         }
     }
 }
@@ -168,6 +173,10 @@ impl Submodel for PlanarFriction {
                 (-(f.z + weight.z)).max(0.0)
             }
         };
+        if !self.c.friction_samples.informs(&[v.x, v.y], &[a.x, a.y]) {
+            rows.iter_mut().for_each(|r| *r = Regression::UNINFORMATIVE);
+            return;
+        }
         let direction = friction_direction(
             self.c.friction_direction,
             v.x,
