@@ -109,9 +109,11 @@ fn ten_seconds_in_real_time_report_their_deadlines() {
         first.log_time
     );
     let message: serde_json::Value = serde_json::from_slice(&first.data).unwrap();
-    assert!(message["t"].as_f64().unwrap() < 0.01, "{message}");
+    // Run time, not UNIX time: the first exchange comes within a second
+    // of the start (14 ms once on a loaded machine, so no tighter bound).
+    assert!(message["t"].as_f64().unwrap() < 1.0, "{message}");
     let start = json["provenance"]["started_unix_ns"].as_u64().unwrap();
-    assert!(first.log_time >= start && first.log_time - start < 10_000_000);
+    assert!(first.log_time >= start && first.log_time - start < 1_000_000_000);
 }
 
 /// The last `t = X s, N late ticks` of the live line in a terminal's output.
