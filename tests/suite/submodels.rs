@@ -171,12 +171,16 @@ fn planar_regression_recovers_mass_and_friction_on_a_tilted_plane_with_the_weigh
     }
 }
 
-/// Isotropic Coulomb friction, μ N along −v_t / |v_t|, as the rig and the
-/// proxy have it: sliding mostly along x with a small drift in y.
-#[test]
-fn friction_along_the_velocity_is_recovered_where_per_axis_signs_are_not() {
-    let (m, mu, mut rng) = (0.35, 0.23, StdRng::seed_from_u64(4));
-    let samples: Vec<RemoteSample> = (0..3000)
+/// 3000 samples of an object of mass `m` sliding on the level table of
+/// [`table`] mostly along x, pressed with 2-8 N, its friction (the force
+/// the robot applies against it) `friction(v, a, press)`.
+fn sliding_on_the_table(
+    seed: u64,
+    m: f64,
+    friction: impl Fn(&Vec3, &Vec3, f64) -> Vec3,
+) -> Vec<RemoteSample> {
+    let mut rng = StdRng::seed_from_u64(seed);
+    (0..3000)
         .map(|k| {
             let a = Vec3::new(
                 rng.random_range(-1.0..1.0),
@@ -185,7 +189,7 @@ fn friction_along_the_velocity_is_recovered_where_per_axis_signs_are_not() {
             );
             let v = Vec3::new(speed(&mut rng), 0.2 * speed(&mut rng), 0.0);
             let press = rng.random_range(2.0..8.0);
-            let friction = v / v.norm() * mu * press;
+            let friction = friction(&v, &a, press);
             RemoteSample {
                 t: k as f64 * 1e-3,
                 velocity: v,
@@ -201,14 +205,16 @@ fn friction_along_the_velocity_is_recovered_where_per_axis_signs_are_not() {
                 ..Default::default()
             }
         })
-        .collect();
-    let placement = Placement {
-        geometry: Geometry::Plane(Plane::horizontal(
-            Vec3::new(0.5, 0.0, 0.04),
-            Vec2::new(0.4, 0.3),
-        )),
-        anchor: Vec3::new(0.5, 0.0, 0.04),
-    };
+        .collect()
+}
+
+/// Isotropic Coulomb friction, μ N along −v_t / |v_t|, as the rig and the
+/// proxy have it: sliding mostly along x with a small drift in y.
+#[test]
+fn friction_along_the_velocity_is_recovered_where_per_axis_signs_are_not() {
+    let (m, mu) = (0.35, 0.23);
+    let samples = sliding_on_the_table(4, m, |v, _, press| v / v.norm() * mu * press);
+    let placement = table();
     let params = "(normal_load: Measured, mass: Estimated, velocity_deadband: 0.002)";
     let mut model = submodel("planar_friction", params);
     for theta in identify(model.as_mut(), &placement, &samples) {
@@ -235,40 +241,10 @@ fn velocity_level_friction(v: &Vec3, a: &Vec3, mu: f64, load: f64) -> Vec3 {
 
 #[test]
 fn slowing_samples_where_a_contact_model_departs_from_coulomb_are_left_out() {
-    let (m, mu, mut rng) = (0.35, 0.23, StdRng::seed_from_u64(7));
-    let samples: Vec<RemoteSample> = (0..3000)
-        .map(|k| {
-            let a = Vec3::new(
-                rng.random_range(-1.0..1.0),
-                rng.random_range(-1.0..1.0),
-                0.0,
-            );
-            let v = Vec3::new(speed(&mut rng), 0.2 * speed(&mut rng), 0.0);
-            let press = rng.random_range(2.0..8.0);
-            let friction = velocity_level_friction(&v, &a, mu, press);
-            RemoteSample {
-                t: k as f64 * 1e-3,
-                velocity: v,
-                acceleration: a,
-                wrench: Wrench {
-                    force: Vec3::new(
-                        m * a.x + friction.x + GRIPPER * a.x,
-                        m * a.y + friction.y + GRIPPER * a.y,
-                        -press,
-                    ),
-                    torque: Vec3::zeros(),
-                },
-                ..Default::default()
-            }
-        })
-        .collect();
-    let placement = Placement {
-        geometry: Geometry::Plane(Plane::horizontal(
-            Vec3::new(0.5, 0.0, 0.04),
-            Vec2::new(0.4, 0.3),
-        )),
-        anchor: Vec3::new(0.5, 0.0, 0.04),
-    };
+    let (m, mu) = (0.35, 0.23);
+    let samples =
+        sliding_on_the_table(7, m, |v, a, press| velocity_level_friction(v, a, mu, press));
+    let placement = table();
     let params = "(normal_load: Measured, mass: Estimated)";
     let mut model = submodel("planar_friction", params);
     for theta in identify(model.as_mut(), &placement, &samples) {
