@@ -121,7 +121,8 @@ pub enum FrictionSamples {
     /// fitted on every sample identifies μ 0.155 for MuJoCo's 0.23 at
     /// 40 mm/s; on the samples kept, 0.230 at any stroke speed and friction
     /// time constant (docs/guide/two-engines.md). On a Coulomb contact (the
-    /// rapier rig) it keeps about half the samples and changes nothing else.
+    /// rapier rig) it keeps about half the samples: μ is as before, but it
+    /// converges later (parameter C_t 3.55 → 4.00 s on the thesis lab).
     #[default]
     NotDecelerating,
 }
