@@ -24,6 +24,11 @@ struct Channel {
     filled: usize,
 }
 
+/// A channel informs a submodel's estimate when its inverse variance of a
+/// parameter is at least this share of the best-informed channel's
+/// ([`EstimateTracker::informing`]).
+pub const INFORMING_SHARE: f64 = 0.1;
+
 /// REE and windowed θ of every channel of every submodel; allocated once.
 pub struct EstimateTracker {
     channels: Vec<Vec<Channel>>,
@@ -143,6 +148,80 @@ impl EstimateTracker {
                     c.square_filled == n && (c.square_sum.max(0.0) / n as f64).sqrt() <= bound
                 })
             })
+    }
+
+    /// [`Self::residual_within`] over the channels that inform `s`'s
+    /// estimate ([`Self::informing`]; parameters marked `skip` are not
+    /// estimated here).
+    pub fn informing_residual_within(
+        &self,
+        s: SubmodelId,
+        bound: f64,
+        skip: &[bool; MAX_PARAMETERS],
+    ) -> bool {
+        self.all_judged(s, skip, |c| {
+            let n = c.squares.len();
+            c.square_filled == n && (c.square_sum.max(0.0) / n as f64).sqrt() <= bound
+        })
+    }
+
+    /// [`Self::satisfied`] over the channels that inform `s`'s estimate
+    /// ([`Self::informing`]): REE < threshold on each of them.
+    pub fn informing_satisfied(&self, s: SubmodelId, skip: &[bool; MAX_PARAMETERS]) -> bool {
+        self.all_judged(s, skip, |c| c.ree.satisfied(self.threshold))
+    }
+
+    /// True when `test` holds on every channel of `s` that informs its
+    /// estimate, or, when none does (every parameter skipped, or no
+    /// report yet), on every channel.
+    fn all_judged(
+        &self,
+        s: SubmodelId,
+        skip: &[bool; MAX_PARAMETERS],
+        test: impl Fn(&Channel) -> bool,
+    ) -> bool {
+        let Some(chs) = self.channels.get(s as usize).filter(|c| !c.is_empty()) else {
+            return false;
+        };
+        let any = (0..chs.len()).any(|c| self.informing(s, c, skip));
+        chs.iter()
+            .enumerate()
+            .filter(|(c, _)| !any || self.informing(s, *c, skip))
+            .all(|(_, c)| test(c))
+    }
+
+    /// True when channel `c` of `s` informs the estimate a policy sends: for
+    /// some parameter not marked `skip`, its inverse variance is at least
+    /// [`INFORMING_SHARE`] of the best-informed channel's (or it keeps no
+    /// variance). [`Self::mean_theta`] weighs the channels by inverse
+    /// variance, so a channel below that share moves the sent value by
+    /// less than a tenth of its own error: the y channel of a rub along x,
+    /// where the arm's sideways wobble (about a fifth of the speed on the
+    /// MuJoCo rig's FR3) gives μ a regressor whose force the submodel does
+    /// not predict, and whose REE then never falls below 1 % while the x
+    /// channel has converged.
+    pub fn informing(&self, s: SubmodelId, c: usize, skip: &[bool; MAX_PARAMETERS]) -> bool {
+        let Some(chs) = self.channels.get(s as usize) else {
+            return false;
+        };
+        let Some(ch) = chs.get(c) else {
+            return false;
+        };
+        (0..ch.parameters).any(|i| {
+            if skip[i] {
+                return false;
+            }
+            let v = ch.variance[i];
+            if !v.is_finite() {
+                return v.is_nan();
+            }
+            let best = chs
+                .iter()
+                .map(|o| o.variance[i])
+                .filter(|v| v.is_finite())
+                .fold(f64::INFINITY, f64::min);
+            v * INFORMING_SHARE <= best
+        })
     }
 
     /// True when every channel of `s` has a full window of reports.

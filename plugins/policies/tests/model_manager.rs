@@ -36,6 +36,19 @@ fn modes_with(
     ticks: usize,
     error: fn(usize) -> f64,
 ) -> Vec<SwitchMode> {
+    modes_per_channel(config, mu, ticks, |k, _| error(k), [1.0, 1.0])
+}
+
+/// [`modes`] with the a-priori error of tick `k` on channel `c` given by
+/// `error(k, c)`, and channel `c`'s variances `variance_scale[c]` times
+/// the shrinking one.
+fn modes_per_channel(
+    config: ModelManagerConfig,
+    mu: f64,
+    ticks: usize,
+    error: impl Fn(usize, u8) -> f64,
+    variance_scale: [f64; 2],
+) -> Vec<SwitchMode> {
     let mut policy = ModelManager::configure(config, &args()).unwrap();
     let map = args().map;
     let mut out = Vec::new();
@@ -45,15 +58,17 @@ fn modes_with(
         let first = k == 1;
         let mut theta = [0.0; MAX_PARAMETERS];
         theta[..2].copy_from_slice(&[0.35, mu]);
-        let mut variance = [0.0; MAX_PARAMETERS];
-        variance[..2].fill(1.0 / (1.0 + k as f64));
         let estimates = [0u8, 1].map(|channel| EstimateReport {
             submodel: 1,
             channel,
             theta,
             parameters: 2,
-            error: error(k),
-            variance,
+            error: error(k, channel),
+            variance: {
+                let mut v = [0.0; MAX_PARAMETERS];
+                v[..2].fill(variance_scale[channel as usize] / (1.0 + k as f64));
+                v
+            },
             regression: mmt_framework::plugin::Regression::UNINFORMATIVE,
         });
         let input = PolicyInput {
@@ -115,6 +130,30 @@ fn a_residual_at_the_noise_level_is_ready_where_ree_never_is() {
     assert_eq!(count(&m, SwitchMode::Update), 1, "{m:?}");
     // A residual above the bound is not ready either.
     let m = modes_with(residual, 0.3, 1000, |_| 0.2);
+    assert_eq!(count(&m, SwitchMode::Update), 0, "{m:?}");
+}
+
+#[test]
+fn a_channel_the_estimate_hardly_weighs_does_not_hold_the_update_back() {
+    // Channel 0 has converged (zero-mean errors); channel 1 carries a force
+    // the submodel does not model (REE never met) and, its regressor small,
+    // 30 times channel 0's variance: a 3 % weight in the sent θ.
+    let error = |k: usize, c: u8| match c {
+        0 if k % 2 == 0 => 0.01,
+        0 => -0.01,
+        _ => 0.3,
+    };
+    let excited = ModelManagerConfig {
+        excitation: Some(0.05),
+        ..Default::default()
+    };
+    let m = modes_per_channel(excited.clone(), 0.3, 1000, error, [1.0, 30.0]);
+    assert_eq!(count(&m, SwitchMode::Update), 1, "{m:?}");
+    // Informed as well as channel 0, its error does hold the update back.
+    let m = modes_per_channel(excited, 0.3, 1000, error, [1.0, 2.0]);
+    assert_eq!(count(&m, SwitchMode::Update), 0, "{m:?}");
+    // The thesis's criterion (no excitation) asks it of every channel.
+    let m = modes_per_channel(ModelManagerConfig::default(), 0.3, 1000, error, [1.0, 30.0]);
     assert_eq!(count(&m, SwitchMode::Update), 0, "{m:?}");
 }
 

@@ -328,10 +328,22 @@ impl SwitchingPolicy for ModelManager {
         } else {
             ([false; MAX_PARAMETERS], [false; MAX_PARAMETERS])
         };
-        let converged = self.tracker.satisfied(zone.submodel)
-            || self
-                .residual
-                .is_some_and(|b| self.tracker.residual_within(zone.submodel, b));
+        // With `excitation` set, convergence is asked only of the channels
+        // that inform the parameters this zone's data estimates: a channel
+        // the sent θ hardly weighs would veto an update it cannot change.
+        let converged = if self.excitation.is_some() {
+            // A handed-over parameter is still estimated and sent here.
+            self.tracker.informing_satisfied(zone.submodel, &known)
+                || self.residual.is_some_and(|b| {
+                    self.tracker
+                        .informing_residual_within(zone.submodel, b, &known)
+                })
+        } else {
+            self.tracker.satisfied(zone.submodel)
+                || self
+                    .residual
+                    .is_some_and(|b| self.tracker.residual_within(zone.submodel, b))
+        };
         let ready = converged
             && self
                 .excitation
