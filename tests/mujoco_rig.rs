@@ -165,32 +165,41 @@ fn the_improved_system_meets_every_object_of_the_oriented_worlds_on_mujoco() {
         ("slope", &["ramp", "table"][..]),
         ("boxes", &["crate_a", "turned_pocket"][..]),
     ] {
-        let name = format!("mujoco/{world}-improved.ron");
-        let (_, r) = scored_run(&name, 1);
-        assert_sane(&name, 1, &r, objects, true);
-        assert!(
-            r.correct_fraction >= 0.90,
-            "{name}: right submodel {:.3}",
-            r.correct_fraction
-        );
-        // μ within 0.03 of MuJoCo's geom friction on every visit of the
-        // wall and the slope world (the slope's table, first visit: 0.170
-        // off while the model manager asked REE of the rub's idle y
-        // channel) and in the boxes' turned pocket (0.045 low while the
-        // pocket's friction counted from 2 mm/s, where the object creeps
-        // as it sticks). Crate a's first visit still reads 0.038 low: its
-        // two channels part (0.25 and 0.38) as the rub turns from x to y.
-        for z in r.zones.iter().filter(|z| z.zone != "Free") {
-            if world == "boxes" && !z.zone.starts_with("Cavity") {
-                continue;
-            }
-            let e = z.friction_error.unwrap();
-            assert!(
-                e.abs() <= 0.03,
-                "{name}, {} at {:.2} s: μ error {e:.3}",
-                z.zone,
-                z.start
-            );
+        for seed in 1..=3 {
+            let name = format!("mujoco/{world}-improved.ron");
+            let (_, r) = scored_run(&name, seed);
+            assert_oriented_world(world, &name, seed, &r, objects);
         }
+    }
+}
+
+/// What [`the_improved_system_meets_every_object_of_the_oriented_worlds_on_mujoco`]
+/// asks of one run.
+fn assert_oriented_world(world: &str, name: &str, seed: u64, r: &RunReport, objects: &[&str]) {
+    assert_sane(name, seed, r, objects, true);
+    assert!(
+        r.correct_fraction >= 0.90,
+        "{name} seed {seed}: right submodel {:.3}",
+        r.correct_fraction
+    );
+    // μ within 0.03 of MuJoCo's geom friction on every visit of the
+    // wall and the slope world (the slope's table, first visit: 0.170
+    // off while the model manager asked REE of the rub's idle y
+    // channel) and in the boxes' turned pocket (0.045 low while the
+    // pocket's friction counted from 2 mm/s, where the object creeps
+    // as it sticks). The crates are left: on a turned crate the two
+    // channels part (crate a's first visit, 0.25 and 0.38 as the rub
+    // turns from x to y: 0.038 low; crate c, seed 2, never updated).
+    for z in r.zones.iter().filter(|z| z.zone != "Free") {
+        if world == "boxes" && !z.zone.starts_with("Cavity") {
+            continue;
+        }
+        let e = z.friction_error.unwrap();
+        assert!(
+            e.abs() <= 0.03,
+            "{name} seed {seed}, {} at {:.2} s: μ error {e:.3}",
+            z.zone,
+            z.start
+        );
     }
 }
