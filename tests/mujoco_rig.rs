@@ -189,7 +189,9 @@ fn assert_oriented_world(world: &str, name: &str, seed: u64, r: &RunReport, obje
     // pocket's friction counted from 2 mm/s, where the object creeps
     // as it sticks). The crates are left: on a turned crate the two
     // channels part (crate a's first visit, 0.25 and 0.38 as the rub
-    // turns from x to y: 0.038 low; crate c, seed 2, never updated).
+    // turns from x to y: 0.038 low), and crate c on seed 2 is never
+    // updated (its landing's impact informs μ more than the rub after it,
+    // so the excitation criterion is never met; two-engines.md).
     for z in r.zones.iter().filter(|z| z.zone != "Free") {
         if world == "boxes" && !z.zone.starts_with("Cavity") {
             continue;
