@@ -24,6 +24,17 @@ struct Channel {
     filled: usize,
 }
 
+impl Channel {
+    /// True when the window is full and its RMS a-priori error is at most
+    /// `bound`, N.
+    fn residual_within(&self, bound: f64) -> bool {
+        let n = self.squares.len();
+        // The running sum is refreshed from the window now and then would
+        // cost a loop; clamp its rounding below 0.
+        self.square_filled == n && (self.square_sum.max(0.0) / n as f64).sqrt() <= bound
+    }
+}
+
 /// A channel informs a submodel's estimate when its inverse variance of a
 /// parameter is at least this share of the best-informed channel's
 /// ([`EstimateTracker::informing`]).
@@ -137,17 +148,7 @@ impl EstimateTracker {
     /// sensor's noise. Unlike REE (|mean| / max of the errors), noise
     /// alone does not meet it by balancing inside the window, nor miss it.
     pub fn residual_within(&self, s: SubmodelId, bound: f64) -> bool {
-        self.channels
-            .get(s as usize)
-            .filter(|c| !c.is_empty())
-            .is_some_and(|chs| {
-                chs.iter().all(|c| {
-                    let n = c.squares.len();
-                    // The running sum is refreshed from the window now and
-                    // then would cost a loop; clamp its rounding below 0.
-                    c.square_filled == n && (c.square_sum.max(0.0) / n as f64).sqrt() <= bound
-                })
-            })
+        self.all_judged(s, None, |c| c.residual_within(bound))
     }
 
     /// [`Self::residual_within`] over the channels that inform `s`'s
@@ -159,34 +160,33 @@ impl EstimateTracker {
         bound: f64,
         skip: &[bool; MAX_PARAMETERS],
     ) -> bool {
-        self.all_judged(s, skip, |c| {
-            let n = c.squares.len();
-            c.square_filled == n && (c.square_sum.max(0.0) / n as f64).sqrt() <= bound
-        })
+        self.all_judged(s, Some(skip), |c| c.residual_within(bound))
     }
 
     /// [`Self::satisfied`] over the channels that inform `s`'s estimate
     /// ([`Self::informing`]): REE < threshold on each of them.
     pub fn informing_satisfied(&self, s: SubmodelId, skip: &[bool; MAX_PARAMETERS]) -> bool {
-        self.all_judged(s, skip, |c| c.ree.satisfied(self.threshold))
+        self.all_judged(s, Some(skip), |c| c.ree.satisfied(self.threshold))
     }
 
-    /// True when `test` holds on every channel of `s` that informs its
-    /// estimate, or, when none does (every parameter skipped, or no
-    /// report yet), on every channel.
+    /// True when `s` has channels and `test` holds on every one of them
+    /// that informs its estimate (with `skip` given, [`Self::informing`]),
+    /// or, when none does (every parameter skipped, or no report yet), on
+    /// every channel.
     fn all_judged(
         &self,
         s: SubmodelId,
-        skip: &[bool; MAX_PARAMETERS],
+        skip: Option<&[bool; MAX_PARAMETERS]>,
         test: impl Fn(&Channel) -> bool,
     ) -> bool {
         let Some(chs) = self.channels.get(s as usize).filter(|c| !c.is_empty()) else {
             return false;
         };
-        let any = (0..chs.len()).any(|c| self.informing(s, c, skip));
+        let judged = |c: usize| skip.is_none_or(|k| self.informing(s, c, k));
+        let any = (0..chs.len()).any(judged);
         chs.iter()
             .enumerate()
-            .filter(|(c, _)| !any || self.informing(s, *c, skip))
+            .filter(|(c, _)| !any || judged(*c))
             .all(|(_, c)| test(c))
     }
 
