@@ -16,8 +16,14 @@ pub struct SweepRun {
     /// C_t from entry of the first surface and the first cavity zone, s.
     pub convergence_surface: Option<f64>,
     pub convergence_cavity: Option<f64>,
-    /// NRMSE of the first surface zone, x/y/z, %.
+    /// NRMSE of the first surface zone, x/y/z, %: rendered and measured
+    /// force of the same tick.
     pub nrmse_surface: [Option<f64>; 3],
+    /// The same paired by command: the force rendered when each command
+    /// was sent against the force measured executing it (the model's error
+    /// without the delay's), %.
+    #[serde(default)]
+    pub nrmse_surface_paired: [Option<f64>; 3],
     /// RMS rate of change of the device force, N/s: chatter shows here.
     pub force_rate_rms: f64,
     /// Largest device force, N.
@@ -50,12 +56,14 @@ pub struct SweepRow {
     /// Seeds whose surface / cavity zone converged, of all seeds.
     pub converged: (usize, usize, usize),
     pub nrmse_surface: [Option<f64>; 3],
+    #[serde(default)]
+    pub nrmse_surface_paired: [Option<f64>; 3],
     pub force_rate_rms: f64,
     pub max_device_force: f64,
     pub stopped: usize,
     /// Lowest and highest over seeds of what the figure draws: right
-    /// submodel, C_t surface, NRMSE surface x, force rate RMS (its error
-    /// bars).
+    /// submodel, C_t surface, paired NRMSE surface x, force rate RMS (its
+    /// error bars).
     pub ranges: [Option<(f64, f64)>; 4],
 }
 
@@ -78,6 +86,7 @@ pub fn rows(runs: &[SweepRun], systems: &[String], delays: &[f64]) -> Vec<SweepR
             let (cs, ns, all) = mean(g.iter().map(|r| r.convergence_surface));
             let (cc, nc, _) = mean(g.iter().map(|r| r.convergence_cavity));
             let axis = |i: usize| mean(g.iter().map(|r| r.nrmse_surface[i])).0;
+            let paired = |i: usize| mean(g.iter().map(|r| r.nrmse_surface_paired[i])).0;
             out.push(SweepRow {
                 system: system.clone(),
                 delay_ms: d,
@@ -88,6 +97,7 @@ pub fn rows(runs: &[SweepRun], systems: &[String], delays: &[f64]) -> Vec<SweepR
                 convergence_cavity: cc,
                 converged: (ns, nc, all),
                 nrmse_surface: [axis(0), axis(1), axis(2)],
+                nrmse_surface_paired: [paired(0), paired(1), paired(2)],
                 force_rate_rms: mean(g.iter().map(|r| Some(r.force_rate_rms)))
                     .0
                     .unwrap_or(0.0),
@@ -96,7 +106,7 @@ pub fn rows(runs: &[SweepRun], systems: &[String], delays: &[f64]) -> Vec<SweepR
                 ranges: [
                     range(g.iter().map(|r| Some(r.right_percent))),
                     range(g.iter().map(|r| r.convergence_surface)),
-                    range(g.iter().map(|r| r.nrmse_surface[0])),
+                    range(g.iter().map(|r| r.nrmse_surface_paired[0])),
                     range(g.iter().map(|r| Some(r.force_rate_rms))),
                 ],
             });
@@ -114,13 +124,13 @@ pub fn table(rows: &[SweepRow], seeds: u64) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "| system | delay (ms) | right submodel (%) | C_t surface (s) | C_t cavity (s) | NRMSE surface x/y/z (%) | force rate RMS (N/s) | max device force (N) |"
+        "| system | delay (ms) | right submodel (%) | C_t surface (s) | C_t cavity (s) | NRMSE surface x/y/z (%) | paired NRMSE surface x/y/z (%) | force rate RMS (N/s) | max device force (N) |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
     for r in rows {
         let _ = writeln!(
             s,
-            "| {} | {:.0} | {:.1} | {} ({}/{}) | {} ({}/{}) | {}/{}/{} | {:.1} | {:.2} |",
+            "| {} | {:.0} | {:.1} | {} ({}/{}) | {} ({}/{}) | {}/{}/{} | {}/{}/{} | {:.1} | {:.2} |",
             r.system,
             r.delay_ms,
             r.right_percent,
@@ -133,13 +143,16 @@ pub fn table(rows: &[SweepRow], seeds: u64) -> String {
             opt(r.nrmse_surface[0], 1),
             opt(r.nrmse_surface[1], 1),
             opt(r.nrmse_surface[2], 1),
+            opt(r.nrmse_surface_paired[0], 1),
+            opt(r.nrmse_surface_paired[1], 1),
+            opt(r.nrmse_surface_paired[2], 1),
             r.force_rate_rms,
             r.max_device_force
         );
     }
     let _ = writeln!(
         s,
-        "\nMeans over {seeds} seed(s); C_t is the mean over the seeds that converged (converged/all). {}",
+        "\nMeans over {seeds} seed(s); C_t is the mean over the seeds that converged (converged/all). The same-instant NRMSE compares rendered and measured force of one tick, so it counts the delay as model error; the paired one compares the force rendered when each command was sent with the force the robot measured executing it. {}",
         if rows.iter().any(|r| r.stopped > 0) {
             "Some runs ended in their safe state (see sweep.json)."
         } else {

@@ -91,6 +91,8 @@ fn one(
         convergence_cavity: first("Cavity").and_then(|z| z.convergence_from_entry),
         nrmse_surface: first("Surface")
             .map_or([None; 3], |z| z.nrmse.map(|n| n.map(|n| 100.0 * n))),
+        nrmse_surface_paired: first("Surface")
+            .map_or([None; 3], |z| z.nrmse_paired.map(|n| n.map(|n| 100.0 * n))),
         force_rate_rms: (squares / records.len().max(2) as f64).sqrt(),
         max_device_force: rep.max_device_force,
         stopped,

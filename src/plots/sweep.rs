@@ -24,7 +24,10 @@ const PANELS: [Panel; 4] = [
         Some(r.right_percent)
     }),
     ("convergence", "C_t surface (s)", |r| r.convergence_surface),
-    ("modelling", "NRMSE surface x (%)", |r| r.nrmse_surface[0]),
+    // Paired by command: the model's error, not the delay's (sweep.md has both).
+    ("modelling", "paired NRMSE surface x (%)", |r| {
+        r.nrmse_surface_paired[0]
+    }),
     ("stability", "device force rate RMS (N/s)", |r| {
         Some(r.force_rate_rms)
     }),

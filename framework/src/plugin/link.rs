@@ -99,6 +99,12 @@ pub struct ReportMsg {
     pub seq: u64,
     /// Send time on the remote clock, s.
     pub sent: f64,
+    /// Sequence number of the newest command the remote site had received
+    /// when its robot made this tick's exchange (the command it executed);
+    /// 0 before the first. The report pairs what was rendered when a command
+    /// was sent with what the robot measured executing it, so that a
+    /// delay, jitter or loss on the link is not scored as model error.
+    pub command: u64,
     /// Robot state of the tick.
     pub state: RobotState,
     /// Estimate reports of the tick.

@@ -35,6 +35,10 @@ pub struct TickRecord {
     /// (none for a policy that keeps none:
     /// [`crate::plugin::SwitchingPolicy::belief`]).
     pub belief: crate::plugin::Belief,
+    /// Sequence number of the command this tick sent, 0 when it sent none
+    /// (clutched): what [`ReportMsg::command`] names when the robot
+    /// executes it.
+    pub command: u64,
     /// The remote half of the tick: the robot's state (its own time stamp,
     /// the object's position and velocity, the measured F/T wrench), the
     /// remote detection, the estimates and the ground truth. In lockstep it

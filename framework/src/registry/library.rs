@@ -27,8 +27,9 @@ use std::path::{Path, PathBuf};
 /// its session's length; 10: a cavity has a yaw, a world surface a normal;
 /// 11: a fault carries its detail inline, and drivers lose `fault_detail`;
 /// a factory answers a typed `PluginError`; 12: a policy sees the map each
-/// tick and is told the map's capacity, a report carries a map object).
-pub const PLUGIN_ABI_VERSION: u32 = 12;
+/// tick and is told the map's capacity, a report carries a map object;
+/// 13: a report names the command its robot executed).
+pub const PLUGIN_ABI_VERSION: u32 = 13;
 
 /// First bytes of every declaration.
 pub const PLUGIN_MAGIC: [u8; 8] = *b"MMTPLUG\0";

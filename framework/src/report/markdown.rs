@@ -113,20 +113,37 @@ pub fn to_markdown(r: &RunReport) -> String {
         s,
         "\n## Modelling accuracy NRMSE_F (cf. Table 7.3, eq. 6.2; JND 10 %)\n"
     );
-    let _ = writeln!(
-        s,
-        "| zone | x (%) | y (%) | z (%) | mass error (kg) | mu error |"
-    );
-    let _ = writeln!(s, "|---|---|---|---|---|---|");
-    for z in &r.zones {
+    // Paired columns only where they say something: with no delay on the
+    // link they repeat the same-instant figures.
+    let paired = r.zones.iter().any(|z| z.nrmse_paired != z.nrmse);
+    if paired {
         let _ = writeln!(
             s,
-            "| {}{} | {} | {} | {} | {} | {} |",
+            "Under the link's delay the same-instant figures (rendered and measured force of one tick) include the delay; the paired ones compare the force rendered when each command was sent with the force the robot measured executing it.\n"
+        );
+        let _ = writeln!(
+            s,
+            "| zone | x (%) | y (%) | z (%) | paired x (%) | paired y (%) | paired z (%) | mass error (kg) | mu error |"
+        );
+        let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
+    } else {
+        let _ = writeln!(
+            s,
+            "| zone | x (%) | y (%) | z (%) | mass error (kg) | mu error |"
+        );
+        let _ = writeln!(s, "|---|---|---|---|---|---|");
+    }
+    for z in &r.zones {
+        let mut columns: Vec<String> = z.nrmse.iter().map(|n| opt(*n, 100.0, 1)).collect();
+        if paired {
+            columns.extend(z.nrmse_paired.iter().map(|n| opt(*n, 100.0, 1)));
+        }
+        let _ = writeln!(
+            s,
+            "| {}{} | {} | {} | {} |",
             z.zone,
             if z.revisit { " (again)" } else { "" },
-            opt(z.nrmse[0], 100.0, 1),
-            opt(z.nrmse[1], 100.0, 1),
-            opt(z.nrmse[2], 100.0, 1),
+            columns.join(" | "),
             opt(z.mass_error, 1.0, 3),
             opt(z.friction_error, 1.0, 3)
         );

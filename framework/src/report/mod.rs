@@ -19,6 +19,7 @@ mod detection;
 mod dropped;
 mod map;
 mod markdown;
+mod paired;
 mod parameters;
 mod provenance;
 
@@ -79,8 +80,15 @@ pub struct Zone {
     pub convergence_from_detection: Option<f64>,
     /// Fraction of the zone's ticks with the right submodel selected.
     pub correct_fraction: f64,
-    /// NRMSE of rendered against measured force per axis (x, y, z), fractions.
+    /// NRMSE of rendered against measured force per axis (x, y, z), both
+    /// of the same tick, fractions (eq. 6.2).
     pub nrmse: [Option<f64>; 3],
+    /// The same NRMSE paired by command (the `paired` module): for each
+    /// command the robot executed in the zone, the force it measured
+    /// against the force rendered when the command was sent. Under delay
+    /// the model's error without the delay's; with no delay equal to
+    /// `nrmse`.
+    pub nrmse_paired: [Option<f64>; 3],
     /// The NRMSE a perfect model would score per axis given the sensor's
     /// noise over the zone's measured range ([`crate::metrics::noise_floor`]).
     pub noise_floor: [Option<f64>; 3],
@@ -226,6 +234,7 @@ pub fn report(
         1e-3
     };
     let free = truth_submodel(TrueZone::Free, None);
+    let sent = paired::Sent::of(records);
     let mut seen: Vec<(TrueZone, Option<u16>)> = Vec::new();
     let (mut right, mut counted) = (0usize, 0usize);
     let mut zones = Vec::new();
@@ -378,6 +387,7 @@ pub fn report(
             convergence_from_detection,
             correct_fraction: good as f64 / ticks.len() as f64,
             nrmse: [axis(0), axis(1), axis(2)],
+            nrmse_paired: sent.nrmse(records, a..=b),
             noise_floor: [floor(0), floor(1), floor(2)],
             max_device_step,
             device_rate_rms,

@@ -29,9 +29,11 @@ fn tick(
         switched,
         local_detection: None,
         belief: crate::plugin::Belief::default(),
+        command: 0,
         remote: ReportMsg {
             seq: 0,
             sent: t,
+            command: 0,
             state: RobotState {
                 t,
                 position: Vec3::zeros(),
@@ -444,4 +446,77 @@ fn gaps_past_the_itemised_ones_are_still_counted() {
     let d = many.finish().unwrap();
     assert_eq!(d.ticks, 2 * MAX_GAPS as u64);
     assert_eq!(d.gaps.len(), MAX_GAPS);
+}
+
+/// The force the robot measures executing command `k` in the
+/// pairing tests: a stroke's force, different every tick.
+fn stroke_force(k: usize) -> Vec3 {
+    let s = k as f64 * 1e-3;
+    Vec3::new((6.0 * s).sin(), 2.0 * (4.0 * s).cos(), -3.0 - s)
+}
+
+/// Ticks of [`free_then_cavity`] where tick `k` sends command `k + 1` and
+/// renders exactly what the robot will measure executing it, and the robot
+/// executes at tick `k` the command `executed(k)` (0: none yet).
+fn delayed(executed: impl Fn(usize) -> usize) -> RunReport {
+    free_then_cavity(|k, t, zone| {
+        let mut r = tick(t, zone, None, false);
+        r.command = k as u64 + 1;
+        r.rendered.force = stroke_force(k + 1);
+        let done = executed(k);
+        r.remote.command = done as u64;
+        r.remote.state.wrench.force = if done > 0 {
+            stroke_force(done)
+        } else {
+            Vec3::zeros()
+        };
+        r
+    })
+}
+
+#[test]
+fn a_perfect_model_under_delay_scores_zero_paired_not_same_instant() {
+    // 250 ms one way: command k is executed 250 ticks after it was sent.
+    let r = delayed(|k| (k + 1).saturating_sub(250));
+    let cavity = r.zones.iter().find(|z| z.zone == "Cavity").unwrap();
+    for i in 0..3 {
+        assert!(
+            cavity.nrmse_paired[i].unwrap() < 1e-12,
+            "{:?}",
+            cavity.nrmse_paired
+        );
+        assert!(cavity.nrmse[i].unwrap() > 0.05, "{:?}", cavity.nrmse);
+    }
+    // Without delay the two figures are one.
+    let r = delayed(|k| k + 1);
+    let cavity = r.zones.iter().find(|z| z.zone == "Cavity").unwrap();
+    assert_eq!(cavity.nrmse, cavity.nrmse_paired);
+    assert!(cavity.nrmse[0].unwrap() < 1e-12);
+    assert!(to_markdown(&r).contains("| zone | x (%) | y (%) | z (%) | mass"));
+}
+
+#[test]
+fn jitter_and_loss_pair_each_executed_command_with_its_own_render() {
+    // A jittery, lossy link: the delay wanders between 80 and 120 ticks, so
+    // the robot sometimes takes a newer command and skips the ones it
+    // overtook, and every 7th command is lost (the robot holds the last one).
+    let delay = |k: usize| 80 + (k * 37 % 41);
+    let executed = move |k: usize| {
+        (1..=k + 1)
+            .rev()
+            .find(|&c| c % 7 != 0 && c + delay(c) <= k + 1)
+            .unwrap_or(0)
+    };
+    let r = delayed(executed);
+    let cavity = r.zones.iter().find(|z| z.zone == "Cavity").unwrap();
+    for i in 0..3 {
+        assert!(
+            cavity.nrmse_paired[i].unwrap() < 1e-12,
+            "{:?}",
+            cavity.nrmse_paired
+        );
+        assert!(cavity.nrmse[i].unwrap() > 0.02, "{:?}", cavity.nrmse);
+    }
+    let md = to_markdown(&r);
+    assert!(md.contains("| paired x (%) |"), "{md}");
 }

@@ -173,8 +173,10 @@ impl LocalEnd {
             .site
             .tick(now, &estimates[..ne], &detections[..nd], robot)
             .map_err(|f| (Culprit::Haptic, f))?;
+        let mut local = local;
         if let Some(target) = local.command {
             self.command_seq += 1;
+            local.command_seq = self.command_seq;
             let msg = CommandMsg {
                 seq: self.command_seq,
                 sent: now,
@@ -201,6 +203,7 @@ impl LocalEnd {
         });
         latest.seq = report.seq;
         latest.sent = report.sent;
+        latest.command = report.command;
         latest.state = report.state;
         latest.truth = report.truth;
         // The newest report's map object: each report carries one in turn,
@@ -293,6 +296,7 @@ impl RemoteEnd {
         self.report_seq += 1;
         msg.seq = self.report_seq;
         msg.sent = now;
+        msg.command = self.last_command;
         self.link
             .call(Err(PANICKED), |l| l.send_report(now, &msg))
             .map_err(|f| (Culprit::Link, f))?;
@@ -382,6 +386,7 @@ pub(crate) fn record(t: f64, local: &LocalTick, remote: &ReportMsg) -> TickRecor
         switched: local.switched,
         local_detection: local.detection,
         belief: local.belief,
+        command: local.command_seq,
         remote: *remote,
     }
 }

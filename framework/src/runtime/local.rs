@@ -52,6 +52,9 @@ pub struct LocalTick {
     pub master: MasterState,
     /// Target sent to the slave, if any (none while clutched).
     pub command: Option<Vec3>,
+    /// Sequence number the link end gave that target, 0 when none was
+    /// sent (the site leaves it 0; `LocalEnd` stamps it).
+    pub command_seq: u64,
     /// Virtual position.
     pub virtual_position: Vec3,
     /// Rendered interaction wrench.
@@ -334,6 +337,7 @@ impl LocalSite {
         Ok(LocalTick {
             master,
             command,
+            command_seq: 0,
             virtual_position: position,
             rendered,
             device: self.device,

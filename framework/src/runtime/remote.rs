@@ -299,7 +299,7 @@ impl RemoteSite {
     }
 
     /// One tick: the latest target (if one arrived) in, the tick's report
-    /// out. Its `seq` and `sent` are 0: the site's link end
+    /// out. Its `seq`, `sent` and `command` are 0: the site's link end
     /// (`RemoteEnd`) stamps them when it sends it.
     pub fn tick(&mut self, command: Option<Vec3>) -> Result<ReportMsg, Fault> {
         if let Some(target) = command {
@@ -438,6 +438,7 @@ impl RemoteSite {
         Ok(ReportMsg {
             seq: 0,
             sent: 0.0,
+            command: 0,
             state,
             detection,
             estimates,

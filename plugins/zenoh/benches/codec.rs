@@ -35,6 +35,7 @@ fn main() {
         &ReportMsg {
             seq: 1,
             sent: 0.5,
+            command: 1,
             state: Default::default(),
             estimates: [None; MAX_REPORTS],
             detection: None,

@@ -44,6 +44,7 @@ fn main() {
                     let report = ReportMsg {
                         seq: c.seq,
                         sent: now,
+                        command: c.seq,
                         // The command's send time rides back in the state.
                         state: RobotState {
                             t: c.sent,
@@ -92,6 +93,7 @@ fn main() {
     let report = ReportMsg {
         seq: 0,
         sent: 0.0,
+        command: 0,
         state: RobotState::default(),
         estimates: [None; MAX_REPORTS],
         detection: None,

@@ -92,6 +92,7 @@ fn report(seq: u64, sent: f64) -> ReportMsg {
     ReportMsg {
         seq,
         sent,
+        command: seq.saturating_sub(1),
         state: RobotState {
             t: sent,
             position: Vec3::new(0.3, -0.1, 0.2),

@@ -103,6 +103,7 @@ fn a_tick_of_either_end_does_not_allocate() {
             let report = ReportMsg {
                 seq,
                 sent: now,
+                command: seq,
                 state: RobotState::default(),
                 estimates: [None; MAX_REPORTS],
                 detection: None,

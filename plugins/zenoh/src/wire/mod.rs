@@ -10,7 +10,7 @@
 //! 5       3     zero
 //! 8       8     sequence number (u64), per sender and kind stream
 //! 16      8     send time on the sender's clock (f64, s)
-//! 24      ...   body (command 24 B, report 1219 B, heartbeat and goodbye 0 B,
+//! 24      ...   body (command 24 B, report 1227 B, heartbeat and goodbye 0 B,
 //!               hello 32 B: the sender's nonce, the nonce it echoes)
 //! end-32  32    HMAC-SHA256(key, key expression ‖ bytes 0..end-32)
 //! ```
@@ -61,7 +61,7 @@ pub const NONCE: usize = 16;
 pub type Nonce = [u8; NONCE];
 
 /// The layout version this build speaks; a frame of another is refused.
-pub const SCHEMA_VERSION: u16 = 5;
+pub const SCHEMA_VERSION: u16 = 6;
 /// Length of the authentication tag, bytes.
 pub const TAG: usize = 32;
 const HEADER: usize = 24;
@@ -79,7 +79,7 @@ const DETECTION: usize = 1 + 8 + 1 + 2 + 3 + 24 + 1;
 const TRUTH: usize = 1 + 1 + 3 + 24;
 /// A learned map's object: presence, id, submodel, geometry kind, 11 f64.
 const MAP_OBJECT: usize = 1 + 2 + 2 + 1 + 11 * 8;
-const REPORT_BODY: usize = 16 + 13 * 8 + MAX_REPORTS * ESTIMATE + DETECTION + TRUTH + MAP_OBJECT;
+const REPORT_BODY: usize = 24 + 13 * 8 + MAX_REPORTS * ESTIMATE + DETECTION + TRUTH + MAP_OBJECT;
 /// The longest frame, bytes.
 pub const MAX_FRAME: usize = HEADER + REPORT_BODY + TAG;
 
@@ -252,6 +252,7 @@ impl Unsealed {
             header(w, Kind::Report, msg.seq, msg.sent);
             w.f64(echo.sent);
             w.f64(echo.held);
+            w.u64(msg.command);
             let s = &msg.state;
             w.f64(s.t);
             w.vec3(&s.position);
@@ -320,6 +321,7 @@ fn decode(signed: &[u8]) -> Result<Payload, Rejection> {
                 sent: r.f64(),
                 held: r.f64(),
             };
+            let command = r.u64();
             let state = RobotState {
                 t: r.f64(),
                 position: r.vec3(),
@@ -340,6 +342,7 @@ fn decode(signed: &[u8]) -> Result<Payload, Rejection> {
                 ReportMsg {
                     seq,
                     sent,
+                    command,
                     state,
                     estimates,
                     detection,

@@ -36,6 +36,7 @@ fn report(seed: f64) -> ReportMsg {
     ReportMsg {
         seq: 77,
         sent: 12.345,
+        command: 76,
         state: RobotState {
             t: seed,
             position: v(1.0),
