@@ -86,13 +86,25 @@ pub fn scored_run(
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("environments")
         .join(name);
+    scored_run_of(&path, name, seed)
+}
+
+/// [`scored_run`] of the environment file at `path`, reported as `name`.
+pub fn scored_run_of(
+    path: &Path,
+    name: &str,
+    seed: u64,
+) -> (
+    Vec<mmt_framework::record::TickRecord>,
+    mmt_framework::report::RunReport,
+) {
     let mut registry = mmt_all::registry().unwrap();
-    let (summary, records) = mmt_testkit::Trial::new(path.clone())
+    let (summary, records) = mmt_testkit::Trial::new(path)
         .seed(seed)
         .run_records(&mut registry)
         .unwrap();
     assert!(summary.stop.is_none(), "{name}: {:?}", summary.stop);
-    let e = mmt_framework::config::load(&path, &mut registry).unwrap();
+    let e = mmt_framework::config::load(path, &mut registry).unwrap();
     let names = mmt_framework::runtime::report_names(&e, &registry).unwrap();
     let r = mmt_framework::report::report(name, &names, |z, o| e.true_submodel(z, o), &records);
     (records, r)

@@ -17,6 +17,7 @@
 mod common;
 
 mod containment;
+mod delay;
 mod design_citations;
 mod feature_unification;
 mod import_cycles;

@@ -231,3 +231,72 @@ fn a_remote_detection_holds_while_the_local_position_leaves_and_comes_back() {
         "{selections:?}"
     );
 }
+
+/// Selections (tick, mode, submodel) when the local site detects the table
+/// at tick 100 and the remote site's detection arrives a round trip later,
+/// at tick 600 (250 ms each way at 1 kHz), after which the table's
+/// estimates come and converge.
+fn a_round_trip_late(config: ModelManagerConfig) -> Vec<(usize, SwitchMode, u16)> {
+    let mut policy = ModelManager::configure(config, &args()).unwrap();
+    let map = args().map;
+    let local = [detection(Site::Local)];
+    let remote = [detection(Site::Remote)];
+    let mut out = Vec::new();
+    for k in 0..2000 {
+        let mut theta = [0.0; MAX_PARAMETERS];
+        theta[..2].copy_from_slice(&[0.35, 0.3]);
+        let estimates = [0u8, 1].map(|channel| EstimateReport {
+            submodel: 1,
+            channel,
+            theta,
+            parameters: 2,
+            error: if k % 2 == 0 { 0.01 } else { -0.01 },
+            variance: {
+                let mut v = [0.0; MAX_PARAMETERS];
+                v[..2].fill(1.0 / (1.0 + (k as f64 - 600.0).max(0.0)));
+                v
+            },
+            regression: mmt_framework::plugin::Regression::UNINFORMATIVE,
+        });
+        let input = PolicyInput {
+            t: k as f64 * 1e-3,
+            local: if k == 100 { &local } else { &[] },
+            remote: if k == 600 { &remote } else { &[] },
+            estimates: if k >= 600 { &estimates } else { &[] },
+            position: Vec3::new(0.5, 0.0, 0.05),
+            robot: None,
+            map: &map,
+        };
+        if let Some(sel) = policy.decide(&input) {
+            out.push((k, sel.mode, sel.submodel));
+        }
+    }
+    out
+}
+
+#[test]
+fn rendering_on_the_local_detection_does_not_wait_a_round_trip() {
+    let thesis = a_round_trip_late(ModelManagerConfig::default());
+    let table = |s: &[(usize, SwitchMode, u16)]| {
+        s.iter()
+            .filter(|(_, m, sub)| *sub == 1 && *m == SwitchMode::Detection)
+            .map(|(k, ..)| *k)
+            .collect::<Vec<_>>()
+    };
+    // Both sites agree first (§5.3.5): the table is rendered from tick 600.
+    assert_eq!(table(&thesis), [600], "{thesis:?}");
+    let local_led = a_round_trip_late(ModelManagerConfig {
+        render_on_local_detection: true,
+        ..Default::default()
+    });
+    // From the local detection; the remote one does not detect it again.
+    assert_eq!(table(&local_led), [100], "{local_led:?}");
+    // Its estimates still update it, as they do the thesis's.
+    for s in [&thesis, &local_led] {
+        assert!(
+            s.iter()
+                .any(|(k, m, sub)| *k > 600 && *m == SwitchMode::Update && *sub == 1),
+            "{s:?}"
+        );
+    }
+}

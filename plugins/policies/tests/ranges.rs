@@ -133,8 +133,15 @@ proptest! {
         excitation in proptest::option::of(0.01..0.5f64),
         refine in proptest::option::of(0.01..0.5f64),
         residual in proptest::option::of(0.01..2.0f64),
+        render_on_local_detection in proptest::bool::ANY,
     ) {
-        let config = ModelManagerConfig { recall: true, excitation, refine, residual };
+        let config = ModelManagerConfig {
+            recall: true,
+            excitation,
+            refine,
+            residual,
+            render_on_local_detection,
+        };
         let mut policy = ModelManager::configure(config, &args()).unwrap();
         drive(&mut policy, &ticks);
     }
@@ -185,6 +192,7 @@ fn the_policies_do_select_estimated_values_under_this_input() {
             excitation: None,
             refine: Some(0.05),
             residual: None,
+            render_on_local_detection: false,
         };
         let mut manager = ModelManager::configure(config, &args()).unwrap();
         managed += usize::from(drive(&mut manager, &ticks) > 1);

@@ -44,6 +44,19 @@ pub struct ModelManagerConfig {
     #[param(unit = "N", range = "None or (0, inf)")]
     #[serde(deserialize_with = "residual_option")]
     pub residual: Option<f64>,
+    /// Render a map object's submodel as soon as the local detector finds
+    /// the modelled object on it, without waiting for the remote detection
+    /// (false: both sites agree first, the thesis).
+    ///
+    /// A first visit of an object the map holds is rendered from the local
+    /// detection alone, with the submodel's initial parameters, placed from
+    /// the map; the remote site's detection, when it comes, restarts the
+    /// estimation as it always does. Under a delay d the first contact is
+    /// then felt when the command that makes it is sent, not a round trip
+    /// (2d) after the robot made it. `false`: the thesis's detection mode
+    /// (§5.3.5), which waits for both detectors to agree.
+    #[param(unit = "-", range = "true or false")]
+    pub render_on_local_detection: bool,
 }
 
 impl Default for ModelManagerConfig {
@@ -53,6 +66,7 @@ impl Default for ModelManagerConfig {
             excitation: None,
             refine: None,
             residual: None,
+            render_on_local_detection: false,
         }
     }
 }

@@ -44,6 +44,8 @@ pub struct ModelManager {
     /// new to the local site too, whose map gets it with that report; its
     /// detection does not wait for the local detector to agree.
     remote_led: bool,
+    /// [`ModelManagerConfig::render_on_local_detection`].
+    local_led: bool,
     initial: Vec<[f64; MAX_PARAMETERS]>,
     parameters: Vec<Vec<&'static str>>,
     free: SubmodelId,
@@ -98,6 +100,7 @@ impl Configure<PolicyFamily> for ModelManager {
             residual: c.residual,
             capacity: args.map_capacity.max(args.map.len()),
             remote_led: args.map_capacity > args.map.len(),
+            local_led: c.render_on_local_detection,
             initial,
             parameters: args.parameters.clone(),
             free: args.free_submodel,
@@ -187,6 +190,24 @@ impl ModelManager {
             }
         }
         theta
+    }
+
+    /// The detection mode's switch to `zone`: its initial parameters, the
+    /// shared ones handed over from what is rendered now.
+    fn detect(&mut self, zone: Zone, input: &PolicyInput<'_>) -> Selection {
+        self.local = None;
+        self.awaiting_update = true;
+        self.tracker.reset(zone.submodel);
+        (self.handed, self.known) = self.shared(zone.submodel);
+        self.identified = self.known;
+        let theta = self.handed_over(zone.submodel);
+        self.select(
+            zone,
+            theta,
+            SwitchMode::Detection,
+            input.position,
+            input.map,
+        )
     }
 
     fn select(
@@ -301,20 +322,15 @@ impl SwitchingPolicy for ModelManager {
             let agree = l.submodel == r.submodel
                 && (l.object.is_none() || r.object.is_none() || l.object == r.object);
             if agree && self.current.map(|(z, _)| z) != Some(l) {
-                self.local = None;
                 self.remote = None;
-                self.awaiting_update = true;
-                self.tracker.reset(l.submodel);
-                (self.handed, self.known) = self.shared(l.submodel);
-                self.identified = self.known;
-                let theta = self.handed_over(l.submodel);
-                return Some(self.select(
-                    l,
-                    theta,
-                    SwitchMode::Detection,
-                    input.position,
-                    input.map,
-                ));
+                return Some(self.detect(l, input));
+            }
+        }
+        // Rendered from the local detection alone: the remote's, when it
+        // comes, finds this zone current and restarts the estimation.
+        if let (true, Some(l)) = (self.local_led, self.local) {
+            if self.current.map(|(z, _)| z) != Some(l) {
+                return Some(self.detect(l, input));
             }
         }
         let (zone, _) = self.current?;
