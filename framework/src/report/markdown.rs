@@ -95,6 +95,11 @@ pub fn to_markdown(r: &RunReport) -> String {
     let _ = writeln!(s, "\n## Convergence time C_t (cf. Table 7.1, eq. 6.1)\n");
     let _ = writeln!(
         s,
+        "Right submodel: the zone's submodel selected and, where it is placed on a map object, rendering that object within {:.0} mm of where the robot's object is.\n",
+        super::RENDERED_SLACK * 1e3
+    );
+    let _ = writeln!(
+        s,
         "| zone | C_t from entry (s) | C_t from detection (s) | right submodel (%) |"
     );
     let _ = writeln!(s, "|---|---|---|---|");

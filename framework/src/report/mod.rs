@@ -30,6 +30,7 @@ pub use parameters::ParameterScore;
 use parameters::{parameter_convergence, truth_of};
 pub use provenance::{plugins_used, PluginUse, Provenance, RecordingUse};
 
+use crate::geometry::Geometry;
 use crate::metrics::nrmse;
 use crate::plugin::{SubmodelId, SwitchMode, TrueZone};
 use crate::record::{LinkSummary, Names, TickRecord};
@@ -37,6 +38,25 @@ use serde::Serialize;
 
 /// Zones shorter than this are passing contacts, not zones, s.
 const MIN_ZONE_S: f64 = 0.05;
+
+/// How far the robot's object may be from the geometry a selection is
+/// placed on for the selection to render its constraint where the object
+/// touches, m: a table rendered 5 mm above or below the one the object
+/// rests on is felt as another table.
+pub const RENDERED_SLACK: f64 = 0.005;
+
+/// True when `selection` renders its constraint where the robot's object
+/// is at `record`: a selection placed on a plane or a cavity holds the
+/// object's centre within [`RENDERED_SLACK`] ([`Geometry::holds`]); one
+/// placed in free space (free space itself, or a system without a map,
+/// whose submodels anchor where they were engaged) is judged by its
+/// submodel alone.
+fn renders_where_touched(selection: &crate::plugin::Selection, record: &TickRecord) -> bool {
+    match selection.placement.geometry {
+        Geometry::Free => true,
+        g => g.holds(&record.remote.state.position, RENDERED_SLACK),
+    }
+}
 
 /// A switch of the local model.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -78,7 +98,9 @@ pub struct Zone {
     pub convergence_from_entry: Option<f64>,
     /// C_t from the system's own detection of the zone, where it has one, s.
     pub convergence_from_detection: Option<f64>,
-    /// Fraction of the zone's ticks with the right submodel selected.
+    /// Fraction of the zone's ticks with the right submodel selected and
+    /// rendering its constraint where the object is (within
+    /// [`RENDERED_SLACK`] of the geometry it is placed on).
     pub correct_fraction: f64,
     /// NRMSE of rendered against measured force per axis (x, y, z), both
     /// of the same tick, fractions (eq. 6.2).
@@ -131,7 +153,8 @@ pub struct RunReport {
     pub ticks: usize,
     /// Every zone, in order.
     pub zones: Vec<Zone>,
-    /// Fraction of the run's zone ticks with the right submodel selected.
+    /// Fraction of the run's zone ticks with the right submodel selected
+    /// and rendering its constraint where the object is.
     pub correct_fraction: f64,
     /// Largest device force sent, N.
     pub max_device_force: f64,
@@ -303,9 +326,15 @@ pub fn report(
             (_, Some(d), Some(c)) => Some(crate::metrics::convergence_time(c, d)),
             _ => None,
         };
+        // Right: the zone's submodel selected and rendering its constraint
+        // where the object touches (a table selected but placed elsewhere
+        // renders nothing the robot feels).
         let good = ticks
             .iter()
-            .filter(|r| r.selection.is_some_and(|s| s.submodel == expected))
+            .filter(|r| {
+                r.selection
+                    .is_some_and(|s| s.submodel == expected && renders_where_touched(&s, r))
+            })
             .count();
         right += good;
         counted += ticks.len();

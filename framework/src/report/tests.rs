@@ -520,3 +520,43 @@ fn jitter_and_loss_pair_each_executed_command_with_its_own_render() {
     let md = to_markdown(&r);
     assert!(md.contains("| paired x (%) |"), "{md}");
 }
+
+#[test]
+fn a_contact_submodel_selected_where_the_object_is_not_is_not_right() {
+    // The cavity selected from its entry, placed on a pocket whose column
+    // holds the object (at its centre), or on one 20 mm beside it.
+    let pocket = |x: f64| crate::geometry::Cavity {
+        centre: crate::signals::Vec2::new(x, 0.0),
+        clearance: crate::signals::Vec2::new(0.001, 0.001),
+        top: 0.05,
+        floor: 0.0,
+        yaw: 0.0,
+    };
+    let right_with = |x: f64| {
+        let r = free_then_cavity(|_, t, zone| {
+            let mut r = tick(t, zone, None, false);
+            r.remote.state.position = Vec3::new(0.0, 0.0, 0.02);
+            if zone == TrueZone::Cavity {
+                r.selection = Some(Selection {
+                    submodel: 2,
+                    theta: [0.35, 0.28, 0.0, 0.0][..MAX_PARAMETERS].try_into().unwrap(),
+                    placement: Placement {
+                        geometry: crate::geometry::Geometry::Cavity(pocket(x)),
+                        anchor: r.remote.state.position,
+                    },
+                    mode: SwitchMode::Detection,
+                });
+            }
+            r
+        });
+        r.zones
+            .iter()
+            .find(|z| z.zone == "Cavity")
+            .unwrap()
+            .correct_fraction
+    };
+    assert_eq!(right_with(0.0), 1.0);
+    // Within the slack of the walls it still renders them where they are.
+    assert_eq!(right_with(0.001 + RENDERED_SLACK * 0.9), 1.0);
+    assert_eq!(right_with(0.02), 0.0);
+}
