@@ -441,6 +441,18 @@ fn compare_writes_a_side_by_side_report_of_the_two_systems() {
     for name in ["short_reactive", "short_proactive"] {
         assert!(out.join(name).join("report.json").is_file());
     }
+    // The first-contact figure: a panel per system, at its first contact.
+    let svg = std::fs::read_to_string(out.join("first-contact.svg")).unwrap();
+    for name in ["short_reactive", "short_proactive"] {
+        assert!(svg.contains(&format!("{name}: first contact")), "{name}");
+    }
+    assert!(svg.contains("rendered (local model)") && svg.contains("measured (F/T)"));
+    assert!(
+        std::fs::metadata(out.join("first-contact.png"))
+            .unwrap()
+            .len()
+            > 10_000
+    );
     let one = mmt(&["compare", "tests/environments/short_reactive.ron"]);
     assert_eq!(one.status.code(), Some(2));
 }

@@ -1,6 +1,7 @@
 //! `mmt compare A.ron B.ron ... [--out DIR] [--seed N]`: runs each system (in
-//! parallel, one thread each) and writes a side-by-side report, with each
-//! run's own folder inside.
+//! parallel, one thread each) and writes a side-by-side report
+//! (`compare.md`, `compare.json`) and the first-contact figure
+//! (`first-contact.png`/`.svg`), with each run's own folder inside.
 
 use super::session::{execute, io, spinner, write_folder, Drivers, Pacing};
 use super::Failure;
@@ -214,6 +215,19 @@ pub fn run(o: &CompareOptions) -> Result<(), Failure> {
     })?;
     std::fs::write(out.join("compare.json"), json)
         .map_err(io("write", &out.join("compare.json")))?;
+    let contacts: Vec<crate::plots::FirstContact> = runs
+        .iter()
+        .zip(&reports)
+        .map(|(r, report)| crate::plots::FirstContact {
+            name: &report.environment,
+            records: &r.records,
+            report,
+        })
+        .collect();
+    crate::plots::write_first_contact(&out, &contacts).map_err(|e| Failure {
+        message: format!("error: the first-contact figure in {}: {e}", out.display()),
+        code: 1,
+    })?;
     print!("{md}");
     println!("\nside-by-side report {}", out.join("compare.md").display());
     Ok(())

@@ -473,8 +473,10 @@ macro_rules! both {
     }};
 }
 
+mod first_contact;
 mod map;
 mod sweep;
+pub use first_contact::{write_first_contact, FirstContact};
 pub use map::{write_map, MapPlot};
 pub use sweep::write_sweep;
 
