@@ -120,29 +120,34 @@ fn the_map_free_system_renders_the_thesis_protocol_on_mujoco() {
 #[test]
 fn the_learned_map_system_goes_from_the_rim_into_the_pocket_on_mujoco() {
     let name = "mujoco/proactive-learned-map.ron";
-    let (_, r) = scored_run(name, 1);
-    assert!(
-        r.correct_fraction >= 0.95,
-        "right {:.3}",
-        r.correct_fraction
-    );
-    let cavity = r.zones.iter().find(|z| z.zone == "Cavity").unwrap();
-    assert!(
-        cavity.correct_fraction >= 0.85,
-        "cavity right {:.3}",
-        cavity.correct_fraction
-    );
-    assert_contact_within_jnd(name, &r);
-    // The rim landing is the one remote detection without its truth: a
-    // surface where the rig scores the cavity's block (see two-engines.md).
-    assert!(r.false_detections.len() <= 1, "{:?}", r.false_detections);
-    for z in &r.zones {
+    // Seed 2 also leaves the rim in the very tick the remote site detects
+    // the pocket (the model manager once lost that detection to the
+    // recall: 80.4 % right, the cavity never rendered).
+    for seed in 1..=3 {
+        let (_, r) = scored_run(name, seed);
         assert!(
-            z.max_device_step <= 0.2 + 1e-9,
-            "{}: {}",
-            z.zone,
-            z.max_device_step
+            r.correct_fraction >= 0.95,
+            "seed {seed}: right {:.3}",
+            r.correct_fraction
         );
+        let cavity = r.zones.iter().find(|z| z.zone == "Cavity").unwrap();
+        assert!(
+            cavity.correct_fraction >= 0.85,
+            "seed {seed}: cavity right {:.3}",
+            cavity.correct_fraction
+        );
+        assert_contact_within_jnd(name, &r);
+        // The rim landing is the one remote detection without its truth: a
+        // surface where the rig scores the cavity's block (see two-engines.md).
+        assert!(r.false_detections.len() <= 1, "{:?}", r.false_detections);
+        for z in &r.zones {
+            assert!(
+                z.max_device_step <= 0.2 + 1e-9,
+                "seed {seed}, {}: {}",
+                z.zone,
+                z.max_device_step
+            );
+        }
     }
 }
 

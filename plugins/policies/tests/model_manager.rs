@@ -2,8 +2,8 @@
 //! a submodel's declared range: one update, then quiet, not one per tick.
 
 use mmt_framework::plugin::{
-    Detection, EstimateReport, PolicyInput, Site, SwitchMode, SwitchingPolicy, Transition,
-    MAX_PARAMETERS,
+    Detection, EstimateReport, MapObject, PolicyInput, Site, SwitchMode, SwitchingPolicy,
+    Transition, MAX_PARAMETERS,
 };
 use mmt_framework::registry::Configure;
 use mmt_framework::signals::Vec3;
@@ -299,4 +299,66 @@ fn rendering_on_the_local_detection_does_not_wait_a_round_trip() {
             "{s:?}"
         );
     }
+}
+
+#[test]
+fn a_remote_detection_in_the_tick_of_a_recall_is_not_lost() {
+    // Free space stored; both sites on table 0 (a pocket's rim on MuJoCo);
+    // then in one tick the local model leaves it (free space recalled) and
+    // the remote site detects table 1 (the pocket beside it), which the
+    // local detector finds a tick later: both agree, so it is rendered.
+    let mut args = args();
+    let beside = MapObject {
+        object: 1,
+        ..args.map[0]
+    };
+    args.map.push(beside);
+    args.map_capacity = 2;
+    let mut policy = ModelManager::configure(ModelManagerConfig::default(), &args).unwrap();
+    let on = |object| Detection {
+        object: Some(object),
+        ..detection(Site::Local)
+    };
+    let remote_on = |object| Detection {
+        site: Site::Remote,
+        ..on(object)
+    };
+    let left = Detection {
+        submodel: 0,
+        object: None,
+        transition: Transition::SurfaceToFree,
+        ..on(0)
+    };
+    let mut selections = Vec::new();
+    for k in 0..700 {
+        let estimate = [free_estimate(k)];
+        let (local, remote): (Vec<Detection>, Vec<Detection>) = match k {
+            500 => (vec![on(0)], vec![remote_on(0)]),
+            600 => (vec![left], vec![remote_on(1)]),
+            601 => (vec![on(1)], vec![]),
+            _ => (vec![], vec![]),
+        };
+        let input = PolicyInput {
+            t: k as f64 * 1e-3,
+            local: &local,
+            remote: &remote,
+            estimates: if k < 500 { &estimate } else { &[] },
+            position: Vec3::new(0.5, 0.0, 0.05),
+            robot: None,
+            map: &args.map,
+        };
+        if let Some(sel) = policy.decide(&input) {
+            selections.push((k, sel.mode, sel.submodel));
+        }
+    }
+    let after: Vec<_> = selections.iter().filter(|(k, ..)| *k >= 500).collect();
+    assert_eq!(
+        after,
+        [
+            &(500, SwitchMode::Detection, 1),
+            &(600, SwitchMode::Recall, 0),
+            &(601, SwitchMode::Detection, 1)
+        ],
+        "{selections:?}"
+    );
 }

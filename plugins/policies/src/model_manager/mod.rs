@@ -264,12 +264,25 @@ impl SwitchingPolicy for ModelManager {
         } else {
             None
         };
+        // The remote site's regime is what it detected last, whatever this
+        // tick's local detection does with it below (a recall returns
+        // before the remote detection is read).
+        if let Some(d) = input.remote.last() {
+            self.remote_regime = Some(Self::zone_of(d));
+        }
         if let Some(d) = input.local.last() {
             let zone = Self::zone_of(d);
             let slot = self.slot(&zone);
             if let (true, Some(mut theta)) = (self.recall, self.stored[slot]) {
                 self.local = None;
-                self.remote = None;
+                // A remote detection of another zone in the same tick (the
+                // object left a rim for the pocket beside it as the local
+                // model left the rim) still waits for the local one.
+                self.remote = input
+                    .remote
+                    .last()
+                    .map(Self::zone_of)
+                    .filter(|z| *z != zone);
                 self.awaiting_update = false;
                 (self.handed, self.known) = self.shared(zone.submodel);
                 // A shared parameter the map holds only as assumed (a run
@@ -303,7 +316,6 @@ impl SwitchingPolicy for ModelManager {
         }
         if let Some(d) = input.remote.last() {
             let zone = Self::zone_of(d);
-            self.remote_regime = Some(zone);
             // After a recall the remote estimator restarts on its own
             // detection: what it reports from then on is this visit's.
             if self.refine.is_some() && self.current.map(|(z, _)| z.submodel) == Some(zone.submodel)
