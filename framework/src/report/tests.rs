@@ -474,19 +474,26 @@ fn delayed(executed: impl Fn(usize) -> usize) -> RunReport {
     })
 }
 
+/// The cavity zone of `r` scores 0 paired by command on every axis, and
+/// above `same_instant` at the same instant.
+fn assert_paired_only_is_zero(r: &RunReport, same_instant: f64) {
+    let cavity = r.zones.iter().find(|z| z.zone == "Cavity").unwrap();
+    for i in 0..3 {
+        let paired = cavity.nrmse_paired[i].unwrap();
+        assert!(paired < 1e-12, "{:?}", cavity.nrmse_paired);
+        assert!(
+            cavity.nrmse[i].unwrap() > same_instant,
+            "{:?}",
+            cavity.nrmse
+        );
+    }
+}
+
 #[test]
 fn a_perfect_model_under_delay_scores_zero_paired_not_same_instant() {
     // 250 ms one way: command k is executed 250 ticks after it was sent.
     let r = delayed(|k| (k + 1).saturating_sub(250));
-    let cavity = r.zones.iter().find(|z| z.zone == "Cavity").unwrap();
-    for i in 0..3 {
-        assert!(
-            cavity.nrmse_paired[i].unwrap() < 1e-12,
-            "{:?}",
-            cavity.nrmse_paired
-        );
-        assert!(cavity.nrmse[i].unwrap() > 0.05, "{:?}", cavity.nrmse);
-    }
+    assert_paired_only_is_zero(&r, 0.05);
     // Without delay the two figures are one.
     let r = delayed(|k| k + 1);
     let cavity = r.zones.iter().find(|z| z.zone == "Cavity").unwrap();
@@ -508,15 +515,7 @@ fn jitter_and_loss_pair_each_executed_command_with_its_own_render() {
             .unwrap_or(0)
     };
     let r = delayed(executed);
-    let cavity = r.zones.iter().find(|z| z.zone == "Cavity").unwrap();
-    for i in 0..3 {
-        assert!(
-            cavity.nrmse_paired[i].unwrap() < 1e-12,
-            "{:?}",
-            cavity.nrmse_paired
-        );
-        assert!(cavity.nrmse[i].unwrap() > 0.02, "{:?}", cavity.nrmse);
-    }
+    assert_paired_only_is_zero(&r, 0.02);
     let md = to_markdown(&r);
     assert!(md.contains("| paired x (%) |"), "{md}");
 }
