@@ -13,6 +13,10 @@ pub struct SweepRun {
     pub seed: u64,
     /// Right submodel selected, % of zone time.
     pub right_percent: f64,
+    /// The same paired by command (the selection when each command was
+    /// sent, where the robot executed it), %.
+    #[serde(default)]
+    pub right_percent_paired: Option<f64>,
     /// C_t from entry of the first surface and the first cavity zone, s.
     pub convergence_surface: Option<f64>,
     pub convergence_cavity: Option<f64>,
@@ -51,6 +55,8 @@ pub struct SweepRow {
     pub system: String,
     pub delay_ms: f64,
     pub right_percent: f64,
+    #[serde(default)]
+    pub right_percent_paired: Option<f64>,
     pub convergence_surface: Option<f64>,
     pub convergence_cavity: Option<f64>,
     /// Seeds whose surface / cavity zone converged, of all seeds.
@@ -93,6 +99,7 @@ pub fn rows(runs: &[SweepRun], systems: &[String], delays: &[f64]) -> Vec<SweepR
                 right_percent: mean(g.iter().map(|r| Some(r.right_percent)))
                     .0
                     .unwrap_or(0.0),
+                right_percent_paired: mean(g.iter().map(|r| r.right_percent_paired)).0,
                 convergence_surface: cs,
                 convergence_cavity: cc,
                 converged: (ns, nc, all),
@@ -124,16 +131,17 @@ pub fn table(rows: &[SweepRow], seeds: u64) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "| system | delay (ms) | right submodel (%) | C_t surface (s) | C_t cavity (s) | NRMSE surface x/y/z (%) | paired NRMSE surface x/y/z (%) | force rate RMS (N/s) | max device force (N) |"
+        "| system | delay (ms) | right submodel (%) | right, paired (%) | C_t surface (s) | C_t cavity (s) | NRMSE surface x/y/z (%) | paired NRMSE surface x/y/z (%) | force rate RMS (N/s) | max device force (N) |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
     for r in rows {
         let _ = writeln!(
             s,
-            "| {} | {:.0} | {:.1} | {} ({}/{}) | {} ({}/{}) | {}/{}/{} | {}/{}/{} | {:.1} | {:.2} |",
+            "| {} | {:.0} | {:.1} | {} | {} ({}/{}) | {} ({}/{}) | {}/{}/{} | {}/{}/{} | {:.1} | {:.2} |",
             r.system,
             r.delay_ms,
             r.right_percent,
+            opt(r.right_percent_paired, 1),
             opt(r.convergence_surface, 3),
             r.converged.0,
             r.converged.2,

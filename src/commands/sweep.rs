@@ -87,6 +87,7 @@ fn one(
         delay_ms,
         seed,
         right_percent: 100.0 * rep.correct_fraction,
+        right_percent_paired: rep.correct_fraction_paired.map(|f| 100.0 * f),
         convergence_surface: first("Surface").and_then(|z| z.convergence_from_entry),
         convergence_cavity: first("Cavity").and_then(|z| z.convergence_from_entry),
         nrmse_surface: first("Surface")

@@ -51,6 +51,10 @@ fn with_the_exact_map_the_paired_contact_nrmse_stays_within_the_jnd_up_to_1_s() 
             r.false_detections
         );
         assert_eq!(contact_zones(&r).count(), 2, "{name}: {:?}", r.zones);
+        // Paired by command the selection is right as without delay; the
+        // same instant scores the delay (below 99 % from 500 ms on).
+        let paired = r.correct_fraction_paired.unwrap();
+        assert!(paired >= 0.99, "{name}: right {paired:.3} paired");
         for z in contact_zones(&r) {
             for axis in 0..3 {
                 let (paired, floor) = (z.nrmse_paired[axis].unwrap(), z.noise_floor[axis].unwrap());
@@ -87,6 +91,14 @@ fn waiting_for_both_sites_to_agree_renders_free_space_a_round_trip_into_the_tabl
             .clone()
     };
     let (w, l) = (table(&waits), table(&leads));
+    // Free space selected for the round trip: right less often, paired.
+    let right = |r: &RunReport| r.correct_fraction_paired.unwrap();
+    assert!(
+        right(&waits) + 0.01 < right(&leads),
+        "{} {}",
+        right(&waits),
+        right(&leads)
+    );
     let z = |t: &Zone| t.nrmse_paired[2].unwrap();
     assert!(z(&w) > 0.10, "{w:?}");
     assert!(z(&l) < 0.02, "{l:?}");

@@ -36,8 +36,13 @@ pub fn to_markdown(r: &RunReport) -> String {
     let scored = if r.zones.is_empty() {
         "no ground-truth zones to score (the robot driver reports none)".to_string()
     } else {
+        let delayed = r.zones.iter().any(|z| z.nrmse_paired != z.nrmse);
+        let paired = match (delayed, r.correct_fraction_paired) {
+            (true, Some(p)) => format!(" ({:.1} % paired by command)", p * 100.0),
+            _ => String::new(),
+        };
         format!(
-            "right submodel selected {:.1} % of the time in zones",
+            "right submodel selected {:.1} % of the time in zones{paired}",
             r.correct_fraction * 100.0
         )
     };
@@ -98,15 +103,31 @@ pub fn to_markdown(r: &RunReport) -> String {
         "Right submodel: the zone's submodel selected and, where it is placed on a map object, rendering that object within {:.0} mm of where the robot's object is.\n",
         super::RENDERED_SLACK * 1e3
     );
-    let _ = writeln!(
-        s,
-        "| zone | C_t from entry (s) | C_t from detection (s) | right submodel (%) |"
-    );
-    let _ = writeln!(s, "|---|---|---|---|");
-    for z in &r.zones {
+    // Paired figures only where they say something: with no delay on the
+    // link they repeat the same-instant ones.
+    let paired = r.zones.iter().any(|z| z.nrmse_paired != z.nrmse);
+    if paired {
         let _ = writeln!(
             s,
-            "| {}{} | {} | {} | {:.1} |",
+            "| zone | C_t from entry (s) | C_t from detection (s) | right submodel (%) | right, paired by command (%) |"
+        );
+        let _ = writeln!(s, "|---|---|---|---|---|");
+    } else {
+        let _ = writeln!(
+            s,
+            "| zone | C_t from entry (s) | C_t from detection (s) | right submodel (%) |"
+        );
+        let _ = writeln!(s, "|---|---|---|---|");
+    }
+    for z in &r.zones {
+        let right_paired = if paired {
+            format!(" {} |", opt(z.correct_fraction_paired, 100.0, 1))
+        } else {
+            String::new()
+        };
+        let _ = writeln!(
+            s,
+            "| {}{} | {} | {} | {:.1} |{right_paired}",
             z.zone,
             if z.revisit { " (again)" } else { "" },
             opt(z.convergence_from_entry, 1.0, 3),
@@ -118,9 +139,6 @@ pub fn to_markdown(r: &RunReport) -> String {
         s,
         "\n## Modelling accuracy NRMSE_F (cf. Table 7.3, eq. 6.2; JND 10 %)\n"
     );
-    // Paired columns only where they say something: with no delay on the
-    // link they repeat the same-instant figures.
-    let paired = r.zones.iter().any(|z| z.nrmse_paired != z.nrmse);
     if paired {
         let _ = writeln!(
             s,

@@ -102,6 +102,11 @@ pub struct Zone {
     /// rendering its constraint where the object is (within
     /// [`RENDERED_SLACK`] of the geometry it is placed on).
     pub correct_fraction: f64,
+    /// The same paired by command (the `paired` module): for each command
+    /// the robot executed in the zone, the selection when it was sent,
+    /// judged where the robot executed it; None with no command executed.
+    /// Under delay the same-instant fraction scores the delay too.
+    pub correct_fraction_paired: Option<f64>,
     /// NRMSE of rendered against measured force per axis (x, y, z), both
     /// of the same tick, fractions (eq. 6.2).
     pub nrmse: [Option<f64>; 3],
@@ -156,6 +161,8 @@ pub struct RunReport {
     /// Fraction of the run's zone ticks with the right submodel selected
     /// and rendering its constraint where the object is.
     pub correct_fraction: f64,
+    /// The same paired by command, over the run's zones.
+    pub correct_fraction_paired: Option<f64>,
     /// Largest device force sent, N.
     pub max_device_force: f64,
     /// Remote detections of a submodel the truth did not have.
@@ -260,6 +267,7 @@ pub fn report(
     let sent = paired::Sent::of(records);
     let mut seen: Vec<(TrueZone, Option<u16>)> = Vec::new();
     let (mut right, mut counted) = (0usize, 0usize);
+    let (mut right_paired, mut counted_paired) = (0usize, 0usize);
     let mut zones = Vec::new();
     for &(zone, object, a, b) in &segments {
         if zone == TrueZone::Transition || (b - a) as f64 * dt < MIN_ZONE_S {
@@ -329,13 +337,16 @@ pub fn report(
         // Right: the zone's submodel selected and rendering its constraint
         // where the object touches (a table selected but placed elsewhere
         // renders nothing the robot feels).
-        let good = ticks
-            .iter()
-            .filter(|r| {
-                r.selection
-                    .is_some_and(|s| s.submodel == expected && renders_where_touched(&s, r))
-            })
-            .count();
+        // Paired by command, the selection when the command was sent is
+        // judged where the robot was executing it.
+        let right_at = |sent: &TickRecord, done: &TickRecord| {
+            sent.selection
+                .is_some_and(|s| s.submodel == expected && renders_where_touched(&s, done))
+        };
+        let good = ticks.iter().filter(|r| right_at(r, r)).count();
+        let (good_paired, paired_ticks) = sent.count(records, a..=b, right_at);
+        right_paired += good_paired;
+        counted_paired += paired_ticks;
         right += good;
         counted += ticks.len();
         let engaged: Vec<&TickRecord> = ticks.iter().filter(|r| !r.clutch).collect();
@@ -415,6 +426,8 @@ pub fn report(
             convergence_from_entry,
             convergence_from_detection,
             correct_fraction: good as f64 / ticks.len() as f64,
+            correct_fraction_paired: (paired_ticks > 0)
+                .then(|| good_paired as f64 / paired_ticks as f64),
             nrmse: [axis(0), axis(1), axis(2)],
             nrmse_paired: sent.nrmse(records, a..=b),
             noise_floor: [floor(0), floor(1), floor(2)],
@@ -440,6 +453,8 @@ pub fn report(
         } else {
             0.0
         },
+        correct_fraction_paired: (counted_paired > 0)
+            .then(|| right_paired as f64 / counted_paired as f64),
         max_device_force: records
             .iter()
             .map(|r| r.device.force.norm())

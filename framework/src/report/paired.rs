@@ -35,35 +35,56 @@ impl Sent {
         Sent { at }
     }
 
-    /// NRMSE per axis (x, y, z) over the ticks `zone` of `records` (a zone
-    /// as the robot lived it): each command first executed there, the force
-    /// the robot measured executing it against the force rendered when it
-    /// was sent; None on an axis whose measured force does not vary, or
-    /// with no such command. A command sent while clutched does not exist
-    /// (none is sent), so only engaged rendering is scored.
+    /// The pairs of a zone as the robot lived it, the ticks `zone` of
+    /// `records`: for each command first executed there, (the record that
+    /// sent it, the record that executed it). A command sent while clutched
+    /// does not exist (none is sent), so only engaged rendering is paired.
+    fn pairs<'r>(
+        &'r self,
+        records: &'r [TickRecord],
+        zone: std::ops::RangeInclusive<usize>,
+    ) -> impl Iterator<Item = (&'r TickRecord, &'r TickRecord)> + 'r {
+        zone.filter_map(move |j| {
+            let k = records[j].remote.command;
+            let first = j == 0 || records[j - 1].remote.command != k;
+            let i = self.at.get(k as usize).copied().flatten()?;
+            (k > 0 && first).then(|| (&records[i], &records[j]))
+        })
+    }
+
+    /// NRMSE per axis (x, y, z) over the pairs of `zone`: the force the
+    /// robot measured executing each command against the force rendered
+    /// when it was sent; None on an axis whose measured force does not
+    /// vary, or with no pair.
     pub(super) fn nrmse(
         &self,
         records: &[TickRecord],
         zone: std::ops::RangeInclusive<usize>,
     ) -> [Option<f64>; 3] {
-        let (a, b) = (*zone.start(), *zone.end());
-        let mut pairs = Vec::with_capacity(b + 1 - a);
-        for j in a..=b {
-            let k = records[j].remote.command;
-            let first = j == 0 || records[j - 1].remote.command != k;
-            let sent = self.at.get(k as usize).copied().flatten();
-            if let (true, Some(i)) = (k > 0 && first, sent) {
-                pairs.push((
-                    records[i].rendered.force,
-                    records[j].remote.state.wrench.force,
-                ));
-            }
-        }
+        let pairs: Vec<_> = self
+            .pairs(records, zone)
+            .map(|(sent, done)| (sent.rendered.force, done.remote.state.wrench.force))
+            .collect();
         let axis = |i: usize| {
             let (rendered, measured): (Vec<f64>, Vec<f64>) =
                 pairs.iter().map(|(f, m)| (f[i], m[i])).unzip();
             nrmse(&measured, &rendered)
         };
         [axis(0), axis(1), axis(2)]
+    }
+
+    /// Of the pairs of `zone`, how many were `right` (judged on the record
+    /// that sent the command and the one that executed it), and how many
+    /// there were.
+    pub(super) fn count(
+        &self,
+        records: &[TickRecord],
+        zone: std::ops::RangeInclusive<usize>,
+        right: impl Fn(&TickRecord, &TickRecord) -> bool,
+    ) -> (usize, usize) {
+        self.pairs(records, zone)
+            .fold((0, 0), |(r, n), (sent, done)| {
+                (r + usize::from(right(sent, done)), n + 1)
+            })
     }
 }

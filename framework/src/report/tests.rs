@@ -503,6 +503,38 @@ fn a_perfect_model_under_delay_scores_zero_paired_not_same_instant() {
 }
 
 #[test]
+fn the_right_submodel_paired_by_command_is_the_selection_that_sent_it() {
+    // The local site selects 250 ms ahead of the robot, as a system with
+    // the exact map does under 250 ms of delay: at the same instant the
+    // free zone's last 250 ms read the cavity selected, a miss; paired by
+    // command, every command the robot executed was sent with the
+    // submodel of the zone it executed it in.
+    let r = free_then_cavity(|k, t, zone| {
+        let mut r = tick(t, zone, None, false);
+        r.command = k as u64 + 1;
+        r.remote.command = (k + 1).saturating_sub(250) as u64;
+        // The local site's selection is that of the zone the robot will be
+        // in when it executes this tick's command.
+        let ahead = if t + 0.25 < 1.5 { 0 } else { 2 };
+        r.selection = Some(Selection {
+            submodel: ahead,
+            theta: [0.35, 0.28, 0.0, 0.0][..MAX_PARAMETERS].try_into().unwrap(),
+            placement: Placement::FREE,
+            mode: SwitchMode::Detection,
+        });
+        r
+    });
+    let free = &r.zones[0];
+    assert!(
+        (free.correct_fraction - 1.25 / 1.5).abs() < 0.01,
+        "{free:?}"
+    );
+    assert_eq!(free.correct_fraction_paired, Some(1.0));
+    assert_eq!(r.correct_fraction_paired, Some(1.0));
+    assert!(r.correct_fraction < 0.95, "{}", r.correct_fraction);
+}
+
+#[test]
 fn jitter_and_loss_pair_each_executed_command_with_its_own_render() {
     // A jittery, lossy link: the delay wanders between 80 and 120 ticks, so
     // the robot sometimes takes a newer command and skips the ones it
