@@ -68,9 +68,14 @@ pub struct SweepRow {
     pub max_device_force: f64,
     pub stopped: usize,
     /// Lowest and highest over seeds of what the figure draws: right
-    /// submodel, C_t surface, paired NRMSE surface x, force rate RMS (its
-    /// error bars).
+    /// submodel paired by command, C_t surface, paired NRMSE surface on its
+    /// worst axis, force rate RMS (its error bars).
     pub ranges: [Option<(f64, f64)>; 4],
+}
+
+/// The largest of the axes present: the figure's one number per zone.
+pub fn worst(axes: &[Option<f64>; 3]) -> Option<f64> {
+    axes.iter().flatten().copied().reduce(f64::max)
 }
 
 /// Lowest and highest of the values present.
@@ -111,9 +116,12 @@ pub fn rows(runs: &[SweepRun], systems: &[String], delays: &[f64]) -> Vec<SweepR
                 max_device_force: g.iter().map(|r| r.max_device_force).fold(0.0, f64::max),
                 stopped: g.iter().filter(|r| r.stopped.is_some()).count(),
                 ranges: [
-                    range(g.iter().map(|r| Some(r.right_percent))),
+                    range(
+                        g.iter()
+                            .map(|r| r.right_percent_paired.or(Some(r.right_percent))),
+                    ),
                     range(g.iter().map(|r| r.convergence_surface)),
-                    range(g.iter().map(|r| r.nrmse_surface_paired[0])),
+                    range(g.iter().map(|r| worst(&r.nrmse_surface_paired))),
                     range(g.iter().map(|r| Some(r.force_rate_rms))),
                 ],
             });

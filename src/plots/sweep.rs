@@ -19,14 +19,15 @@ const COLORS: [RGBColor; 4] = [
 /// the index of its spread in [`SweepRow::ranges`].
 type Panel = (&'static str, &'static str, fn(&SweepRow) -> Option<f64>);
 
+// Paired by command: the model's error and selection, not the delay's
+// (sweep.md has the same-instant figures too).
 const PANELS: [Panel; 4] = [
-    ("identification", "right submodel (%)", |r| {
-        Some(r.right_percent)
+    ("identification", "right submodel, paired (%)", |r| {
+        r.right_percent_paired.or(Some(r.right_percent))
     }),
     ("convergence", "C_t surface (s)", |r| r.convergence_surface),
-    // Paired by command: the model's error, not the delay's (sweep.md has both).
-    ("modelling", "paired NRMSE surface x (%)", |r| {
-        r.nrmse_surface_paired[0]
+    ("modelling", "paired NRMSE surface, worst axis (%)", |r| {
+        crate::sweep_table::worst(&r.nrmse_surface_paired)
     }),
     ("stability", "device force rate RMS (N/s)", |r| {
         Some(r.force_rate_rms)
