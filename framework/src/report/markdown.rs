@@ -7,6 +7,12 @@ fn opt(v: Option<f64>, scale: f64, digits: usize) -> String {
     v.map_or_else(|| "-".into(), |v| format!("{:.*}", digits, v * scale))
 }
 
+/// A table's header row of `columns` and its separator row.
+fn header(s: &mut String, columns: &[&str]) {
+    let _ = writeln!(s, "| {} |", columns.join(" | "));
+    let _ = writeln!(s, "|{}", "---|".repeat(columns.len()));
+}
+
 /// `report.md`: the switch timeline, C_t, NRMSE and truth scores per zone.
 pub fn to_markdown(r: &RunReport) -> String {
     let mut s = String::new();
@@ -36,8 +42,7 @@ pub fn to_markdown(r: &RunReport) -> String {
     let scored = if r.zones.is_empty() {
         "no ground-truth zones to score (the robot driver reports none)".to_string()
     } else {
-        let delayed = r.zones.iter().any(|z| z.nrmse_paired != z.nrmse);
-        let paired = match (delayed, r.correct_fraction_paired) {
+        let paired = match (r.paired_differs(), r.correct_fraction_paired) {
             (true, Some(p)) => format!(" ({:.1} % paired by command)", p * 100.0),
             _ => String::new(),
         };
@@ -105,20 +110,17 @@ pub fn to_markdown(r: &RunReport) -> String {
     );
     // Paired figures only where they say something: with no delay on the
     // link they repeat the same-instant ones.
-    let paired = r.zones.iter().any(|z| z.nrmse_paired != z.nrmse);
+    let paired = r.paired_differs();
+    let mut columns = vec![
+        "zone",
+        "C_t from entry (s)",
+        "C_t from detection (s)",
+        "right submodel (%)",
+    ];
     if paired {
-        let _ = writeln!(
-            s,
-            "| zone | C_t from entry (s) | C_t from detection (s) | right submodel (%) | right, paired by command (%) |"
-        );
-        let _ = writeln!(s, "|---|---|---|---|---|");
-    } else {
-        let _ = writeln!(
-            s,
-            "| zone | C_t from entry (s) | C_t from detection (s) | right submodel (%) |"
-        );
-        let _ = writeln!(s, "|---|---|---|---|");
+        columns.push("right, paired by command (%)");
     }
+    header(&mut s, &columns);
     for z in &r.zones {
         let right_paired = if paired {
             format!(" {} |", opt(z.correct_fraction_paired, 100.0, 1))
@@ -139,34 +141,27 @@ pub fn to_markdown(r: &RunReport) -> String {
         s,
         "\n## Modelling accuracy NRMSE_F (cf. Table 7.3, eq. 6.2; JND 10 %)\n"
     );
+    let mut columns = vec!["zone", "x (%)", "y (%)", "z (%)"];
     if paired {
         let _ = writeln!(
             s,
             "Under the link's delay the same-instant figures (rendered and measured force of one tick) include the delay; the paired ones compare the force rendered when each command was sent with the force the robot measured executing it.\n"
         );
-        let _ = writeln!(
-            s,
-            "| zone | x (%) | y (%) | z (%) | paired x (%) | paired y (%) | paired z (%) | mass error (kg) | mu error |"
-        );
-        let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
-    } else {
-        let _ = writeln!(
-            s,
-            "| zone | x (%) | y (%) | z (%) | mass error (kg) | mu error |"
-        );
-        let _ = writeln!(s, "|---|---|---|---|---|---|");
+        columns.extend(["paired x (%)", "paired y (%)", "paired z (%)"]);
     }
+    columns.extend(["mass error (kg)", "mu error"]);
+    header(&mut s, &columns);
     for z in &r.zones {
-        let mut columns: Vec<String> = z.nrmse.iter().map(|n| opt(*n, 100.0, 1)).collect();
+        let mut cells: Vec<String> = z.nrmse.iter().map(|n| opt(*n, 100.0, 1)).collect();
         if paired {
-            columns.extend(z.nrmse_paired.iter().map(|n| opt(*n, 100.0, 1)));
+            cells.extend(z.nrmse_paired.iter().map(|n| opt(*n, 100.0, 1)));
         }
         let _ = writeln!(
             s,
             "| {}{} | {} | {} | {} |",
             z.zone,
             if z.revisit { " (again)" } else { "" },
-            columns.join(" | "),
+            cells.join(" | "),
             opt(z.mass_error, 1.0, 3),
             opt(z.friction_error, 1.0, 3)
         );

@@ -189,6 +189,15 @@ pub struct RunReport {
     pub map: Option<crate::mapping::MapReport>,
 }
 
+impl RunReport {
+    /// True when some zone's NRMSE paired by command differs from its
+    /// same-instant one: the link delayed the commands (with no delay the
+    /// paired figures repeat the others and the report leaves them out).
+    pub fn paired_differs(&self) -> bool {
+        self.zones.iter().any(|z| z.nrmse_paired != z.nrmse)
+    }
+}
+
 fn is_zero(n: &u64) -> bool {
     *n == 0
 }
