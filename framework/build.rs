@@ -44,7 +44,10 @@ fn main() {
     // that a documentation edit does not refuse every plugin.
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let mut files = Vec::new();
+    // The plugin API is its own crate but part of the same contract: a plugin
+    // sees its types first.
     sources(&root.join("src"), &mut files);
+    sources(&root.join("plugin-api/src"), &mut files);
     files.sort();
     let mut hash = 0xcbf2_9ce4_8422_2325u64;
     for f in &files {
@@ -61,4 +64,5 @@ fn main() {
     }
     println!("cargo:rustc-env=MMT_SOURCE_FINGERPRINT={hash:016x}");
     println!("cargo:rerun-if-changed=src");
+    println!("cargo:rerun-if-changed=plugin-api/src");
 }

@@ -20,26 +20,21 @@
 
 #![warn(missing_docs)]
 
-pub mod check;
+// The plugin API, the bottom layer, is a crate of its own so that Cargo
+// keeps it below everything here; its modules keep their paths.
+pub use mmt_plugin_api::{
+    check, geometry, link_key, map, metrics, params, plugin, rendering, sensor, seqlock, signals,
+    world,
+};
+
 pub mod config;
 pub mod estimation;
-pub mod geometry;
-pub mod link_key;
-pub mod map;
 pub mod mapping;
-pub mod metrics;
-pub mod params;
-pub mod plugin;
 pub mod record;
 pub mod registry;
-pub mod rendering;
 pub mod report;
 pub mod runtime;
-pub mod sensor;
-pub mod seqlock;
-pub mod signals;
 pub mod teleop;
-pub mod world;
 
 /// The framework's version; a shared-object plugin must have been built against
 /// exactly this version.

@@ -115,7 +115,7 @@ pub struct ReportMsg {
     /// another process can score zones; the local site uses it for the
     /// record only, never to render or select.
     pub truth: Option<GroundTruth>,
-    /// One object of a learned map ([`crate::mapping`]), the objects taken
+    /// One object of a learned map (`mmt_framework::mapping`), the objects taken
     /// in turn, one per report, so that a report lost on the link is made
     /// good by a later one and the message stays one size. `None` when the
     /// map is not learned or holds nothing yet.

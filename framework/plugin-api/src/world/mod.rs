@@ -179,10 +179,9 @@ impl World {
     }
 }
 
-/// The thesis lab's table and cavity block (`environments/thesis/lab.ron`),
-/// for the framework's own tests.
-#[cfg(test)]
-pub(crate) fn thesis_lab() -> World {
+/// The thesis lab's table and cavity block (`environments/thesis/lab.ron`,
+/// §6.1), written out for tests that need a world without the loader.
+pub fn thesis_lab() -> World {
     World {
         objects: vec![
             WorldObject {

@@ -28,7 +28,8 @@ pub struct Location {
 /// A detailed error raised inside a [`Spanned`] value, kept until the loader
 /// combines it with the outer field path.
 #[derive(Clone, Debug)]
-pub(crate) struct InnerError {
+#[doc(hidden)]
+pub struct InnerError {
     pub path: String,
     pub message: String,
     pub location: Option<Location>,
@@ -40,12 +41,14 @@ thread_local! {
 }
 
 /// While alive, values deserialized from `text` locate themselves in file `file`.
-pub(crate) struct SourceGuard {
+#[doc(hidden)]
+pub struct SourceGuard {
     previous: (usize, usize, FileId),
 }
 
 impl SourceGuard {
-    pub(crate) fn enter(text: &str, file: FileId) -> Self {
+    #[doc(hidden)]
+    pub fn enter(text: &str, file: FileId) -> Self {
         INNER_ERROR.with(|e| e.borrow_mut().take());
         let previous = SOURCE.with(|s| s.replace((text.as_ptr() as usize, text.len(), file)));
         SourceGuard { previous }
@@ -68,7 +71,8 @@ fn locate(sub: &str) -> Option<Location> {
     })
 }
 
-pub(crate) fn take_inner_error() -> Option<InnerError> {
+#[doc(hidden)]
+pub fn take_inner_error() -> Option<InnerError> {
     INNER_ERROR.with(|e| e.borrow_mut().take())
 }
 
@@ -251,7 +255,8 @@ fn parse_located<T: DeserializeOwned>(text: &str, base: usize) -> Result<T, Inne
 }
 
 /// `serde_path_to_error` prints the empty path as `.`.
-pub(crate) fn clean_path(path: &str) -> String {
+#[doc(hidden)]
+pub fn clean_path(path: &str) -> String {
     if path == "." {
         String::new()
     } else {
