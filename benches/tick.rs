@@ -7,7 +7,7 @@
 //! Median, p99 and max over at least 100 000 ticks; target p99 < 5 us. Also
 //! the real-time factor of the whole simulated run; target at least 50x.
 
-use mmt_framework::plugin::{Fault, GroundTruth, RobotCommand, RobotDriver, RobotState};
+use mmt_framework::plugin::{Fault, RobotCommand, RobotDriver, RobotState, SimulatedRobot};
 use mmt_framework::runtime::build_with;
 use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -29,8 +29,8 @@ impl RobotDriver for Timed {
             .fetch_add(t.elapsed().as_nanos() as u64, Ordering::Relaxed);
         out
     }
-    fn ground_truth(&self) -> Option<GroundTruth> {
-        self.inner.ground_truth()
+    fn simulated(&self) -> Option<&dyn SimulatedRobot> {
+        self.inner.simulated()
     }
 }
 

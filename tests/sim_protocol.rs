@@ -3,7 +3,7 @@
 //! operator uses the clutch during the 200 mm slide.
 
 use mmt_framework::config;
-use mmt_framework::plugin::{HapticDriver, RobotCommand, RobotDriver, TrueZone};
+use mmt_framework::plugin::{HapticDriver, RobotCommand, RobotDriver, ScriptedOperator, TrueZone};
 use mmt_framework::registry::{Configure, HapticFamily, RobotFamily};
 use mmt_framework::signals::{Vec3, Wrench};
 use mmt_framework::teleop::TeleopMap;
@@ -47,7 +47,7 @@ fn the_open_loop_protocol_visits_the_zones_in_order_and_clutches_on_the_slide() 
                 hold: false,
             })
             .unwrap();
-        let truth = robot.ground_truth().unwrap();
+        let truth = robot.simulated().and_then(|s| s.ground_truth()).unwrap();
         // Step 8 of the scenario is the 200 mm slide.
         if m.clutch && !was_clutched && master.current_step() == Some(8) {
             clutch_in_slide += 1;

@@ -159,8 +159,8 @@ impl mmt_framework::plugin::RobotDriver for DriverBoundary {
         COUNTING.with(|c| c.set(was));
         out
     }
-    fn ground_truth(&self) -> Option<mmt_framework::plugin::GroundTruth> {
-        self.0.ground_truth()
+    fn simulated(&self) -> Option<&dyn mmt_framework::plugin::SimulatedRobot> {
+        self.0.simulated()
     }
 }
 
@@ -258,8 +258,8 @@ impl mmt_framework::plugin::HapticDriver for CountedHaptic {
         let inner = &mut self.0;
         self.1.around(|| inner.exchange(f))
     }
-    fn finished(&self) -> bool {
-        self.0.finished()
+    fn scripted(&self) -> Option<&dyn mmt_framework::plugin::ScriptedOperator> {
+        self.0.scripted()
     }
 }
 
@@ -273,8 +273,8 @@ impl mmt_framework::plugin::RobotDriver for CountedRobot {
         let inner = &mut self.0;
         self.1.around(|| inner.exchange(command))
     }
-    fn ground_truth(&self) -> Option<mmt_framework::plugin::GroundTruth> {
-        self.0.ground_truth()
+    fn simulated(&self) -> Option<&dyn mmt_framework::plugin::SimulatedRobot> {
+        self.0.simulated()
     }
 }
 

@@ -6,8 +6,8 @@
 //! `shared_object.rs`.)
 
 use mmt_framework::plugin::{
-    Detection, Detector, DetectorArgs, DetectorInput, Fault, GroundTruth, HapticDriver,
-    MasterState, RobotCommand, RobotDriver, RobotState, Site,
+    Detection, Detector, DetectorArgs, DetectorInput, Fault, HapticDriver, MasterState,
+    RobotCommand, RobotDriver, RobotState, Site,
 };
 use mmt_framework::registry::{Configure, DetectorFamily};
 use mmt_framework::runtime::{build_with, StopCause};
@@ -141,8 +141,8 @@ impl HapticDriver for Haptic {
         self.1.lock().unwrap().forces.push(*f);
         self.0.exchange(f)
     }
-    fn finished(&self) -> bool {
-        self.0.finished()
+    fn scripted(&self) -> Option<&dyn mmt_framework::plugin::ScriptedOperator> {
+        self.0.scripted()
     }
 }
 
@@ -156,8 +156,8 @@ impl RobotDriver for Robot {
         seen.positions.push(state.position);
         Ok(state)
     }
-    fn ground_truth(&self) -> Option<GroundTruth> {
-        self.0.ground_truth()
+    fn simulated(&self) -> Option<&dyn mmt_framework::plugin::SimulatedRobot> {
+        self.0.simulated()
     }
 }
 

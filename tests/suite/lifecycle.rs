@@ -24,8 +24,8 @@ impl HapticDriver for Haptic {
         self.1.lock().unwrap().push("haptic exchange".into());
         self.0.exchange(force)
     }
-    fn finished(&self) -> bool {
-        self.0.finished()
+    fn scripted(&self) -> Option<&dyn mmt_framework::plugin::ScriptedOperator> {
+        self.0.scripted()
     }
     fn activate(&mut self) -> Result<(), Fault> {
         self.1.lock().unwrap().push("haptic activate".into());

@@ -164,9 +164,8 @@ impl Environment {
         crate::plugin::HapticArgs {
             rate_hz: self.run.rate_hz,
             seed: self.run.seed,
-            world: self.world.clone(),
-            scenario: self.scenario.clone(),
             scaling: self.run.scaling,
+            rig: self.rig_args(),
         }
     }
 
@@ -179,11 +178,19 @@ impl Environment {
                 .seed
                 .wrapping_mul(0x9E37_79B9_7F4A_7C15)
                 .wrapping_add(1),
-            world: self.world.clone(),
             start: self
                 .scenario
                 .as_ref()
                 .map(|s| crate::signals::Vec3::from(s.start.value)),
+            rig: self.rig_args(),
+        }
+    }
+
+    /// What a simulated driver plays in: the world and the scenario.
+    fn rig_args(&self) -> crate::plugin::RigArgs {
+        crate::plugin::RigArgs {
+            world: self.world.clone(),
+            scenario: self.scenario.clone(),
         }
     }
 

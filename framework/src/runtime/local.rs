@@ -164,12 +164,14 @@ impl LocalSite {
 
     /// True when a scripted operator has finished.
     pub fn finished(&self) -> bool {
-        self.haptic.read(true, |h| h.finished())
+        self.haptic
+            .read(true, |h| h.scripted().is_some_and(|s| s.finished()))
     }
 
     /// How long the haptic driver's scripted session lasts, s, if it knows.
     pub fn session_length(&self) -> Option<f64> {
-        self.haptic.read(None, |h| h.session_length())
+        self.haptic
+            .read(None, |h| h.scripted().and_then(|s| s.session_length()))
     }
 
     /// The first of this site's plugins that panicked, with the message.

@@ -442,7 +442,7 @@ impl RemoteSite {
             state,
             detection,
             estimates,
-            truth: self.robot.read(None, |r| r.ground_truth()),
+            truth: (self.robot).read(None, |r| r.simulated().and_then(|s| s.ground_truth())),
             map: self.learner.as_mut().and_then(|l| l.next_update()),
         })
     }

@@ -5,7 +5,7 @@
 
 use crate::plugin::{
     DeviceLimits, Fault, FaultKind, GroundTruth, HapticDriver, MasterState, RobotCommand,
-    RobotDriver, RobotState,
+    RobotDriver, RobotState, ScriptedOperator, SimulatedRobot,
 };
 use std::sync::Arc;
 
@@ -53,6 +53,13 @@ impl HapticDriver for ReplayDriver {
     fn exchange(&mut self, _: &crate::signals::Wrench) -> Result<MasterState, Fault> {
         self.next().map(|t| t.master)
     }
+    fn scripted(&self) -> Option<&dyn ScriptedOperator> {
+        Some(self)
+    }
+}
+
+/// A recording is a session plan: it ends where the recording does.
+impl ScriptedOperator for ReplayDriver {
     /// The recording is over: the run ends as a scripted one does.
     fn finished(&self) -> bool {
         self.next >= self.ticks.len()
@@ -63,6 +70,13 @@ impl RobotDriver for ReplayDriver {
     fn exchange(&mut self, _: &RobotCommand) -> Result<RobotState, Fault> {
         self.next().map(|t| t.robot)
     }
+    fn simulated(&self) -> Option<&dyn SimulatedRobot> {
+        Some(self)
+    }
+}
+
+/// A recording of a simulated run carries the simulator's truth.
+impl SimulatedRobot for ReplayDriver {
     fn ground_truth(&self) -> Option<GroundTruth> {
         self.ticks.get(self.next.checked_sub(1)?)?.truth
     }

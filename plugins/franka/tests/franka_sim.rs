@@ -7,10 +7,9 @@
 
 mod sim_server;
 
-use mmt_framework::plugin::{RobotArgs, RobotCommand, RobotDriver};
+use mmt_framework::plugin::{RigArgs, RobotArgs, RobotCommand, RobotDriver};
 use mmt_framework::registry::Configure;
 use mmt_framework::signals::Vec3;
-use mmt_framework::world::{Grasped, World, FRANKA_REACH};
 use mmt_franka::{Franka, FrankaConfig, Realtime, ROBOT_TORQUE_RATE_LIMIT};
 use sim_server::{Options, SimServer};
 use std::time::{Duration, Instant};
@@ -29,12 +28,9 @@ fn args(start: Option<Vec3>) -> RobotArgs {
     RobotArgs {
         rate_hz: 1000.0,
         seed: 1,
-        world: World {
-            objects: vec![],
-            grasped: Grasped::default(),
-            robot_reach: FRANKA_REACH,
-        },
         start,
+        // A real robot: no world to simulate.
+        rig: RigArgs::default(),
     }
 }
 

@@ -1,9 +1,8 @@
 //! Without a robot: a clear connection error in bounded time, never a hang;
 //! without the `franka` feature: a clear error saying how to get it.
 
-use mmt_framework::plugin::RobotArgs;
+use mmt_framework::plugin::{RigArgs, RobotArgs};
 use mmt_framework::registry::Configure;
-use mmt_framework::world::{Grasped, World, FRANKA_REACH};
 use mmt_franka::{probe, Franka, FrankaConfig};
 use std::time::{Duration, Instant};
 
@@ -11,12 +10,9 @@ fn args() -> RobotArgs {
     RobotArgs {
         rate_hz: 1000.0,
         seed: 1,
-        world: World {
-            objects: vec![],
-            grasped: Grasped::default(),
-            robot_reach: FRANKA_REACH,
-        },
         start: None,
+        // A real robot: no world to simulate.
+        rig: RigArgs::default(),
     }
 }
 

@@ -199,7 +199,7 @@ pub struct MujocoFranka;
 impl Configure<RobotFamily> for MujocoFranka {
     type Config = MujocoFrankaConfig;
     fn configure(config: MujocoFrankaConfig, args: &RobotArgs) -> Result<Self, String> {
-        mjcf::scene(&args.world, &config.scene_settings(args.rate_hz))?;
+        mjcf::scene(&args.rig.world, &config.scene_settings(args.rate_hz))?;
         Err(NOT_BUILT.into())
     }
 }

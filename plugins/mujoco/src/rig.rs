@@ -4,7 +4,8 @@
 use crate::engine::{Engine, Law};
 use crate::MujocoFrankaConfig;
 use mmt_framework::plugin::{
-    Fault, GroundTruth, ObjectId, RobotArgs, RobotCommand, RobotDriver, RobotState, TrueZone,
+    Fault, GroundTruth, ObjectId, RobotArgs, RobotCommand, RobotDriver, RobotState, SimulatedRobot,
+    TrueZone,
 };
 use mmt_framework::registry::{Configure, RobotFamily};
 use mmt_framework::signals::{Vec3, Wrench, GRAVITY};
@@ -39,17 +40,18 @@ impl Configure<RobotFamily> for MujocoFranka {
             max_torque_rate: config.max_torque_rate,
         };
         let engine = Engine::new(
-            &args.world,
+            &args.rig.world,
             &config.scene_settings(args.rate_hz),
             law,
             &start,
         )?;
-        let gripper_weight = -GRAVITY * args.world.grasped.gripper_mass;
+        let gripper_weight = -GRAVITY * args.rig.world.grasped.gripper_mass;
         let geometry = args
+            .rig
             .world
             .objects
             .iter()
-            .map(|o| o.shape.geometry(&args.world.grasped))
+            .map(|o| o.shape.geometry(&args.rig.world.grasped))
             .collect();
         Ok(MujocoFranka {
             engine,
@@ -60,11 +62,12 @@ impl Configure<RobotFamily> for MujocoFranka {
             truth: GroundTruth {
                 zone: TrueZone::Free,
                 object: None,
-                mass: args.world.grasped.mass,
+                mass: args.rig.world.grasped.mass,
                 kinetic_friction: 0.0,
                 static_friction: 0.0,
             },
             friction: args
+                .rig
                 .world
                 .objects
                 .iter()
@@ -118,6 +121,13 @@ impl RobotDriver for MujocoFranka {
         })
     }
 
+    fn simulated(&self) -> Option<&dyn SimulatedRobot> {
+        Some(self)
+    }
+}
+
+/// The simulator knows the regime and parameters it is simulating.
+impl SimulatedRobot for MujocoFranka {
     fn ground_truth(&self) -> Option<GroundTruth> {
         Some(self.truth)
     }

@@ -8,7 +8,7 @@
 
 mod common;
 
-use mmt_framework::plugin::{RobotCommand, RobotDriver};
+use mmt_framework::plugin::{RobotCommand, RobotDriver, SimulatedRobot};
 use mmt_framework::signals::Vec3;
 use mmt_mujoco::{MujocoFranka, MujocoFrankaConfig};
 use std::alloc::{GlobalAlloc, Layout, System};

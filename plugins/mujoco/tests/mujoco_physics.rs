@@ -7,7 +7,7 @@
 mod common;
 
 use common::table;
-use mmt_framework::plugin::{RobotCommand, RobotDriver, RobotState, TrueZone};
+use mmt_framework::plugin::{RobotCommand, RobotDriver, RobotState, SimulatedRobot, TrueZone};
 use mmt_framework::signals::{Vec3, G};
 use mmt_mujoco::{MujocoFranka, MujocoFrankaConfig};
 

@@ -5,11 +5,10 @@
 //! DHD failure into a message, and releases the device on every exit path.
 
 use libloading::Library;
-use mmt_framework::plugin::{HapticArgs, HapticDriver};
+use mmt_framework::plugin::{HapticArgs, HapticDriver, RigArgs};
 use mmt_framework::registry::Configure;
 use mmt_framework::runtime::{build, StopCause};
 use mmt_framework::signals::{Vec3, Wrench};
-use mmt_framework::world::{Grasped, World, FRANKA_REACH};
 use mmt_omega6::{Omega6, Omega6Config};
 use std::path::{Path, PathBuf};
 use std::sync::{Mutex, MutexGuard, OnceLock};
@@ -110,13 +109,9 @@ fn args() -> HapticArgs {
     HapticArgs {
         rate_hz: 1000.0,
         seed: 1,
-        world: World {
-            objects: vec![],
-            grasped: Grasped::default(),
-            robot_reach: FRANKA_REACH,
-        },
-        scenario: None,
         scaling: 1.0,
+        // A real device: no world to play in.
+        rig: RigArgs::default(),
     }
 }
 

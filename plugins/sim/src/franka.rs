@@ -9,7 +9,7 @@
 use crate::scene::Scene;
 use crate::sensor::{ForceSensor, SensorConfig};
 use mmt_framework::plugin::{
-    Fault, GroundTruth, RobotArgs, RobotCommand, RobotDriver, RobotState, TrueZone,
+    Fault, GroundTruth, RobotArgs, RobotCommand, RobotDriver, RobotState, SimulatedRobot, TrueZone,
 };
 use mmt_framework::registry::{Configure, RobotFamily};
 use mmt_framework::signals::{Vec3, Wrench, GRAVITY};
@@ -95,8 +95,13 @@ impl Configure<RobotFamily> for SimFranka {
     type Config = SimFrankaConfig;
     fn configure(config: SimFrankaConfig, args: &RobotArgs) -> Result<Self, String> {
         let start = args.start.unwrap_or_else(|| Vec3::from(config.home));
-        let scene = Scene::new(&args.world, start, args.rate_hz, config.stribeck_velocity);
-        let gripper_weight = -GRAVITY * args.world.grasped.gripper_mass;
+        let scene = Scene::new(
+            &args.rig.world,
+            start,
+            args.rate_hz,
+            config.stribeck_velocity,
+        );
+        let gripper_weight = -GRAVITY * args.rig.world.grasped.gripper_mass;
         Ok(SimFranka {
             sensor: ForceSensor::new(config.sensor.clone(), args.seed, gripper_weight),
             config,
@@ -107,12 +112,13 @@ impl Configure<RobotFamily> for SimFranka {
             truth: GroundTruth {
                 zone: TrueZone::Free,
                 object: None,
-                mass: args.world.grasped.mass,
+                mass: args.rig.world.grasped.mass,
                 kinetic_friction: 0.0,
                 static_friction: 0.0,
             },
-            mass: args.world.grasped.mass,
+            mass: args.rig.world.grasped.mass,
             friction: args
+                .rig
                 .world
                 .objects
                 .iter()
@@ -179,6 +185,13 @@ impl RobotDriver for SimFranka {
         })
     }
 
+    fn simulated(&self) -> Option<&dyn SimulatedRobot> {
+        Some(self)
+    }
+}
+
+/// The simulator knows the regime and parameters it is simulating.
+impl SimulatedRobot for SimFranka {
     fn ground_truth(&self) -> Option<GroundTruth> {
         Some(self.truth)
     }

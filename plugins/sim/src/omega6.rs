@@ -10,7 +10,9 @@
 //! omega.6 has no torque feedback.
 
 use crate::operator::Plan;
-use mmt_framework::plugin::{DeviceLimits, Fault, HapticArgs, HapticDriver, MasterState};
+use mmt_framework::plugin::{
+    DeviceLimits, Fault, HapticArgs, HapticDriver, MasterState, ScriptedOperator,
+};
 use mmt_framework::registry::{Configure, HapticFamily};
 use mmt_framework::signals::{Vec3, Wrench};
 use mmt_framework::teleop::TeleopMap;
@@ -81,11 +83,13 @@ impl Configure<HapticFamily> for SimOmega6 {
     type Config = SimOmega6Config;
     fn configure(c: SimOmega6Config, args: &HapticArgs) -> Result<Self, String> {
         let plan = args
+            .rig
             .scenario
             .as_ref()
-            .map(|s| Plan::compile(s, &args.world))
+            .map(|s| Plan::compile(s, &args.rig.world))
             .transpose()?;
         let start = args
+            .rig
             .scenario
             .as_ref()
             .map_or(Vec3::zeros(), |s| Vec3::from(s.start.value));
@@ -97,6 +101,7 @@ impl Configure<HapticFamily> for SimOmega6 {
             },
             handle_mass: c.handle_mass,
             operator: args
+                .rig
                 .scenario
                 .as_ref()
                 .map(|s| s.operator)
@@ -163,16 +168,24 @@ impl SimOmega6 {
     }
 }
 
-impl HapticDriver for SimOmega6 {
-    fn limits(&self) -> DeviceLimits {
-        self.limits
-    }
-
+/// The scripted operator's plan: the session ends when the plan has run and
+/// no re-centring is under way. Without a scenario the device never ends.
+impl ScriptedOperator for SimOmega6 {
     fn session_length(&self) -> Option<f64> {
         self.plan.as_ref().map(Plan::duration)
     }
     fn finished(&self) -> bool {
         self.plan.is_some() && self.plan_time >= self.plan_duration() && self.recentre.is_none()
+    }
+}
+
+impl HapticDriver for SimOmega6 {
+    fn limits(&self) -> DeviceLimits {
+        self.limits
+    }
+
+    fn scripted(&self) -> Option<&dyn ScriptedOperator> {
+        Some(self)
     }
 
     fn exchange(&mut self, device_force: &Wrench) -> Result<MasterState, Fault> {

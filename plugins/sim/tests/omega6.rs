@@ -1,24 +1,18 @@
 //! The simulated omega.6: forces are limited and non-finite forces never
 //! reach the handle; the handle stays inside the workspace.
 
-use mmt_framework::plugin::{HapticArgs, HapticDriver};
+use mmt_framework::plugin::{HapticArgs, HapticDriver, RigArgs, ScriptedOperator};
 use mmt_framework::registry::Configure;
 use mmt_framework::signals::{Vec3, Wrench};
 use mmt_framework::world::{Grasped, World, FRANKA_REACH};
 use mmt_sim::{SimOmega6, SimOmega6Config};
 
 fn device() -> SimOmega6 {
-    let world = World {
-        objects: vec![],
-        grasped: Grasped::default(),
-        robot_reach: FRANKA_REACH,
-    };
     let args = HapticArgs {
         rate_hz: 1000.0,
         seed: 1,
-        world,
-        scenario: None,
         scaling: 1.0,
+        rig: RigArgs::default(),
     };
     SimOmega6::configure(SimOmega6Config::default(), &args).unwrap()
 }
@@ -82,9 +76,11 @@ fn a_scripted_session_knows_its_length_and_a_bare_device_does_not() {
     let args = HapticArgs {
         rate_hz: 1000.0,
         seed: 1,
-        world,
-        scenario: Some(scenario),
         scaling: 1.0,
+        rig: RigArgs {
+            world,
+            scenario: Some(scenario),
+        },
     };
     let mut d = SimOmega6::configure(SimOmega6Config::default(), &args).unwrap();
     let length = d.session_length().unwrap();

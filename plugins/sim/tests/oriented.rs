@@ -3,7 +3,7 @@
 //! them measures what Coulomb friction predicts.
 
 use mmt_framework::geometry::Geometry;
-use mmt_framework::plugin::{RobotDriver, TrueZone};
+use mmt_framework::plugin::{SimulatedRobot, TrueZone};
 use mmt_framework::signals::{Vec3, G};
 use mmt_framework::world::{Friction, Grasped, Shape, World, WorldObject, FRANKA_REACH};
 

@@ -3,7 +3,7 @@
 //! cavity, and the sensor's weight reading and drift offset (A.2).
 
 use common::{quiet, Run};
-use mmt_framework::plugin::{RobotDriver, RobotState, TrueZone};
+use mmt_framework::plugin::{RobotState, SimulatedRobot, TrueZone};
 use mmt_framework::signals::{Vec3, G};
 use mmt_framework::world::{Friction, Grasped, Shape, World, WorldObject, FRANKA_REACH};
 use mmt_sim::sensor::SensorConfig;

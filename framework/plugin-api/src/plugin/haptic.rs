@@ -1,6 +1,6 @@
 //! The haptic-driver family: the master device (omega.6 or its simulation).
 
-use super::Fault;
+use super::{Fault, RigArgs, ScriptedOperator};
 use crate::signals::{Vec3, Wrench};
 
 /// What a haptic driver is built with besides its config.
@@ -10,12 +10,11 @@ pub struct HapticArgs {
     pub rate_hz: f64,
     /// Seed of the driver's random processes.
     pub seed: u64,
-    /// The world section (a scripted operator sees the scene).
-    pub world: crate::world::World,
-    /// The scripted operator's task, if any.
-    pub scenario: Option<crate::world::Scenario>,
     /// Teleoperation scaling, slave metres per master metre.
     pub scaling: f64,
+    /// The world and scenario, for a scripted operator; a real driver
+    /// ignores them.
+    pub rig: RigArgs,
 }
 
 /// What the device can do; forces beyond `max_force` are never sent.
@@ -92,14 +91,10 @@ pub trait HapticDriver: Send {
     fn limits(&self) -> DeviceLimits;
     /// Applies `device_force` (already clamped and finite) and reads the state.
     fn exchange(&mut self, device_force: &Wrench) -> Result<MasterState, Fault>;
-    /// True when a scripted operator has finished its scenario; a human never does.
-    fn finished(&self) -> bool {
-        false
-    }
-    /// How long a scripted operator's session is planned to last, s: the
-    /// run's length, for its progress bar (a clutch re-centring may add to
-    /// it). None for a human at the handle.
-    fn session_length(&self) -> Option<f64> {
+    /// The scripted operator's side of this driver, if it is one: when its
+    /// session ends and how long it lasts. `None` (the default) for a human
+    /// at the handle, whose run ends on an interrupt or `--max-seconds`.
+    fn scripted(&self) -> Option<&dyn ScriptedOperator> {
         None
     }
     /// Called once by the host right before the first exchange, in every

@@ -12,6 +12,7 @@ pub mod haptic;
 pub mod impairment;
 pub mod link;
 pub mod policy;
+pub mod rig;
 pub mod robot;
 pub mod submodel;
 
@@ -29,7 +30,8 @@ pub use policy::{
     Belief, EstimateReport, PolicyArgs, PolicyInput, Selection, SwitchMode, SwitchingPolicy,
     MAX_BELIEF,
 };
-pub use robot::{GroundTruth, RobotArgs, RobotCommand, RobotDriver, RobotState, TrueZone};
+pub use rig::{GroundTruth, RigArgs, ScriptedOperator, SimulatedRobot, TrueZone};
+pub use robot::{RobotArgs, RobotCommand, RobotDriver, RobotState};
 pub use submodel::{
     ParameterSpec, Regression, Submodel, SubmodelArgs, MAX_CHANNELS, MAX_PARAMETERS,
 };

@@ -1,7 +1,7 @@
 //! The robot-driver family: the slave (Franka under Cartesian impedance
 //! control, or its simulation) with its F/T sensor.
 
-use super::{Fault, ObjectId};
+use super::{Fault, RigArgs, SimulatedRobot};
 use crate::signals::{Vec3, Wrench};
 
 /// What a robot driver is built with besides its config.
@@ -11,10 +11,10 @@ pub struct RobotArgs {
     pub rate_hz: f64,
     /// Seed of the driver's random processes (sensor noise).
     pub seed: u64,
-    /// The world section (a simulator builds its scene from it).
-    pub world: crate::world::World,
     /// Object centre at start (from the scenario), if the run sets one, m.
     pub start: Option<crate::signals::Vec3>,
+    /// The world and scenario, for a simulator; a real driver ignores them.
+    pub rig: RigArgs,
 }
 
 /// The command the remote site sends the robot each tick.
@@ -39,40 +39,13 @@ pub struct RobotState {
     pub wrench: Wrench,
 }
 
-/// Which regime is physically active, as only a simulator can know.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum TrueZone {
-    /// No contact but the grasp.
-    Free,
-    /// Resting or sliding on a surface.
-    Surface,
-    /// Inside a cavity.
-    Cavity,
-    /// Between two regimes.
-    Transition,
-}
-
-/// Ground truth for one tick.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct GroundTruth {
-    /// Active regime.
-    pub zone: TrueZone,
-    /// Object in contact, if any.
-    pub object: Option<ObjectId>,
-    /// True mass of the grasped object, kg.
-    pub mass: f64,
-    /// True kinetic friction coefficient of the contact, if any.
-    pub kinetic_friction: f64,
-    /// True static friction coefficient of the contact, if any.
-    pub static_friction: f64,
-}
-
 /// A robot driver. Its `exchange` is the tick's only I/O on the remote site.
 pub trait RobotDriver: Send {
     /// Sends the command and reads the state.
     fn exchange(&mut self, command: &RobotCommand) -> Result<RobotState, Fault>;
-    /// Ground truth of the last exchange; `None` on real hardware.
-    fn ground_truth(&self) -> Option<GroundTruth> {
+    /// The simulator's side of this driver, if it is one: the ground truth
+    /// the report scores against. `None` (the default) for real hardware.
+    fn simulated(&self) -> Option<&dyn SimulatedRobot> {
         None
     }
     /// True when `exchange` blocks until the robot's own next control cycle

@@ -33,6 +33,18 @@ pub struct World {
 /// The Franka Emika Panda's maximum reach, m.
 pub const FRANKA_REACH: f64 = 0.855;
 
+/// An empty world: no objects, the default grasped object, a Franka's reach
+/// (what a real driver's args carry when nothing simulates the scene).
+impl Default for World {
+    fn default() -> Self {
+        World {
+            objects: Vec::new(),
+            grasped: Grasped::default(),
+            robot_reach: FRANKA_REACH,
+        }
+    }
+}
+
 /// A fixed object of the world.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -3,7 +3,7 @@
 use mmt_framework::plugin::RobotArgs;
 use mmt_framework::registry::Configure;
 use mmt_framework::signals::Vec3;
-use mmt_framework::world::{Friction, Grasped, Shape, World, WorldObject, FRANKA_REACH};
+use mmt_framework::world::{Friction, Shape, World, WorldObject};
 use mmt_mujoco::{MujocoFranka, MujocoFrankaConfig};
 
 /// The thesis table (top at z = 0, 0.8 x 0.6 m) with friction μ.
@@ -27,12 +27,14 @@ pub fn rig(objects: Vec<WorldObject>, start: Vec3, config: MujocoFrankaConfig) -
     let args = RobotArgs {
         rate_hz: 1000.0,
         seed: 1,
-        world: World {
-            objects,
-            grasped: Grasped::default(),
-            robot_reach: FRANKA_REACH,
-        },
         start: Some(start),
+        rig: mmt_framework::plugin::RigArgs {
+            world: World {
+                objects,
+                ..World::default()
+            },
+            scenario: None,
+        },
     };
     MujocoFranka::configure(config, &args).unwrap()
 }

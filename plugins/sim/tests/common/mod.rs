@@ -20,8 +20,11 @@ pub fn robot(world: World, start: Vec3, sensor: SensorConfig) -> SimFranka {
         &RobotArgs {
             rate_hz: 1000.0,
             seed: 7,
-            world,
             start: Some(start),
+            rig: mmt_framework::plugin::RigArgs {
+                world,
+                scenario: None,
+            },
         },
     )
     .unwrap()
