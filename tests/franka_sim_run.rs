@@ -162,8 +162,10 @@ fn a_control_box_that_dies_mid_run_ends_it_in_the_safe_state_with_the_cause_repo
         assert!(started.elapsed() < Duration::from_secs(60), "never started");
         std::thread::sleep(Duration::from_millis(50));
     }
-    // The approach (about 2 s) and a second of the run.
-    std::thread::sleep(Duration::from_secs(4));
+    // The log is opened when the run is built, before the drivers are
+    // activated: the approach (about 2 s, up to three times that on a
+    // loaded machine) and a second or more of the 30 s hold.
+    std::thread::sleep(Duration::from_secs(8));
     sim.kill();
     let killed = Instant::now();
     let output = child.wait_with_output().unwrap();
@@ -208,4 +210,65 @@ fn a_control_box_that_dies_mid_run_ends_it_in_the_safe_state_with_the_cause_repo
         row.contains("\"the control box sent no state in time, and the robot reported no error"),
         "{stop}"
     );
+}
+
+#[test]
+fn a_robot_that_ends_in_a_reflex_is_reported_from_the_drivers_deactivation() {
+    let _one = ONE_SESSION.lock().unwrap_or_else(|e| e.into_inner());
+    // A control box stricter than the driver (100 N m/s per joint against
+    // the driver's 500): the approach and the stroke stay under it, but a
+    // run that ends while the arm still moves leaves torques that the
+    // driver's ramp-down takes away faster than that, and the robot
+    // aborts the motion with a reflex after the last tick, inside
+    // `deactivate`. Measured 3 of 3 by hand; the full rehearsal too.
+    let sim = SimServer::start(Options {
+        enforce: true,
+        torque_rate_limit: Some(100.0),
+    });
+    let work = dir("reflex-at-the-end");
+    let env = environment(
+        &work,
+        &sim,
+        "MoveTo(target: (0.45, 0.10, 0.40), speed: 0.08)",
+    );
+    let out = work.join("run");
+    let run = Command::new(env!("CARGO_BIN_EXE_mmt"))
+        .arg("run")
+        .arg(&env)
+        .arg("--realtime")
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("failed when deactivated after the last tick"),
+        "{stderr}"
+    );
+    let r = report(&out);
+    let message = r["stop"]["message"].as_str().unwrap();
+    assert!(
+        message.contains("franka: the robot ended in an error"),
+        "{r}"
+    );
+    assert!(message.contains("controller_torque_discontinuity"), "{r}");
+    // The run itself went to its end: more than a second of ticks.
+    assert!(r["stop"]["tick"].as_u64().unwrap() > 1000, "{r}");
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let third = md.lines().nth(2).unwrap();
+    assert!(
+        third.starts_with("**The run ended in its safe state at tick")
+            && third.contains("failed when deactivated")
+            && third.contains("controller_torque_discontinuity"),
+        "{md}"
+    );
+    // The log's /stop record says the same, the robot's words as detail.
+    let stop = common::exported_stop(&out);
+    let row = stop.lines().nth(1).unwrap();
+    assert!(
+        row.contains(",franka: the robot ended in an error,"),
+        "{stop}"
+    );
+    assert!(row.contains("controller_torque_discontinuity"), "{stop}");
 }

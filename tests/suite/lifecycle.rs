@@ -175,12 +175,43 @@ fn a_robot_that_cannot_activate_stops_the_run_before_any_exchange() {
 }
 
 #[test]
-fn stepping_activates_once_at_the_first_step() {
+fn stepping_activates_once_at_the_first_step_and_end_deactivates_once() {
     let (mut run, calls) = run(None, None);
     for _ in 0..5 {
         run.step().unwrap();
     }
     assert_eq!(lifecycle(&calls), ["robot activate", "haptic activate"]);
+    assert!(run.end().is_none());
+    assert!(run.end().is_none(), "deactivated once");
+    assert_eq!(
+        lifecycle(&calls),
+        [
+            "robot activate",
+            "haptic activate",
+            "haptic deactivate",
+            "robot deactivate"
+        ]
+    );
+}
+
+#[test]
+fn a_stepped_run_whose_robot_ends_in_a_reflex_ends_in_that_stop() {
+    let (mut run, _calls) = run(None, Some(reflex()));
+    for _ in 0..5 {
+        run.step().unwrap();
+    }
+    let stop = run.end().expect("the reflex is the run's stop");
+    assert!(stop.deactivating);
+    assert_eq!(stop.tick, 5);
+    let text = stop.to_string();
+    assert!(
+        text.contains("failed when deactivated after the last tick (5)"),
+        "{text}"
+    );
+    assert!(text.contains("cartesian_reflex"), "{text}");
+    assert!(text.contains("already deactivated"), "{text}");
+    // The run keeps it: a later step says the same.
+    assert_eq!(run.step().unwrap_err().tick, 5);
 }
 
 #[test]

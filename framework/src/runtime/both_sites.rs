@@ -8,9 +8,9 @@
 use super::ends::{record, Cause, LocalEnd, RemoteEnd};
 use super::safe_stop::{Culprit, SafeStop, StopCause};
 use super::site_loop::{self, Pacing, Side};
+use super::start_line::StartLine;
 use crate::plugin::{Fault, LinkStats};
 use crate::record::TickRecord;
-use std::time::Instant;
 
 /// Both sites of a run and the ends of their link.
 pub struct BothSites {
@@ -102,7 +102,7 @@ impl BothSites {
     }
 
     /// Advances both sites by one tick, the drivers activated at the first
-    /// (this call never deactivates them: [`Self::run_virtual`] does). A
+    /// (this call never deactivates them: [`Self::end`] does). A
     /// plugin panic or a driver or link fault puts the rig in its safe
     /// state and ends the run: this call and every later one return the
     /// [`SafeStop`].
@@ -135,6 +135,33 @@ impl BothSites {
         }
     }
 
+    /// Ends a run advanced with [`Self::step`]: the drivers deactivated
+    /// (once; [`Self::run_virtual`] deactivates them itself), and the stop
+    /// a deactivation's fault makes of a run that had not stopped (a robot
+    /// that ended in a reflex), as `run_virtual` reports it. Nothing if the
+    /// drivers were never activated or are deactivated already.
+    pub fn end(&mut self) -> Option<Box<SafeStop>> {
+        let stopped = self.stopped.is_some();
+        let mut side = Stepping {
+            run: self,
+            sink: |_| true,
+            at: (0, 0.0),
+        };
+        let (culprit, fault) = side.deactivate()?;
+        if stopped {
+            return None;
+        }
+        let (tick, t) = (self.tick, self.time());
+        let cause = Cause::new(tick, t, culprit, StopCause::of(culprit, fault));
+        Some(Box::new(
+            self.fail(Cause {
+                ended: true,
+                ..cause
+            })
+            .clone(),
+        ))
+    }
+
     /// The virtual-time loop that `mmt run`, `mmt sweep`, `mmt replay` and
     /// the testkit share: steps as fast as possible until the scenario
     /// ends, `max_ticks` ticks have run, or `sink` refuses a record
@@ -154,8 +181,8 @@ impl BothSites {
             sink,
             at: (0, 0.0),
         };
-        let (start, max_ticks) = (Instant::now(), max_ticks as u64);
-        site_loop::run(&mut side, Pacing::Virtual, start, max_ticks, None);
+        let (line, max_ticks) = (StartLine::alone(), max_ticks as u64);
+        site_loop::run(&mut side, Pacing::Virtual, &line, max_ticks, None);
         self.stopped.clone()
     }
 

@@ -438,6 +438,7 @@ impl Cause {
             robot_held,
             elsewhere,
             record: self.record,
+            deactivating: self.ended,
         })
     }
 }

@@ -29,6 +29,7 @@ mod run;
 mod safe_stop;
 mod sides;
 mod site_loop;
+mod start_line;
 mod threaded;
 
 pub use both_sites::BothSites;

@@ -15,6 +15,7 @@ use super::realtime::DeadlineMeter;
 use super::safe_stop::{Culprit, StopCause};
 use super::sides::{with_link_notes, LocalLoop, RemoteLoop};
 use super::site_loop::{self, Pacing};
+use super::start_line::StartLine;
 use super::{Deadlines, RealTimeOptions, SafeStop};
 use crate::plugin::Site;
 use crate::record::TickRecord;
@@ -50,8 +51,8 @@ pub fn run_local_site(
             side.cause = Some(cause);
         }
         None => {
-            let (start, max_ticks) = (Instant::now(), options.max_ticks());
-            site_loop::run(&mut side, Pacing::Wall, start, max_ticks, Some(&mut meter));
+            let (line, max_ticks) = (StartLine::alone(), options.max_ticks());
+            site_loop::run(&mut side, Pacing::Wall, &line, max_ticks, Some(&mut meter));
         }
     }
     let (labels, zeroed) = (&side.end.labels, side.master_zeroed);
@@ -94,8 +95,12 @@ pub fn run_remote_site(run: &mut RemoteEnd, options: &RealTimeOptions) -> SiteRu
     let robot_paces = run.site.robot_paces();
     let mut meter = DeadlineMeter::for_thread("remote", options, robot_paces);
     let mut side = RemoteLoop::new(run, None);
-    let (pacing, start, max_ticks) = (Pacing::of(robot_paces), Instant::now(), options.max_ticks());
-    site_loop::run(&mut side, pacing, start, max_ticks, Some(&mut meter));
+    let (pacing, line, max_ticks) = (
+        Pacing::of(robot_paces),
+        StartLine::alone(),
+        options.max_ticks(),
+    );
+    site_loop::run(&mut side, pacing, &line, max_ticks, Some(&mut meter));
     let cause = side.cause.take();
     let stop = cause.map(|c| c.into_stop(&side.end.labels, false, side.held, Some(Site::Local)));
     SiteRun {

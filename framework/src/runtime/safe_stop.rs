@@ -106,12 +106,24 @@ pub struct SafeStop {
     /// The record of the tick the panic happened on (computed with the
     /// failed plugin's neutral answers), so that a log loses nothing.
     pub record: Option<TickRecord>,
+    /// True if the fault came from a driver's deactivation, after the last
+    /// tick of a run that had ended in order (a robot that ended in a reflex).
+    pub deactivating: bool,
 }
 
 impl fmt::Display for SafeStop {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match &self.cause {
             StopCause::Panicked(_) => write!(f, "{} panicked in tick {}", self.plugin, self.tick)?,
+            // Tick 0 is the drivers' activation, before the first tick.
+            StopCause::Fault(what) if self.tick == 0 => {
+                write!(f, "{} failed before the first tick: {what}", self.plugin)?
+            }
+            StopCause::Fault(what) if self.deactivating => write!(
+                f,
+                "{} failed when deactivated after the last tick ({}): {what}",
+                self.plugin, self.tick
+            )?,
             StopCause::Fault(what) => {
                 write!(f, "{} failed in tick {}: {what}", self.plugin, self.tick)?
             }
@@ -140,6 +152,9 @@ impl fmt::Display for SafeStop {
                 write!(f, "the robot is the other process's to hold")
             }
             Some(p) => write!(f, "robot holding at ({:.4}, {:.4}, {:.4}) m", p.x, p.y, p.z),
+            None if self.deactivating => {
+                write!(f, "the robot's driver was already deactivated (how the robot ended is the fault above)")
+            }
             None => write!(
                 f,
                 "the robot's driver could not take the hold command (it failed)"

@@ -10,6 +10,7 @@
 use super::ends::Cause;
 use super::realtime::{wait_until, DeadlineMeter};
 use super::safe_stop::{Culprit, StopCause};
+use super::start_line::StartLine;
 use crate::plugin::Fault;
 use std::time::Instant;
 
@@ -127,26 +128,29 @@ pub(crate) fn conclude<S: Side>(
 
 /// Runs `side` until it declines to proceed, fails, or `max_ticks` ticks
 /// have run, between its drivers' activation and deactivation (design §3).
-/// Wall time is measured from `start` (shared by the threads of one run, so
-/// that their link time stamps agree); each tick's slot is `start + k /
-/// rate` on the `meter`, which a real-time loop has and a virtual one does
-/// not. A driver that fails to activate stops the side before any tick; one
-/// whose deactivation fails after a loop that ended in order (a robot that
-/// ended in a reflex) stops it then, named as the culprit. Returns the
-/// ticks run.
+/// Wall time is measured from the `line`'s start, crossed once the drivers
+/// are activated (by every thread of the run, so that their link time
+/// stamps agree); each tick's slot is `start + k / rate` on the `meter`,
+/// which a real-time loop has and a virtual one does not. A driver that
+/// fails to activate stops the side before any tick; one whose deactivation
+/// fails after a loop that ended in order (a robot that ended in a reflex)
+/// stops it then, named as the culprit. Returns the ticks run.
 pub(crate) fn run<S: Side>(
     side: &mut S,
     pacing: Pacing,
-    start: Instant,
+    line: &StartLine,
     max_ticks: u64,
     meter: Option<&mut DeadlineMeter>,
 ) -> u64 {
     let stop_now = |side: &mut S, tick: u64, (culprit, fault): (Culprit, Fault), ended: bool| {
-        let now = side.time(start.elapsed().as_secs_f64());
+        let elapsed = line.crossed().map_or(0.0, |s| s.elapsed().as_secs_f64());
+        let now = side.time(elapsed);
         let cause = Cause::new(tick, now, culprit, StopCause::of(culprit, fault));
         side.stop(Cause { ended, ..cause }, None);
     };
-    if let Err(failed) = side.activate() {
+    let activated = side.activate();
+    let start = line.cross();
+    if let Err(failed) = activated {
         stop_now(side, 0, failed, false);
         let _ = side.deactivate();
         return 0;
@@ -267,7 +271,7 @@ mod tests {
     }
 
     fn run_virtual(side: &mut Script, max_ticks: u64) -> u64 {
-        run(side, Pacing::Virtual, Instant::now(), max_ticks, None)
+        run(side, Pacing::Virtual, &StartLine::alone(), max_ticks, None)
     }
 
     #[test]
@@ -338,12 +342,13 @@ mod tests {
             ..Default::default()
         };
         let mut meter = DeadlineMeter::new("test", 1000.0, vec![], false);
-        let start = Instant::now();
+        let line = StartLine::alone();
         assert_eq!(
-            run(&mut side, Pacing::Wall, start, 20, Some(&mut meter)),
+            run(&mut side, Pacing::Wall, &line, 20, Some(&mut meter)),
             20
         );
         // Tick 20's slot begins 19 ms after the start.
+        let start = line.crossed().unwrap();
         assert!(start.elapsed() >= std::time::Duration::from_millis(19));
         assert_eq!(meter.finish().ticks, 20);
     }

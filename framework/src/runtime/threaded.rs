@@ -11,10 +11,10 @@
 use super::realtime::DeadlineMeter;
 use super::sides::{LocalLoop, RemoteLoop, Shared};
 use super::site_loop::{self, Pacing};
+use super::start_line::StartLine;
 use super::{BothSites, Deadlines, RealTimeOptions, SafeStop};
 use crate::record::TickRecord;
 use crate::signals::Vec3;
-use std::time::Instant;
 
 /// What a threaded run produced.
 pub struct ThreadedRun {
@@ -42,19 +42,21 @@ pub fn run_threaded(
     let shared = Shared::new();
     let max_ticks = options.max_ticks();
     let robot_paces = remote.site.robot_paces();
-    let start = Instant::now();
+    // The two threads begin their ticks together, once both have activated
+    // their drivers (a real arm approaches its start in its activation).
+    let line = &StartLine::shared_by(2);
     let (master_zeroed, local_deadlines, (remote_deadlines, robot_held)) =
         std::thread::scope(|scope| {
             let mut remote_side = RemoteLoop::new(&mut remote, Some(&shared));
             let remote_thread = scope.spawn(move || -> (Deadlines, Option<Vec3>) {
                 let mut meter = DeadlineMeter::for_thread("remote", options, robot_paces);
                 let pacing = Pacing::of(robot_paces);
-                site_loop::run(&mut remote_side, pacing, start, max_ticks, Some(&mut meter));
+                site_loop::run(&mut remote_side, pacing, line, max_ticks, Some(&mut meter));
                 (meter.finish(), remote_side.held)
             });
             let mut meter = DeadlineMeter::for_thread("local", options, false);
             let mut side = LocalLoop::new(&mut local, &mut sink, Some(&shared));
-            site_loop::run(&mut side, Pacing::Wall, start, max_ticks, Some(&mut meter));
+            site_loop::run(&mut side, Pacing::Wall, line, max_ticks, Some(&mut meter));
             let master_zeroed = side.master_zeroed;
             let remote = remote_thread
                 .join()

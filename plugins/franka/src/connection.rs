@@ -271,11 +271,8 @@ fn control(
                         goal
                     } else if *t >= path.duration() + APPROACH_SETTLE_S {
                         return Err(format!(
-                            "the approach to the start did not settle: the object centre is {:.1} mm from ({:.3}, {:.3}, {:.3}) {:.1} s after the approach began (approach_tolerance {:.1} mm)",
+                            "approach unsettled: {:.1} mm off the start after {:.1} s (approach_tolerance {:.1} mm)",
                             (centre - goal).norm() * 1e3,
-                            goal.x,
-                            goal.y,
-                            goal.z,
                             *t,
                             config.approach_tolerance * 1e3
                         ));
@@ -354,6 +351,16 @@ pub struct Connection {
     last_position: Vec3,
 }
 
+/// The robot's own reason in the control thread's error: the fault's own
+/// words say the loop ended and that it is franka's, and its detail has
+/// room for the reason (the reflex), not for saying either twice.
+fn robot_reason(why: &str) -> &str {
+    let reason = why
+        .strip_prefix("the robot stopped the control loop: ")
+        .unwrap_or(why);
+    reason.strip_prefix("libfranka: ").unwrap_or(reason)
+}
+
 /// How many times its planned duration the approach to the start may take
 /// on the wall clock before it counts as stalled.
 const APPROACH_WALL_SLACK: f64 = 3.0;
@@ -384,14 +391,11 @@ fn await_ready(progress: &Receiver<Progress>, config: &FrankaConfig) -> Result<(
             }
             Err(RecvTimeoutError::Timeout) => {
                 return Err(if approaching {
-                    format!(
-                        "the Franka at {} did not finish the approach to the start in time",
-                        config.address
-                    )
+                    "the approach to the start did not finish in time".to_string()
                 } else {
                     format!(
-                        "the Franka at {} stalled while {step}: no progress within handshake_timeout_s = {:.1} s",
-                        config.address, config.handshake_timeout_s
+                        "{step} stalled: no progress within handshake_timeout_s = {:.1} s",
+                        config.handshake_timeout_s
                     )
                 })
             }
@@ -419,7 +423,7 @@ impl Connection {
             if thread.is_finished() {
                 let _ = thread.join();
             }
-            return Err(e);
+            return Err(robot_reason(&e).to_string());
         }
         let mut connection = Connection {
             shared,
@@ -455,14 +459,7 @@ impl Connection {
             .ok()
             .and_then(|e| e.clone())
             .unwrap_or_default();
-        // The fault's own words say the loop ended and that it is franka's;
-        // its detail has room for the robot's reason (the reflex), not for
-        // saying either twice.
-        let reason = why
-            .strip_prefix("the robot stopped the control loop: ")
-            .unwrap_or(&why);
-        let reason = reason.strip_prefix("libfranka: ").unwrap_or(reason);
-        let reason = cycle_work::explain(reason, &self.cycle_work());
+        let reason = cycle_work::explain(robot_reason(&why), &self.cycle_work());
         Some(self.fault("franka: the robot ended the control loop", &reason))
     }
 
@@ -566,7 +563,7 @@ impl Connection {
             let _ = t.join();
         }
         match self.shared.error.lock().ok().and_then(|e| e.clone()) {
-            Some(e) => Err(e),
+            Some(e) => Err(robot_reason(&e).to_string()),
             None => Ok(()),
         }
     }

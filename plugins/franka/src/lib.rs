@@ -12,9 +12,13 @@
 //! The wrench comes from an ATI Net F/T when one is configured
 //! ([`mmt_netft`]), else from the robot's own external wrench estimate.
 //!
-//! Without a robot: the control box's port is tried first with
+//! Its lifecycle: `configure` only tries the control box's port, with
 //! `connect_timeout_s`, so a missing or unreachable robot is a clear error
-//! in bounded time, not a hang.
+//! of the environment in bounded time, not a hang. `activate`, right before
+//! the first tick, connects, starts the control loop and approaches the
+//! scenario's start; `deactivate`, after the last, holds, ramps the torques
+//! down, finishes the motion and reports how the robot ended (a reflex is
+//! the run's safe stop, in `report.md` and the log's `/stop`).
 
 #![warn(missing_docs)]
 
@@ -268,11 +272,20 @@ pub fn probe(address: &str, timeout: Duration) -> Result<(), String> {
 #[cfg(not(feature = "franka"))]
 const NOT_BUILT: &str = "this mmt was built without the `franka` feature, so it cannot drive a Franka arm: rebuild with `cargo build --release --features franka`";
 
-/// A connected arm.
+/// A Franka arm: configured against a control box that answers, connected
+/// and moved to its start when activated, released when deactivated.
 pub struct Franka {
     #[cfg(feature = "franka")]
-    connection: connection::Connection,
+    config: FrankaConfig,
+    #[cfg(feature = "franka")]
+    start: Option<mmt_framework::signals::Vec3>,
+    #[cfg(feature = "franka")]
+    connection: Option<connection::Connection>,
 }
+
+/// The fault of an exchange before `activate` connected the arm.
+#[cfg(feature = "franka")]
+const NOT_ACTIVATED: Fault = Fault::device("franka: the arm is not connected (not activated)");
 
 impl Configure<RobotFamily> for Franka {
     type Config = FrankaConfig;
@@ -284,9 +297,15 @@ impl Configure<RobotFamily> for Franka {
         }
         #[cfg(feature = "franka")]
         {
+            // Only whether the control box answers: a missing or unreachable
+            // robot is an error of the environment (exit 2), found at once.
+            // The connection, the handshake and the approach to the start
+            // wait for `activate`, as late as possible before the first tick.
             probe(&c.address, Duration::from_secs_f64(c.connect_timeout_s))?;
             Ok(Franka {
-                connection: connection::Connection::open(&c, args.start)?,
+                config: c,
+                start: args.start,
+                connection: None,
             })
         }
     }
@@ -297,28 +316,45 @@ pub use connection::Approach;
 
 #[cfg(feature = "franka")]
 impl Franka {
-    /// The approach to the scenario's start the driver made before the run.
+    /// Connects, hands over to the control loop and approaches the
+    /// scenario's start; the robot's own words if it refuses.
+    fn connect(&mut self) -> Result<(), String> {
+        if self.connection.is_none() {
+            self.connection = Some(connection::Connection::open(&self.config, self.start)?);
+        }
+        Ok(())
+    }
+
+    /// The approach to the scenario's start the driver made when activated.
     pub fn approach(&self) -> Option<Approach> {
-        self.connection.approach()
+        self.connection.as_ref()?.approach()
     }
 
     /// The fastest change of a commanded joint torque so far, N·m/s
     /// (against the torques the robot last received).
     pub fn peak_torque_rate(&self) -> f64 {
-        self.connection.peak_torque_rate()
+        self.connection
+            .as_ref()
+            .map_or(0.0, |c| c.peak_torque_rate())
     }
 
     /// The control loop's own work per 1 ms cycle so far, from reading a
     /// state to writing its torques (see [`cycle_work`]).
     pub fn cycle_work(&self) -> cycle_work::WorkSummary {
-        self.connection.cycle_work()
+        self.connection
+            .as_ref()
+            .map_or_else(Default::default, |c| c.cycle_work())
     }
 
-    /// Ends the run as dropping the driver does (hold, ramp the torques
+    /// Ends the run as deactivating the driver does (hold, ramp the torques
     /// down, finish the motion) and says whether the robot ended it in an
-    /// error.
-    pub fn finish(mut self) -> Result<(), String> {
-        self.connection.finish()
+    /// error, in libfranka's words. Once finished, the arm is released:
+    /// finishing again says nothing more.
+    pub fn finish(&mut self) -> Result<(), String> {
+        match self.connection.take() {
+            Some(mut c) => c.finish(),
+            None => Ok(()),
+        }
     }
 }
 
@@ -326,7 +362,10 @@ impl RobotDriver for Franka {
     fn exchange(&mut self, command: &RobotCommand) -> Result<RobotState, Fault> {
         #[cfg(feature = "franka")]
         {
-            self.connection.exchange(command)
+            match &mut self.connection {
+                Some(c) => c.exchange(command),
+                None => Err(NOT_ACTIVATED),
+            }
         }
         #[cfg(not(feature = "franka"))]
         {
@@ -337,13 +376,28 @@ impl RobotDriver for Franka {
     fn paces(&self) -> bool {
         true
     }
+    /// Connects to the control box, starts the control loop and approaches
+    /// the scenario's start (minimum jerk, `approach_speed`): a refusal (a
+    /// reflex on the way, a handshake that stalls) is the fault, the
+    /// robot's own words as its detail, and the run stops before any tick.
+    fn activate(&mut self) -> Result<(), Fault> {
+        #[cfg(feature = "franka")]
+        {
+            self.connect()
+                .map_err(|e| Fault::device("franka: the arm could not be set up").with_detail(&e))
+        }
+        #[cfg(not(feature = "franka"))]
+        {
+            Ok(())
+        }
+    }
     /// Holds, ramps the torques down, finishes the motion and reads how
     /// the robot ended: its error (a reflex, a lost connection) is the
     /// fault, libfranka's own words as its detail.
     fn deactivate(&mut self) -> Result<(), Fault> {
         #[cfg(feature = "franka")]
         {
-            (self.connection.finish())
+            (self.finish())
                 .map_err(|e| Fault::device("franka: the robot ended in an error").with_detail(&e))
         }
         #[cfg(not(feature = "franka"))]

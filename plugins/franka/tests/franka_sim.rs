@@ -49,11 +49,21 @@ fn enforcing() -> SimServer {
     })
 }
 
+/// The driver configured and activated (connected, at `start`), as the
+/// host does before the first tick.
+fn activated(config: FrankaConfig, start: Option<Vec3>) -> Franka {
+    let mut robot = Franka::configure(config, &args(start)).unwrap();
+    robot
+        .activate()
+        .unwrap_or_else(|f| panic!("{}: {:?}", f.what, f.detail()));
+    robot
+}
+
 /// Where franka-sim's arm holds the object centre before anything moves it.
 fn home(sim: &SimServer) -> Vec3 {
-    let robot = Franka::configure(config(sim), &args(None)).unwrap();
+    let mut robot = activated(config(sim), None);
     let approach = robot.approach().unwrap();
-    robot.finish().unwrap();
+    robot.deactivate().unwrap();
     approach.from
 }
 
@@ -84,10 +94,10 @@ fn a_start_away_from_the_arm_is_approached_without_a_reflex_then_tracked() {
     // command and a torque discontinuity (6.6 mm already tripped it).
     let start = from + Vec3::new(0.05, 0.1, -0.1);
     let began = Instant::now();
-    let mut robot = Franka::configure(config(&sim), &args(Some(start))).unwrap();
+    let mut robot = activated(config(&sim), Some(start));
     let approach = robot.approach().unwrap();
     eprintln!(
-        "approach {:.3} m in {:.2} s (planned {:.2} s, configure {:.2} s), settled {:.1} mm from the start",
+        "approach {:.3} m in {:.2} s (planned {:.2} s, activation {:.2} s), settled {:.1} mm from the start",
         (approach.to - approach.from).norm(),
         approach.took_s,
         approach.planned_s,
@@ -145,7 +155,7 @@ fn a_start_away_from_the_arm_is_approached_without_a_reflex_then_tracked() {
 #[test]
 fn a_jump_in_the_commanded_target_moves_the_arm_without_a_reflex() {
     let sim = enforcing();
-    let mut robot = Franka::configure(config(&sim), &args(None)).unwrap();
+    let mut robot = activated(config(&sim), None);
     let here = robot.approach().unwrap().from;
     // 10 cm at once (a link that delivers late, a first command elsewhere):
     // the target's rate limit and the wrench cap make it a bounded motion.
@@ -173,7 +183,7 @@ fn the_robots_own_error_ends_the_run_with_its_text() {
         enforce: true,
         torque_rate_limit: Some(200.0),
     });
-    let mut robot = Franka::configure(config(&sim), &args(None)).unwrap();
+    let mut robot = activated(config(&sim), None);
     let here = robot.approach().unwrap().from;
     let jump = here + Vec3::new(0.0, 0.1, 0.0);
     let began = Instant::now();
@@ -209,16 +219,24 @@ fn a_rejected_approach_fails_the_setup_with_the_robots_text() {
         torque_rate_limit: Some(5.0),
     });
     let start = home(&sim) + Vec3::new(0.0, 0.1, 0.0);
-    let e = Franka::configure(config(&sim), &args(Some(start)))
-        .err()
-        .unwrap();
+    // The control box answers, so the environment is sound; the arm refuses
+    // on the way to the start, which is the activation's fault.
+    let mut robot = Franka::configure(config(&sim), &args(Some(start))).unwrap();
+    let fault = robot.activate().unwrap_err();
+    assert_eq!(fault.what, "franka: the arm could not be set up");
+    let e = fault.detail().unwrap_or_default();
     assert!(e.contains("controller_torque_discontinuity"), "{e}");
+    // Not connected, it is asked nothing: an exchange says so, and
+    // deactivating has nothing to release.
+    let never = robot.exchange(&RobotCommand::default()).unwrap_err();
+    assert!(never.what.contains("not activated"), "{}", never.what);
+    assert!(robot.deactivate().is_ok());
 }
 
 #[test]
 fn a_control_box_that_dies_mid_run_is_a_fault_in_bounded_time() {
     let mut sim = enforcing();
-    let mut robot = Franka::configure(config(&sim), &args(None)).unwrap();
+    let mut robot = activated(config(&sim), None);
     let here = robot.approach().unwrap().from;
     for _ in 0..200 {
         robot
@@ -274,13 +292,12 @@ fn a_stalled_handshake_names_its_step_within_the_timeout() {
         ..Default::default()
     };
     let began = Instant::now();
-    let e = Franka::configure(config, &args(None)).err().unwrap();
+    let mut robot = Franka::configure(config, &args(None)).unwrap();
+    let fault = robot.activate().unwrap_err();
     let took = began.elapsed();
     assert!(took < Duration::from_secs(3), "{took:?}");
-    assert!(
-        e.contains("stalled while connecting (the FCI handshake)"),
-        "{e}"
-    );
+    let e = fault.detail().unwrap_or_default();
+    assert!(e.contains("connecting (the FCI handshake) stalled"), "{e}");
     assert!(e.contains("handshake_timeout_s = 1.0 s"), "{e}");
     drop(held);
 }
