@@ -28,6 +28,8 @@ pub mod law;
 
 #[cfg(feature = "franka")]
 mod connection;
+#[cfg(feature = "franka")]
+mod control;
 
 use mmt_framework::plugin::{Fault, RobotArgs, RobotCommand, RobotDriver, RobotState};
 use mmt_framework::registry::{Configure, RobotFamily};
@@ -312,7 +314,7 @@ impl Configure<RobotFamily> for Franka {
 }
 
 #[cfg(feature = "franka")]
-pub use connection::Approach;
+pub use control::Approach;
 
 #[cfg(feature = "franka")]
 impl Franka {
