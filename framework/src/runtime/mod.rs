@@ -15,31 +15,31 @@
 //!
 //! Everything a tick touches is allocated when the run is built.
 
-mod both_sites;
 mod build;
 mod ends;
 pub mod interrupt;
 mod local;
-mod one_site;
+mod lockstep;
+mod one_process;
 mod plan;
 mod realtime;
 mod remote;
 mod replay;
 mod run;
 mod safe_stop;
-mod sides;
 mod site_loop;
+mod site_threads;
 mod start_line;
 mod threaded;
 
-pub use both_sites::BothSites;
 pub use build::{
     build, build_given, build_local_site, build_remote_site, build_with, local_rendering,
     report_names,
 };
 pub use ends::{LocalEnd, RemoteEnd, Watchdog, LINK_SILENT, LOCAL_SILENT};
 pub use local::{LocalRendering, LocalSite};
-pub use one_site::{run_local_site, run_remote_site, SiteRun};
+pub use lockstep::BothSites;
+pub use one_process::{run_local_site, run_remote_site, SiteRun};
 pub use plan::BuildError;
 pub use realtime::{late_ticks_so_far, Deadlines, RealTimeOptions, LATENESS_EDGES_S};
 pub use remote::RemoteSite;

@@ -2,9 +2,9 @@
 //! between executors is how the loop is paced ([`Pacing`]: virtual time,
 //! the wall clock, the robot driver's clock) and how the sites meet (one
 //! process in lockstep, two threads, two processes): each arrangement is a
-//! [`Side`], the part of the run one loop advances. The loop owns the
+//! [`Stepper`], the part of the run one loop advances. The loop owns the
 //! order of a tick (end checks, wait, step, deadline meter, panic poll,
-//! delivery or stop); the side owns what a tick, a record and a safe action
+//! delivery or stop); the stepper owns what a tick, a record and a safe action
 //! are for it.
 
 use super::ends::Cause;
@@ -39,7 +39,7 @@ impl Pacing {
 
 /// The part of a run one site loop advances: both sites in lockstep, or
 /// one site with its end of the link.
-pub(crate) trait Side {
+pub(crate) trait Stepper {
     /// What one step produces.
     type Tick;
     /// The time the sites are stepped at, s, given the wall time since the
@@ -91,7 +91,7 @@ pub(crate) enum Concluded {
 
 /// Concludes tick `number` at `now` from its step's outcome: delivers it,
 /// or stops the side.
-pub(crate) fn conclude<S: Side>(
+pub(crate) fn conclude<S: Stepper>(
     side: &mut S,
     number: u64,
     now: f64,
@@ -135,7 +135,7 @@ pub(crate) fn conclude<S: Side>(
 /// fails to activate stops the side before any tick; one whose deactivation
 /// fails after a loop that ended in order (a robot that ended in a reflex)
 /// stops it then, named as the culprit. Returns the ticks run.
-pub(crate) fn run<S: Side>(
+pub(crate) fn run<S: Stepper>(
     side: &mut S,
     pacing: Pacing,
     line: &StartLine,
@@ -163,7 +163,7 @@ pub(crate) fn run<S: Side>(
 }
 
 /// The ticks of [`run`]: how many ran, and whether the side stopped.
-fn ticks<S: Side>(
+fn ticks<S: Stepper>(
     side: &mut S,
     pacing: Pacing,
     start: Instant,
@@ -220,7 +220,7 @@ mod tests {
         deactivation_fails: bool,
     }
 
-    impl Side for Script {
+    impl Stepper for Script {
         type Tick = u64;
         fn activate(&mut self) -> Result<(), (Culprit, Fault)> {
             self.lifecycle.push("activate");

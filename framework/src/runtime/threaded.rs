@@ -9,8 +9,8 @@
 //! [`SafeStop`].
 
 use super::realtime::DeadlineMeter;
-use super::sides::{LocalLoop, RemoteLoop, Shared};
 use super::site_loop::{self, Pacing};
+use super::site_threads::{LocalLoop, RemoteLoop, Shared};
 use super::start_line::StartLine;
 use super::{BothSites, Deadlines, RealTimeOptions, SafeStop};
 use crate::record::TickRecord;
@@ -63,7 +63,7 @@ pub fn run_threaded(
                 .unwrap_or_else(|_| (Deadlines::default(), None));
             (master_zeroed, meter.finish(), remote)
         });
-    let link = super::both_sites::link_summary(&local, &remote, "both");
+    let link = super::lockstep::link_summary(&local, &remote, "both");
     let stop = shared
         .cause
         .into_inner()

@@ -7,7 +7,7 @@
 
 use super::ends::{record, Cause, LocalEnd, RemoteEnd};
 use super::safe_stop::{Culprit, SafeStop, StopCause};
-use super::site_loop::{self, Pacing, Side};
+use super::site_loop::{self, Pacing, Stepper};
 use super::start_line::StartLine;
 use crate::plugin::{Fault, LinkStats};
 use crate::record::TickRecord;
@@ -115,7 +115,7 @@ impl BothSites {
             delivered = Some(record);
             true
         };
-        let mut side = Stepping {
+        let mut side = Lockstep {
             run: self,
             sink,
             at: (0, 0.0),
@@ -142,7 +142,7 @@ impl BothSites {
     /// drivers were never activated or are deactivated already.
     pub fn end(&mut self) -> Option<Box<SafeStop>> {
         let stopped = self.stopped.is_some();
-        let mut side = Stepping {
+        let mut side = Lockstep {
             run: self,
             sink: |_| true,
             at: (0, 0.0),
@@ -176,7 +176,7 @@ impl BothSites {
         if self.stopped.is_some() {
             return None;
         }
-        let mut side = Stepping {
+        let mut side = Lockstep {
             run: self,
             sink,
             at: (0, 0.0),
@@ -226,14 +226,14 @@ pub(crate) fn link_summary(
 
 /// Both sites in lockstep as the site loop drives them, each record going
 /// to `sink`. Time is the run's virtual time at any pace.
-struct Stepping<'a, F> {
+struct Lockstep<'a, F> {
     run: &'a mut BothSites,
     sink: F,
     /// The number and time of the tick being stepped.
     at: (u64, f64),
 }
 
-impl<F: FnMut(TickRecord) -> bool> Side for Stepping<'_, F> {
+impl<F: FnMut(TickRecord) -> bool> Stepper for Lockstep<'_, F> {
     type Tick = TickRecord;
     fn time(&self, _wall: f64) -> f64 {
         self.run.time()

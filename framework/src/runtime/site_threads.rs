@@ -1,4 +1,4 @@
-//! Each site as a real-time loop drives it ([`Side`]), whether the other
+//! Each site as a real-time loop drives it ([`Stepper`]), whether the other
 //! site runs on another thread of this process ([`Shared`] joins them) or
 //! in another process (only the link does).
 //!
@@ -12,7 +12,7 @@
 use super::ends::{record, Cause, LocalEnd, RemoteEnd};
 use super::local::LocalTick;
 use super::safe_stop::Culprit;
-use super::site_loop::Side;
+use super::site_loop::Stepper;
 use crate::plugin::{Fault, ReportMsg};
 use crate::record::TickRecord;
 use crate::signals::Vec3;
@@ -106,7 +106,7 @@ impl<'a, F: FnMut(TickRecord)> LocalLoop<'a, F> {
     }
 }
 
-impl<F: FnMut(TickRecord)> Side for LocalLoop<'_, F> {
+impl<F: FnMut(TickRecord)> Stepper for LocalLoop<'_, F> {
     type Tick = LocalTick;
     fn activate(&mut self) -> Result<(), (Culprit, Fault)> {
         let activated = self.end.site.activate_driver();
@@ -190,7 +190,7 @@ impl<'a> RemoteLoop<'a> {
     }
 }
 
-impl Side for RemoteLoop<'_> {
+impl Stepper for RemoteLoop<'_> {
     type Tick = ReportMsg;
     fn activate(&mut self) -> Result<(), (Culprit, Fault)> {
         let activated = self.end.site.activate_driver();

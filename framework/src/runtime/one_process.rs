@@ -13,8 +13,8 @@
 use super::ends::{Cause, LocalEnd, RemoteEnd, LINK_SILENT};
 use super::realtime::DeadlineMeter;
 use super::safe_stop::{Culprit, StopCause};
-use super::sides::{with_link_notes, LocalLoop, RemoteLoop};
 use super::site_loop::{self, Pacing};
+use super::site_threads::{with_link_notes, LocalLoop, RemoteLoop};
 use super::start_line::StartLine;
 use super::{Deadlines, RealTimeOptions, SafeStop};
 use crate::plugin::Site;
