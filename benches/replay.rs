@@ -4,7 +4,7 @@
 //! reading the MCAP and writing a new log and plots on top.
 
 use mmt_framework::plugin::{MasterState, RobotState};
-use mmt_framework::runtime::{build, build_given, replay_drivers, RecordedTick};
+use mmt_framework::runtime::{replay_drivers, RecordedTick, Run, Sites};
 use std::time::Instant;
 
 fn main() {
@@ -14,7 +14,8 @@ fn main() {
         mmt_framework::config::load(&root.join("environments/thesis").join(name), registry).unwrap()
     };
     let env = load("proactive.ron", &mut registry);
-    let mut run = build(&env, &registry).unwrap();
+    let mut recorded = Run::build(&env, &registry, Sites::Both).unwrap();
+    let run = recorded.lockstep().expect("both sites");
     let mut ticks = Vec::with_capacity(100_000);
     while !run.finished() {
         let r = run.step().unwrap();
@@ -42,7 +43,7 @@ fn main() {
         let mut factors = Vec::new();
         for _ in 0..5 {
             let (h, r) = replay_drivers(ticks.clone());
-            let mut run = build_given(
+            let mut replayed = Run::build_given(
                 &env,
                 &registry,
                 Box::new(h),
@@ -50,6 +51,7 @@ fn main() {
                 ("replay".into(), "replay".into()),
             )
             .unwrap();
+            let run = replayed.lockstep().expect("both sites");
             let begin = Instant::now();
             let mut n = 0usize;
             while !run.finished() {

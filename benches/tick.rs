@@ -8,7 +8,7 @@
 //! the real-time factor of the whole simulated run; target at least 50x.
 
 use mmt_framework::plugin::{Fault, RobotCommand, RobotDriver, RobotState, SimulatedRobot};
-use mmt_framework::runtime::build_with;
+use mmt_framework::runtime::Run;
 use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
@@ -58,13 +58,14 @@ fn main() {
             env.run.seed = seed;
             let spent = Arc::new(AtomicU64::new(0));
             let s = spent.clone();
-            let mut run = build_with(&env, &registry, &mut |h| h, &mut |inner| {
+            let mut built = Run::build_wrapped(&env, &registry, &mut |h| h, &mut |inner| {
                 Box::new(Timed {
                     inner,
                     spent: s.clone(),
                 })
             })
             .unwrap();
+            let run = built.lockstep().expect("both sites");
             let begin = Instant::now();
             while !run.finished() {
                 let before = spent.load(Ordering::Relaxed);

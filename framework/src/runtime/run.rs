@@ -2,11 +2,13 @@
 //! sites this process runs, [`Run::execute`] runs them on the clock asked
 //! for, through the executor that arrangement needs, and returns one
 //! [`Outcome`]. `mmt run` (both sites, or either one of a two-process
-//! run), `mmt sweep`, `mmt replay` and the test kit go through it.
+//! run), `mmt sweep`, `mmt replay`, the test kit and the benches go
+//! through it (the benches step it tick by tick, [`Run::lockstep`]).
 
 use super::{
-    build, build_given, build_local_site, build_remote_site, run_local_site, run_remote_site,
-    run_threaded, BothSites, BuildError, Deadlines, LocalEnd, RealTimeOptions, RemoteEnd, SafeStop,
+    build, build_given, build_local_site, build_remote_site, build_with, run_local_site,
+    run_remote_site, run_threaded, BothSites, BuildError, Deadlines, LocalEnd, RealTimeOptions,
+    RemoteEnd, SafeStop,
 };
 use crate::config::Environment;
 use crate::plugin::{HapticDriver, RobotDriver};
@@ -80,6 +82,33 @@ impl Run {
             built,
             rate_hz: env.run.rate_hz,
         })
+    }
+
+    /// Builds both sites of `env` with its rig, each driver passed through a
+    /// wrapper (to time or instrument the driver boundary, as the tick
+    /// bench does, or to inject faults).
+    pub fn build_wrapped(
+        env: &Environment,
+        registry: &Registry,
+        wrap_haptic: &mut dyn FnMut(Box<dyn HapticDriver>) -> Box<dyn HapticDriver>,
+        wrap_robot: &mut dyn FnMut(Box<dyn RobotDriver>) -> Box<dyn RobotDriver>,
+    ) -> Result<Run, BuildError> {
+        let run = build_with(env, registry, wrap_haptic, wrap_robot)?;
+        Ok(Run {
+            built: Built::Both(Box::new(run)),
+            rate_hz: env.run.rate_hz,
+        })
+    }
+
+    /// Both sites in lockstep, to be stepped tick by tick
+    /// ([`BothSites::step`], ended with [`BothSites::end`]) where a whole
+    /// execution is not wanted: a bench timing each tick. None for a run
+    /// of one site.
+    pub fn lockstep(&mut self) -> Option<&mut BothSites> {
+        match &mut self.built {
+            Built::Both(run) => Some(run),
+            Built::Local(_) | Built::Remote(_) => None,
+        }
     }
 
     /// Builds both sites of `env` around drivers made elsewhere (a replay
