@@ -56,6 +56,18 @@ fn environment(dir: &Path, sim: &SimServer, steps: &str) -> PathBuf {
     path
 }
 
+/// `mmt run ENV --realtime --out OUT`, to its end.
+fn realtime_run(env: &Path, out: &Path) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_mmt"))
+        .arg("run")
+        .arg(env)
+        .arg("--realtime")
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap()
+}
+
 fn report(out: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap()
 }
@@ -74,14 +86,7 @@ fn a_rehearsal_against_franka_sim_runs_paced_by_the_robot() {
         "MoveTo(target: (0.45, 0.10, 0.40), speed: 0.08), MoveTo(target: (0.40, 0.0, 0.35), speed: 0.08)",
     );
     let out = work.join("run");
-    let run = Command::new(env!("CARGO_BIN_EXE_mmt"))
-        .arg("run")
-        .arg(&env)
-        .arg("--realtime")
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
+    let run = realtime_run(&env, &out);
     let stderr = String::from_utf8_lossy(&run.stderr);
     assert!(run.status.success(), "{stderr}");
     let r = report(&out);
@@ -232,14 +237,7 @@ fn a_robot_that_ends_in_a_reflex_is_reported_from_the_drivers_deactivation() {
         "MoveTo(target: (0.45, 0.10, 0.40), speed: 0.08)",
     );
     let out = work.join("run");
-    let run = Command::new(env!("CARGO_BIN_EXE_mmt"))
-        .arg("run")
-        .arg(&env)
-        .arg("--realtime")
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
+    let run = realtime_run(&env, &out);
     let stderr = String::from_utf8_lossy(&run.stderr);
     assert_eq!(run.status.code(), Some(1), "{stderr}");
     assert!(

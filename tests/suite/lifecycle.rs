@@ -90,6 +90,14 @@ fn run(activation: Option<Fault>, deactivation: Option<Fault>) -> (BothSites, Ca
     (run, calls)
 }
 
+/// A whole lifecycle in lockstep: the robot first up, last down.
+const IN_ORDER: [&str; 4] = [
+    "robot activate",
+    "haptic activate",
+    "haptic deactivate",
+    "robot deactivate",
+];
+
 /// The calls other than exchanges, in order.
 fn lifecycle(calls: &Calls) -> Vec<String> {
     let calls = calls.lock().unwrap();
@@ -111,15 +119,7 @@ fn a_lockstep_run_activates_the_robot_then_the_master_and_deactivates_in_reverse
         })
         .is_none());
     assert_eq!(ticks, 300);
-    assert_eq!(
-        lifecycle(&calls),
-        [
-            "robot activate",
-            "haptic activate",
-            "haptic deactivate",
-            "robot deactivate"
-        ]
-    );
+    assert_eq!(lifecycle(&calls), IN_ORDER);
     let calls = calls.lock().unwrap();
     assert_eq!(calls[0], "robot activate");
     assert_eq!(calls[1], "haptic activate");
@@ -183,15 +183,7 @@ fn stepping_activates_once_at_the_first_step_and_end_deactivates_once() {
     assert_eq!(lifecycle(&calls), ["robot activate", "haptic activate"]);
     assert!(run.end().is_none());
     assert!(run.end().is_none(), "deactivated once");
-    assert_eq!(
-        lifecycle(&calls),
-        [
-            "robot activate",
-            "haptic activate",
-            "haptic deactivate",
-            "robot deactivate"
-        ]
-    );
+    assert_eq!(lifecycle(&calls), IN_ORDER);
 }
 
 #[test]
