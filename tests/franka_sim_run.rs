@@ -168,9 +168,21 @@ fn a_control_box_that_dies_mid_run_ends_it_in_the_safe_state_with_the_cause_repo
         std::thread::sleep(Duration::from_millis(50));
     }
     // The log is opened when the run is built, before the drivers are
-    // activated: the approach (about 2 s, up to three times that on a
-    // loaded machine) and a second or more of the 30 s hold.
-    std::thread::sleep(Duration::from_secs(8));
+    // activated (the approach takes about 2 s, far longer on a loaded
+    // machine); it grows by about 300 kB a second once ticks write to it
+    // (measured: 11 kB while the arm approached for 7 s, then chunks).
+    // Kill the control box a second into the 30 s hold, not during the
+    // approach.
+    let opened = std::fs::metadata(out.join("log.mcap")).unwrap().len();
+    while std::fs::metadata(out.join("log.mcap")).map_or(0, |m| m.len()) < opened + 50_000 {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "mmt ended during the approach"
+        );
+        assert!(started.elapsed() < Duration::from_secs(90), "no tick ran");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    std::thread::sleep(Duration::from_secs(1));
     sim.kill();
     let killed = Instant::now();
     let output = child.wait_with_output().unwrap();
