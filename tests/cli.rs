@@ -458,6 +458,42 @@ fn compare_writes_a_side_by_side_report_of_the_two_systems() {
 }
 
 #[test]
+fn check_refuses_a_scripted_operator_with_no_scenario_to_play() {
+    // The simulated rig without a scenario: a run would hold still for
+    // the default --max-seconds and exit 0, having done nothing.
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("cli-no-scenario");
+    std::fs::create_dir_all(&dir).unwrap();
+    let root = env!("CARGO_MANIFEST_DIR");
+    let idle = dir.join("idle.ron");
+    let parts = ["thesis/lab", "rigs/sim", "systems/proactive"];
+    let includes: Vec<String> = parts
+        .iter()
+        .map(|p| format!("\"{root}/environments/{p}.ron\""))
+        .collect();
+    std::fs::write(
+        &idle,
+        format!("Environment(include: [{}])", includes.join(", ")),
+    )
+    .unwrap();
+    let out = mmt(&["check", idle.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2), "{}", stdout(&out));
+    let err = stderr(&out);
+    assert!(
+        err.contains("scenario: the haptic driver `sim_omega6` is a scripted operator"),
+        "{err}"
+    );
+    // With the thesis protocol it is the thesis experiment, and passes.
+    let played = dir.join("played.ron");
+    let with_protocol = format!(
+        "{}, \"{root}/environments/thesis/protocol.ron\"",
+        includes.join(", ")
+    );
+    std::fs::write(&played, format!("Environment(include: [{with_protocol}])")).unwrap();
+    let out = mmt(&["check", played.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+}
+
+#[test]
 fn check_finds_what_a_run_would_meet_before_its_first_tick() {
     // A missing link key (found only by `run` before), and an environment
     // with no link section.

@@ -28,7 +28,8 @@
 //!
 //! `#[plugin_config(preflight = method, impedance = method)]` on the struct
 //! forwards those `PluginConfig` methods to inherent methods of the same
-//! signature.
+//! signature; `#[plugin_config(plays_scenario)]` sets
+//! `PluginConfig::PLAYS_SCENARIO` (a scripted operator's config).
 
 use proc_macro::TokenStream;
 use quote::quote;
@@ -84,20 +85,24 @@ fn expand(input: &DeriveInput) -> syn::Result<proc_macro2::TokenStream> {
             docs.push(doc);
         }
     }
-    let (mut preflight, mut impedance) = (None, None);
+    let (mut preflight, mut impedance, mut plays_scenario) = (None, None, false);
     for attr in input
         .attrs
         .iter()
         .filter(|a| a.path().is_ident("plugin_config"))
     {
         attr.parse_nested_meta(|meta| {
+            if meta.path.is_ident("plays_scenario") {
+                plays_scenario = true;
+                return Ok(());
+            }
             let method: syn::Ident = meta.value()?.parse()?;
             if meta.path.is_ident("preflight") {
                 preflight = Some(method);
             } else if meta.path.is_ident("impedance") {
                 impedance = Some(method);
             } else {
-                return Err(meta.error("expected `preflight` or `impedance`"));
+                return Err(meta.error("expected `preflight`, `impedance` or `plays_scenario`"));
             }
             Ok(())
         })?;
@@ -118,11 +123,13 @@ fn expand(input: &DeriveInput) -> syn::Result<proc_macro2::TokenStream> {
             fn impedance(&self) -> ::core::option::Option<::mmt_framework::rendering::Coupling> { Self::#m(self) }
         }
     });
+    let plays_scenario = plays_scenario.then(|| quote! { const PLAYS_SCENARIO: bool = true; });
     let ty = &input.ident;
     let (impl_generics, ty_generics, where_clause) = input.generics.split_for_impl();
     Ok(quote! {
         impl #impl_generics ::mmt_framework::params::PluginConfig for #ty #ty_generics #where_clause {
             const PARAMS: &'static [::mmt_framework::params::ParamDoc] = &[#(#entries),*];
+            #plays_scenario
             #preflight
             #impedance
         }

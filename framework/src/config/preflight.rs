@@ -37,6 +37,15 @@ impl Registry {
         problems.extend(self.entry::<HapticFamily>(rig.map(|r| &r.haptic), "rig.haptic"));
         problems.extend(self.entry::<RobotFamily>(rig.map(|r| &r.robot), "rig.robot"));
         problems.extend(self.entry::<LinkFamily>(env.link.as_ref(), "link"));
+        if let Some(haptic) = rig.map(|r| &r.haptic) {
+            let scripted = self.get::<HapticFamily>(&haptic.kind);
+            if scripted.is_some_and(|f| f.factory.plays_scenario) && env.scenario.is_none() {
+                problems.push(format!(
+                    "scenario: the haptic driver `{}` is a scripted operator that plays the environment's scenario, and this environment has none, so a run would hold still until --max-seconds; include one (environments/scenarios/) or write a `scenario` section, or use a real master",
+                    haptic.kind
+                ));
+            }
+        }
         if let Err(e) = self.map_fits(env) {
             problems.push(e);
         }

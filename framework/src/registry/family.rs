@@ -56,6 +56,9 @@ pub struct Factory<F: Family> {
     pub impedance: fn(&str) -> Option<crate::rendering::Coupling>,
     /// The resolved params' [`crate::params::PluginConfig::preflight`].
     pub preflight: fn(&str) -> Result<(), String>,
+    /// [`crate::params::PluginConfig::PLAYS_SCENARIO`]: a scripted
+    /// operator, which needs the environment's scenario.
+    pub plays_scenario: bool,
 }
 
 /// A factory's constructor: resolved params and the family's args to a boxed plugin.
@@ -288,6 +291,7 @@ macro_rules! register_plugin {
                 resolve: $crate::params::resolve::<MmtPluginConfig>,
                 impedance: $crate::params::impedance::<MmtPluginConfig>,
                 preflight: $crate::params::preflight::<MmtPluginConfig>,
+                plays_scenario: <MmtPluginConfig as $crate::params::PluginConfig>::PLAYS_SCENARIO,
                 // Built and contained by code instantiated here, in the
                 // plugin's crate: for a shared object its panics are caught by
                 // its own std (see `registry::containment`).

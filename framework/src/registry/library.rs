@@ -28,8 +28,10 @@ use std::path::{Path, PathBuf};
 /// 11: a fault carries its detail inline, and drivers lose `fault_detail`;
 /// a factory answers a typed `PluginError`; 12: a policy sees the map each
 /// tick and is told the map's capacity, a report carries a map object;
-/// 13: a report names the command its robot executed).
-pub const PLUGIN_ABI_VERSION: u32 = 13;
+/// 13: a report names the command its robot executed; 14: the drivers'
+/// simulator concerns move to `plugin::rig` (`scripted`, `simulated`,
+/// `RigArgs`) and a factory says whether it plays the scenario).
+pub const PLUGIN_ABI_VERSION: u32 = 14;
 
 /// First bytes of every declaration.
 pub const PLUGIN_MAGIC: [u8; 8] = *b"MMTPLUG\0";

@@ -23,6 +23,7 @@ use serde::{Deserialize, Serialize};
 /// Config of [`SimOmega6`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, PluginConfig)]
 #[serde(default, deny_unknown_fields)]
+#[plugin_config(plays_scenario)]
 pub struct SimOmega6Config {
     /// Moving mass of handle and hand.
     #[param(unit = "kg")]

@@ -32,6 +32,11 @@ pub struct ParamDoc {
 pub trait PluginConfig: Serialize + DeserializeOwned + Default + 'static {
     /// One entry per field, in declaration order.
     const PARAMS: &'static [ParamDoc];
+    /// True for a haptic driver that plays the environment's scenario (a
+    /// scripted operator): without a scenario section its run would have
+    /// nothing to do, and `mmt check` refuses it. Set with
+    /// `#[plugin_config(plays_scenario)]`.
+    const PLAYS_SCENARIO: bool = false;
     /// For a robot driver under Cartesian impedance control: the
     /// translational impedance this config sets, which the local proxy
     /// copies (`rendering: (model: Proxy(coupling: FromRobot))`, design §10).
