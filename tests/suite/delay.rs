@@ -36,12 +36,27 @@ fn within_jnd(n: f64, floor: f64) -> bool {
     n < 0.10 || n <= 1.5 * floor
 }
 
+// One test per delay, so that the suite's threads share the nine runs.
 #[test]
-fn with_the_exact_map_the_paired_contact_nrmse_stays_within_the_jnd_up_to_1_s() {
-    for (one_way_s, seed) in [0.25, 0.5, 1.0]
-        .into_iter()
-        .flat_map(|d| (1..=3).map(move |s| (d, s)))
-    {
+fn with_the_exact_map_the_paired_contact_nrmse_stays_within_the_jnd_at_250_ms() {
+    paired_contact_within_the_jnd_at(0.25);
+}
+
+#[test]
+fn with_the_exact_map_the_paired_contact_nrmse_stays_within_the_jnd_at_500_ms() {
+    paired_contact_within_the_jnd_at(0.5);
+}
+
+#[test]
+fn with_the_exact_map_the_paired_contact_nrmse_stays_within_the_jnd_at_1_s() {
+    paired_contact_within_the_jnd_at(1.0);
+}
+
+/// Seeds 1-3 over `one_way_s`: no false detection, both contact zones
+/// found, right paired ≥ 99 %, every contact zone's paired NRMSE within the
+/// JND where the same-instant one is not, device steps ≤ 0.2 N.
+fn paired_contact_within_the_jnd_at(one_way_s: f64) {
+    for seed in 1..=3 {
         let name = format!("proactive-over-delay at {one_way_s} s, seed {seed}");
         let (records, r) = scored_run_of(&over_delay(one_way_s), &name, seed);
         assert_within_masters_limit(&name, &records);
