@@ -53,11 +53,11 @@ pub fn run(o: &ReplayOptions) -> Result<(), Failure> {
     )?;
     bar.finish_and_clear();
     let summary = format!(
-        "{n} recorded ticks of {} replayed through {} in {:.2} s ({:.0}x real time); run folder {}",
+        "{n} recorded ticks of {} replayed through {} in {:.2} s ({}); run folder {}",
         o.recording.display(),
         o.env.display(),
         finished.wall,
-        finished.report.duration / finished.wall.max(1e-9),
+        super::session::pace(finished.report.duration, finished.wall),
         finished.dir.display()
     );
     conclude(&finished, &summary)

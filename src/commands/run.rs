@@ -1,7 +1,7 @@
 //! `mmt run ENV.ron [--out DIR] [--seed N] [--site local|remote]`: run an
 //! environment and write its run folder (see [`super::session`]).
 
-use super::session::{conclude, execute, spinner, Drivers, Pacing, RunOptions, Site};
+use super::session::{conclude, execute, pace, spinner, Drivers, Pacing, RunOptions, Site};
 use super::Failure;
 
 /// `mmt run`: both sites in this process, or one of them (`--site`) with
@@ -33,10 +33,10 @@ pub fn run(o: &RunOptions) -> Result<(), Failure> {
     )?;
     bar.finish_and_clear();
     let summary = format!(
-        "{:.1} s simulated and logged in {:.2} s ({:.0}x real time); run folder {}",
+        "{:.1} s simulated and logged in {:.2} s ({}); run folder {}",
         finished.report.duration,
         finished.wall,
-        finished.report.duration / finished.wall.max(1e-9),
+        pace(finished.report.duration, finished.wall),
         finished.dir.display()
     );
     conclude(&finished, &summary)

@@ -51,6 +51,18 @@ fn internal(what: &str) -> impl FnOnce(String) -> Failure + '_ {
     }
 }
 
+/// How fast `simulated` seconds went by in `wall` seconds, as a user reads
+/// it: "64x real time" for a virtual run, "0.23x real time" for a real-time
+/// one slowed by its drivers' setup (a real arm's approach), never "0x".
+pub(crate) fn pace(simulated: f64, wall: f64) -> String {
+    let factor = simulated / wall.max(1e-9);
+    match factor {
+        f if f >= 10.0 => format!("{f:.0}x real time"),
+        f if f >= 1.0 => format!("{f:.1}x real time"),
+        f => format!("{f:.2}x real time"),
+    }
+}
+
 /// The environment's name: its file stem.
 pub(crate) fn name_of(env: &Path) -> String {
     env.file_stem()
@@ -485,4 +497,14 @@ pub(crate) fn conclude(finished: &Finished, summary: &str) -> Result<(), Failure
     print!("{md}");
     println!("\n{summary}");
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_slow_real_time_run_is_not_shown_as_0x() {
+        assert_eq!(super::pace(76.2, 1.0), "76x real time");
+        assert_eq!(super::pace(10.0, 4.0), "2.5x real time");
+        assert_eq!(super::pace(2.4, 10.63), "0.23x real time");
+    }
 }
