@@ -142,24 +142,27 @@ impl BothSites {
     /// drivers were never activated or are deactivated already.
     pub fn end(&mut self) -> Option<Box<SafeStop>> {
         let stopped = self.stopped.is_some();
+        // Numbered and timed as the site loop numbers a deactivation's
+        // stop: by the last tick stepped.
+        let last = (self.tick, self.tick.saturating_sub(1) as f64 * self.dt);
         let mut side = Lockstep {
             run: self,
             sink: |_| true,
-            at: (0, 0.0),
+            at: last,
         };
         let (culprit, fault) = side.deactivate()?;
         if stopped {
             return None;
         }
-        let (tick, t) = (self.tick, self.time());
-        let cause = Cause::new(tick, t, culprit, StopCause::of(culprit, fault));
-        Some(Box::new(
-            self.fail(Cause {
+        let cause = Cause::new(0, 0.0, culprit, StopCause::of(culprit, fault));
+        side.stop(
+            Cause {
                 ended: true,
                 ..cause
-            })
-            .clone(),
-        ))
+            },
+            None,
+        );
+        self.stopped.clone()
     }
 
     /// The virtual-time loop that `mmt run`, `mmt sweep`, `mmt replay` and

@@ -142,14 +142,13 @@ pub(crate) fn run<S: Stepper>(
     max_ticks: u64,
     meter: Option<&mut DeadlineMeter>,
 ) -> u64 {
+    let activated = side.activate();
+    let start = line.cross();
     let stop_now = |side: &mut S, tick: u64, (culprit, fault): (Culprit, Fault), ended: bool| {
-        let elapsed = line.crossed().map_or(0.0, |s| s.elapsed().as_secs_f64());
-        let now = side.time(elapsed);
+        let now = side.time(start.elapsed().as_secs_f64());
         let cause = Cause::new(tick, now, culprit, StopCause::of(culprit, fault));
         side.stop(Cause { ended, ..cause }, None);
     };
-    let activated = side.activate();
-    let start = line.cross();
     if let Err(failed) = activated {
         stop_now(side, 0, failed, false);
         let _ = side.deactivate();

@@ -42,7 +42,8 @@ impl StartLine {
         *self.at.get_or_init(Instant::now)
     }
 
-    /// The start, once crossed.
+    /// The start, once crossed (what the tests look at).
+    #[cfg(test)]
     pub(crate) fn crossed(&self) -> Option<Instant> {
         self.at.get().copied()
     }
